@@ -1,0 +1,371 @@
+"""Turn a CasADi discrete-time block into an FMI 2.0 Co-Simulation FMU.
+
+A block is one CasADi ``Function``
+
+    x_next, y = f(x, u, p)           (one call = one sample period T_s)
+
+whose named arguments each play a role: a *state* (its next value is one of the function's
+outputs), an *input*, a *parameter*, the sample *time* ``t`` or the sample period ``T_s``.
+:class:`BlockBuilder` writes such a function from symbolic expressions; :func:`block_sources`
+generates its C with CasADi's ``CodeGenerator``, wraps it in ``fmus/templates/casadi_block.c``
+and returns the sources for :mod:`fmus.packing`. Vectors become ``name[1]`` .. ``name[n]``.
+
+Direct feedthrough in ``ModelStructure/Outputs`` is taken from the structural sparsity of
+``d y / d u`` in the CasADi graph, element by element, never written by hand.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from fmus.model_description import ModelInterface, ScalarVariable
+from fmus.packing import FmuSources
+from fmus.paths import TEMPLATES_DIR
+
+ROLES = ("state", "input", "parameter", "output", "time", "sample_period")
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass
+class Port:
+    """Metadata of one named argument or result of a block function."""
+
+    name: str
+    role: str
+    size: int = 1
+    start: float | list[float] = 0.0
+    unit: str | None = None
+    description: str = ""
+    type: str = "Real"  # "Integer" only for parameters (e.g. a mode switch)
+    min: int | None = None
+    max: int | None = None
+    next_of: str | None = None  # for a state-update result: the state it updates
+
+    def starts(self) -> list[float]:
+        s = list(np.ravel(self.start)) if np.ndim(self.start) else [self.start] * self.size
+        if len(s) != self.size:
+            raise ValueError(f"{self.name}: {len(s)} start values for size {self.size}")
+        return [float(v) for v in s]
+
+    def scalar_names(self) -> list[str]:
+        return [self.name] if self.size == 1 else [f"{self.name}[{i + 1}]" for i in range(self.size)]
+
+
+@dataclass
+class Block:
+    """A CasADi block function and the roles of its arguments and results."""
+
+    name: str
+    description: str
+    function: ca.Function
+    ports: list[Port]
+    sample_period: float = 1e-3
+
+    def port(self, name: str) -> Port:
+        for p in self.ports:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+class BlockBuilder:
+    """Write a block from symbolic expressions (SX).
+
+    >>> b = BlockBuilder("gain", "y = k u")
+    >>> u = b.input("u"); k = b.parameter("k", start=2.0)
+    >>> b.output("y", k * u)
+    >>> block = b.build()
+    """
+
+    def __init__(self, name: str, description: str, sample_period: float = 1e-3):
+        if not _IDENT.match(name):
+            raise ValueError(f"block name {name!r} must be a C identifier")
+        self.name, self.description, self.sample_period = name, description, sample_period
+        self._args: list[tuple[Port, ca.SX]] = []
+        self._results: list[tuple[Port, ca.SX]] = []
+        self._t = None
+        self._ts = None
+
+    def _arg(self, port: Port) -> ca.SX:
+        sym = ca.SX.sym(port.name, port.size)
+        self._args.append((port, sym))
+        return sym
+
+    def input(self, name, size=1, start=0.0, unit=None, description=""):
+        return self._arg(Port(name, "input", size, start, unit, description))
+
+    def parameter(self, name, size=1, start=0.0, unit=None, description="", type="Real",
+                  min=None, max=None):
+        return self._arg(Port(name, "parameter", size, start, unit, description, type, min, max))
+
+    def state(self, name, size=1, start=0.0, unit=None, description=""):
+        return self._arg(Port(name, "state", size, start, unit, description))
+
+    @property
+    def t(self) -> ca.SX:
+        """Time of the current sample, s."""
+        if self._t is None:
+            self._t = self._arg(Port("t", "time", 1, 0.0, "s", "sample time"))
+        return self._t
+
+    @property
+    def T_s(self) -> ca.SX:
+        """The sample period parameter, s."""
+        if self._ts is None:
+            self._ts = self._arg(Port("T_s", "sample_period", 1, self.sample_period, "s",
+                                      "sample period"))
+        return self._ts
+
+    def next(self, state: str, expr) -> None:
+        port = next((p for p, _ in self._args if p.name == state and p.role == "state"), None)
+        if port is None:
+            raise KeyError(f"{state!r} is not a state of {self.name}")
+        self._results.append((Port(f"{state}_next", "state", port.size, next_of=state),
+                              ca.SX(expr)))
+
+    def output(self, name, expr, unit=None, description=""):
+        expr = ca.SX(expr)
+        self._results.append((Port(name, "output", expr.numel(), 0.0, unit, description),
+                              ca.vec(expr)))
+
+    def build(self) -> Block:
+        _ = self.T_s  # every block has a sample period parameter
+        names_in = [p.name for p, _ in self._args]
+        names_out = [p.name for p, _ in self._results]
+        f = ca.Function(self.name, [s for _, s in self._args], [e for _, e in self._results],
+                        names_in, names_out)
+        ports = [p for p, _ in self._args] + [p for p, _ in self._results]
+        return Block(self.name, self.description, f, ports, self.sample_period)
+
+
+@dataclass
+class _Layout:
+    variables: list[ScalarVariable] = field(default_factory=list)
+    slot_of_arg: dict[str, int] = field(default_factory=dict)  # function arg -> first r[] slot
+    slot_of_res: dict[str, int] = field(default_factory=dict)  # output result -> first r[] slot
+    int_slots: list[int] = field(default_factory=list)
+
+
+def _validate(block: Block) -> None:
+    f = block.function
+    ports = {p.name: p for p in block.ports}
+    for i in range(f.n_in()):
+        n = f.name_in(i)
+        if n not in ports or ports[n].role not in ("state", "input", "parameter", "time",
+                                                   "sample_period"):
+            raise ValueError(f"{block.name}: argument {n!r} has no state/input/parameter role")
+        if f.size_in(i) != (ports[n].size, 1) and f.numel_in(i) != ports[n].size:
+            raise ValueError(f"{block.name}: argument {n!r} has size {f.size_in(i)}, "
+                             f"port says {ports[n].size}")
+    for j in range(f.n_out()):
+        n = f.name_out(j)
+        if n not in ports:
+            raise ValueError(f"{block.name}: result {n!r} has no role")
+    states = [p.name for p in block.ports if p.role == "state" and p.next_of is None]
+    updated = {p.next_of for p in block.ports if p.next_of}
+    if set(states) != updated:
+        raise ValueError(f"{block.name}: every state needs exactly one update; "
+                         f"states {sorted(states)}, updated {sorted(updated)}")
+    if "T_s" not in ports:
+        raise ValueError(f"{block.name}: the block needs a T_s (sample period) argument")
+
+
+def _dense(f: ca.Function) -> ca.Function:
+    """Same function with dense arguments and results (the C wrapper copies whole vectors)."""
+    sym = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+    sym = [type(s).sym(f.name_in(i), f.numel_in(i)) for i, s in enumerate(sym)]
+    outs = f.call([ca.reshape(s, f.size_in(i)) for i, s in enumerate(sym)])
+    outs = [ca.densify(ca.vec(o)) for o in outs]
+    return ca.Function(f.name(), sym, outs, f.name_in(), f.name_out())
+
+
+def dependencies(block: Block) -> dict[str, list[str]]:
+    """For each scalar output, the scalar inputs it depends on directly (structural)."""
+    f = _dense(block.function)
+    ports = {p.name: p for p in block.ports}
+    deps: dict[str, list[str]] = {}
+    for j in range(f.n_out()):
+        out = ports[f.name_out(j)]
+        if out.role != "output":
+            continue
+        out_names = out.scalar_names()
+        for name in out_names:
+            deps[name] = []
+        for i in range(f.n_in()):
+            inp = ports[f.name_in(i)]
+            if inp.role != "input":
+                continue
+            sp = f.sparsity_jac(i, j)  # rows: output elements, cols: input elements
+            rows, cols = sp.get_triplet()
+            in_names = inp.scalar_names()
+            for r, c in zip(rows, cols):
+                deps[out_names[r]].append(in_names[c])
+    return {k: sorted(set(v), key=v.index) for k, v in deps.items() if v}
+
+
+def _layout(block: Block) -> _Layout:
+    lay = _Layout()
+    order = ["sample_period", "parameter", "state", "input", "output"]
+    ports = sorted((p for p in block.ports if p.next_of is None and p.role in order),
+                   key=lambda p: order.index(p.role))
+    slot = 0
+    int_ports = []
+    for p in ports:
+        if p.type == "Integer":
+            int_ports.append(p)
+            continue
+        causality = {"sample_period": "parameter", "state": "local"}.get(p.role, p.role)
+        if p.role == "sample_period":
+            variability = "fixed"
+        elif p.role == "parameter":
+            variability = "tunable"
+        elif p.role == "state":
+            variability = "discrete"
+        else:
+            variability = "continuous"
+        starts = p.starts()
+        for k, n in enumerate(p.scalar_names()):
+            desc = p.description + (f" (element {k + 1})" if p.size > 1 else "")
+            if p.role == "state":
+                desc = (desc + "; discrete state").lstrip("; ")
+            lay.variables.append(ScalarVariable(
+                n, causality, start=None if p.role == "output" else starts[k], unit=p.unit,
+                description=desc, variability=variability))
+        if p.role == "output":
+            lay.slot_of_res[p.name] = slot
+        else:
+            lay.slot_of_arg[p.name] = slot
+        slot += p.size
+    n_real = slot
+    lay.slot_of_arg["t"] = n_real  # hidden time slot
+    slot = n_real + 1
+    for p in int_ports:
+        if p.size != 1 or p.role != "parameter":
+            raise ValueError(f"{block.name}: Integer is only supported for scalar parameters")
+        lay.variables.append(ScalarVariable(p.name, "parameter", type="Integer",
+                                            start=int(p.starts()[0]), description=p.description,
+                                            variability="tunable", min=p.min, max=p.max))
+        lay.slot_of_arg[p.name] = slot
+        lay.int_slots.append(slot)
+        slot += 1
+    return lay
+
+
+def block_interface(block: Block) -> tuple[ModelInterface, _Layout]:
+    _validate(block)
+    lay = _layout(block)
+    interface = ModelInterface(block.name, block.description, lay.variables,
+                               dependencies=dependencies(block),
+                               default_step=block.sample_period)
+    return interface, lay
+
+
+def _c_array(ctype: str, name: str, values) -> str:
+    values = [str(v) for v in values] or ["0"]
+    return f"static const {ctype} {name}[{len(values)}] = {{{', '.join(values)}}};"
+
+
+def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
+    """Generate C for ``block`` into ``workdir``; return the FMU sources and extra cache keys."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    interface, lay = block_interface(block)
+    f = _dense(block.function)
+    cname = f"{block.name}_block"
+    f = ca.Function(cname, f.sx_in() if f.is_a("SXFunction") else f.mx_in(),
+                    f.call(f.sx_in() if f.is_a("SXFunction") else f.mx_in()),
+                    f.name_in(), f.name_out())
+    cg = ca.CodeGenerator("block_gen.c", {"with_header": True, "casadi_real": "double",
+                                          "casadi_int": "long long int"})
+    cg.add(f)
+    cg.generate(str(workdir) + "/")
+    ports = {p.name: p for p in block.ports}
+    reals = [v for v in interface.variables if v.type == "Real"]
+    ints = [v for v in interface.variables if v.type == "Integer"]
+    idx = {v.name: v.value_reference for v in reals}
+
+    def vr_range(role):
+        names = [v.name for p in block.ports if p.role == role and p.next_of is None
+                 and p.type == "Real" for v in reals if v.name in p.scalar_names()]
+        vrs = [idx[n] for n in names]
+        return (min(vrs), max(vrs) + 1) if vrs else (0, 0)
+
+    arg_slots, res_slots, res_is_state = [], [], []
+    for i in range(f.n_in()):
+        arg_slots.append(str(lay.slot_of_arg[f.name_in(i)]))
+    state_begin = vr_range("state")[0]
+    for j in range(f.n_out()):
+        p = ports[f.name_out(j)]
+        if p.role == "state":
+            res_slots.append(str(lay.slot_of_arg[p.next_of] - state_begin))
+            res_is_state.append("1")
+        else:
+            res_slots.append(str(lay.slot_of_res[p.name]))
+            res_is_state.append("0")
+    n_state = sum(p.size for p in block.ports if p.role == "state" and p.next_of is None)
+    st, sp_, inp, out = vr_range("state"), None, vr_range("input"), vr_range("output")
+    starts = [repr(float(v.start)) if v.start is not None else "0.0" for v in reals]
+    names = ['"' + v.name.replace('"', "'") + '"' for v in reals]
+    lines = [
+        "/* generated by controllers/casadi_fmu.py; do not edit */",
+        f'#define BLOCK_NAME "{block.name}"',
+        f'#define BLOCK_GUID "{_guid(interface)}"',
+        f"#define BLOCK_EVAL {cname}",
+        f"#define BLOCK_N_IN {f.n_in()}",
+        f"#define BLOCK_N_OUT {f.n_out()}",
+        f"#define BLOCK_SZ_ARG {f.sz_arg()}",
+        f"#define BLOCK_SZ_RES {f.sz_res()}",
+        f"#define BLOCK_SZ_IW {f.sz_iw()}",
+        f"#define BLOCK_SZ_W {f.sz_w()}",
+        f"#define N_REAL {len(reals)}",
+        f"#define TIME_SLOT {lay.slot_of_arg['t']}",
+        f"#define N_SLOTS {len(reals) + 1 + len(ints)}",
+        f"#define N_STATE {n_state}",
+        f"#define N_INT {len(ints)}",
+        f"#define TS_VR {idx['T_s']}",
+        f"#define STATE_BEGIN {st[0]}",
+        f"#define STATE_END {st[1] if n_state else st[0]}",
+        f"#define INPUT_BEGIN {inp[0]}",
+        f"#define INPUT_END {inp[1]}",
+        f"#define OUTPUT_BEGIN {out[0]}",
+        f"#define OUTPUT_END {out[1]}",
+        _c_array("int", "ARG_SLOT", arg_slots),
+        _c_array("int", "RES_SLOT", res_slots),
+        _c_array("int", "RES_IS_STATE", res_is_state),
+        _c_array("double", "START", starts),
+        _c_array("char *const", "NAMES", names),
+        _c_array("int", "INT_SLOT", [str(s) for s in lay.int_slots]),
+        _c_array("int", "INT_MIN_V", [str(v.min if v.min is not None else -2**31 + 1) for v in ints]),
+        _c_array("int", "INT_MAX_V", [str(v.max if v.max is not None else 2**31 - 1) for v in ints]),
+        _c_array("char *const", "INT_NAMES", [f'"{v.name}"' for v in ints]),
+        "",
+    ]
+    if ints:  # integer start values live in their hidden slots
+        lines.insert(-1, "#define INT_STARTS_IN_SLOTS 1")
+    (workdir / "block_config.h").write_text("\n".join(lines))
+    interface.guid = _guid(interface)
+    template = workdir / "casadi_block.c"
+    template.write_text(_template_with_int_starts(ints, lay))
+    sources = FmuSources(interface, [template, workdir / "block_gen.c"],
+                         include_dirs=[workdir, TEMPLATES_DIR],
+                         defines={"CASADI_SYMBOL_EXPORT": ""})
+    return sources, (f"casadi {ca.__version__}",)
+
+
+def _template_with_int_starts(ints, lay) -> str:
+    """The wrapper template, with integer parameter defaults written into block_defaults()."""
+    src = (TEMPLATES_DIR / "casadi_block.c").read_text()
+    inits = "".join(f"    b->s.r[{slot}] = {int(v.start)};\n" for v, slot in zip(ints, lay.int_slots))
+    marker = "    b->s.dirty = 1;\n    b->s.phase = FMU_INSTANTIATED;\n"
+    return src.replace(marker, inits + marker, 1)
+
+
+def _guid(interface: ModelInterface) -> str:
+    import uuid
+
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, interface.fingerprint())) + "}"

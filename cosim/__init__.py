@@ -1,0 +1,1 @@
+"""The co-simulation master, scenarios, results, metrics, sweeps, reports and the CLI."""

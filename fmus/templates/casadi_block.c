@@ -1,0 +1,299 @@
+/* FMI 2.0 Co-Simulation wrapper around one CasADi-generated discrete-time block
+ *
+ *     x[k+1], y[k] = f(x[k], u[k], p, t_k)
+ *
+ * "block_config.h" (written by controllers/casadi_fmu.py) lays out every variable in one array
+ * r[] indexed by value reference: parameters, then states (FMI locals), inputs, outputs, and one
+ * hidden slot holding the sample time t_k. CasADi's arguments point straight into r[].
+ *
+ * Semantics (the contract the master relies on):
+ *   - outputs reflect the current state and the inputs last set (direct feedthrough is
+ *     recomputed lazily on fmi2GetReal after any fmi2SetReal);
+ *   - fmi2DoStep(t, h) runs h / T_s sub-steps with the inputs held; h must be a whole multiple
+ *     of the sample period T_s, otherwise fmi2Error with a logged reason;
+ *   - non-finite values are refused on fmi2SetReal with fmi2Error naming the variable.
+ */
+#include "fmi2Functions.h"
+#include "fmi2_common.h"
+#include "block_gen.h"
+#include "block_config.h"
+
+typedef struct {
+    double r[N_SLOTS];
+    double xnext[N_STATE + 1];
+    int dirty;          /* outputs must be recomputed before they are read */
+    double time;
+    FmuPhase phase;
+} BlockState;
+
+typedef struct {
+    BlockState s;
+    FmuLogger log;
+    const casadi_real *arg[BLOCK_SZ_ARG + 1];
+    casadi_real *res[BLOCK_SZ_RES + 1];
+    casadi_int iw[BLOCK_SZ_IW + 1];
+    casadi_real w[BLOCK_SZ_W + 1];
+} Block;
+
+static void block_defaults(Block *b) {
+    memset(&b->s, 0, sizeof b->s);
+    for (int i = 0; i < N_REAL; i++) b->s.r[i] = START[i];
+    b->s.dirty = 1;
+    b->s.phase = FMU_INSTANTIATED;
+}
+
+static int block_eval(Block *b) {
+    for (int i = 0; i < BLOCK_N_IN; i++) b->arg[i] = b->s.r + ARG_SLOT[i];
+    for (int j = 0; j < BLOCK_N_OUT; j++)
+        b->res[j] = RES_IS_STATE[j] ? b->s.xnext + RES_SLOT[j] : b->s.r + RES_SLOT[j];
+    return BLOCK_EVAL(b->arg, b->res, b->iw, b->w, 0);
+}
+
+static fmi2Status block_refresh(Block *b) {
+    if (!b->s.dirty) return fmi2OK;
+    if (block_eval(b)) {
+        fmu_log(&b->log, fmi2Error, "logStatusError", "evaluation of " BLOCK_NAME " failed");
+        return fmi2Error;
+    }
+    b->s.dirty = 0;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
+                                          fmi2String guid, fmi2String resources,
+                                          const fmi2CallbackFunctions *cb, fmi2Boolean visible,
+                                          fmi2Boolean loggingOn) {
+    (void)resources; (void)visible;
+    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
+    if (fmuType != fmi2CoSimulation) {
+        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+        return NULL;
+    }
+    if (!guid || strcmp(guid, BLOCK_GUID) != 0) {
+        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " BLOCK_GUID,
+                guid ? guid : "(null)");
+        return NULL;
+    }
+    Block *b = (Block *)calloc(1, sizeof(Block));
+    if (!b) return NULL;
+    b->log.cb = cb;
+    b->log.name = fmu_strdup(instanceName);
+    b->log.logging_on = loggingOn;
+    block_defaults(b);
+    return b;
+}
+
+FMI2_Export void fmi2FreeInstance(fmi2Component c) {
+    Block *b = (Block *)c;
+    if (!b) return;
+    free(b->log.name);
+    free(b);
+}
+
+FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
+                                           const fmi2String cats[]) {
+    (void)n; (void)cats;
+    ((Block *)c)->log.logging_on = on;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined,
+                                           fmi2Real tol, fmi2Real start, fmi2Boolean stopDefined,
+                                           fmi2Real stop) {
+    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    Block *b = (Block *)c;
+    b->s.time = start;
+    b->s.r[TIME_SLOT] = start;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    ((Block *)c)->s.phase = FMU_INITIALIZING;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Block *b = (Block *)c;
+    if (!(b->s.r[TS_VR] > 0.0)) {
+        fmu_log(&b->log, fmi2Error, "logStatusError", "T_s = %g: the sample period must be > 0",
+                b->s.r[TS_VR]);
+        return fmi2Error;
+    }
+    b->s.phase = FMU_STEPPING;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
+    ((Block *)c)->s.phase = FMU_TERMINATED;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
+    block_defaults((Block *)c);
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   fmi2Real value[]) {
+    Block *b = (Block *)c;
+    if (nvr && block_refresh(b) != fmi2OK) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= N_REAL) {
+            fmu_log(&b->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr[i]);
+            return fmi2Error;
+        }
+        value[i] = b->s.r[vr[i]];
+    }
+    return fmi2OK;
+}
+
+static fmi2Status block_set(Block *b, fmi2ValueReference vr, double v) {
+    if (vr >= N_REAL) {
+        fmu_log(&b->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr);
+        return fmi2Error;
+    }
+    if (!isfinite(v)) {
+        fmu_log(&b->log, fmi2Error, "logStatusError", "%s: non-finite value %g refused",
+                NAMES[vr], v);
+        return fmi2Error;
+    }
+    int is_input = vr >= INPUT_BEGIN && vr < INPUT_END;
+    int is_output = vr >= OUTPUT_BEGIN && vr < OUTPUT_END;
+    int is_fixed = vr == TS_VR || (vr >= STATE_BEGIN && vr < STATE_END);
+    if (is_output || (is_fixed && b->s.phase == FMU_STEPPING)) {
+        fmu_log(&b->log, fmi2Error, "logStatusError", "%s cannot be set %s", NAMES[vr],
+                is_output ? "(it is an output)" : "after initialization");
+        return fmi2Error;
+    }
+    (void)is_input;
+    b->s.r[vr] = v;
+    b->s.dirty = 1;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   const fmi2Real value[]) {
+    Block *b = (Block *)c;
+    for (size_t i = 0; i < nvr; i++)
+        if (block_set(b, vr[i], value[i]) != fmi2OK) return fmi2Error;
+    return fmi2OK;
+}
+
+/* Integer parameters (e.g. a controller's mode) live in r[] as doubles for CasADi. */
+FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Integer value[]) {
+    Block *b = (Block *)c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= N_INT) return fmi2Error;
+        value[i] = (fmi2Integer)lround(b->s.r[INT_SLOT[vr[i]]]);
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Integer value[]) {
+    Block *b = (Block *)c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= N_INT) {
+            fmu_log(&b->log, fmi2Error, "logStatusError", "no Integer with value reference %u",
+                    vr[i]);
+            return fmi2Error;
+        }
+        int k = vr[i];
+        if (value[i] < INT_MIN_V[k] || value[i] > INT_MAX_V[k]) {
+            fmu_log(&b->log, fmi2Error, "logStatusError", "%s = %d is outside [%d, %d]",
+                    INT_NAMES[k], value[i], INT_MIN_V[k], INT_MAX_V[k]);
+            return fmi2Error;
+        }
+        b->s.r[INT_SLOT[k]] = (double)value[i];
+        b->s.dirty = 1;
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Boolean value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Boolean value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     fmi2String value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     const fmi2String value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
+                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    Block *b = (Block *)c;
+    double ts = b->s.r[TS_VR];
+    long n;
+    if (!fmu_whole_steps(h, ts, &n)) {
+        fmu_log(&b->log, fmi2Error, "logStatusError",
+                "communication step %.17g s at t = %.17g s is not a whole multiple of the "
+                "sample period T_s = %.17g s", h, t, ts);
+        return fmi2Error;
+    }
+    for (long k = 0; k < n; k++) {
+        b->s.r[TIME_SLOT] = t + (double)k * ts;
+        if (block_eval(b)) {
+            fmu_log(&b->log, fmi2Error, "logStatusError", "evaluation failed at t = %g", t);
+            return fmi2Error;
+        }
+        for (int i = 0; i < N_STATE; i++) {
+            if (!isfinite(b->s.xnext[i])) {
+                fmu_log(&b->log, fmi2Error, "logStatusError",
+                        "state %s became non-finite at t = %.9g s", NAMES[STATE_BEGIN + i],
+                        b->s.r[TIME_SLOT]);
+                return fmi2Error;
+            }
+            b->s.r[STATE_BEGIN + i] = b->s.xnext[i];
+        }
+    }
+    b->s.time = t + h;
+    b->s.r[TIME_SLOT] = b->s.time;
+    b->s.dirty = 1;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
+    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
+    *v = ((Block *)c)->s.time;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    Block *b = (Block *)c;
+    BlockState *s = *state ? (BlockState *)*state : (BlockState *)malloc(sizeof(BlockState));
+    if (!s) return fmi2Error;
+    *s = b->s;
+    *state = s;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    if (!state) return fmi2Error;
+    ((Block *)c)->s = *(BlockState *)state;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)c;
+    if (state && *state) {
+        free(*state);
+        *state = NULL;
+    }
+    return fmi2OK;
+}
+
+FMU_UNSUPPORTED_FUNCTIONS
