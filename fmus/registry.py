@@ -29,8 +29,13 @@ def available() -> list[str]:
     """Names whose builder module exists in this checkout."""
     import importlib.util
 
-    return [n for n, ref in PROJECT_FMUS.items()
-            if importlib.util.find_spec(ref.split(":")[0]) is not None]
+    def exists(module: str) -> bool:
+        try:
+            return importlib.util.find_spec(module) is not None
+        except ModuleNotFoundError:  # its parent package is missing
+            return False
+
+    return [n for n, ref in PROJECT_FMUS.items() if exists(ref.split(":")[0])]
 
 
 def names() -> list[str]:
