@@ -22,6 +22,12 @@ PROJECT_FMUS: dict[str, str] = {
     "plant": "fmus.plant.build:plant_sources",
     "flow": "fmus.flow.build:flow_sources",
     "gauge": "fmus.gauge.build:gauge_sources",
+    # the paper's controllers (issue 4)
+    "ft_estimator": "controllers.entries_inner:ft_estimator",
+    "position_controller": "controllers.entries_inner:position_controller",
+    "admittance": "controllers.entries_outer:admittance",
+    "ik": "controllers.entries_outer:ik",
+    "task": "controllers.entries_outer:task",
 }
 
 
@@ -36,6 +42,7 @@ def available() -> list[str]:
             return False
 
     return [n for n, ref in PROJECT_FMUS.items() if exists(ref.split(":")[0])]
+
 
 
 def names() -> list[str]:
