@@ -1,0 +1,179 @@
+"""The ``cosim`` command: build, run, validate, info.
+
+Errors are one line each on stderr with a non-zero exit code and no traceback
+(``COSIM_DEBUG=1`` shows tracebacks for developers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from pathlib import Path
+
+from .errors import CosimError, ScenarioError
+
+
+def _cmd_build(args) -> int:
+    from fmus import registry
+
+    names = args.names or registry.available()
+    for n in names:
+        if n not in registry.PROJECT_FMUS:
+            from .scenario import suggest
+
+            raise CosimError(f"unknown FMU {n!r}{suggest(n, registry.PROJECT_FMUS)}; project "
+                             f"FMUs: {', '.join(registry.names())}")
+    for n in names:
+        path, rebuilt = registry.build(n, force=args.force)
+        print(f"{'built ' if rebuilt else 'cached'} {path}")
+    return 0
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return "null"
+    if isinstance(x, float):
+        return f"{x:.6g}"
+    return str(x)
+
+
+def _print_summary(outcomes) -> None:
+    rows = []
+    for o in outcomes:
+        label = o.variant or "-"
+        rt = o.stats.as_dict()["real_time_factor"]
+        rows.append((label, o.metrics, rt, o.stats.error))
+    names = sorted({k for _, m, _, _ in rows for k in m})
+    header = ["variant", *names, "x real time"]
+    table = [header] + [[label, *[_fmt(m.get(k)) for k in names], _fmt(rt)]
+                        for label, m, rt, _ in rows]
+    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
+    for j, r in enumerate(table):
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+        if j == 0:
+            print("  ".join("-" * w for w in widths))
+
+
+def _cmd_run(args) -> int:
+    from .runner import run_file
+
+    outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
+                        out_dir=Path(args.out) if args.out else None,
+                        progress=not args.no_progress)
+    _print_summary(outcomes)
+    out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
+        else outcomes[0].out_dir.parent
+    print(f"results: {out}")
+    failed = [o for o in outcomes if o.stats.error]
+    for o in failed:
+        print(f"error: {o.stats.error} (results up to t = {o.stats.sim_time_s:g} s written to "
+              f"{o.out_dir})", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _cmd_validate(args) -> int:
+    from .master import feedthrough_order
+    from .scenario import load_scenario, resolve
+
+    scenario = load_scenario(args.scenario, sets=args.set)
+    variants = [args.variant] if args.variant else (list(scenario.variants) or [None])
+    for v in variants:
+        sc = load_scenario(args.scenario, variant=v, sets=args.set)
+        resolved = resolve(sc)
+        order = feedthrough_order(resolved) if sc.algorithm == "gauss-seidel" else list(resolved.models)
+        label = f" variant {v}" if v else ""
+        print(f"{args.scenario}{label}: OK ({len(resolved.models)} components, "
+              f"{len(resolved.connections)} scalar connections, order {' -> '.join(order)})")
+    return 0
+
+
+def _cmd_info(args) -> int:
+    from fmus import registry
+
+    from .fmu_instance import ModelInfo
+
+    target = args.fmu
+    path = Path(target)
+    if not path.exists() and target in registry.PROJECT_FMUS:
+        path, _ = registry.build(target)
+    info = ModelInfo(path)
+    md = info.md
+    print(f"{md.modelName}  (FMI {md.fmiVersion} Co-Simulation, {path})")
+    if md.description:
+        print(f"  {md.description}")
+    can = "yes" if info.can_get_set_state else "no"
+    print(f"  GUID {md.guid}; get/set FMU state: {can}")
+    rows = [("name", "causality", "type", "unit", "start", "depends on", "description")]
+    for n, v in info.variables.items():
+        deps = ""
+        if v.causality == "output":
+            d = info.dependencies.get(n, [])
+            deps = ", ".join(d) if d else "-"
+        rows.append((n, v.causality, v.type, v.unit or "", "" if v.start is None else str(v.start),
+                     deps, v.description))
+    widths = [min(40, max(len(r[i]) for r in rows)) for i in range(len(rows[0]) - 1)]
+    for r in rows:
+        print("  " + "  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1])
+    return 0
+
+
+def make_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
+                                "underwater manipulator under robust admittance control")
+    p.add_argument("-v", "--verbose", action="store_true", help="log FMU messages (INFO)")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    b = sub.add_parser("build", help="build the project's FMUs into build/fmus (cached)")
+    b.add_argument("names", nargs="*", help="FMUs to build (default: all)")
+    b.add_argument("--force", action="store_true", help="rebuild even if unchanged")
+    b.set_defaults(func=_cmd_build)
+
+    r = sub.add_parser("run", help="run a scenario (all variants, or one)")
+    r.add_argument("scenario", help="scenario YAML file")
+    r.add_argument("--variant", help="run only this variant")
+    r.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter or input value (repeatable)")
+    r.add_argument("--out", help="output folder (default: results/<name>-<time>)")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_run)
+
+    v = sub.add_parser("validate", help="check a scenario against its FMUs without running it")
+    v.add_argument("scenario")
+    v.add_argument("--variant")
+    v.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
+    v.set_defaults(func=_cmd_validate)
+
+    i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
+    i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
+    i.set_defaults(func=_cmd_info)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = make_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return args.func(args)
+    except ScenarioError as e:
+        for line in e.problems:
+            print(f"error: {line}", file=sys.stderr)
+        return 2
+    except CosimError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # a bug of ours: still one line, unless debugging
+        if os.environ.get("COSIM_DEBUG"):
+            raise
+        print(f"error: internal error: {type(e).__name__}: {e} (set COSIM_DEBUG=1 for the "
+              "traceback)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

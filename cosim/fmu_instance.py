@@ -1,0 +1,197 @@
+"""One FMI 2.0 Co-Simulation FMU loaded through fmpy, with raw FMI entry points for the hot loop.
+
+fmpy does the loading (``read_model_description``, ``extract``, ``FMU2Slave``); the master's
+per-step calls go through the FMU's own C functions fetched from the loaded library with
+minimal ctypes argument conversion, because fmpy's Python wrappers check status and build
+arrays on every call (about 2 us each), which would dominate a 1 kHz co-simulation.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import shutil
+import tempfile
+import zipfile
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
+from dataclasses import dataclass
+from pathlib import Path
+
+import fmpy
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
+
+from .errors import FmuLoadError
+
+STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal",
+          5: "fmi2Pending"}
+_LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR,
+              4: logging.CRITICAL, 5: logging.INFO}
+
+
+@dataclass
+class VariableInfo:
+    name: str
+    vr: int
+    type: str  # Real, Integer, Boolean, String (Enumeration counts as Integer)
+    causality: str
+    variability: str
+    initial: str | None
+    start: object
+    unit: str | None
+    description: str
+
+
+class ModelInfo:
+    """What the master needs of a model description: variables by name, dependencies."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise FmuLoadError(f"{self.path}: FMU file not found")
+        try:
+            md = fmpy.read_model_description(str(self.path), validate=False)
+        except (zipfile.BadZipFile, KeyError, OSError) as e:
+            raise FmuLoadError(f"{self.path}: not a valid FMU (expected a zip with "
+                               f"modelDescription.xml): {e}") from None
+        except Exception as e:  # fmpy raises plain Exceptions on bad XML
+            raise FmuLoadError(f"{self.path}: cannot read modelDescription.xml: "
+                               f"{str(e).splitlines()[0]}") from None
+        if md.fmiVersion != "2.0":
+            raise FmuLoadError(f"{self.path}: FMI {md.fmiVersion} FMU; only FMI 2.0 is supported")
+        if md.coSimulation is None:
+            raise FmuLoadError(f"{self.path}: not a Co-Simulation FMU (Model Exchange only)")
+        self.md = md
+        self.model_identifier = md.coSimulation.modelIdentifier
+        self.variables: dict[str, VariableInfo] = {}
+        for v in md.modelVariables:
+            t = "Integer" if v.type == "Enumeration" else v.type
+            self.variables[v.name] = VariableInfo(
+                v.name, v.valueReference, t, v.causality, v.variability, v.initial, v.start,
+                v.unit or (v.declaredType.unit if v.declaredType is not None else None),
+                v.description or "")
+        # direct feedthrough: output name -> input names (None = depends on all inputs)
+        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        self.dependencies: dict[str, list[str]] = {}
+        listed = {u.variable.name: u for u in md.outputs}
+        for v in md.modelVariables:
+            if v.causality != "output":
+                continue
+            u = listed.get(v.name)
+            if u is None or u.dependencies is None:
+                self.dependencies[v.name] = list(inputs)  # undeclared: assume all
+            else:
+                self.dependencies[v.name] = [d.name for d in u.dependencies
+                                             if d.causality == "input"]
+        self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+
+    def names(self, causality: str | None = None) -> list[str]:
+        return [n for n, v in self.variables.items() if causality in (None, v.causality)]
+
+    def vectors(self) -> dict[str, list[str]]:
+        """'q' -> ['q[1]', ..., 'q[n]'] for every Modelica-style vector in the FMU."""
+        out: dict[str, list[tuple[int, str]]] = {}
+        for n in self.variables:
+            if n.endswith("]") and "[" in n:
+                base, idx = n[:-1].rsplit("[", 1)
+                if idx.isdigit():
+                    out.setdefault(base, []).append((int(idx), n))
+        return {b: [n for _, n in sorted(items)] for b, items in out.items()}
+
+
+_logger_refs = []  # keep ctypes callbacks alive as long as the process
+
+
+def _make_callbacks(instance_name: str, sink: list[str]) -> fmi2CallbackFunctions:
+    log = logging.getLogger(f"cosim.fmu.{instance_name}")
+
+    def logger(env, name, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        if status >= 2:
+            sink.append(text)
+        log.log(_LOG_LEVEL.get(status, logging.INFO), "[%s] %s",
+                category.decode() if category else "", text)
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    cb.stepFinished = fmi2StepFinishedTYPE()
+    cb.componentEnvironment = None
+    try:
+        from fmpy.logging import addLoggerProxy  # formats the variadic message in C
+
+        addLoggerProxy(byref(cb))
+    except Exception:  # pragma: no cover - fmpy without its logging helper
+        pass
+    _logger_refs.append(cb)
+    return cb
+
+
+class FmuInstance:
+    """An instantiated FMU: fmpy's FMU2Slave plus raw C entry points and its log messages."""
+
+    def __init__(self, info: ModelInfo, instance_name: str, logging_on: bool = False):
+        self.info = info
+        self.name = instance_name
+        self.messages: list[str] = []  # warnings and errors the FMU logged
+        self._tmp = tempfile.mkdtemp(prefix=f"cosim-{instance_name}-")
+        try:
+            unzipdir = fmpy.extract(str(info.path), unzipdir=self._tmp)
+        except Exception as e:
+            self.close()
+            raise FmuLoadError(f"{info.path}: cannot extract the FMU: {e}") from None
+        try:
+            self.slave = FMU2Slave(guid=info.md.guid, unzipDirectory=unzipdir,
+                                   modelIdentifier=info.model_identifier,
+                                   instanceName=instance_name)
+        except Exception as e:
+            self.close()
+            raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
+                               f"({fmpy.platform}): {str(e).splitlines()[0]}") from None
+        self.callbacks = _make_callbacks(instance_name, self.messages)
+        try:
+            self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
+        except Exception:
+            msg = self.messages[-1] if self.messages else "fmi2Instantiate returned NULL"
+            self.slave.freeLibrary()
+            self.close()
+            raise FmuLoadError(f"{info.path}: instantiation failed: {msg}") from None
+        self.component = c_void_p(self.slave.component)
+        dll = self.slave.dll
+        # fresh function objects without fmpy's argtypes: arguments are passed as ready ctypes
+        self.c_get_real = dll["fmi2GetReal"]
+        self.c_set_real = dll["fmi2SetReal"]
+        self.c_do_step = dll["fmi2DoStep"]
+        self.c_do_step.argtypes = [c_void_p, c_double, c_double, c_int]
+        for f in (self.c_get_real, self.c_set_real, self.c_do_step):
+            f.restype = c_int
+
+    def last_message(self) -> str:
+        return self.messages[-1] if self.messages else ""
+
+    def close(self) -> None:
+        slave = getattr(self, "slave", None)
+        if slave is not None:
+            try:
+                slave.terminate()
+            except Exception:
+                pass
+            try:
+                slave.freeInstance()
+            except Exception:
+                pass
+            try:
+                slave.freeLibrary()
+            except Exception:
+                pass
+            self.slave = None
+        shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+def real_array(values) -> ctypes.Array:
+    return (c_double * max(1, len(values)))(*values)
+
+
+def vr_array(vrs) -> ctypes.Array:
+    return (c_uint * max(1, len(vrs)))(*vrs)

@@ -1,0 +1,96 @@
+"""Load YAML keeping where each value came from, so that errors can say 'file:line:col'.
+
+Mappings load as :class:`PosDict` and sequences as :class:`PosList`; both remember the position
+of each of their items (``pos_of(key_or_index)``) and of themselves (``pos``). Scalars load as
+plain Python values. Duplicate keys are an error, as in a strict YAML reader.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import yaml
+
+
+@dataclass(frozen=True)
+class Pos:
+    file: str
+    line: int  # 1-based
+    column: int  # 1-based
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class PosDict(dict):
+    pos: Pos
+    item_pos: dict
+    key_positions: dict
+
+    def pos_of(self, key) -> Pos:
+        return self.item_pos.get(key, self.pos)
+
+    def key_pos(self, key) -> Pos:
+        return self.key_positions.get(key, self.pos)
+
+
+class PosList(list):
+    pos: Pos
+    item_pos: list
+
+    def pos_of(self, index: int) -> Pos:
+        return self.item_pos[index] if 0 <= index < len(self.item_pos) else self.pos
+
+
+class YamlError(ValueError):
+    def __init__(self, message: str):
+        super().__init__(message)
+
+
+def _pos(node, file: str) -> Pos:
+    return Pos(file, node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+def _build(node, file: str):
+    if isinstance(node, yaml.MappingNode):
+        out = PosDict()
+        out.pos, out.item_pos, out.key_positions = _pos(node, file), {}, {}
+        for key_node, value_node in node.value:
+            key = _build(key_node, file)
+            if isinstance(key, (dict, list)):
+                raise YamlError(f"{_pos(key_node, file)}: a mapping key must be a plain value")
+            if key in out:
+                raise YamlError(f"{_pos(key_node, file)}: duplicate key {key!r}")
+            out[key] = _build(value_node, file)
+            out.item_pos[key] = _pos(value_node, file)
+            out.key_positions[key] = _pos(key_node, file)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        out = PosList(_build(n, file) for n in node.value)
+        out.pos = _pos(node, file)
+        out.item_pos = [_pos(n, file) for n in node.value]
+        return out
+    return _scalar(node)
+
+
+def _scalar(node: yaml.ScalarNode):
+    loader = yaml.SafeLoader("")
+    try:
+        return loader.construct_object(node, deep=True)
+    finally:
+        loader.dispose()
+
+
+def load(path) -> object:
+    """Parse the YAML file at ``path`` into PosDict/PosList/scalars."""
+    text = open(path, encoding="utf-8").read()
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        problem = getattr(e, "problem", None) or str(e)
+        raise YamlError(f"{where}: invalid YAML: {problem}") from None
+    if node is None:
+        raise YamlError(f"{path}:1:1: the file is empty")
+    return _build(node, str(path))
