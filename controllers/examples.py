@@ -82,3 +82,11 @@ def ramp() -> Block:
     b.next("x", x + rate * b.T_s)
     b.output("y", x, description="ramp value")
     return b.build()
+
+
+def gain3() -> Block:
+    b = BlockBuilder("gain3", "y = k u for 3-vectors (direct feedthrough, element-wise)")
+    u = b.input("u", 3, description="input vector")
+    k = b.parameter("k", start=1.0, description="gain")
+    b.output("y", k * u, description="output vector")
+    return b.build()

@@ -18,6 +18,7 @@ PROJECT_FMUS: dict[str, str] = {
     "pid": "controllers.registry_entries:pid",
     "gain": "controllers.registry_entries:gain",
     "ramp": "controllers.registry_entries:ramp",
+    "gain3": "controllers.registry_entries:gain3",
     # the underwater plant and its environment (issue 3)
     "plant": "fmus.plant.build:plant_sources",
     "flow": "fmus.flow.build:flow_sources",

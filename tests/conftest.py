@@ -1,5 +1,5 @@
-"""Session fixtures: every project FMU is built once per test session (through the build
-cache, so an unchanged FMU is not even recompiled)."""
+"""Session fixtures: project FMUs are built once per test session, on first use, through the
+build cache (an unchanged FMU is not even recompiled)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,15 @@ import pytest
 from fmus import registry
 
 
+class _BuiltFmus(dict):
+    """name -> path of a built project FMU; building happens on first access."""
+
+    def __missing__(self, name: str):
+        path, _ = registry.build(name)
+        self[name] = path
+        return path
+
+
 @pytest.fixture(scope="session")
 def built_fmus() -> dict:
-    """name -> path of every project FMU, built (or taken from the cache) once."""
-    return {name: path for name, (path, _) in registry.build_all().items()}
+    return _BuiltFmus()

@@ -1,0 +1,22 @@
+"""Small helpers shared by the tests: write a scenario, run it, read a column."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+from cosim.master import Master
+from cosim.scenario import load_scenario, resolve
+
+
+def write_scenario(tmp_path: Path, text: str, name: str = "scenario.yaml") -> Path:
+    path = Path(tmp_path) / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def run_text(tmp_path: Path, text: str, variant=None, sets=None):
+    """Run a scenario given as YAML text; returns (Recording, RunStats)."""
+    path = write_scenario(tmp_path, text)
+    resolved = resolve(load_scenario(path, variant=variant, sets=sets))
+    return Master(resolved).run()
