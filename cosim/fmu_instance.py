@@ -163,7 +163,6 @@ class FmuInstance:
         self.c_get_real = dll["fmi2GetReal"]
         self.c_set_real = dll["fmi2SetReal"]
         self.c_do_step = dll["fmi2DoStep"]
-        self.c_do_step.argtypes = [c_void_p, c_double, c_double, c_int]
         for f in (self.c_get_real, self.c_set_real, self.c_do_step):
             f.restype = c_int
 

@@ -52,6 +52,8 @@ class RunStats:
     wall_time_s: float = 0.0  # the stepping loop alone
     init_time_s: float = 0.0
     steps: int = 0
+    # time charged to each component: from the clock reading before its FMU calls to the one
+    # after them, so it includes the master's per-call bookkeeping (a fraction of a us)
     component_time_s: dict[str, float] = field(default_factory=dict)
     component_steps: dict[str, int] = field(default_factory=dict)
     error: str | None = None
@@ -236,7 +238,8 @@ class Master:
                  c.inst.c_get_real, c.out_vr, c.out_n, c.out_buf) for c in act))
             self.p2.append(tuple((c.index, c.late, c.inst.c_set_real, c.inst.component)
                                  for c in act if c.late is not None))
-            self.do.append(tuple((c.index, c.inst.c_do_step, c.inst.component, c.h) for c in act))
+            self.do.append(tuple((c.index, c.inst.c_do_step, c.inst.component, c_double(c.h))
+                                 for c in act))
 
     def _build_recording(self) -> None:
         r = self.r
@@ -301,12 +304,13 @@ class Master:
 
     # ------------------------------------------------------------------ loop
 
-    def _passes(self, ph: int, t: float, acc: np.ndarray) -> None:
-        """Pass 1 (set early inputs, read outputs) and pass 2 (set late inputs) of phase ph."""
+    def _passes(self, ph: int, t: float, acc: list) -> None:
+        """Pass 1 (set early inputs, read outputs) and pass 2 (set late inputs) of phase ph.
+        Time is charged to each component from one clock reading to the next."""
         perf = time.perf_counter_ns
         comps = self.comps
+        t_prev = perf()
         for i, early, setf, comp, getf, ovr, on, obuf in self.p1[ph]:
-            t0 = perf()
             if early is not None:
                 for vr, n, src in early:
                     st = setf(comp, vr, n, src)
@@ -315,16 +319,19 @@ class Master:
             st = getf(comp, ovr, on, obuf)
             if st > 1:
                 self._fail(comps[i], "fmi2GetReal", st, t)
-            acc[i] += perf() - t0
+            now = perf()
+            acc[i] += now - t_prev
+            t_prev = now
         for i, late, setf, comp in self.p2[ph]:
-            t0 = perf()
             for vr, n, src in late:
                 st = setf(comp, vr, n, src)
                 if st > 1:
                     self._fail(comps[i], "fmi2SetReal", st, t)
-            acc[i] += perf() - t0
+            now = perf()
+            acc[i] += now - t_prev
+            t_prev = now
 
-    def _loop(self, k0: int, k1: int, acc: np.ndarray, events: list, pace: float | None) -> int:
+    def _loop(self, k0: int, k1: int, acc: list, events: list, pace: float | None) -> int:
         """Steps k0 .. k1-1. Returns the next k. This is the hot path."""
         perf = time.perf_counter_ns
         comps = self.comps
@@ -332,7 +339,9 @@ class Master:
         base = self.base
         every = self.rec_every
         record = self._record
+        passes = self._passes
         next_ev = events[0][0] if events else -1
+        no_prior = c_int(1)
         for k in range(k0, k1):
             t = k * base
             if k == next_ev:
@@ -341,15 +350,18 @@ class Master:
                     self._set_values(self.by_name[comp], values, t)
                 next_ev = events[0][0] if events else -1
             ph = k % L
-            self._passes(ph, t, acc)
+            passes(ph, t, acc)
             if k % every == 0:
                 record(t)
+            ct = c_double(t)
+            t_prev = perf()
             for i, step, comp, h in do[ph]:
-                t0 = perf()
-                st = step(comp, t, h, 1)
+                st = step(comp, ct, h, no_prior)
                 if st > 1:
                     self._fail(comps[i], "fmi2DoStep", st, t)
-                acc[i] += perf() - t0
+                now = perf()
+                acc[i] += now - t_prev
+                t_prev = now
             self.k_done = k + 1
             if pace is not None:
                 lag = pace + (k + 1) * base - time.perf_counter()
@@ -376,14 +388,14 @@ class Master:
                     c.inst.slave.enterInitializationMode()
                 except Exception as e:
                     self._fail(c, "fmi2EnterInitializationMode", getattr(e, "status", 3), 0.0)
-            acc = np.zeros(len(self.comps), dtype=np.int64)
+            acc = [0] * len(self.comps)
             self._passes(0, 0.0, acc)  # outputs at t = 0 reach connected inputs
             for c in self.comps:
                 try:
                     c.inst.slave.exitInitializationMode()
                 except Exception as e:
                     self._fail(c, "fmi2ExitInitializationMode", getattr(e, "status", 3), 0.0)
-            acc[:] = 0
+            acc[:] = [0] * len(acc)
             stats.init_time_s = time.perf_counter() - t_init
             events = self._events()
             while events and events[0][0] < 0:
@@ -408,7 +420,7 @@ class Master:
                 c.inst.close()
         return self.rec, stats
 
-    def _run_loop(self, acc: np.ndarray, events: list) -> None:
+    def _run_loop(self, acc: list, events: list) -> None:
         self._acc = acc
         n = self.n_steps
         pace = None
