@@ -86,7 +86,7 @@ def test_do_step_runs_whole_multiples_of_the_sample_period(built_fmus):
     s, vr_y = inst.slave, inst.info.variables["y"].vr
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.005)  # 5 sub-steps
     assert s.getReal([vr_y])[0] == pytest.approx(0.005, abs=1e-15)
-    status = inst.c_do_step(inst.component, 0.005, 0.0015, 1)  # 1.5 sample periods
+    status = inst.c_do_step(inst.component, c_double(0.005), c_double(0.0015), 1)  # 1.5 periods
     assert status == 3  # fmi2Error
     assert "not a whole multiple" in inst.last_message()
     inst.close()

@@ -1,0 +1,1 @@
+"""Water-current disturbance FMU (build/fmus/flow.fmu); see README.md."""

@@ -1,0 +1,129 @@
+"""Sources of ``build/fmus/flow.fmu``: the water-current disturbance (see README.md here).
+
+Also home of :func:`write_config_header`, which the hand-written environment slaves (flow and
+gauge) use to turn their :class:`ModelInterface` into C value-reference enums, names, start
+values and the GUID, so that the C code and ``modelDescription.xml`` cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import re
+import uuid
+from pathlib import Path
+
+from fmus.model_description import ModelInterface, ScalarVariable, vector
+from fmus.packing import FmuSources
+from fmus.paths import TEMPLATES_DIR, project_root
+
+HERE = Path(__file__).resolve().parent
+
+#: the sample series shipped in the FMU's resources/ (a relative series_file is looked up there
+#: first), so ``series_file = "flow_series.csv"`` works in any importer
+SAMPLE_SERIES = "flow_series.csv"
+
+
+def flow_interface() -> ModelInterface:
+    P = "parameter"
+    variables = [
+        ScalarVariable("T_s", P, start=0.01, unit="s",
+                       description="sample period; every communication step must be a whole "
+                                   "multiple of it"),
+        ScalarVariable("mean_speed", P, start=0.0, unit="m/s",
+                       description="mean current speed along direction_B (ignored when "
+                                   "series_file is set)"),
+        *vector("direction_B", 3, P, start=[0.0, -1.0, 0.0], unit="1",
+                description="direction of the mean current in the base frame {B} (z up); "
+                            "normalised by the FMU, must not be zero; default -y as in the "
+                            "paper's Fig. 10"),
+        ScalarVariable("ramp_time", P, start=0.0, unit="s",
+                       description="the whole current rises linearly from 0 at the start time "
+                                   "to full strength after ramp_time (0: no ramp)"),
+        ScalarVariable("step_time", P, start=-1.0, unit="s",
+                       description="from this time on the mean speed is step_speed; negative: "
+                                   "no step"),
+        ScalarVariable("step_speed", P, start=0.0, unit="m/s",
+                       description="mean speed after step_time"),
+        ScalarVariable("gust_amplitude", P, start=0.0, unit="m/s",
+                       description="amplitude of a sinusoidal gust along direction_B"),
+        ScalarVariable("gust_period", P, start=10.0, unit="s",
+                       description="period of the sinusoidal gust (> 0)"),
+        ScalarVariable("turbulence_intensity", P, start=0.0, unit="m/s",
+                       description="standard deviation of the Gauss-Markov turbulence on each "
+                                   "axis of {B} (0: none)"),
+        ScalarVariable("turbulence_time_constant", P, start=1.0, unit="s",
+                       description="correlation time of the Gauss-Markov turbulence (> 0)"),
+        ScalarVariable("seed", P, type="Integer", start=1,
+                       description="seed of the turbulence; equal seeds give equal runs"),
+        ScalarVariable("series_file", P, type="String", start="",
+                       description="CSV of a measured current: t[s],speed[m/s] (along "
+                                   "direction_B) or t[s],vx,vy,vz [m/s in {B}]; linear "
+                                   "interpolation, held beyond its ends; relative paths are "
+                                   "looked up in the FMU resources folder, then the working "
+                                   "folder; empty: no series"),
+        *vector("v_current_B", 3, "output", unit="m/s",
+                description="water current velocity in the base frame {B}"),
+    ]
+    for v in variables:
+        if v.causality == "output":
+            v.variability = "discrete"  # piecewise constant between samples
+    return ModelInterface("flow", "Water-current disturbance: mean flow, ramp, step, gusts, "
+                          "Gauss-Markov turbulence or a measured series", variables,
+                          default_step=0.01)
+
+
+def c_identifier(name: str) -> str:
+    """``direction_B[1]`` -> ``direction_B_1``."""
+    return re.sub(r"[^A-Za-z0-9_]", "_", name).strip("_")
+
+
+def _c_string(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def model_guid(interface: ModelInterface) -> str:
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, interface.fingerprint())) + "}"
+
+
+def write_config_header(interface: ModelInterface, path: Path) -> None:
+    """Write the C view of ``interface`` (see fmus/flow/slave_support.h) and fix its GUID."""
+    interface.guid = model_guid(interface)
+    # KIND_PARAMETER, KIND_INPUT, KIND_OUTPUT of slave_support.h (read-only for the rest)
+    kinds = {"parameter": "0", "input": "1", "output": "2", "local": "2",
+             "calculatedParameter": "2"}
+    lines = ["/* generated by fmus/flow/build.py from the model interface; do not edit */",
+             f"#define MODEL_GUID {_c_string(interface.guid)}"]
+    for type_, prefix in (("Real", "R"), ("Integer", "I"), ("String", "S")):
+        vs = interface.of("parameter", type_) + interface.of("input", type_) + \
+            interface.of("output", type_) + interface.of("local", type_)
+        vs.sort(key=lambda v: v.value_reference)
+        key = {"Real": "REAL", "Integer": "INT", "String": "STRING"}[type_]
+        lines.append(f"#define N_{key} {len(vs)}")
+        if vs:
+            lines.append("enum { " + ", ".join(f"{prefix}_{c_identifier(v.name)} = "
+                                                f"{v.value_reference}" for v in vs) + " };")
+        names = [_c_string(v.name) for v in vs] or ['""']
+        lines.append(f"static const char *const {key}_NAMES[] = {{{', '.join(names)}}};")
+        if type_ == "Real":
+            starts = [repr(float(v.start)) if v.start is not None else "0.0" for v in vs]
+            kinds_ = [kinds[v.causality] for v in vs]
+            lines.append(f"static const double REAL_START[] = {{{', '.join(starts or ['0.0'])}}};")
+            lines.append(f"static const int REAL_KIND[] = {{{', '.join(kinds_ or ['0'])}}};")
+        elif type_ == "Integer":
+            starts = [str(int(v.start)) for v in vs] or ["0"]
+            lines.append(f"static const int INT_START[] = {{{', '.join(starts)}}};")
+        else:
+            starts = [_c_string(str(v.start)) for v in vs] or ['""']
+            lines.append(f"static const char *const STRING_START[] = {{{', '.join(starts)}}};")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def flow_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    interface = flow_interface()
+    write_config_header(interface, workdir / "flow_config.h")
+    sample = project_root() / "scenarios" / "examples" / SAMPLE_SERIES
+    resources = {SAMPLE_SERIES: sample} if sample.exists() else {}
+    sources = FmuSources(interface, [HERE / "flow.c"], include_dirs=[workdir, HERE, TEMPLATES_DIR],
+                         resources=resources)
+    return sources, ()

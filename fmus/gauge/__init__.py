@@ -1,0 +1,1 @@
+"""Ultrasonic thickness gauge FMU (build/fmus/gauge.fmu); see README.md."""

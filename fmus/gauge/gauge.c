@@ -1,0 +1,326 @@
+/* Pulse-echo ultrasonic thickness gauge, FMI 2.0 Co-Simulation slave.
+ *
+ * Every sample period T_s, with the inputs held over the communication step:
+ *   acceptable  = in_contact >= 0.5 and contact_force_n >= force_min and |probe_tilt| <= tilt_max
+ *   the force's exponentially weighted mean and variance (time constant settling_time / 3) are
+ *   tracked from the first acceptable sample on; steady = their std dev <= force_std_max;
+ *   settled     = acceptable for at least settling_time and steady;
+ *   a reading is taken when settled and (first reading, or measurement_interval since the last):
+ *       t_of_flight = 2 d / v                           (d true wall thickness, v true velocity)
+ *       reading     = v_cal t_of_flight / 2 + zero_offset + sigma N(0, 1), rounded to resolution
+ *       sigma       = noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) / force_std_max
+ *   leaving the acceptable region restarts settling and clears `valid`.
+ * Outputs change only inside fmi2DoStep, so none depends directly on an input.
+ */
+#include "fmi2Functions.h"
+#include "fmi2_common.h"
+#include "gauge_config.h"
+#include "slave_support.h"
+
+typedef struct {
+    double r[N_REAL];
+    int32_t i[N_INT];
+    double time;
+    long settle_count;    /* acceptable samples in a row */
+    long since_reading;   /* samples since the last reading */
+    double f_mean, f_var; /* exponentially weighted force statistics, N and N^2 */
+    double alpha;         /* their update weight per sample */
+    int valid;
+    Rng rng;
+    FmuPhase phase;
+} GaugeState;
+
+typedef struct {
+    GaugeState s;
+    FmuLogger log;
+} Gauge;
+
+static void state_defaults(GaugeState *s) {
+    memset(s, 0, sizeof *s);
+    for (int k = 0; k < N_REAL; k++) s->r[k] = REAL_START[k];
+    for (int k = 0; k < N_INT; k++) s->i[k] = INT_START[k];
+    s->phase = FMU_INSTANTIATED;
+}
+
+/* Whole samples are counted, so durations carry no rounding drift. */
+static int elapsed(long count, double ts, double duration) {
+    return (double)count * ts >= duration - 1e-9 * (1.0 + duration);
+}
+
+static void take_reading(GaugeState *s, double tilt, double force_std) {
+    double *r = s->r;
+    double d = r[R_wall_thickness_mm] * 1e-3;                   /* m */
+    double v = r[R_sound_velocity];
+    double v_cal = v * (1.0 + r[R_velocity_calibration_error]);
+    double tof = 2.0 * d / v;
+    double sigma = r[R_noise_std_mm] + r[R_noise_tilt_mm] * fabs(tilt) / r[R_tilt_max] +
+                   r[R_noise_force_mm] * force_std / r[R_force_std_max];
+    double mm = v_cal * tof / 2.0 * 1e3 + r[R_zero_offset_mm] + sigma * rng_normal(&s->rng);
+    double res = r[R_resolution_mm];
+    r[R_thickness_mm] = fmax(0.0, round(mm / res) * res);
+    r[R_time_of_flight] = tof;
+    r[R_n_valid] += 1.0;
+    r[R_new_reading] = 1.0;
+    s->since_reading = 0;
+    s->valid = 1;
+}
+
+static void gauge_sample(GaugeState *s) {
+    double *r = s->r;
+    double force = r[R_contact_force_n], tilt = r[R_probe_tilt];
+    int acceptable = r[R_in_contact] >= 0.5 && force >= r[R_force_min] &&
+                     fabs(tilt) <= r[R_tilt_max];
+    s->since_reading++;
+    if (!acceptable) {
+        s->settle_count = 0;
+        s->valid = 0;
+        r[R_settled] = 0.0;
+        return;
+    }
+    if (s->settle_count == 0) {
+        s->f_mean = force;
+        s->f_var = 0.0;
+    } else {
+        double dev = force - s->f_mean;
+        s->f_mean += s->alpha * dev;
+        s->f_var = (1.0 - s->alpha) * (s->f_var + s->alpha * dev * dev);
+    }
+    s->settle_count++;
+    double force_std = sqrt(s->f_var);
+    int steady = force_std <= r[R_force_std_max];
+    if (!steady) s->valid = 0;
+    int settled = steady && elapsed(s->settle_count, r[R_T_s], r[R_settling_time]);
+    r[R_settled] = settled ? 1.0 : 0.0;
+    int due = r[R_n_valid] == 0.0 ||
+              elapsed(s->since_reading, r[R_T_s], r[R_measurement_interval]);
+    if (settled && due) take_reading(s, tilt, force_std);
+}
+
+static fmi2Status gauge_check_parameters(Gauge *g) {
+    const double *r = g->s.r;
+    const FmuLogger *lg = &g->log;
+    int ok =
+        sv_require(lg, r[R_T_s] > 0.0, "T_s", r[R_T_s], "> 0") &&
+        sv_require(lg, r[R_sound_velocity] > 0.0, "sound_velocity", r[R_sound_velocity], "> 0") &&
+        sv_require(lg, r[R_velocity_calibration_error] > -1.0, "velocity_calibration_error",
+                   r[R_velocity_calibration_error], "> -1") &&
+        sv_require(lg, r[R_wall_thickness_mm] > 0.0, "wall_thickness_mm",
+                   r[R_wall_thickness_mm], "> 0") &&
+        sv_require(lg, r[R_force_min] >= 0.0, "force_min", r[R_force_min], ">= 0") &&
+        sv_require(lg, r[R_force_std_max] > 0.0, "force_std_max", r[R_force_std_max], "> 0") &&
+        sv_require(lg, r[R_settling_time] >= 0.0, "settling_time", r[R_settling_time], ">= 0") &&
+        sv_require(lg, r[R_tilt_max] > 0.0 && r[R_tilt_max] < 1.5707963267948966, "tilt_max",
+                   r[R_tilt_max], "in (0, pi/2)") &&
+        sv_require(lg, r[R_measurement_interval] >= 0.0, "measurement_interval",
+                   r[R_measurement_interval], ">= 0") &&
+        sv_require(lg, r[R_noise_std_mm] >= 0.0, "noise_std_mm", r[R_noise_std_mm], ">= 0") &&
+        sv_require(lg, r[R_noise_tilt_mm] >= 0.0, "noise_tilt_mm", r[R_noise_tilt_mm], ">= 0") &&
+        sv_require(lg, r[R_noise_force_mm] >= 0.0, "noise_force_mm", r[R_noise_force_mm],
+                   ">= 0") &&
+        sv_require(lg, r[R_resolution_mm] > 0.0, "resolution_mm", r[R_resolution_mm], "> 0");
+    return ok ? fmi2OK : fmi2Error;
+}
+
+/* ---- FMI functions --------------------------------------------------------------------- */
+
+FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
+                                          fmi2String guid, fmi2String resources,
+                                          const fmi2CallbackFunctions *cb, fmi2Boolean visible,
+                                          fmi2Boolean loggingOn) {
+    (void)resources; (void)visible;
+    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
+    if (fmuType != fmi2CoSimulation) {
+        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+        return NULL;
+    }
+    if (!guid || strcmp(guid, MODEL_GUID) != 0) {
+        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " MODEL_GUID,
+                guid ? guid : "(null)");
+        return NULL;
+    }
+    Gauge *g = (Gauge *)calloc(1, sizeof(Gauge));
+    if (!g) return NULL;
+    g->log.cb = cb;
+    g->log.name = fmu_strdup(instanceName);
+    g->log.logging_on = loggingOn;
+    state_defaults(&g->s);
+    return g;
+}
+
+FMI2_Export void fmi2FreeInstance(fmi2Component c) {
+    Gauge *g = (Gauge *)c;
+    if (!g) return;
+    free(g->log.name);
+    free(g);
+}
+
+FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
+                                           const fmi2String cats[]) {
+    (void)n; (void)cats;
+    ((Gauge *)c)->log.logging_on = on;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
+                                           fmi2Real start, fmi2Boolean stopDefined,
+                                           fmi2Real stop) {
+    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    ((Gauge *)c)->s.time = start;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    ((Gauge *)c)->s.phase = FMU_INITIALIZING;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Gauge *g = (Gauge *)c;
+    GaugeState *s = &g->s;
+    if (gauge_check_parameters(g) != fmi2OK) return fmi2Error;
+    double tau = s->r[R_settling_time] / 3.0;
+    s->alpha = tau > 0.0 ? 1.0 - exp(-s->r[R_T_s] / tau) : 1.0;
+    rng_seed(&s->rng, s->i[I_seed], 0x6a46);
+    s->phase = FMU_STEPPING;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
+    ((Gauge *)c)->s.phase = FMU_TERMINATED;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
+    state_defaults(&((Gauge *)c)->s);
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   fmi2Real value[]) {
+    Gauge *g = (Gauge *)c;
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= N_REAL) {
+            fmu_log(&g->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr[k]);
+            return fmi2Error;
+        }
+        value[k] = g->s.r[vr[k]];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   const fmi2Real value[]) {
+    Gauge *g = (Gauge *)c;
+    for (size_t k = 0; k < nvr; k++) {
+        if (sv_check_real(&g->log, g->s.phase, vr[k], value[k]) != fmi2OK) return fmi2Error;
+        g->s.r[vr[k]] = value[k];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Integer value[]) {
+    Gauge *g = (Gauge *)c;
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= N_INT) {
+            fmu_log(&g->log, fmi2Error, "logStatusError", "no Integer with value reference %u",
+                    vr[k]);
+            return fmi2Error;
+        }
+        value[k] = g->s.i[vr[k]];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Integer value[]) {
+    Gauge *g = (Gauge *)c;
+    for (size_t k = 0; k < nvr; k++) {
+        if (sv_check_int(&g->log, g->s.phase, vr[k]) != fmi2OK) return fmi2Error;
+        g->s.i[vr[k]] = value[k];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Boolean value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Boolean value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     fmi2String value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     const fmi2String value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
+                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    Gauge *g = (Gauge *)c;
+    GaugeState *s = &g->s;
+    if (s->phase != FMU_STEPPING) {
+        fmu_log(&g->log, fmi2Error, "logStatusError", "fmi2DoStep outside step mode");
+        return fmi2Error;
+    }
+    long n;
+    if (!fmu_whole_steps(h, s->r[R_T_s], &n)) {
+        fmu_log(&g->log, fmi2Error, "logStatusError",
+                "communication step %.17g s at t = %.17g s is not a whole multiple of the "
+                "sample period T_s = %.17g s", h, t, s->r[R_T_s]);
+        return fmi2Error;
+    }
+    s->r[R_new_reading] = 0.0;
+    for (long k = 0; k < n; k++) gauge_sample(s);
+    s->r[R_valid] = s->valid ? 1.0 : 0.0;
+    s->time = t + h;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
+    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
+    *v = ((Gauge *)c)->s.time;
+    return fmi2OK;
+}
+
+/* The state holds no pointers (the random stream is one word in it): a snapshot is a copy. */
+FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    Gauge *g = (Gauge *)c;
+    GaugeState *snap = *state ? (GaugeState *)*state : (GaugeState *)malloc(sizeof(GaugeState));
+    if (!snap) {
+        fmu_log(&g->log, fmi2Error, "logStatusError", "out of memory saving the FMU state");
+        return fmi2Error;
+    }
+    *snap = g->s;
+    *state = snap;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    if (!state) return fmi2Error;
+    ((Gauge *)c)->s = *(GaugeState *)state;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)c;
+    if (state && *state) {
+        free(*state);
+        *state = NULL;
+    }
+    return fmi2OK;
+}
+
+FMU_UNSUPPORTED_FUNCTIONS

@@ -1,0 +1,380 @@
+"""The ultrasonic thickness gauge FMU (build/fmus/gauge.fmu), driven with fmpy directly and fed
+synthetic contact inputs (the plant's contact_force_n, probe_tilt, in_contact).
+
+Checks: readings of the paper's five pipes within 0.05 mm when pressing steadily; no reading
+when tilted, barely touching, out of contact, unsettled or shaking; one reading per measurement
+interval; quantisation; the noise model's growth with tilt and force fluctuation; determinism,
+FMU state save/restore (random stream included) and Reset; refusals; fmpy validation; a run in
+a Python that has fmpy but neither casadi, mujoco nor this project.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from ctypes import byref, c_double
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                       fmi2True, fmi2ValueReference, free)
+from fmpy.logging import addLoggerProxy
+from fmpy.validation import validate_fmu
+
+INPUTS = ["contact_force_n", "probe_tilt", "in_contact"]
+OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
+#: the paper's pipes (Sec. V-A): material velocity (m/s) and nominal wall (mm)
+PIPES = [(5740.0, 1.8), (5740.0, 2.8), (5740.0, 3.8), (2395.0, 6.0), (2395.0, 9.0)]
+H = 0.01  # communication step of the tests: 10 samples of the default T_s = 1 ms
+
+
+@pytest.fixture(scope="module")
+def gauge(built_fmus, tmp_path_factory):
+    path = built_fmus["gauge"]
+    md = read_model_description(str(path))
+    unzipped = extract(str(path), unzipdir=str(tmp_path_factory.mktemp("gauge")))
+    return path, md, unzipped
+
+
+class Gauge:
+    """One gauge instance; ``messages`` collects its log."""
+
+    def __init__(self, gauge, **params):
+        _, md, unzipped = gauge
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        self.messages: list[str] = []
+
+        def log(env, name, status, category, message):
+            self.messages.append(message.decode())
+
+        self._cb = fmi2CallbackFunctions()
+        self._log = fmi2CallbackLoggerTYPE(log)
+        self._cb.logger = self._log
+        self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self._cb))
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="gauge",
+                             instanceName="gauge")
+        self.fmu.instantiate(callbacks=self._cb)
+        self.fmu.setupExperiment(startTime=0.0)
+        self.k = 0
+        self.fmu.enterInitializationMode()
+        self.set(**params)
+
+    def set(self, **params):
+        for name, value in params.items():
+            if self.types[name] == "Integer":
+                self.fmu.setInteger([self.vr[name]], [int(value)])
+            else:
+                self.fmu.setReal([self.vr[name]], [float(value)])
+
+    def start(self):
+        self.fmu.exitInitializationMode()
+        return self
+
+    def run(self, force, tilt, contact) -> dict[str, np.ndarray]:
+        """One communication step of H per element of the (broadcast) input arrays; returns
+        each output after each step."""
+        force, tilt, contact = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
+                                                     for a in (force, tilt, contact)))
+        f, c = self.fmu, self.fmu.component
+        vin = (fmi2ValueReference * 3)(*[self.vr[n] for n in INPUTS])
+        vout = (fmi2ValueReference * len(OUTPUTS))(*[self.vr[n] for n in OUTPUTS])
+        uin, buf = (c_double * 3)(), (c_double * len(OUTPUTS))()
+        out = np.empty((len(force), len(OUTPUTS)))
+        for j in range(len(force)):
+            uin[:] = [force[j], tilt[j], contact[j]]
+            f.fmi2SetReal(c, vin, 3, uin)
+            assert f.fmi2DoStep(c, self.k * H, H, fmi2True) == 0
+            f.fmi2GetReal(c, vout, len(OUTPUTS), buf)
+            out[j] = buf
+            self.k += 1
+        return {n: out[:, i] for i, n in enumerate(OUTPUTS)}
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def readings(out) -> np.ndarray:
+    return out["thickness_mm"][out["new_reading"] == 1.0]
+
+
+def steady_press(seconds, force=10.0, force_noise=0.05, tilt=0.01, seed=0):
+    """A steady press: force with small white fluctuations, a small tilt, in contact."""
+    n = int(round(seconds / H))
+    rng = np.random.default_rng(seed)
+    return force + force_noise * rng.standard_normal(n), np.full(n, tilt), np.ones(n)
+
+
+def released(seconds):
+    n = int(round(seconds / H))
+    return np.zeros(n), np.zeros(n), np.zeros(n)
+
+
+def concat(*phases):
+    return tuple(np.concatenate(parts) for parts in zip(*phases))
+
+
+# ---- interface -----------------------------------------------------------------------------
+
+def test_validates_and_declares_no_direct_feedthrough(gauge):
+    path, md, _ = gauge
+    assert validate_fmu(str(path)) == []
+    by_name = {v.name: v for v in md.modelVariables}
+    assert [v.name for v in md.modelVariables if v.causality == "input"] == INPUTS
+    assert {u.variable.name for u in md.outputs} == set(OUTPUTS)
+    # outputs change only in doStep from the inputs held over the step: no feedthrough
+    assert all(not u.dependencies for u in md.outputs)
+    assert by_name["thickness_mm"].unit == "mm" and by_name["wall_thickness_mm"].unit == "mm"
+    assert by_name["contact_force_n"].unit == "N" and by_name["probe_tilt"].unit == "rad"
+    assert by_name["sound_velocity"].unit == "m/s"
+
+
+def test_outputs_do_not_change_on_set_real_alone(gauge):
+    g = Gauge(gauge, settling_time=0.0).start()
+    g.fmu.setReal([g.vr[n] for n in INPUTS], [10.0, 0.0, 1.0])
+    assert g.fmu.getReal([g.vr["n_valid"], g.vr["settled"]]) == [0.0, 0.0]
+    g.run(10.0, 0.0, 1.0)
+    assert g.fmu.getReal([g.vr["n_valid"]]) == [1.0]
+    g.close()
+
+
+# ---- readings ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("velocity, wall", PIPES)
+def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
+    g = Gauge(gauge, sound_velocity=velocity, wall_thickness_mm=wall, measurement_interval=0.25,
+              seed=int(wall * 10)).start()
+    out = g.run(*concat(released(1.0), steady_press(10.0, seed=int(wall))))
+    r = readings(out)
+    # settled 0.5 s after touching at t = 1 s, then every 0.25 s up to t = 11 s
+    assert len(r) == 39 and out["n_valid"][-1] == 39
+    assert np.max(np.abs(r - wall)) <= 0.05 + 1e-9
+    assert abs(np.mean(r) - wall) < 0.01
+    assert out["time_of_flight"][-1] == pytest.approx(2 * wall * 1e-3 / velocity, rel=1e-12)
+    first = np.flatnonzero(out["new_reading"])[0]
+    assert (first + 1) * H == pytest.approx(1.5)
+    g.close()
+
+
+def test_calibration_error_and_zero_offset_bias_the_reading(gauge):
+    g = Gauge(gauge, wall_thickness_mm=6.0, sound_velocity=2395.0, noise_std_mm=0.0,
+              noise_tilt_mm=0.0, noise_force_mm=0.0, velocity_calibration_error=0.01,
+              zero_offset_mm=0.02, settling_time=0.1).start()
+    r = readings(g.run(*steady_press(1.0)))
+    assert r[0] == pytest.approx(6.0 * 1.01 + 0.02, abs=1e-9)  # v_cal t / 2 + offset = 6.08
+    g.close()
+
+
+@pytest.mark.parametrize("case, inputs", [
+    ("tilted beyond tilt_max", steady_press(5.0, tilt=0.2)),
+    ("tilted the other way", steady_press(5.0, tilt=-0.2)),
+    ("barely touching", steady_press(5.0, force=2.0)),
+    ("force but no contact flag", (np.full(500, 10.0), np.zeros(500), np.zeros(500))),
+    ("touching shorter than the settling time",
+     concat(*[concat(steady_press(0.4), released(0.2)) for _ in range(8)])),
+    ("force shaking +-5 N at 2 Hz",
+     (10.0 + 5.0 * np.sin(2 * np.pi * 2.0 * H * np.arange(500)), np.zeros(500), np.ones(500))),
+])
+def test_no_reading_without_a_steady_square_firm_contact(gauge, case, inputs):
+    g = Gauge(gauge).start()
+    out = g.run(*inputs)
+    assert out["n_valid"][-1] == 0, case
+    assert not out["valid"].any() and not out["new_reading"].any()
+    g.close()
+
+
+def test_a_reading_once_settled(gauge):
+    g = Gauge(gauge, settling_time=0.5).start()
+    out = g.run(*steady_press(0.49))
+    assert out["n_valid"][-1] == 0 and not out["settled"].any()
+    out = g.run(*steady_press(0.02))  # 0.51 s of contact in a row
+    assert out["n_valid"][-1] == 1 and out["settled"][-1] == 1.0
+    g.close()
+
+
+def test_count_increments_once_per_measurement_interval(gauge):
+    g = Gauge(gauge, settling_time=0.5, measurement_interval=3.0).start()
+    out = g.run(*steady_press(10.0))
+    steps = np.flatnonzero(np.diff(np.concatenate([[0.0], out["n_valid"]])))
+    assert np.allclose((steps + 1) * H, [0.5, 3.5, 6.5, 9.5])
+    assert np.array_equal(np.flatnonzero(out["new_reading"]), steps)
+    assert out["n_valid"][-1] == 4
+    g.close()
+
+
+def test_valid_holds_while_in_contact_and_the_reading_is_kept(gauge):
+    g = Gauge(gauge, measurement_interval=3.0).start()
+    press = g.run(*steady_press(2.0))
+    first = np.flatnonzero(press["new_reading"])[0]
+    assert not press["valid"][:first].any() and press["valid"][first:].all()
+    lifted = g.run(*released(1.0))
+    assert not lifted["valid"].any() and not lifted["settled"].any()
+    assert np.all(lifted["thickness_mm"] == press["thickness_mm"][-1])  # last reading kept
+    again = g.run(*steady_press(1.0))  # re-settles; 3 s since the last reading: reads again
+    assert again["n_valid"][-1] == 2
+    g.close()
+
+
+def test_readings_are_quantised(gauge):
+    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8).start()
+    r = readings(g.run(*steady_press(2.0)))
+    assert len(r) > 100 and len(np.unique(r)) > 2
+    assert np.max(np.abs(r * 100 - np.round(r * 100))) < 1e-9
+    g.close()
+    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8, resolution_mm=0.1).start()
+    r = readings(g.run(*steady_press(2.0)))
+    assert np.max(np.abs(r * 10 - np.round(r * 10))) < 1e-9
+    g.close()
+
+
+def test_noise_grows_with_tilt_and_force_fluctuation(gauge):
+    """sigma = noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) / force_std_max."""
+    def spread(**press):
+        g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=9.0, sound_velocity=2395.0,
+                  seed=4).start()
+        out = g.run(*steady_press(6.0, **press))
+        g.close()
+        # a reading every 1 ms sample; the last of each 10 ms step is seen
+        assert out["n_valid"][-1] > 5000
+        r = readings(out)
+        return len(r), np.std(r), np.mean(r)
+
+    n0, s0, m0 = spread(force_noise=0.0, tilt=0.0)
+    n1, s1, m1 = spread(force_noise=0.0, tilt=0.15)
+    n2, s2, m2 = spread(force_noise=0.8, tilt=0.0)
+    assert min(n0, n1, n2) > 500
+    q = 0.01 ** 2 / 12  # rounding adds variance
+    assert s0 == pytest.approx(np.sqrt(0.01 ** 2 + q), rel=0.1)
+    assert s1 == pytest.approx(np.sqrt((0.01 + 0.03 * 0.15 / 0.1745) ** 2 + q), rel=0.1)
+    assert 1.5 * s0 < s2 < 0.01 + 0.03 * 1.5 / 1.5  # fluctuation 0.8 N < force_std_max
+    assert all(abs(m - 9.0) < 0.005 for m in (m0, m1, m2))  # unbiased
+
+
+# ---- determinism, state, refusals ----------------------------------------------------------
+
+def test_deterministic_for_a_seed(gauge):
+    def run(seed):
+        g = Gauge(gauge, measurement_interval=0.1, seed=seed).start()
+        r = readings(g.run(*steady_press(5.0, force_noise=0.3, tilt=0.05)))
+        g.close()
+        return r
+
+    a, b, c = run(3), run(3), run(4)
+    assert len(a) == 46 and np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_fmu_state_restore_includes_the_random_stream_and_reset_replays(gauge):
+    params = dict(measurement_interval=0.1, seed=8)
+    press = steady_press(6.0, force_noise=0.3, tilt=0.05)
+    g = Gauge(gauge, **params).start()
+    g.run(*(a[:200] for a in press))
+    state = g.fmu.getFMUstate()
+    first = g.run(*(a[200:] for a in press))
+    g.fmu.setFMUstate(state)
+    g.k = 200
+    again = g.run(*(a[200:] for a in press))
+    for name in OUTPUTS:
+        assert np.array_equal(first[name], again[name]), name
+    g.fmu.freeFMUstate(state)
+    g.fmu.reset()
+    g.fmu.setupExperiment(startTime=0.0)
+    g.k = 0
+    g.fmu.enterInitializationMode()
+    g.set(**params)
+    g.fmu.exitInitializationMode()
+    replay = g.run(*press)
+    assert np.array_equal(replay["thickness_mm"][200:], first["thickness_mm"])
+    g.close()
+
+
+@pytest.mark.parametrize("name, value", [("contact_force_n", float("nan")),
+                                         ("probe_tilt", float("inf")),
+                                         ("in_contact", float("-inf"))])
+def test_non_finite_input_refused_naming_it(gauge, name, value):
+    g = Gauge(gauge).start()
+    with pytest.raises(FMICallException):
+        g.fmu.setReal([g.vr[name]], [value])
+    assert any(name in m and "non-finite" in m for m in g.messages)
+    out = g.run(10.0, 0.0, 1.0)  # still usable
+    assert out["n_valid"][-1] == 0
+    g.close()
+
+
+def test_non_finite_parameter_refused_naming_it(gauge):
+    g = Gauge(gauge)
+    with pytest.raises(FMICallException):
+        g.fmu.setReal([g.vr["sound_velocity"]], [float("nan")])
+    assert any("sound_velocity" in m for m in g.messages)
+    g.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("name, value", [("tilt_max", 0.0), ("wall_thickness_mm", -1.0),
+                                         ("sound_velocity", 0.0), ("resolution_mm", 0.0),
+                                         ("force_std_max", 0.0), ("T_s", -0.001)])
+def test_invalid_parameters_refused_at_initialization(gauge, name, value):
+    g = Gauge(gauge, **{name: value})
+    with pytest.raises(FMICallException):
+        g.fmu.exitInitializationMode()
+    assert any(name in m for m in g.messages)
+    g.fmu.freeInstance()
+
+
+def test_step_not_a_whole_multiple_is_refused(gauge):
+    g = Gauge(gauge).start()
+    with pytest.raises(FMICallException):
+        g.fmu.doStep(0.0, 0.0015)
+    assert any("whole multiple" in m for m in g.messages)
+    g.fmu.doStep(0.0, 0.002)
+    with pytest.raises(FMICallException):  # parameters are fixed after initialization
+        g.fmu.setReal([g.vr["force_min"]], [1.0])
+    g.close()
+
+
+# ---- runs without this project, casadi or mujoco -------------------------------------------
+
+def fmpy_only_python(tmp_path: Path) -> list[str]:
+    """A command running Python with only fmpy and its dependencies importable."""
+    import fmpy
+
+    site = Path(fmpy.__file__).resolve().parents[1]
+    lib = tmp_path / "fmpy_only"
+    lib.mkdir()
+    for name in ("fmpy", "lxml", "attr", "attrs", "numpy", "numpy.libs"):
+        if (site / name).exists():
+            (lib / name).symlink_to(site / name)
+    return [sys.executable, "-I", "-S", "-c", f"import sys; sys.path.insert(0, {str(lib)!r})\n"]
+
+
+def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(gauge, tmp_path):
+    path = gauge[0]
+    cmd = fmpy_only_python(tmp_path)
+    cmd[-1] += textwrap.dedent(f"""
+        for m in ("casadi", "mujoco", "fmus", "controllers"):
+            try:
+                __import__(m)
+                raise SystemExit("importable: " + m)
+            except ImportError:
+                pass
+        import numpy as np
+        import fmpy
+        u = np.array([(0.0, 10.0, 0.01, 1.0), (10.0, 10.0, 0.01, 1.0)],
+                     dtype=[("time", float), ("contact_force_n", float), ("probe_tilt", float),
+                            ("in_contact", float)])
+        r = fmpy.simulate_fmu({str(path)!r}, stop_time=10.0, step_size=0.01, input=u,
+                              start_values={{"wall_thickness_mm": 6.0, "sound_velocity": 2395.0}})
+        print(r["n_valid"][-1], r["thickness_mm"][-1])
+        """)
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    n, mm = map(float, proc.stdout.split())
+    assert n == 4  # readings at 0.5, 3.5, 6.5 and 9.5 s
+    assert abs(mm - 6.0) <= 0.05
