@@ -119,6 +119,33 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .runner import default_out_dir
+    from .scenario import load_scenario
+    from .sweep import parse_grid, sweep
+
+    grid = parse_grid(args.grid)
+    if not grid:
+        raise CosimError("sweep: give at least one --grid component.variable=v1,v2,...")
+    name = load_scenario(args.scenario, variant=args.variant).name
+    out = Path(args.out) if args.out else default_out_dir(f"{name}-sweep")
+    results = sweep(args.scenario, grid, out, variant=args.variant, sets=args.set,
+                    workers=args.workers, progress=not args.no_progress)
+    keys = [k for k, _ in grid]
+    names = sorted({m for r in results for m in r["metrics"]})
+    table = [[*keys, *names, "error"]]
+    for r in results:
+        table.append([*[_fmt(r["point"][k]) for k in keys],
+                      *[_fmt(r["metrics"].get(m)) for m in names], r["error"] or ""])
+    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+    for j, row in enumerate(table):
+        print("  ".join(c.ljust(w) for c, w in zip(row, widths)))
+        if j == 0:
+            print("  ".join("-" * w for w in widths))
+    print(f"results: {out} (sweep.csv)")
+    return 1 if any(r["error"] for r in results) else 0
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
                                 "underwater manipulator under robust admittance control")
@@ -144,6 +171,17 @@ def make_parser() -> argparse.ArgumentParser:
     v.add_argument("--variant")
     v.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
     v.set_defaults(func=_cmd_validate)
+
+    w = sub.add_parser("sweep", help="run a grid of parameter values on worker processes")
+    w.add_argument("scenario")
+    w.add_argument("--grid", action="append", default=[], metavar="COMP.VAR=V1,V2,...",
+                   help="values of one parameter (repeatable: the grid is their product)")
+    w.add_argument("--variant")
+    w.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
+    w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    w.add_argument("--out")
+    w.add_argument("--no-progress", action="store_true")
+    w.set_defaults(func=_cmd_sweep)
 
     i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")

@@ -1,0 +1,111 @@
+"""Parameter sweeps and batches of runs in worker processes.
+
+``cosim sweep SCENARIO --grid ctrl.kp=100,200,400 --grid ctrl.kd=10,20 [--variant V]`` runs the
+Cartesian product of the values (each point a ``--set`` override) on ``--workers`` processes
+and writes ``sweep.csv`` (one row per point: the values, the metrics, the real-time factor and
+any error) next to one result folder per point.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .errors import CosimError
+
+
+@dataclass
+class Job:
+    scenario: str
+    variant: str | None
+    sets: list[str]
+    out_dir: str
+    label: str
+
+
+def _run_job(job: Job) -> dict:
+    """Worker: one run; returns a picklable summary (errors included, never raised)."""
+    from .runner import run_one
+
+    try:
+        o = run_one(job.scenario, job.variant, job.sets, Path(job.out_dir))
+        return {"label": job.label, "metrics": o.metrics, "error": o.stats.error,
+                "real_time_factor": o.stats.as_dict()["real_time_factor"]}
+    except CosimError as e:
+        return {"label": job.label, "metrics": {}, "error": str(e), "real_time_factor": None}
+
+
+def run_jobs(jobs: list[Job], workers: int | None = None, progress: bool = True) -> list[dict]:
+    """Run jobs on a process pool; results in the order of ``jobs``."""
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    results: dict[str, dict] = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), unit="run", desc="runs")
+    if workers == 1:
+        for j in jobs:
+            results[j.label] = _run_job(j)
+            if bar is not None:
+                bar.update(1)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(_run_job, j): j for j in jobs}
+            for f in as_completed(futures):
+                results[futures[f].label] = f.result()
+                if bar is not None:
+                    bar.update(1)
+    if bar is not None:
+        bar.close()
+    return [results[j.label] for j in jobs]
+
+
+def parse_grid(items: list[str]) -> list[tuple[str, list]]:
+    """``comp.var=1,2,3`` -> ('comp.var', [1, 2, 3]); values read as YAML scalars."""
+    out = []
+    for item in items:
+        if "=" not in item or "." not in item.split("=", 1)[0]:
+            raise CosimError(f"--grid {item}: expected component.variable=v1,v2,...")
+        key, values = item.split("=", 1)
+        try:
+            parsed = [yaml.safe_load(v) for v in values.split(",") if v.strip()]
+        except yaml.YAMLError:
+            raise CosimError(f"--grid {item}: cannot read the values") from None
+        if not parsed:
+            raise CosimError(f"--grid {item}: no values")
+        out.append((key.strip(), parsed))
+    return out
+
+
+def sweep(scenario: str, grid: list[tuple[str, list]], out_dir: Path, variant: str | None = None,
+          sets: list[str] | None = None, workers: int | None = None,
+          progress: bool = True) -> list[dict]:
+    from .scenario import load_scenario, resolve
+
+    resolve(load_scenario(scenario, variant=variant, sets=sets))  # fail early, in this process
+    keys = [k for k, _ in grid]
+    points = list(itertools.product(*[v for _, v in grid]))
+    jobs = []
+    for i, point in enumerate(points):
+        point_sets = list(sets or []) + [f"{k}={v}" for k, v in zip(keys, point)]
+        jobs.append(Job(str(scenario), variant, point_sets, str(out_dir / f"point{i:04d}"),
+                        f"point{i:04d}"))
+    results = run_jobs(jobs, workers, progress)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    metric_names = sorted({m for r in results for m in r["metrics"]})
+    with open(out_dir / "sweep.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["point", *keys, *metric_names, "real_time_factor", "error"])
+        for r, point in zip(results, points):
+            w.writerow([r["label"], *point, *[r["metrics"].get(m) for m in metric_names],
+                        r["real_time_factor"], r["error"] or ""])
+    for r, point in zip(results, points):
+        r["point"] = dict(zip(keys, point))
+    return results
