@@ -227,3 +227,16 @@ def test_record_interval_decimates(built_fmus, tmp_path):
                                                 "record: {interval: 0.01, variables"))
     assert rec.rows == 201
     np.testing.assert_allclose(np.diff(rec.time), 0.01, atol=1e-12)
+
+
+def test_realtime_pacing_keeps_the_loop_at_the_wall_clock(built_fmus, tmp_path):
+    text = """
+    stop_time: 0.3
+    step: 0.001
+    realtime: true
+    components:
+      g: {fmu: gain, parameters: {u: 1.0}}
+    """
+    rec, stats = run_text(tmp_path, text)
+    assert stats.error is None
+    assert 0.3 <= stats.wall_time_s < 0.6
