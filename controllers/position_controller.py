@@ -1,0 +1,181 @@
+"""Inner-loop joint position controller (eqs. 2, 14-20): CTC, CTC-USDE, CTC-USDE-ST in one block.
+
+Arm dynamics with our contact sign (F_ext_B = environment's wrench on the tool, the paper's
+F_e = -F_ext_B):
+
+    M qdd + C qd + D qd + G = tau + tau_dist + J^T F_ext_B                     (eq. 1)
+
+where J^T F_ext_B is evaluated exactly as J_S^T F_ext_B, J_S the Jacobian of the sensor origin
+(F_ext_B's torque is about that point). With e = q_c - q, de = qd_c - qd and n = C qd + D qd + G:
+
+  mode 0, CTC      tau = M (qdd_c + Kd de + Kp e) + n - J^T F_ext_B                     (eq. 2)
+  mode 1, CTC-USDE tau = M (qdd_c + Kd de + Kp e) + n - J^T F_ext_B - tau_dist_hat      (eq. 2)
+  mode 2, ST       tau = T1 |S|^1/2 sign(S) + T2 z + M xi_dot + n - J^T F_ext_B - tau_dist_hat
+                   S = de + eta e, xi_dot = qdd_c + eta de, z = int sign(S) dt         (eqs. 17-20)
+                   (``st_scale_by_M`` = 1 multiplies the two ST terms by M, i.e. eq. 19 in eq. 2)
+
+USDE (eqs. 14-16): P = M qd, H = -Mdot qd + C qd + D qd + G,
+    tau_dist_hat = (P - P_f)/k + H_f - tau_f - J^T F_ef
+with first-order filters k x_f' + x_f = x discretised exactly under a zero-order hold:
+x_f[k+1] = a x_f[k] + (1 - a) x[k], a = exp(-T_s/k). tau_f filters the *saturated* torque (what
+the plant receives). All filter states start at 0 as in eq. (15); ``usde_init`` = 1 instead loads
+them with their inputs at the first sample (tau_dist_hat = 0 there) for a start in motion.
+
+The nominal model (M, C, D, G, J) is the MJCF's, perturbed by the tunable parameters
+mass/com/inertia/hydro/buoyancy_error_pct inside the CasADi graph. Output tau is saturated at
+tau_max. See docs/controllers_inner.md.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .casadi_fmu import Block, BlockBuilder
+from .robot_model import RobotModel
+
+PAPER_ETA = [8.0] * 6
+PAPER_T1 = [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+PAPER_T2 = [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+PAPER_K = 0.05  # s, USDE filter time constant
+K_MIN = 1e-6  # s, lower clamp of k
+KP_DEFAULT = 64.0  # 1/s2: PD of CTC with a double pole at -8 rad/s, the paper's eta
+KD_DEFAULT = 16.0  # 1/s
+
+
+def controller_law(model: RobotModel, x: dict) -> dict:
+    """The control law as SX of the symbols in ``x`` (the block's ports; see the block below).
+
+    Returns tau (saturated), tau_raw, tau_dist_hat, S, e and the next values of the states.
+    """
+    q, qd, f_ext = x["q"], x["qd"], x["F_ext_B"]
+    k = ca.fmax(x["k"], K_MIN)  # a zero or negative time constant would divide by zero
+    poses = model.body_poses(q)
+    e = x["q_c"] - q
+    de = x["qd_c"] - qd
+    is_st = x["mode"] == 2
+    use_usde = x["mode"] >= 1
+
+    # one Newton-Euler pass gives M accel + C qd, P = M qd and (Mdot - C) qd (accel below);
+    # n = D qd + G is added separately
+    accel = ca.SX.sym("accel_placeholder", model.n)
+    ne = model.newton_euler(q, qd, accel, poses)
+    dg = model.damping_force(q, qd, poses) + model.restoring(q, poses)
+    jtf = model.wrench_torque(q, f_ext, poses)
+    p = ne["P"]
+    h = -ne["mdot_minus_c"] + dg
+
+    # USDE (eq. 16). With usde_init at the first sample the filters take the values that make
+    # tau_dist_hat = 0 (P_f = P, H_f = H, F_ef = F_ext_B, tau_f = H - J^T F_ext_B).
+    first = ca.logic_and(x["usde_init"] > 0.5, x["started"] < 0.5)
+    pf = ca.if_else(first, p, x["P_f"])
+    hf = ca.if_else(first, h, x["H_f"])
+    fef = ca.if_else(first, f_ext, x["F_ef"])
+    tauf = ca.if_else(first, h - jtf, x["tau_f"])
+    tau_dist = (p - pf) / k + hf - tauf - model.wrench_torque(q, fef, poses)
+
+    # position law: PD (modes 0, 1) or xi_dot plus the super-twisting terms (mode 2)
+    s = de + x["eta"] * e
+    xi_dot = x["qdd_c"] + x["eta"] * de
+    st = x["T1"] * ca.sqrt(ca.fabs(s)) * ca.sign(s) + x["T2"] * x["z"]
+    pd = x["qdd_c"] + x["Kd"] * de + x["Kp"] * e
+    scale_m = x["st_scale_by_M"] > 0.5
+    zero = ca.SX.zeros(model.n)
+    accel_cmd = ca.if_else(is_st, xi_dot + ca.if_else(scale_m, st, zero), pd)
+    torque_st = ca.if_else(ca.logic_and(is_st, ca.logic_not(scale_m)), st, zero)
+    m_accel_cqd = ca.substitute(ne["tau"], accel, accel_cmd)
+    tau_raw = m_accel_cqd + torque_st + dg - jtf - ca.if_else(use_usde, tau_dist, zero)
+    tau_max = x["tau_max"]
+    tau = ca.fmin(ca.fmax(tau_raw, -tau_max), tau_max)
+
+    # filters (eq. 15) under a zero-order hold: x_f+ = a x_f + (1 - a) x, a = exp(-T_s/k);
+    # tau_f filters the saturated torque
+    a = ca.exp(-x["T_s"] / k)
+    nxt = {"P_f": a * pf + (1 - a) * p, "H_f": a * hf + (1 - a) * h,
+           "F_ef": a * fef + (1 - a) * f_ext, "tau_f": a * tauf + (1 - a) * tau,
+           "started": ca.SX(1.0)}
+    # ST integral (forward Euler) with anti-windup: no integration on a joint whose torque is
+    # saturated in the direction sign(S) pushes it, and a clamp to +-z_max; held at 0 outside
+    # mode 2 so that switching to it starts clean
+    sg = ca.sign(s)
+    push_sat = ca.logic_or(ca.logic_and(tau_raw >= tau_max, sg > 0),
+                           ca.logic_and(tau_raw <= -tau_max, sg < 0))
+    z_new = x["z"] + x["T_s"] * ca.if_else(push_sat, zero, sg)
+    z_new = ca.fmin(ca.fmax(z_new, -x["z_max"]), x["z_max"])
+    nxt["z"] = ca.if_else(is_st, z_new, zero)
+    return {"tau": tau, "tau_raw": tau_raw, "tau_dist_hat": tau_dist, "S": s, "e": e,
+            "next": nxt}
+
+
+OUTPUTS = {"tau": ("N.m", "joint torque command, saturated at tau_max"),
+           "tau_dist_hat": ("N.m", "USDE disturbance estimate, eq. (16)"),
+           "S": ("rad/s", "sliding variable S = de + eta e, eq. (17)"),
+           "e": ("rad", "tracking error q_c - q")}
+
+ERROR_PARAMETERS = (("mass", "every body mass"), ("com", "every CoM offset from its body origin"),
+                    ("inertia", "rotational inertias about the CoMs"),
+                    ("hydro", "drag and added-mass coefficients"),
+                    ("buoyancy", "displaced volumes"))
+
+
+def position_controller_block(mjcf_path=None, sample_period: float = 1e-3) -> Block:
+    b = BlockBuilder("position_controller",
+                     "Inner-loop joint position controller of the paper: mode 0 CTC (eq. 2), "
+                     "1 CTC-USDE (eqs. 2, 14-16), 2 CTC-USDE-ST (eqs. 14-20); tau saturated",
+                     sample_period)
+    # the nominal model's errors are tunable parameters inside the graph
+    errors = {key: b.parameter(f"{key}_error_pct", start=0.0,
+                               description=f"controller-model error of {what}, percent")
+              for key, what in ERROR_PARAMETERS}
+    model = RobotModel.from_mjcf(mjcf_path, perturbation=errors, added_mass=True)
+    n = model.n
+    x = {}
+    x["q_c"] = b.input("q_c", n, unit="rad", description="joint position reference")
+    x["qd_c"] = b.input("qd_c", n, unit="rad/s", description="joint velocity reference")
+    x["qdd_c"] = b.input("qdd_c", n, unit="rad/s2", description="joint acceleration reference")
+    x["q"] = b.input("q", n, unit="rad", description="measured joint position")
+    x["qd"] = b.input("qd", n, unit="rad/s", description="measured joint velocity")
+    x["F_ext_B"] = b.input("F_ext_B", n,
+                           description="environment's wrench on the tool in {B} (N; N.m about "
+                                       "the sensor origin), from the F/T estimator")
+    x["mode"] = b.parameter("mode", start=2, type="Integer", min=0, max=2,
+                            description="0 = CTC, 1 = CTC-USDE, 2 = CTC-USDE-ST")
+    x["Kp"] = b.parameter("Kp", n, start=KP_DEFAULT, unit="1/s2",
+                          description="CTC proportional gain (modes 0, 1)")
+    x["Kd"] = b.parameter("Kd", n, start=KD_DEFAULT, unit="1/s",
+                          description="CTC derivative gain (modes 0, 1)")
+    x["eta"] = b.parameter("eta", n, start=PAPER_ETA, unit="1/s",
+                           description="sliding-surface slope, eq. (17)")
+    x["T1"] = b.parameter("T1", n, start=PAPER_T1,
+                          description="ST gain on |S|^1/2 sign(S), eq. (20), N.m (s/rad)^1/2")
+    x["T2"] = b.parameter("T2", n, start=PAPER_T2, unit="N.m/s",
+                          description="ST gain on the integral of sign(S), eq. (20)")
+    x["st_scale_by_M"] = b.parameter("st_scale_by_M", start=0, type="Integer", min=0, max=1,
+                                     description="0: ST terms as printed in eq. (20); 1: "
+                                                 "multiplied by M (eq. 19 substituted in eq. 2)")
+    x["k"] = b.parameter("k", start=PAPER_K, unit="s", description="USDE filter constant, eq. 15")
+    x["usde_init"] = b.parameter("usde_init", start=0, type="Integer", min=0, max=1,
+                                 description="0: USDE filters start at 0 (eq. 15); 1: loaded "
+                                             "with their inputs at the first sample")
+    tau_max = model.tau_max
+    x["tau_max"] = b.parameter("tau_max", n, start=list(tau_max), unit="N.m",
+                               description="torque saturation")
+    x["z_max"] = b.parameter("z_max", n, start=list(tau_max / np.array(PAPER_T2)), unit="s",
+                             description="anti-windup clamp of the ST integral of sign(S)")
+    x["T_s"] = b.T_s
+    x["P_f"] = b.state("P_f", n, unit="N.m.s", description="USDE filtered P = M qd")
+    x["H_f"] = b.state("H_f", n, unit="N.m", description="USDE filtered H")
+    x["tau_f"] = b.state("tau_f", n, unit="N.m", description="USDE filtered torque")
+    x["F_ef"] = b.state("F_ef", n, description="USDE filtered F_ext_B")
+    x["z"] = b.state("z", n, unit="s", description="ST integral of sign(S)")
+    x["started"] = b.state("started", description="0 before the first sample, then 1")
+    out = controller_law(model, x)
+    # share common subexpressions (rotations etc. built in several terms) across all results
+    states = list(out["next"])
+    exprs = ca.cse([out["next"][k] for k in states] + [out[k] for k in OUTPUTS])
+    for name, expr in zip(states, exprs):
+        b.next(name, expr)
+    for name, expr in zip(OUTPUTS, exprs[len(states):]):
+        unit, desc = OUTPUTS[name]
+        b.output(name, expr, unit=unit, description=desc)
+    return b.build()

@@ -1,0 +1,730 @@
+/* FMI 2.0 Co-Simulation slave: the underwater manipulator of manipulator.xml simulated by MuJoCo.
+ *
+ * Frames: {B} = MuJoCo world (z up, gravity -z); {S} = site ft_site; {T} = site tool_tip.
+ * Per physics step the plant computes, for every body with a hydro:BODY numeric, buoyancy at the
+ * centre of buoyancy, quadratic + linear drag with the velocity relative to the current, angular
+ * drag and a one-step-lagged added-mass force, and applies them through xfrc_applied (MuJoCo's own
+ * fluid model is off: opt.density = opt.viscosity = 0).  MuJoCo's force/torque sensors see
+ * xfrc_applied of the sensor body's subtree, so the wrist sensor feels the probe's weight,
+ * buoyancy, drag and added mass.
+ *
+ * Sign contract of ft_raw_S: wrench the tool side (probe) exerts on the flange side, in {S}, torque
+ * about the origin of {S}.  MuJoCo's force/torque sensor reports the opposite (the wrench the
+ * parent exerts on the subtree), hence the minus sign in sensor_true().
+ *
+ * Evaluation order (keeps every output a function of the FMU state only):
+ *   doStep: for each physics step k: hydro(x_k) -> acceleration stage (sensors, contacts at x_k)
+ *           -> sensor filter update -> Euler -> kinematics of x_{k+1}.
+ *   Outputs: q, qd, tool pose/velocity and probe_tilt are those of the new state x_n; the sensor
+ *   reading and the contact wrench come from the last acceleration stage (x_{n-1}, i.e. one
+ *   physics step old), which saves one constraint solve per communication step.
+ */
+#include "fmi2Functions.h"
+#include "fmi2_common.h"
+#include <mujoco/mujoco.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include "plant_config.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#define NJ 6
+#define MAXB 16
+#define HYDRO_N 22
+#define N_MATERIAL 5
+#define CONTACT_IMPEDANCE 0.9
+
+/* ------------------------------------------------------------------ MuJoCo error guard */
+/* mju_user_error is a process-wide hook: install ours only while calling MuJoCo, restore after. */
+static jmp_buf *g_jmp = NULL;
+static char g_mj_error[512];
+static void plant_mj_error(const char *msg) {
+    snprintf(g_mj_error, sizeof g_mj_error, "%s", msg ? msg : "(no message)");
+    if (g_jmp) longjmp(*g_jmp, 1);
+}
+
+/* ------------------------------------------------------------------ random numbers */
+static uint64_t splitmix64(uint64_t *x) {
+    uint64_t z = (*x += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t xoshiro_next(uint64_t s[4]) { /* xoshiro256** */
+    uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+    s[2] ^= s[0]; s[3] ^= s[1]; s[1] ^= s[2]; s[0] ^= s[3]; s[2] ^= t; s[3] = rotl(s[3], 45);
+    return r;
+}
+static double uniform01(uint64_t s[4]) { return ((xoshiro_next(s) >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+
+/* ------------------------------------------------------------------ instance */
+typedef struct {            /* everything Get/SetFMUstate must restore besides mjData */
+    double r[N_REAL];
+    int iv[N_INT];
+    double time;
+    FmuPhase phase;
+    uint64_t rng[4];
+    double gauss_spare;
+    int has_spare;
+    double lp[6];           /* low-pass filtered true wrench (sign contract), {S} */
+    double vprev[MAXB][6];  /* angular, linear velocity of each hydro body at its CoB, {B} */
+    double acc[MAXB][6];    /* one-step-lagged acceleration estimate, {B} */
+    int kin_valid;          /* position/velocity stages of mjData are current */
+} PlantState;
+
+typedef struct {
+    PlantState s;
+    FmuLogger log;
+    mjModel *m;
+    mjData *d;
+    int nh;                        /* number of bodies with hydrodynamic data */
+    int hbody[MAXB];
+    double hydro0[MAXB][HYDRO_N];  /* as in the MJCF */
+    double hydro[MAXB][HYDRO_N];   /* scaled by the parameters */
+    double rho, alpha_lp, dt;
+    int site_ft, site_tip, body_probe, body_pipe, geom_pipe, pair;
+    int adr_force, adr_torque;
+    double material[N_MATERIAL][7];
+} Plant;
+
+typedef struct { PlantState s; mjData *d; } Snapshot;
+
+#define R (p->s.r)
+#define LOGE(...) fmu_log(&p->log, fmi2Error, "logStatusError", __VA_ARGS__)
+
+static const double *numeric(const mjModel *m, const char *name, int n) {
+    int id = mj_name2id(m, mjOBJ_NUMERIC, name);
+    if (id < 0 || m->numeric_size[id] != n) return NULL;
+    return m->numeric_data + m->numeric_adr[id];
+}
+
+/* "file:///a/b", "file:/a/b", "file://localhost/a/b" -> "/a/b" with %XX decoded */
+static char *uri_to_path(const char *uri) {
+    if (!uri) return NULL;
+    const char *s = uri;
+    if (strncmp(s, "file://localhost/", 17) == 0) s += 16;
+    else if (strncmp(s, "file:///", 8) == 0) s += 7;
+    else if (strncmp(s, "file:/", 6) == 0) s += 5;
+    char *out = (char *)malloc(strlen(s) + 1), *o = out;
+    if (!out) return NULL;
+    for (; *s; s++) {
+        if (*s == '%' && s[1] && s[2]) {
+            char hex[3] = {s[1], s[2], 0};
+            *o++ = (char)strtol(hex, NULL, 16);
+            s += 2;
+        } else *o++ = *s;
+    }
+    *o = 0;
+    return out;
+}
+
+/* ------------------------------------------------------------------ hydrodynamics */
+/* velocity (angular, linear at point pt) of body b in {B}; needs mj_fwdVelocity (cvel) */
+static void body_point_velocity(const mjModel *m, const mjData *d, int b, const double pt[3],
+                                double out[6]) {
+    const double *cv = d->cvel + 6 * b, *com = d->subtree_com + 3 * m->body_rootid[b];
+    double r[3] = {pt[0] - com[0], pt[1] - com[1], pt[2] - com[2]}, wxr[3];
+    mju_cross(wxr, cv, r);
+    for (int i = 0; i < 3; i++) { out[i] = cv[i]; out[3 + i] = cv[3 + i] + wxr[i]; }
+}
+
+static void centre_of_buoyancy(const Plant *p, int k, double cb[3]) {
+    const mjData *d = p->d;
+    int b = p->hbody[k];
+    mju_mulMatVec3(cb, d->xmat + 9 * b, p->hydro[k] + 1);
+    for (int i = 0; i < 3; i++) cb[i] += d->xpos[3 * b + i];
+}
+
+/* Loads of the water on every hydro body for the current state, into xfrc_applied. */
+static void apply_hydro(Plant *p, const double v_current[3]) {
+    const mjModel *m = p->m;
+    mjData *d = p->d;
+    const double g = -m->opt.gravity[2], rho = p->rho;
+    mju_zero(d->xfrc_applied, 6 * m->nbody);
+    for (int k = 0; k < p->nh; k++) {
+        int b = p->hbody[k];
+        const double *h = p->hydro[k], *Rb = d->xmat + 9 * b;
+        double cb[3], vel[6], vrel[3], vb[3], wb[3], fb[3], tb[3], ab[3], alb[3], f[3], t[3];
+        centre_of_buoyancy(p, k, cb);
+        body_point_velocity(m, d, b, cb, vel);
+        for (int i = 0; i < 3; i++) vrel[i] = vel[3 + i] - v_current[i];
+        mju_mulMatTVec3(vb, Rb, vrel);       /* relative velocity of the CoB, body frame */
+        mju_mulMatTVec3(wb, Rb, vel);        /* angular velocity, body frame */
+        mju_mulMatTVec3(ab, Rb, p->s.acc[k] + 3);
+        mju_mulMatTVec3(alb, Rb, p->s.acc[k]);
+        for (int i = 0; i < 3; i++) {
+            fb[i] = -(0.5 * rho * h[4 + i] * h[7 + i] * fabs(vb[i]) * vb[i] + h[10 + i] * vb[i])
+                    - h[16 + i] * ab[i];
+            tb[i] = -h[13 + i] * fabs(wb[i]) * wb[i] - h[19 + i] * alb[i];
+        }
+        mju_mulMatVec3(f, Rb, fb);
+        mju_mulMatVec3(t, Rb, tb);
+        f[2] += rho * h[0] * g;              /* buoyancy, at the CoB */
+        double arm[3] = {cb[0] - d->xipos[3 * b], cb[1] - d->xipos[3 * b + 1],
+                         cb[2] - d->xipos[3 * b + 2]}, axf[3];
+        mju_cross(axf, arm, f);               /* xfrc_applied acts at the body's CoM */
+        for (int i = 0; i < 3; i++) {
+            d->xfrc_applied[6 * b + i] = f[i];
+            d->xfrc_applied[6 * b + 3 + i] = t[i] + axf[i];
+        }
+    }
+}
+
+/* After a physics step: lagged acceleration = (v_{k+1} - v_k) / dt of each hydro body's CoB. */
+static void update_acceleration(Plant *p, int reset) {
+    for (int k = 0; k < p->nh; k++) {
+        double cb[3], vel[6];
+        centre_of_buoyancy(p, k, cb);
+        body_point_velocity(p->m, p->d, p->hbody[k], cb, vel);
+        for (int i = 0; i < 6; i++) {
+            p->s.acc[k][i] = reset ? 0.0 : (vel[i] - p->s.vprev[k][i]) / p->dt;
+            p->s.vprev[k][i] = vel[i];
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ sensor and outputs */
+static void sensor_true(const Plant *p, double w[6]) {
+    for (int i = 0; i < 3; i++) {
+        w[i] = -p->d->sensordata[p->adr_force + i];
+        w[3 + i] = -p->d->sensordata[p->adr_torque + i];
+    }
+}
+
+static void filter_update(Plant *p) {
+    double w[6];
+    sensor_true(p, w);
+    for (int i = 0; i < 6; i++) p->s.lp[i] += p->alpha_lp * (w[i] - p->s.lp[i]);
+}
+
+static double gauss(PlantState *s) {
+    if (s->has_spare) { s->has_spare = 0; return s->gauss_spare; }
+    double u1 = uniform01(s->rng), u2 = uniform01(s->rng);
+    double rad = sqrt(-2.0 * log(u1)), ang = 2.0 * M_PI * u2;
+    s->gauss_spare = rad * sin(ang);
+    s->has_spare = 1;
+    return rad * cos(ang);
+}
+
+/* outward unit normal of the pipe surface at the point of the pipe closest to pt */
+static void pipe_normal(const Plant *p, const double pt[3], double n[3]) {
+    const double *c = p->d->xpos + 3 * p->body_pipe, *Rp = p->d->xmat + 9 * p->body_pipe;
+    double a[3] = {Rp[2], Rp[5], Rp[8]}, r[3] = {pt[0] - c[0], pt[1] - c[1], pt[2] - c[2]};
+    double ra = mju_dot3(r, a);
+    for (int i = 0; i < 3; i++) n[i] = r[i] - ra * a[i];
+    if (mju_normalize3(n) < 1e-12) { n[0] = 0; n[1] = 0; n[2] = 1; }
+}
+
+static int is_probe_geom(const Plant *p, int g) { return g >= 0 && p->m->geom_bodyid[g] == p->body_probe; }
+
+/* Contact wrench of the pipe on the probe; call right after an acceleration stage (efc_force is
+ * only valid until the next mj_fwdPosition). */
+static void contact_outputs(Plant *p) {
+    const mjModel *m = p->m;
+    const mjData *d = p->d;
+    const double *tip = d->site_xpos + 3 * p->site_tip;
+    double F[6] = {0}, fn = 0.0;
+    int touching = 0;
+    for (int c = 0; c < d->ncon; c++) {
+        const mjContact *con = d->contact + c;
+        if (con->exclude || con->efc_address < 0) continue;
+        int g0 = con->geom[0], g1 = con->geom[1];
+        int probe_first = is_probe_geom(p, g0) && g1 == p->geom_pipe;
+        int probe_second = is_probe_geom(p, g1) && g0 == p->geom_pipe;
+        if (!probe_first && !probe_second) continue;
+        double fc[6], fw[3], tw[3], n[3], arm[3], axf[3];
+        mj_contactForce(m, d, c, fc);   /* contact frame, force of geom[0] on geom[1] */
+        mju_mulMatTVec3(fw, con->frame, fc);
+        mju_mulMatTVec3(tw, con->frame, fc + 3);
+        double sgn = probe_first ? -1.0 : 1.0;  /* -> force of the pipe on the probe */
+        for (int i = 0; i < 3; i++) { fw[i] *= sgn; tw[i] *= sgn; arm[i] = con->pos[i] - tip[i]; }
+        mju_cross(axf, arm, fw);
+        for (int i = 0; i < 3; i++) { F[i] += fw[i]; F[3 + i] += tw[i] + axf[i]; }
+        pipe_normal(p, con->pos, n);
+        fn += mju_dot3(fw, n);
+        touching = 1;
+    }
+    for (int i = 0; i < 6; i++) R[VR_F_CONTACT_B + i] = F[i];
+    R[VR_CONTACT_FORCE_N] = fn;
+    R[VR_IN_CONTACT] = (touching && fn > 0.0) ? 1.0 : 0.0;
+}
+
+static void compute_outputs(Plant *p, int with_noise) {
+    const mjModel *m = p->m;
+    const mjData *d = p->d;
+    for (int i = 0; i < NJ; i++) { R[VR_Q + i] = d->qpos[i]; R[VR_QD + i] = d->qvel[i]; }
+    for (int i = 0; i < 6; i++) {
+        double noise = with_noise && R[VR_FT_NOISE_STD + i] > 0 ? R[VR_FT_NOISE_STD + i] * gauss(&p->s) : 0.0;
+        R[VR_FT_RAW_S + i] = p->s.lp[i] + R[VR_FT_BIAS_S + i] + R[VR_FT_DRIFT_RATE + i] * p->s.time + noise;
+    }
+    const double *tip = d->site_xpos + 3 * p->site_tip, *Rt = d->site_xmat + 9 * p->site_tip;
+    for (int i = 0; i < 3; i++) R[VR_P_EE_B + i] = tip[i];
+    for (int i = 0; i < 9; i++) R[VR_R_EE_B + i] = Rt[i];
+    double v6[6];
+    mj_objectVelocity(m, d, mjOBJ_SITE, p->site_tip, v6, 0);
+    for (int i = 0; i < 3; i++) { R[VR_V_EE_B + i] = v6[3 + i]; R[VR_V_EE_B + 3 + i] = v6[i]; }
+    double n[3], zt[3] = {Rt[2], Rt[5], Rt[8]};
+    pipe_normal(p, tip, n);
+    double cosang = -mju_dot3(zt, n);
+    R[VR_PROBE_TILT] = acos(cosang > 1.0 ? 1.0 : (cosang < -1.0 ? -1.0 : cosang));
+}
+
+/* ------------------------------------------------------------------ parameters -> model */
+static void rpy_to_quat(const double rpy[3], double q[4]) {
+    double qx[4], qy[4], qz[4], t[4];
+    double ax[3] = {1, 0, 0}, ay[3] = {0, 1, 0}, az[3] = {0, 0, 1};
+    mju_axisAngle2Quat(qx, ax, rpy[0]);
+    mju_axisAngle2Quat(qy, ay, rpy[1]);
+    mju_axisAngle2Quat(qz, az, rpy[2]);
+    mju_mulQuat(t, qz, qy);
+    mju_mulQuat(q, t, qx);
+}
+
+static int check_nonneg(Plant *p, int vr) {
+    if (R[vr] < 0.0) { LOGE("%s = %g must be >= 0", REAL_NAMES[vr], R[vr]); return 0; }
+    return 1;
+}
+
+static int apply_parameters(Plant *p) {
+    mjModel *m = p->m;
+    double dt = R[VR_PHYSICS_DT];
+    if (!(dt >= 1e-5 && dt <= 0.01)) { LOGE("physics_dt = %g s must be in [1e-5, 0.01]", dt); return 0; }
+    int vrs[] = {VR_WATER_DENSITY, VR_HYDRO_DRAG_SCALE, VR_HYDRO_LINEAR_SCALE, VR_HYDRO_ANGULAR_SCALE,
+                 VR_HYDRO_ADDED_MASS_SCALE, VR_HYDRO_VOLUME_SCALE, VR_FT_CUTOFF};
+    for (unsigned i = 0; i < sizeof vrs / sizeof vrs[0]; i++) if (!check_nonneg(p, vrs[i])) return 0;
+    for (int i = 0; i < 6; i++) if (!check_nonneg(p, VR_FT_NOISE_STD + i)) return 0;
+    int mat = p->s.iv[VI_PIPE_MATERIAL];
+    if (mat < 1 || mat > N_MATERIAL) { LOGE("pipe_material = %d must be 1..%d", mat, N_MATERIAL); return 0; }
+    p->dt = dt;
+    m->opt.timestep = dt;
+    m->opt.density = 0.0;     /* no MuJoCo fluid model: the plant computes the water loads */
+    m->opt.viscosity = 0.0;
+    p->rho = R[VR_WATER_DENSITY];
+    double fc = R[VR_FT_CUTOFF];
+    p->alpha_lp = fc > 0.0 ? 1.0 - exp(-2.0 * M_PI * fc * dt) : 1.0;
+    for (int k = 0; k < p->nh; k++) {
+        for (int i = 0; i < HYDRO_N; i++) p->hydro[k][i] = p->hydro0[k][i];
+        p->hydro[k][0] *= R[VR_HYDRO_VOLUME_SCALE];
+        for (int i = 0; i < 3; i++) {
+            p->hydro[k][4 + i] *= R[VR_HYDRO_DRAG_SCALE];
+            p->hydro[k][10 + i] *= R[VR_HYDRO_LINEAR_SCALE];
+            p->hydro[k][13 + i] *= R[VR_HYDRO_ANGULAR_SCALE];
+            p->hydro[k][16 + i] *= R[VR_HYDRO_ADDED_MASS_SCALE];
+            p->hydro[k][19 + i] *= R[VR_HYDRO_ADDED_MASS_SCALE];
+        }
+        if (p->rho == 0.0)  /* in air: also no added mass */
+            for (int i = 16; i < 22; i++) p->hydro[k][i] = 0.0;
+    }
+    /* pipe pose */
+    for (int i = 0; i < 3; i++) m->body_pos[3 * p->body_pipe + i] = R[VR_PIPE_POS_B + i];
+    rpy_to_quat(R + VR_PIPE_RPY_B, m->body_quat + 4 * p->body_pipe);
+    /* pipe material -> contact pair: direct solref from physical k, c (README, model.py) */
+    const double *mt = p->material[mat - 1];
+    double invw = m->body_invweight0[2 * p->body_probe], dimp = CONTACT_IMPEDANCE;
+    m->pair_solref[mjNREF * p->pair] = -mt[3] * (1.0 - dimp) * invw;
+    m->pair_solref[mjNREF * p->pair + 1] = -mt[4] * (1.0 - dimp) * invw;
+    double imp[5] = {dimp, dimp, 0.001, 0.5, 2.0};
+    for (int i = 0; i < 5; i++) m->pair_solimp[mjNIMP * p->pair + i] = imp[i];
+    double fr[5] = {mt[5], mt[5], 0.005, 1e-4, 1e-4};
+    for (int i = 0; i < 5; i++) m->pair_friction[5 * p->pair + i] = fr[i];
+    m->geom_friction[3 * p->geom_pipe] = mt[5];
+    if (p->s.iv[VI_PIPE_ENABLED]) m->opt.disableflags &= ~mjDSBL_CONTACT;
+    else m->opt.disableflags |= mjDSBL_CONTACT;
+    /* noise generator */
+    uint64_t x = (uint64_t)(uint32_t)p->s.iv[VI_SEED] * 0x2545F4914F6CDD1DULL + 12345u;
+    for (int i = 0; i < 4; i++) p->s.rng[i] = splitmix64(&x);
+    p->s.has_spare = 0;
+    return 1;
+}
+
+/* ------------------------------------------------------------------ stepping */
+static int state_finite(Plant *p, const char **what) {
+    const mjData *d = p->d;
+    for (int i = 0; i < p->m->nq; i++) if (!isfinite(d->qpos[i]) || fabs(d->qpos[i]) > 1e6) { *what = "qpos"; return 0; }
+    for (int i = 0; i < p->m->nv; i++) {
+        if (!isfinite(d->qvel[i]) || fabs(d->qvel[i]) > 1e6) { *what = "qvel"; return 0; }
+        if (!isfinite(d->qacc[i]) || fabs(d->qacc[i]) > 1e9) { *what = "qacc"; return 0; }
+    }
+    return 1;
+}
+
+static int warnings_total(const mjData *d) {
+    int w[] = {mjWARN_INERTIA, mjWARN_CONTACTFULL, mjWARN_CNSTRFULL, mjWARN_BADQPOS,
+               mjWARN_BADQVEL, mjWARN_BADQACC, mjWARN_BADCTRL};
+    int n = 0;
+    for (unsigned i = 0; i < sizeof w / sizeof w[0]; i++) n += d->warning[w[i]].number;
+    return n;
+}
+
+static void set_ctrl(Plant *p) {
+    const mjModel *m = p->m;
+    for (int i = 0; i < NJ; i++) {
+        double u = R[VR_TAU + i], lo = m->actuator_ctrlrange[2 * i], hi = m->actuator_ctrlrange[2 * i + 1];
+        p->d->ctrl[i] = u < lo ? lo : (u > hi ? hi : u);
+    }
+}
+
+static void kinematics(Plant *p) {
+    mj_fwdPosition(p->m, p->d);
+    mj_sensorPos(p->m, p->d);
+    mj_fwdVelocity(p->m, p->d);
+    mj_sensorVel(p->m, p->d);
+    p->s.kin_valid = 1;
+}
+
+static void accel_stage(Plant *p) {
+    if (!p->s.kin_valid) kinematics(p);
+    apply_hydro(p, R + VR_V_CURRENT_B);
+    mj_forwardSkip(p->m, p->d, mjSTAGE_VEL, 0);
+}
+
+/* Initial outputs: the arm held still (qacc = 0) in still water, independent of the inputs. */
+static void initial_state(Plant *p) {
+    mjData *d = p->d;
+    mj_resetData(p->m, d);
+    for (int i = 0; i < NJ; i++) d->qpos[i] = R[VR_Q0 + i];
+    d->time = p->s.time;
+    set_ctrl(p);
+    kinematics(p);
+    update_acceleration(p, 1);
+    double still[3] = {0, 0, 0};
+    apply_hydro(p, still);
+    mju_zero(d->qacc, p->m->nv);
+    mj_inverse(p->m, d);
+    sensor_true(p, p->s.lp);
+    contact_outputs(p);
+    p->s.kin_valid = 1;  /* mj_inverse ran the position and velocity stages */
+    compute_outputs(p, 0);
+}
+
+/* ------------------------------------------------------------------ FMI functions */
+static void plant_defaults(Plant *p) {
+    memset(&p->s, 0, sizeof p->s);
+    for (int i = 0; i < N_REAL; i++) R[i] = REAL_START[i];
+    for (int i = 0; i < N_INT; i++) p->s.iv[i] = INT_START[i];
+    p->s.phase = FMU_INSTANTIATED;
+}
+
+static int plant_load(Plant *p, const char *resources) {
+    char *dir = uri_to_path(resources);
+    if (!dir) { LOGE("no resource location given (need resources/manipulator.xml)"); return 0; }
+    size_t n = strlen(dir) + 32;
+    char *file = (char *)malloc(n), err[1024] = "";
+    snprintf(file, n, "%s%smanipulator.xml", dir, (dir[0] && dir[strlen(dir) - 1] == '/') ? "" : "/");
+    free(dir);
+    p->m = mj_loadXML(file, NULL, err, sizeof err);
+    if (!p->m) { LOGE("cannot load %s: %s", file, err); free(file); return 0; }
+    free(file);
+    p->d = mj_makeData(p->m);
+    mjModel *m = p->m;
+    p->site_ft = mj_name2id(m, mjOBJ_SITE, "ft_site");
+    p->site_tip = mj_name2id(m, mjOBJ_SITE, "tool_tip");
+    p->body_probe = mj_name2id(m, mjOBJ_BODY, "probe");
+    p->body_pipe = mj_name2id(m, mjOBJ_BODY, "pipe");
+    p->geom_pipe = mj_name2id(m, mjOBJ_GEOM, "pipe");
+    p->pair = mj_name2id(m, mjOBJ_PAIR, "probe_pipe");
+    int sf = mj_name2id(m, mjOBJ_SENSOR, "ft_force"), st = mj_name2id(m, mjOBJ_SENSOR, "ft_torque");
+    if (p->site_ft < 0 || p->site_tip < 0 || p->body_probe < 0 || p->body_pipe < 0 ||
+        p->geom_pipe < 0 || p->pair < 0 || sf < 0 || st < 0 || m->nu != NJ || m->nq != NJ) {
+        LOGE("manipulator.xml lacks a required element (ft_site, tool_tip, probe, pipe, probe_pipe, "
+             "ft_force, ft_torque, or 6 joints/motors)");
+        return 0;
+    }
+    p->adr_force = m->sensor_adr[sf];
+    p->adr_torque = m->sensor_adr[st];
+    p->nh = 0;
+    for (int b = 1; b < m->nbody && p->nh < MAXB; b++) {
+        char name[128];
+        snprintf(name, sizeof name, "hydro:%s", mj_id2name(m, mjOBJ_BODY, b));
+        const double *h = numeric(m, name, HYDRO_N);
+        if (!h) continue;
+        p->hbody[p->nh] = b;
+        memcpy(p->hydro0[p->nh], h, sizeof(double) * HYDRO_N);
+        memcpy(p->hydro[p->nh], h, sizeof(double) * HYDRO_N);
+        p->nh++;
+    }
+    for (int k = 0; k < N_MATERIAL; k++) {
+        char name[64];
+        snprintf(name, sizeof name, "pipe_material:%d", k + 1);
+        const double *mt = numeric(m, name, 7);
+        if (!mt) { LOGE("manipulator.xml lacks numeric %s (7 values)", name); return 0; }
+        memcpy(p->material[k], mt, sizeof(double) * 7);
+    }
+    return 1;
+}
+
+FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
+                                          fmi2String guid, fmi2String resources,
+                                          const fmi2CallbackFunctions *cb, fmi2Boolean visible,
+                                          fmi2Boolean loggingOn) {
+    (void)visible;
+    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
+    if (fmuType != fmi2CoSimulation) {
+        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+        return NULL;
+    }
+    if (!guid || strcmp(guid, PLANT_GUID) != 0) {
+        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " PLANT_GUID,
+                guid ? guid : "(null)");
+        return NULL;
+    }
+    Plant *p = (Plant *)calloc(1, sizeof(Plant));
+    if (!p) return NULL;
+    p->log.cb = cb;
+    p->log.name = fmu_strdup(instanceName);
+    p->log.logging_on = loggingOn;
+    plant_defaults(p);
+    jmp_buf jb, *prev_jmp = g_jmp;
+    void (*prev_handler)(const char *) = mju_user_error;
+    volatile int ok = 0;
+    g_jmp = &jb;
+    mju_user_error = plant_mj_error;
+    if (setjmp(jb) == 0) ok = plant_load(p, resources);
+    else LOGE("MuJoCo error while loading the model: %s", g_mj_error);
+    mju_user_error = prev_handler;
+    g_jmp = prev_jmp;
+    if (!ok) {
+        if (p->d) mj_deleteData(p->d);
+        if (p->m) mj_deleteModel(p->m);
+        free(p->log.name);
+        free(p);
+        return NULL;
+    }
+    p->dt = R[VR_PHYSICS_DT];
+    return p;
+}
+
+FMI2_Export void fmi2FreeInstance(fmi2Component c) {
+    Plant *p = (Plant *)c;
+    if (!p) return;
+    mj_deleteData(p->d);
+    mj_deleteModel(p->m);
+    free(p->log.name);
+    free(p);
+}
+
+FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
+                                           const fmi2String cats[]) {
+    (void)n; (void)cats;
+    ((Plant *)c)->log.logging_on = on;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
+                                           fmi2Real start, fmi2Boolean stopDefined, fmi2Real stop) {
+    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    ((Plant *)c)->s.time = start;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    ((Plant *)c)->s.phase = FMU_INITIALIZING;
+    return fmi2OK;
+}
+
+/* Runs fn(p) with MuJoCo's error hook pointing at a longjmp back here. */
+#define GUARDED(p, call, what)                                                              \
+    do {                                                                                    \
+        jmp_buf jb_, *prev_jmp_ = g_jmp;                                                    \
+        void (*prev_h_)(const char *) = mju_user_error;                                     \
+        g_jmp = &jb_;                                                                       \
+        mju_user_error = plant_mj_error;                                                    \
+        if (setjmp(jb_) == 0) { call; }                                                     \
+        else { LOGE("MuJoCo error %s at t = %.9g s: %s", what, (p)->s.time, g_mj_error);      \
+               status_ = fmi2Error; }                                                       \
+        mju_user_error = prev_h_;                                                           \
+        g_jmp = prev_jmp_;                                                                  \
+    } while (0)
+
+FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Plant *p = (Plant *)c;
+    if (!apply_parameters(p)) return fmi2Error;
+    volatile fmi2Status status_ = fmi2OK;
+    GUARDED(p, initial_state(p), "in the initial state");
+    if (status_ != fmi2OK) return fmi2Error;
+    const char *what;
+    if (!state_finite(p, &what)) { LOGE("initial state: %s is not finite", what); return fmi2Error; }
+    p->s.phase = FMU_STEPPING;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
+    ((Plant *)c)->s.phase = FMU_TERMINATED;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
+    Plant *p = (Plant *)c;
+    plant_defaults(p);
+    mj_resetData(p->m, p->d);
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   fmi2Real value[]) {
+    Plant *p = (Plant *)c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= N_REAL) { LOGE("no Real with value reference %u", vr[i]); return fmi2Error; }
+        value[i] = R[vr[i]];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   const fmi2Real value[]) {
+    Plant *p = (Plant *)c;
+    for (size_t i = 0; i < nvr; i++) {
+        fmi2ValueReference k = vr[i];
+        if (k >= N_REAL) { LOGE("no Real with value reference %u", k); return fmi2Error; }
+        if (!isfinite(value[i])) {
+            LOGE("%s: non-finite value %g refused", REAL_NAMES[k], value[i]);
+            return fmi2Error;
+        }
+        if (REAL_KIND[k] == 2) { LOGE("%s cannot be set (it is an output)", REAL_NAMES[k]); return fmi2Error; }
+        if (REAL_KIND[k] == 0 && p->s.phase != FMU_INSTANTIATED && p->s.phase != FMU_INITIALIZING) {
+            LOGE("%s cannot be set after initialization", REAL_NAMES[k]);
+            return fmi2Error;
+        }
+        R[k] = value[i];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Integer value[]) {
+    Plant *p = (Plant *)c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= N_INT) { LOGE("no Integer with value reference %u", vr[i]); return fmi2Error; }
+        value[i] = p->s.iv[vr[i]];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Integer value[]) {
+    Plant *p = (Plant *)c;
+    for (size_t i = 0; i < nvr; i++) {
+        fmi2ValueReference k = vr[i];
+        if (k >= N_INT) { LOGE("no Integer with value reference %u", k); return fmi2Error; }
+        if (p->s.phase != FMU_INSTANTIATED && p->s.phase != FMU_INITIALIZING) {
+            LOGE("%s cannot be set after initialization", INT_NAMES[k]);
+            return fmi2Error;
+        }
+        if (value[i] < INT_MIN_V[k] || value[i] > INT_MAX_V[k]) {
+            LOGE("%s = %d is outside [%d, %d]", INT_NAMES[k], value[i], INT_MIN_V[k], INT_MAX_V[k]);
+            return fmi2Error;
+        }
+        p->s.iv[k] = value[i];
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Boolean value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Boolean value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     fmi2String value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     const fmi2String value[]) {
+    (void)c; (void)vr; (void)value;
+    return nvr ? fmi2Error : fmi2OK;
+}
+
+static fmi2Status plant_steps(Plant *p, long n) {
+    const char *what = NULL;
+    int w0 = warnings_total(p->d);
+    for (long k = 0; k < n; k++) {
+        accel_stage(p);     /* sensors and contact forces at x_k with the held inputs */
+        filter_update(p);
+        contact_outputs(p);
+        if (!state_finite(p, &what) || warnings_total(p->d) != w0) {
+            LOGE("simulation unstable at t = %.9g s (%s)", p->d->time,
+                 what ? what : "MuJoCo warning: bad qacc/qpos/qvel or too many contacts");
+            return fmi2Error;
+        }
+        mj_Euler(p->m, p->d);
+        kinematics(p);      /* x_{k+1}: poses and velocities for the outputs and the next step */
+        update_acceleration(p, 0);
+        if (!state_finite(p, &what)) {
+            LOGE("simulation unstable at t = %.9g s (%s not finite)", p->d->time, what);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
+                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    Plant *p = (Plant *)c;
+    if (p->s.phase != FMU_STEPPING) { LOGE("fmi2DoStep called before initialization or after an error"); return fmi2Error; }
+    long n;
+    if (!fmu_whole_steps(h, p->dt, &n)) {
+        LOGE("communication step %.17g s at t = %.17g s is not a whole multiple of physics_dt = "
+             "%.17g s (nominal: n_substeps = %d steps)", h, t, p->dt, p->s.iv[VI_N_SUBSTEPS]);
+        return fmi2Error;
+    }
+    for (int i = 0; i < NJ; i++)
+        if (!isfinite(R[VR_TAU + i])) { LOGE("%s is not finite", REAL_NAMES[VR_TAU + i]); return fmi2Error; }
+    set_ctrl(p);
+    volatile fmi2Status status_ = fmi2OK;
+    GUARDED(p, status_ = plant_steps(p, n), "during fmi2DoStep");
+    if (status_ != fmi2OK) { p->s.phase = FMU_TERMINATED; return fmi2Error; }
+    p->s.time = t + h;
+    p->d->time = p->s.time;
+    compute_outputs(p, 1);
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
+    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
+    *v = ((Plant *)c)->s.time;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    Plant *p = (Plant *)c;
+    Snapshot *s = *state ? (Snapshot *)*state : (Snapshot *)calloc(1, sizeof(Snapshot));
+    if (!s) return fmi2Error;
+    if (!s->d) s->d = mj_makeData(p->m);
+    if (!s->d) { free(s); return fmi2Error; }
+    s->s = p->s;
+    mj_copyData(s->d, p->m, p->d);
+    *state = s;
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    Plant *p = (Plant *)c;
+    if (!state) return fmi2Error;
+    Snapshot *s = (Snapshot *)state;
+    p->s = s->s;
+    mj_copyData(p->d, p->m, s->d);
+    return fmi2OK;
+}
+
+FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)c;
+    if (state && *state) {
+        Snapshot *s = (Snapshot *)*state;
+        if (s->d) mj_deleteData(s->d);
+        free(s);
+        *state = NULL;
+    }
+    return fmi2OK;
+}
+
+FMU_UNSUPPORTED_FUNCTIONS
