@@ -146,6 +146,18 @@ def _cmd_sweep(args) -> int:
     return 1 if any(r["error"] for r in results) else 0
 
 
+def _cmd_calibrate(args) -> int:
+    from .calibrate import calibrate
+
+    run = calibrate(Path(args.out), hold=args.hold, settle=args.settle,
+                    flow_speed=args.flow, sets=args.set)
+    print(f"gamma = [{', '.join(f'{g:.6g}' for g in run.gamma)}]")
+    print(f"fit residual RMS: {run.residual_force_N:.3g} N, {run.residual_torque_Nm:.3g} N.m; "
+          f"regressor condition {run.condition:.3g}")
+    print(f"written: {run.parameter_file} (co-simulation: {run.scenario_file})")
+    return 0
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
                                 "underwater manipulator under robust admittance control")
@@ -182,6 +194,18 @@ def make_parser() -> argparse.ArgumentParser:
     w.add_argument("--out")
     w.add_argument("--no-progress", action="store_true")
     w.set_defaults(func=_cmd_sweep)
+
+    c = sub.add_parser("calibrate", help="identify the F/T tool parameters gamma (eqs. 7-12) "
+                       "by holding the arm at static poses in co-simulation")
+    c.add_argument("--out", default="build/calibration/gamma.yaml",
+                   help="parameter file to write (default: %(default)s)")
+    c.add_argument("--flow", type=float, default=0.0, help="current speed, m/s (default 0)")
+    c.add_argument("--hold", type=float, default=3.0, help="seconds at each pose")
+    c.add_argument("--settle", type=float, default=2.0,
+                   help="seconds to wait at each pose before averaging")
+    c.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override in the calibration co-simulation (components plant, flow, hold)")
+    c.set_defaults(func=_cmd_calibrate)
 
     i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
