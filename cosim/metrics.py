@@ -1,8 +1,17 @@
 """Scalar metrics of a recorded run, declared in a scenario's ``metrics:`` section.
 
 Each metric is ``name: {type: TYPE, signal: component.variable, ...}``; the optional
-``from``/``to`` (s) restrict it to a time window. Signals are added to the recording
-automatically. A metric that cannot be computed (e.g. the signal never settles) is ``null``.
+``from``/``to`` (s) or ``last`` (the final seconds of the run) restrict it to a time window,
+and ``scale`` multiplies the result (e.g. 1000 for m -> mm). Signals are added to the
+recording automatically. A metric that cannot be computed (e.g. the signal never settles) is
+``null``.
+
+Types: final, max, min, max_abs, mean, rms, rms_error (signal - reference), rmse_vector
+(Euclidean norm of signals - references, RMS over time), settle_time (time after which
+|signal - target| <= band for good), contact_settle_time (the same, counted from the first
+sample where ``contact`` > 0.5), falls (times ``signal`` drops from > 0.5 to <= 0.5 after it
+first rose), sampled (``stat`` = min/max/mean/count of ``signal`` at the samples where
+``when`` > 0.5).
 """
 
 from __future__ import annotations
@@ -16,6 +25,8 @@ def _window(rec, body):
     t = rec.time
     lo = float(body.get("from", -math.inf))
     hi = float(body.get("to", math.inf))
+    if "last" in body and t.size:
+        lo = max(lo, t[-1] - float(body["last"]))
     return (t >= lo - 1e-12) & (t <= hi + 1e-12)
 
 
@@ -72,6 +83,51 @@ def _settle_time(rec, body):
     return float(t[0] if idx.size == 0 else t[min(idx[-1] + 1, t.size - 1)])
 
 
+def _rmse_vector(rec, body):
+    w = _window(rec, body)
+    sq = 0.0
+    for sig, ref in zip(body["signals"], body["references"]):
+        r = rec[ref][w] if isinstance(ref, str) else float(ref)
+        sq = sq + (rec[sig][w] - r) ** 2
+    return float(np.sqrt(np.mean(sq)))
+
+
+def _contact_settle_time(rec, body):
+    """Seconds from the first contact until |signal - target| stays within band."""
+    w = _window(rec, body)
+    t, x, c = rec.time[w], _sig(rec, body)[w], rec[body["contact"]][w]
+    touched = np.nonzero(c > 0.5)[0]
+    if touched.size == 0:
+        return None
+    first = touched[0]
+    outside = np.abs(x[first:] - float(body["target"])) > float(body["band"])
+    if outside[-1]:
+        return None
+    idx = np.nonzero(outside)[0]
+    settled = first if idx.size == 0 else first + min(idx[-1] + 1, outside.size - 1)
+    return float(t[settled] - t[first])
+
+
+def _falls(rec, body):
+    x = _sig(rec, body)[_window(rec, body)] > 0.5
+    rises = np.nonzero(x)[0]
+    if rises.size == 0:
+        return 0.0
+    x = x[rises[0]:]
+    return float(np.count_nonzero(x[:-1] & ~x[1:]))
+
+
+def _sampled(rec, body):
+    w = _window(rec, body)
+    x = _sig(rec, body)[w][rec[body["when"]][w] > 0.5]
+    stat = body.get("stat", "mean")
+    if stat == "count":
+        return float(x.size)
+    if x.size == 0:
+        return None
+    return float({"min": np.min, "max": np.max, "mean": np.mean, "std": np.std}[stat](x))
+
+
 #: type -> (function, required keys)
 METRICS = {
     "final": (_final, ("signal",)),
@@ -82,14 +138,19 @@ METRICS = {
     "rms": (_rms, ("signal",)),
     "rms_error": (_rms_error, ("signal",)),
     "settle_time": (_settle_time, ("signal", "target", "band")),
+    "contact_settle_time": (_contact_settle_time, ("signal", "contact", "target", "band")),
+    "rmse_vector": (_rmse_vector, ("signals", "references")),
+    "falls": (_falls, ("signal",)),
+    "sampled": (_sampled, ("signal", "when")),
 }
-OPTIONAL = ("from", "to", "reference", "type")
+OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat")
 
 
 def signals_of(body: dict) -> list[str]:
-    out = [body[k] for k in ("signal",) if isinstance(body.get(k), str)]
-    if isinstance(body.get("reference"), str):
-        out.append(body["reference"])
+    out = [body[k] for k in ("signal", "reference", "contact", "when")
+           if isinstance(body.get(k), str)]
+    for k in ("signals", "references"):
+        out += [s for s in body.get(k, []) if isinstance(s, str)]
     return out
 
 
@@ -103,6 +164,12 @@ def check_metric(body: dict, models: dict) -> list[str]:
     for k in body:
         if k not in required and k not in OPTIONAL:
             problems.append(f"unknown key {k!r}")
+    if body["type"] == "rmse_vector" and not problems:
+        if not isinstance(body["signals"], list) or not isinstance(body["references"], list) \
+                or len(body["signals"]) != len(body["references"]):
+            problems.append("signals and references must be lists of the same length")
+    if body.get("stat", "mean") not in ("min", "max", "mean", "std", "count"):
+        problems.append(f"stat {body['stat']!r} is not one of min, max, mean, std, count")
     for s in signals_of(body):
         comp, _, var = s.partition(".")
         if comp not in models or var not in models[comp].variables:
@@ -116,6 +183,8 @@ def compute(metrics: dict[str, dict], rec) -> dict[str, float | None]:
         fn, _ = METRICS[body["type"]]
         try:
             value = fn(rec, body)
+            if value is not None:
+                value *= float(body.get("scale", 1.0))
         except (ValueError, IndexError):  # empty window, NaN
             value = None
         out[name] = None if value is None or not math.isfinite(value) else value

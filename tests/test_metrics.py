@@ -1,0 +1,56 @@
+"""Metric functions on hand-made recordings with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.metrics import compute
+from cosim.recording import Recording
+
+
+def make(**cols):
+    names = [n for n in cols if n != "time"]
+    rec = Recording(names, len(cols["time"]))
+    rec.data[:, 0] = cols["time"]
+    for i, n in enumerate(names):
+        rec.data[:, i + 1] = cols[n]
+    rec.rows = len(cols["time"])
+    return rec
+
+
+def test_window_scale_and_basic_statistics():
+    t = np.arange(11) * 0.1
+    rec = make(time=t, **{"a.x": t * 2})
+    m = compute({"f": {"type": "final", "signal": "a.x"},
+                 "mx": {"type": "max", "signal": "a.x", "to": 0.5},
+                 "rms": {"type": "rms", "signal": "a.x", "last": 0.2, "scale": 1000},
+                 "err": {"type": "rms_error", "signal": "a.x", "reference": 1.0, "from": 0.5,
+                         "to": 0.5}}, rec)
+    assert m["f"] == pytest.approx(2.0) and m["mx"] == pytest.approx(1.0)
+    assert m["rms"] == pytest.approx(1000 * np.sqrt(np.mean([1.6**2, 1.8**2, 2.0**2])))
+    assert m["err"] == pytest.approx(0.0)
+
+
+def test_contact_metrics():
+    t = np.arange(10) * 1.0
+    contact = np.array([0, 0, 1, 1, 0, 1, 1, 1, 1, 1], float)
+    force = np.array([0, 0, 20, 13, 0, 12, 10.5, 9.8, 10.2, 10.0])
+    rec = make(time=t, **{"p.c": contact, "p.f": force})
+    m = compute({"settle": {"type": "contact_settle_time", "signal": "p.f", "contact": "p.c",
+                            "target": 10.0, "band": 1.0},
+                 "losses": {"type": "falls", "signal": "p.c"},
+                 "never": {"type": "settle_time", "signal": "p.f", "target": 50, "band": 1}}, rec)
+    assert m["settle"] == pytest.approx(4.0)  # first contact at 2 s, within band from 6 s
+    assert m["losses"] == 1.0 and m["never"] is None
+
+
+def test_vector_rmse_and_sampled_statistics():
+    t = np.arange(4) * 1.0
+    rec = make(time=t, **{"a.x": [0, 0, 0, 0], "a.y": [3, 3, 3, 3], "b.x": [4, 4, 4, 4],
+                          "b.y": [0, 0, 0, 0], "g.v": [0, 1, 0, 1], "g.d": [5, 1.8, 7, 1.9]})
+    m = compute({"r": {"type": "rmse_vector", "signals": ["a.x", "a.y"],
+                       "references": ["b.x", "b.y"]},
+                 "lo": {"type": "sampled", "signal": "g.d", "when": "g.v", "stat": "min"},
+                 "n": {"type": "sampled", "signal": "g.d", "when": "g.v", "stat": "count"}}, rec)
+    assert m["r"] == pytest.approx(5.0) and m["lo"] == pytest.approx(1.8) and m["n"] == 2.0
