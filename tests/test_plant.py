@@ -1,0 +1,619 @@
+"""plant.fmu: the MuJoCo underwater manipulator (issue 3).
+
+The expectations are computed independently in Python from the MJCF (fmus.plant.model + mujoco):
+eq. (5) of the paper for the static F/T reading, 1/2 rho Cd A v^2 for the drag, F / k for the
+contact penetration.  The arm is held with torques computed here from mujoco.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+
+from fmus.plant import model as pm
+
+NOISE_OFF = {**{f"ft_noise_std[{i}]": 0.0 for i in range(1, 7)},
+             **{f"ft_bias_S[{i}]": 0.0 for i in range(1, 7)},
+             **{f"ft_drift_rate[{i}]": 0.0 for i in range(1, 7)}}
+H = 0.001  # communication step (s)
+
+
+class PlantRun:
+    """One plant.fmu instance driven through fmpy, with its log messages collected."""
+
+    def __init__(self, path, reals=None, ints=None):
+        self.md = read_model_description(str(path))
+        self.unzip = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages: list[str] = []
+
+        def logger(env, name, status, category, message):
+            self.messages.append(message.decode() if isinstance(message, bytes) else str(message))
+
+        self._cb = fmi2CallbackFunctions()
+        self._cb.logger = fmi2CallbackLoggerTYPE(logger)
+        self._cb.allocateMemory = defaultCallbacks.allocateMemory
+        self._cb.freeMemory = defaultCallbacks.freeMemory
+        from fmpy.logging import addLoggerProxy
+        from ctypes import byref
+
+        addLoggerProxy(byref(self._cb))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip,
+                             modelIdentifier="plant", instanceName="plant")
+        self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for k, v in (reals or {}).items():
+            self.fmu.setReal([self.vr[k]], [float(v)])
+        for k, v in (ints or {}).items():
+            self.fmu.setInteger([self.vr[k]], [int(v)])
+        self.fmu.exitInitializationMode()
+        self.t = 0.0
+
+    def vrs(self, name, n):
+        return [self.vr[f"{name}[{i + 1}]"] for i in range(n)]
+
+    def get(self, name, n=None):
+        vr = self.vrs(name, n) if n else [self.vr[name]]
+        out = np.array(self.fmu.getReal(vr))
+        return out if n else float(out[0])
+
+    def step(self, tau, current=(0.0, 0.0, 0.0), h=H):
+        self.fmu.setReal(self.vrs("tau", 6), [float(x) for x in tau])
+        self.fmu.setReal(self.vrs("v_current_B", 3), [float(x) for x in current])
+        self.fmu.doStep(self.t, h)
+        self.t += h
+
+    def outputs(self):
+        names = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+@pytest.fixture(scope="module")
+def plant_fmu(built_fmus):
+    return built_fmus["plant"]
+
+
+@pytest.fixture(scope="module")
+def mj():
+    m = pm.load_model()
+    return m, mujoco.MjData(m)
+
+
+def pose_of(m, d, q):
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    s = m.site(pm.SENSOR_SITE).id
+    return d.site_xmat[s].reshape(3, 3).copy()
+
+
+def eq5_wrench(R_S, rho=pm.RHO_WATER, tool=None):
+    """F_tool^S of eq. (5), with the plant's sign contract (the tool's pull on the flange)."""
+    tool = tool or pm.tool_params()
+    g_S = R_S.T @ np.array([0.0, 0.0, -pm.GRAVITY])
+    f = (tool.mass - rho * tool.volume) * g_S
+    mu = np.cross(tool.mass * tool.r_g_S - rho * tool.volume * tool.r_b_S, g_S)
+    return np.r_[f, mu]
+
+
+Q_OTHER = pm.home_q0() + np.array([0.4, -0.2, 0.3, 0.9, -0.5, 1.2])
+
+
+# --------------------------------------------------------------------------- interface
+def test_fmpy_validate_finds_no_problem(plant_fmu):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(plant_fmu)) == []
+
+
+def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
+    md = read_model_description(str(plant_fmu))
+    outs = [v.name for v in md.modelVariables if v.causality == "output"]
+    base = sorted({re.sub(r"\[\d+\]$", "", n) for n in outs})
+    assert base == sorted(["q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B",
+                           "contact_force_n", "probe_tilt", "in_contact"])
+    assert len(outs) == 6 + 6 + 6 + 3 + 9 + 6 + 6 + 3
+    assert all(not u.dependencies for u in md.outputs)
+    ins = sorted(v.name for v in md.modelVariables if v.causality == "input")
+    assert ins == sorted([f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in (1, 2, 3)])
+
+
+def test_material_table_follows_the_documented_formulas():
+    for mat in pm.pipe_materials().values():
+        k = pm.contact_stiffness(mat.youngs_modulus, mat.poisson, mat.thickness)
+        zeta = pm.DAMPING_RATIO["steel" if mat.youngs_modulus > 1e11 else "pvc"]
+        assert mat.stiffness == pytest.approx(k, rel=5e-3)
+        assert mat.damping == pytest.approx(pm.contact_damping(k, zeta), rel=5e-3)
+    m = pm.load_model()
+    assert 1.0 / m.body_invweight0[m.body("probe").id, 0] == pytest.approx(pm.M_REF, rel=1e-3)
+
+
+# --------------------------------------------------------------------------- statics: eq. (5)
+@pytest.mark.parametrize("q", [pm.home_q0(), Q_OTHER], ids=["home", "other"])
+@pytest.mark.parametrize("rho", [1000.0, 0.0], ids=["water", "air"])
+def test_static_ft_reading_is_eq5(plant_fmu, mj, q, rho):
+    m, d = mj
+    tau = pm.static_hold_torque(q, rho=rho, model=m)
+    p = PlantRun(plant_fmu, {**NOISE_OFF, "water_density": rho,
+                             **{f"q0[{i + 1}]": q[i] for i in range(6)}}, {"pipe_enabled": 0})
+    for _ in range(300):
+        p.step(tau)
+    ft, q_end = p.get("ft_raw_S", 6), p.get("q", 6)
+    p.close()
+    assert np.abs(q_end - q).max() < 1e-9  # held still
+    expected = eq5_wrench(pose_of(m, d, q), rho)
+    scale = np.linalg.norm(expected[:3])
+    assert np.abs(ft[:3] - expected[:3]).max() <= 1e-6 * scale
+    assert np.abs(ft[3:] - expected[3:]).max() <= 1e-6 * np.linalg.norm(expected[3:])
+    # eq. (5) needs a non-zero torque term: the CoG/CoB offset
+    assert np.linalg.norm(expected[3:]) > 1e-3
+
+
+def test_bias_and_drift_are_added_to_the_reading(plant_fmu, mj):
+    m, d = mj
+    q = pm.home_q0()
+    bias = np.array([0.8, -0.6, 1.5, 0.03, -0.02, 0.01])
+    drift = np.array([0.01, 0.0, -0.02, 0.0, 0.001, 0.0])
+    reals = {**NOISE_OFF, **{f"ft_bias_S[{i + 1}]": bias[i] for i in range(6)},
+             **{f"ft_drift_rate[{i + 1}]": drift[i] for i in range(6)}}
+    p = PlantRun(plant_fmu, reals, {"pipe_enabled": 0})
+    tau = pm.static_hold_torque(q, model=m)
+    for _ in range(500):
+        p.step(tau)
+    ft = p.get("ft_raw_S", 6)
+    p.close()
+    np.testing.assert_allclose(ft, eq5_wrench(pose_of(m, d, q)) + bias + drift * 0.5, atol=1e-9)
+
+
+def test_pose_outputs_match_mujoco_forward_kinematics(plant_fmu, mj):
+    m, d = mj
+    p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
+    for _ in range(50):  # a free motion
+        p.step([3.0, 20.0, 5.0, 1.0, -1.0, 0.5])
+    q, qd = p.get("q", 6), p.get("qd", 6)
+    pos, Rm, v = p.get("p_ee_B", 3), p.get("R_ee_B", 9).reshape(3, 3), p.get("v_ee_B", 6)
+    p.close()
+    d.qpos[:], d.qvel[:] = q, qd
+    mujoco.mj_forward(m, d)
+    t = m.site(pm.TOOL_SITE).id
+    np.testing.assert_allclose(pos, d.site_xpos[t], atol=1e-12)
+    np.testing.assert_allclose(Rm, d.site_xmat[t].reshape(3, 3), atol=1e-12)
+    jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
+    mujoco.mj_jacSite(m, d, jp, jr, t)
+    np.testing.assert_allclose(v, np.r_[jp @ qd, jr @ qd], atol=1e-10)
+    assert np.linalg.norm(v[:3]) > 1e-3
+
+
+def test_sensor_noise_has_the_configured_standard_deviation(plant_fmu, mj):
+    m, d = mj
+    q = pm.home_q0()
+    std = np.array([0.05, 0.08, 0.03, 0.002, 0.004, 0.001])
+    reals = {**NOISE_OFF, **{f"ft_noise_std[{i + 1}]": std[i] for i in range(6)}}
+    p = PlantRun(plant_fmu, reals, {"pipe_enabled": 0, "seed": 3})
+    tau = pm.static_hold_torque(q, model=m)
+    rows = []
+    for _ in range(3000):
+        p.step(tau)
+        rows.append(p.get("ft_raw_S", 6))
+    p.close()
+    rows = np.array(rows)
+    np.testing.assert_allclose(rows.std(axis=0), std, rtol=0.06)
+    error_of_mean = np.abs(rows.mean(axis=0) - eq5_wrench(pose_of(m, d, q)))
+    assert np.all(error_of_mean < 4.0 * std / np.sqrt(len(rows)))  # zero-mean noise
+
+
+def test_sensor_low_pass_has_the_configured_cut_off(plant_fmu, mj):
+    """A current switched on at t = 0: the drag reading rises as 1 - (1 - alpha)^n per physics
+    step with alpha = 1 - exp(-2 pi fc dt)."""
+    m, d = mj
+    q, fc, dt = pm.home_q0(), 20.0, 0.0005
+    current = pose_of(m, d, q) @ np.array([0.0, 0.0, -1.0])  # 1 m/s along -z_S
+    p = PlantRun(plant_fmu, {**NOISE_OFF, "ft_cutoff": fc}, {"pipe_enabled": 0})
+    f0 = p.get("ft_raw_S", 6)[2]
+    tau = pm.static_hold_torque(q, current, model=m)
+    rise = []
+    for _ in range(40):
+        p.step(tau, current)
+        rise.append(p.get("ft_raw_S", 6)[2] - f0)
+    p.close()
+    final = pm.hydro_params(m)["probe"].drag_force([0.0, 0.0, 1.0])[2]
+    alpha = 1.0 - np.exp(-2.0 * np.pi * fc * dt)
+    n = 2 * np.arange(1, 41)  # physics steps after each communication step
+    np.testing.assert_allclose(rise, final * (1.0 - (1.0 - alpha) ** n), rtol=1e-6, atol=1e-9)
+
+
+def test_mujoco_force_sensor_sees_the_xfrc_of_the_sensor_subtree_with_opposite_sign(mj):
+    """Why plant.c negates MuJoCo's sensor and applies the water loads through xfrc_applied."""
+    m, d = mj
+    d.qpos[:] = pm.home_q0()
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    R_S = d.site_xmat[m.site(pm.SENSOR_SITE).id].reshape(3, 3)
+    force = lambda: d.sensordata[m.sensor_adr[m.sensor("ft_force").id]:][:3].copy()  # noqa: E731
+    d.qacc[:] = 0.0
+    d.xfrc_applied[:] = 0.0
+    mujoco.mj_inverse(m, d)
+    base = force()
+    push = np.array([0.0, 0.0, 5.0])
+    for body, seen in (("probe", True), ("ft_sensor", True), ("link6", False)):
+        d.xfrc_applied[:] = 0.0
+        d.xfrc_applied[m.body(body).id, :3] = push
+        mujoco.mj_inverse(m, d)
+        delta = force() - base
+        if seen:  # MuJoCo: the wrench of the parent on the subtree (the plant flips it)
+            np.testing.assert_allclose(delta, -R_S.T @ push, atol=1e-9)
+        else:
+            np.testing.assert_allclose(delta, 0.0, atol=1e-9)
+    d.xfrc_applied[:] = 0.0
+
+
+# --------------------------------------------------------------------------- hydrodynamics
+@pytest.mark.parametrize("speed", [0.5, 1.0])
+@pytest.mark.parametrize("axis", ["-z_S", "+x_S"])
+def test_drag_on_held_tool_is_felt_by_the_sensor(plant_fmu, mj, speed, axis):
+    m, d = mj
+    q = pm.home_q0()
+    R_S = pose_of(m, d, q)
+    u_S = np.array([0, 0, -1.0]) if axis == "-z_S" else np.array([1.0, 0, 0])
+    v_c = R_S @ (speed * u_S)  # current in {B}
+    readings = []
+    for current in (np.zeros(3), v_c):
+        p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
+        tau = pm.static_hold_torque(q, current, model=m)
+        for _ in range(200):
+            p.step(tau, current)
+        assert np.abs(p.get("q", 6) - q).max() < 1e-9
+        readings.append(p.get("ft_raw_S", 6))
+        p.close()
+    delta = readings[1] - readings[0]
+    hp = pm.hydro_params(m)["probe"]
+    tool = pm.tool_params(m)
+    # the probe body frame has the orientation of {S}; the water moves past the resting probe
+    f_S = hp.drag_force(-speed * u_S)
+    np.testing.assert_allclose(delta[:3], f_S, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(delta[3:], np.cross(tool.r_b_S, f_S), rtol=1e-6, atol=1e-9)
+    i = 2 if axis == "-z_S" else 0
+    quadratic = 0.5 * pm.RHO_WATER * hp.cd[i] * hp.area[i] * speed**2
+    assert delta[i] * u_S[i] == pytest.approx(quadratic + hp.b_lin[i] * speed, rel=1e-6)
+    assert quadratic > 0.9 * abs(delta[i])  # the Morison term dominates
+
+
+def mechanical_energy(m, d, q, qd, rho=pm.RHO_WATER):
+    """Kinetic + gravity - buoyancy potential of the arm (J)."""
+    d.qpos[:], d.qvel[:] = q, qd
+    mujoco.mj_forward(m, d)
+    Mqd = np.zeros(m.nv)
+    mujoco.mj_mulM(m, d, Mqd, np.asarray(qd, dtype=float))
+    e = 0.5 * qd @ Mqd  # M includes the rotor inertia (armature)
+    e += sum(m.body_mass[b] * pm.GRAVITY * d.xipos[b, 2] for b in range(m.nbody))
+    for name, hp in pm.hydro_params(m).items():
+        b = m.body(name).id
+        cb = d.xpos[b] + d.xmat[b].reshape(3, 3) @ hp.r_b
+        e -= rho * hp.volume * pm.GRAVITY * cb[2]
+    return e
+
+
+def test_unactuated_arm_in_still_water_loses_energy_and_stops(plant_fmu, mj):
+    """tau = 0: the arm sinks onto its j2 limit and stops.  The soft joint limits store energy
+    while penetrated, so the energy is compared only at samples with every joint in its range."""
+    m, d = mj
+    lo, hi = m.jnt_range[:, 0], m.jnt_range[:, 1]
+    p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
+    energies, speeds = [], []
+    for k in range(4000):
+        p.step(np.zeros(6))
+        if k % 10 == 0:
+            q, qd = p.get("q", 6), p.get("qd", 6)
+            free = bool(np.all((q > lo) & (q < hi)))
+            energies.append((mechanical_energy(m, d, q, qd), free))
+            speeds.append(np.abs(qd).max())
+    p.close()
+    e = np.array([en for en, free in energies if free])
+    assert max(speeds) > 0.5  # it did fall
+    assert e[-1] < e[0] - 1.0  # lost energy to water drag, joint damping and friction
+    assert np.all(np.diff(e) < 1e-6)  # and never gained any
+    assert speeds[-1] < 1e-4  # it came to rest
+
+
+def test_water_damps_a_fast_motion_more_than_air(plant_fmu):
+    def swing(rho):
+        p = PlantRun(plant_fmu, {**NOISE_OFF, "water_density": rho}, {"pipe_enabled": 0})
+        for _ in range(300):
+            p.step([60.0, 0, 0, 0, 0, 0])  # spin the base joint
+        w = abs(p.get("qd", 6)[0])
+        p.close()
+        return w
+
+    assert swing(1000.0) < 0.97 * swing(0.0)
+
+
+def test_added_mass_slows_an_acceleration_from_rest(plant_fmu):
+    def speed_after(scale):
+        p = PlantRun(plant_fmu, {**NOISE_OFF, "hydro_added_mass_scale": scale},
+                     {"pipe_enabled": 0})
+        for _ in range(20):  # 20 ms from rest: drag is still negligible
+            p.step([40.0, 0, 0, 0, 0, 0])
+        w = p.get("qd", 6)[0]
+        p.close()
+        return w
+
+    assert speed_after(1.0) < 0.995 * speed_after(0.0)
+
+
+@pytest.fixture(scope="module")
+def neutral_plant_fmu(tmp_path_factory):
+    """A plant variant whose every body is neutrally buoyant with CoB = CoG (test only)."""
+    from fmus.packing import pack_fmu
+    from fmus.plant.build import plant_sources
+
+    m = pm.load_model()
+    xml = pm.MJCF_PATH.read_text()
+    for name, hp in pm.hydro_params(m).items():
+        b = m.body(name).id
+        data = np.r_[m.body_mass[b] / pm.RHO_WATER, m.body_ipos[b], hp.cd, hp.area, hp.b_lin,
+                     hp.c_ang, hp.m_added, hp.i_added]
+        xml = re.sub(rf'(name="hydro:{name}" data=")[^"]*', lambda mt: mt.group(1) + " ".join(
+            repr(float(x)) for x in data), xml)
+    tmp = tmp_path_factory.mktemp("neutral")
+    (tmp / "manipulator.xml").write_text(xml)
+    sources, _ = plant_sources(tmp / "src")
+    sources.resources = {"manipulator.xml": tmp / "manipulator.xml"}
+    return pack_fmu(sources, tmp / "plant_neutral.fmu")
+
+
+def test_neutrally_buoyant_arm_floats_still(neutral_plant_fmu, plant_fmu):
+    q0 = pm.home_q0()
+    p = PlantRun(neutral_plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
+    for _ in range(2000):
+        p.step(np.zeros(6))
+    assert np.abs(p.get("q", 6) - q0).max() < 1e-9
+    assert np.abs(p.get("qd", 6)).max() < 1e-9
+    p.close()
+    p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})  # the real arm sinks
+    for _ in range(200):
+        p.step(np.zeros(6))
+    assert np.abs(p.get("q", 6) - q0).max() > 1e-2
+    p.close()
+
+
+# --------------------------------------------------------------------------- contact with the pipe
+def press_controller(m, d, x_ref, f_press):
+    """Joint torques: static hold + J^T (stiff lateral/orientation hold, force -f_press along
+    z_B, damping) at the state (q, qd)."""
+    t = m.site(pm.TOOL_SITE).id
+    jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
+
+    def tau(q, qd):
+        hold = pm.static_hold_torque(q, model=m, data=d)
+        d.qpos[:], d.qvel[:] = q, qd
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_jacSite(m, d, jp, jr, t)
+        x, Rt = d.site_xpos[t], d.site_xmat[t].reshape(3, 3)
+        v, w = jp @ qd, jr @ qd
+        f = np.array([2000.0 * (x_ref[0] - x[0]) - 80.0 * v[0],
+                      2000.0 * (x_ref[1] - x[1]) - 80.0 * v[1],
+                      -f_press - 80.0 * v[2]])
+        z_err = np.cross(Rt[:, 2], [0.0, 0.0, -1.0])  # turn z_T towards -z_B
+        x_err = np.cross(Rt[:, 0], [-1.0, 0.0, 0.0]) * 0.5
+        torque = 40.0 * (z_err + x_err) - 2.0 * w
+        return hold + jp.T @ f + jr.T @ torque
+
+    return tau
+
+
+@pytest.mark.parametrize("material", [1, 2, 3, 4, 5])
+def test_pressing_on_each_pipe_gives_a_consistent_force_balance(plant_fmu, mj, material):
+    m, d = mj
+    mat = pm.pipe_materials(m)[material]
+    q0 = pm.home_q0()
+    d.qpos[:] = q0
+    mujoco.mj_kinematics(m, d)
+    tip0 = d.site_xpos[m.site(pm.TOOL_SITE).id].copy()
+    top = tip0[2] - 0.002  # pipe top 2 mm below the tip
+    pipe = {"pipe_pos_B[1]": tip0[0], "pipe_pos_B[2]": 0.0, "pipe_pos_B[3]": top - pm.PIPE_RADIUS}
+    p = PlantRun(plant_fmu, {**NOISE_OFF, **pipe}, {"pipe_material": material})
+    f_press = 10.0
+    ctrl = press_controller(m, d, tip0, f_press)
+    q, qd = q0, np.zeros(6)
+    for _ in range(1500):
+        p.step(ctrl(q, qd))
+        q, qd = p.get("q", 6), p.get("qd", 6)
+    fc, fn = p.get("F_contact_B", 6), p.get("contact_force_n")
+    ft, tip = p.get("ft_raw_S", 6), p.get("p_ee_B", 3)
+    in_contact, tilt = p.get("in_contact"), p.get("probe_tilt")
+    p.close()
+    assert in_contact == 1.0
+    # the joints' dry friction (frictionloss) takes a little of the commanded force
+    assert fn == pytest.approx(f_press, rel=0.2)
+    np.testing.assert_allclose(fc[:2], [0.0, 0.0], atol=0.05 * fn)  # on the apex: normal = +z_B
+    assert fc[2] == pytest.approx(fn, rel=1e-3)
+    assert tilt < 0.01
+    # the wall gives way by F / k (spherical tip on the pipe's apex): the material's stiffness
+    assert fn / (top - tip[2]) == pytest.approx(mat.stiffness, rel=0.03)
+    # the sensor feels the tool (eq. 5) plus the contact force, rotated into {S}
+    R_S = pose_of(m, d, q)
+    f_ext_S = ft[:3] - eq5_wrench(R_S)[:3]
+    np.testing.assert_allclose(f_ext_S, R_S.T @ fc[:3], atol=0.02)
+
+
+def test_probe_tilt_without_contact_is_the_angle_to_the_pipe_normal(plant_fmu, mj):
+    m, d = mj
+    q = pm.home_q0() + np.array([0, 0, 0, 0, 0.2, 0])  # pitch the wrist by 0.2 rad
+    p = PlantRun(plant_fmu, {**NOISE_OFF, **{f"q0[{i + 1}]": q[i] for i in range(6)}})
+    tilt, in_contact = p.get("probe_tilt"), p.get("in_contact")
+    p.close()
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    t = m.site(pm.TOOL_SITE).id
+    tip, z_T = d.site_xpos[t], d.site_xmat[t].reshape(3, 3)[:, 2]
+    r = tip - np.array([0.6, 0.0, -0.3])
+    n = r - r[1] * np.array([0.0, 1.0, 0.0])  # default pipe axis along y_B
+    n /= np.linalg.norm(n)
+    assert in_contact == 0.0
+    assert tilt == pytest.approx(np.arccos(-z_T @ n), abs=1e-9)
+    assert 0.1 < tilt < 0.6
+
+
+# --------------------------------------------------------------------------- FMI behaviour
+def run_outputs(path, seed, steps=200, ints=None):
+    p = PlantRun(path, {}, {"seed": seed, **(ints or {})})
+    rows = []
+    for k in range(steps):
+        p.step([0.0, 25.0, 10.0, 0.0, 1.0, 0.0], [0.0, -0.5 * (k > 50), 0.0])
+        rows.append(p.outputs())
+    p.close()
+    return np.array(rows)
+
+
+def test_deterministic_for_a_seed(plant_fmu):
+    a, b = run_outputs(plant_fmu, 7), run_outputs(plant_fmu, 7)
+    c = run_outputs(plant_fmu, 8)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a[:, 12:18], c[:, 12:18])  # ft_raw_S noise differs
+    assert np.array_equal(a[:, :12], c[:, :12])  # the noise does not touch the dynamics
+
+
+def test_fmu_state_get_set_and_reset(plant_fmu):
+    p = PlantRun(plant_fmu)
+    tau, cur = [0.0, 25.0, 10.0, 0.0, 1.0, 0.0], [0.2, -0.3, 0.0]
+    for _ in range(100):
+        p.step(tau, cur)
+    state = p.fmu.getFMUstate()
+    t_saved = p.t
+    first = []
+    for _ in range(100):
+        p.step(tau, cur)
+        first.append(p.outputs())
+    p.fmu.setFMUstate(state)
+    p.t = t_saved
+    second = []
+    for _ in range(100):
+        p.step(tau, cur)
+        second.append(p.outputs())
+    p.fmu.freeFMUstate(state)
+    assert np.array_equal(np.array(first), np.array(second))
+    p.fmu.reset()
+    p.fmu.setupExperiment(startTime=0.0)
+    p.fmu.enterInitializationMode()
+    p.fmu.exitInitializationMode()
+    np.testing.assert_allclose(p.get("q", 6), pm.home_q0(), atol=0)
+    p.close()
+
+
+def test_nan_torque_is_refused_with_its_name(plant_fmu):
+    p = PlantRun(plant_fmu)
+    with pytest.raises(FMICallException):
+        p.fmu.setReal([p.vr["tau[3]"]], [float("nan")])
+    assert any("tau[3]" in msg for msg in p.messages)
+    with pytest.raises(FMICallException):
+        p.fmu.setReal([p.vr["v_current_B[2]"]], [float("inf")])
+    assert any("v_current_B[2]" in msg for msg in p.messages)
+    p.step(np.zeros(6))  # the instance is still usable
+    p.close()
+
+
+def test_communication_step_must_be_a_whole_number_of_physics_steps(plant_fmu):
+    p = PlantRun(plant_fmu)
+    with pytest.raises(FMICallException):
+        p.step(np.zeros(6), h=0.0007)
+    assert any("whole multiple" in msg for msg in p.messages)
+    p.close()
+    p = PlantRun(plant_fmu)
+    p.step(np.zeros(6), h=0.005)  # 10 physics steps: fine
+    p.close()
+
+
+def test_instability_is_an_error_naming_the_time(plant_fmu):
+    # an absurd added mass makes the one-step-lagged added-mass force diverge
+    p = PlantRun(plant_fmu, {"hydro_added_mass_scale": 2000.0}, {"pipe_enabled": 0})
+    with pytest.raises(FMICallException):
+        for _ in range(2000):
+            p.step([0.0, 40.0, 20.0, 5.0, 5.0, 5.0])
+    assert any(re.search(r"unstable at t = [0-9.e-]+ s", msg) for msg in p.messages)
+
+
+def test_torque_is_saturated_at_the_motor_limit(plant_fmu):
+    limit = pm.load_model().actuator_ctrlrange[5, 1]
+
+    def end_q6(tau6):
+        p = PlantRun(plant_fmu, {}, {"pipe_enabled": 0})
+        for _ in range(50):
+            p.step([0, 0, 0, 0, 0, tau6])
+        q = p.get("q", 6)[5]
+        p.close()
+        return q
+
+    assert end_q6(limit) == end_q6(100 * limit)
+
+
+def test_runs_in_a_python_without_mujoco_or_casadi(plant_fmu, tmp_path):
+    script = textwrap.dedent(f"""
+        import importlib.abc, sys
+        class Block(importlib.abc.MetaPathFinder):
+            def find_spec(self, name, path=None, target=None):
+                if name.split('.')[0] in ('mujoco', 'casadi'):
+                    raise ImportError('blocked: ' + name)
+        sys.meta_path.insert(0, Block())
+        for mod in ('mujoco', 'casadi'):
+            try:
+                __import__(mod)
+            except ImportError:
+                pass
+            else:
+                raise SystemExit(mod + ' importable')
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        path = {str(plant_fmu)!r}
+        md = read_model_description(path)
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier='plant',
+                        instanceName='plain')
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        vr = {{v.name: v.valueReference for v in md.modelVariables}}
+        rows = []
+        for k in range(200):
+            fmu.doStep(k * 0.001, 0.001)
+            rows.append(fmu.getReal([vr['q[2]'], vr['ft_raw_S[3]'], vr['p_ee_B[3]']]))
+        maps = open('/proc/self/maps').read()
+        libs = sorted({{l.split()[-1] for l in maps.splitlines() if 'libmujoco' in l}})
+        fmu.terminate()
+        fmu.freeInstance()
+        print('ROWS', len(rows), 'FINITE', all(abs(x) < 1e6 for row in rows for x in row))
+        print('LIBS', libs)
+    """)
+    (tmp_path / "run.py").write_text(script)
+    out = subprocess.run([sys.executable, "-I", str(tmp_path / "run.py")], capture_output=True,
+                         text=True, timeout=120, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert "ROWS 200 FINITE True" in out.stdout
+    libs = re.search(r"LIBS \[(.*)\]", out.stdout).group(1)
+    assert "site-packages/mujoco" not in libs and "libmujoco" in libs
+
+
+def test_pipe_pose_parameters_move_the_pipe(plant_fmu):
+    """A vertical pipe (rpy = 0: its axis is z_B) beside the tip: the downward probe is at 90 deg
+    to its surface normal; the default horizontal pipe below the tip is square to the probe."""
+    vertical = {"pipe_rpy_B[1]": 0.0, "pipe_pos_B[1]": 0.6, "pipe_pos_B[2]": 0.25,
+                "pipe_pos_B[3]": 0.0}
+    p = PlantRun(plant_fmu, vertical)
+    assert p.get("probe_tilt") == pytest.approx(np.pi / 2, abs=1e-3)
+    p.close()
+    p = PlantRun(plant_fmu)
+    assert p.get("probe_tilt") < 1e-3
+    p.close()
