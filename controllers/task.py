@@ -1,0 +1,162 @@
+"""Task generator: desired tool pose X_d(t), twist, acceleration, and desired wrench F_d(t).
+
+Frames and signs: everything in {B} (z up). Twists/accelerations are [linear; angular]
+(m/s, rad/s; m/s2, rad/s2). F_d_B is the wrench the tool should apply ON the environment (the
+admittance's convention): pressing into a surface of outward normal n with F N is
+F_d_B = (-F n, 0, 0, 0).
+
+Timeline (all times in s, t = the block's sample time):
+  t < t_start                          hold at the home position p_home        phase 0
+  approach  [t_start, +T_approach]      p_home -> p_above = c + d_standoff n     phase 0
+  contact   [.., +T_contact]            p_above -> c - depth n (along -n)      phase 1
+  hold      [.., +T_dwell] (mode 1)     at c - depth n; F_d ramps             phase 2
+            forever in mode 0 (point inspection)
+  path      mode 1 only: waypoints p_wp[1] = c -> p_wp[2] -> .. -> p_wp[n_wp], segment j
+            lasting T_wp[j], every waypoint shifted by -depth n                 phase 3
+  end       hold at the last waypoint                                          phase 4
+where c = p_wp[1..3] is the contact point. Every motion is a rest-to-rest minimum-jerk (quintic)
+segment s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, so position, velocity and acceleration are
+continuous and velocity and acceleration are zero at every waypoint. The force ramp
+F(t) = F_d s((t - t_F) / T_Fd) starts Fd_delay after the end of the contact move.
+Orientation is held at R_d (the home orientation, probe pointing down); angular rates are zero.
+
+Defaults come from the plant's MJCF: p_home and R_d from the tool tip at the home pose q0, the
+contact point on top of the pipe, a three-segment path on the pipe surface (along the axis,
+around the circumference, back along the axis: the direction changes of Fig. 14).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .casadi_fmu import Block, BlockBuilder
+
+N_WP = 8   # maximum number of waypoints
+
+
+def min_jerk(tau):
+    """s, ds/dtau, d2s/dtau2 of the rest-to-rest quintic, tau in [0, 1]."""
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    ds = 30 * tau**2 * (1 - tau) ** 2
+    dds = 60 * tau * (1 - tau) * (1 - 2 * tau)
+    return s, ds, dds
+
+
+def plant_defaults() -> dict:
+    """Home tool pose, contact point and path on the pipe of fmus/plant/manipulator.xml."""
+    import mujoco
+
+    from fmus.plant import model as pm
+
+    m = pm.load_model()
+    d = mujoco.MjData(m)
+    d.qpos[:] = pm.home_q0(m)
+    mujoco.mj_kinematics(m, d)
+    tip = m.site(pm.TOOL_SITE).id
+    p_home = d.site_xpos[tip].copy()
+    r_home = d.site_xmat[tip].reshape(3, 3).copy()
+    pipe = m.body(pm.PIPE_BODY).id
+    centre = d.xpos[pipe].copy()
+    axis = d.xmat[pipe].reshape(3, 3)[:, 2]          # pipe axis, horizontal
+    radius = float(m.geom(pm.PIPE_BODY).size[0])
+    # top line of the pipe, below the home position
+    along = float(np.dot(p_home - centre, axis))
+    top = centre + along * axis + np.array([0.0, 0.0, radius])
+    across = np.cross(axis, [0.0, 0.0, 1.0])          # horizontal, normal to the axis
+    arc = 0.25                                        # rad around the circumference (5 cm)
+    up = np.array([0.0, 0.0, 1.0])
+    side = centre + along * axis + radius * (np.sin(arc) * across + np.cos(arc) * up)
+    wps = [top, top + 0.10 * axis, side + 0.10 * axis, side - 0.05 * axis]
+    return {"p_home": p_home, "R_home": r_home, "waypoints": wps, "T_wp": [5.0, 5.0, 7.5]}
+
+
+def task(defaults: dict | None = None) -> Block:
+    dflt = defaults or plant_defaults()
+    wps = [np.asarray(w, float) for w in dflt["waypoints"]]
+    n_default = len(wps)
+    wps += [wps[-1]] * (N_WP - n_default)
+    t_wp = list(dflt["T_wp"]) + [1.0] * (N_WP - 1 - len(dflt["T_wp"]))
+
+    b = BlockBuilder("task", "Task generator: point (mode 0) or path (mode 1) inspection; "
+                     "minimum-jerk X_d(t) in {B}, desired wrench F_d_B of the tool on the "
+                     "environment (pressing down = negative z)")
+    mode = b.parameter("mode", type="Integer", start=0, min=0, max=1,
+                       description="0 = point inspection, 1 = path inspection along p_wp")
+    n_wp = b.parameter("n_wp", type="Integer", start=n_default, min=1, max=N_WP,
+                       description="number of waypoints used in mode 1 (p_wp[1..3] = contact)")
+    p_home = b.parameter("p_home", 3, start=list(dflt["p_home"]), unit="m",
+                         description="start (home) tool-tip position in {B}")
+    r_hold = b.parameter("R_d", 9, start=list(np.ravel(dflt["R_home"])),
+                         description="tool orientation R_T_B held throughout, row-major")
+    p_wp = b.parameter("p_wp", 3 * N_WP, start=list(np.ravel(wps)), unit="m",
+                       description="waypoints in {B}, 3 per waypoint; the first is the "
+                       "contact point on the surface")
+    t_seg = b.parameter("T_wp", N_WP - 1, start=t_wp, unit="s",
+                        description="duration of path segment j (waypoint j to j+1)")
+    n_surf = b.parameter("n_surf", 3, start=[0.0, 0.0, 1.0], unit="1",
+                         description="outward surface normal at the contact point, unit, {B}")
+    standoff = b.parameter("d_standoff", start=0.03, unit="m",
+                           description="approach end point above the contact point along n")
+    depth = b.parameter("depth", start=0.0, unit="m",
+                        description="X_d is placed this far beyond the surface (along -n)")
+    t_start = b.parameter("t_start", start=0.5, unit="s", description="start of the approach")
+    t_app = b.parameter("T_approach", start=2.0, unit="s", description="approach duration")
+    t_con = b.parameter("T_contact", start=3.0, unit="s",
+                        description="duration of the move along -n onto the surface")
+    t_dwell = b.parameter("T_dwell", start=5.0, unit="s",
+                          description="hold at the contact point before the path (mode 1)")
+    f_mag = b.parameter("F_d", start=10.0, unit="N",
+                        description="desired contact force magnitude (pressing along -n)")
+    fd_delay = b.parameter("Fd_delay", start=0.0, unit="s",
+                           description="start of the F_d ramp after the end of the contact move")
+    t_ramp = b.parameter("T_Fd", start=1.0, unit="s", description="duration of the F_d ramp")
+    t = b.t
+
+    path_on = mode == 1
+    c = p_wp[0:3] - depth * n_surf
+    above = p_wp[0:3] + standoff * n_surf
+    t_c0 = t_start + t_app
+    t_h0 = t_c0 + t_con
+    t_p0 = t_h0 + t_dwell
+    segments = [(t_start, t_app, above - p_home, 1.0), (t_c0, t_con, c - above, 1.0)]
+    t0 = t_p0
+    for j in range(N_WP - 1):
+        on = path_on * (n_wp >= j + 2)
+        delta = p_wp[3 * j + 3:3 * j + 6] - p_wp[3 * j:3 * j + 3]
+        segments.append((t0, t_seg[j], delta, on))
+        t0 = t0 + on * t_seg[j]
+    t_end = t0
+
+    p, v, a = p_home, ca.SX.zeros(3), ca.SX.zeros(3)
+    segment = 0
+    for j, (ts0, dur, delta, on) in enumerate(segments):
+        dur = ca.fmax(dur, 1e-9)
+        tau = ca.fmin(ca.fmax((t - ts0) / dur, 0.0), 1.0)
+        s, ds, dds = min_jerk(tau)
+        p = p + on * delta * s
+        v = v + on * delta * ds / dur
+        a = a + on * delta * dds / dur**2
+        if j >= 2:
+            segment = segment + on * (t >= ts0) * (t < ts0 + dur) * (j - 1)
+
+    tau_f = ca.fmin(ca.fmax((t - t_h0 - fd_delay) / ca.fmax(t_ramp, 1e-9), 0.0), 1.0)
+    force = -f_mag * min_jerk(tau_f)[0] * n_surf
+
+    phase = ca.if_else(t < t_c0, 0, ca.if_else(t < t_h0, 1, ca.if_else(
+        ca.logic_not(path_on) + (t < t_p0), 2, ca.if_else(t < t_end, 3, 4))))
+
+    b.output("p_d_B", p, unit="m", description="desired tool-tip position in {B}")
+    b.output("R_d_B", r_hold, description="desired tool orientation R_T_B, row-major")
+    b.output("v_d_B", ca.vertcat(v, ca.SX.zeros(3)),
+             description="desired tool twist in {B} (1..3 m/s, 4..6 rad/s)")
+    b.output("a_d_B", ca.vertcat(a, ca.SX.zeros(3)),
+             description="desired tool acceleration in {B} (1..3 m/s2, 4..6 rad/s2)")
+    b.output("F_d_B", ca.vertcat(force, ca.SX.zeros(3)),
+             description="desired wrench of the tool ON the environment in {B} "
+             "(1..3 N, 4..6 N.m); pressing down 10 N = (0,0,-10,0,0,0)")
+    b.output("phase", phase, unit="1", description="0 approach, 1 contact move, 2 hold at "
+             "contact, 3 path, 4 path finished")
+    b.output("segment", segment, unit="1", description="path segment being run (1..n_wp-1), "
+             "0 outside the path")
+    return b.build()

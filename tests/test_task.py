@@ -1,0 +1,257 @@
+"""build/fmus/task.fmu: minimum-jerk point / path inspection trajectories and the F_d ramp."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+T_S = 1e-3
+OUT = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "phase": 1, "segment": 1}
+
+
+class Task:
+    """The FMU, stepped to chosen sample times (multiples of T_s)."""
+
+    def __init__(self, path, params=None):
+        md = read_model_description(str(path))
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName="task")
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        for name, value in (params or {}).items():
+            value = np.atleast_1d(value)
+            names = [name] if name in self.vars else [f"{name}[{i + 1}]" for i in range(value.size)]
+            vrs = [self.vars[n].valueReference for n in names]
+            if self.vars[names[0]].type == "Integer":
+                self.fmu.setInteger(vrs, [int(x) for x in value])
+            else:
+                self.fmu.setReal(vrs, [float(x) for x in value])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.k = 0
+
+    def start(self, name):
+        v = self.vars[name]
+        return float(v.start)
+
+    def at(self, k):
+        """Outputs at sample k (t = k T_s); k must not decrease."""
+        if k > self.k:
+            self.fmu.doStep(currentCommunicationPoint=self.k * T_S,
+                            communicationStepSize=(k - self.k) * T_S)
+            self.k = k
+        out = {}
+        for name, n in OUT.items():
+            names = [name] if n == 1 else [f"{name}[{i + 1}]" for i in range(n)]
+            out[name] = np.array(self.fmu.getReal([self.vars[x].valueReference for x in names]))
+        return out
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def defaults(path):
+    md = read_model_description(str(path))
+    d = {}
+    for v in md.modelVariables:
+        if v.causality != "parameter":
+            continue
+        base = v.name.split("[")[0]
+        d.setdefault(base, []).append(int(v.start) if v.type == "Integer" else float(v.start))
+    return {k: (v[0] if len(v) == 1 and k not in ("T_wp",) else np.array(v)) for k, v in d.items()}
+
+
+def quintic(tau):
+    tau = np.clip(tau, 0.0, 1.0)
+    return (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 * (1 - tau) ** 2,
+            60 * tau * (1 - tau) * (1 - 2 * tau))
+
+
+def reference(P, t):
+    """Independent numpy timeline of the task generator."""
+    n = np.asarray(P["n_surf"], float)
+    wp = np.asarray(P["p_wp"], float).reshape(-1, 3)
+    above = wp[0] + P["d_standoff"] * n
+    contact = wp[0] - P["depth"] * n
+    t_c0 = P["t_start"] + P["T_approach"]
+    t_h0 = t_c0 + P["T_contact"]
+    t_p0 = t_h0 + P["T_dwell"]
+    segs = [(P["t_start"], P["T_approach"], P["p_home"], above),
+            (t_c0, P["T_contact"], above, contact)]
+    t0 = t_p0
+    if P["mode"] == 1:
+        for j in range(P["n_wp"] - 1):
+            segs.append((t0, P["T_wp"][j], wp[j], wp[j + 1]))
+            t0 += P["T_wp"][j]
+    p, v, a = np.array(P["p_home"], float), np.zeros(3), np.zeros(3)
+    segment = 0
+    for j, (ts, dur, p0, p1) in enumerate(segs):
+        s, ds, dds = quintic((t - ts) / dur)
+        p, v, a = p + (p1 - p0) * s, v + (p1 - p0) * ds / dur, a + (p1 - p0) * dds / dur**2
+        if j >= 2 and ts <= t < ts + dur:
+            segment = j - 1
+    if t < t_c0:
+        phase = 0
+    elif t < t_h0:
+        phase = 1
+    elif P["mode"] == 0 or t < t_p0:
+        phase = 2
+    else:
+        phase = 3 if t < t0 else 4
+    f = -P["F_d"] * quintic((t - t_h0 - P["Fd_delay"]) / P["T_Fd"])[0] * n
+    return {"p_d_B": p, "R_d_B": np.asarray(P["R_d"], float), "v_d_B": np.r_[v, 0, 0, 0],
+            "a_d_B": np.r_[a, 0, 0, 0], "F_d_B": np.r_[f, 0, 0, 0], "phase": np.array([phase]),
+            "segment": np.array([segment])}
+
+
+@pytest.fixture(scope="module")
+def fmu(built_fmus):
+    return built_fmus["task"]
+
+
+def test_validates_and_has_no_feedthrough(fmu):
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    assert not [v for v in md.modelVariables if v.causality == "input"]
+    assert all(not o.dependencies for o in md.outputs)
+
+
+def test_defaults_match_the_plant(fmu):
+    P = defaults(fmu)
+    wp = P["p_wp"].reshape(-1, 3)
+    assert P["n_wp"] == 4 and P["mode"] == 0
+    # contact point on top of the 40 cm pipe (centre 0.6, 0, -0.3), home 10 cm above it
+    assert np.allclose(wp[0], [0.6, 0.0, -0.1], atol=1e-9)
+    assert P["p_home"][2] - wp[0][2] == pytest.approx(0.1, abs=1e-3)
+    r = P["R_d"].reshape(3, 3)
+    assert r[:, 2] @ [0, 0, -1] > 0.9999          # probe points down
+    # path waypoints lie on the pipe surface (axis along y_B)
+    for w in wp[:4]:
+        assert np.hypot(w[0] - 0.6, w[2] + 0.3) == pytest.approx(0.2, abs=1e-9)
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_matches_numpy_reference(fmu, mode):
+    rng = np.random.default_rng(3 + mode)
+    P = defaults(fmu)
+    n = rng.normal(size=3)
+    P.update(mode=mode, n_wp=int(rng.integers(2, 9)), p_home=rng.normal(size=3),
+             p_wp=rng.normal(size=24) * 0.2, T_wp=np.round(rng.uniform(0.2, 1.5, 7), 3),
+             n_surf=n / np.linalg.norm(n), d_standoff=0.04, depth=0.005, t_start=0.3,
+             T_approach=0.8, T_contact=0.6, T_dwell=0.4, F_d=7.0, Fd_delay=-0.2, T_Fd=0.5)
+    task = Task(fmu, P)
+    worst, phases = 0.0, set()
+    for k in sorted(set(rng.integers(0, 13000, 400)) | {0, 300, 1100, 1700, 2100}):
+        got, want = task.at(k), reference(P, k * T_S)
+        assert got["phase"][0] == want["phase"][0] and got["segment"][0] == want["segment"][0]
+        phases.add(int(got["phase"][0]))
+        for name in OUT:
+            worst = max(worst, np.max(np.abs(got[name] - want[name])))
+    task.close()
+    assert worst < 1e-9, worst
+    assert phases == ({0, 1, 2} if mode == 0 else {0, 1, 2, 3, 4})
+
+
+def test_min_jerk_boundary_conditions_at_waypoints(fmu):
+    P = defaults(fmu)
+    P["mode"] = 1
+    task = Task(fmu, P)
+    wp = P["p_wp"].reshape(-1, 3)
+    t = P["t_start"]
+    above = wp[0] + P["d_standoff"] * np.array([0, 0, 1.0])
+    stops = [(t, P["p_home"])]
+    t += P["T_approach"]; stops.append((t, above))
+    t += P["T_contact"]; stops.append((t, wp[0]))
+    t += P["T_dwell"]; stops.append((t, wp[0]))
+    for j in range(P["n_wp"] - 1):
+        t += P["T_wp"][j]
+        stops.append((t, wp[j + 1]))
+    seen_segments = set()
+    for (ta, pa), (tb, pb) in zip(stops, stops[1:]):
+        out = task.at(int(round(ta / T_S)))
+        assert np.allclose(out["p_d_B"], pa, atol=1e-12)
+        assert np.allclose(out["v_d_B"], 0, atol=1e-12) and np.allclose(out["a_d_B"], 0, atol=1e-9)
+        mid = task.at(int(round((ta + tb) / 2 / T_S)))     # half-way: moving, unless a dwell
+        seen_segments.add(int(mid["segment"][0]))
+        assert np.allclose(mid["p_d_B"], (pa + pb) / 2, atol=1e-12)   # quintic is symmetric
+        if np.linalg.norm(pb - pa) > 0:
+            assert np.linalg.norm(mid["v_d_B"][:3]) == pytest.approx(
+                1.875 * np.linalg.norm(pb - pa) / (tb - ta))           # peak speed 15/8 D/T
+    out = task.at(int(round(stops[-1][0] / T_S)) + 1000)
+    assert np.allclose(out["p_d_B"], stops[-1][1], atol=1e-12) and out["phase"][0] == 4
+    task.close()
+    assert {1, 2, 3} <= seen_segments
+
+
+def test_trajectory_is_smooth(fmu):
+    """Consecutive samples: the velocity is the derivative of the position, no jumps."""
+    P = defaults(fmu)
+    P["mode"] = 1
+    task = Task(fmu, P)
+    prev = task.at(0)
+    worst = 0.0
+    for k in range(1, 28000, 1):
+        if k % 5:
+            continue
+        out = task.at(k)
+        dp = out["p_d_B"] - prev["p_d_B"]
+        v_mean = (out["v_d_B"][:3] + prev["v_d_B"][:3]) / 2
+        worst = max(worst, np.max(np.abs(dp - 5 * T_S * v_mean)))
+        prev = out
+    task.close()
+    assert worst < 1e-7
+
+
+def test_force_ramp_shape(fmu):
+    P = defaults(fmu)
+    task = Task(fmu, P)
+    t_f = P["t_start"] + P["T_approach"] + P["T_contact"] + P["Fd_delay"]
+    k0, k1 = int(round(t_f / T_S)), int(round((t_f + P["T_Fd"]) / T_S))
+    fz = {k: task.at(k)["F_d_B"] for k in [0, k0 - 1, k0, k0 + 1, (k0 + k1) // 2, k1 - 1, k1,
+                                         k1 + 1, k1 + 5000]}
+    task.close()
+    assert all(np.all(fz[k] == 0) for k in (0, k0 - 1))
+    assert np.all(np.abs(fz[k0]) < 1e-12)   # t_k carries the master's rounding
+    assert fz[(k0 + k1) // 2][2] == pytest.approx(-5.0, abs=1e-9)     # half-way, symmetric
+    assert -1e-6 < fz[k0 + 1][2] < 0 and abs(fz[k1 - 1][2] + 10) < 1e-6  # zero slope at the ends
+    assert fz[k1][2] == pytest.approx(-10.0) and fz[k1 + 5000][2] == pytest.approx(-10.0)
+    assert np.all(fz[k1][[0, 1, 3, 4, 5]] == 0)
+
+
+ISOLATED = textwrap.dedent("""
+    import importlib.abc, json, sys
+    class Block(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path, target=None):
+            if name.split('.')[0] in ('casadi', 'controllers', 'fmus', 'cosim'):
+                raise ImportError('blocked: ' + name)
+    sys.meta_path.insert(0, Block())
+    try:
+        import casadi
+        sys.exit('casadi importable')
+    except ImportError:
+        pass
+    from fmpy import simulate_fmu
+    res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=8.0, output_interval=1e-3,
+                       start_values={'mode': int(sys.argv[2])},
+                       output=['p_d_B[3]', 'F_d_B[3]', 'phase'])
+    print(json.dumps([float(res[n][-1]) for n in ('p_d_B[3]', 'F_d_B[3]', 'phase')]))
+""")
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_runs_without_casadi(fmu, mode, tmp_path):
+    out = subprocess.run([sys.executable, "-I", "-c", ISOLATED, str(fmu), str(mode)],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    z, fz, phase = json.loads(out.stdout.strip().splitlines()[-1])
+    assert z == pytest.approx(-0.1, abs=1e-9) and fz == pytest.approx(-10.0) and phase == 2
