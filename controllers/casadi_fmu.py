@@ -308,7 +308,7 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
             res_slots.append(str(lay.slot_of_res[p.name]))
             res_is_state.append("0")
     n_state = sum(p.size for p in block.ports if p.role == "state" and p.next_of is None)
-    st, sp_, inp, out = vr_range("state"), None, vr_range("input"), vr_range("output")
+    st, inp, out = vr_range("state"), vr_range("input"), vr_range("output")
     starts = [repr(float(v.start)) if v.start is not None else "0.0" for v in reals]
     names = ['"' + v.name.replace('"', "'") + '"' for v in reals]
     lines = [

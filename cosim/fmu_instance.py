@@ -13,7 +13,7 @@ import logging
 import shutil
 import tempfile
 import zipfile
-from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
+from ctypes import byref, c_double, c_int, c_uint, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,32 +99,49 @@ class ModelInfo:
         return {b: [n for _, n in sorted(items)] for b, items in out.items()}
 
 
-_logger_refs = []  # keep ctypes callbacks alive as long as the process
+# fmpy's logger proxy (a C function that formats the FMU's printf-style message, which ctypes
+# cannot) keeps ONE process-wide Python target. So one dispatcher is installed, once, and
+# never freed; each instance's callbacks carry its own componentEnvironment id, by which the
+# dispatcher routes the message. Registering another Python logger with fmpy's
+# addLoggerProxy would replace the target and crash once that logger is collected.
+_SINKS: dict[int, tuple[logging.Logger, list, int]] = {}
+_FALLBACK = logging.getLogger("cosim.fmu")
 
 
-def _make_callbacks(instance_name: str, sink: list[str]) -> fmi2CallbackFunctions:
-    log = logging.getLogger(f"cosim.fmu.{instance_name}")
+def _dispatch(env, name, status, category, message):
+    logger, sink, min_status = _SINKS.get(env or 0, (_FALLBACK, None, 0))
+    text = message.decode("utf-8", "replace") if message else ""
+    if sink is not None and status >= min_status:
+        sink.append(text)
+    logger.log(_LOG_LEVEL.get(status, logging.INFO), "[%s] %s",
+               category.decode() if category else "", text)
 
-    def logger(env, name, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
-        if status >= 2:
-            sink.append(text)
-        log.log(_LOG_LEVEL.get(status, logging.INFO), "[%s] %s",
-                category.decode() if category else "", text)
 
+_DISPATCH_C = fmi2CallbackLoggerTYPE(_dispatch)
+_TEMPLATE = fmi2CallbackFunctions()
+_TEMPLATE.logger = _DISPATCH_C
+try:
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(byref(_TEMPLATE))  # _TEMPLATE.logger is now the formatting proxy
+except Exception:  # pragma: no cover - fmpy without its logging helper: messages unformatted
+    pass
+_KEEP: list = []
+
+
+def make_callbacks(name: str, sink: list, min_status: int = 2) -> fmi2CallbackFunctions:
+    """FMI callbacks whose log messages go to logging 'cosim.fmu.NAME' and, from status
+    ``min_status`` up (default fmi2Discard), also to ``sink``. Use these, not fmpy's
+    addLoggerProxy, with any FMU2Slave in this process."""
+    ident = len(_KEEP) + 1
+    _SINKS[ident] = (logging.getLogger(f"cosim.fmu.{name}"), sink, min_status)
     cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.logger = _TEMPLATE.logger
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
     cb.stepFinished = fmi2StepFinishedTYPE()
-    cb.componentEnvironment = None
-    try:
-        from fmpy.logging import addLoggerProxy  # formats the variadic message in C
-
-        addLoggerProxy(byref(cb))
-    except Exception:  # pragma: no cover - fmpy without its logging helper
-        pass
-    _logger_refs.append(cb)
+    cb.componentEnvironment = ident
+    _KEEP.append(cb)  # the FMU keeps a pointer to it for its whole life
     return cb
 
 
@@ -149,7 +166,7 @@ class FmuInstance:
             self.close()
             raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
                                f"({fmpy.platform}): {str(e).splitlines()[0]}") from None
-        self.callbacks = _make_callbacks(instance_name, self.messages)
+        self.callbacks = make_callbacks(instance_name, self.messages)
         try:
             self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
         except Exception:

@@ -50,11 +50,15 @@ stop_time: 0.01
 step: 0.001
 components:
   g: {fmu: gain, step: 0.001, parameters: {u: 1.0, T_s: 0.002}}
+  h: {fmu: gain, parameters: {u: 1.0}}
 """)
     with caplog.at_level(logging.WARNING):
         assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
     fmu_records = [r for r in caplog.records if r.name == "cosim.fmu.g"]
     assert any("not a whole multiple" in r.getMessage() for r in fmu_records)
+    # each instance's messages reach its own logger, not the last one instantiated
+    assert not any("not a whole multiple" in r.getMessage() for r in caplog.records
+                   if r.name == "cosim.fmu.h")
 
 
 def test_sweep_runs_the_grid_on_workers(built_fmus, tmp_path):

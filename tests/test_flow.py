@@ -13,18 +13,17 @@ import math
 import subprocess
 import sys
 import textwrap
-from ctypes import byref, c_double
+from ctypes import c_double
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2True, fmi2ValueReference, free)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave, fmi2True, fmi2ValueReference
 from fmpy.validation import validate_fmu
+
+from cosim.fmu_instance import make_callbacks
 
 V = ["v_current_B[1]", "v_current_B[2]", "v_current_B[3]"]
 
@@ -46,15 +45,8 @@ class Slave:
         self.types = {v.name: v.type for v in md.modelVariables}
         self.messages: list[str] = []
 
-        def log(env, name, status, category, message):
-            self.messages.append(message.decode())
-
-        self._cb = fmi2CallbackFunctions()
-        self._log = fmi2CallbackLoggerTYPE(log)  # kept alive with the instance
-        self._cb.logger = self._log
-        self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._cb))
+        # routed through cosim's one logger dispatcher (fmpy's proxy has a single target)
+        self._cb = make_callbacks("flow", self.messages)
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="flow",
                              instanceName="flow")
         self.fmu.instantiate(callbacks=self._cb)

@@ -13,18 +13,17 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
-from ctypes import byref, c_double
+from ctypes import c_double
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2True, fmi2ValueReference, free)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave, fmi2True, fmi2ValueReference
 from fmpy.validation import validate_fmu
+
+from cosim.fmu_instance import make_callbacks
 
 INPUTS = ["contact_force_n", "probe_tilt", "in_contact"]
 OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
@@ -50,15 +49,8 @@ class Gauge:
         self.types = {v.name: v.type for v in md.modelVariables}
         self.messages: list[str] = []
 
-        def log(env, name, status, category, message):
-            self.messages.append(message.decode())
-
-        self._cb = fmi2CallbackFunctions()
-        self._log = fmi2CallbackLoggerTYPE(log)
-        self._cb.logger = self._log
-        self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._cb))
+        # routed through cosim's one logger dispatcher (fmpy's proxy has a single target)
+        self._cb = make_callbacks("gauge", self.messages)
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="gauge",
                              instanceName="gauge")
         self.fmu.instantiate(callbacks=self._cb)

@@ -11,14 +11,15 @@ import re
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+from fmpy.fmi2 import FMU2Slave
+
+from cosim.fmu_instance import make_callbacks
 
 from fmus.plant import model as pm
 
@@ -37,17 +38,8 @@ class PlantRun:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.messages: list[str] = []
 
-        def logger(env, name, status, category, message):
-            self.messages.append(message.decode() if isinstance(message, bytes) else str(message))
-
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(logger)
-        self._cb.allocateMemory = defaultCallbacks.allocateMemory
-        self._cb.freeMemory = defaultCallbacks.freeMemory
-        from fmpy.logging import addLoggerProxy
-        from ctypes import byref
-
-        addLoggerProxy(byref(self._cb))
+        # every message, through cosim's one dispatcher (fmpy's proxy has a single target)
+        self._cb = make_callbacks("plant", self.messages, min_status=0)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip,
                              modelIdentifier="plant", instanceName="plant")
         self.fmu.instantiate(callbacks=self._cb, loggingOn=True)

@@ -6,10 +6,8 @@ import math
 import subprocess
 import sys
 import zipfile
-from ctypes import byref, c_double, c_uint, c_void_p
+from ctypes import c_double, c_uint
 
-import casadi as ca
-import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
