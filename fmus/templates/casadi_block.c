@@ -12,6 +12,8 @@
  *   - fmi2DoStep(t, h) runs h / T_s sub-steps with the inputs held; h must be a whole multiple
  *     of the sample period T_s, otherwise fmi2Error with a logged reason;
  *   - non-finite values are refused on fmi2SetReal with fmi2Error naming the variable.
+ * One evaluation of f gives both y[k] and x[k+1]; a doStep right after the outputs were read
+ * with unchanged inputs reuses it, so a 1 kHz block costs one evaluation per step.
  */
 #include "fmi2Functions.h"
 #include "fmi2_common.h"
@@ -245,8 +247,12 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
         return fmi2Error;
     }
     for (long k = 0; k < n; k++) {
-        b->s.r[TIME_SLOT] = t + (double)k * ts;
-        if (block_eval(b)) {
+        double tk = t + (double)k * ts;
+        /* The outputs read at t (fmi2GetReal after the last input change) came from the same
+         * evaluation f(x, u, t) that this sub-step needs: reuse its x_next. */
+        int cached = k == 0 && !b->s.dirty && fabs(b->s.r[TIME_SLOT] - tk) <= 1e-9 * ts;
+        b->s.r[TIME_SLOT] = tk;
+        if (!cached && block_eval(b)) {
             fmu_log(&b->log, fmi2Error, "logStatusError", "evaluation failed at t = %g", t);
             return fmi2Error;
         }

@@ -1,0 +1,145 @@
+name: ft_calibration
+description: static poses for the F/T tool-parameter calibration (paper Sec. III)
+stop_time: 36.0
+step: 0.001
+components:
+  plant:
+    fmu: plant
+    parameters:
+      q0:
+      - 0.0
+      - 0.3
+      - 0.4
+      - 0.0
+      - -1.5
+      - 0.0
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters:
+      mean_speed: 0.0
+  hold:
+    fmu: position_controller
+    parameters:
+      mode: 1
+      q_c:
+      - 0.0
+      - 0.3
+      - 0.4
+      - 0.0
+      - -1.5
+      - 0.0
+      qd_c: 0.0
+      qdd_c: 0.0
+      F_ext_B: 0.0
+connections:
+- plant.q -> hold.q
+- plant.qd -> hold.qd
+- hold.tau -> plant.tau
+- flow.v_current_B -> plant.v_current_B
+events:
+- at: 3.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - -1.5
+    - 1.5708
+- at: 6.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - -1.5
+    - -1.5708
+- at: 9.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - -0.5
+    - 0.0
+- at: 12.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - -0.5
+    - 1.5708
+- at: 15.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - -0.5
+    - -1.5708
+- at: 18.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 0.5
+    - 0.0
+- at: 21.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 0.5
+    - 1.5708
+- at: 24.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 0.5
+    - -1.5708
+- at: 27.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 1.5
+    - 0.0
+- at: 30.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 1.5
+    - 1.5708
+- at: 33.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 1.5
+    - -1.5708
+record:
+  interval: 0.01
+  variables:
+  - plant.q
+  - plant.ft_raw_S
+  - plant.qd
