@@ -83,7 +83,9 @@ class ComponentSpec:
 
 
 @dataclass
-class ConnectionSpec:
+class Connection:
+    """src.var -> dst.var: as written (vector names allowed) or, once resolved, scalar."""
+
     src: str
     src_var: str
     dst: str
@@ -108,7 +110,7 @@ class Scenario:
     algorithm: str
     realtime: bool
     components: dict[str, ComponentSpec]
-    connections: list[ConnectionSpec]
+    connections: list[Connection]
     events: list[EventSpec]
     record_interval: float | None
     record_variables: list[tuple[str, Pos]]
@@ -286,7 +288,7 @@ def _load_parameter_file(rel, scenario_path: Path, pos, cname, p: _Problems) -> 
     return [Value(cname, str(k), v, d.pos_of(k)) for k, v in d.items()]
 
 
-def _parse_connections(doc, p: _Problems) -> list[ConnectionSpec]:
+def _parse_connections(doc, p: _Problems) -> list[Connection]:
     conns = doc.get("connections", PosList())
     out = []
     if not isinstance(conns, PosList):
@@ -300,7 +302,7 @@ def _parse_connections(doc, p: _Problems) -> list[ConnectionSpec]:
         if not m:
             p.add(pos, f"connections[{i}]: {c!r} must read 'source.output -> target.input'")
             continue
-        out.append(ConnectionSpec(m[1], m[2], m[3], m[4], pos))
+        out.append(Connection(m[1], m[2], m[3], m[4], pos))
     return out
 
 
@@ -440,17 +442,6 @@ def _override(scenario: Scenario, v: Value, p: _Problems) -> None:
 
 
 # ----------------------------------------------------------------------------- resolution
-
-
-@dataclass
-class Connection:
-    """One scalar connection src.var -> dst.var (after vector expansion)."""
-
-    src: str
-    src_var: str
-    dst: str
-    dst_var: str
-    pos: Pos
 
 
 @dataclass
