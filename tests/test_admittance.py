@@ -13,10 +13,11 @@ import textwrap
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 from scipy.linalg import expm
+
+from fmu_driver import Slave, blocking_preamble
 
 T_S = 1e-3
 IN = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "F_ext_B": 6, "p_ee_B": 3,
@@ -27,50 +28,6 @@ DEFAULTS = dict(mode=0, force_axis=3, Md=[10, 10, 10, 1, 1, 1], Bd=[400, 400, 40
                 tau_f=0.005, F_max=50.0, F_release=25.0, v_retract=0.05,
                 E_max=[0.1, 0.1, 0.1, 0.3, 0.3, 0.3], dE_max=[0.1, 0.1, 0.1, 0.5, 0.5, 0.5],
                 p_S_T=[0.0, 0.0, -0.16], F_gate=0.5, accel_ff_force=0)
-
-
-class Slave:
-    """One FMU instance driven through fmpy; vectors by base name."""
-
-    def __init__(self, path, params=None, instance="test"):
-        md = read_model_description(str(path))
-        self.md = md
-        self.vars = {v.name: v for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                             modelIdentifier=md.coSimulation.modelIdentifier,
-                             instanceName=instance)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        for name, value in (params or {}).items():
-            self.set(name, value)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.t = 0.0
-
-    def _names(self, name, n):
-        return [name] if name in self.vars else [f"{name}[{i + 1}]" for i in range(n)]
-
-    def set(self, name, value):
-        value = np.atleast_1d(np.asarray(value, float))
-        names = self._names(name, value.size)
-        v0 = self.vars[names[0]]
-        vrs = [self.vars[n].valueReference for n in names]
-        if v0.type == "Integer":
-            self.fmu.setInteger(vrs, [int(x) for x in value])
-        else:
-            self.fmu.setReal(vrs, list(value))
-
-    def get(self, name, n=1):
-        vrs = [self.vars[x].valueReference for x in self._names(name, n)]
-        return np.array(self.fmu.getReal(vrs))
-
-    def step(self, n=1):
-        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=n * T_S)
-        self.t += n * T_S
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 # ------------------------------------------------------------------ independent reference
@@ -349,18 +306,7 @@ def test_refuses_non_finite_input(fmu):
     sl.close()
 
 
-ISOLATED = textwrap.dedent("""
-    import importlib.abc, json, sys
-    class Block(importlib.abc.MetaPathFinder):
-        def find_spec(self, name, path, target=None):
-            if name.split('.')[0] in ('casadi', 'controllers', 'fmus', 'cosim'):
-                raise ImportError('blocked: ' + name)
-    sys.meta_path.insert(0, Block())
-    try:
-        import casadi
-        sys.exit('casadi importable')
-    except ImportError:
-        pass
+ISOLATED = blocking_preamble() + textwrap.dedent("""
     from fmpy import simulate_fmu
     res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=0.05, output_interval=1e-3,
                        start_values={'mode': int(sys.argv[2]), 'F_ext_B[3]': 12.0,

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import subprocess
-import sys
 import textwrap
 from ctypes import c_double
 from pathlib import Path
@@ -20,10 +19,10 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2True, fmi2ValueReference
+from fmpy.fmi2 import fmi2True, fmi2ValueReference
 from fmpy.validation import validate_fmu
 
-from cosim.fmu_instance import make_callbacks
+from fmu_driver import LoggedSlave, fmpy_only_python
 
 V = ["v_current_B[1]", "v_current_B[2]", "v_current_B[3]"]
 
@@ -36,41 +35,20 @@ def flow(built_fmus, tmp_path_factory):
     return path, md, unzipped
 
 
-class Slave:
+class Slave(LoggedSlave):
     """One flow instance with its log messages collected in ``messages``."""
 
     def __init__(self, flow, start=0.0, **params):
         _, md, unzipped = flow
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.types = {v.name: v.type for v in md.modelVariables}
-        self.messages: list[str] = []
-
-        # routed through cosim's one logger dispatcher (fmpy's proxy has a single target)
-        self._cb = make_callbacks("flow", self.messages)
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="flow",
-                             instanceName="flow")
-        self.fmu.instantiate(callbacks=self._cb)
-        self.fmu.setupExperiment(startTime=start)
         self.t0, self.k = start, 0  # time = t0 + k h, from a step counter (no drift)
-        self.fmu.enterInitializationMode()
-        self.set(**params)
+        super().__init__(md, unzipped, "flow", start, **params)
 
     def set(self, **params):
         for name, value in params.items():
             if name == "direction_B":  # a whole vector
                 self.set(**{f"direction_B[{i + 1}]": x for i, x in enumerate(value)})
-                continue
-            kind = self.types[name]
-            if kind == "String":
-                self.fmu.setString([self.vr[name]], [value])
-            elif kind == "Integer":
-                self.fmu.setInteger([self.vr[name]], [int(value)])
             else:
-                self.fmu.setReal([self.vr[name]], [float(value)])
-
-    def start(self):
-        self.fmu.exitInitializationMode()
-        return self
+                super().set(**{name: value})
 
     def v(self) -> np.ndarray:
         return np.array(self.fmu.getReal([self.vr[n] for n in V]))
@@ -88,10 +66,6 @@ class Slave:
             out[j] = buf
             self.k += 1
         return out
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 def run_flow(flow, h, n, **params):
@@ -342,29 +316,10 @@ def test_step_not_a_whole_multiple_is_refused(flow):
 
 # ---- runs without this project, casadi or mujoco -------------------------------------------
 
-def fmpy_only_python(tmp_path: Path) -> list[str]:
-    """A command running Python with only fmpy and its dependencies importable."""
-    import fmpy
-
-    site = Path(fmpy.__file__).resolve().parents[1]
-    lib = tmp_path / "fmpy_only"
-    lib.mkdir()
-    for name in ("fmpy", "lxml", "attr", "attrs", "numpy", "numpy.libs"):
-        if (site / name).exists():
-            (lib / name).symlink_to(site / name)
-    return [sys.executable, "-I", "-S", "-c", f"import sys; sys.path.insert(0, {str(lib)!r})\n"]
-
-
 def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(flow, tmp_path):
     path = flow[0]
     cmd = fmpy_only_python(tmp_path)
     cmd[-1] += textwrap.dedent(f"""
-        for m in ("casadi", "mujoco", "fmus", "controllers"):
-            try:
-                __import__(m)
-                raise SystemExit("importable: " + m)
-            except ImportError:
-                pass
         import fmpy
         r = fmpy.simulate_fmu({str(path)!r}, stop_time=10.0, step_size=0.01,
                               start_values={{"series_file": "flow_series.csv",

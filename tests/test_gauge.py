@@ -11,19 +11,17 @@ a Python that has fmpy but neither casadi, mujoco nor this project.
 from __future__ import annotations
 
 import subprocess
-import sys
 import textwrap
 from ctypes import c_double
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2True, fmi2ValueReference
+from fmpy.fmi2 import fmi2True, fmi2ValueReference
 from fmpy.validation import validate_fmu
 
-from cosim.fmu_instance import make_callbacks
+from fmu_driver import LoggedSlave, fmpy_only_python
 
 INPUTS = ["contact_force_n", "probe_tilt", "in_contact"]
 OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
@@ -40,35 +38,13 @@ def gauge(built_fmus, tmp_path_factory):
     return path, md, unzipped
 
 
-class Gauge:
+class Gauge(LoggedSlave):
     """One gauge instance; ``messages`` collects its log."""
 
     def __init__(self, gauge, **params):
         _, md, unzipped = gauge
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.types = {v.name: v.type for v in md.modelVariables}
-        self.messages: list[str] = []
-
-        # routed through cosim's one logger dispatcher (fmpy's proxy has a single target)
-        self._cb = make_callbacks("gauge", self.messages)
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="gauge",
-                             instanceName="gauge")
-        self.fmu.instantiate(callbacks=self._cb)
-        self.fmu.setupExperiment(startTime=0.0)
         self.k = 0
-        self.fmu.enterInitializationMode()
-        self.set(**params)
-
-    def set(self, **params):
-        for name, value in params.items():
-            if self.types[name] == "Integer":
-                self.fmu.setInteger([self.vr[name]], [int(value)])
-            else:
-                self.fmu.setReal([self.vr[name]], [float(value)])
-
-    def start(self):
-        self.fmu.exitInitializationMode()
-        return self
+        super().__init__(md, unzipped, "gauge", **params)
 
     def run(self, force, tilt, contact) -> dict[str, np.ndarray]:
         """One communication step of H per element of the (broadcast) input arrays; returns
@@ -88,10 +64,6 @@ class Gauge:
             out[j] = buf
             self.k += 1
         return {n: out[:, i] for i, n in enumerate(OUTPUTS)}
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 def readings(out) -> np.ndarray:
@@ -333,29 +305,10 @@ def test_step_not_a_whole_multiple_is_refused(gauge):
 
 # ---- runs without this project, casadi or mujoco -------------------------------------------
 
-def fmpy_only_python(tmp_path: Path) -> list[str]:
-    """A command running Python with only fmpy and its dependencies importable."""
-    import fmpy
-
-    site = Path(fmpy.__file__).resolve().parents[1]
-    lib = tmp_path / "fmpy_only"
-    lib.mkdir()
-    for name in ("fmpy", "lxml", "attr", "attrs", "numpy", "numpy.libs"):
-        if (site / name).exists():
-            (lib / name).symlink_to(site / name)
-    return [sys.executable, "-I", "-S", "-c", f"import sys; sys.path.insert(0, {str(lib)!r})\n"]
-
-
 def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(gauge, tmp_path):
     path = gauge[0]
     cmd = fmpy_only_python(tmp_path)
     cmd[-1] += textwrap.dedent(f"""
-        for m in ("casadi", "mujoco", "fmus", "controllers"):
-            try:
-                __import__(m)
-                raise SystemExit("importable: " + m)
-            except ImportError:
-                pass
         import numpy as np
         import fmpy
         u = np.array([(0.0, 10.0, 0.01, 1.0), (10.0, 10.0, 0.01, 1.0)],

@@ -10,55 +10,16 @@ import textwrap
 import mujoco
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from fmus.plant import model as pm
+from fmu_driver import Slave, blocking_preamble
 
 T_S = 1e-3
 OUT = {"q_c": 6, "qd_c": 6, "qdd_c": 6, "e_pose": 6, "manipulability": 1, "joint_locked": 6}
 P0 = dict(K_ik=np.full(6, 100.0), e_max=[0.05, 0.2], w0=0.01, mu_max=0.1, mu_min=1e-3,
           qd_max=2.0, q_margin=0.02)
-
-
-class Slave:
-    def __init__(self, path, params=None):
-        md = read_model_description(str(path))
-        self.vars = {v.name: v for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ik")
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        for name, value in (params or {}).items():
-            self.set(name, value)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.t = 0.0
-
-    def _names(self, name, n):
-        return [name] if name in self.vars else [f"{name}[{i + 1}]" for i in range(n)]
-
-    def set(self, name, value):
-        value = np.atleast_1d(np.asarray(value, float))
-        names = self._names(name, value.size)
-        vrs = [self.vars[n].valueReference for n in names]
-        if self.vars[names[0]].type == "Integer":
-            self.fmu.setInteger(vrs, [int(x) for x in value])
-        else:
-            self.fmu.setReal(vrs, list(value))
-
-    def get(self, name, n=1):
-        return np.array(self.fmu.getReal([self.vars[x].valueReference
-                                          for x in self._names(name, n)]))
-
-    def step(self):
-        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=T_S)
-        self.t += T_S
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 class Arm:
@@ -266,18 +227,8 @@ def test_stays_finite_and_within_limits(fmu, arm, case):
         assert gap < np.linalg.norm(p_home - targets[0]) - 0.1
 
 
-ISOLATED = textwrap.dedent("""
-    import importlib.abc, json, sys
-    class Block(importlib.abc.MetaPathFinder):
-        def find_spec(self, name, path, target=None):
-            if name.split('.')[0] in ('casadi', 'controllers', 'fmus', 'cosim', 'mujoco'):
-                raise ImportError('blocked: ' + name)
-    sys.meta_path.insert(0, Block())
-    try:
-        import casadi
-        sys.exit('casadi importable')
-    except ImportError:
-        pass
+ISOLATED = blocking_preamble(("casadi", "controllers", "fmus", "cosim", "mujoco")) + \
+    textwrap.dedent("""
     from fmpy import simulate_fmu
     res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=0.2, output_interval=1e-3,
                        start_values={'init_from_q': 1, 'p_c_B[3]': -0.02},

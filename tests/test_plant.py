@@ -17,9 +17,8 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
 
-from cosim.fmu_instance import make_callbacks
+from fmu_driver import LoggedSlave
 
 from fmus.plant import model as pm
 
@@ -29,27 +28,15 @@ NOISE_OFF = {**{f"ft_noise_std[{i}]": 0.0 for i in range(1, 7)},
 H = 0.001  # communication step (s)
 
 
-class PlantRun:
-    """One plant.fmu instance driven through fmpy, with its log messages collected."""
+class PlantRun(LoggedSlave):
+    """One plant.fmu instance driven through fmpy, with every log message collected."""
 
     def __init__(self, path, reals=None, ints=None):
-        self.md = read_model_description(str(path))
+        md = read_model_description(str(path))
         self.unzip = extract(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.messages: list[str] = []
-
-        # every message, through cosim's one dispatcher (fmpy's proxy has a single target)
-        self._cb = make_callbacks("plant", self.messages, min_status=0)
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip,
-                             modelIdentifier="plant", instanceName="plant")
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        for k, v in (reals or {}).items():
-            self.fmu.setReal([self.vr[k]], [float(v)])
-        for k, v in (ints or {}).items():
-            self.fmu.setInteger([self.vr[k]], [int(v)])
-        self.fmu.exitInitializationMode()
+        super().__init__(md, self.unzip, "plant", logging_on=True, min_status=0, **(reals or {}))
+        self.set(**(ints or {}))
+        self.start()
         self.t = 0.0
 
     def vrs(self, name, n):
@@ -69,10 +56,6 @@ class PlantRun:
     def outputs(self):
         names = [v.name for v in self.md.modelVariables if v.causality == "output"]
         return np.array(self.fmu.getReal([self.vr[n] for n in names]))
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 @pytest.fixture(scope="module")

@@ -9,34 +9,20 @@ import textwrap
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+
+from fmu_driver import Slave, blocking_preamble
 
 T_S = 1e-3
 OUT = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "phase": 1, "segment": 1}
 
 
-class Task:
+class Task(Slave):
     """The FMU, stepped to chosen sample times (multiples of T_s)."""
 
     def __init__(self, path, params=None):
-        md = read_model_description(str(path))
-        self.vars = {v.name: v for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName="task")
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        for name, value in (params or {}).items():
-            value = np.atleast_1d(value)
-            names = [name] if name in self.vars else [f"{name}[{i + 1}]" for i in range(value.size)]
-            vrs = [self.vars[n].valueReference for n in names]
-            if self.vars[names[0]].type == "Integer":
-                self.fmu.setInteger(vrs, [int(x) for x in value])
-            else:
-                self.fmu.setReal(vrs, [float(x) for x in value])
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
+        super().__init__(path, params, T_S)
         self.k = 0
 
     def start(self, name):
@@ -49,15 +35,7 @@ class Task:
             self.fmu.doStep(currentCommunicationPoint=self.k * T_S,
                             communicationStepSize=(k - self.k) * T_S)
             self.k = k
-        out = {}
-        for name, n in OUT.items():
-            names = [name] if n == 1 else [f"{name}[{i + 1}]" for i in range(n)]
-            out[name] = np.array(self.fmu.getReal([self.vars[x].valueReference for x in names]))
-        return out
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+        return {name: self.get(name, n) for name, n in OUT.items()}
 
 
 def defaults(path):
@@ -228,18 +206,7 @@ def test_force_ramp_shape(fmu):
     assert np.all(fz[k1][[0, 1, 3, 4, 5]] == 0)
 
 
-ISOLATED = textwrap.dedent("""
-    import importlib.abc, json, sys
-    class Block(importlib.abc.MetaPathFinder):
-        def find_spec(self, name, path, target=None):
-            if name.split('.')[0] in ('casadi', 'controllers', 'fmus', 'cosim'):
-                raise ImportError('blocked: ' + name)
-    sys.meta_path.insert(0, Block())
-    try:
-        import casadi
-        sys.exit('casadi importable')
-    except ImportError:
-        pass
+ISOLATED = blocking_preamble() + textwrap.dedent("""
     from fmpy import simulate_fmu
     res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=8.0, output_interval=1e-3,
                        start_values={'mode': int(sys.argv[2])},

@@ -105,27 +105,23 @@ def test_get_set_fmu_state_reproduces_bit_identical_outputs(built_fmus):
     inst = _slave(built_fmus["msd_plant"])
     s = inst.slave
     vf, vp = inst.info.variables["F"].vr, inst.info.variables["pos"].vr
-    t = 0.0
-    for k in range(50):
-        s.setReal([vf], [math.sin(0.1 * k)])
-        s.doStep(t, 0.001)
-        t += 0.001
+
+    def run(t, ks, read=True):
+        """Steps k in ks from time t; returns (time after, pos after each step if read)."""
+        out = []
+        for k in ks:
+            s.setReal([vf], [math.sin(0.1 * k)])
+            s.doStep(t, 0.001)
+            t += 0.001
+            if read:
+                out.append(s.getReal([vp])[0])
+        return t, out
+
+    t_saved, _ = run(0.0, range(50), read=False)
     saved = s.getFMUstate()
-    t_saved = t
-    first = []
-    for k in range(50, 100):
-        s.setReal([vf], [math.sin(0.1 * k)])
-        s.doStep(t, 0.001)
-        t += 0.001
-        first.append(s.getReal([vp])[0])
+    _, first = run(t_saved, range(50, 100))
     s.setFMUstate(saved)
-    t = t_saved
-    again = []
-    for k in range(50, 100):
-        s.setReal([vf], [math.sin(0.1 * k)])
-        s.doStep(t, 0.001)
-        t += 0.001
-        again.append(s.getReal([vp])[0])
+    _, again = run(t_saved, range(50, 100))
     s.freeFMUstate(saved)
     assert first == again  # bit-identical, not approximately
     inst.close()

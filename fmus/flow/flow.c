@@ -332,26 +332,21 @@ static fmi2Status flow_check_parameters(Flow *f) {
 
 /* ---- FMI functions --------------------------------------------------------------------- */
 
+/* the variable tables behind FMU_TABLE_FUNCTIONS (Get/SetReal, Get/SetInteger) */
+static const FmuVariables VARS = {
+    N_REAL, N_INT, REAL_NAMES, REAL_KIND, INT_NAMES, NULL, NULL,
+    "%s is a fixed parameter and cannot be set after initialization"};
+
 FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
                                           fmi2String guid, fmi2String resources,
                                           const fmi2CallbackFunctions *cb, fmi2Boolean visible,
                                           fmi2Boolean loggingOn) {
     (void)visible;
-    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
-    if (fmuType != fmi2CoSimulation) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+    if (!fmu_instance_accepted(cb, instanceName, fmuType, guid, MODEL_GUID, loggingOn))
         return NULL;
-    }
-    if (!guid || strcmp(guid, MODEL_GUID) != 0) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " MODEL_GUID,
-                guid ? guid : "(null)");
-        return NULL;
-    }
     Flow *f = (Flow *)calloc(1, sizeof(Flow));
     if (!f) return NULL;
-    f->log.cb = cb;
-    f->log.name = fmu_strdup(instanceName);
-    f->log.logging_on = loggingOn;
+    fmu_logger_init(&f->log, cb, instanceName, loggingOn);
     f->resources = uri_to_path(resources);
     state_defaults(&f->s);
     return f;
@@ -366,24 +361,12 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     free(f);
 }
 
-FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
-                                           const fmi2String cats[]) {
-    (void)n; (void)cats;
-    ((Flow *)c)->log.logging_on = on;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
                                            fmi2Real start, fmi2Boolean stopDefined,
                                            fmi2Real stop) {
     (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
     Flow *f = (Flow *)c;
     f->s.t0 = f->s.time = start;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    ((Flow *)c)->s.phase = FMU_INITIALIZING;
     return fmi2OK;
 }
 
@@ -401,11 +384,6 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
-    ((Flow *)c)->s.phase = FMU_TERMINATED;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     Flow *f = (Flow *)c;
     state_free(&f->s);
@@ -413,74 +391,11 @@ FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   fmi2Real value[]) {
-    Flow *f = (Flow *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_REAL) {
-            fmu_log(&f->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr[k]);
-            return fmi2Error;
-        }
-        value[k] = f->s.r[vr[k]];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   const fmi2Real value[]) {
-    Flow *f = (Flow *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (sv_check_real(&f->log, f->s.phase, vr[k], value[k]) != fmi2OK) return fmi2Error;
-        f->s.r[vr[k]] = value[k];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Integer value[]) {
-    Flow *f = (Flow *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_INT) {
-            fmu_log(&f->log, fmi2Error, "logStatusError", "no Integer with value reference %u",
-                    vr[k]);
-            return fmi2Error;
-        }
-        value[k] = f->s.i[vr[k]];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Integer value[]) {
-    Flow *f = (Flow *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (sv_check_int(&f->log, f->s.phase, vr[k]) != fmi2OK) return fmi2Error;
-        f->s.i[vr[k]] = value[k];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                      fmi2String value[]) {
     Flow *f = (Flow *)c;
     for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_STRING) {
-            fmu_log(&f->log, fmi2Error, "logStatusError", "no String with value reference %u",
-                    vr[k]);
-            return fmi2Error;
-        }
+        if (vr[k] >= N_STRING) return fmu_unknown_vr(&f->log, "String", vr[k]);
         value[k] = f->s.str[vr[k]];
     }
     return fmi2OK;
@@ -490,14 +405,9 @@ FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference v
                                      const fmi2String value[]) {
     Flow *f = (Flow *)c;
     for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_STRING) {
-            fmu_log(&f->log, fmi2Error, "logStatusError", "no String with value reference %u",
-                    vr[k]);
-            return fmi2Error;
-        }
-        if (sv_parameters_locked(f->s.phase)) {
-            fmu_log(&f->log, fmi2Error, "logStatusError",
-                    "%s is a fixed parameter and cannot be set after initialization",
+        if (vr[k] >= N_STRING) return fmu_unknown_vr(&f->log, "String", vr[k]);
+        if (fmu_parameters_locked(f->s.phase)) {
+            fmu_log(&f->log, fmi2Error, "logStatusError", VARS.locked_format,
                     STRING_NAMES[vr[k]]);
             return fmi2Error;
         }
@@ -514,27 +424,14 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     (void)noSetFMUStatePriorToCurrentPoint;
     Flow *f = (Flow *)c;
     FlowState *s = &f->s;
-    if (s->phase != FMU_STEPPING) {
-        fmu_log(&f->log, fmi2Error, "logStatusError", "fmi2DoStep outside step mode");
-        return fmi2Error;
-    }
     long n;
-    if (!fmu_whole_steps(h, s->r[R_T_s], &n)) {
-        fmu_log(&f->log, fmi2Error, "logStatusError",
-                "communication step %.17g s at t = %.17g s is not a whole multiple of the "
-                "sample period T_s = %.17g s", h, t, s->r[R_T_s]);
+    if (fmu_require_stepping(&f->log, s->phase) != fmi2OK ||
+        fmu_sample_steps(&f->log, t, h, s->r[R_T_s], &n) != fmi2OK)
         return fmi2Error;
-    }
     for (long k = 0; k < n; k++)
         for (int j = 0; j < 3; j++) s->x[j] = s->a * s->x[j] + s->b * rng_normal(&s->rng);
     s->time = t + h;
     flow_output(s);
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
-    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
-    *v = ((Flow *)c)->s.time;
     return fmi2OK;
 }
 
@@ -568,14 +465,13 @@ FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     return fmi2OK;
 }
 
+static void snapshot_release(void *snap) { state_free((FlowState *)snap); }
+
 FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     (void)c;
-    if (state && *state) {
-        state_free((FlowState *)*state);
-        free(*state);
-        *state = NULL;
-    }
-    return fmi2OK;
+    return fmu_free_snapshot(state, snapshot_release);
 }
 
+FMU_COMMON_FUNCTIONS(Flow)
+FMU_TABLE_FUNCTIONS(Flow, VARS, i)
 FMU_UNSUPPORTED_FUNCTIONS

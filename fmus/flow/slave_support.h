@@ -1,22 +1,20 @@
 /* Helpers shared by the hand-written environment slaves (flow.c, gauge.c).
  *
  * Include after "fmi2Functions.h", "fmi2_common.h" and the slave's generated "*_config.h",
- * which defines (see fmus/flow/build.py: write_config_header):
+ * which defines (see fmus/c_slave.py: write_config_header):
  *   N_REAL, N_INT, N_STRING, MODEL_GUID, REAL_NAMES[], REAL_START[], REAL_KIND[],
  *   INT_NAMES[], INT_START[], STRING_NAMES[], STRING_START[] and the value-reference
- *   enums R_*, I_*, S_*.
- * Kinds: KIND_PARAMETER (settable before the end of initialisation), KIND_INPUT (settable any
- * time), KIND_OUTPUT (read-only).
+ *   enums R_*, I_*, S_*; REAL_KIND[] holds the FMU_KIND_* of fmi2_common.h, whose shared
+ * get/set loops the slaves use.
  *
- * Also a small seeded random generator (SplitMix64 and Box-Muller) whose whole state is one
- * 64-bit word, so that saving an FMU state saves the random stream too.
+ * Here: sv_require() for parameter checks, and a small seeded random generator (SplitMix64 and
+ * Box-Muller) whose whole state is one 64-bit word, so that saving an FMU state saves the
+ * random stream too.
  */
 #ifndef SLAVE_SUPPORT_H
 #define SLAVE_SUPPORT_H
 
 #include <stdint.h>
-
-enum { KIND_PARAMETER = 0, KIND_INPUT = 1, KIND_OUTPUT = 2 };
 
 /* ---- random numbers -------------------------------------------------------------------- */
 
@@ -46,51 +44,7 @@ static double rng_normal(Rng *g) {
     return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
 }
 
-/* ---- variable access ------------------------------------------------------------------- */
-
-static int sv_parameters_locked(FmuPhase phase) {
-    return phase == FMU_STEPPING || phase == FMU_TERMINATED;
-}
-
-/* Checks a Real write; returns fmi2OK when r[vr] may become v. */
-static fmi2Status sv_check_real(const FmuLogger *lg, FmuPhase phase, fmi2ValueReference vr,
-                                double v) {
-    if (vr >= N_REAL) {
-        fmu_log(lg, fmi2Error, "logStatusError", "no Real with value reference %u", vr);
-        return fmi2Error;
-    }
-    if (!isfinite(v)) {
-        fmu_log(lg, fmi2Error, "logStatusError", "%s: non-finite value %g refused",
-                REAL_NAMES[vr], v);
-        return fmi2Error;
-    }
-    if (REAL_KIND[vr] == KIND_OUTPUT) {
-        fmu_log(lg, fmi2Error, "logStatusError", "%s cannot be set (it is an output)",
-                REAL_NAMES[vr]);
-        return fmi2Error;
-    }
-    if (REAL_KIND[vr] == KIND_PARAMETER && sv_parameters_locked(phase)) {
-        fmu_log(lg, fmi2Error, "logStatusError",
-                "%s is a fixed parameter and cannot be set after initialization",
-                REAL_NAMES[vr]);
-        return fmi2Error;
-    }
-    return fmi2OK;
-}
-
-static fmi2Status sv_check_int(const FmuLogger *lg, FmuPhase phase, fmi2ValueReference vr) {
-    if (vr >= N_INT) {
-        fmu_log(lg, fmi2Error, "logStatusError", "no Integer with value reference %u", vr);
-        return fmi2Error;
-    }
-    if (sv_parameters_locked(phase)) {
-        fmu_log(lg, fmi2Error, "logStatusError",
-                "%s is a fixed parameter and cannot be set after initialization",
-                INT_NAMES[vr]);
-        return fmi2Error;
-    }
-    return fmi2OK;
-}
+/* ---- parameter checks ------------------------------------------------------------------ */
 
 /* Requires: positive and finite (used by the slaves' parameter checks). */
 static int sv_require(const FmuLogger *lg, int ok, const char *name, double v, const char *rule) {

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fmus.flow.build import HERE as FLOW_DIR
-from fmus.flow.build import write_config_header
+from fmus.c_slave import discrete_outputs, slave_sources
 from fmus.model_description import ModelInterface, ScalarVariable
 from fmus.packing import FmuSources
-from fmus.paths import TEMPLATES_DIR
 
 HERE = Path(__file__).resolve().parent
 
@@ -82,22 +80,12 @@ def gauge_interface() -> ModelInterface:
                        description="1 while the contact has been acceptable for settling_time "
                                    "and the force is steady"),
     ]
-    for v in variables:
-        if v.causality == "output":
-            v.variability = "discrete"
     # Outputs change only in fmi2DoStep, from the inputs held during that step: no output
     # depends directly on an input, so ``dependencies`` stays empty.
     return ModelInterface("gauge", "Pulse-echo ultrasonic thickness gauge: reads the wall "
                           "thickness when the probe presses steadily, squarely and hard enough",
-                          variables, default_step=0.001)
+                          discrete_outputs(variables), default_step=0.001)
 
 
 def gauge_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
-    workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    interface = gauge_interface()
-    write_config_header(interface, workdir / "gauge_config.h")
-    # slave_support.h (variable checks, random generator) lives with the flow FMU
-    sources = FmuSources(interface, [HERE / "gauge.c"],
-                         include_dirs=[workdir, FLOW_DIR, TEMPLATES_DIR])
-    return sources, ()
+    return slave_sources(gauge_interface(), HERE / "gauge.c", workdir), ()

@@ -123,26 +123,21 @@ static fmi2Status gauge_check_parameters(Gauge *g) {
 
 /* ---- FMI functions --------------------------------------------------------------------- */
 
+/* the variable tables behind FMU_TABLE_FUNCTIONS (Get/SetReal, Get/SetInteger) */
+static const FmuVariables VARS = {
+    N_REAL, N_INT, REAL_NAMES, REAL_KIND, INT_NAMES, NULL, NULL,
+    "%s is a fixed parameter and cannot be set after initialization"};
+
 FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
                                           fmi2String guid, fmi2String resources,
                                           const fmi2CallbackFunctions *cb, fmi2Boolean visible,
                                           fmi2Boolean loggingOn) {
     (void)resources; (void)visible;
-    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
-    if (fmuType != fmi2CoSimulation) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+    if (!fmu_instance_accepted(cb, instanceName, fmuType, guid, MODEL_GUID, loggingOn))
         return NULL;
-    }
-    if (!guid || strcmp(guid, MODEL_GUID) != 0) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " MODEL_GUID,
-                guid ? guid : "(null)");
-        return NULL;
-    }
     Gauge *g = (Gauge *)calloc(1, sizeof(Gauge));
     if (!g) return NULL;
-    g->log.cb = cb;
-    g->log.name = fmu_strdup(instanceName);
-    g->log.logging_on = loggingOn;
+    fmu_logger_init(&g->log, cb, instanceName, loggingOn);
     state_defaults(&g->s);
     return g;
 }
@@ -154,23 +149,11 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     free(g);
 }
 
-FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
-                                           const fmi2String cats[]) {
-    (void)n; (void)cats;
-    ((Gauge *)c)->log.logging_on = on;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
                                            fmi2Real start, fmi2Boolean stopDefined,
                                            fmi2Real stop) {
     (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
     ((Gauge *)c)->s.time = start;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    ((Gauge *)c)->s.phase = FMU_INITIALIZING;
     return fmi2OK;
 }
 
@@ -185,85 +168,9 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
-    ((Gauge *)c)->s.phase = FMU_TERMINATED;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     state_defaults(&((Gauge *)c)->s);
     return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   fmi2Real value[]) {
-    Gauge *g = (Gauge *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_REAL) {
-            fmu_log(&g->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr[k]);
-            return fmi2Error;
-        }
-        value[k] = g->s.r[vr[k]];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   const fmi2Real value[]) {
-    Gauge *g = (Gauge *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (sv_check_real(&g->log, g->s.phase, vr[k], value[k]) != fmi2OK) return fmi2Error;
-        g->s.r[vr[k]] = value[k];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Integer value[]) {
-    Gauge *g = (Gauge *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_INT) {
-            fmu_log(&g->log, fmi2Error, "logStatusError", "no Integer with value reference %u",
-                    vr[k]);
-            return fmi2Error;
-        }
-        value[k] = g->s.i[vr[k]];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Integer value[]) {
-    Gauge *g = (Gauge *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (sv_check_int(&g->log, g->s.phase, vr[k]) != fmi2OK) return fmi2Error;
-        g->s.i[vr[k]] = value[k];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     fmi2String value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     const fmi2String value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
 }
 
 FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
@@ -271,17 +178,10 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     (void)noSetFMUStatePriorToCurrentPoint;
     Gauge *g = (Gauge *)c;
     GaugeState *s = &g->s;
-    if (s->phase != FMU_STEPPING) {
-        fmu_log(&g->log, fmi2Error, "logStatusError", "fmi2DoStep outside step mode");
-        return fmi2Error;
-    }
     long n;
-    if (!fmu_whole_steps(h, s->r[R_T_s], &n)) {
-        fmu_log(&g->log, fmi2Error, "logStatusError",
-                "communication step %.17g s at t = %.17g s is not a whole multiple of the "
-                "sample period T_s = %.17g s", h, t, s->r[R_T_s]);
+    if (fmu_require_stepping(&g->log, s->phase) != fmi2OK ||
+        fmu_sample_steps(&g->log, t, h, s->r[R_T_s], &n) != fmi2OK)
         return fmi2Error;
-    }
     s->r[R_new_reading] = 0.0;
     for (long k = 0; k < n; k++) gauge_sample(s);
     s->r[R_valid] = s->valid ? 1.0 : 0.0;
@@ -289,38 +189,9 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
-    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
-    *v = ((Gauge *)c)->s.time;
-    return fmi2OK;
-}
-
+FMU_COMMON_FUNCTIONS(Gauge)
+FMU_TABLE_FUNCTIONS(Gauge, VARS, i)
+FMU_NO_STRING_FUNCTIONS
 /* The state holds no pointers (the random stream is one word in it): a snapshot is a copy. */
-FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    Gauge *g = (Gauge *)c;
-    GaugeState *snap = *state ? (GaugeState *)*state : (GaugeState *)malloc(sizeof(GaugeState));
-    if (!snap) {
-        fmu_log(&g->log, fmi2Error, "logStatusError", "out of memory saving the FMU state");
-        return fmi2Error;
-    }
-    *snap = g->s;
-    *state = snap;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    if (!state) return fmi2Error;
-    ((Gauge *)c)->s = *(GaugeState *)state;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)c;
-    if (state && *state) {
-        free(*state);
-        *state = NULL;
-    }
-    return fmi2OK;
-}
-
+FMU_PLAIN_STATE_FUNCTIONS(Gauge, GaugeState)
 FMU_UNSUPPORTED_FUNCTIONS

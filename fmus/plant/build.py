@@ -8,9 +8,9 @@ library (rpath ``$ORIGIN``) and ships the MJCF in ``resources/manipulator.xml``.
 from __future__ import annotations
 
 import math
-import uuid
 from pathlib import Path
 
+from ..c_slave import model_guid
 from ..model_description import ModelInterface, ScalarVariable, vector
 from ..packing import FmuSources
 from ..paths import TEMPLATES_DIR, mujoco_dirs
@@ -150,7 +150,7 @@ def plant_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     interface = plant_interface()
-    interface.guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, interface.fingerprint())) + "}"
+    interface.guid = model_guid(interface)
     write_config(interface, workdir / "plant_config.h")
     include, libdir = mujoco_dirs()
     libs = sorted(libdir.glob("libmujoco.so.*"))

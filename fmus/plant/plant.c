@@ -461,21 +461,11 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
                                           const fmi2CallbackFunctions *cb, fmi2Boolean visible,
                                           fmi2Boolean loggingOn) {
     (void)visible;
-    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
-    if (fmuType != fmi2CoSimulation) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+    if (!fmu_instance_accepted(cb, instanceName, fmuType, guid, PLANT_GUID, loggingOn))
         return NULL;
-    }
-    if (!guid || strcmp(guid, PLANT_GUID) != 0) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " PLANT_GUID,
-                guid ? guid : "(null)");
-        return NULL;
-    }
     Plant *p = (Plant *)calloc(1, sizeof(Plant));
     if (!p) return NULL;
-    p->log.cb = cb;
-    p->log.name = fmu_strdup(instanceName);
-    p->log.logging_on = loggingOn;
+    fmu_logger_init(&p->log, cb, instanceName, loggingOn);
     plant_defaults(p);
     jmp_buf jb, *prev_jmp = g_jmp;
     void (*prev_handler)(const char *) = mju_user_error;
@@ -506,22 +496,10 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     free(p);
 }
 
-FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
-                                           const fmi2String cats[]) {
-    (void)n; (void)cats;
-    ((Plant *)c)->log.logging_on = on;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
                                            fmi2Real start, fmi2Boolean stopDefined, fmi2Real stop) {
     (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
     ((Plant *)c)->s.time = start;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    ((Plant *)c)->s.phase = FMU_INITIALIZING;
     return fmi2OK;
 }
 
@@ -551,11 +529,6 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
-    ((Plant *)c)->s.phase = FMU_TERMINATED;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     Plant *p = (Plant *)c;
     plant_defaults(p);
@@ -563,85 +536,10 @@ FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   fmi2Real value[]) {
-    Plant *p = (Plant *)c;
-    for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] >= N_REAL) { LOGE("no Real with value reference %u", vr[i]); return fmi2Error; }
-        value[i] = R[vr[i]];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   const fmi2Real value[]) {
-    Plant *p = (Plant *)c;
-    for (size_t i = 0; i < nvr; i++) {
-        fmi2ValueReference k = vr[i];
-        if (k >= N_REAL) { LOGE("no Real with value reference %u", k); return fmi2Error; }
-        if (!isfinite(value[i])) {
-            LOGE("%s: non-finite value %g refused", REAL_NAMES[k], value[i]);
-            return fmi2Error;
-        }
-        if (REAL_KIND[k] == 2) { LOGE("%s cannot be set (it is an output)", REAL_NAMES[k]); return fmi2Error; }
-        if (REAL_KIND[k] == 0 && p->s.phase != FMU_INSTANTIATED && p->s.phase != FMU_INITIALIZING) {
-            LOGE("%s cannot be set after initialization", REAL_NAMES[k]);
-            return fmi2Error;
-        }
-        R[k] = value[i];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Integer value[]) {
-    Plant *p = (Plant *)c;
-    for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] >= N_INT) { LOGE("no Integer with value reference %u", vr[i]); return fmi2Error; }
-        value[i] = p->s.iv[vr[i]];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Integer value[]) {
-    Plant *p = (Plant *)c;
-    for (size_t i = 0; i < nvr; i++) {
-        fmi2ValueReference k = vr[i];
-        if (k >= N_INT) { LOGE("no Integer with value reference %u", k); return fmi2Error; }
-        if (p->s.phase != FMU_INSTANTIATED && p->s.phase != FMU_INITIALIZING) {
-            LOGE("%s cannot be set after initialization", INT_NAMES[k]);
-            return fmi2Error;
-        }
-        if (value[i] < INT_MIN_V[k] || value[i] > INT_MAX_V[k]) {
-            LOGE("%s = %d is outside [%d, %d]", INT_NAMES[k], value[i], INT_MIN_V[k], INT_MAX_V[k]);
-            return fmi2Error;
-        }
-        p->s.iv[k] = value[i];
-    }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     fmi2String value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     const fmi2String value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
+/* the variable tables behind FMU_TABLE_FUNCTIONS (Get/SetReal, Get/SetInteger) */
+static const FmuVariables VARS = {
+    N_REAL, N_INT, REAL_NAMES, REAL_KIND, INT_NAMES, INT_MIN_V, INT_MAX_V,
+    "%s cannot be set after initialization"};
 
 static fmi2Status plant_steps(Plant *p, long n) {
     const char *what = NULL;
@@ -689,12 +587,6 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
-    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
-    *v = ((Plant *)c)->s.time;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     Plant *p = (Plant *)c;
     Snapshot *s = *state ? (Snapshot *)*state : (Snapshot *)calloc(1, sizeof(Snapshot));
@@ -716,15 +608,17 @@ FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)c;
-    if (state && *state) {
-        Snapshot *s = (Snapshot *)*state;
-        if (s->d) mj_deleteData(s->d);
-        free(s);
-        *state = NULL;
-    }
-    return fmi2OK;
+static void snapshot_release(void *snap) {
+    Snapshot *s = (Snapshot *)snap;
+    if (s->d) mj_deleteData(s->d);
 }
 
+FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)c;
+    return fmu_free_snapshot(state, snapshot_release);
+}
+
+FMU_COMMON_FUNCTIONS(Plant)
+FMU_TABLE_FUNCTIONS(Plant, VARS, iv)
+FMU_NO_STRING_FUNCTIONS
 FMU_UNSUPPORTED_FUNCTIONS

@@ -66,21 +66,11 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
                                           const fmi2CallbackFunctions *cb, fmi2Boolean visible,
                                           fmi2Boolean loggingOn) {
     (void)resources; (void)visible;
-    FmuLogger lg = {cb, (char *)instanceName, loggingOn};
-    if (fmuType != fmi2CoSimulation) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "only Co-Simulation is supported");
+    if (!fmu_instance_accepted(cb, instanceName, fmuType, guid, BLOCK_GUID, loggingOn))
         return NULL;
-    }
-    if (!guid || strcmp(guid, BLOCK_GUID) != 0) {
-        fmu_log(&lg, fmi2Error, "logStatusError", "GUID %s does not match " BLOCK_GUID,
-                guid ? guid : "(null)");
-        return NULL;
-    }
     Block *b = (Block *)calloc(1, sizeof(Block));
     if (!b) return NULL;
-    b->log.cb = cb;
-    b->log.name = fmu_strdup(instanceName);
-    b->log.logging_on = loggingOn;
+    fmu_logger_init(&b->log, cb, instanceName, loggingOn);
     block_defaults(b);
     return b;
 }
@@ -92,13 +82,6 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     free(b);
 }
 
-FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
-                                           const fmi2String cats[]) {
-    (void)n; (void)cats;
-    ((Block *)c)->log.logging_on = on;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined,
                                            fmi2Real tol, fmi2Real start, fmi2Boolean stopDefined,
                                            fmi2Real stop) {
@@ -106,11 +89,6 @@ FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefin
     Block *b = (Block *)c;
     b->s.time = start;
     b->s.r[TIME_SLOT] = start;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    ((Block *)c)->s.phase = FMU_INITIALIZING;
     return fmi2OK;
 }
 
@@ -125,11 +103,6 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
-    ((Block *)c)->s.phase = FMU_TERMINATED;
-    return fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     block_defaults((Block *)c);
     return fmi2OK;
@@ -139,21 +112,11 @@ FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[
                                    fmi2Real value[]) {
     Block *b = (Block *)c;
     if (nvr && block_refresh(b) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] >= N_REAL) {
-            fmu_log(&b->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr[i]);
-            return fmi2Error;
-        }
-        value[i] = b->s.r[vr[i]];
-    }
-    return fmi2OK;
+    return fmu_get_reals(&b->log, N_REAL, b->s.r, vr, nvr, value);
 }
 
 static fmi2Status block_set(Block *b, fmi2ValueReference vr, double v) {
-    if (vr >= N_REAL) {
-        fmu_log(&b->log, fmi2Error, "logStatusError", "no Real with value reference %u", vr);
-        return fmi2Error;
-    }
+    if (vr >= N_REAL) return fmu_unknown_vr(&b->log, "Real", vr);
     if (!isfinite(v)) {
         fmu_log(&b->log, fmi2Error, "logStatusError", "%s: non-finite value %g refused",
                 NAMES[vr], v);
@@ -196,11 +159,7 @@ FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference 
                                       const fmi2Integer value[]) {
     Block *b = (Block *)c;
     for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] >= N_INT) {
-            fmu_log(&b->log, fmi2Error, "logStatusError", "no Integer with value reference %u",
-                    vr[i]);
-            return fmi2Error;
-        }
+        if (vr[i] >= N_INT) return fmu_unknown_vr(&b->log, "Integer", vr[i]);
         int k = vr[i];
         if (value[i] < INT_MIN_V[k] || value[i] > INT_MAX_V[k]) {
             fmu_log(&b->log, fmi2Error, "logStatusError", "%s = %d is outside [%d, %d]",
@@ -213,39 +172,13 @@ FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference 
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     fmi2String value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     const fmi2String value[]) {
-    (void)c; (void)vr; (void)value;
-    return nvr ? fmi2Error : fmi2OK;
-}
-
 FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
                                   fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     Block *b = (Block *)c;
     double ts = b->s.r[TS_VR];
     long n;
-    if (!fmu_whole_steps(h, ts, &n)) {
-        fmu_log(&b->log, fmi2Error, "logStatusError",
-                "communication step %.17g s at t = %.17g s is not a whole multiple of the "
-                "sample period T_s = %.17g s", h, t, ts);
-        return fmi2Error;
-    }
+    if (fmu_sample_steps(&b->log, t, h, ts, &n) != fmi2OK) return fmi2Error;
     for (long k = 0; k < n; k++) {
         double tk = t + (double)k * ts;
         /* The outputs read at t (fmi2GetReal after the last input change) came from the same
@@ -272,34 +205,7 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
-    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
-    *v = ((Block *)c)->s.time;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    Block *b = (Block *)c;
-    BlockState *s = *state ? (BlockState *)*state : (BlockState *)malloc(sizeof(BlockState));
-    if (!s) return fmi2Error;
-    *s = b->s;
-    *state = s;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    if (!state) return fmi2Error;
-    ((Block *)c)->s = *(BlockState *)state;
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)c;
-    if (state && *state) {
-        free(*state);
-        *state = NULL;
-    }
-    return fmi2OK;
-}
-
+FMU_COMMON_FUNCTIONS(Block)
+FMU_NO_STRING_FUNCTIONS
+FMU_PLAIN_STATE_FUNCTIONS(Block, BlockState)
 FMU_UNSUPPORTED_FUNCTIONS
