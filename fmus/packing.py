@@ -74,7 +74,10 @@ def pack_fmu(sources: FmuSources, fmu_path: Path) -> Path:
             dst = resdir / name
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst)
-        partial = fmu_path.with_suffix(".fmu.part")
+        # a unique partial file: two processes may build the same FMU at once (sweeps)
+        fd, partial = tempfile.mkstemp(prefix=f".{fmu_path.name}.", suffix=".part",
+                                       dir=fmu_path.parent)
+        os.close(fd)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
             for f in sorted(tmp.rglob("*")):
                 rel = f.relative_to(tmp).as_posix()

@@ -1,24 +1,43 @@
 name: point_inspection
 description: >
-  Paper Sec. V-D, Figs. 12-13: approach the top of a 40 cm pipe (stainless steel, 2.8 mm wall),
-  make contact and track a 10 N pressing force along z of {B}. Traditional admittance (eq. 3)
-  against the proposed variable admittance with adaptive feedback (eqs. 21-24), with the
-  CTC-USDE-ST inner loop (eq. 20), at current speeds of 0.0, 0.5 and 1.0 m/s along -y of {B}.
-  Every block runs at a 1 ms communication step, the flow at 10 ms.
+  Paper Sec. V-D, Figs. 12-13: approach the top of a 40 cm pipe (stainless steel, 2.8 mm wall,
+  contact stiffness 5.8e4 N/m), make contact and track a 10 N pressing force along z of {B}.
+  Traditional admittance (eq. 3) against the proposed variable admittance with adaptive feedback
+  (eqs. 21-24), both with the CTC-USDE-ST inner loop (eq. 20), at current speeds of 0.0, 0.5 and
+  1.0 m/s along -y of {B} (turbulence as in tracking.yaml). Every block runs at a 1 ms
+  communication step, the flow at 10 ms.
+  Deviations from the paper's numbers (why: docs/paper_contact.md):
+  (1) admittance Md, Bd, Kd of the translational axes read per millimetre (x1000: 1e4 kg,
+  4e5 N.s/m, 1e6 N/m), the same for both laws; with them read as SI the proposed law's force loop
+  is unstable against this pipe (crossover ~ k Kv / Md = 6e3 rad/s, far above the inner loop).
+  Rotational Md, Bd, Kd and Kp = 120, Kv = 10 s are the paper's; beta = 4e4 s/m (paper: none;
+  the admittance's default 40 s/m read per millimetre, lambda = Bd_z at 10 N).
+  (2) inner loop T1 = (40, 40, 40, 3, 3, 3), T2 = (48, 48, 48, 6, 6, 6), k = 0.1 s (paper:
+  T1 = (2, 2, 2, 1, 1, 1), T2 = (6, 6, 6, 2, 2, 2), k = 0.05 s): with the paper's torque-level
+  ST gains the joints' dry friction leaves a stick-slip limit cycle of ~0.4 mm at the tip, i.e.
+  +-20 N on this pipe. eta = 8 is the paper's.
+  (3) task: X_d ends 0.5 mm inside the pipe (a surface-position error of the plan, the same for
+  both laws) and F_d ramps over the last second of the contact move, so the force law is active
+  when the probe touches.
 stop_time: 14.0
 step: 0.001
 components:
   task:
     fmu: task
-    parameters: {mode: 0, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0}
+    parameters: {mode: 0, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
+                 Fd_delay: -1.0, depth: 0.0005}
   adm:
     fmu: admittance
-    parameters: {mode: 1}
+    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+                 Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
+                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
   ik:
     fmu: ik
   pos:
     fmu: position_controller
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0}
+    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
     parameters_file: calibration/gamma_flow0.0.yaml
@@ -75,5 +94,5 @@ metrics:
 variants:
   traditional_flow0.0: {adm.mode: 0, flow.mean_speed: 0.0}
   proposed_flow0.0: {adm.mode: 1, flow.mean_speed: 0.0}
-  proposed_flow0.5: {adm.mode: 1, flow.mean_speed: 0.5}
-  proposed_flow1.0: {adm.mode: 1, flow.mean_speed: 1.0}
+  proposed_flow0.5: {adm.mode: 1, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  proposed_flow1.0: {adm.mode: 1, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}

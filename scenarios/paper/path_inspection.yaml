@@ -1,0 +1,95 @@
+name: path_inspection
+description: >
+  Paper Sec. V-D, Figs. 14-15: continuous path inspection on the 40 cm pipe (stainless steel,
+  2.8 mm wall): contact on the top line as in point_inspection.yaml, hold 5 s at 10 N, then three
+  segments on the surface with two changes of direction (task defaults from the MJCF: 10 cm along
+  the pipe axis +y, 5 cm around the circumference, 15 cm back along -y; 5, 5 and 7.5 s) with the
+  proposed variable admittance on z of {B} (eq. 3 on the other axes) and the CTC-USDE-ST inner
+  loop, at current speeds of 0.0, 0.5 and 1.0 m/s along -y of {B} (turbulence as in
+  tracking.yaml). Admittance and inner-loop gains are those of point_inspection.yaml (their
+  deviations from the paper and why: docs/paper_contact.md). X_d lies on the surface (depth 0):
+  it is the reference of path_rmse_mm. Timeline: path from 10.5 s; segments 10.5-15.5,
+  15.5-20.5, 20.5-28.0 s.
+stop_time: 29.0
+step: 0.001
+components:
+  task:
+    fmu: task
+    parameters: {mode: 1, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
+                 Fd_delay: -1.0, depth: 0.0, T_dwell: 5.0}
+  adm:
+    fmu: admittance
+    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+                 Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
+                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
+  ik:
+    fmu: ik
+  pos:
+    fmu: position_controller
+    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
+  est:
+    fmu: ft_estimator
+    parameters_file: calibration/gamma_flow0.0.yaml
+  plant:
+    fmu: plant
+    parameters: {pipe_material: 2, physics_dt: 0.001, n_substeps: 1}
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
+                 turbulence_intensity: 0.0, seed: 7}
+  gauge:
+    fmu: gauge
+    parameters: {sound_velocity: 5740.0, wall_thickness_mm: 2.84, measurement_interval: 3.0}
+connections:
+  - task.p_d_B -> adm.p_d_B
+  - task.R_d_B -> adm.R_d_B
+  - task.v_d_B -> adm.v_d_B
+  - task.a_d_B -> adm.a_d_B
+  - task.F_d_B -> adm.F_d_B
+  - est.F_ext_B -> adm.F_ext_B
+  - plant.p_ee_B -> adm.p_ee_B
+  - plant.v_ee_B -> adm.v_ee_B
+  - adm.p_c_B -> ik.p_c_B
+  - adm.R_c_B -> ik.R_c_B
+  - adm.v_c_B -> ik.v_c_B
+  - adm.a_c_B -> ik.a_c_B
+  - plant.q -> ik.q
+  - ik.q_c -> pos.q_c
+  - ik.qd_c -> pos.qd_c
+  - ik.qdd_c -> pos.qdd_c
+  - plant.q -> pos.q
+  - plant.qd -> pos.qd
+  - est.F_ext_B -> pos.F_ext_B
+  - pos.tau -> plant.tau
+  - flow.v_current_B -> plant.v_current_B
+  - plant.ft_raw_S -> est.ft_raw_S
+  - plant.q -> est.q
+  - plant.contact_force_n -> gauge.contact_force_n
+  - plant.probe_tilt -> gauge.probe_tilt
+  - plant.in_contact -> gauge.in_contact
+record:
+  interval: 0.005
+  variables: [plant.contact_force_n, plant.in_contact, plant.F_contact_B, est.F_ext_B,
+              task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
+              adm.delta_F, adm.retract, task.phase, task.segment, gauge.thickness_mm, gauge.new_reading,
+              flow.v_current_B]
+metrics:
+  # f_z of the pipe on the probe (the tracked component, Fig. 15) against 10 N, per segment
+  force_rms_error_N_seg1: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
+                           from: 10.5, to: 15.5}
+  force_rms_error_N_seg2: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
+                           from: 15.5, to: 20.5}
+  force_rms_error_N_seg3: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
+                           from: 20.5, to: 28.0}
+  peak_force_N: {type: max_abs, signal: plant.contact_force_n}
+  path_rmse_mm: {type: rmse_vector, signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"],
+                 references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],
+                 from: 10.5, to: 28.0, scale: 1000.0}
+  contact_losses: {type: falls, signal: plant.in_contact}
+variants:
+  proposed_flow0.0: {adm.mode: 1, flow.mean_speed: 0.0}
+  proposed_flow0.5: {adm.mode: 1, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  proposed_flow1.0: {adm.mode: 1, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
