@@ -158,6 +158,18 @@ def _cmd_calibrate(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from .report import report_paper
+
+    rep = report_paper(Path(args.out), workers=args.workers, progress=not args.no_progress)
+    for c in rep.checks + ([rep.speed] if rep.speed else []):
+        print(f"{c.verdict:8s} {c.requirement}: {c.detail}")
+    for e in rep.errors:
+        print(f"error: {e}", file=sys.stderr)
+    print(f"report: {rep.paper_md} ({rep.wall_time_s:.1f} s)")
+    return rep.exit_code
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
                                 "underwater manipulator under robust admittance control")
@@ -206,6 +218,14 @@ def make_parser() -> argparse.ArgumentParser:
     c.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override in the calibration co-simulation (components plant, flow, hold)")
     c.set_defaults(func=_cmd_calibrate)
+
+    rp = sub.add_parser("report", help="run the paper's experiments and write a report with "
+                        "tables, shape checks and figures")
+    rp.add_argument("which", choices=["paper"], help="which report (only: paper)")
+    rp.add_argument("--out", default="reports/paper", help="output folder (default: %(default)s)")
+    rp.add_argument("--workers", type=int, default=2, help="processes (default: %(default)s)")
+    rp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rp.set_defaults(func=_cmd_report)
 
     i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")

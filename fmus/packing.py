@@ -78,6 +78,7 @@ def pack_fmu(sources: FmuSources, fmu_path: Path) -> Path:
         fd, partial = tempfile.mkstemp(prefix=f".{fmu_path.name}.", suffix=".part",
                                        dir=fmu_path.parent)
         os.close(fd)
+        os.chmod(partial, 0o644)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
             for f in sorted(tmp.rglob("*")):
                 rel = f.relative_to(tmp).as_posix()
