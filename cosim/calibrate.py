@@ -74,9 +74,15 @@ def calibrate(out: Path, poses=None, hold: float = 3.0, settle: float = 2.0,
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     scenario_file = out.with_name(out.stem + "_scenario.yaml")
-    scenario_file.write_text(yaml.safe_dump(calibration_scenario(poses, hold, flow_speed),
-                                            sort_keys=False))
-    rec, stats = Master(resolve(load_scenario(scenario_file, sets=sets))).run()
+    doc = calibration_scenario(poses, hold, flow_speed)
+    for item in sets or []:  # written into the scenario so that it re-runs as it ran
+        key, _, text = item.partition("=")
+        comp, _, var = key.strip().partition(".")
+        if comp not in doc["components"] or not var:
+            raise CosimError(f"calibrate: --set {item}: expected plant|flow|hold.variable=value")
+        doc["components"][comp].setdefault("parameters", {})[var] = yaml.safe_load(text)
+    scenario_file.write_text(yaml.safe_dump(doc, sort_keys=False))
+    rec, stats = Master(resolve(load_scenario(scenario_file))).run()
     if stats.error:
         raise CosimError(f"calibrate: the co-simulation failed: {stats.error}")
     t = rec.time

@@ -149,7 +149,16 @@ def _cmd_sweep(args) -> int:
 def _cmd_calibrate(args) -> int:
     from .calibrate import calibrate
 
-    run = calibrate(Path(args.out), hold=args.hold, settle=args.settle,
+    poses = None
+    if args.poses:
+        from . import yamlpos
+
+        try:
+            poses = [list(map(float, p)) for p in yamlpos.load(args.poses)]
+        except (yamlpos.YamlError, OSError, TypeError, ValueError) as e:
+            raise CosimError(f"--poses {args.poses}: expected a YAML list of 6-angle lists "
+                             f"(rad): {e}") from None
+    run = calibrate(Path(args.out), poses=poses, hold=args.hold, settle=args.settle,
                     flow_speed=args.flow, sets=args.set)
     print(f"gamma = [{', '.join(f'{g:.6g}' for g in run.gamma)}]")
     print(f"fit residual RMS: {run.residual_force_N:.3g} N, {run.residual_torque_Nm:.3g} N.m; "
@@ -217,6 +226,8 @@ def make_parser() -> argparse.ArgumentParser:
                    help="seconds to wait at each pose before averaging")
     c.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override in the calibration co-simulation (components plant, flow, hold)")
+    c.add_argument("--poses", help="YAML file: list of joint vectors (6 angles, rad); "
+                   "default: controllers.calibration.DEFAULT_POSES")
     c.set_defaults(func=_cmd_calibrate)
 
     rp = sub.add_parser("report", help="run the paper's experiments and write a report with "

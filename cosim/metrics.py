@@ -6,7 +6,7 @@ and ``scale`` multiplies the result (e.g. 1000 for m -> mm). Signals are added t
 recording automatically. A metric that cannot be computed (e.g. the signal never settles) is
 ``null``.
 
-Types: final, max, min, max_abs, mean, rms, rms_error (signal - reference), rmse_vector
+Types: final, max, min, max_abs, mean, half_range (half peak-to-peak), rms, rms_error (signal - reference), rmse_vector
 (Euclidean norm of signals - references, RMS over time), settle_time (time after which
 |signal - target| <= band for good), contact_settle_time (the same, counted from the first
 sample where ``contact`` > 0.5), falls (times ``signal`` drops from > 0.5 to <= 0.5 after it
@@ -48,6 +48,12 @@ def _min(rec, body):
 
 def _max_abs(rec, body):
     return float(np.max(np.abs(_sig(rec, body)[_window(rec, body)])))
+
+
+def _half_range(rec, body):
+    """Half the peak-to-peak spread (the '+-' of a fluctuating signal)."""
+    x = _sig(rec, body)[_window(rec, body)]
+    return float(0.5 * (np.max(x) - np.min(x)))
 
 
 def _mean(rec, body):
@@ -135,6 +141,7 @@ METRICS = {
     "min": (_min, ("signal",)),
     "max_abs": (_max_abs, ("signal",)),
     "mean": (_mean, ("signal",)),
+    "half_range": (_half_range, ("signal",)),
     "rms": (_rms, ("signal",)),
     "rms_error": (_rms_error, ("signal",)),
     "settle_time": (_settle_time, ("signal", "target", "band")),

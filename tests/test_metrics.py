@@ -30,6 +30,8 @@ def test_window_scale_and_basic_statistics():
     assert m["f"] == pytest.approx(2.0) and m["mx"] == pytest.approx(1.0)
     assert m["rms"] == pytest.approx(1000 * np.sqrt(np.mean([1.6**2, 1.8**2, 2.0**2])))
     assert m["err"] == pytest.approx(0.0)
+    assert compute({"h": {"type": "half_range", "signal": "a.x", "from": 0.2}},
+                   rec)["h"] == pytest.approx(0.5 * (2.0 - 0.4))
 
 
 def test_contact_metrics():

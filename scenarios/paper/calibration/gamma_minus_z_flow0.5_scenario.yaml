@@ -1,0 +1,120 @@
+name: ft_calibration
+description: static poses for the F/T tool-parameter calibration (paper Sec. III)
+stop_time: 32.0
+step: 0.001
+components:
+  plant:
+    fmu: plant
+    parameters:
+      q0:
+      - 0.0
+      - 0.017800000000000038
+      - 0.6774
+      - 1.5707963267948966
+      - 1.5707963267948966
+      - 0.0
+      pipe_enabled: 0
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters:
+      mean_speed: 0.5
+      direction_B:
+      - 0.0
+      - -1.0
+      - 0.0
+      turbulence_intensity: 0.025
+      turbulence_time_constant: 0.5
+      seed: 5
+      ramp_time: 1.0
+  hold:
+    fmu: position_controller
+    parameters:
+      mode: 1
+      q_c:
+      - 0.0
+      - 0.017800000000000038
+      - 0.6774
+      - 1.5707963267948966
+      - 1.5707963267948966
+      - 0.0
+      qd_c: 0.0
+      qdd_c: 0.0
+      F_ext_B: 0.0
+      Kp: 256.0
+      Kd: 32.0
+connections:
+- plant.q -> hold.q
+- plant.qd -> hold.qd
+- hold.tau -> plant.tau
+- flow.v_current_B -> plant.v_current_B
+events:
+- at: 4.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.26780000000000004
+    - 0.9274
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+- at: 8.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.5178
+    - 1.1774
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+- at: 12.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 1.4274
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+- at: 16.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 1.0178
+    - 1.6774
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+- at: 20.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 1.2678
+    - 1.9274
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+- at: 24.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 1.5178
+    - 2.1774
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+- at: 28.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 1.7678
+    - 2.4274
+    - 1.5707963267948966
+    - 1.5707963267948966
+    - 0.0
+record:
+  interval: 0.01
+  variables:
+  - plant.q
+  - plant.ft_raw_S
+  - plant.qd

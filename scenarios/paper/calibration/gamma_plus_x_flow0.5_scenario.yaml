@@ -1,0 +1,120 @@
+name: ft_calibration
+description: static poses for the F/T tool-parameter calibration (paper Sec. III)
+stop_time: 32.0
+step: 0.001
+components:
+  plant:
+    fmu: plant
+    parameters:
+      q0:
+      - 0.0
+      - 0.7678
+      - 0.4274
+      - 0.0
+      - -0.05369999999999997
+      - -1.5707963267948966
+      pipe_enabled: 0
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters:
+      mean_speed: 0.5
+      direction_B:
+      - 0.0
+      - -1.0
+      - 0.0
+      turbulence_intensity: 0.025
+      turbulence_time_constant: 0.5
+      seed: 5
+      ramp_time: 1.0
+  hold:
+    fmu: position_controller
+    parameters:
+      mode: 1
+      q_c:
+      - 0.0
+      - 0.7678
+      - 0.4274
+      - 0.0
+      - -0.05369999999999997
+      - -1.5707963267948966
+      qd_c: 0.0
+      qdd_c: 0.0
+      F_ext_B: 0.0
+      Kp: 256.0
+      Kd: 32.0
+connections:
+- plant.q -> hold.q
+- plant.qd -> hold.qd
+- hold.tau -> plant.tau
+- flow.v_current_B -> plant.v_current_B
+events:
+- at: 4.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 0.6774
+    - 0.0
+    - 0.19630000000000003
+    - -1.5707963267948966
+- at: 8.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 0.9274
+    - 0.0
+    - 0.44630000000000003
+    - -1.5707963267948966
+- at: 12.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 1.1774
+    - 0.0
+    - 0.6963
+    - -1.5707963267948966
+- at: 16.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 1.4274
+    - 0.0
+    - 0.9463
+    - -1.5707963267948966
+- at: 20.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 1.6774
+    - 0.0
+    - 1.1963
+    - -1.5707963267948966
+- at: 24.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 1.9274
+    - 0.0
+    - 1.4463
+    - -1.5707963267948966
+- at: 28.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.7678
+    - 2.1774
+    - 0.0
+    - 1.6963
+    - -1.5707963267948966
+record:
+  interval: 0.01
+  variables:
+  - plant.q
+  - plant.ft_raw_S
+  - plant.qd

@@ -1,0 +1,169 @@
+name: thickness
+description: >
+  Paper Table II: ultrasonic wall-thickness readings on the five 40 cm pipes (plant.pipe_material
+  1..5: stainless steel 1.8 / 2.8 / 3.8 mm, PVC 6.0 / 9.0 mm) at a 0.5 m/s current along -y of
+  {B} (5 % turbulence). Point mode: approach, press with F_d = 10 N on the top of the pipe and
+  take a reading every 1 s, 10 readings. Path mode: after the same approach and contact, move
+  along a 54 s six-segment path on the pipe surface (along the axis and around it, within
+  +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. The gauge is
+  set to each pipe's sound velocity (fmus/plant/README.md) and true wall (the paper's measured
+  "actual thickness"); it has no calibration error or zero offset. The contact loop (adm, pos)
+  is the one of point_inspection.yaml (proposed controller). Readings are counted from 7.5075 s
+  to the end (point: 10.0 s, path: 54.0 s of 5 ms samples, so a regular 1 s / 3 s reading grid
+  gives exactly 10 / 18). See docs/paper_free_and_gauge.md.
+stop_time: 17.505
+step: 0.001
+components:
+  task:
+    fmu: task
+    parameters:
+      mode: 0
+      F_d: 10.0
+      t_start: 0.5
+      T_approach: 2.0
+      T_contact: 3.0
+      T_Fd: 1.0
+      Fd_delay: -1.0
+      depth: 0.0005   # as point_inspection.yaml; the path variants use 0 as path_inspection.yaml
+      T_dwell: 2.0
+      n_wp: 7
+      # path mode: surface points (0.6 + 0.2 sin th, y, -0.3 + 0.2 cos th) of the default pipe
+      p_wp: [0.6, 0, -0.1,
+             0.6, 0.12, -0.1,
+             0.623942, 0.12, -0.101438,
+             0.623942, -0.12, -0.101438,
+             0.576058, -0.12, -0.101438,
+             0.576058, 0, -0.101438,
+             0.6, 0, -0.1,
+             0.6, 0, -0.1]
+      T_wp: [9.0, 4.5, 18.0, 9.0, 9.0, 4.5, 1.0]
+  adm:
+    fmu: admittance
+    # as point_inspection.yaml (proposed law; translational Md, Bd, Kd read per millimetre)
+    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+                 Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
+                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
+  ik:
+    fmu: ik
+  pos:
+    fmu: position_controller
+    # as point_inspection.yaml (CTC-USDE-ST, ST gains and k raised against joint friction)
+    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
+  est:
+    fmu: ft_estimator
+    parameters_file: calibration/gamma_flow0.0.yaml
+  plant:
+    fmu: plant
+    parameters: {pipe_material: 2, physics_dt: 0.001, n_substeps: 1}
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters: {mean_speed: 0.5, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
+                 turbulence_intensity: 0.025, turbulence_time_constant: 0.5, seed: 7}
+  gauge:
+    fmu: gauge
+    step: 0.005
+    parameters: {T_s: 0.005, sound_velocity: 5740.0, wall_thickness_mm: 2.84,
+                 measurement_interval: 1.0, seed: 3}
+connections:
+  - task.p_d_B -> adm.p_d_B
+  - task.R_d_B -> adm.R_d_B
+  - task.v_d_B -> adm.v_d_B
+  - task.a_d_B -> adm.a_d_B
+  - task.F_d_B -> adm.F_d_B
+  - est.F_ext_B -> adm.F_ext_B
+  - plant.p_ee_B -> adm.p_ee_B
+  - plant.v_ee_B -> adm.v_ee_B
+  - adm.p_c_B -> ik.p_c_B
+  - adm.R_c_B -> ik.R_c_B
+  - adm.v_c_B -> ik.v_c_B
+  - adm.a_c_B -> ik.a_c_B
+  - plant.q -> ik.q
+  - ik.q_c -> pos.q_c
+  - ik.qd_c -> pos.qd_c
+  - ik.qdd_c -> pos.qdd_c
+  - plant.q -> pos.q
+  - plant.qd -> pos.qd
+  - est.F_ext_B -> pos.F_ext_B
+  - pos.tau -> plant.tau
+  - flow.v_current_B -> plant.v_current_B
+  - plant.ft_raw_S -> est.ft_raw_S
+  - plant.q -> est.q
+  - plant.contact_force_n -> gauge.contact_force_n
+  - plant.probe_tilt -> gauge.probe_tilt
+  - plant.in_contact -> gauge.in_contact
+record:
+  interval: 0.005
+  variables: [gauge.thickness_mm, gauge.new_reading, gauge.valid, gauge.settled, gauge.n_valid,
+              plant.contact_force_n, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
+              task.p_d_B, task.phase, est.F_ext_B]
+metrics:
+  min_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: min, from: 7.5075}
+  max_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: max, from: 7.5075}
+  mean_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: mean, from: 7.5075}
+  n_valid: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: count, from: 7.5075}
+  true_mm: {type: final, signal: gauge.wall_thickness_mm}
+  contact_losses: {type: falls, signal: plant.in_contact}
+variants:
+  ss1.8_point:
+    plant.pipe_material: 1
+    gauge.sound_velocity: 5740.0
+    gauge.wall_thickness_mm: 1.81
+  ss2.8_point:
+    plant.pipe_material: 2
+    gauge.sound_velocity: 5740.0
+    gauge.wall_thickness_mm: 2.84
+  ss3.8_point:
+    plant.pipe_material: 3
+    gauge.sound_velocity: 5740.0
+    gauge.wall_thickness_mm: 3.84
+  pvc6.0_point:
+    plant.pipe_material: 4
+    gauge.sound_velocity: 2380.0
+    gauge.wall_thickness_mm: 6.05
+  pvc9.0_point:
+    plant.pipe_material: 5
+    gauge.sound_velocity: 2380.0
+    gauge.wall_thickness_mm: 9.12
+  ss1.8_path:
+    plant.pipe_material: 1
+    gauge.sound_velocity: 5740.0
+    gauge.wall_thickness_mm: 1.81
+    task.mode: 1
+    task.depth: 0.0
+    gauge.measurement_interval: 3.0
+    stop_time: 61.505
+  ss2.8_path:
+    plant.pipe_material: 2
+    gauge.sound_velocity: 5740.0
+    gauge.wall_thickness_mm: 2.84
+    task.mode: 1
+    task.depth: 0.0
+    gauge.measurement_interval: 3.0
+    stop_time: 61.505
+  ss3.8_path:
+    plant.pipe_material: 3
+    gauge.sound_velocity: 5740.0
+    gauge.wall_thickness_mm: 3.84
+    task.mode: 1
+    task.depth: 0.0
+    gauge.measurement_interval: 3.0
+    stop_time: 61.505
+  pvc6.0_path:
+    plant.pipe_material: 4
+    gauge.sound_velocity: 2380.0
+    gauge.wall_thickness_mm: 6.05
+    task.mode: 1
+    task.depth: 0.0
+    gauge.measurement_interval: 3.0
+    stop_time: 61.505
+  pvc9.0_path:
+    plant.pipe_material: 5
+    gauge.sound_velocity: 2380.0
+    gauge.wall_thickness_mm: 9.12
+    task.mode: 1
+    task.depth: 0.0
+    gauge.measurement_interval: 3.0
+    stop_time: 61.505

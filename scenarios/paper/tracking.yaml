@@ -1,0 +1,95 @@
+name: tracking
+description: >
+  Paper Sec. V-C, Fig. 10, Table I: the tool tip tracks a minimum-jerk Cartesian trajectory in
+  free space (pipe contact disabled) through five waypoints (a closed 3-D loop of 5-15 cm legs),
+  under a current along -y of {B} of 0.0 / 0.5 / 1.0 m/s (5 % Gauss-Markov turbulence, 1 s
+  ramp), with the three position controllers CTC (eq. 2), CTC-USDE and CTC-USDE-ST (eq. 20).
+  Chain task -> ik -> pos -> plant (no admittance in free space: X_c = X_d). Every controller
+  uses the same deliberately wrong nominal model (10 % mass, 30 % hydrodynamic error) and the
+  same shared gains; deviations from the paper's gains are listed in
+  docs/paper_free_and_gauge.md. rmse_mm is the tool-tip position RMSE against X_d over the
+  motion.
+stop_time: 16.0
+step: 0.001
+components:
+  task:
+    fmu: task
+    parameters:
+      mode: 1
+      F_d: 0.0
+      t_start: 0.5
+      T_approach: 2.0
+      d_standoff: 0.0
+      T_contact: 0.5
+      T_dwell: 0.5
+      n_wp: 5
+      p_wp: [0.60, 0.00, -0.05,
+             0.60, 0.10, -0.05,
+             0.68, 0.10, 0.00,
+             0.68, -0.05, 0.00,
+             0.60, 0.00, -0.05,
+             0.60, 0.00, -0.05,   # unused (n_wp = 5)
+             0.60, 0.00, -0.05,
+             0.60, 0.00, -0.05]
+      T_wp: [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0]
+  ik:
+    fmu: ik
+  pos:
+    fmu: position_controller
+    # Kp, Kd (CTC and CTC-USDE) and eta (CTC-USDE-ST) all put the error dynamics at 8 rad/s;
+    # k = 0.05 s and eta = 8 are the paper's; T1, T2 are 3x the paper's (see the notes).
+    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0,
+                 Kp: 64.0, Kd: 16.0, eta: 8.0, k: 0.05,
+                 T1: [6.0, 6.0, 6.0, 3.0, 3.0, 3.0], T2: [18.0, 18.0, 18.0, 6.0, 6.0, 6.0]}
+  est:
+    fmu: ft_estimator
+    parameters_file: calibration/gamma_flow0.0.yaml
+  plant:
+    fmu: plant
+    parameters: {pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1}
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 7}
+connections:
+  - task.p_d_B -> ik.p_c_B
+  - task.R_d_B -> ik.R_c_B
+  - task.v_d_B -> ik.v_c_B
+  - task.a_d_B -> ik.a_c_B
+  - plant.q -> ik.q
+  - ik.q_c -> pos.q_c
+  - ik.qd_c -> pos.qd_c
+  - ik.qdd_c -> pos.qdd_c
+  - plant.q -> pos.q
+  - plant.qd -> pos.qd
+  - est.F_ext_B -> pos.F_ext_B
+  - pos.tau -> plant.tau
+  - flow.v_current_B -> plant.v_current_B
+  - plant.ft_raw_S -> est.ft_raw_S
+  - plant.q -> est.q
+record:
+  interval: 0.005
+  variables: [task.p_d_B, plant.p_ee_B, plant.q, ik.q_c, pos.tau, pos.tau_dist_hat, pos.e,
+              task.phase, task.segment, flow.v_current_B]
+metrics:
+  rmse_mm:
+    type: rmse_vector
+    signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"]
+    references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"]
+    from: 0.5
+    to: 15.5
+    scale: 1000.0
+  rmse_x_mm: {type: rms_error, signal: "plant.p_ee_B[1]", reference: "task.p_d_B[1]", from: 0.5, to: 15.5, scale: 1000.0}
+  rmse_y_mm: {type: rms_error, signal: "plant.p_ee_B[2]", reference: "task.p_d_B[2]", from: 0.5, to: 15.5, scale: 1000.0}
+  rmse_z_mm: {type: rms_error, signal: "plant.p_ee_B[3]", reference: "task.p_d_B[3]", from: 0.5, to: 15.5, scale: 1000.0}
+variants:
+  ctc_flow0.0: {pos.mode: 0, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_usde_flow0.0: {pos.mode: 1, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_usde_st_flow0.0: {pos.mode: 2, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_flow0.5: {pos.mode: 0, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_usde_flow0.5: {pos.mode: 1, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_usde_st_flow0.5: {pos.mode: 2, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_flow1.0: {pos.mode: 0, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_usde_flow1.0: {pos.mode: 1, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_usde_st_flow1.0: {pos.mode: 2, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
