@@ -48,7 +48,7 @@ components:
     fmu: flow
     step: 0.01
     parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
-                 turbulence_intensity: 0.0, seed: 7}
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 7}
   gauge:
     fmu: gauge
     parameters: {sound_velocity: 5740.0, wall_thickness_mm: 2.84, measurement_interval: 1.0}
