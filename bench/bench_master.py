@@ -1,8 +1,9 @@
 """Master overhead per macro step per component, against a naive fmpy loop.
 
 A chain ramp -> gain -> gain -> ... of N trivial CasADi FMUs (1 ms steps) runs
-  (a) through cosim's master (Gauss-Seidel), and
-  (b) through a naive loop on fmpy's FMU2Slave API: per step and component, look each
+  (a) through cosim's master (Gauss-Seidel) with its C stepping loop,
+  (b) the same with its Python stepping loop (use_kernel=False), and
+  (c) through a naive loop on fmpy's FMU2Slave API: per step and component, look each
       connected variable up by name, getReal/setReal one variable per call, doStep.
 Reported (medians over repeats): wall time of the stepping loop per component per step, for
 both loops, and their ratio. The master's figure includes the FMU calls themselves (ctypes
@@ -44,8 +45,8 @@ def chain_scenario(folder: Path, n: int, steps: int) -> Path:
     return path
 
 
-def run_master(path: Path) -> float:
-    master = Master(resolve(load_scenario(path)))
+def run_master(path: Path, use_kernel: bool = True) -> float:
+    master = Master(resolve(load_scenario(path)), use_kernel=use_kernel)
     _, stats = master.run()
     assert stats.error is None, stats.error
     return stats.wall_time_s
@@ -89,15 +90,19 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = chain_scenario(Path(tmp), args.n, args.steps)
         run_master(path)  # warm-up
-        ours, naive = [], []
+        ours, ours_py, naive = [], [], []
         for _ in range(args.repeats):
             ours.append(run_master(path) * per)
+            ours_py.append(run_master(path, use_kernel=False) * per)
             naive.append(run_naive(args.n, args.steps) * per)
-    m_ours, m_naive = statistics.median(ours), statistics.median(naive)
+    m_ours, m_py, m_naive = (statistics.median(x) for x in (ours, ours_py, naive))
     print(f"chain of {args.n} FMUs, {args.steps} steps of 1 ms, median of {args.repeats}")
-    print(f"  cosim master : {m_ours:6.2f} us per component per step (incl. the FMU calls)")
-    print(f"  naive fmpy   : {m_naive:6.2f} us per component per step")
-    print(f"  speed-up     : {m_naive / m_ours:6.1f}x")
+    print(f"  cosim master, C loop      : {m_ours:6.2f} us per component per step "
+          "(incl. the FMU calls)")
+    print(f"  cosim master, Python loop : {m_py:6.2f} us per component per step")
+    print(f"  naive fmpy                : {m_naive:6.2f} us per component per step")
+    print(f"  speed-up vs naive         : {m_naive / m_ours:6.1f}x (C), {m_naive / m_py:.1f}x "
+          "(Python)")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,10 @@ Algorithms (what an input sees, for a connection y_A -> u_B):
   connection into a feedthrough output therefore adds one communication step of delay: at the
   end of a chain of m feedthrough blocks the signal is m steps late compared to Gauss-Seidel.
 
-The hot loop makes, per active component and base step, one ``fmi2GetReal`` (outputs written
+The stepping loop runs in C (cosim/kernel.c, built on first use) when the schedule allows it
+(no real-time pacing, every recorded value an output); otherwise, or without a C compiler, in
+Python (``_loop``). Both do exactly the same calls in the same order (tested bit-identical).
+Per active component and base step the loop makes one ``fmi2GetReal`` (outputs written
 straight into one vector of all outputs), one ``fmi2SetReal`` per run of consecutive source
 outputs feeding its inputs (read straight from that vector: a whole-vector connection is one
 run) and one ``fmi2DoStep``, through the FMU's C functions with preallocated ctypes buffers and
@@ -57,6 +60,7 @@ class RunStats:
     component_time_s: dict[str, float] = field(default_factory=dict)
     component_steps: dict[str, int] = field(default_factory=dict)
     error: str | None = None
+    loop: str = "python"  # "C" when cosim/kernel.c stepped the run
 
     def as_dict(self) -> dict:
         rt = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else None
@@ -66,7 +70,7 @@ class RunStats:
                 "component_time_s": self.component_time_s,
                 "component_steps": self.component_steps,
                 "master_overhead_s": max(0.0, self.wall_time_s - comp_total),
-                "error": self.error}
+                "loop": self.loop, "error": self.error}
 
 
 class _Comp:
@@ -125,9 +129,12 @@ class Master:
     """Runs one resolved scenario. ``run()`` returns (Recording, RunStats); on an FMU error the
     recording holds every row up to the failure and ``stats.error`` says what happened."""
 
-    def __init__(self, resolved: ResolvedScenario, progress: bool = False):
+    def __init__(self, resolved: ResolvedScenario, progress: bool = False,
+                 use_kernel: bool = True):
         self.r = resolved
         self.progress = progress
+        self.use_kernel = use_kernel  # the C loop (cosim/kernel.c); False: the Python loop
+        self.used_kernel = False
         sc = resolved.scenario
         self.base = sc.step
         self.n_steps = int(round(sc.stop_time / sc.step))
@@ -369,6 +376,33 @@ class Master:
                     time.sleep(lag)
         return k1
 
+    def _kernel_plan(self, pace):
+        """The C loop's plan, when it can run this schedule (not paced, all recorded values
+        are outputs) and the kernel builds here; else None (the Python loop)."""
+        if not self.use_kernel or pace is not None or self.rec_extra:
+            return None
+        from . import kernel
+
+        if kernel.library() is None:
+            return None
+        return kernel.Plan(self)
+
+    def _kernel_loop(self, plan, k0: int, k1: int, acc: list, events: list) -> None:
+        """Steps k0 .. k1-1 in C, stopping at each event step to apply it in Python."""
+        k = k0
+        while k < k1:
+            while events and events[0][0] == k:
+                _, grouped = events.pop(0)
+                for comp, values in grouped.items():
+                    self._set_values(self.by_name[comp], values, k * self.base)
+            stop = min(k1, events[0][0]) if events and events[0][0] > k else k1
+            failure = plan.run(k, stop, acc)
+            if failure is not None:
+                k_fail, ci, call, status = failure
+                self.k_done = k_fail
+                self._fail(self.comps[ci], call, status, k_fail * self.base)
+            self.k_done = k = stop
+
     def run(self) -> tuple[Recording | None, RunStats]:
         stats = self.stats
         sc = self.r.scenario
@@ -436,11 +470,17 @@ class Master:
         if self.r.scenario.realtime:
             pace = t0
             chunk = min(chunk, max(1, int(0.1 / self.base)))
+        plan = self._kernel_plan(pace)
+        self.used_kernel = plan is not None
+        self.stats.loop = "C" if self.used_kernel else "python"
         k = 0
         try:
             while k < n:
                 k_next = min(n, k + chunk)
-                self._loop(k, k_next, acc, events, pace)
+                if plan is None:
+                    self._loop(k, k_next, acc, events, pace)
+                else:
+                    self._kernel_loop(plan, k, k_next, acc, events)
                 if bar is not None:
                     bar.update(k_next - k)
                 k = k_next

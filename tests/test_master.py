@@ -240,3 +240,42 @@ def test_realtime_pacing_keeps_the_loop_at_the_wall_clock(built_fmus, tmp_path):
     rec, stats = run_text(tmp_path, text)
     assert stats.error is None
     assert 0.3 <= stats.wall_time_s < 0.6
+
+
+KERNEL_CASES = {
+    "closed_loop": MSD_PID.replace("record: {variables: [plant.pos, ctrl.u]}",
+                                   "record: {interval: 0.002, variables: [plant.pos, ctrl.u]}"),
+    "jacobi_chain": CHAIN.format(alg="jacobi"),
+    "multirate": """
+    stop_time: 0.05
+    step: 0.001
+    components:
+      src: {fmu: ramp, parameters: {rate: 1.0}}
+      slow: {fmu: gain, step: 0.005, parameters: {k: 2.0, T_s: 0.005}}
+      g: {fmu: gain3, step: 0.002, parameters: {T_s: 0.002}}
+    connections: [src.y -> slow.u, "slow.y -> g.u[1]", "src.y -> g.u[2]", "src.y -> g.u[3]"]
+    events: [{at: 0.02, set: {src.rate: -3.0}}]
+    """,
+    "failure": """
+    stop_time: 1.0
+    step: 0.001
+    components:
+      plant: {fmu: msd_plant, parameters: {m: 1.0e-300, F: 1.0}}
+    """,
+}
+
+
+@pytest.mark.parametrize("case", list(KERNEL_CASES))
+def test_c_loop_and_python_loop_are_bit_identical(built_fmus, tmp_path, case):
+    from cosim import kernel
+
+    if kernel.library() is None:
+        pytest.skip("no C compiler for the C stepping loop")
+    path = write_scenario(tmp_path, KERNEL_CASES[case])
+    runs = [Master(resolve(load_scenario(path)), use_kernel=flag) for flag in (True, False)]
+    (rec_c, st_c), (rec_py, st_py) = [m.run() for m in runs]
+    assert runs[0].used_kernel and not runs[1].used_kernel
+    assert st_c.error == st_py.error and st_c.steps == st_py.steps
+    assert rec_c.rows == rec_py.rows > 0
+    np.testing.assert_array_equal(rec_c.data[:rec_c.rows], rec_py.data[:rec_py.rows])
+    assert set(st_c.component_time_s) == set(st_py.component_time_s)
