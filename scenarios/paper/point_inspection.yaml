@@ -19,6 +19,10 @@ description: >
   (3) task: X_d ends 0.5 mm inside the pipe (a surface-position error of the plan, the same for
   both laws) and F_d ramps over the last second of the contact move, so the force law is active
   when the probe touches.
+  Known disagreement: at 1.0 m/s the proposed law holds the force within +-1 N 99.6 % of the
+  time after 2 s of contact (RMS error 0.3 N) but brief excursions to about 1.3 N, from the
+  turbulent drag on the whole arm moving the tip by micrometres against a 5.8e4 N/m pipe, push
+  the +-1 N settling time past 5 s; without turbulence the same run settles in 0.8 s.
 stop_time: 14.0
 step: 0.001
 components:
