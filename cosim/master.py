@@ -22,7 +22,7 @@ Algorithms (what an input sees, for a connection y_A -> u_B):
   end of a chain of m feedthrough blocks the signal is m steps late compared to Gauss-Seidel.
 
 The stepping loop runs in C (cosim/kernel.c, built on first use) when the schedule allows it
-(no real-time pacing, every recorded value an output); otherwise, or without a C compiler, in
+(no real-time pacing, no recorded state or non-Real variable); otherwise, or without a C compiler, in
 Python (``_loop``). Both do exactly the same calls in the same order (tested bit-identical).
 Per active component and base step the loop makes one ``fmi2GetReal`` (outputs written
 straight into one vector of all outputs), one ``fmi2SetReal`` per run of consecutive source
@@ -164,8 +164,11 @@ class Master:
         info = comp.inst.info
         slave = comp.inst.slave
         by_type: dict[str, tuple[list[int], list]] = {}
+        known = getattr(self, "known_slots", {})
         for n, v in values.items():
             vi = info.variables[n]
+            if (comp.name, n) in known:
+                self.signals[known[(comp.name, n)]] = v
             vrs, vals = by_type.setdefault(vi.type, ([], []))
             vrs.append(vi.vr)
             vals.append(v)
@@ -189,8 +192,25 @@ class Master:
             c.out_names = [n for n in info.names("output") if info.variables[n].type == "Real"]
             c.out_offset = total
             total += len(c.out_names)
-        self.signals = np.zeros(max(total, 1))
-        self.sig_index = {}
+        # Recorded values the master itself knows (unconnected inputs and parameters: set by
+        # the scenario and its events) get slots after the outputs, so that the recording
+        # reads them like outputs; so do inputs fed every step from one output.
+        connected = {(k.dst, k.dst_var): k for k in r.connections}
+        ratio = {c.name: c.ratio for c in self.comps}
+        self.known_slots: dict[tuple[str, str], int] = {}
+        aliases: dict[tuple[str, str], tuple[str, str]] = {}
+        for comp, var in r.record:
+            vi = r.models[comp].variables[var]
+            if vi.type != "Real" or vi.causality not in ("input", "parameter"):
+                continue
+            if (comp, var) in connected:
+                if ratio[comp] == 1:
+                    k = connected[(comp, var)]
+                    aliases[(comp, var)] = (k.src, k.src_var)
+            else:
+                self.known_slots[(comp, var)] = total + len(self.known_slots)
+        self.signals = np.zeros(max(total + len(self.known_slots), 1))
+        self.sig_index = dict(self.known_slots)
         for c in self.comps:
             info = c.inst.info
             for j, n in enumerate(c.out_names):
@@ -200,6 +220,8 @@ class Master:
             c.out_n = c_size_t(n_out)
             c.out_buf = (c_double * max(1, n_out)).from_buffer(self.signals, 8 * c.out_offset) \
                 if n_out else (c_double * 1)()
+        for key, src in aliases.items():
+            self.sig_index[key] = self.sig_index[src]
         pos = {c.name: c.index for c in self.comps}
         for c in self.comps:
             conns = [k for k in r.connections if k.dst == c.name]

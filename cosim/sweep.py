@@ -1,6 +1,7 @@
 """Parameter sweeps and batches of runs in worker processes.
 
 ``cosim sweep SCENARIO --grid ctrl.kp=100,200,400 --grid ctrl.kd=10,20 [--variant V]`` runs the
+(vector values: ``--grid "pos.T1=[[2,2,2,1,1,1],[6,6,6,3,3,3]]"``)
 Cartesian product of the values (each point a ``--set`` override) on ``--workers`` processes
 and writes ``sweep.csv`` (one row per point: the values, the metrics, the real-time factor and
 any error) next to one result folder per point.
@@ -75,9 +76,15 @@ def parse_grid(items: list[str]) -> list[tuple[str, list]]:
             raise CosimError(f"--grid {item}: expected component.variable=v1,v2,...")
         key, values = item.split("=", 1)
         try:
-            parsed = [yaml.safe_load(v) for v in values.split(",") if v.strip()]
+            if values.lstrip().startswith("["):  # a YAML list: its items may be lists too
+                parsed = yaml.safe_load(values)
+                if not isinstance(parsed, list):
+                    raise yaml.YAMLError
+            else:
+                parsed = [yaml.safe_load(v) for v in values.split(",") if v.strip()]
         except yaml.YAMLError:
-            raise CosimError(f"--grid {item}: cannot read the values") from None
+            raise CosimError(f"--grid {item}: cannot read the values (v1,v2,... or a YAML "
+                             "list such as [[1, 2], [3, 4]])") from None
         if not parsed:
             raise CosimError(f"--grid {item}: no values")
         out.append((key.strip(), parsed))

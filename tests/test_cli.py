@@ -73,3 +73,10 @@ def test_sweep_runs_the_grid_on_workers(built_fmus, tmp_path):
     overshoot = {(r["ctrl.kd"], r["ctrl.kp"]): float(r["overshoot_m"]) for r in rows}
     assert overshoot[("40", "100")] < overshoot[("10", "100")]  # more damping, less overshoot
     assert (tmp_path / "point0003" / "run.json").exists()
+
+
+def test_grid_values_may_be_a_yaml_list_of_vectors():
+    from cosim.sweep import parse_grid
+
+    assert parse_grid(["a.k=1,2.5"]) == [("a.k", [1, 2.5])]
+    assert parse_grid(["a.v=[[1, 2], [3, 4]]"]) == [("a.v", [[1, 2], [3, 4]])]

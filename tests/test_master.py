@@ -256,6 +256,9 @@ KERNEL_CASES = {
     connections: [src.y -> slow.u, "slow.y -> g.u[1]", "src.y -> g.u[2]", "src.y -> g.u[3]"]
     events: [{at: 0.02, set: {src.rate: -3.0}}]
     """,
+    "recorded_inputs": MSD_PID.replace("record: {variables: [plant.pos, ctrl.u]}",
+                                       "record: {variables: [plant.pos, ctrl.u, ctrl.r, ctrl.y, "
+                                       "ctrl.kp, plant.F]}"),
     "failure": """
     stop_time: 1.0
     step: 0.001
