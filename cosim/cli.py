@@ -34,6 +34,8 @@ def _cmd_build(args) -> int:
 def _fmt(x) -> str:
     if x is None:
         return "null"
+    if isinstance(x, list):
+        return "[" + ", ".join(_fmt(v) for v in x) + "]"
     if isinstance(x, float):
         return f"{x:.6g}"
     return str(x)

@@ -11,7 +11,9 @@ Types: final, max, min, max_abs, mean, half_range (half peak-to-peak), rms, rms_
 |signal - target| <= band for good), contact_settle_time (the same, counted from the first
 sample where ``contact`` > 0.5), falls (times ``signal`` drops from > 0.5 to <= 0.5 after it
 first rose), sampled (``stat`` = min/max/mean/count of ``signal`` at the samples where
-``when`` > 0.5).
+``when`` > 0.5), rmse_axes (like rmse_vector, one RMS per axis: a list).
+Any metric given ``windows: [[t0, t1], ...]`` instead of from/to is a list, one value per
+window (e.g. per path segment).
 """
 
 from __future__ import annotations
@@ -98,6 +100,15 @@ def _rmse_vector(rec, body):
     return float(np.sqrt(np.mean(sq)))
 
 
+def _rmse_axes(rec, body):
+    w = _window(rec, body)
+    out = []
+    for sig, ref in zip(body["signals"], body["references"]):
+        r = rec[ref][w] if isinstance(ref, str) else float(ref)
+        out.append(float(np.sqrt(np.mean((rec[sig][w] - r) ** 2))))
+    return out
+
+
 def _contact_settle_time(rec, body):
     """Seconds from the first contact until |signal - target| stays within band."""
     w = _window(rec, body)
@@ -147,10 +158,11 @@ METRICS = {
     "settle_time": (_settle_time, ("signal", "target", "band")),
     "contact_settle_time": (_contact_settle_time, ("signal", "contact", "target", "band")),
     "rmse_vector": (_rmse_vector, ("signals", "references")),
+    "rmse_axes": (_rmse_axes, ("signals", "references")),
     "falls": (_falls, ("signal",)),
     "sampled": (_sampled, ("signal", "when")),
 }
-OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat")
+OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat", "windows")
 
 
 def signals_of(body: dict) -> list[str]:
@@ -171,7 +183,11 @@ def check_metric(body: dict, models: dict) -> list[str]:
     for k in body:
         if k not in required and k not in OPTIONAL:
             problems.append(f"unknown key {k!r}")
-    if body["type"] == "rmse_vector" and not problems:
+    windows = body.get("windows")
+    if windows is not None and (not isinstance(windows, list) or not all(
+            isinstance(w, list) and len(w) == 2 for w in windows)):
+        problems.append("windows must be a list of [from, to] pairs (s)")
+    if body["type"] in ("rmse_vector", "rmse_axes") and not problems:
         if not isinstance(body["signals"], list) or not isinstance(body["references"], list) \
                 or len(body["signals"]) != len(body["references"]):
             problems.append("signals and references must be lists of the same length")
@@ -184,15 +200,25 @@ def check_metric(body: dict, models: dict) -> list[str]:
     return problems
 
 
-def compute(metrics: dict[str, dict], rec) -> dict[str, float | None]:
+def _one(fn, rec, body):
+    """The metric's value(s), scaled; None where it cannot be computed."""
+    try:
+        value = fn(rec, body)
+    except (ValueError, IndexError):  # empty window
+        return None
+    scale = float(body.get("scale", 1.0))
+    if isinstance(value, list):
+        return [None if v is None or not math.isfinite(v) else v * scale for v in value]
+    return None if value is None or not math.isfinite(value) else value * scale
+
+
+def compute(metrics: dict[str, dict], rec) -> dict[str, float | list | None]:
     out = {}
     for name, body in metrics.items():
         fn, _ = METRICS[body["type"]]
-        try:
-            value = fn(rec, body)
-            if value is not None:
-                value *= float(body.get("scale", 1.0))
-        except (ValueError, IndexError):  # empty window, NaN
-            value = None
-        out[name] = None if value is None or not math.isfinite(value) else value
+        if "windows" in body:
+            out[name] = [_one(fn, rec, {**body, "from": t0, "to": t1})
+                         for t0, t1 in body["windows"]]
+        else:
+            out[name] = _one(fn, rec, body)
     return out

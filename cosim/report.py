@@ -96,6 +96,8 @@ def fmt(x, digits: int = 2) -> str:
     """A metric as printed in paper.md: fixed decimals, "null" for a missing value."""
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "null"
+    if isinstance(x, (list, tuple)):  # a per-axis or per-window metric
+        return "[" + ", ".join(fmt(v, digits) for v in x) + "]"
     if isinstance(x, bool):
         return str(x)
     if isinstance(x, int) or (isinstance(x, float) and x.is_integer() and digits == 0):

@@ -56,3 +56,15 @@ def test_vector_rmse_and_sampled_statistics():
                  "lo": {"type": "sampled", "signal": "g.d", "when": "g.v", "stat": "min"},
                  "n": {"type": "sampled", "signal": "g.d", "when": "g.v", "stat": "count"}}, rec)
     assert m["r"] == pytest.approx(5.0) and m["lo"] == pytest.approx(1.8) and m["n"] == 2.0
+
+
+def test_windows_and_per_axis_metrics_are_lists():
+    t = np.arange(6) * 1.0
+    rec = make(time=t, **{"a.x": [0, 0, 2, 2, 4, 4], "a.y": [1, 1, 1, 1, 1, 1],
+                          "r.x": [0, 0, 0, 0, 0, 0], "r.y": [0, 0, 0, 0, 0, 0]})
+    m = compute({"seg": {"type": "mean", "signal": "a.x", "windows": [[0, 1], [2, 3], [4, 5]]},
+                 "axes": {"type": "rmse_axes", "signals": ["a.x", "a.y"],
+                          "references": ["r.x", "r.y"], "scale": 10.0}}, rec)
+    assert m["seg"] == [0.0, 2.0, 4.0]
+    assert m["axes"] == pytest.approx([10 * np.sqrt(np.mean(np.array([0, 0, 4, 4, 16, 16]))),
+                                       10.0])

@@ -64,9 +64,9 @@ def test_tracking_keeps_table_i_shape(run):
     assert usde <= 0.5 * ctc  # USDE improves on CTC by at least 50 %
     assert m["ctc_flow1.0"]["rmse_mm"] > m["ctc_flow0.0"]["rmse_mm"]
     # the current along -y_B shows in e_y (Fig. 10)
-    assert m["ctc_flow1.0"]["rmse_y_mm"] > 2 * m["ctc_flow0.0"]["rmse_y_mm"]
+    assert m["ctc_flow1.0"]["rmse_axis_mm"][1] > 2 * m["ctc_flow0.0"]["rmse_axis_mm"][1]
     for v in m.values():
-        axes = np.sqrt(v["rmse_x_mm"] ** 2 + v["rmse_y_mm"] ** 2 + v["rmse_z_mm"] ** 2)
+        axes = np.sqrt(np.sum(np.square(v["rmse_axis_mm"])))
         assert axes == pytest.approx(v["rmse_mm"], rel=1e-9)
 
 

@@ -78,12 +78,8 @@ record:
               flow.v_current_B]
 metrics:
   # f_z of the pipe on the probe (the tracked component, Fig. 15) against 10 N, per segment
-  force_rms_error_N_seg1: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
-                           from: 10.5, to: 15.5}
-  force_rms_error_N_seg2: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
-                           from: 15.5, to: 20.5}
-  force_rms_error_N_seg3: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
-                           from: 20.5, to: 28.0}
+  force_rms_error_N: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
+                      windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}  # [seg1, seg2, seg3]
   peak_force_N: {type: max_abs, signal: plant.contact_force_n}
   path_rmse_mm: {type: rmse_vector, signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"],
                  references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],

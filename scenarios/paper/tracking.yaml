@@ -80,9 +80,13 @@ metrics:
     from: 0.5
     to: 15.5
     scale: 1000.0
-  rmse_x_mm: {type: rms_error, signal: "plant.p_ee_B[1]", reference: "task.p_d_B[1]", from: 0.5, to: 15.5, scale: 1000.0}
-  rmse_y_mm: {type: rms_error, signal: "plant.p_ee_B[2]", reference: "task.p_d_B[2]", from: 0.5, to: 15.5, scale: 1000.0}
-  rmse_z_mm: {type: rms_error, signal: "plant.p_ee_B[3]", reference: "task.p_d_B[3]", from: 0.5, to: 15.5, scale: 1000.0}
+  rmse_axis_mm:  # [x, y, z] of the tool-tip position error, mm
+    type: rmse_axes
+    signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"]
+    references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"]
+    from: 0.5
+    to: 15.5
+    scale: 1000.0
 variants:
   ctc_flow0.0: {pos.mode: 0, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
   ctc_usde_flow0.0: {pos.mode: 1, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
