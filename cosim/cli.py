@@ -262,6 +262,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. head, which has closed it
+        sys.stderr.close()
+        return 0
     except Exception as e:  # a bug of ours: still one line, unless debugging
         if os.environ.get("COSIM_DEBUG"):
             raise

@@ -53,6 +53,18 @@ def test_build_cache_skips_an_unchanged_fmu(built_fmus):
     assert rebuilt and path.stat().st_mtime_ns >= stamp_before
 
 
+def test_unchanged_project_sources_skip_regeneration(built_fmus):
+    path = built_fmus["gain"]
+    generated = path.parents[1] / "src" / "gain" / "block_gen.c"
+    registry.build("gain")  # leaves the inputs stamp
+    before = generated.stat().st_mtime_ns
+    assert registry.build("gain") == (path, False)
+    assert generated.stat().st_mtime_ns == before  # the C was not generated again
+    path.with_name(path.name + ".inputs").unlink()
+    assert registry.build("gain") == (path, False)  # regenerated, same key: not recompiled
+    assert generated.stat().st_mtime_ns >= before
+
+
 def test_build_key_changes_with_the_block(tmp_path):
     from controllers.casadi_fmu import block_sources
 
