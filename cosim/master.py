@@ -374,9 +374,7 @@ class Master:
         for k in range(k0, k1):
             t = k * base
             if k == next_ev:
-                _, grouped = events.pop(0)
-                for comp, values in grouped.items():
-                    self._set_values(self.by_name[comp], values, t)
+                self._apply_events(events, k)
                 next_ev = events[0][0] if events else -1
             ph = k % L
             passes(ph, t, acc)
@@ -398,9 +396,16 @@ class Master:
                     time.sleep(lag)
         return k1
 
+    def _apply_events(self, events: list, k: int) -> None:
+        """Apply (and drop) every pending event due at step k, in scenario order."""
+        while events and events[0][0] == k:
+            _, grouped = events.pop(0)
+            for comp, values in grouped.items():
+                self._set_values(self.by_name[comp], values, k * self.base)
+
     def _kernel_plan(self, pace):
-        """The C loop's plan, when it can run this schedule (not paced, all recorded values
-        are outputs) and the kernel builds here; else None (the Python loop)."""
+        """The C loop's plan, when it can run this schedule (not paced, no recorded state or
+        non-Real variable) and the kernel builds here; else None (the Python loop)."""
         if not self.use_kernel or pace is not None or self.rec_extra:
             return None
         from . import kernel
@@ -413,10 +418,7 @@ class Master:
         """Steps k0 .. k1-1 in C, stopping at each event step to apply it in Python."""
         k = k0
         while k < k1:
-            while events and events[0][0] == k:
-                _, grouped = events.pop(0)
-                for comp, values in grouped.items():
-                    self._set_values(self.by_name[comp], values, k * self.base)
+            self._apply_events(events, k)
             stop = min(k1, events[0][0]) if events and events[0][0] > k else k1
             failure = plan.run(k, stop, acc)
             if failure is not None:

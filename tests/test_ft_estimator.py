@@ -243,10 +243,6 @@ def test_calibration_through_the_plant_fmu(built_fmus):
     through the default poses (1 s cosine moves, 0.4 s settle, 0.3 s averaging), the raw wrist
     wrench is averaged, gamma is fitted. Sensor noise on (plant default), drift off. Bounds:
     10 g, 50 mN, 5 mN.m against the MJCF's tool and the plant's sensor bias."""
-    from fmus import registry
-
-    if "plant" not in registry.available():
-        pytest.skip("the plant FMU's builder is not in this checkout")
     plant = Slave(built_fmus["plant"], "plant")
     pc = Slave(built_fmus["position_controller"], "pc")
     plant.set("pipe_enabled", 0)

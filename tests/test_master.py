@@ -161,20 +161,22 @@ def test_vector_connections_expand_element_wise(built_fmus, tmp_path):
     assert [rec[f"b.y[{i}]"][-1] for i in (1, 2, 3)] == [20.0, 40.0, 60.0]
 
 
-def test_events_and_variants_and_sets(built_fmus, tmp_path):
+@pytest.mark.parametrize("use_kernel", [True, False], ids=["C_loop", "Python_loop"])
+def test_events_and_variants_and_sets(built_fmus, tmp_path, use_kernel):
     text = """
     stop_time: 0.01
     step: 0.001
     components:
       g: {fmu: gain, parameters: {k: 1.0, u: 1.0}}
-    events: [{at: 0.005, set: {g.u: 4.0}}]
+    events: [{at: 0.005, set: {g.u: 4.0}}, {at: 0.005, set: {g.k: 2.0}}]
     record: {variables: [g.y]}
     variants:
       double: {g.k: 2.0}
     """
-    rec, _ = run_text(tmp_path, text)
-    assert list(rec["g.y"][:5]) == [1.0] * 5 and list(rec["g.y"][5:]) == [4.0] * 6
-    rec, _ = run_text(tmp_path, text, variant="double", sets=["g.u=3"])
+    rec, _ = run_text(tmp_path, text, use_kernel=use_kernel)
+    # both events at 5 ms are applied: u = 4 and k = 2
+    assert list(rec["g.y"][:5]) == [1.0] * 5 and list(rec["g.y"][5:]) == [8.0] * 6
+    rec, _ = run_text(tmp_path, text, variant="double", sets=["g.u=3"], use_kernel=use_kernel)
     assert rec["g.y"][0] == 6.0 and rec["g.y"][-1] == 8.0
 
 
@@ -272,8 +274,7 @@ KERNEL_CASES = {
 def test_c_loop_and_python_loop_are_bit_identical(built_fmus, tmp_path, case):
     from cosim import kernel
 
-    if kernel.library() is None:
-        pytest.skip("no C compiler for the C stepping loop")
+    assert kernel.library() is not None  # the same C compiler builds the FMUs
     path = write_scenario(tmp_path, KERNEL_CASES[case])
     runs = [Master(resolve(load_scenario(path)), use_kernel=flag) for flag in (True, False)]
     (rec_c, st_c), (rec_py, st_py) = [m.run() for m in runs]

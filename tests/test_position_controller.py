@@ -273,10 +273,6 @@ def test_hold_in_water_with_the_plant_fmu(built_fmus):
     friction) -> ft_estimator -> position_controller with a 10 % mass error, holding the home
     pose: USDE and USDE-ST cut CTC's RMS joint error (0.5-1.5 s) to under a quarter, and the
     estimated wrench holds the sensor offsets and the probe's drag, not the tool's weight."""
-    from fmus import registry
-
-    if "plant" not in registry.available():
-        pytest.skip("the plant FMU's builder is not in this checkout")
     home = plant_model.home_q0()
     rms, f_mean = {}, {}
     for mode in (0, 1, 2):
