@@ -267,7 +267,7 @@ def run_scenarios(paper_dir: Path, out_dir: Path, workers: int = 2, progress: bo
                   names=SCENARIOS) -> tuple[dict[str, ScenarioResult], list[str]]:
     """Run every variant of every existing paper scenario as one job each on ``workers``
     processes; write OUT/runs/<scenario>/<variant>/ and OUT/metrics.json."""
-    from .sweep import Job, run_jobs
+    from .batch import Job, run_jobs
 
     results, errors = _prepare(paper_dir, names, sets)
     runs_dir = out_dir / "runs"

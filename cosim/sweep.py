@@ -1,9 +1,8 @@
-"""Parameter sweeps and batches of runs in worker processes.
+"""Parameter sweeps: grids of ``--set`` overrides run as a batch (cosim/batch.py).
 
 ``cosim sweep SCENARIO --grid ctrl.kp=100,200,400 --grid ctrl.kd=10,20 [--variant V]`` runs the
-(vector values: ``--grid "pos.T1=[[2,2,2,1,1,1],[6,6,6,3,3,3]]"``)
-Cartesian product of the values (each point a ``--set`` override) on ``--workers`` processes
-and writes ``sweep.csv`` (one row per point: the values, the metrics, the real-time factor and
+Cartesian product of the values (each point a ``--set`` override; vector values as
+``--grid "pos.T1=[[2,2,2,1,1,1],[6,6,6,3,3,3]]"``) on ``--workers`` processes and writes ``sweep.csv`` (one row per point: the values, the metrics, the real-time factor and
 any error) next to one result folder per point.
 """
 
@@ -11,61 +10,12 @@ from __future__ import annotations
 
 import csv
 import itertools
-import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
+from .batch import Job, run_jobs
 from .errors import CosimError
-
-
-@dataclass
-class Job:
-    scenario: str
-    variant: str | None
-    sets: list[str]
-    out_dir: str
-    label: str
-
-
-def _run_job(job: Job) -> dict:
-    """Worker: one run; returns a picklable summary (errors included, never raised)."""
-    from .runner import run_one
-
-    try:
-        o = run_one(job.scenario, job.variant, job.sets, Path(job.out_dir))
-        return {"label": job.label, "metrics": o.metrics, "error": o.stats.error,
-                "real_time_factor": o.stats.as_dict()["real_time_factor"]}
-    except CosimError as e:
-        return {"label": job.label, "metrics": {}, "error": str(e), "real_time_factor": None}
-
-
-def run_jobs(jobs: list[Job], workers: int | None = None, progress: bool = True) -> list[dict]:
-    """Run jobs on a process pool; results in the order of ``jobs``."""
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    results: dict[str, dict] = {}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(jobs), unit="run", desc="runs")
-    if workers == 1:
-        for j in jobs:
-            results[j.label] = _run_job(j)
-            if bar is not None:
-                bar.update(1)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(_run_job, j): j for j in jobs}
-            for f in as_completed(futures):
-                results[futures[f].label] = f.result()
-                if bar is not None:
-                    bar.update(1)
-    if bar is not None:
-        bar.close()
-    return [results[j.label] for j in jobs]
 
 
 def parse_grid(items: list[str]) -> list[tuple[str, list]]:
