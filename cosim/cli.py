@@ -153,7 +153,7 @@ def _cmd_calibrate(args) -> int:
 
     poses = None
     if args.poses:
-        from . import yamlpos
+        from .scenario import yamlpos
 
         try:
             poses = [list(map(float, p)) for p in yamlpos.load(args.poses)]

@@ -8,12 +8,11 @@ arrays on every call (about 2 us each), which would dominate a 1 kHz co-simulati
 
 from __future__ import annotations
 
-import ctypes
 import logging
 import shutil
 import tempfile
 import zipfile
-from ctypes import byref, c_double, c_int, c_uint, c_void_p
+from ctypes import byref, c_int, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -203,11 +202,3 @@ class FmuInstance:
                 pass
             self.slave = None
         shutil.rmtree(self._tmp, ignore_errors=True)
-
-
-def real_array(values) -> ctypes.Array:
-    return (c_double * max(1, len(values)))(*values)
-
-
-def vr_array(vrs) -> ctypes.Array:
-    return (c_uint * max(1, len(vrs)))(*vrs)

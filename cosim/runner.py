@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import metrics as metrics_mod
-from .errors import CosimError
 from .master import Master, RunStats
 from .recording import Recording
 from .scenario import load_scenario, resolve
@@ -67,10 +66,6 @@ def run_one(path, variant: str | None = None, sets: list[str] | None = None,
     return RunOutcome(variant, out_dir, rec, stats, mets)
 
 
-def variant_names(path) -> list[str]:
-    return list(load_scenario(path).variants)
-
-
 def run_file(path, variant: str | None = None, sets: list[str] | None = None,
              out_dir: Path | None = None, progress: bool = False) -> list[RunOutcome]:
     """Run a scenario file: one variant, all its variants, or the plain scenario."""
@@ -93,7 +88,3 @@ def run_file(path, variant: str | None = None, sets: list[str] | None = None,
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(metrics_doc, indent=2) + "\n")
     return outcomes
-
-
-class RunFailed(CosimError):
-    """A run stopped on an FMU error; its results were written to out_dir."""

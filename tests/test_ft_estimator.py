@@ -121,7 +121,7 @@ def test_parameter_file_round_trip(tmp_path, rotations):
     text = path.read_text()
     assert "residual" in text and "condition" in text
     np.testing.assert_array_equal(cal.read_parameter_file(path), res.gamma)
-    from cosim import yamlpos
+    from cosim.scenario import yamlpos
 
     doc = yamlpos.load(path)
     assert list(doc) == ["gamma"] and len(doc["gamma"]) == 10

@@ -7,19 +7,9 @@ plain Python values. Duplicate keys are an error, as in a strict YAML reader.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import yaml
 
-
-@dataclass(frozen=True)
-class Pos:
-    file: str
-    line: int  # 1-based
-    column: int  # 1-based
-
-    def __str__(self) -> str:
-        return f"{self.file}:{self.line}:{self.column}"
+from .model import Pos
 
 
 class PosDict(dict):

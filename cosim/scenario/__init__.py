@@ -1,0 +1,19 @@
+"""Scenarios: the data model, the YAML loader and the resolution against the FMUs.
+
+- :mod:`.model`: the data classes (:class:`Scenario` and its parts, :class:`ResolvedScenario`);
+  plain data that any loader can produce, with optional source positions.
+- :mod:`.parse`: scenario YAML -> :class:`Scenario` (variants, ``--set`` overrides), with
+  :mod:`.yamlpos` for file:line:col positions.
+- :mod:`.resolve`: :class:`Scenario` -> :class:`ResolvedScenario`, in named steps.
+- :mod:`.problems`: every problem collected and reported at once, one line each.
+"""
+
+from .model import (ComponentSpec, Connection, EventSpec, Pos, ResolvedScenario, Scenario,
+                    SourcePos, Value)
+from .parse import apply_sets, apply_variant, load_scenario
+from .problems import suggest
+from .resolve import resolve, resolve_fmu
+
+__all__ = ["ComponentSpec", "Connection", "EventSpec", "Pos", "ResolvedScenario", "Scenario",
+           "SourcePos", "Value", "apply_sets", "apply_variant", "load_scenario", "resolve",
+           "resolve_fmu", "suggest"]

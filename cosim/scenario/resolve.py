@@ -1,0 +1,392 @@
+"""Scenario -> ResolvedScenario: check a scenario against its FMUs and expand it to scalars.
+
+:func:`resolve` is a list of steps, each a small function that reads the scenario and the
+models and adds what is wrong to one :class:`~.problems.Problems`, so that every problem is
+reported at once (except when an FMU cannot be read: nothing else can be checked then).
+Nothing here depends on how the scenario was written (YAML today, SSP later).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import CosimError, FmuLoadError, ScenarioError
+from ..fmu_instance import ModelInfo
+from ..metrics import check_metric, signals_of
+from .model import ComponentSpec, Connection, ResolvedScenario, Scenario, Value, located
+from .problems import Problems, number, suggest
+
+SETTABLE = {"parameter", "input", "local"}
+_STEP_TOL = 1e-9  # relative: a step this close to a whole multiple of the base step is one
+_GRID_TOL = 1e-6  # in base steps: stop and event times this close to the grid are on it
+
+#: (component, scalar input) -> the connection that feeds it
+Sources = dict[tuple[str, str], Connection]
+
+
+def resolve(scenario: Scenario, build: bool = True) -> ResolvedScenario:
+    """Check the scenario against its FMUs and expand it to scalar variables."""
+    p = Problems()
+    models = _load_models(scenario, build, p)
+    p.raise_if_any()  # the checks below need every model
+    steps, ratios = _communication_steps(scenario, p)
+    _check_stop_time(scenario, p)
+    connections = _expand_connections(scenario.connections, models, p)
+    sources = _sources_of_inputs(connections, p)
+    values = _start_values(scenario, models, sources, p)
+    _check_every_input_is_fed(scenario, models, sources, values, p)
+    events = _events(scenario, models, sources, p)
+    record = _record_list(scenario, models, p)
+    record_every = _record_every(scenario, p)
+    _check_metrics(scenario, models, p)
+    p.raise_if_any()
+    return ResolvedScenario(scenario, models, steps, ratios, values, connections, events, record,
+                            record_every)
+
+
+# ----------------------------------------------------------------------------- FMUs
+
+
+def resolve_fmu(spec: ComponentSpec, scenario_path: Path, build: bool) -> Path:
+    """The FMU file of a component: a path, or a project FMU (built if needed).
+
+    The only place that asks the project's FMU registry."""
+    if spec.fmu.endswith(".fmu") or "/" in spec.fmu:
+        f = Path(spec.fmu)
+        return f if f.is_absolute() else (scenario_path.parent / f).resolve()
+    from fmus import registry
+
+    if spec.fmu not in registry.PROJECT_FMUS:
+        raise ScenarioError([located(
+            spec.pos, f"components.{spec.name}.fmu: unknown project FMU {spec.fmu!r}"
+                      f"{suggest(spec.fmu, registry.PROJECT_FMUS)}; expected one of "
+                      f"{', '.join(registry.names())} or a path to a .fmu file")])
+    spec.project_fmu = spec.fmu
+    if build:
+        try:
+            path, _ = registry.build(spec.fmu)
+        except Exception as e:
+            raise CosimError(located(spec.pos, f"building FMU {spec.fmu!r} failed: "
+                                           f"{str(e).strip().splitlines()[0]}")) from None
+        return path
+    return registry.fmu_path(spec.fmu)
+
+
+def _load_models(scenario: Scenario, build: bool, p: Problems) -> dict[str, ModelInfo]:
+    """Locate (building if needed) each component's FMU, then read its model description."""
+    models: dict[str, ModelInfo] = {}
+    for name, spec in scenario.components.items():
+        try:
+            spec.fmu_path = resolve_fmu(spec, scenario.path, build)
+            models[name] = ModelInfo(spec.fmu_path)
+        except ScenarioError as e:
+            p.extend(e.problems)
+        except FmuLoadError as e:
+            p.add(spec.pos, f"components.{name}.fmu: {e}")
+    return models
+
+
+# ----------------------------------------------------------------------------- time grid
+
+
+def _communication_steps(scenario: Scenario, p: Problems):
+    """component -> communication step (s) and its ratio to the base step (a whole number)."""
+    base = scenario.step
+    steps, ratios = {}, {}
+    for name, spec in scenario.components.items():
+        h = spec.step or base
+        n = round(h / base)
+        if n < 1 or abs(n * base - h) > _STEP_TOL * max(h, base):
+            p.add(spec.pos, f"components.{name}.step: {h!r} s is not a whole multiple of the "
+                            f"base step {base!r} s")
+            n = 1
+        steps[name], ratios[name] = n * base, n
+    return steps, ratios
+
+
+def _check_stop_time(scenario: Scenario, p: Problems) -> None:
+    n_total = scenario.stop_time / scenario.step
+    if abs(n_total - round(n_total)) > _GRID_TOL:
+        p.add(scenario.path, f"stop_time {scenario.stop_time!r} is not a whole number of base "
+                             f"steps {scenario.step!r}")
+
+
+# ----------------------------------------------------------------------------- names
+
+
+def _expand(model: ModelInfo, var: str) -> list[str] | None:
+    """The scalar names of a scalar or vector variable; None if the model has no such name."""
+    if var in model.variables:
+        return [var]
+    return model.vectors().get(var)
+
+
+def _var_problem(model: ModelInfo, comp: str, var: str) -> str:
+    names = list(model.variables) + list(model.vectors())
+    return f"{comp} has no variable {var!r}{suggest(var, names)}"
+
+
+# ----------------------------------------------------------------------------- connections
+
+
+def _expand_connections(written: list[Connection], models: dict[str, ModelInfo],
+                        p: Problems) -> list[Connection]:
+    """Every connection as written -> its checked scalar connections, element by element."""
+    out: list[Connection] = []
+    for c in written:
+        for s, d in _expand_connection(c, models, p):
+            if _scalar_connection_ok(c, models[c.src], s, models[c.dst], d, p):
+                out.append(Connection(c.src, s, c.dst, d, c.pos))
+    return out
+
+
+def _expand_connection(c: Connection, models: dict[str, ModelInfo],
+                       p: Problems) -> list[tuple[str, str]]:
+    """The (source, destination) scalar name pairs of one connection; [] after a problem."""
+    ok = True
+    for comp in (c.src, c.dst):
+        if comp not in models:
+            p.add(c.pos, f"connection {c.src}.{c.src_var} -> {c.dst}.{c.dst_var}: unknown "
+                         f"component {comp!r}{suggest(comp, models)}")
+            ok = False
+    if not ok:
+        return []
+    src_names = _expand(models[c.src], c.src_var)
+    dst_names = _expand(models[c.dst], c.dst_var)
+    if src_names is None:
+        p.add(c.pos, _var_problem(models[c.src], c.src, c.src_var))
+    if dst_names is None:
+        p.add(c.pos, _var_problem(models[c.dst], c.dst, c.dst_var))
+    if src_names is None or dst_names is None:
+        return []
+    if len(src_names) != len(dst_names):
+        p.add(c.pos, f"{c.src}.{c.src_var} has {len(src_names)} elements but "
+                     f"{c.dst}.{c.dst_var} has {len(dst_names)}")
+        return []
+    return list(zip(src_names, dst_names))
+
+
+def _scalar_connection_ok(c: Connection, src: ModelInfo, s: str, dst: ModelInfo, d: str,
+                          p: Problems) -> bool:
+    """An output to an input, both Real, in the same unit (when both declare one)."""
+    si, di = src.variables[s], dst.variables[d]
+    if si.causality != "output":
+        p.add(c.pos, f"{c.src}.{s} is an {si.causality}, not an output; a connection "
+                     "goes from an output to an input")
+    elif di.causality != "input":
+        p.add(c.pos, f"{c.dst}.{d} is an {di.causality}, not an input; a connection "
+                     "goes from an output to an input")
+    elif si.type != di.type:
+        p.add(c.pos, f"{c.src}.{s} is {si.type} but {c.dst}.{d} is {di.type}")
+    elif si.type != "Real":
+        p.add(c.pos, f"{c.src}.{s}: only Real connections are supported, not {si.type}")
+    elif si.unit and di.unit and si.unit != di.unit:
+        p.add(c.pos, f"unit mismatch: {c.src}.{s} is in {si.unit}, {c.dst}.{d} in {di.unit}")
+    else:
+        return True
+    return False
+
+
+def _sources_of_inputs(connections: list[Connection], p: Problems) -> Sources:
+    """Which connection feeds each connected input; an input has at most one."""
+    seen: Sources = {}
+    for c in connections:
+        key = (c.dst, c.dst_var)
+        if key in seen:
+            first = seen[key]
+            where = f" ({first.pos})" if first.pos is not None else ""
+            p.add(c.pos, f"{c.dst}.{c.dst_var} is already connected from "
+                         f"{first.src}.{first.src_var}{where}")
+        seen[key] = c
+    return seen
+
+
+# ----------------------------------------------------------------------------- values
+
+
+def _coerce(value, info, pos, p: Problems, where: str):
+    """A value of the variable's FMI type, or None after recording why not."""
+    t = info.type
+    if t == "Real":
+        return number(value, pos, where, p)
+    if t == "Integer":
+        if isinstance(value, bool) or not (isinstance(value, int) or (
+                isinstance(value, float) and value.is_integer())):
+            try:
+                return int(str(value))
+            except ValueError:
+                p.add(pos, f"{where}: expected an integer, got {value!r}")
+                return None
+        return int(value)
+    if t == "Boolean":
+        if not isinstance(value, bool) and value not in (0, 1):
+            p.add(pos, f"{where}: expected true or false, got {value!r}")
+            return None
+        return bool(value)
+    return str(value)
+
+
+def _scalar_values(model: ModelInfo, v: Value, p: Problems) -> list[tuple[str, object]]:
+    """A value as written (scalar, vector list or one number for a vector) -> (scalar, value)
+    pairs of variables that may be set, coerced to their types."""
+    names = _expand(model, v.variable)
+    where = f"{v.component}.{v.variable}"
+    if names is None:
+        p.add(v.pos, _var_problem(model, v.component, v.variable))
+        return []
+    values = v.value
+    if isinstance(values, (list, tuple)):
+        if len(names) == 1 and names[0] == v.variable:
+            p.add(v.pos, f"{where}: a scalar variable takes one value, got a list of {len(values)}")
+            return []
+        if len(values) != len(names):
+            p.add(v.pos, f"{where}: expected {len(names)} values, got {len(values)}")
+            return []
+    else:
+        values = [values] * len(names)  # one number for every element of a vector
+    out = []
+    for n, x in zip(names, values):
+        info = model.variables[n]
+        if info.causality not in SETTABLE:
+            p.add(v.pos, f"{v.component}.{n} is an {info.causality}; only parameters, inputs and "
+                         "states can be set")
+            continue
+        if info.causality == "local" and info.initial not in ("exact", "approx"):
+            p.add(v.pos, f"{v.component}.{n} is a calculated local; it cannot be set")
+            continue
+        cx = _coerce(x, info, v.pos, p, f"{v.component}.{n}")
+        if cx is not None:
+            out.append((n, cx))
+    return out
+
+
+def _start_values(scenario: Scenario, models: dict[str, ModelInfo], sources: Sources,
+                  p: Problems) -> dict[str, dict[str, object]]:
+    """component -> scalar variable -> value set before the run; later values win."""
+    values: dict[str, dict[str, object]] = {n: {} for n in models}
+    for name, spec in scenario.components.items():
+        for v in spec.values:
+            for n, x in _scalar_values(models[name], v, p):
+                if (name, n) in sources:
+                    src = sources[(name, n)]
+                    p.add(v.pos, f"{name}.{n} is connected from {src.src}.{src.src_var}; it "
+                                 "cannot also be given a value")
+                    continue
+                values[name][n] = x
+    return values
+
+
+def _check_every_input_is_fed(scenario: Scenario, models: dict[str, ModelInfo],
+                              sources: Sources, values: dict[str, dict[str, object]],
+                              p: Problems) -> None:
+    for name, model in models.items():
+        for n in model.names("input"):
+            if (name, n) not in sources and n not in values[name]:
+                p.add(scenario.components[name].pos,
+                      f"input {name}.{n} is neither connected nor given a value "
+                      f"(connect it or set it under components.{name}.parameters)")
+
+
+# ----------------------------------------------------------------------------- events
+
+
+def _events(scenario: Scenario, models: dict[str, ModelInfo], sources: Sources,
+            p: Problems) -> list[tuple[float, list[tuple[str, str, object]]]]:
+    """(time on the base step grid, [(component, scalar variable, value)]) per event."""
+    base = scenario.step
+    events = []
+    for ev in scenario.events:
+        sets = []
+        for v in ev.values:
+            if v.component not in models:
+                p.add(v.pos, f"event at t = {ev.time}: unknown component "
+                             f"{v.component!r}{suggest(v.component, models)}")
+                continue
+            for n, x in _scalar_values(models[v.component], v, p):
+                if _event_may_set(models[v.component], v, n, sources, p):
+                    sets.append((v.component, n, x))
+        k = ev.time / base
+        if abs(k - round(k)) > _GRID_TOL:
+            p.add(ev.pos, f"event time {ev.time!r} is not on the base step grid ({base!r} s)")
+        events.append((round(k) * base, sets))
+    return events
+
+
+def _event_may_set(model: ModelInfo, v: Value, n: str, sources: Sources, p: Problems) -> bool:
+    """During a run only unconnected Real inputs and tunable parameters may change."""
+    if (v.component, n) in sources:
+        p.add(v.pos, f"event: {v.component}.{n} is connected; an event cannot set it")
+        return False
+    info = model.variables[n]
+    if info.type != "Real":
+        p.add(v.pos, f"event: {v.component}.{n}: events set Real variables only")
+        return False
+    if info.causality == "parameter" and info.variability == "fixed":
+        p.add(v.pos, f"event: {v.component}.{n} is a fixed parameter; only inputs "
+                     "and tunable parameters can change during a run")
+        return False
+    return True
+
+
+# ----------------------------------------------------------------------------- recording
+
+
+def _record_list(scenario: Scenario, models: dict[str, ModelInfo],
+                 p: Problems) -> list[tuple[str, str]]:
+    """(component, scalar variable) to record: those asked for (default: every numeric
+    output), then every signal a metric reads, since metrics read the recording."""
+    if scenario.record_variables:
+        record = _requested_record(scenario, models, p)
+    else:
+        record = [(c, n) for c, m in models.items() for n in m.names("output")
+                  if m.variables[n].type != "String"]
+    for body in scenario.metrics.values():
+        for sig in signals_of(body):
+            comp, _, var = sig.partition(".")
+            if comp in models and var in models[comp].variables and (comp, var) not in record:
+                record.append((comp, var))
+    return record
+
+
+def _requested_record(scenario: Scenario, models: dict[str, ModelInfo],
+                      p: Problems) -> list[tuple[str, str]]:
+    record: list[tuple[str, str]] = []
+    for text, pos in scenario.record_variables:
+        comp, var = text.split(".", 1)
+        if comp not in models:
+            p.add(pos, f"record: unknown component {comp!r}{suggest(comp, models)}")
+            continue
+        if var == "*":
+            names = models[comp].names("output")
+        else:
+            names = _expand(models[comp], var)
+            if names is None:
+                p.add(pos, _var_problem(models[comp], comp, var))
+                continue
+        for n in names:
+            if models[comp].variables[n].type == "String":
+                p.add(pos, f"record: {comp}.{n} is a String; only numbers can be recorded")
+            elif (comp, n) not in record:
+                record.append((comp, n))
+    return record
+
+
+def _record_every(scenario: Scenario, p: Problems) -> int:
+    """The recording interval in base steps (a whole number)."""
+    base = scenario.step
+    interval = scenario.record_interval or base
+    every = round(interval / base)
+    if every < 1 or abs(every * base - interval) > _STEP_TOL * interval:
+        p.add(scenario.path, f"record.interval {interval!r} s is not a whole multiple of the "
+                             f"base step {base!r} s")
+        every = 1
+    return every
+
+
+# ----------------------------------------------------------------------------- metrics
+
+
+def _check_metrics(scenario: Scenario, models: dict[str, ModelInfo], p: Problems) -> None:
+    for mname, body in scenario.metrics.items():
+        for problem in check_metric(body, models):
+            p.add(scenario.metrics_pos.get(mname), f"metrics.{mname}: {problem}")
