@@ -1,4 +1,12 @@
-"""The ``cosim`` command: build, run, validate, info.
+"""The ``cosim`` command (``cosim COMMAND --help`` for the options of each)::
+
+    cosim build [NAME ...]             build the project's FMUs into build/fmus (cached)
+    cosim run SCENARIO                 run a scenario: all its variants, or one
+    cosim validate SCENARIO            check a scenario against its FMUs without running it
+    cosim info FMU                     variables, causality, units and dependencies of an FMU
+    cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
+    cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
+    cosim report paper                 run the paper's experiments and write the report
 
 Errors are one line each on stderr with a non-zero exit code and no traceback
 (``COSIM_DEBUG=1`` shows tracebacks for developers).
@@ -202,20 +210,22 @@ def make_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario against its FMUs without running it")
-    v.add_argument("scenario")
-    v.add_argument("--variant")
-    v.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
+    v.add_argument("scenario", help="scenario YAML file")
+    v.add_argument("--variant", help="check only this variant (default: every variant)")
+    v.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter or input value (repeatable)")
     v.set_defaults(func=_cmd_validate)
 
     w = sub.add_parser("sweep", help="run a grid of parameter values on worker processes")
-    w.add_argument("scenario")
+    w.add_argument("scenario", help="scenario YAML file")
     w.add_argument("--grid", action="append", default=[], metavar="COMP.VAR=V1,V2,...",
                    help="values of one parameter (repeatable: the grid is their product)")
-    w.add_argument("--variant")
-    w.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
+    w.add_argument("--variant", help="sweep this variant of the scenario")
+    w.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a value in every point (repeatable)")
     w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    w.add_argument("--out")
-    w.add_argument("--no-progress", action="store_true")
+    w.add_argument("--out", help="output folder (default: results/<name>-sweep-<time>)")
+    w.add_argument("--no-progress", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
 
     c = sub.add_parser("calibrate", help="identify the F/T tool parameters gamma (eqs. 7-12) "
