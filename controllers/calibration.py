@@ -27,6 +27,8 @@ condition x (wrench noise) / sqrt(N).
 
 from __future__ import annotations
 
+import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +36,9 @@ import numpy as np
 
 MAX_CONDITION = 100.0
 G0 = 9.81
+#: What each entry of gamma is (units; vectors in {S}), as written next to it in the files.
+GAMMA_LAYOUT = ("[m - rho V (kg), f_off_S (N, 3), g0 (m r_g - rho V r_b)_S (N.m, 3), "
+                "mu_off_S (N.m, 3)]")
 
 
 class IllConditionedPoses(ValueError):
@@ -120,22 +125,38 @@ def calibrate_joint_poses(poses, wrenches, model=None, **kwargs) -> CalibrationR
     return calibrate(pose_rotations(model, poses), wrenches, **kwargs)
 
 
-def write_parameter_file(result: CalibrationResult, path: str | Path, note: str = "") -> Path:
-    """A scenario ``parameters_file`` for the ft_estimator component: ``gamma: [10 numbers]``."""
+def metadata_path(path: str | Path) -> Path:
+    """The JSON sidecar of a parameter file: ``gamma.yaml`` -> ``gamma.meta.json``."""
+    path = Path(path)
+    return path.with_name(path.stem + ".meta.json")
+
+
+def write_parameter_file(result: CalibrationResult, path: str | Path,
+                         metadata: dict | None = None) -> Path:
+    """A scenario ``parameters_file`` for the ft_estimator component (``gamma: [10 numbers]``)
+    and its JSON sidecar (:func:`metadata_path`): the fit's numbers (poses, residuals,
+    condition) and whatever ``metadata`` the caller adds (how the wrenches were obtained).
+
+    The metadata is not in the YAML file because a scenario reads every key of a parameter file
+    as a parameter of the component."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    meta = {"gamma_layout": GAMMA_LAYOUT, "n_poses": result.n_poses,
+            "residual_rms_force_N": result.residual_force,
+            "residual_rms_torque_Nm": result.residual_torque,
+            "condition": result.condition, **(metadata or {})}
+    side = metadata_path(path)
+    text = json.dumps(meta, indent=2)
+    # one line per vector of numbers (a pose, gamma), not one line per number
+    text = re.sub(r"\[\s*([-+.\deE,\s]+?)\s*\]",
+                  lambda m: "[" + ", ".join(x.strip() for x in m[1].split(",")) + "]", text)
+    side.write_text(text + "\n")
     lines = [
         "# F/T sensor calibration (paper eqs. 7-12), written by controllers/calibration.py",
-        "# gamma = [m - rho V (kg), f_off_S (N, 3), g0 (m r_g - rho V r_b)_S (N.m, 3),"
-        " mu_off_S (N.m, 3)]",
-        f"# poses: {result.n_poses}",
-        f"# fit residual RMS: force {result.residual_force:.6g} N, "
-        f"torque {result.residual_torque:.6g} N.m",
-        f"# regressor condition (g0-normalised): {result.condition:.6g}",
+        f"# gamma = {GAMMA_LAYOUT}",
+        f"# how it was made, residuals and condition: {side.name}",
+        "gamma: [" + ", ".join(repr(float(v)) for v in result.gamma) + "]",
     ]
-    if note:
-        lines += [f"# {line}" for line in note.splitlines()]
-    lines.append("gamma: [" + ", ".join(repr(float(v)) for v in result.gamma) + "]")
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -147,6 +168,20 @@ def read_parameter_file(path: str | Path) -> np.ndarray:
             body = line.split(":", 1)[1].strip().strip("[]")
             return np.array([float(v) for v in body.split(",")])
     raise ValueError(f"{path}: no 'gamma:' line")
+
+
+def read_metadata(path: str | Path) -> dict:
+    """The sidecar of a parameter file as a dict; {} when it has none."""
+    side = metadata_path(path)
+    if not side.exists():
+        return {}
+    try:
+        meta = json.loads(side.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{side}: not valid JSON: {e}") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{side}: expected a JSON object")
+    return meta
 
 
 # Static calibration poses for fmus/plant/manipulator.xml, rad: the arm leans forward by 0.7 rad

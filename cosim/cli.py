@@ -149,7 +149,7 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from .calibrate import calibrate
+    from .apps.paper.calibration import calibrate
 
     poses = None
     if args.poses:
@@ -170,7 +170,7 @@ def _cmd_calibrate(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from .report import report_paper
+    from .apps.paper.report import report_paper
 
     rep = report_paper(Path(args.out), workers=args.workers, progress=not args.no_progress)
     for c in rep.checks + ([rep.speed] if rep.speed else []):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.calibrate import calibrate
+from cosim.apps.paper.calibration import calibrate
 from cosim.cli import main
 from cosim.fmu_instance import ModelInfo
 from fmus.plant import model as plant_model

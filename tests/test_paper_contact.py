@@ -1,7 +1,7 @@
 """The paper's point-inspection experiment (Sec. V-D, Fig. 12) as a scenario file (issue 5):
 the traditional admittance (eq. 3) against the proposed variable admittance (eqs. 21-24), both
 on the CTC-USDE-ST inner loop, in the full co-simulation. Two variants through
-``cosim.runner.run_one``; the shape asserted is the one the issue asks (docs/paper_contact.md)."""
+``cosim.runner.run_one``; the shape asserted is the one the issue asks (docs/paper/contact.md)."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """The paper's free-space and gauge experiments run as scenario files (issue 5):
 force estimation under flow (Sec. V-B), trajectory tracking (Sec. V-C, Table I) and wall
 thickness (Table II). A few variants each, through ``cosim.runner.run_one``; the shapes asserted
-are those the issue asks of the full runs (docs/paper_free_and_gauge.md)."""
+are those the issue asks of the full runs (docs/paper/free_and_gauge.md)."""
 
 from __future__ import annotations
 

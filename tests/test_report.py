@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import report
+from cosim.apps.paper import calibration, checks, markdown, report
+from cosim.apps.paper.formatting import fmt_metric
+from cosim.apps.paper.runs import ScenarioResult, VariantResult
 from cosim.cli import make_parser
 from cosim.recording import Recording
-from cosim.report import ScenarioResult, VariantResult, fmt_metric
 from fmus.paths import project_root
 
 PAPER = project_root() / "scenarios" / "paper"
@@ -118,18 +119,18 @@ def test_table_i_checks_follow_the_numbers():
     rm = {"0.0": (5.0, 1.5, 1.2), "0.5": (5.5, 1.6, 1.3), "1.0": (6.0, 1.8, 1.4)}
     good = _synthetic("tracking", {f"{c}_flow{f}": {"rmse_mm": r[i]} for f, r in rm.items()
                                    for i, c in enumerate(("ctc", "ctc_usde", "ctc_usde_st"))})
-    assert [c.verdict for c in report.check_table_i(good)] == ["PASS"] * 3
-    mags = report.magnitude_comparisons({"tracking": good})
+    assert [c.verdict for c in checks.check_table_i(good)] == ["PASS"] * 3
+    mags = checks.magnitude_comparisons({"tracking": good})
     assert len(mags) == 9 and ("Table I RMSE, CTC at 0.0 m/s (mm)", 5.0, 4.7612) in mags
     good.variants["ctc_usde_st_flow1.0"].metrics["rmse_mm"] = 1.9  # worse than USDE, 1.0 m/s
     good.variants["ctc_usde_flow0.5"].metrics["rmse_mm"] = 3.0  # only 45 % better than CTC
-    order, usde, flow = report.check_table_i(good)
+    order, usde, flow = checks.check_table_i(good)
     assert (order.verdict, usde.verdict, flow.verdict) == ("FAIL", "FAIL", "FAIL")
     assert "1.0 m/s: 6.000 > 1.800 > 1.900 mm no" in order.detail
     assert "0.5 m/s: 45.5%" in usde.detail
     assert "CTC-USDE: 1.500 < 3.000 < 1.800 mm no" in flow.detail
     assert "CTC: 5.000 < 5.500 < 6.000 mm yes" in flow.detail
-    assert [c.verdict for c in report.check_table_i(None)] == ["NOT RUN"] * 3
+    assert [c.verdict for c in checks.check_table_i(None)] == ["NOT RUN"] * 3
 
 
 def test_thickness_checks_use_the_true_wall():
@@ -140,29 +141,29 @@ def test_thickness_checks_use_the_true_wall():
     sr = _synthetic("thickness", {"ss1.8_point": t(1.78, 1.88, 1.81),
                                   "pvc9.0_point": t(9.10, 9.25, 9.12),
                                   "pvc9.0_path": t(9.00, 9.30, 9.12)})
-    point, path = report.check_thickness(sr)
+    point, path = checks.check_thickness(sr)
     assert point.verdict == "FAIL" and "pvc9.0: 9.100..9.250 vs 9.120 mm (dev 0.130" in point.detail
     assert path.verdict == "PASS"
-    text = "\n".join(report._section_table_ii(sr))
+    text = "\n".join(markdown._section_table_ii(sr))
     assert "| pvc9.0 | point | 9.120 | 9.100 | 9.250 | 9.175 | 10 | 9.12 | 9.090 | 9.230 |" in text
     assert "| ss2.8 | point | not run |" in text
 
 
-def test_point_checks_and_calibration_comments():
+def test_point_checks_and_calibration_metadata():
     sr = _synthetic("point_inspection", {
         "traditional_flow0.0": {"peak_force_N": 30.0, "settle_time_s": None, "contact_losses": 2.0},
         "proposed_flow0.0": {"peak_force_N": 20.0, "settle_time_s": 3.5, "contact_losses": 0.0},
         "proposed_flow0.5": {"peak_force_N": 21.0, "settle_time_s": 4.5, "contact_losses": 0.0},
         "proposed_flow1.0": {"peak_force_N": 22.0, "settle_time_s": None, "contact_losses": 1.0}})
-    peak, settle, loss = report.check_point(sr)
+    peak, settle, loss = checks.check_point(sr)
     assert peak.verdict == "PASS" and "ratio 1.50" in peak.detail
     assert settle.verdict == "FAIL" and "1.0 m/s: null s" in settle.detail
     assert loss.verdict == "FAIL" and "1.0 m/s: 1" in loss.detail
     sr.variants["proposed_flow1.0"].error = "fmi2DoStep failed"
-    by_req = {c.requirement: c for c in report.shape_checks({"point_inspection": sr})}
+    by_req = {c.requirement: c for c in checks.shape_checks({"point_inspection": sr})}
     assert by_req[settle.requirement].verdict == "ERROR"  # not a finding: the run broke
     assert by_req[peak.requirement].verdict == "PASS"
-    cal = report.read_calibration(PAPER / "calibration" / "gamma_flow0.0.yaml")
+    cal = calibration.read_calibration(PAPER / "calibration" / "gamma_flow0.0.yaml")
     assert len(cal["gamma"]) == 10 and 0 < cal["residual_force_N"] < 0.5
     assert cal["poses"] == 12
 
@@ -177,7 +178,7 @@ def test_cli_has_the_report_command():
 
 def test_path_figures_from_recorded_signals(tmp_path):
     """Figs. 14-15 from synthetic recordings: drawn from what is recorded, the rest noted."""
-    from cosim import report_figures
+    from cosim.apps.paper import figures as report_figures
 
     t = np.arange(0.0, 12.0, 0.01)
     variants = {}

@@ -8,6 +8,9 @@ plots those same signals, so the pictures show what the numbers measure.
 Sign convention of the contact force plots: ``plant.contact_force_n``, the normal force of the
 pipe on the probe, positive when pressing (the paper plots f_z, the force the tool applies,
 which is its negative).
+
+The figures read the runs (:mod:`.runs`) and the paper's numbers (:mod:`.reference`) only; the
+markdown links to them by file name.
 """
 
 from __future__ import annotations
@@ -21,13 +24,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .reference import F_D_N, PAPER_POINT  # noqa: E402
+
 FIGURES = ("fig8_9_force_estimation.png", "fig10_tracking.png", "fig12_point_force.png",
            "fig13_velocity_adaptive.png", "fig14_path.png", "fig15_path_force.png")
 
 FLOW_COLOURS = {0.0: "tab:blue", 0.5: "tab:orange", 1.0: "tab:red"}
 CONTROLLER_STYLE = {"ctc": ("CTC", "tab:red"), "ctc_usde": ("CTC-USDE", "tab:orange"),
                     "ctc_usde_st": ("CTC-USDE-ST", "tab:green")}
-F_D_N = 10.0
 DPI = 110
 
 
@@ -234,8 +238,6 @@ def fig_point_force(sr, path: Path, notes: list[str]):
     if not _ran(sr):
         notes.append("fig12: point_inspection not run")
         return None
-    from .report import PAPER_POINT
-
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5), sharey=True)
     drew = False
     panel_a = (("traditional_flow0.0", "traditional admittance (eq. 3)", "tab:red",

@@ -1,0 +1,92 @@
+"""The paper's printed numbers and the thresholds we hold our runs to, each with its source.
+
+"The paper" is ``seed/paper-robust-admittance-underwater-manipulator.txt``; Sec. V (Experiments
+and results) holds every number below. Thresholds come from issue 5 ("What the results must
+show") unless a comment says otherwise. Forces in N, lengths in mm, times in s, flow in m/s.
+"""
+
+from __future__ import annotations
+
+# ----------------------------------------------------------------- the experiments
+
+#: The paper scenarios (files ``scenarios/paper/<name>.yaml``), in report order (issue 5).
+SCENARIOS = ("force_estimation", "tracking", "point_inspection", "path_inspection", "thickness")
+
+#: Flow speeds of Table I and Figs. 8-10, 12 (Sec. V-B to V-D), m/s.
+FLOWS = (0.0, 0.5, 1.0)
+#: The position controllers compared in Table I (Sec. V-C): variant prefix, printed name.
+CONTROLLERS = (("ctc", "CTC"), ("ctc_usde", "CTC-USDE"), ("ctc_usde_st", "CTC-USDE-ST"))
+#: Desired contact force of the inspections (Sec. V-D: "a desired contact force of 10 N").
+F_D_N = 10.0
+
+# ----------------------------------------------------------------- the paper's numbers
+
+#: Table I (Sec. V-C): tool-tip position RMSE (mm) per flow speed (m/s) and controller.
+PAPER_TABLE_I = {
+    0.0: {"ctc": 4.7612, "ctc_usde": 1.4168, "ctc_usde_st": 1.1700},
+    0.5: {"ctc": 5.0033, "ctc_usde": 1.5043, "ctc_usde_st": 1.2501},
+    1.0: {"ctc": 5.9256, "ctc_usde": 1.8161, "ctc_usde_st": 1.4906},
+}
+#: Table I (Sec. V-C): improvement over CTC (%) as printed.
+PAPER_TABLE_I_IMPROVEMENT = {
+    0.0: {"ctc": 0.0, "ctc_usde": 70.2, "ctc_usde_st": 75.4},
+    0.5: {"ctc": 0.0, "ctc_usde": 69.9, "ctc_usde_st": 75.0},
+    1.0: {"ctc": 0.0, "ctc_usde": 69.3, "ctc_usde_st": 74.8},
+}
+#: Table II (Sec. V-D, 0.5 m/s flow): nominal and actual wall (mm); (min, max, mean) mm per mode.
+PAPER_TABLE_II = {
+    "ss1.8": {"nominal": 1.8, "true": 1.81, "point": (1.81, 1.91, 1.848),
+              "path": (1.73, 1.95, 1.836)},
+    "ss2.8": {"nominal": 2.8, "true": 2.84, "point": (2.82, 2.93, 2.852),
+              "path": (2.77, 3.04, 2.847)},
+    "ss3.8": {"nominal": 3.8, "true": 3.84, "point": (3.86, 3.96, 3.894),
+              "path": (3.80, 4.06, 3.919)},
+    "pvc6.0": {"nominal": 6.0, "true": 6.05, "point": (6.03, 6.15, 6.096),
+               "path": (6.01, 6.29, 6.113)},
+    "pvc9.0": {"nominal": 9.0, "true": 9.12, "point": (9.09, 9.23, 9.156),
+               "path": (9.05, 9.30, 9.186)},
+}
+#: Sec. V-D, "Thickness measurement accuracy": 10 point measurements per pipe; in path mode
+#: one every 3 s, 18 valid.
+PAPER_TABLE_II_COUNTS = {"point": 10, "path": 18}
+#: Point inspection (Sec. V-D, Figs. 12-13): peak f_z (N, the paper's sign: negative when
+#: pressing) and convergence time of the proposed controller at 0 m/s.
+PAPER_POINT = {"traditional_peak_fz_N": -34.73, "proposed_peak_fz_N": -23.92,
+               "proposed_converge_s": 4.0}
+#: Force estimation (Sec. V-B, Fig. 9): half range of the estimated force on the flow axis at
+#: 1.0 m/s ("within +-1.0 N" along -z of {S}, "+-0.6 N" along +x).
+PAPER_FORCE_EST_RANGE_N = {"minus_z": 1.0, "plus_x": 0.6}
+#: Path inspection (Sec. V-D, Fig. 15): f_z excursions (N) in the second segment and at the
+#: start of the third, and the time to converge after the change of direction.
+PAPER_PATH = {"segment2_fz_N": -20.0, "segment3_start_fz_N": -22.0, "reconverge_s": 6.0}
+
+# ----------------------------------------------------------------- our thresholds (issue 5)
+
+#: Table I shape: CTC-USDE improves on CTC by at least this much at every flow (%).
+USDE_MIN_IMPROVEMENT_PCT = 50.0
+#: Fig. 12 shape: traditional peak contact force over the proposed one, at least.
+PEAK_RATIO_MIN = 1.3
+#: Fig. 12 shape: the proposed controller settles within +-SETTLE_BAND_N of F_D_N ...
+SETTLE_BAND_N = 1.0
+#: ... within this time of first contact (s).
+SETTLE_WITHIN_S = 5.0
+#: Fig. 9 shape: the flow-induced bias removed to within this (N) at 1.0 m/s.
+FORCE_EST_BIAS_MAX_N = 1.0
+#: Table II, point mode: readings within this of the true wall (mm).
+THICKNESS_POINT_TOL_MM = 0.1
+#: Table II, path mode: the paper's largest path-mode deviation from the actual wall is
+#: 0.24 mm (PVC 6.0: max 6.29 vs 6.05); we allow 0.25 mm.
+THICKNESS_PATH_TOL_MM = 0.25
+#: Speed: the benchmark run (scenario, variant) must run at least this many times real time.
+SPEED_RUN = ("point_inspection", "proposed_flow0.5")
+SPEED_TARGET_X = 25.0
+#: The whole report's wall-time budget (s).
+REPORT_BUDGET_S = 300.0
+#: Ours: a number of ours further than this factor from the paper's counterpart is listed as
+#: a disagreement in magnitude (the shape checks compare shapes only).
+MAGNITUDE_FACTOR = 2.0
+
+
+def flow_key(f: float) -> str:
+    """A flow speed as variant names spell it (``proposed_flow0.5``)."""
+    return f"{f:.1f}"
