@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from cosim.apps.paper.calibration import calibrate
 from cosim.cli import main
@@ -32,3 +33,28 @@ def test_calibration_in_cosimulation_recovers_tool_and_offsets(built_fmus, tmp_p
 def test_calibrate_refuses_bad_arguments(capsys):
     assert main(["calibrate", "--hold", "1.0", "--settle", "2.0", "--out", "/tmp/x.yaml"]) == 1
     assert "settle" in capsys.readouterr().err
+
+
+def test_calibration_writes_its_metadata_as_data(built_fmus, tmp_path):
+    """The sidecar says how the file was made; the report reads it, not comments."""
+    from cosim.apps.paper.calibration import read_calibration
+    from controllers.calibration import metadata_path, read_metadata
+
+    built_fmus["plant"]
+    out = tmp_path / "gamma_flow0.2.yaml"
+    run = calibrate(out, flow_speed=0.2, sets=["flow.seed=7"], about={"purpose": "a test"})
+    meta = read_metadata(out)
+    assert metadata_path(out).name == "gamma_flow0.2.meta.json"
+    assert (meta["n_poses"], meta["hold_s"], meta["settle_s"], meta["flow_speed_m_s"]) == (
+        12, 3.0, 2.0, 0.2)
+    assert meta["seeds"] == {"flow.seed": 7} and meta["overrides"] == ["flow.seed=7"]
+    np.testing.assert_allclose(meta["poses_measured_rad"], run.poses_measured)
+    assert meta["residual_rms_force_N"] == run.residual_force_N
+    assert meta["scenario_file"] == run.scenario_file.name and meta["date"].endswith("Z")
+    info = read_calibration(out)
+    assert info["poses"] == 12 and info["condition"] == pytest.approx(run.condition)
+    assert info["notes"] == ["cosim calibrate: 12 poses, hold 3.0 s (mean over the last 1.0 s), "
+                             "current 0.2 m/s; scenario gamma_flow0.2_scenario.yaml",
+                             "a test; made by cosim calibrate"]
+    # a scenario reads every key of a parameter file as a parameter: only gamma may be there
+    assert yaml.safe_load(out.read_text()) == {"gamma": [float(g) for g in run.gamma]}
