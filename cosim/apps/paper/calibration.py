@@ -240,7 +240,7 @@ def calibration_files(paper_dir: Path) -> list[Path]:
 def how_made(meta: dict) -> list[str]:
     """A calibration's sidecar in words: the procedure's settings, then its purpose."""
     notes = []
-    if "hold_s" in meta:
+    if "hold_s" in meta and "settle_s" in meta:
         hold, settle = meta["hold_s"], meta["settle_s"]
         notes.append(f"cosim calibrate: {meta.get('n_poses')} poses, hold {hold} s (mean over "
                      f"the last {hold - settle} s), current {meta.get('flow_speed_m_s')} m/s; "
@@ -255,8 +255,11 @@ def read_calibration(path: Path) -> dict:
     """gamma and the sidecar's fit numbers and settings of a parameter file."""
     from controllers.calibration import read_metadata, read_parameter_file
 
-    meta = read_metadata(path)
-    return {"file": path, "gamma": list(read_parameter_file(path)),
+    try:
+        meta, gamma = read_metadata(path), list(read_parameter_file(path))
+    except ValueError as e:  # a hand-edited file: one line saying which and what
+        raise CosimError(f"calibration file: {e}") from None
+    return {"file": path, "gamma": gamma,
             "residual_force_N": meta.get("residual_rms_force_N"),
             "residual_torque_Nm": meta.get("residual_rms_torque_Nm"),
             "poses": meta.get("n_poses"), "condition": meta.get("condition"),
