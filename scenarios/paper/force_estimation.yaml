@@ -13,7 +13,7 @@ description: >
   (gamma files calibration/gamma_<posture>_flow<V>.yaml, copied into the variants below). At
   0.0 m/s both use calibration/gamma_flow0.0.yaml. Metrics are the force along the flow
   direction, -F_ext_B[2] (N; drag positive; = -f_z^S in minus_z, +f_x^S in plus_x), from 3 s to
-  the end. See docs/paper_free_and_gauge.md.
+  the end. See docs/paper/free_and_gauge.md.
 stop_time: 13.0
 step: 0.001
 components:

@@ -7,7 +7,7 @@ description: >
   proposed variable admittance on z of {B} (eq. 3 on the other axes) and the CTC-USDE-ST inner
   loop, at current speeds of 0.0, 0.5 and 1.0 m/s along -y of {B} (turbulence as in
   tracking.yaml). Admittance and inner-loop gains are those of point_inspection.yaml (their
-  deviations from the paper and why: docs/paper_contact.md). X_d lies on the surface (depth 0):
+  deviations from the paper and why: docs/paper/contact.md). X_d lies on the surface (depth 0):
   it is the reference of path_rmse_mm. Timeline: path from 10.5 s; segments 10.5-15.5,
   15.5-20.5, 20.5-28.0 s.
 stop_time: 29.0

@@ -6,7 +6,7 @@ description: >
   (eqs. 21-24), both with the CTC-USDE-ST inner loop (eq. 20), at current speeds of 0.0, 0.5 and
   1.0 m/s along -y of {B} (turbulence as in tracking.yaml). Every block runs at a 1 ms
   communication step, the flow at 10 ms.
-  Deviations from the paper's numbers (why: docs/paper_contact.md):
+  Deviations from the paper's numbers (why: docs/paper/contact.md):
   (1) admittance Md, Bd, Kd of the translational axes read per millimetre (x1000: 1e4 kg,
   4e5 N.s/m, 1e6 N/m), the same for both laws; with them read as SI the proposed law's force loop
   is unstable against this pipe (crossover ~ k Kv / Md = 6e3 rad/s, far above the inner loop).

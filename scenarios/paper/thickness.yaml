@@ -10,7 +10,7 @@ description: >
   "actual thickness"); it has no calibration error or zero offset. The contact loop (adm, pos)
   is the one of point_inspection.yaml (proposed controller). Readings are counted from 7.5075 s
   to the end (point: 10.0 s, path: 54.0 s of 5 ms samples, so a regular 1 s / 3 s reading grid
-  gives exactly 10 / 18). See docs/paper_free_and_gauge.md.
+  gives exactly 10 / 18). See docs/paper/free_and_gauge.md.
 stop_time: 17.505
 step: 0.001
 components:

@@ -7,7 +7,7 @@ description: >
   Chain task -> ik -> pos -> plant (no admittance in free space: X_c = X_d). Every controller
   uses the same deliberately wrong nominal model (10 % mass, 30 % hydrodynamic error) and the
   same shared gains; deviations from the paper's gains are listed in
-  docs/paper_free_and_gauge.md. rmse_mm is the tool-tip position RMSE against X_d over the
+  docs/paper/free_and_gauge.md. rmse_mm is the tool-tip position RMSE against X_d over the
   motion.
 stop_time: 16.0
 step: 0.001
