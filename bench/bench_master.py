@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from cosim.fmu_instance import FmuInstance, ModelInfo  # noqa: E402
 from cosim.master import Master  # noqa: E402
 from cosim.scenario import load_scenario, resolve  # noqa: E402
-from fmus import registry  # noqa: E402
+from cosim import registry  # noqa: E402
 
 
 def chain_scenario(folder: Path, n: int, steps: int) -> Path:

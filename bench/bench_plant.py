@@ -89,7 +89,7 @@ def main() -> None:
 
     HOLD_TAU = tuple(static_hold_torque(home_q0(), CURRENT))
     if path is None:
-        from fmus import registry
+        from cosim import registry
 
         path, _ = registry.build("plant")
     print(f"(machine load average: {os.getloadavg()[0]:.2f})")

@@ -42,7 +42,7 @@ import casadi as ca
 import numpy as np
 
 from .casadi_fmu import Block, BlockBuilder
-from .examples import expm_zoh
+from .linalg import expm_zoh, from_row_major, rodrigues, row_major
 
 MD = [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
 BD = [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
@@ -73,27 +73,6 @@ def sensor_origin_in_tool() -> list[float]:
 TWIST = "1..3 m/s, 4..6 rad/s"
 ACCEL = "1..3 m/s2, 4..6 rad/s2"
 WRENCH = "1..3 N, 4..6 N.m"
-
-
-def rodrigues(w) -> ca.SX:
-    """Rotation matrix Exp(w) of a rotation vector w (rad), safe at w = 0."""
-    th2 = ca.dot(w, w)
-    th = ca.sqrt(th2)
-    ths = ca.fmax(th, 1e-12)
-    small = th < 1e-12
-    c1 = ca.if_else(small, 1.0, ca.sin(ths) / ths)
-    c2 = ca.if_else(small, 0.0, (1 - ca.cos(ths)) / (ths * ths))
-    k = ca.vertcat(ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]),
-                   ca.horzcat(-w[1], w[0], 0))
-    return ca.SX.eye(3) + c1 * k + c2 * ca.mtimes(k, k)
-
-
-def row_major(r: ca.SX) -> ca.SX:
-    return ca.vec(r.T)
-
-
-def from_row_major(v: ca.SX) -> ca.SX:
-    return ca.reshape(v, 3, 3).T
 
 
 def clamp(x, lo, hi):

@@ -7,11 +7,19 @@ A block is one CasADi ``Function``
 whose named arguments each play a role: a *state* (its next value is one of the function's
 outputs), an *input*, a *parameter*, the sample *time* ``t`` or the sample period ``T_s``.
 :class:`BlockBuilder` writes such a function from symbolic expressions; :func:`block_sources`
-generates its C with CasADi's ``CodeGenerator``, wraps it in ``fmus/templates/casadi_block.c``
+generates its C with CasADi's ``CodeGenerator``, wraps it in ``fmus/c/casadi_block.c``
 and returns the sources for :mod:`fmus.packing`. Vectors become ``name[1]`` .. ``name[n]``.
 
 Direct feedthrough in ``ModelStructure/Outputs`` is taken from the structural sparsity of
 ``d y / d u`` in the CasADi graph, element by element, never written by hand.
+
+Why this exporter lives in ``controllers/`` and not in ``fmus/``: the layers are fmus (FMU
+toolchain, language-neutral: interfaces, C, packing, cache) <- controllers (CasADi) <- cosim.
+The exporter needs CasADi and defines the :class:`Block` that every controller is written as,
+so it sits with its users and uses the toolchain below it; putting it in ``fmus/`` would make
+the toolchain depend on CasADi (building the plant needs none) and tie it to one way of
+writing models. The C template it fills, ``fmus/c/casadi_block.c``, is plain FMI C and stays
+with the other shared C.
 """
 
 from __future__ import annotations
@@ -25,7 +33,10 @@ import numpy as np
 
 from fmus.model_description import ModelInterface, ScalarVariable
 from fmus.packing import FmuSources
-from fmus.paths import TEMPLATES_DIR
+from fmus.paths import C_DIR
+
+#: units of a 6-vector wrench [force; torque]
+WRENCH_UNITS = ["N"] * 3 + ["N.m"] * 3
 
 ROLES = ("state", "input", "parameter", "output", "time", "sample_period")
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -39,7 +50,7 @@ class Port:
     role: str
     size: int = 1
     start: float | list[float] = 0.0
-    unit: str | None = None
+    unit: str | list[str] | None = None  # one for every element, or a list of one per element
     description: str = ""
     type: str = "Real"  # "Integer" only for parameters (e.g. a mode switch)
     min: int | None = None
@@ -51,6 +62,13 @@ class Port:
         if len(s) != self.size:
             raise ValueError(f"{self.name}: {len(s)} start values for size {self.size}")
         return [float(v) for v in s]
+
+    def units(self) -> list[str | None]:
+        if isinstance(self.unit, (list, tuple)):
+            if len(self.unit) != self.size:
+                raise ValueError(f"{self.name}: {len(self.unit)} units for size {self.size}")
+            return list(self.unit)
+        return [self.unit] * self.size
 
     def scalar_names(self) -> list[str]:
         return [self.name] if self.size == 1 else [f"{self.name}[{i + 1}]" for i in range(self.size)]
@@ -228,13 +246,13 @@ def _layout(block: Block) -> _Layout:
             variability = "discrete"
         else:
             variability = "continuous"
-        starts = p.starts()
+        starts, units = p.starts(), p.units()
         for k, n in enumerate(p.scalar_names()):
             desc = p.description + (f" (element {k + 1})" if p.size > 1 else "")
             if p.role == "state":
                 desc = (desc + "; discrete state").lstrip("; ")
             lay.variables.append(ScalarVariable(
-                n, causality, start=None if p.role == "output" else starts[k], unit=p.unit,
+                n, causality, start=None if p.role == "output" else starts[k], unit=units[k],
                 description=desc, variability=variability))
         if p.role == "output":
             lay.slot_of_res[p.name] = slot
@@ -352,14 +370,14 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
     template = workdir / "casadi_block.c"
     template.write_text(_template_with_int_starts(ints, lay))
     sources = FmuSources(interface, [template, workdir / "block_gen.c"],
-                         include_dirs=[workdir, TEMPLATES_DIR],
+                         include_dirs=[workdir, C_DIR],
                          defines={"CASADI_SYMBOL_EXPORT": ""})
     return sources, (f"casadi {ca.__version__}",)
 
 
 def _template_with_int_starts(ints, lay) -> str:
     """The wrapper template, with integer parameter defaults written into block_defaults()."""
-    src = (TEMPLATES_DIR / "casadi_block.c").read_text()
+    src = (C_DIR / "casadi_block.c").read_text()
     inits = "".join(f"    b->s.r[{slot}] = {int(v.start)};\n" for v, slot in zip(ints, lay.int_slots))
     marker = "    b->s.dirty = 1;\n    b->s.phase = FMU_INSTANTIATED;\n"
     return src.replace(marker, inits + marker, 1)

@@ -12,24 +12,7 @@ from __future__ import annotations
 import casadi as ca
 
 from .casadi_fmu import Block, BlockBuilder
-
-
-def expm_zoh(a: ca.SX, b: ca.SX, h, order: int = 14, squarings: int = 6):
-    """(Ad, Bd) of x' = a x + b u under a zero-order hold of length h.
-
-    exp([[a, b], [0, 0]] h) by a Taylor series after scaling by 2**-squarings, then squaring:
-    exact to round-off for the |a h| << 1 of a sampled mechanical system.
-    """
-    n, m = a.shape[0], b.shape[1]
-    big = ca.vertcat(ca.horzcat(a, b), ca.SX.zeros(m, n + m)) * (h / 2**squarings)
-    term = ca.SX.eye(n + m)
-    e = ca.SX.eye(n + m)
-    for k in range(1, order + 1):
-        term = ca.mtimes(term, big) / k
-        e = e + term
-    for _ in range(squarings):
-        e = ca.mtimes(e, e)
-    return e[:n, :n], e[:n, n:]
+from .linalg import expm_zoh
 
 
 def msd_plant() -> Block:

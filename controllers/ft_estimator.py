@@ -14,8 +14,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import Block, BlockBuilder
-from .robot_model import RobotModel, _skew
+from .casadi_fmu import WRENCH_UNITS, Block, BlockBuilder
+from .linalg import skew
+from .robot_model import RobotModel
 
 
 def regressor_sx(r_s_b: ca.SX, g0) -> ca.SX:
@@ -24,7 +25,7 @@ def regressor_sx(r_s_b: ca.SX, g0) -> ca.SX:
     phi = ca.SX.zeros(6, 10)
     phi[:3, 0] = -g0 * u
     phi[:3, 1:4] = ca.SX.eye(3)
-    phi[3:, 4:7] = _skew(u)
+    phi[3:, 4:7] = skew(u)
     phi[3:, 7:10] = ca.SX.eye(3)
     return phi
 
@@ -70,13 +71,13 @@ def _in_subtree(model: RobotModel, i: int, root: int) -> bool:
     return False
 
 
-def ft_estimator_block(model: RobotModel | None = None) -> Block:
+def ft_estimator(model: RobotModel | None = None) -> Block:
     model = model or RobotModel.from_mjcf()
     b = BlockBuilder("ft_estimator",
                      "F/T estimation, eq. (13): environment's wrench on the tool in {B} from the "
                      "raw wrist wrench, with the tool's weight, buoyancy and the sensor offsets "
                      "(calibrated gamma, eqs. 7-12) removed")
-    raw = b.input("ft_raw_S", 6, unit=None,
+    raw = b.input("ft_raw_S", 6, unit=WRENCH_UNITS,
                   description="raw wrist wrench in {S}: fx fy fz (N), mx my mz (N.m) about the "
                               "{S} origin, exerted by the tool side on the flange")
     q = b.input("q", model.n, unit="rad", description="joint angles")
@@ -88,7 +89,7 @@ def ft_estimator_block(model: RobotModel | None = None) -> Block:
     ext_s = raw - ca.mtimes(regressor_sx(r_s_b, g0), gamma)
     f_b = ca.mtimes(r_s_b, ext_s[:3])
     mu_b = ca.mtimes(r_s_b, ext_s[3:])
-    b.output("F_ext_B", ca.vertcat(f_b, mu_b), unit=None,
+    b.output("F_ext_B", ca.vertcat(f_b, mu_b), unit=WRENCH_UNITS,
              description="environment's wrench on the tool in {B}: force (N, 1-3), torque about "
                          "the sensor origin (N.m, 4-6)")
     return b.build()

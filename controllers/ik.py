@@ -30,7 +30,7 @@ import numpy as np
 
 from .casadi_fmu import Block, BlockBuilder
 from .robot_model import RobotModel
-from .admittance import from_row_major
+from .linalg import from_row_major
 
 K_IK = 100.0        # 1/s, pose-error feedback gain (K_IK T_s = 0.1 per sample)
 W0 = 0.01           # manipulability threshold (home pose: 0.077)

@@ -31,7 +31,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import Block, BlockBuilder
+from .casadi_fmu import WRENCH_UNITS, Block, BlockBuilder
 from .robot_model import RobotModel
 
 PAPER_ETA = [8.0] * 6
@@ -118,7 +118,7 @@ ERROR_PARAMETERS = (("mass", "every body mass"), ("com", "every CoM offset from 
                     ("buoyancy", "displaced volumes"))
 
 
-def position_controller_block(mjcf_path=None, sample_period: float = 1e-3) -> Block:
+def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
     b = BlockBuilder("position_controller",
                      "Inner-loop joint position controller of the paper: mode 0 CTC (eq. 2), "
                      "1 CTC-USDE (eqs. 2, 14-16), 2 CTC-USDE-ST (eqs. 14-20); tau saturated",
@@ -135,7 +135,7 @@ def position_controller_block(mjcf_path=None, sample_period: float = 1e-3) -> Bl
     x["qdd_c"] = b.input("qdd_c", n, unit="rad/s2", description="joint acceleration reference")
     x["q"] = b.input("q", n, unit="rad", description="measured joint position")
     x["qd"] = b.input("qd", n, unit="rad/s", description="measured joint velocity")
-    x["F_ext_B"] = b.input("F_ext_B", n,
+    x["F_ext_B"] = b.input("F_ext_B", 6, unit=WRENCH_UNITS,
                            description="environment's wrench on the tool in {B} (N; N.m about "
                                        "the sensor origin), from the F/T estimator")
     x["mode"] = b.parameter("mode", start=2, type="Integer", min=0, max=2,
@@ -166,7 +166,7 @@ def position_controller_block(mjcf_path=None, sample_period: float = 1e-3) -> Bl
     x["P_f"] = b.state("P_f", n, unit="N.m.s", description="USDE filtered P = M qd")
     x["H_f"] = b.state("H_f", n, unit="N.m", description="USDE filtered H")
     x["tau_f"] = b.state("tau_f", n, unit="N.m", description="USDE filtered torque")
-    x["F_ef"] = b.state("F_ef", n, description="USDE filtered F_ext_B")
+    x["F_ef"] = b.state("F_ef", 6, unit=WRENCH_UNITS, description="USDE filtered F_ext_B")
     x["z"] = b.state("z", n, unit="s", description="ST integral of sign(S)")
     x["started"] = b.state("started", description="0 before the first sample, then 1")
     out = controller_law(model, x)

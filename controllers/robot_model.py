@@ -26,6 +26,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .linalg import skew_np
+
 PERTURBATION_KEYS = ("mass", "com", "inertia", "hydro", "buoyancy")
 
 
@@ -40,19 +42,10 @@ def _quat_to_mat(qw_xyz) -> np.ndarray:
     ])
 
 
-def _skew(v):
-    return ca.vertcat(ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]),
-                      ca.horzcat(-v[1], v[0], 0))
-
-
 def _axis_rotation(axis: np.ndarray, angle) -> ca.SX:
     """Rodrigues' formula for a numeric unit axis (zeros of the axis fold away in SX)."""
-    k = ca.SX(_skew_np(axis))
+    k = ca.SX(skew_np(axis))
     return ca.SX.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * ca.mtimes(k, k)
-
-
-def _skew_np(v) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
 
 
 def _scale(pert: dict, key: str):

@@ -16,7 +16,7 @@ from .errors import CosimError, ScenarioError
 
 
 def _cmd_build(args) -> int:
-    from fmus import registry
+    from . import registry
 
     names = args.names or registry.available()
     for n in names:

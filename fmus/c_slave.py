@@ -13,10 +13,7 @@ from pathlib import Path
 
 from fmus.model_description import ModelInterface, ScalarVariable
 from fmus.packing import FmuSources
-from fmus.paths import PACKAGE_DIR, TEMPLATES_DIR
-
-#: home of slave_support.h (parameter checks, random generator), next to the flow FMU
-SUPPORT_DIR = PACKAGE_DIR / "flow"
+from fmus.paths import C_DIR
 
 
 def c_identifier(name: str) -> str:
@@ -42,7 +39,7 @@ def discrete_outputs(variables: list[ScalarVariable]) -> list[ScalarVariable]:
 
 
 def write_config_header(interface: ModelInterface, path: Path) -> None:
-    """Write the C view of ``interface`` (see fmus/flow/slave_support.h) and fix its GUID."""
+    """Write the C view of ``interface`` (see fmus/c/slave_support.h) and fix its GUID."""
     interface.guid = model_guid(interface)
     # FMU_KIND_PARAMETER, FMU_KIND_INPUT, FMU_KIND_OUTPUT of fmi2_common.h (read-only for the rest)
     kinds = {"parameter": "0", "input": "1", "output": "2", "local": "2",
@@ -77,9 +74,9 @@ def write_config_header(interface: ModelInterface, path: Path) -> None:
 def slave_sources(interface: ModelInterface, c_file: Path, workdir: Path,
                   resources: dict[str, Path] | None = None) -> FmuSources:
     """Sources of a slave whose one C file includes ``<model_name>_config.h`` (written here)
-    and slave_support.h."""
+    and the shared C of fmus/c/."""
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     write_config_header(interface, workdir / f"{interface.model_name}_config.h")
-    return FmuSources(interface, [c_file], include_dirs=[workdir, SUPPORT_DIR, TEMPLATES_DIR],
+    return FmuSources(interface, [c_file], include_dirs=[workdir, C_DIR],
                       resources=resources or {})

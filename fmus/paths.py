@@ -6,7 +6,9 @@ import os
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-TEMPLATES_DIR = PACKAGE_DIR / "templates"
+#: the C shared by the project's FMUs: FMI boilerplate, slave support, resource URI, random
+#: generator, and the CasADi block template
+C_DIR = PACKAGE_DIR / "c"
 
 
 def project_root() -> Path:

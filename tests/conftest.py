@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from fmus import registry
+from cosim import registry
 
 
 class _BuiltFmus(dict):

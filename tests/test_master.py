@@ -17,7 +17,7 @@ from cosim.master import Master, feedthrough_order
 from cosim.recording import Recording
 from cosim.runner import run_file
 from cosim.scenario import load_scenario, resolve
-from fmus import registry
+from cosim import registry
 
 from cosim_helpers import run_text, write_scenario
 

@@ -333,7 +333,7 @@ def test_added_mass_slows_an_acceleration_from_rest(plant_fmu):
 def neutral_plant_fmu(tmp_path_factory):
     """A plant variant whose every body is neutrally buoyant with CoB = CoG (test only)."""
     from fmus.packing import pack_fmu
-    from fmus.plant.build import plant_sources
+    from fmus.plant.build import fmu_sources
 
     m = pm.load_model()
     xml = pm.MJCF_PATH.read_text()
@@ -345,7 +345,7 @@ def neutral_plant_fmu(tmp_path_factory):
             repr(float(x)) for x in data), xml)
     tmp = tmp_path_factory.mktemp("neutral")
     (tmp / "manipulator.xml").write_text(xml)
-    sources, _ = plant_sources(tmp / "src")
+    sources, _ = fmu_sources(tmp / "src")
     sources.resources = {"manipulator.xml": tmp / "manipulator.xml"}
     return pack_fmu(sources, tmp / "plant_neutral.fmu")
 

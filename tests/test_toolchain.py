@@ -15,7 +15,7 @@ from fmpy.validation import validate_fmu
 import fmpy
 from controllers.casadi_fmu import BlockBuilder, dependencies
 from cosim.fmu_instance import FmuInstance, ModelInfo
-from fmus import registry
+from cosim import registry
 from fmus.cache import build_cached
 
 EXAMPLES = ["msd_plant", "pid", "gain", "gain3", "ramp"]

@@ -65,7 +65,7 @@ def flow_interface() -> ModelInterface:
                           discrete_outputs(variables), default_step=0.01)
 
 
-def flow_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
+def fmu_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     sample = project_root() / "scenarios" / "examples" / SAMPLE_SERIES
     resources = {SAMPLE_SERIES: sample} if sample.exists() else {}
     return slave_sources(flow_interface(), HERE / "flow.c", workdir, resources), ()

@@ -21,6 +21,8 @@
 #include "fmi2_common.h"
 #include "flow_config.h"
 #include "slave_support.h"
+#include "fmu_rng.h"
+#include "fmu_uri.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -41,7 +43,7 @@ typedef struct {
     double x[3];      /* turbulence state, m/s */
     double dir[3];    /* unit direction */
     double a, b;      /* turbulence recursion coefficients */
-    Rng rng;
+    FmuRng rng;
     FmuPhase phase;
 } FlowState;
 
@@ -93,32 +95,6 @@ static void state_defaults(FlowState *s) {
 }
 
 /* ---- the series file ------------------------------------------------------------------- */
-
-static int hexval(int c) {
-    return isdigit(c) ? c - '0' : (tolower(c) >= 'a' && tolower(c) <= 'f') ? tolower(c) - 'a' + 10 : -1;
-}
-
-/* "file:///a/b%20c" -> "/a/b c" (also file:/a and file://localhost/a); NULL if not a file URI. */
-static char *uri_to_path(const char *uri) {
-    if (!uri || strncmp(uri, "file:", 5) != 0) return NULL;
-    const char *p = uri + 5;
-    if (strncmp(p, "//", 2) == 0) {
-        p += 2;
-        if (strncmp(p, "localhost", 9) == 0) p += 9;
-    }
-    char *out = (char *)malloc(strlen(p) + 1), *o = out;
-    if (!out) return NULL;
-    for (; *p; p++) {
-        if (*p == '%' && hexval(p[1]) >= 0 && hexval(p[2]) >= 0) {
-            *o++ = (char)(hexval(p[1]) * 16 + hexval(p[2]));
-            p += 2;
-        } else {
-            *o++ = *p;
-        }
-    }
-    *o = '\0';
-    return out;
-}
 
 /* Open name: absolute as is; relative in resources/ first, then the working folder. */
 static FILE *open_series(const Flow *f, const char *name, char *where, size_t nwhere) {
@@ -347,7 +323,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     Flow *f = (Flow *)calloc(1, sizeof(Flow));
     if (!f) return NULL;
     fmu_logger_init(&f->log, cb, instanceName, loggingOn);
-    f->resources = uri_to_path(resources);
+    f->resources = fmu_uri_to_path(resources);
     state_defaults(&f->s);
     return f;
 }
@@ -377,8 +353,8 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     double sigma = s->r[R_turbulence_intensity];
     s->a = exp(-s->r[R_T_s] / s->r[R_turbulence_time_constant]);
     s->b = sigma * sqrt(1.0 - s->a * s->a);
-    rng_seed(&s->rng, s->i[I_seed], 0x7f10);
-    for (int k = 0; k < 3; k++) s->x[k] = sigma * rng_normal(&s->rng);
+    fmu_rng_seed(&s->rng, s->i[I_seed], 0x7f10);
+    for (int k = 0; k < 3; k++) s->x[k] = sigma * fmu_rng_normal(&s->rng);
     flow_output(s);
     s->phase = FMU_STEPPING;
     return fmi2OK;
@@ -429,7 +405,7 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
         fmu_sample_steps(&f->log, t, h, s->r[R_T_s], &n) != fmi2OK)
         return fmi2Error;
     for (long k = 0; k < n; k++)
-        for (int j = 0; j < 3; j++) s->x[j] = s->a * s->x[j] + s->b * rng_normal(&s->rng);
+        for (int j = 0; j < 3; j++) s->x[j] = s->a * s->x[j] + s->b * fmu_rng_normal(&s->rng);
     s->time = t + h;
     flow_output(s);
     return fmi2OK;

@@ -87,5 +87,5 @@ def gauge_interface() -> ModelInterface:
                           discrete_outputs(variables), default_step=0.001)
 
 
-def gauge_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
+def fmu_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     return slave_sources(gauge_interface(), HERE / "gauge.c", workdir), ()

@@ -16,6 +16,7 @@
 #include "fmi2_common.h"
 #include "gauge_config.h"
 #include "slave_support.h"
+#include "fmu_rng.h"
 
 typedef struct {
     double r[N_REAL];
@@ -26,7 +27,7 @@ typedef struct {
     double f_mean, f_var; /* exponentially weighted force statistics, N and N^2 */
     double alpha;         /* their update weight per sample */
     int valid;
-    Rng rng;
+    FmuRng rng;
     FmuPhase phase;
 } GaugeState;
 
@@ -55,7 +56,7 @@ static void take_reading(GaugeState *s, double tilt, double force_std) {
     double tof = 2.0 * d / v;
     double sigma = r[R_noise_std_mm] + r[R_noise_tilt_mm] * fabs(tilt) / r[R_tilt_max] +
                    r[R_noise_force_mm] * force_std / r[R_force_std_max];
-    double mm = v_cal * tof / 2.0 * 1e3 + r[R_zero_offset_mm] + sigma * rng_normal(&s->rng);
+    double mm = v_cal * tof / 2.0 * 1e3 + r[R_zero_offset_mm] + sigma * fmu_rng_normal(&s->rng);
     double res = r[R_resolution_mm];
     r[R_thickness_mm] = fmax(0.0, round(mm / res) * res);
     r[R_time_of_flight] = tof;
@@ -163,7 +164,7 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (gauge_check_parameters(g) != fmi2OK) return fmi2Error;
     double tau = s->r[R_settling_time] / 3.0;
     s->alpha = tau > 0.0 ? 1.0 - exp(-s->r[R_T_s] / tau) : 1.0;
-    rng_seed(&s->rng, s->i[I_seed], 0x6a46);
+    fmu_rng_seed(&s->rng, s->i[I_seed], 0x6a46);
     s->phase = FMU_STEPPING;
     return fmi2OK;
 }
@@ -192,6 +193,7 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
 FMU_COMMON_FUNCTIONS(Gauge)
 FMU_TABLE_FUNCTIONS(Gauge, VARS, i)
 FMU_NO_STRING_FUNCTIONS
-/* The state holds no pointers (the random stream is one word in it): a snapshot is a copy. */
+/* The state holds no pointers (the random generator is a plain struct in it): a snapshot is a
+ * copy. */
 FMU_PLAIN_STATE_FUNCTIONS(Gauge, GaugeState)
 FMU_UNSUPPORTED_FUNCTIONS

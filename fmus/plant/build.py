@@ -1,6 +1,6 @@
 """Build recipe of ``plant.fmu``: its FMI interface, the generated C header, and the sources.
 
-``plant_sources(workdir)`` is the registry entry (fmus/registry.py).  The C code (plant.c) links
+``fmu_sources(workdir)`` is the registry entry (cosim/registry.py).  The C code (plant.c) links
 MuJoCo's C library from the installed wheel; the FMU bundles ``libmujoco.so.*`` next to its own
 library (rpath ``$ORIGIN``) and ships the MJCF in ``resources/manipulator.xml``.
 """
@@ -13,7 +13,7 @@ from pathlib import Path
 from ..c_slave import model_guid
 from ..model_description import ModelInterface, ScalarVariable, vector
 from ..packing import FmuSources
-from ..paths import TEMPLATES_DIR, mujoco_dirs
+from ..paths import C_DIR, mujoco_dirs
 from .model import MJCF_PATH, MATERIAL_NAMES
 
 HERE = Path(__file__).resolve().parent
@@ -143,7 +143,7 @@ def write_config(interface: ModelInterface, path: Path) -> None:
     path.write_text("\n".join(lines))
 
 
-def plant_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
+def fmu_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     """Registry entry: sources of build/fmus/plant.fmu."""
     import mujoco
 
@@ -157,7 +157,7 @@ def plant_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     if not libs:
         raise RuntimeError(f"no libmujoco.so.* in {libdir}")
     sources = FmuSources(interface, [HERE / "plant.c"],
-                         include_dirs=[workdir, TEMPLATES_DIR, include],
+                         include_dirs=[workdir, C_DIR, include],
                          libraries=[libs[-1]],
                          resources={"manipulator.xml": MJCF_PATH})
     return sources, (f"mujoco {mujoco.__version__}",)

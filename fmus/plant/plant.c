@@ -21,6 +21,8 @@
  */
 #include "fmi2Functions.h"
 #include "fmi2_common.h"
+#include "fmu_rng.h"
+#include "fmu_uri.h"
 #include <mujoco/mujoco.h>
 #include <setjmp.h>
 #include <stdint.h>
@@ -45,30 +47,13 @@ static void plant_mj_error(const char *msg) {
     if (g_jmp) longjmp(*g_jmp, 1);
 }
 
-/* ------------------------------------------------------------------ random numbers */
-static uint64_t splitmix64(uint64_t *x) {
-    uint64_t z = (*x += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-}
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-static uint64_t xoshiro_next(uint64_t s[4]) { /* xoshiro256** */
-    uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-    s[2] ^= s[0]; s[3] ^= s[1]; s[1] ^= s[2]; s[0] ^= s[3]; s[2] ^= t; s[3] = rotl(s[3], 45);
-    return r;
-}
-static double uniform01(uint64_t s[4]) { return ((xoshiro_next(s) >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
-
 /* ------------------------------------------------------------------ instance */
 typedef struct {            /* everything Get/SetFMUstate must restore besides mjData */
     double r[N_REAL];
     int iv[N_INT];
     double time;
     FmuPhase phase;
-    uint64_t rng[4];
-    double gauss_spare;
-    int has_spare;
+    FmuRng rng;             /* sensor noise */
     double lp[6];           /* low-pass filtered true wrench (sign contract), {S} */
     double vprev[MAXB][6];  /* angular, linear velocity of each hydro body at its CoB, {B} */
     double acc[MAXB][6];    /* one-step-lagged acceleration estimate, {B} */
@@ -99,26 +84,6 @@ static const double *numeric(const mjModel *m, const char *name, int n) {
     int id = mj_name2id(m, mjOBJ_NUMERIC, name);
     if (id < 0 || m->numeric_size[id] != n) return NULL;
     return m->numeric_data + m->numeric_adr[id];
-}
-
-/* "file:///a/b", "file:/a/b", "file://localhost/a/b" -> "/a/b" with %XX decoded */
-static char *uri_to_path(const char *uri) {
-    if (!uri) return NULL;
-    const char *s = uri;
-    if (strncmp(s, "file://localhost/", 17) == 0) s += 16;
-    else if (strncmp(s, "file:///", 8) == 0) s += 7;
-    else if (strncmp(s, "file:/", 6) == 0) s += 5;
-    char *out = (char *)malloc(strlen(s) + 1), *o = out;
-    if (!out) return NULL;
-    for (; *s; s++) {
-        if (*s == '%' && s[1] && s[2]) {
-            char hex[3] = {s[1], s[2], 0};
-            *o++ = (char)strtol(hex, NULL, 16);
-            s += 2;
-        } else *o++ = *s;
-    }
-    *o = 0;
-    return out;
 }
 
 /* ------------------------------------------------------------------ hydrodynamics */
@@ -200,15 +165,6 @@ static void filter_update(Plant *p) {
     for (int i = 0; i < 6; i++) p->s.lp[i] += p->alpha_lp * (w[i] - p->s.lp[i]);
 }
 
-static double gauss(PlantState *s) {
-    if (s->has_spare) { s->has_spare = 0; return s->gauss_spare; }
-    double u1 = uniform01(s->rng), u2 = uniform01(s->rng);
-    double rad = sqrt(-2.0 * log(u1)), ang = 2.0 * M_PI * u2;
-    s->gauss_spare = rad * sin(ang);
-    s->has_spare = 1;
-    return rad * cos(ang);
-}
-
 /* outward unit normal of the pipe surface at the point of the pipe closest to pt */
 static void pipe_normal(const Plant *p, const double pt[3], double n[3]) {
     const double *c = p->d->xpos + 3 * p->body_pipe, *Rp = p->d->xmat + 9 * p->body_pipe;
@@ -257,7 +213,7 @@ static void compute_outputs(Plant *p, int with_noise) {
     const mjData *d = p->d;
     for (int i = 0; i < NJ; i++) { R[VR_Q + i] = d->qpos[i]; R[VR_QD + i] = d->qvel[i]; }
     for (int i = 0; i < 6; i++) {
-        double noise = with_noise && R[VR_FT_NOISE_STD + i] > 0 ? R[VR_FT_NOISE_STD + i] * gauss(&p->s) : 0.0;
+        double noise = with_noise && R[VR_FT_NOISE_STD + i] > 0 ? R[VR_FT_NOISE_STD + i] * fmu_rng_normal(&p->s.rng) : 0.0;
         R[VR_FT_RAW_S + i] = p->s.lp[i] + R[VR_FT_BIAS_S + i] + R[VR_FT_DRIFT_RATE + i] * p->s.time + noise;
     }
     const double *tip = d->site_xpos + 3 * p->site_tip, *Rt = d->site_xmat + 9 * p->site_tip;
@@ -334,9 +290,7 @@ static int apply_parameters(Plant *p) {
     if (p->s.iv[VI_PIPE_ENABLED]) m->opt.disableflags &= ~mjDSBL_CONTACT;
     else m->opt.disableflags |= mjDSBL_CONTACT;
     /* noise generator */
-    uint64_t x = (uint64_t)(uint32_t)p->s.iv[VI_SEED] * 0x2545F4914F6CDD1DULL + 12345u;
-    for (int i = 0; i < 4; i++) p->s.rng[i] = splitmix64(&x);
-    p->s.has_spare = 0;
+    fmu_rng_seed(&p->s.rng, p->s.iv[VI_SEED], 0);
     return 1;
 }
 
@@ -409,7 +363,7 @@ static void plant_defaults(Plant *p) {
 }
 
 static int plant_load(Plant *p, const char *resources) {
-    char *dir = uri_to_path(resources);
+    char *dir = fmu_uri_to_path(resources);
     if (!dir) { LOGE("no resource location given (need resources/manipulator.xml)"); return 0; }
     size_t n = strlen(dir) + 32;
     char *file = (char *)malloc(n), err[1024] = "";
