@@ -1,16 +1,16 @@
 """Every FMU the project defines, in one table, and ``build()`` that makes ``build/fmus/NAME.fmu``.
 
-Adding an FMU is one row of :data:`PROJECT_FMUS` plus the module that defines it. Two kinds of module
-define FMUs, each with one factory of a fixed shape:
+Adding an FMU is one row of :data:`PROJECT_FMUS` plus the module that defines it. Two kinds of
+module define FMUs, each with one factory of a fixed shape:
 
-- a CasADi block (controllers/): a function named after the FMU, ``NAME() -> Block``, turned into
-  sources by :func:`controllers.casadi_fmu.block_sources`;
+- a CasADi block (controllers/): a function named after the FMU, ``NAME() -> Block``, turned
+  into sources by :func:`controllers.casadi_fmu.block_sources`;
 - a hand-written C FMU (fmus/NAME/build.py): ``fmu_sources(workdir) -> (FmuSources, extra keys)``.
 
 A row names its module as a string, imported only when that FMU is built, so that building the
-controllers needs no MuJoCo and building the plant no CasADi. The registry lives in the workbench
-(cosim/) because it is the one place that knows both the FMU toolchain (fmus/) and the
-controllers: neither of those imports the other's FMUs.
+controllers needs no MuJoCo and building the plant no CasADi. The registry lives in the
+workbench (cosim/), the one layer that may know both the FMU toolchain (fmus/) and the
+controllers; fmus/ does not know which FMUs exist.
 """
 
 from __future__ import annotations

@@ -1,1 +1,1 @@
-"""FMU build toolchain (C templates, packing, build cache) and the non-controller FMUs."""
+"""FMU build toolchain (shared C in c/, packing, build cache) and the non-controller FMUs."""

@@ -1,0 +1,213 @@
+"""The package layers, read from the source: no import of a higher layer from a lower one, and no
+import cycle among modules.
+
+Layers, lowest first (docs: README layout table):
+  fmus         FMU toolchain, hand-written FMUs, the plant's model data
+  controllers  CasADi blocks; may use the fmus toolchain and the plant model
+  hardware     the HIL FMU and its support, beside controllers; may use fmus
+  cosim        the workbench (master, scenarios, registry, CLI, ...)
+  cosim.apps   applications of the workbench
+A module may import its own package and lower layers; two packages of one layer may not import
+each other. Every import counts for the layers, also one inside a function; for cycles only the
+imports that run when a module is imported (module level, outside ``if TYPE_CHECKING``).
+"""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: package -> layer (the longest matching prefix decides)
+LAYERS = {"fmus": 0, "controllers": 1, "hardware": 1, "cosim": 2, "cosim.apps": 3}
+
+
+@dataclass(frozen=True)
+class Import:
+    source: str       # importing module
+    target: str       # imported project module
+    line: int
+    module_level: bool
+
+
+def _package_of(name: str) -> str | None:
+    """The LAYERS key a module belongs to (longest prefix)."""
+    best = None
+    for pkg in LAYERS:
+        if (name == pkg or name.startswith(pkg + ".")) and (best is None or len(pkg) > len(best)):
+            best = pkg
+    return best
+
+
+def _modules(root: Path) -> dict[str, Path]:
+    """Dotted name -> file of every module under the layered packages."""
+    out = {}
+    for top in {p.split(".")[0] for p in LAYERS}:
+        for f in sorted((root / top).rglob("*.py")) if (root / top).is_dir() else []:
+            parts = list(f.relative_to(root).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts.pop()
+            out[".".join(parts)] = f
+    return out
+
+
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or \
+        (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def _imports(name: str, path: Path, known: set[str]) -> list[Import]:
+    """The project modules ``name`` imports, resolved (relative, ``from pkg import mod``)."""
+    is_package = path.name == "__init__.py"
+    package = name if is_package else name.rpartition(".")[0]
+    found: list[Import] = []
+
+    def project(target: str) -> str | None:
+        # the longest known module that target names (``import a.b.c`` of function c -> a.b)
+        while target and target not in known:
+            target = target.rpartition(".")[0]
+        return target or None
+
+    def visit(node: ast.AST, module_level: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+                visit(child, False)
+                continue
+            if isinstance(child, ast.If) and _is_type_checking(child.test):
+                visit(child, False)
+                continue
+            targets: list[str] = []
+            if isinstance(child, ast.Import):
+                targets = [a.name for a in child.names]
+            elif isinstance(child, ast.ImportFrom):
+                if child.level:
+                    base = package.split(".")[: len(package.split(".")) - child.level + 1]
+                    base_name = ".".join(base)
+                    mod = f"{base_name}.{child.module}" if child.module else base_name
+                else:
+                    mod = child.module or ""
+                # ``from pkg import mod``: the submodules named, else the module itself
+                targets = [f"{mod}.{a.name}" for a in child.names
+                           if f"{mod}.{a.name}" in known] or [mod]
+            for t in targets:
+                resolved = project(t)
+                if resolved and resolved != name:
+                    found.append(Import(name, resolved, child.lineno, module_level))
+            visit(child, module_level)
+
+    visit(ast.parse(path.read_text(), str(path)), True)
+    return found
+
+
+def layer_violations(root: Path) -> list[str]:
+    mods = _modules(root)
+    problems = []
+    for name, path in mods.items():
+        src_pkg = _package_of(name)
+        for imp in _imports(name, path, set(mods)):
+            dst_pkg = _package_of(imp.target)
+            if src_pkg is None or dst_pkg is None or dst_pkg == src_pkg:
+                continue
+            if LAYERS[dst_pkg] >= LAYERS[src_pkg]:
+                problems.append(f"{path.relative_to(root)}:{imp.line}: {name} ({src_pkg}) "
+                                f"imports {imp.target} ({dst_pkg}), not a lower layer")
+    return problems
+
+
+def import_cycles(root: Path) -> list[list[str]]:
+    """Strongly connected groups (more than one module) of the module-level import graph."""
+    mods = _modules(root)
+    graph = {n: sorted({i.target for i in _imports(n, p, set(mods)) if i.module_level})
+             for n, p in mods.items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    groups: list[list[str]] = []
+
+    def connect(v: str) -> None:  # Tarjan
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            if len(group) > 1:
+                groups.append(sorted(group))
+
+    for v in graph:
+        if v not in index:
+            connect(v)
+    return groups
+
+
+def test_no_package_imports_a_higher_layer():
+    assert layer_violations(ROOT) == []
+
+
+def test_no_module_level_import_cycle():
+    assert import_cycles(ROOT) == []
+
+
+def test_the_registry_names_only_modules_below_the_workbench():
+    # registry rows are imported by name when an FMU is built, invisible to the ast check above
+    from cosim.registry import PROJECT_FMUS
+
+    for name, entry in PROJECT_FMUS.items():
+        assert LAYERS[_package_of(entry.module)] < LAYERS["cosim"], (name, entry.module)
+
+
+def _write(root: Path, files: dict[str, str]) -> None:
+    for rel, text in files.items():
+        f = root / rel
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(text)
+
+
+@pytest.mark.parametrize("files, expected", [
+    ({"fmus/a.py": "def f():\n    from controllers import b\n", "controllers/b.py": ""},
+     "fmus/a.py:2: fmus.a (fmus) imports controllers.b (controllers)"),
+    ({"controllers/a.py": "from hardware.b import x\n", "hardware/b.py": "x = 1\n"},
+     "controllers/a.py:1: controllers.a (controllers) imports hardware.b (hardware)"),
+    ({"cosim/a.py": "from .apps import paper\n", "cosim/apps/__init__.py": "",
+      "cosim/apps/paper.py": ""},
+     "cosim/a.py:1: cosim.a (cosim) imports cosim.apps.paper (cosim.apps)"),
+])
+def test_the_layer_check_finds_an_upward_import(tmp_path, files, expected):
+    _write(tmp_path, files)
+    problems = layer_violations(tmp_path)
+    assert len(problems) == 1 and problems[0].startswith(expected)
+
+
+def test_the_layer_check_allows_downward_imports(tmp_path):
+    _write(tmp_path, {"cosim/apps/paper.py": "from cosim import master\nfrom ..scenario import S\n"
+                                             "from controllers import c\n",
+                      "cosim/master.py": "", "cosim/scenario.py": "S = 1\n",
+                      "controllers/c.py": "import fmus.d\n", "fmus/d.py": ""})
+    assert layer_violations(tmp_path) == []
+
+
+def test_the_cycle_check_finds_a_module_level_cycle_only(tmp_path):
+    _write(tmp_path, {"cosim/a.py": "from . import b\n", "cosim/b.py": "from .c import x\n",
+                      "cosim/c.py": "from cosim.a import y\nx = 1\n",
+                      "cosim/d.py": "def f():\n    from . import e\n",
+                      "cosim/e.py": "from . import d\n",
+                      "cosim/f.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                                    "    from .g import G\n",
+                      "cosim/g.py": "from .f import F\n"})
+    assert import_cycles(tmp_path) == [["cosim.a", "cosim.b", "cosim.c"]]
