@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .linalg import skew_np
+
 MAX_CONDITION = 100.0
 G0 = 9.81
 #: What each entry of gamma is (units; vectors in {S}), as written next to it in the files.
@@ -59,17 +61,13 @@ class CalibrationResult:
         return self.residual_force, self.residual_torque
 
 
-def _skew(v) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def regressor(rotation_S_B, g0: float = G0) -> np.ndarray:
     """Phi(R) (6 x 10) of one pose: [f; mu] = Phi gamma."""
     u = np.asarray(rotation_S_B, float).reshape(3, 3).T @ np.array([0.0, 0.0, 1.0])
     phi = np.zeros((6, 10))
     phi[:3, 0] = -g0 * u
     phi[:3, 1:4] = np.eye(3)
-    phi[3:, 4:7] = _skew(u)
+    phi[3:, 4:7] = skew_np(u)
     phi[3:, 7:10] = np.eye(3)
     return phi
 

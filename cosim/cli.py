@@ -24,7 +24,7 @@ from .errors import CosimError, ScenarioError
 
 
 def _cmd_build(args) -> int:
-    from fmus import registry
+    from . import registry
 
     names = args.names or registry.available()
     for n in names:
@@ -100,7 +100,7 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_info(args) -> int:
-    from fmus import registry
+    from cosim import registry
 
     from .fmu_instance import ModelInfo
 

@@ -54,7 +54,7 @@ def resolve_fmu(spec: ComponentSpec, scenario_path: Path, build: bool) -> Path:
     if spec.fmu.endswith(".fmu") or "/" in spec.fmu:
         f = Path(spec.fmu)
         return f if f.is_absolute() else (scenario_path.parent / f).resolve()
-    from fmus import registry
+    from .. import registry
 
     if spec.fmu not in registry.PROJECT_FMUS:
         raise ScenarioError([located(
