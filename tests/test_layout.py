@@ -23,7 +23,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 #: package -> layer (the longest matching prefix decides)
-LAYERS = {"fmus": 0, "controllers": 1, "hardware": 1, "cosim": 2, "cosim.apps": 3}
+# the command line is the entry point above everything: it dispatches to the applications
+LAYERS = {"fmus": 0, "controllers": 1, "hardware": 1, "cosim": 2, "cosim.apps": 3,
+          "cosim.cli": 4, "cosim.__main__": 5}
 
 
 @dataclass(frozen=True)
