@@ -21,7 +21,7 @@ import fmpy
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
 
-from .errors import FmuLoadError
+from .errors import FmuLoadError, SimulationError
 
 STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal",
           5: "fmi2Pending"}
@@ -185,6 +185,13 @@ class FmuInstance:
 
     def last_message(self) -> str:
         return self.messages[-1] if self.messages else ""
+
+    def call_failed(self, call: str, status: int, t: float) -> SimulationError:
+        """The error to raise when ``call`` returned ``status`` at time t (s)."""
+        msg = self.last_message()
+        return SimulationError(
+            f"component {self.name!r}: {call} returned {STATUS.get(status, status)} at "
+            f"t = {t:.6g} s" + (f": {msg}" if msg else ""), time=t)
 
     def close(self) -> None:
         slave = getattr(self, "slave", None)

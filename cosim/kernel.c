@@ -1,71 +1,29 @@
-/* The master's stepping loop in C: the same schedule as cosim/master.py's Python loop.
+/* The master's stepping loop in C: the same schedule as the Python loop (cosim/stepping.py).
  *
- * The Python master builds the plan (which component sets which inputs from which outputs,
- * in which order, in every phase of the multirate cycle) and hands this loop the FMUs' own
- * fmi2SetReal / fmi2GetReal / fmi2DoStep entry points. Per base step k, phase ph = k mod L:
+ * The Python master builds the schedule (cosim/schedule.py: which component sets which inputs
+ * from which outputs, in which order, in every phase of the multirate cycle); cosim/kernel.py
+ * lays it out as a KPlan and hands this loop the FMUs' own fmi2SetReal / fmi2GetReal /
+ * fmi2DoStep entry points. Per base step k, phase ph = k mod L:
  *   pass 1: for each active component in order: set its early input runs, get its outputs;
  *   pass 2: set the late input runs;
- *   record the outputs every `every` steps;
+ *   record the recorded signal slots every `every` steps (the recording observer's fast path);
  *   step every active component from t_k = k * base by its own h.
  * Events, progress and real-time pacing stay in Python, between calls.
  * Time is charged to components from one clock reading to the next, as in Python.
+ *
+ * The structs are declared once, in cosim/kernel_layout.py, which generates kernel_plan.h.
  */
-#include <stddef.h>
 #include <time.h>
 
-typedef int (*SetRealFn)(void *, const unsigned *, size_t, const double *);
-typedef int (*GetRealFn)(void *, const unsigned *, size_t, double *);
-typedef int (*DoStepFn)(void *, double, double, int);
+#include "kernel_plan.h"
 
-typedef struct {
-    void *instance;
-    SetRealFn set_real;
-    GetRealFn get_real;
-    DoStepFn do_step;
-    double h;
-    const unsigned *out_vr;
-    size_t n_out;
-    double *out;
-} KComp;
-
-typedef struct {          /* one fmi2SetReal: n inputs read from consecutive outputs */
-    int comp;
-    const unsigned *vr;
-    size_t n;
-    const double *src;
-} KRun;
-
-typedef struct {          /* a component's runs [run0, run1), then (pass 1) its outputs */
-    int comp;
-    int run0, run1;
-} KOp;
-
-typedef struct {
-    int n_comps;
-    KComp *comps;
-    KRun *runs;
-    int L;
-    const int *p1_start;  /* pass-1 ops of phase ph: p1[p1_start[ph] .. p1_start[ph + 1]) */
-    const KOp *p1;
-    const int *p2_start;
-    const KOp *p2;
-    const int *do_start;
-    const int *do_comp;
-    double base;
-    long every;
-    const double *signals;
-    const long *rec_idx;
-    long n_rec;
-    double *rec_data;     /* rows of (1 + n_rec) doubles: t, then the recorded outputs */
-    long rec_cap;
-    long rec_row;         /* in/out: next row */
-    long long *acc_ns;    /* per component */
-    /* out: where it failed */
-    long fail_k;
-    int fail_comp;
-    int fail_call;        /* 0 fmi2SetReal, 1 fmi2GetReal, 2 fmi2DoStep */
-    int fail_status;
-} KPlan;
+/* Entry i of the layout table (sizeof / offsetof as compiled); 0 past its end. */
+int cosim_kernel_layout(int i, const char **name, size_t *value) {
+    if (i < 0 || i >= COSIM_PLAN_LAYOUT_N) return 0;
+    *name = cosim_plan_layout_names[i];
+    *value = cosim_plan_layout_values[i];
+    return 1;
+}
 
 static long long now_ns(void) {
     struct timespec ts;

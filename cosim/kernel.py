@@ -1,8 +1,9 @@
-"""Build and load the C stepping loop (cosim/kernel.c) and give it the master's schedule.
+"""Build and load the C stepping loop (cosim/kernel.c) and lay a run's schedule out for it.
 
-The library is compiled once with the system C compiler into ``build/kernel/`` (named by a
-hash of its source and the compiler command) and loaded with ctypes. If it cannot be built,
-the master falls back to its Python loop, which does exactly the same.
+The library is compiled once with the system C compiler into ``build/kernel/<key>/``, next to
+the ``kernel_plan.h`` generated from cosim/kernel_layout.py; the key hashes the source, that
+header and the compiler command. It is loaded with ctypes. If it cannot be built, the master
+steps with its Python loop (cosim/stepping.py), which does exactly the same.
 """
 
 from __future__ import annotations
@@ -12,46 +13,41 @@ import hashlib
 import logging
 import os
 import subprocess
-from ctypes import (POINTER, Structure, c_double, c_int, c_long, c_longlong,
-                    c_size_t, c_uint, c_void_p)
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_long, c_longlong, c_size_t, \
+    c_uint
 from pathlib import Path
 
 import numpy as np
 
+from . import kernel_layout
+from .fmu_instance import FmuInstance
+from .kernel_layout import CALLS, KComp, KOp, KPlan, KRun
+from .recording import Recording
+from .schedule import Schedule
+from .stepping import StepFailed
+
 log = logging.getLogger("cosim.kernel")
 SOURCE = Path(__file__).with_name("kernel.c")
+HEADER_NAME = "kernel_plan.h"
 _lib = None
 _tried = False
 
 
-class KComp(Structure):
-    _fields_ = [("instance", c_void_p), ("set_real", c_void_p), ("get_real", c_void_p),
-                ("do_step", c_void_p), ("h", c_double), ("out_vr", POINTER(c_uint)),
-                ("n_out", c_size_t), ("out", POINTER(c_double))]
+def compile_command() -> list[str]:
+    from fmus.packing import CC
+
+    return [CC, "-O2", "-shared", "-fPIC", "-std=c99", "-D_POSIX_C_SOURCE=199309L"]
 
 
-class KRun(Structure):
-    _fields_ = [("comp", c_int), ("vr", POINTER(c_uint)), ("n", c_size_t),
-                ("src", POINTER(c_double))]
+def build_key(source: bytes, header: str, cmd: list[str]) -> str:
+    """The build folder's name: a change to the loop, the layout or the command rebuilds."""
+    return hashlib.sha256(source + header.encode() + " ".join(cmd).encode()).hexdigest()[:16]
 
 
-class KOp(Structure):
-    _fields_ = [("comp", c_int), ("run0", c_int), ("run1", c_int)]
-
-
-class KPlan(Structure):
-    _fields_ = [("n_comps", c_int), ("comps", POINTER(KComp)), ("runs", POINTER(KRun)),
-                ("L", c_int), ("p1_start", POINTER(c_int)), ("p1", POINTER(KOp)),
-                ("p2_start", POINTER(c_int)), ("p2", POINTER(KOp)),
-                ("do_start", POINTER(c_int)), ("do_comp", POINTER(c_int)),
-                ("base", c_double), ("every", c_long), ("signals", POINTER(c_double)),
-                ("rec_idx", POINTER(c_long)), ("n_rec", c_long), ("rec_data", POINTER(c_double)),
-                ("rec_cap", c_long), ("rec_row", c_long), ("acc_ns", POINTER(c_longlong)),
-                ("fail_k", c_long), ("fail_comp", c_int), ("fail_call", c_int),
-                ("fail_status", c_int)]
-
-
-CALLS = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
 
 
 def library():
@@ -62,24 +58,27 @@ def library():
     _tried = True
     if os.environ.get("COSIM_PYTHON_LOOP"):
         return None
-    from fmus.packing import CC
     from fmus.paths import build_dir
 
-    cmd = [CC, "-O2", "-shared", "-fPIC", "-std=c99", "-D_POSIX_C_SOURCE=199309L"]
-    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(cmd).encode()).hexdigest()[:16]
-    out = build_dir().parent / "kernel" / f"cosim_kernel_{key}.so"
+    cmd = compile_command()
+    header = kernel_layout.header()
+    folder = build_dir().parent / "kernel" / build_key(SOURCE.read_bytes(), header, cmd)
+    out = folder / "cosim_kernel.so"
     try:
         if not out.exists():
-            out.parent.mkdir(parents=True, exist_ok=True)
-            tmp = out.with_suffix(f".{os.getpid()}.tmp")
-            proc = subprocess.run(cmd + ["-o", str(tmp), str(SOURCE)], capture_output=True,
-                                  text=True)
+            folder.mkdir(parents=True, exist_ok=True)
+            _write_atomic(folder / HEADER_NAME, header.encode())
+            tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")
+            proc = subprocess.run(cmd + [f"-I{folder}", "-o", str(tmp), str(SOURCE)],
+                                  capture_output=True, text=True)
             if proc.returncode != 0:
                 raise OSError(proc.stderr.strip().splitlines()[-1] if proc.stderr else "cc failed")
             os.replace(tmp, out)
         lib = ctypes.CDLL(str(out))
         lib.cosim_kernel_run.argtypes = [POINTER(KPlan), c_long, c_long]
         lib.cosim_kernel_run.restype = c_int
+        lib.cosim_kernel_layout.argtypes = [c_int, POINTER(c_char_p), POINTER(c_size_t)]
+        lib.cosim_kernel_layout.restype = c_int
         _lib = lib
     except OSError as e:
         log.warning("C stepping loop unavailable (%s); using the Python loop", e)
@@ -87,80 +86,102 @@ def library():
     return _lib
 
 
-def _fn_address(f) -> int:
-    return ctypes.cast(f, c_void_p).value
+def compiled_layout(lib) -> dict[str, int]:
+    """sizeof / offsetof of the plan's structs as the C compiler laid them out."""
+    out, i = {}, 0
+    name, value = c_char_p(), c_size_t()
+    while lib.cosim_kernel_layout(i, byref(name), byref(value)):
+        out[name.value.decode()] = value.value
+        i += 1
+    return out
 
 
 def _int_array(values) -> ctypes.Array:
     return (c_int * max(1, len(values)))(*values)
 
 
-class Plan:
-    """The KPlan of a master's schedule; keeps every buffer it points to alive."""
+def _double_ptr(signals: np.ndarray, slot: int):
+    return ctypes.cast(signals.ctypes.data + 8 * slot, POINTER(c_double))
 
-    def __init__(self, master):
-        comps = master.comps
-        self.kcomps = (KComp * len(comps))()
-        for c, kc in zip(comps, self.kcomps):
-            kc.instance = c.inst.component.value
-            kc.set_real = _fn_address(c.inst.c_set_real)
-            kc.get_real = _fn_address(c.inst.c_get_real)
-            kc.do_step = _fn_address(c.inst.c_do_step)
-            kc.h = c.h
-            kc.out_vr = ctypes.cast(c.out_vr, POINTER(c_uint))
-            kc.n_out = c.out_n.value
-            kc.out = ctypes.cast(c.out_buf, POINTER(c_double))
+
+class Plan:
+    """A schedule laid out as a KPlan over the run's FMUs, signal vector and recording; keeps
+    every buffer the plan points to alive."""
+
+    def __init__(self, schedule: Schedule, instances: list[FmuInstance], signals: np.ndarray,
+                 rec_slots: np.ndarray, every: int, recording: Recording, acc: list):
+        slots = schedule.components
+        self.keep: list = []  # the ctypes arrays the plan points into
+        self.kcomps = (KComp * len(slots))()
+        for slot, inst, kc in zip(slots, instances, self.kcomps):
+            n_out = len(slot.out_vrs)
+            out_vr = (c_uint * max(1, n_out))(*slot.out_vrs)
+            self.keep.append(out_vr)
+            kc.instance = inst.component.value
+            kc.set_real = ctypes.cast(inst.c_set_real, ctypes.c_void_p).value
+            kc.get_real = ctypes.cast(inst.c_get_real, ctypes.c_void_p).value
+            kc.do_step = ctypes.cast(inst.c_do_step, ctypes.c_void_p).value
+            kc.h = slot.h
+            kc.out_vr = ctypes.cast(out_vr, POINTER(c_uint))
+            kc.n_out = n_out
+            if n_out:
+                kc.out = _double_ptr(signals, slot.out_offset)
+            else:  # nothing is written through it; still a valid buffer
+                dummy = (c_double * 1)()
+                self.keep.append(dummy)
+                kc.out = ctypes.cast(dummy, POINTER(c_double))
+        # every component's early runs, then its late runs; an op names its range
         runs: list[tuple[int, object]] = []
-        run_index: dict[tuple[int, str], tuple[int, int]] = {}
-        for c in comps:
-            for which in ("early", "late"):
-                group = getattr(c, which) or ()
+        early_range, late_range = {}, {}
+        for slot in slots:
+            for group, ranges in ((slot.early, early_range), (slot.late, late_range)):
                 start = len(runs)
-                runs += [(c.index, r) for r in group]
-                run_index[(c.index, which)] = (start, len(runs))
+                runs += [(slot.index, r) for r in group]
+                ranges[slot.index] = (start, len(runs))
         self.kruns = (KRun * max(1, len(runs)))()
-        for kr, (ci, (vr, n, src)) in zip(self.kruns, runs):
-            kr.comp, kr.vr, kr.n = ci, ctypes.cast(vr, POINTER(c_uint)), n.value
-            kr.src = ctypes.cast(src, POINTER(c_double))
+        for kr, (ci, run) in zip(self.kruns, runs):
+            vr = (c_uint * len(run.vrs))(*run.vrs)
+            self.keep.append(vr)
+            kr.comp, kr.vr, kr.n = ci, ctypes.cast(vr, POINTER(c_uint)), len(run.vrs)
+            kr.src = _double_ptr(signals, run.first_slot)
         p1, p2, do, p1s, p2s, dos = [], [], [], [0], [0], [0]
-        for ph in range(master.L):
-            for op in master.p1[ph]:
-                p1.append((op[0], *run_index[(op[0], "early")]))
-            for op in master.p2[ph]:
-                p2.append((op[0], *run_index[(op[0], "late")]))
-            do += [op[0] for op in master.do[ph]]
+        for phase in schedule.phases:
+            p1 += [KOp(i, *early_range[i]) for i in phase.pass1]
+            p2 += [KOp(i, *late_range[i]) for i in phase.pass2]
+            do += list(phase.step)
             p1s.append(len(p1))
             p2s.append(len(p2))
             dos.append(len(do))
-        self.p1 = (KOp * max(1, len(p1)))(*[KOp(*x) for x in p1])
-        self.p2 = (KOp * max(1, len(p2)))(*[KOp(*x) for x in p2])
+        self.p1 = (KOp * max(1, len(p1)))(*p1)
+        self.p2 = (KOp * max(1, len(p2)))(*p2)
         self.p1s, self.p2s, self.dos = _int_array(p1s), _int_array(p2s), _int_array(dos)
         self.do = _int_array(do)
-        self.rec_idx = np.ascontiguousarray(master.rec_sig_idx, dtype=np.int64)
-        self.acc = np.zeros(len(comps), dtype=np.int64)
-        rec = master.rec
+        self.rec_idx = np.ascontiguousarray(rec_slots, dtype=np.int64)
+        self.acc = np.zeros(len(slots), dtype=np.int64)
+        self.component_ns = acc  # the master's per-component times, ns
+        self.signals = signals
+        self.recording = recording
         self.plan = KPlan(
-            n_comps=len(comps), comps=self.kcomps, runs=self.kruns, L=master.L,
+            n_comps=len(slots), comps=self.kcomps, runs=self.kruns, L=schedule.cycle,
             p1_start=self.p1s, p1=self.p1, p2_start=self.p2s, p2=self.p2,
-            do_start=self.dos, do_comp=self.do, base=master.base, every=master.rec_every,
-            signals=master.signals.ctypes.data_as(POINTER(c_double)),
+            do_start=self.dos, do_comp=self.do, base=schedule.base, every=every,
+            signals=_double_ptr(signals, 0),
             rec_idx=self.rec_idx.ctypes.data_as(POINTER(c_long)), n_rec=len(self.rec_idx),
-            rec_data=rec.data.ctypes.data_as(POINTER(c_double)), rec_cap=rec.data.shape[0],
-            rec_row=rec.rows, acc_ns=self.acc.ctypes.data_as(POINTER(c_longlong)))
-        self.master = master
+            rec_data=recording.data.ctypes.data_as(POINTER(c_double)),
+            rec_cap=recording.data.shape[0], rec_row=recording.rows,
+            acc_ns=self.acc.ctypes.data_as(POINTER(c_longlong)))
+        self.lib = library()
 
-    def run(self, k0: int, k1: int, acc: list) -> int:
-        """Steps k0 .. k1-1 in C; returns 0 or the failing (component index, call, status, k)
-        through ``failure``. Component times are added to ``acc``."""
-        lib = library()
-        self.plan.rec_row = self.master.rec.rows
+    def run(self, k0: int, k1: int) -> None:
+        """Base steps k0 .. k1-1 in C, component times added to ``component_ns``; raises
+        StepFailed at the first failing FMU call."""
+        acc = self.component_ns
+        self.plan.rec_row = self.recording.rows
         self.acc[:] = 0
-        status = lib.cosim_kernel_run(ctypes.byref(self.plan), k0, k1)
-        self.master.rec.rows = self.plan.rec_row
+        status = self.lib.cosim_kernel_run(byref(self.plan), k0, k1)
+        self.recording.rows = self.plan.rec_row
         for i, ns in enumerate(self.acc):
             acc[i] += int(ns)
         if status:
             p = self.plan
-            return p.fail_k, p.fail_comp, CALLS[p.fail_call], p.fail_status
-        return None
-
+            raise StepFailed(p.fail_k, p.fail_comp, CALLS[p.fail_call], p.fail_status)

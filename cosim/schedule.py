@@ -1,0 +1,200 @@
+"""The stepping schedule: which component sets which inputs from which outputs, in which order,
+in every phase of the multirate cycle. Built once per run from the resolved scenario (no FMU
+is loaded for it); the Python loop (cosim/stepping.py) and the C loop (cosim/kernel.c, through
+cosim/kernel.py) both step from it.
+
+The signal vector holds every component's Real outputs (component after component, in visiting
+order), then one slot per recorded value that the master sets itself (an unconnected input or
+a parameter, set by the scenario and its events), so that the recording reads those like
+outputs. Inputs are set straight from it in runs of consecutive slots: one fmi2SetReal per run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import SimulationError
+from .scenario import ResolvedScenario
+
+MAX_CYCLE = 100_000  # base steps after which the components' step ratios repeat
+
+
+@dataclass(frozen=True)
+class InputRun:
+    """One fmi2SetReal: the inputs ``vrs`` read from the consecutive slots from ``first_slot``."""
+
+    first_slot: int
+    vrs: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class ComponentSlot:
+    """One component's place in the schedule."""
+
+    index: int  # position in the visiting order
+    name: str
+    ratio: int  # communicates every `ratio` base steps
+    h: float  # communication step, s
+    out_names: tuple[str, ...]  # its Real outputs
+    out_vrs: tuple[int, ...]
+    out_offset: int  # slot of its first Real output in the signal vector
+    early: tuple[InputRun, ...]  # set in pass 1, just before its outputs are read
+    late: tuple[InputRun, ...]  # set in pass 2, once every active component's outputs are read
+
+
+@dataclass(frozen=True)
+class Phase:
+    """Base step k with k mod L == this phase: component indices, in visiting order."""
+
+    pass1: tuple[int, ...]  # set early inputs, read outputs
+    pass2: tuple[int, ...]  # set late inputs
+    step: tuple[int, ...]  # fmi2DoStep
+
+
+@dataclass(frozen=True)
+class Schedule:
+    algorithm: str
+    base: float  # base step, s
+    n_steps: int
+    components: tuple[ComponentSlot, ...]
+    phases: tuple[Phase, ...]  # the cycle of L = len(phases) base steps
+    n_signals: int  # length of the signal vector (at least 1)
+    # (component, variable) -> slot: every Real output, every mirrored value, and each
+    # recorded input fed every base step from one output (the slot of that output)
+    signal_slots: dict[tuple[str, str], int]
+    # recorded values the master sets: it writes their slot whenever it sets them
+    mirrored: dict[tuple[str, str], int]
+
+    @property
+    def cycle(self) -> int:
+        return len(self.phases)
+
+
+def _algebraic_loop_message(cycle: list[tuple[str, str, str, str]]) -> str:
+    parts = [f"{s}.{sv} -> {d}.{dv}" for s, sv, d, dv in cycle]
+    comps = []
+    for s, _, _, _ in cycle:
+        if s not in comps:
+            comps.append(s)
+    return (f"algebraic loop between {', '.join(comps)}: " + "; ".join(parts) +
+            " (every output on the cycle depends directly on the input before it; "
+            "break it with a component without direct feedthrough, or use algorithm: jacobi)")
+
+
+def feedthrough_order(resolved: ResolvedScenario) -> list[str]:
+    """Topological order of the components over direct-feedthrough connections."""
+    models = resolved.models
+    edges: dict[str, list[tuple[str, str, str, str]]] = {n: [] for n in models}
+    for c in resolved.connections:
+        deps = models[c.dst].dependencies
+        if any(c.dst_var in d for d in deps.values()):
+            edges[c.src].append((c.src, c.src_var, c.dst, c.dst_var))
+    order, state = [], {}
+
+    def visit(n, path):
+        state[n] = 1
+        for e in edges[n]:
+            m = e[2]
+            if state.get(m) == 1:
+                start = next(i for i, pe in enumerate(path) if pe[0] == m) if path else 0
+                cycle = path[start:] + [e]
+                if cycle[0][0] != m:
+                    cycle = [e]
+                raise SimulationError(_algebraic_loop_message(cycle))
+            if state.get(m) is None:
+                visit(m, path + [e])
+        state[n] = 2
+        order.append(n)
+
+    for n in models:
+        if state.get(n) is None:
+            visit(n, [])
+    return order[::-1]
+
+
+def visiting_order(resolved: ResolvedScenario) -> list[str]:
+    """Gauss-Seidel: the feedthrough order (refuses algebraic loops); Jacobi: as declared."""
+    if resolved.scenario.algorithm == "gauss-seidel":
+        return feedthrough_order(resolved)
+    return list(resolved.models)
+
+
+def _input_runs(pairs: list[tuple[int, int]]) -> tuple[InputRun, ...]:
+    """(source slot, input vr) pairs as runs of consecutive source slots."""
+    pairs = sorted(pairs)
+    runs, start = [], 0
+    for j in range(1, len(pairs) + 1):
+        if j == len(pairs) or pairs[j][0] != pairs[j - 1][0] + 1:
+            seg = pairs[start:j]
+            runs.append(InputRun(seg[0][0], tuple(vr for _, vr in seg)))
+            start = j
+    return tuple(runs)
+
+
+def build_schedule(resolved: ResolvedScenario, order: list[str]) -> Schedule:
+    """The schedule of ``resolved`` visiting components in ``order``."""
+    sc = resolved.scenario
+    models = resolved.models
+    out_names: dict[str, tuple[str, ...]] = {}
+    offsets: dict[str, int] = {}
+    total = 0
+    for name in order:
+        info = models[name]
+        out_names[name] = tuple(n for n in info.names("output")
+                                if info.variables[n].type == "Real")
+        offsets[name] = total
+        total += len(out_names[name])
+
+    connected = {(k.dst, k.dst_var): k for k in resolved.connections}
+    mirrored: dict[tuple[str, str], int] = {}
+    aliases: dict[tuple[str, str], tuple[str, str]] = {}
+    for comp, var in resolved.record:
+        vi = models[comp].variables[var]
+        if vi.type != "Real" or vi.causality not in ("input", "parameter"):
+            continue
+        if (comp, var) in connected:
+            if resolved.ratios[comp] == 1:  # then the input equals its source at every step
+                k = connected[(comp, var)]
+                aliases[(comp, var)] = (k.src, k.src_var)
+        else:
+            mirrored[(comp, var)] = total + len(mirrored)
+    slots = dict(mirrored)
+    for name in order:
+        for j, n in enumerate(out_names[name]):
+            slots[(name, n)] = offsets[name] + j
+    for key, src in aliases.items():
+        slots[key] = slots[src]
+
+    pos = {name: i for i, name in enumerate(order)}
+    components = []
+    for i, name in enumerate(order):
+        info = models[name]
+        conns = [k for k in resolved.connections if k.dst == name]
+        if sc.algorithm == "gauss-seidel":
+            early = [k for k in conns if pos[k.src] < i]
+            late = [k for k in conns if pos[k.src] >= i]
+        else:
+            early, late = [], conns
+
+        def runs(ks):
+            return _input_runs([(slots[(k.src, k.src_var)], info.variables[k.dst_var].vr)
+                                for k in ks])
+
+        components.append(ComponentSlot(
+            i, name, resolved.ratios[name], resolved.steps[name], out_names[name],
+            tuple(info.variables[n].vr for n in out_names[name]), offsets[name],
+            runs(early), runs(late)))
+
+    ratios = [c.ratio for c in components]
+    cycle = math.lcm(*ratios) if ratios else 1
+    if cycle > MAX_CYCLE:
+        raise SimulationError(f"the components' step ratios {sorted(set(ratios))} repeat "
+                              f"only every {cycle} base steps; choose commensurate steps")
+    phases = []
+    for ph in range(cycle):
+        active = tuple(c.index for c in components if ph % c.ratio == 0)
+        phases.append(Phase(active, tuple(i for i in active if components[i].late), active))
+    return Schedule(sc.algorithm, sc.step, int(round(sc.stop_time / sc.step)),
+                    tuple(components), tuple(phases), max(total + len(mirrored), 1), slots,
+                    mirrored)
