@@ -91,8 +91,8 @@ class Execution:
     """Runs ``advance(k0, k1)`` over base steps 0 .. n_steps-1 in chunks.
 
     ``on_interrupt(k_done)`` is called when Ctrl-C (KeyboardInterrupt) stops the loop, with
-    the number of base steps completed before the chunk it hit; the interrupt then goes on up
-    (the master closes the FMUs on its way out)."""
+    the number of base steps completed (a chunk it hit while stepping does not count); the
+    interrupt then goes on up (the master closes the FMUs on its way out)."""
 
     def __init__(self, pacing: Pacing | None = None, progress: ProgressBar | None = None,
                  on_interrupt: Callable[[int], None] | None = None):
@@ -113,19 +113,20 @@ class Execution:
         pacing, bar = self.pacing, self.progress
         if bar is not None:
             bar.open(n_steps)
-        k = 0
+        k = done = 0
         try:
             pacing.start(base)
             while k < n_steps:
                 k_next = min(n_steps, k + chunk)
                 advance(k, k_next)
+                done = k_next
                 pacing.after_chunk(k_next)
                 if bar is not None:
                     bar.update(k_next - k)
                 k = k_next
         except KeyboardInterrupt:
             if self.on_interrupt is not None:
-                self.on_interrupt(k)
+                self.on_interrupt(done)
             raise
         finally:
             if bar is not None:

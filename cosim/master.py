@@ -29,12 +29,13 @@ loop from event step to event step and fills RunStats. The other layers of a run
 * cosim/stepping.py and cosim/kernel.c (through cosim/kernel.py, layout in
   cosim/kernel_layout.py): the two stepping loops over that schedule. The C loop runs unless
   ``use_kernel=False``, a recorded variable must be read from an FMU (a state, an Integer or
-  Boolean), or it cannot be compiled here; the Python loop makes exactly the same calls in the
-  same order (tested bit-identical);
+  Boolean), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
+  exactly the same calls in the same order (tested bit-identical);
 * cosim/recorder.py: the recording, an observer told each record instant (the C loop writes
   the rows of Real signals itself);
 * cosim/events.py: the manipulators: scenario values and events set on the FMUs;
-* cosim/execution.py: chunks, progress bar, real-time pacing, the Ctrl-C hook.
+* cosim/execution.py: chunks, progress bar, real-time pacing (between chunks: a paced run
+  steps one base step per chunk), the Ctrl-C hook.
 
 Per active component and base step a loop makes one ``fmi2GetReal`` (outputs written
 straight into one vector of all outputs), one ``fmi2SetReal`` per run of consecutive source
