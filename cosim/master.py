@@ -61,7 +61,7 @@ from .recorder import Recorder
 from .recording import Recording
 from .scenario import ResolvedScenario
 from .schedule import Schedule, build_schedule, feedthrough_order, visiting_order
-from .stepping import PythonLoop, StepFailed
+from .stepping import PythonLoop, StepFailed, Stepper
 
 __all__ = ["Master", "RunStats", "feedthrough_order"]
 log = logging.getLogger("cosim.master")
@@ -103,7 +103,7 @@ class _Run:
     recorder: Recorder
     acc: list[int]  # ns charged to each component
     python_loop: PythonLoop  # also does the passes at initialization and at the end
-    loop: object  # what steps the run: python_loop or a kernel.Plan (both have run(k0, k1))
+    loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
     k_done: int = 0  # base steps completed
 
 

@@ -11,11 +11,19 @@ from __future__ import annotations
 
 import time
 from ctypes import c_double, c_int, c_size_t, c_uint
+from typing import Protocol
 
 import numpy as np
 
 from .fmu_instance import FmuInstance
 from .schedule import ComponentSlot, InputRun, Schedule
+
+
+class Stepper(Protocol):
+    """A stepping loop: PythonLoop here, kernel.Plan in C."""
+
+    def run(self, k0: int, k1: int) -> None:
+        """Base steps k0 .. k1-1, with no event step inside; raises StepFailed."""
 
 
 class StepFailed(Exception):
