@@ -294,7 +294,7 @@ class Slave:
     """The C slave state machine with Python host callbacks (for tests and tools).
 
     `values` holds every input/parameter value the state machine delivered and is read for the
-    outputs; `calls` records the callbacks in order; `fail` names callbacks that should fail.
+    outputs; `calls` records the callbacks in order; `failing` names callbacks that should fail.
     """
 
     def __init__(self, uuid: bytes, variables: list[tuple[int, str, str]], *,
@@ -305,7 +305,7 @@ class Slave:
         self.values: dict[int, float] = {}
         self.types = {vr: DATA_TYPES[t] for vr, _, t in variables}
         self.calls: list[tuple] = []
-        self.fail: set[str] = set()
+        self.failing: set[str] = set()
         self.safe_values = safe_values or {}
         self._vars = (Var * max(1, len(variables)))(
             *[Var(vr, CAUSALITY[c], DATA_TYPES[t]) for vr, c, t in variables])
@@ -330,7 +330,7 @@ class Slave:
         def hook(name):
             def f(*args):
                 self.calls.append((name, *args[1:]))
-                return 1 if name in self.fail else 0
+                return 1 if name in self.failing else 0
             return f
 
         def set_value(_ctx, vr, type_, ptr):
@@ -344,7 +344,7 @@ class Slave:
         def error(_ctx, code):
             self.calls.append(("error", code))
             self.values.update(self.safe_values)
-            return 1 if "error" in self.fail else 0
+            return 1 if "error" in self.failing else 0
 
         def reset(_ctx, to_state):
             self.calls.append(("reset", to_state))
@@ -388,6 +388,10 @@ class Slave:
 
     def publish(self, tick: int) -> int:
         return self.lib.dcp_slave_publish(self.handle_ptr, tick)
+
+    def fail(self, error_name: str):
+        """A fault of the host (SIG_error)."""
+        self.lib.dcp_slave_fail(self.handle_ptr, ERRORS[error_name])
 
     def set_unix_time(self, seconds: int):
         self.lib.dcp_slave_set_unix_time(self.handle_ptr, seconds)
