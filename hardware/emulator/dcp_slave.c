@@ -69,6 +69,7 @@ typedef struct {
     int n_fds;
     FILE *log, *timing;
     int srt_active, srt_stepping, regrid;
+    uint8_t last_ntf;
     int64_t grid0_ns, period_ns;
     uint64_t tick;
     uint64_t rejected_hosts, deadline_misses, steps_done;
@@ -491,13 +492,25 @@ static int op_error(void *ctx, uint16_t code)
 
 /* ---- main loop ---- */
 
+static int in_run_superstate(uint8_t st)
+{
+    return st == DCP_SYNCHRONIZING || st == DCP_SYNCHRONIZED || st == DCP_RUNNING;
+}
+
 static void flush_outbox(emulator *e)
 {
     uint8_t buf[DCP_MAX_PDU];
     dcp_endpoint to;
     int n;
     while ((n = dcp_slave_pop(e->slave, buf, sizeof buf, &to)) > 0) {
-        if (buf[0] == DCP_NTF_STATE_CHANGED && n >= 3) log_event(e, "state %s", dcp_state_name(buf[2]));
+        if (buf[0] == DCP_NTF_STATE_CHANGED && n >= 3) {
+            /* NRT stepping (COMPUTING, COMPUTED, SENDING_D and back) is not logged per step */
+            uint8_t st = buf[2];
+            int stepping = st == DCP_COMPUTING || st == DCP_COMPUTED || st == DCP_SENDING_D ||
+                           (e->last_ntf == DCP_SENDING_D && in_run_superstate(st));
+            if (!stepping) log_event(e, "state %s", dcp_state_name(st));
+            e->last_ntf = st;
+        }
         dcp_udp_send(e->fds[0], buf, (size_t)n, to);
     }
 }

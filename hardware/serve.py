@@ -1,0 +1,210 @@
+"""Serve any FMI 2.0 Co-Simulation FMU as a DCP 1.0 slave over UDP/IPv4 (the emulator).
+
+    python3 -m hardware.serve FMU [--port P] [--bind ADDR] [--master HOST[:PORT]]
+        [--mode SRT|NRT|both] [--watchdog-ms 50] [--hold NAME=VALUE ...] [--step S]
+        [--dcpx FILE] [--log FILE] [--timing FILE] [--summary FILE] [--workdir DIR]
+
+Python does the checking and the preparation (extract the FMU with fmpy, write its .dcpx and
+the emulator's configuration); hardware/emulator/dcp_slave.c does the serving. The emulator
+listens on 127.0.0.1 unless --bind names another address (then --master is required), accepts
+datagrams only from the master host, writes an event log (states, watchdog, safe hold), a tick
+timing CSV in SRT and a JSON summary of its counters on exit (SIGTERM/SIGINT).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import build, dcpx
+from .protocol import DATA_TYPES
+
+
+class ServeError(ValueError):
+    """A bad option or FMU; one line."""
+
+
+@dataclass
+class ServeOptions:
+    fmu: Path
+    port: int = 8080
+    bind: str = "127.0.0.1"
+    master: str | None = None          # HOST or HOST:PORT; default: the loopback host
+    modes: tuple[str, ...] = ("SRT", "NRT")
+    watchdog_ms: int = 50
+    hold: dict[str, float] = field(default_factory=dict)
+    step: float | None = None
+    spin_us: int = 80
+    dcpx: Path | None = None
+    log: Path | None = None
+    timing: Path | None = None
+    summary: Path | None = None
+
+
+def _ipv4(text: str, what: str) -> str:
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        raise ServeError(f"{what} {text!r} is not an IPv4 address (a.b.c.d)") from None
+
+
+def _master(opts: ServeOptions) -> tuple[str, int]:
+    loopback = ipaddress.IPv4Address(opts.bind).is_loopback
+    if opts.master is None:
+        if not loopback:
+            raise ServeError(f"--bind {opts.bind} listens on a network: name the master that may "
+                             "register with --master HOST[:PORT]")
+        return "127.0.0.1", 0
+    host, _, port = opts.master.partition(":")
+    host = _ipv4(host, "--master")
+    if port and not (port.isdigit() and 0 < int(port) < 65536):
+        raise ServeError(f"--master port {port!r} must be 1..65535")
+    return host, int(port or 0)
+
+
+def prepare(opts: ServeOptions, workdir: Path) -> tuple[Path, dcpx.SlaveDescription]:
+    """Extract the FMU into workdir, write the .dcpx and the emulator's configuration."""
+    from fmpy import extract, read_model_description
+
+    fmu = Path(opts.fmu)
+    if not fmu.is_file():
+        raise ServeError(f"{fmu}: no such FMU")
+    _ipv4(opts.bind, "--bind")
+    master = _master(opts)
+    if not 0 <= opts.port < 65536:
+        raise ServeError(f"--port {opts.port} must be 0..65535")
+    if opts.watchdog_ms < 0:
+        raise ServeError("--watchdog-ms must be >= 0 (0 switches the watchdog off)")
+    try:
+        md = read_model_description(str(fmu), validate=False)
+    except Exception as e:  # fmpy raises many kinds for a broken zip or XML
+        raise ServeError(f"{fmu}: cannot read modelDescription.xml ({e})") from None
+    if md.coSimulation is None or md.fmiVersion != "2.0":
+        raise ServeError(f"{fmu}: not an FMI 2.0 Co-Simulation FMU")
+    desc = dcpx.from_fmu(fmu, host=opts.bind, port=opts.port, step=opts.step,
+                         op_modes=opts.modes)
+    by_name = {v.name: v for v in desc.variables}
+    fmi_vars = {sv.name: sv for sv in md.modelVariables}
+    for name in opts.hold:
+        v = by_name.get(name)
+        if v is None or v.causality != "input":
+            inputs = ", ".join(x.name for x in desc.by_causality("input")) or "none"
+            raise ServeError(f"--hold {name}: the FMU has no input {name!r} (inputs: {inputs})")
+    unpacked = Path(extract(str(fmu), unzipdir=str(workdir / "fmu")))
+    ident = md.coSimulation.modelIdentifier
+    library = unpacked / "binaries" / "linux64" / f"{ident}.so"
+    if not library.is_file():
+        raise ServeError(f"{fmu}: no binaries/linux64/{ident}.so for this platform")
+    if opts.dcpx:
+        dcpx.write(desc, opts.dcpx)
+    lines = [f"library {library}", f"instance {ident}", f"guid {md.guid}",
+             f"resources {(unpacked / 'resources').as_uri()}",
+             f"uuid {desc.uuid.replace('-', '')}",
+             f"resolution {desc.resolution[0]} {desc.resolution[1]}",
+             f"bind {opts.bind}", f"port {opts.port}", f"master {master[0]} {master[1]}",
+             f"modes {','.join(opts.modes)}", f"watchdog_ms {opts.watchdog_ms}",
+             f"spin_us {opts.spin_us}"]
+    for key in ("log", "timing", "summary"):
+        path = getattr(opts, key)
+        if path:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            lines.append(f"{key} {Path(path).resolve()}")
+    fmi_codes = {"Real": "R", "Integer": "I", "Enumeration": "I", "Boolean": "B"}
+    for v in desc.variables:
+        sv = fmi_vars[v.name]
+        code = {"input": "i", "output": "o", "parameter": "p"}[v.causality]
+        start = float(v.start) if v.start is not None else 0.0
+        lines.append(f"var {v.value_reference} {code} {DATA_TYPES[v.data_type]} "
+                     f"{fmi_codes[sv.type]} {sv.valueReference} {start!r} {v.name}")
+    for name, value in opts.hold.items():
+        lines.append(f"hold {by_name[name].value_reference} {float(value)!r}")
+    config = workdir / "emulator.conf"
+    config.write_text("\n".join(lines) + "\n")
+    return config, desc
+
+
+def _parse_hold(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ServeError(f"--hold {item!r}: expected NAME=VALUE with a number") from None
+        if not sep or not name:
+            raise ServeError(f"--hold {item!r}: expected NAME=VALUE")
+    return out
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python3 -m hardware.serve",
+                                description="Serve an FMI 2.0 CS FMU as a DCP 1.0 slave (UDP/IPv4)")
+    p.add_argument("fmu", type=Path)
+    p.add_argument("--port", type=int, default=8080, help="control port (0: any free one)")
+    p.add_argument("--bind", default="127.0.0.1", help="listen address (default loopback)")
+    p.add_argument("--master", help="HOST[:PORT] allowed to register (default 127.0.0.1)")
+    p.add_argument("--mode", choices=["SRT", "NRT", "both"], default="both")
+    p.add_argument("--watchdog-ms", type=int, default=50,
+                   help="RUNNING without input data this long -> safe hold (0: off)")
+    p.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
+                   help="input value applied in safe hold (repeatable), e.g. brake=1")
+    p.add_argument("--step", type=float, help="communication step, s (default: the FMU's)")
+    p.add_argument("--spin-us", type=int, default=80, help="SRT: busy-wait before each tick, us")
+    p.add_argument("--dcpx", type=Path, help="write the slave description here")
+    p.add_argument("--log", type=Path, help="event log (states, watchdog, safe hold)")
+    p.add_argument("--timing", type=Path, help="SRT tick timing CSV")
+    p.add_argument("--summary", type=Path, help="JSON counters written on exit")
+    p.add_argument("--workdir", type=Path, help="where the FMU is extracted (default: a temp dir)")
+    return p
+
+
+def options_from(args: argparse.Namespace) -> ServeOptions:
+    modes = ("SRT", "NRT") if args.mode == "both" else (args.mode,)
+    return ServeOptions(fmu=args.fmu, port=args.port, bind=args.bind, master=args.master,
+                        modes=modes, watchdog_ms=args.watchdog_ms, hold=_parse_hold(args.hold),
+                        step=args.step, spin_us=args.spin_us, dcpx=args.dcpx, log=args.log,
+                        timing=args.timing, summary=args.summary)
+
+
+def run(opts: ServeOptions, workdir: Path | None = None) -> int:
+    """Prepare and run the emulator in the foreground until it is signalled; its exit code."""
+    own_dir = workdir is None
+    workdir = Path(tempfile.mkdtemp(prefix="dcp-serve-")) if own_dir else Path(workdir)
+    try:
+        config, _ = prepare(opts, workdir)
+        exe = build.emulator()
+        child = subprocess.Popen([str(exe), str(config)])
+
+        def forward(sig, _frame):
+            child.send_signal(sig)
+
+        old = {s: signal.signal(s, forward) for s in (signal.SIGTERM, signal.SIGINT)}
+        try:
+            return child.wait()
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+    finally:
+        if own_dir:
+            shutil.rmtree(workdir, ignore_errors=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return run(options_from(args), args.workdir)
+    except (ServeError, dcpx.DcpxError, build.BuildError) as e:
+        print(f"hardware.serve: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
