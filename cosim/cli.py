@@ -243,6 +243,17 @@ def make_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
+
+    # hil: the hardware-in-the-loop tools of hardware/; each parses its own options there
+    hil = sub.add_parser("hil", help="hardware-in-the-loop: DCP slave emulator, fault relay")
+    hil_sub = hil.add_subparsers(dest="hil_command", required=True)
+    for name, module, text in (
+            ("serve", "hardware.serve", "serve an FMI 2.0 CS FMU as a DCP 1.0 slave over UDP"),
+            ("netem", "hardware.netem", "UDP fault relay between a DCP master and its slave")):
+        # no option prefix here: every word, options included, goes to the module's parser
+        h = hil_sub.add_parser(name, help=text, add_help=False, prefix_chars="\0")
+        h.add_argument("args", nargs="*")
+        h.set_defaults(func=lambda a, m=module: __import__(m, fromlist=["main"]).main(a.args))
     return p
 
 
