@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
-import os
 import shutil
 import signal
 import subprocess
