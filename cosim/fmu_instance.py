@@ -15,6 +15,7 @@ import zipfile
 from ctypes import byref, c_int, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree
 
 import fmpy
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -41,6 +42,19 @@ class VariableInfo:
     description: str
 
 
+def fmi_version(path: Path) -> str | None:
+    """The ``fmiVersion`` attribute of an FMU's modelDescription.xml, read before fmpy parses
+    it (fmpy reads an FMI 3.0 description with other element names and fails on the first
+    one it misses); None when the file is not a readable FMU (fmpy reports that)."""
+    try:
+        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as f:
+            for _, element in ElementTree.iterparse(f, events=("start",)):
+                return element.get("fmiVersion")  # the root element
+    except (zipfile.BadZipFile, KeyError, OSError, ElementTree.ParseError):
+        return None
+    return None
+
+
 class ModelInfo:
     """What the master needs of a model description: variables by name, dependencies."""
 
@@ -48,6 +62,11 @@ class ModelInfo:
         self.path = Path(path)
         if not self.path.exists():
             raise FmuLoadError(f"{self.path}: FMU file not found")
+        version = fmi_version(self.path)
+        if version is not None and not version.startswith("2."):
+            raise FmuLoadError(f"{self.path}: FMI {version} FMU: this workbench runs FMI 2.0 "
+                               "Co-Simulation; export the model as an FMI 2.0 Co-Simulation FMU "
+                               f"(or run it with an FMI {version} importer)")
         try:
             md = fmpy.read_model_description(str(self.path), validate=False)
         except (zipfile.BadZipFile, KeyError, OSError) as e:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.errors import SimulationError
+from cosim.errors import ScenarioError
 from cosim.fmu_instance import ModelInfo
 from cosim.master import Master, feedthrough_order
 from cosim.recording import Recording
@@ -123,10 +123,12 @@ def test_algebraic_loop_is_reported_with_its_variables(built_fmus, tmp_path):
     connections: [a.y -> b.u, b.y -> a.u]
     """
     path = write_scenario(tmp_path, text)
-    with pytest.raises(SimulationError) as e:
-        Master(resolve(load_scenario(path)))
+    # a scenario error since issue 9: refused by resolution, at a connection on the cycle
+    with pytest.raises(ScenarioError) as e:
+        resolve(load_scenario(path))
     msg = str(e.value)
     assert "algebraic loop" in msg and "a.y -> b.u" in msg and "b.y -> a.u" in msg
+    assert msg.startswith(f"{path}:7:")
 
 
 def test_multirate_holds_a_slow_components_output(built_fmus, tmp_path):

@@ -86,7 +86,7 @@ def test_path_thickness_takes_a_reading_every_3_s(run):
     assert abs(m["mean_mm"] - m["true_mm"]) <= 0.05
     assert max(abs(m["min_mm"] - m["true_mm"]), abs(m["max_mm"] - m["true_mm"])) <= 0.25
     rec = o.recording
-    t = rec.time[(rec["gauge.new_reading"] > 0.5) & (rec.time >= 7.5075)]
+    t = rec.time[(rec["gauge.new_reading"] > 0.5) & (rec.time >= 7.5125)]
     # every 3 s, later when the contact is not acceptable at the due time (then the grid shifts)
     gaps = np.diff(t)
     assert np.all(gaps >= 3.0 - 0.006) and np.median(gaps) == pytest.approx(3.0, abs=0.006)

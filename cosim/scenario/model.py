@@ -1,6 +1,6 @@
 """The scenario as plain data: what a loader produces and what resolution checks and expands.
 
-A loader (the YAML files of :mod:`.parse` today, an SSP package later) builds a
+A loader (the YAML files of :mod:`.parse`, an SSP package in :mod:`.ssp`) builds a
 :class:`Scenario`; :func:`.resolve.resolve` checks it against its FMUs and returns a
 :class:`ResolvedScenario`, which the master runs.
 
@@ -59,6 +59,7 @@ class ComponentSpec:
     fmu: str  # a project FMU name or a path to a .fmu file (relative to the scenario file)
     pos: SourcePos = None
     step: float | None = None  # s; None: the base step
+    step_pos: SourcePos = None  # where ``step`` was written
     logging: bool = False
     values: list[Value] = field(default_factory=list)  # in order: later values win
     fmu_path: Path | None = None  # set by resolution
@@ -107,6 +108,14 @@ class Scenario:
     # (for YAML: parse.apply_variant)
     variants: dict[str, dict] = field(default_factory=dict)
     variant: str | None = None  # the variant applied, if any
+    # where top-level settings were written: "stop_time", "step", "algorithm",
+    # "record.interval" (a variant or --set that changes one moves its place)
+    pos: dict[str, SourcePos] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)  # every file read (for run.json's hashes)
+
+    def where(self, key: str) -> SourcePos:
+        """The place of a top-level setting, or the scenario file when it is not known."""
+        return self.pos.get(key) or self.path
 
 
 @dataclass

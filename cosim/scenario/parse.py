@@ -23,6 +23,9 @@ A scenario file::
     variants:                          # named overrides; `cosim run FILE --variant NAME`
       stiff: {plant.k: 100.0, stop_time: 2.0}
 
+The scenario without any variant is the variant named ``base`` (:data:`BASE`), a name that a
+file's own variants may therefore not use.
+
 ``parameters`` sets parameters, start values of states and values of unconnected inputs;
 a vector name takes a list (or one number for every element). Every problem is reported as
 ``file:line:col: what is wrong (what is expected)``, all of them at once. Names and values are
@@ -49,6 +52,7 @@ RECORD_KEYS = {"interval", "variables"}
 EVENT_KEYS = {"at", "set"}
 VARIANT_TOP_KEYS = {"stop_time", "description"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
+BASE = "base"  # the variant name of the scenario as written, without overrides
 _CONN = re.compile(r"^\s*([A-Za-z_][\w]*)\.(\S+)\s*->\s*([A-Za-z_][\w]*)\.(\S+)\s*$")
 
 
@@ -106,7 +110,8 @@ def load_scenario(path, variant: str | None = None, sets: list[str] | None = Non
         p.add(doc.pos_of("realtime"), f"realtime: expected true or false, got {realtime!r}")
         realtime = False
 
-    components = _parse_components(doc, path, p)
+    spec_files: dict[str, list[Path]] = {}  # component -> parameter files it read
+    components = _parse_components(doc, path, p, spec_files)
     connections = _parse_connections(doc, p)
     events = _parse_events(doc, p)
     rec_interval, rec_vars = _parse_record(doc, p)
@@ -119,12 +124,19 @@ def load_scenario(path, variant: str | None = None, sets: list[str] | None = Non
         if not isinstance(body, PosDict):
             p.add(variants.pos_of(vname), f"variants.{vname}: expected a mapping of "
                                           f"'component.variable: value' overrides")
+        if vname == BASE:
+            p.add(variants.key_pos(vname), f"variants.{BASE}: {BASE!r} names the scenario "
+                                           "without overrides; give this variant another name")
     p.raise_if_any()
+    positions = {key: doc.pos_of(key) for key in ("stop_time", "step", "algorithm") if key in doc}
+    if isinstance(doc.get("record"), PosDict) and "interval" in doc["record"]:
+        positions["record.interval"] = doc["record"].pos_of("interval")
+    files = [path] + [f for spec in components.values() for f in spec_files.get(spec.name, [])]
     scenario = Scenario(path=path, name=name, stop_time=stop, step=step, components=components,
                         description=description, algorithm=algorithm, realtime=realtime,
                         connections=connections, events=events, record_interval=rec_interval,
                         record_variables=rec_vars, metrics=metrics, metrics_pos=metrics_pos,
-                        variants=dict(variants))
+                        variants=dict(variants), pos=positions, files=files)
     if variant is not None:
         apply_variant(scenario, variant)
     if sets:
@@ -132,7 +144,8 @@ def load_scenario(path, variant: str | None = None, sets: list[str] | None = Non
     return scenario
 
 
-def _parse_components(doc, path: Path, p: Problems) -> dict[str, ComponentSpec]:
+def _parse_components(doc, path: Path, p: Problems,
+                      files: dict[str, list[Path]]) -> dict[str, ComponentSpec]:
     comps = doc.get("components", PosDict())
     out: dict[str, ComponentSpec] = {}
     if not isinstance(comps, PosDict) or not comps:
@@ -155,10 +168,12 @@ def _parse_components(doc, path: Path, p: Problems) -> dict[str, ComponentSpec]:
         if "step" in body:
             spec.step = number(body["step"], body.pos_of("step"), f"{where}.step", p,
                                positive=True, allow_zero=False)
+            spec.step_pos = body.pos_of("step")
         spec.logging = bool(body.get("logging", False))
         if "parameters_file" in body:
             spec.values += _load_parameter_file(body["parameters_file"], path,
-                                                body.pos_of("parameters_file"), cname, p)
+                                                body.pos_of("parameters_file"), cname, p,
+                                                files.setdefault(cname, []))
         params = body.get("parameters", PosDict())
         if not isinstance(params, PosDict):
             p.add(body.pos_of("parameters"), f"{where}.parameters: expected a mapping "
@@ -169,7 +184,8 @@ def _parse_components(doc, path: Path, p: Problems) -> dict[str, ComponentSpec]:
     return out
 
 
-def _load_parameter_file(rel, scenario_path: Path, pos, cname, p: Problems) -> list[Value]:
+def _load_parameter_file(rel, scenario_path: Path, pos, cname, p: Problems,
+                         read: list[Path]) -> list[Value]:
     if not isinstance(rel, str):
         p.add(pos, "parameters_file: expected a path to a YAML file")
         return []
@@ -185,6 +201,7 @@ def _load_parameter_file(rel, scenario_path: Path, pos, cname, p: Problems) -> l
     if not isinstance(d, PosDict):
         p.add(pos, f"parameters_file: {f} must hold a mapping variable -> value")
         return []
+    read.append(f)
     return [Value(cname, str(k), v, d.pos_of(k)) for k, v in d.items()]
 
 
@@ -286,11 +303,15 @@ def _parse_metrics(doc, p: Problems):
 
 
 def apply_variant(scenario: Scenario, variant: str) -> None:
-    """Apply a named variant: its stop_time, description and ``component.variable`` values."""
+    """Apply a named variant: its stop_time, description and ``component.variable`` values.
+    ``base`` is the scenario as written: nothing to apply."""
+    if variant == BASE:
+        return
     if variant not in scenario.variants:
         names = sorted(scenario.variants)
-        raise ScenarioError([f"{scenario.path}: no variant {variant!r}{suggest(variant, names)}; "
-                             f"variants: {', '.join(names) if names else '(none)'}"])
+        raise ScenarioError([f"--variant {variant}: {scenario.path} has no variant {variant!r}"
+                             f"{suggest(variant, names + [BASE])}; variants: "
+                             f"{', '.join([BASE] + names)}"])
     body = scenario.variants[variant]
     p = Problems()
     for key, value in body.items():
@@ -299,6 +320,7 @@ def apply_variant(scenario: Scenario, variant: str) -> None:
             if key == "stop_time":
                 scenario.stop_time = number(value, pos, f"variants.{variant}.stop_time", p,
                                             positive=True, allow_zero=False) or scenario.stop_time
+                scenario.pos["stop_time"] = pos
             else:
                 scenario.description = str(value)
             continue
@@ -329,6 +351,7 @@ def apply_sets(scenario: Scenario, sets: list[str]) -> None:
         if cv[1] == "stop_time" and cv[0] == "scenario":
             scenario.stop_time = number(value, where, "stop_time", p, positive=True,
                                         allow_zero=False) or scenario.stop_time
+            scenario.pos["stop_time"] = where
             continue
         _override(scenario, Value(cv[0], cv[1], value, where), p)
     p.raise_if_any()

@@ -13,12 +13,14 @@ from pathlib import Path
 from ..errors import CosimError, FmuLoadError, ScenarioError
 from ..fmu_instance import ModelInfo
 from ..metrics import check_metric, signals_of
+from . import timegrid
+from .graph import check_algebraic_loops
 from .model import ComponentSpec, Connection, ResolvedScenario, Scenario, Value, located
 from .problems import Problems, number, suggest
 
-SETTABLE = {"parameter", "input", "local"}
-_STEP_TOL = 1e-9  # relative: a step this close to a whole multiple of the base step is one
-_GRID_TOL = 1e-6  # in base steps: stop and event times this close to the grid are on it
+SETTABLE = {"parameter", "input", "local", "output"}  # outputs: initial="exact"/"approx" only
+#: (source type, destination type) of the connections that convert: Integer widens to Real
+WIDENING = {("Integer", "Real")}
 
 #: (component, scalar input) -> the connection that feeds it
 Sources = dict[tuple[str, str], Connection]
@@ -29,16 +31,20 @@ def resolve(scenario: Scenario, build: bool = True) -> ResolvedScenario:
     p = Problems()
     models = _load_models(scenario, build, p)
     p.raise_if_any()  # the checks below need every model
-    steps, ratios = _communication_steps(scenario, p)
-    _check_stop_time(scenario, p)
+    steps, ratios = timegrid.communication_steps(scenario, p)
+    timegrid.check_stop_time(scenario, ratios, p)
     connections = _expand_connections(scenario.connections, models, p)
     sources = _sources_of_inputs(connections, p)
+    if scenario.algorithm == "gauss-seidel":
+        check_algebraic_loops(models, connections, p)
     values = _start_values(scenario, models, sources, p)
     _check_every_input_is_fed(scenario, models, sources, values, p)
+    timegrid.check_event_times(scenario, p)
     events = _events(scenario, models, sources, p)
     record = _record_list(scenario, models, p)
-    record_every = _record_every(scenario, p)
+    record_every = timegrid.record_every(scenario, p)
     _check_metrics(scenario, models, p)
+    timegrid.check_metric_windows(scenario, p)
     p.raise_if_any()
     return ResolvedScenario(scenario, models, steps, ratios, values, connections, events, record,
                             record_every)
@@ -84,31 +90,6 @@ def _load_models(scenario: Scenario, build: bool, p: Problems) -> dict[str, Mode
         except FmuLoadError as e:
             p.add(spec.pos, f"components.{name}.fmu: {e}")
     return models
-
-
-# ----------------------------------------------------------------------------- time grid
-
-
-def _communication_steps(scenario: Scenario, p: Problems):
-    """component -> communication step (s) and its ratio to the base step (a whole number)."""
-    base = scenario.step
-    steps, ratios = {}, {}
-    for name, spec in scenario.components.items():
-        h = spec.step or base
-        n = round(h / base)
-        if n < 1 or abs(n * base - h) > _STEP_TOL * max(h, base):
-            p.add(spec.pos, f"components.{name}.step: {h!r} s is not a whole multiple of the "
-                            f"base step {base!r} s")
-            n = 1
-        steps[name], ratios[name] = n * base, n
-    return steps, ratios
-
-
-def _check_stop_time(scenario: Scenario, p: Problems) -> None:
-    n_total = scenario.stop_time / scenario.step
-    if abs(n_total - round(n_total)) > _GRID_TOL:
-        p.add(scenario.path, f"stop_time {scenario.stop_time!r} is not a whole number of base "
-                             f"steps {scenario.step!r}")
 
 
 # ----------------------------------------------------------------------------- names
@@ -168,7 +149,8 @@ def _expand_connection(c: Connection, models: dict[str, ModelInfo],
 
 def _scalar_connection_ok(c: Connection, src: ModelInfo, s: str, dst: ModelInfo, d: str,
                           p: Problems) -> bool:
-    """An output to an input, both Real, in the same unit (when both declare one)."""
+    """An output to an input of the same type (Integer may also feed Real) other than String,
+    in the same unit (when both declare one)."""
     si, di = src.variables[s], dst.variables[d]
     if si.causality != "output":
         p.add(c.pos, f"{c.src}.{s} is an {si.causality}, not an output; a connection "
@@ -176,10 +158,12 @@ def _scalar_connection_ok(c: Connection, src: ModelInfo, s: str, dst: ModelInfo,
     elif di.causality != "input":
         p.add(c.pos, f"{c.dst}.{d} is an {di.causality}, not an input; a connection "
                      "goes from an output to an input")
-    elif si.type != di.type:
-        p.add(c.pos, f"{c.src}.{s} is {si.type} but {c.dst}.{d} is {di.type}")
-    elif si.type != "Real":
-        p.add(c.pos, f"{c.src}.{s}: only Real connections are supported, not {si.type}")
+    elif "String" in (si.type, di.type):
+        p.add(c.pos, f"{c.src}.{s} -> {c.dst}.{d}: String variables cannot be connected "
+                     f"({si.type} -> {di.type}); connections carry Real, Integer and Boolean")
+    elif si.type != di.type and (si.type, di.type) not in WIDENING:
+        p.add(c.pos, f"{c.src}.{s} is {si.type} but {c.dst}.{d} is {di.type}: a connection "
+                     "keeps its type, except Integer -> Real")
     elif si.unit and di.unit and si.unit != di.unit:
         p.add(c.pos, f"unit mismatch: {c.src}.{s} is in {si.unit}, {c.dst}.{d} in {di.unit}")
     else:
@@ -247,12 +231,15 @@ def _scalar_values(model: ModelInfo, v: Value, p: Problems) -> list[tuple[str, o
     out = []
     for n, x in zip(names, values):
         info = model.variables[n]
-        if info.causality not in SETTABLE:
-            p.add(v.pos, f"{v.component}.{n} is an {info.causality}; only parameters, inputs and "
-                         "states can be set")
+        if info.causality not in SETTABLE or info.variability == "constant":
+            what = "a constant" if info.variability == "constant" else f"an {info.causality}"
+            p.add(v.pos, f"{v.component}.{n} is {what}; only parameters, inputs, states and "
+                         'outputs with initial="exact" can be set')
             continue
-        if info.causality == "local" and info.initial not in ("exact", "approx"):
-            p.add(v.pos, f"{v.component}.{n} is a calculated local; it cannot be set")
+        if info.causality in ("local", "output") and info.initial not in ("exact", "approx"):
+            p.add(v.pos, f"{v.component}.{n} is an {info.causality} computed by the FMU "
+                         f'(initial="{info.initial or "calculated"}"); only a start value with '
+                         'initial="exact" can be set')
             continue
         cx = _coerce(x, info, v.pos, p, f"{v.component}.{n}")
         if cx is not None:
@@ -306,7 +293,7 @@ def _events(scenario: Scenario, models: dict[str, ModelInfo], sources: Sources,
                 if _event_may_set(models[v.component], v, n, sources, p):
                     sets.append((v.component, n, x))
         k = ev.time / base
-        if abs(k - round(k)) > _GRID_TOL:
+        if abs(k - round(k)) > timegrid.GRID_TOL:
             p.add(ev.pos, f"event time {ev.time!r} is not on the base step grid ({base!r} s)")
         events.append((round(k) * base, sets))
     return events
@@ -318,8 +305,13 @@ def _event_may_set(model: ModelInfo, v: Value, n: str, sources: Sources, p: Prob
         p.add(v.pos, f"event: {v.component}.{n} is connected; an event cannot set it")
         return False
     info = model.variables[n]
-    if info.type != "Real":
-        p.add(v.pos, f"event: {v.component}.{n}: events set Real variables only")
+    if info.causality == "output":
+        p.add(v.pos, f"event: {v.component}.{n} is an output; it takes a start value only, "
+                     "before the run")
+        return False
+    if info.type == "String":
+        p.add(v.pos, f"event: {v.component}.{n} is a String; events set Real, Integer and "
+                     "Boolean variables")
         return False
     if info.causality == "parameter" and info.variability == "fixed":
         p.add(v.pos, f"event: {v.component}.{n} is a fixed parameter; only inputs "
@@ -356,8 +348,9 @@ def _requested_record(scenario: Scenario, models: dict[str, ModelInfo],
         if comp not in models:
             p.add(pos, f"record: unknown component {comp!r}{suggest(comp, models)}")
             continue
-        if var == "*":
-            names = models[comp].names("output")
+        if var == "*":  # every numeric output: Strings are not recorded, as by default
+            names = [n for n in models[comp].names("output")
+                     if models[comp].variables[n].type != "String"]
         else:
             names = _expand(models[comp], var)
             if names is None:
@@ -369,18 +362,6 @@ def _requested_record(scenario: Scenario, models: dict[str, ModelInfo],
             elif (comp, n) not in record:
                 record.append((comp, n))
     return record
-
-
-def _record_every(scenario: Scenario, p: Problems) -> int:
-    """The recording interval in base steps (a whole number)."""
-    base = scenario.step
-    interval = scenario.record_interval or base
-    every = round(interval / base)
-    if every < 1 or abs(every * base - interval) > _STEP_TOL * interval:
-        p.add(scenario.path, f"record.interval {interval!r} s is not a whole multiple of the "
-                             f"base step {base!r} s")
-        every = 1
-    return every
 
 
 # ----------------------------------------------------------------------------- metrics

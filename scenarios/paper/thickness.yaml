@@ -8,10 +8,10 @@ description: >
   +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. The gauge is
   set to each pipe's sound velocity (fmus/plant/README.md) and true wall (the paper's measured
   "actual thickness"); it has no calibration error or zero offset. The contact loop (adm, pos)
-  is the one of point_inspection.yaml (proposed controller). Readings are counted from 7.5075 s
+  is the one of point_inspection.yaml (proposed controller). Readings are counted from 7.5125 s
   to the end (point: 10.0 s, path: 54.0 s of 5 ms samples, so a regular 1 s / 3 s reading grid
   gives exactly 10 / 18). See docs/paper_free_and_gauge.md.
-stop_time: 17.505
+stop_time: 17.51   # a whole number of the flow's 10 ms steps
 step: 0.001
 components:
   task:
@@ -100,10 +100,10 @@ record:
               plant.contact_force_n, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
               task.p_d_B, task.phase, est.F_ext_B]
 metrics:
-  min_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: min, from: 7.5075}
-  max_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: max, from: 7.5075}
-  mean_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: mean, from: 7.5075}
-  n_valid: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: count, from: 7.5075}
+  min_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: min, from: 7.5125}
+  max_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: max, from: 7.5125}
+  mean_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: mean, from: 7.5125}
+  n_valid: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: count, from: 7.5125}
   true_mm: {type: final, signal: gauge.wall_thickness_mm}
   contact_losses: {type: falls, signal: plant.in_contact}
 variants:
@@ -134,7 +134,7 @@ variants:
     task.mode: 1
     task.depth: 0.0
     gauge.measurement_interval: 3.0
-    stop_time: 61.505
+    stop_time: 61.51
   ss2.8_path:
     plant.pipe_material: 2
     gauge.sound_velocity: 5740.0
@@ -142,7 +142,7 @@ variants:
     task.mode: 1
     task.depth: 0.0
     gauge.measurement_interval: 3.0
-    stop_time: 61.505
+    stop_time: 61.51
   ss3.8_path:
     plant.pipe_material: 3
     gauge.sound_velocity: 5740.0
@@ -150,7 +150,7 @@ variants:
     task.mode: 1
     task.depth: 0.0
     gauge.measurement_interval: 3.0
-    stop_time: 61.505
+    stop_time: 61.51
   pvc6.0_path:
     plant.pipe_material: 4
     gauge.sound_velocity: 2380.0
@@ -158,7 +158,7 @@ variants:
     task.mode: 1
     task.depth: 0.0
     gauge.measurement_interval: 3.0
-    stop_time: 61.505
+    stop_time: 61.51
   pvc9.0_path:
     plant.pipe_material: 5
     gauge.sound_velocity: 2380.0
@@ -166,4 +166,4 @@ variants:
     task.mode: 1
     task.depth: 0.0
     gauge.measurement_interval: 3.0
-    stop_time: 61.505
+    stop_time: 61.51
