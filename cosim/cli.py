@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import CosimError, ScenarioError
+from .errors import CosimError, ScenarioError, UsageError
 
 
 def _cmd_build(args) -> int:
@@ -67,32 +67,42 @@ def _print_summary(outcomes) -> None:
 
 
 def _cmd_run(args) -> int:
-    from .runner import run_file
+    """Exit 0: every run finished; 1: some run failed (the others still ran); 2: a scenario
+    or --out problem, before anything ran; 130: Ctrl-C (the interrupted run is written)."""
+    from .runner import RunInterrupted, run_file
 
-    outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
-                        out_dir=Path(args.out) if args.out else None,
-                        progress=not args.no_progress)
+    try:
+        outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
+                            out_dir=Path(args.out) if args.out else None,
+                            progress=not args.no_progress, force=args.force)
+    except RunInterrupted as e:
+        outcomes = e.outcomes
     _print_summary(outcomes)
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out}")
     failed = [o for o in outcomes if o.stats.error]
     for o in failed:
-        print(f"error: {o.stats.error} (results up to t = {o.stats.sim_time_s:g} s written to "
-              f"{o.out_dir})", file=sys.stderr)
+        label = f"{o.variant}: " if o.variant else ""
+        print(f"error: {label}{o.stats.error} (results up to t = {o.stats.sim_time_s:g} s "
+              f"written to {o.out_dir})", file=sys.stderr)
+    if outcomes[-1].interrupted:
+        o = outcomes[-1]
+        print(f"interrupted at t = {o.stats.sim_time_s:g} s; what was recorded is written to "
+              f"{o.out_dir}", file=sys.stderr)
+        return 130
     return 1 if failed else 0
 
 
 def _cmd_validate(args) -> int:
-    from .master import feedthrough_order
-    from .scenario import load_scenario, resolve
+    from .runner import resolve_all, variants_to_run
+    from .scenario.graph import feedthrough_order
 
-    scenario = load_scenario(args.scenario, sets=args.set)
-    variants = [args.variant] if args.variant else (list(scenario.variants) or [None])
-    for v in variants:
-        sc = load_scenario(args.scenario, variant=v, sets=args.set)
-        resolved = resolve(sc)
-        order = feedthrough_order(resolved) if sc.algorithm == "gauss-seidel" else list(resolved.models)
+    variants = variants_to_run(args.scenario, args.variant, args.set)
+    for v, resolved in zip(variants, resolve_all(args.scenario, variants, args.set)):
+        sc = resolved.scenario
+        order = feedthrough_order(resolved) if sc.algorithm == "gauss-seidel" \
+            else list(resolved.models)
         label = f" variant {v}" if v else ""
         print(f"{args.scenario}{label}: OK ({len(resolved.models)} components, "
               f"{len(resolved.connections)} scalar connections, order {' -> '.join(order)})")
@@ -158,7 +168,9 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_calibrate(args) -> int:
     from .calibrate import calibrate
+    from .outputs import check_out_file
 
+    check_out_file(args.out)
     poses = None
     if args.poses:
         from .scenario import yamlpos
@@ -178,8 +190,10 @@ def _cmd_calibrate(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    from .outputs import check_out_dir
     from .report import report_paper
 
+    check_out_dir(args.out)
     rep = report_paper(Path(args.out), workers=args.workers, progress=not args.no_progress)
     for c in rep.checks + ([rep.speed] if rep.speed else []):
         print(f"{c.verdict:8s} {c.requirement}: {c.detail}")
@@ -200,12 +214,14 @@ def make_parser() -> argparse.ArgumentParser:
     b.add_argument("--force", action="store_true", help="rebuild even if unchanged")
     b.set_defaults(func=_cmd_build)
 
-    r = sub.add_parser("run", help="run a scenario (all variants, or one)")
-    r.add_argument("scenario", help="scenario YAML file")
-    r.add_argument("--variant", help="run only this variant")
+    r = sub.add_parser("run", help="run a scenario (as written and all its variants, or one)")
+    r.add_argument("scenario", help="scenario YAML file or SSP 1.0 package (.ssp)")
+    r.add_argument("--variant", help="run only this variant ('base': the scenario as written)")
     r.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a parameter or input value (repeatable)")
     r.add_argument("--out", help="output folder (default: results/<name>-<time>)")
+    r.add_argument("--force", action="store_true",
+                   help="write into an --out that holds another scenario's results")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
 
@@ -265,6 +281,9 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as e:
         for line in e.problems:
             print(f"error: {line}", file=sys.stderr)
+        return 2
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
         return 2
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -25,3 +25,8 @@ class SimulationError(CosimError):
     def __init__(self, message: str, time: float | None = None):
         self.time = time
         super().__init__(message)
+
+
+class UsageError(CosimError):
+    """A command-line argument that cannot work (an --out that cannot be written, ...);
+    reported before anything runs, exit code 2 like a scenario error."""

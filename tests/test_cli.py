@@ -37,9 +37,9 @@ def test_validate_prints_the_order(built_fmus, capsys):
 def test_run_all_variants_writes_one_metrics_object_per_variant(built_fmus, tmp_path, capsys):
     assert main(["run", EXAMPLE, "--out", str(tmp_path), "--no-progress"]) == 0
     mets = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(mets) == {"soft", "stiff"}
+    assert set(mets) == {"base", "soft", "stiff"}  # the scenario as written, then its variants
     assert abs(mets["soft"]["final_position_m"] - 0.1) < 0.01
-    assert (tmp_path / "stiff" / "run.json").exists()
+    assert (tmp_path / "stiff" / "run.json").exists() and (tmp_path / "base" / "run.json").exists()
     out = capsys.readouterr().out
     assert "final_position_m" in out and "soft" in out
 
@@ -70,7 +70,7 @@ def test_sweep_runs_the_grid_on_workers(built_fmus, tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "sweep.csv")))
     assert [(r["ctrl.kd"], r["ctrl.kp"]) for r in rows] == [
         ("10", "100"), ("10", "400"), ("40", "100"), ("40", "400")]
-    overshoot = {(r["ctrl.kd"], r["ctrl.kp"]): float(r["overshoot_m"]) for r in rows}
+    overshoot = {(r["ctrl.kd"], r["ctrl.kp"]): float(r["peak_position_m"]) for r in rows}
     assert overshoot[("40", "100")] < overshoot[("10", "100")]  # more damping, less overshoot
     assert (tmp_path / "point0003" / "run.json").exists()
 

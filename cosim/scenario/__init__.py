@@ -10,10 +10,10 @@
 
 from .model import (ComponentSpec, Connection, EventSpec, Pos, ResolvedScenario, Scenario,
                     SourcePos, Value)
-from .parse import apply_sets, apply_variant, load_scenario
+from .parse import BASE, apply_sets, apply_variant, load_scenario
 from .problems import suggest
 from .resolve import resolve, resolve_fmu
 
-__all__ = ["ComponentSpec", "Connection", "EventSpec", "Pos", "ResolvedScenario", "Scenario",
+__all__ = ["BASE", "ComponentSpec", "Connection", "EventSpec", "Pos", "ResolvedScenario", "Scenario",
            "SourcePos", "Value", "apply_sets", "apply_variant", "load_scenario", "resolve",
            "resolve_fmu", "suggest"]

@@ -306,6 +306,7 @@ def apply_variant(scenario: Scenario, variant: str) -> None:
     """Apply a named variant: its stop_time, description and ``component.variable`` values.
     ``base`` is the scenario as written: nothing to apply."""
     if variant == BASE:
+        scenario.variant = BASE
         return
     if variant not in scenario.variants:
         names = sorted(scenario.variants)

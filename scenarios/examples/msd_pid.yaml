@@ -20,11 +20,11 @@ events:
 record:
   interval: 0.01
   variables: [plant.pos, plant.vel, ctrl.u, ctrl.r]
-metrics:
+metrics:  # named for what they compute (the set-point is 0.1 m)
   final_position_m: {type: final, signal: plant.pos}
-  overshoot_m: {type: max, signal: plant.pos}
-  settle_time_s: {type: settle_time, signal: plant.pos, target: 0.1, band: 0.002}
-  tracking_rms_m: {type: rms_error, signal: plant.pos, reference: ctrl.r, from: 0.5}
+  peak_position_m: {type: max, signal: plant.pos}
+  settle_time_2mm_s: {type: settle_time, signal: plant.pos, target: 0.1, band: 0.002}
+  tracking_rms_error_m: {type: rms_error, signal: plant.pos, reference: ctrl.r, from: 0.5}
 variants:
   soft: {plant.k: 5.0}
   stiff: {plant.k: 100.0, ctrl.kd: 60.0}
