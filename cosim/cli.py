@@ -3,6 +3,7 @@
     cosim build [NAME ...]             build the project's FMUs into build/fmus (cached)
     cosim run SCENARIO                 run a scenario: all its variants, or one
     cosim validate SCENARIO            check a scenario against its FMUs without running it
+    cosim export SCENARIO --ssp F      write a scenario as an SSP 1.0 package
     cosim info FMU                     variables, causality, units and dependencies of an FMU
     cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
@@ -106,6 +107,21 @@ def _cmd_validate(args) -> int:
         label = f" variant {v}" if v else ""
         print(f"{args.scenario}{label}: OK ({len(resolved.models)} components, "
               f"{len(resolved.connections)} scalar connections, order {' -> '.join(order)})")
+    return 0
+
+
+def _cmd_export(args) -> int:
+    from .outputs import check_out_file
+    from .scenario import load_scenario, resolve
+    from .scenario.ssp import export_ssp
+
+    out = check_out_file(args.ssp, option="--ssp")
+    resolved = resolve(load_scenario(args.scenario, variant=args.variant, sets=args.set))
+    export_ssp(resolved, out)
+    sc = resolved.scenario
+    print(f"written: {out} (SSP 1.0: {len(sc.components)} components, "
+          f"{len(resolved.connections)} connections, stop time {sc.stop_time:g} s"
+          f"{f', variant {sc.variant}' if sc.variant else ''})")
     return 0
 
 
@@ -226,11 +242,21 @@ def make_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario against its FMUs without running it")
-    v.add_argument("scenario", help="scenario YAML file")
-    v.add_argument("--variant", help="check only this variant (default: every variant)")
+    v.add_argument("scenario", help="scenario YAML file or SSP 1.0 package (.ssp)")
+    v.add_argument("--variant", help="check only this variant (default: the scenario as "
+                   "written and every variant)")
     v.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a parameter or input value (repeatable)")
     v.set_defaults(func=_cmd_validate)
+
+    x = sub.add_parser("export", help="write a scenario as an SSP 1.0 package (FMUs, "
+                       "connections, parameter values, default experiment)")
+    x.add_argument("scenario", help="scenario YAML file")
+    x.add_argument("--ssp", required=True, metavar="FILE.ssp", help="package to write")
+    x.add_argument("--variant", help="export this variant (default: the scenario as written)")
+    x.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter or input value (repeatable)")
+    x.set_defaults(func=_cmd_export)
 
     w = sub.add_parser("sweep", help="run a grid of parameter values on worker processes")
     w.add_argument("scenario", help="scenario YAML file")

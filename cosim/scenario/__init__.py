@@ -3,17 +3,21 @@
 - :mod:`.model`: the data classes (:class:`Scenario` and its parts, :class:`ResolvedScenario`);
   plain data that any loader can produce, with optional source positions.
 - :mod:`.parse`: scenario YAML -> :class:`Scenario` (variants, ``--set`` overrides), with
-  :mod:`.yamlpos` for file:line:col positions.
-- :mod:`.resolve`: :class:`Scenario` -> :class:`ResolvedScenario`, in named steps.
+  :mod:`.yamlpos` for file:line:col positions; :mod:`.ssp`: SSP 1.0 packages to and from it;
+  :mod:`.files`: ``load_scenario`` of either, by suffix.
+- :mod:`.resolve`: :class:`Scenario` -> :class:`ResolvedScenario`, in named steps, with
+  :mod:`.timegrid` (times against the step grid) and :mod:`.graph` (feedthrough order,
+  algebraic loops).
 - :mod:`.problems`: every problem collected and reported at once, one line each.
 """
 
+from .files import load_scenario
 from .model import (ComponentSpec, Connection, EventSpec, Pos, ResolvedScenario, Scenario,
                     SourcePos, Value)
-from .parse import BASE, apply_sets, apply_variant, load_scenario
+from .parse import BASE, apply_sets, apply_variant
 from .problems import suggest
 from .resolve import resolve, resolve_fmu
 
-__all__ = ["BASE", "ComponentSpec", "Connection", "EventSpec", "Pos", "ResolvedScenario", "Scenario",
-           "SourcePos", "Value", "apply_sets", "apply_variant", "load_scenario", "resolve",
+__all__ = ["BASE", "ComponentSpec", "Connection", "EventSpec", "Pos", "ResolvedScenario",
+           "Scenario", "SourcePos", "Value", "apply_sets", "apply_variant", "load_scenario", "resolve",
            "resolve_fmu", "suggest"]
