@@ -42,10 +42,7 @@ def check_out_dir(path, option: str = "--out") -> Path:
     existing = _nearest_existing(path)
     if existing == path and not path.is_dir():
         raise UsageError(f"{option} {path}: is a file; expected a folder for the results")
-    if not existing.is_dir():
-        raise UsageError(f"{option} {path}: {existing} is a file, so no folder can be made "
-                         "under it")
-    _probe(existing, option, path)
+    _check_folder(existing, option, path)
     return path
 
 
@@ -54,8 +51,16 @@ def check_out_file(path, option: str = "--out") -> Path:
     path = Path(path)
     if path.is_dir():
         raise UsageError(f"{option} {path}: is a folder; expected a file name")
-    check_out_dir(path.parent if str(path.parent) else Path("."), option)
+    _check_folder(_nearest_existing(path.parent), option, path)
     return path
+
+
+def _check_folder(existing: Path, option: str, path: Path) -> None:
+    """``existing``, the nearest existing ancestor of ``path`` (or itself), takes new files."""
+    if not existing.is_dir():
+        raise UsageError(f"{option} {path}: {existing} is a file, so no folder can be made "
+                         "under it")
+    _probe(existing, option, path)
 
 
 def previous_owner(out_dir: Path) -> tuple[str, str | None] | None:
