@@ -227,3 +227,15 @@ def test_ctrl_c_writes_the_interrupted_run(built_fmus, tmp_path):
     mets = json.loads((out / "metrics.json").read_text())
     assert mets == {"base": {"final": None, "late_mean": None}}  # the variants never started
     assert not (out / "diverge").exists()
+
+
+def test_an_empty_metric_window_is_null_without_a_numpy_warning(built_fmus, tmp_path):
+    # recorded every 10 ms: the window (11 ms, 15 ms) holds no sample
+    path = write_scenario(tmp_path, SHORT.split("variants:")[0]
+                          .replace("record: {variables", "record: {interval: 0.01, variables")
+                          + "  gap: {type: mean, signal: plant.pos, from: 0.011, to: 0.015}\n")
+    proc = cosim("run", path, "--out", tmp_path / "o", "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    assert "Warning" not in proc.stderr and proc.stderr == ""
+    mets = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert mets["gap"] is None and isinstance(mets["final"], float)
