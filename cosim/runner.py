@@ -50,6 +50,7 @@ class RunInterrupted(KeyboardInterrupt):
     def __init__(self, outcome: RunOutcome):
         super().__init__()
         self.outcome = outcome
+        self.outcomes = [outcome]  # run_file: every run so far, this one last
 
 
 def default_out_dir(name: str, root: Path | None = None) -> Path:
@@ -155,7 +156,9 @@ def run_file(path, variant: str | None = None, sets: list[str] | None = None,
         check_out_dir(out_dir)
     names = variants_to_run(path, variant, sets)
     runs = resolve_all(path, names, sets)
-    out_dir = Path(out_dir) if out_dir else default_out_dir(runs[0].scenario.name)
+    if out_dir is None:
+        out_dir = check_out_dir(default_out_dir(runs[0].scenario.name))
+    out_dir = Path(out_dir)
     check_not_another_scenarios(out_dir, runs[0].scenario.name, Path(path), force)
     single = names == [None]
     outcomes: list[RunOutcome] = []
@@ -173,7 +176,7 @@ def run_file(path, variant: str | None = None, sets: list[str] | None = None,
                              progress)
         except RunInterrupted as e:
             keep(e.outcome)
-            e.outcomes = outcomes  # what ran, the interrupted run last
+            e.outcomes = outcomes
             raise
         keep(o)
     return outcomes

@@ -73,7 +73,8 @@ def test_stop_time_not_a_multiple_of_a_components_step(built_fmus, tmp_path):
 
 
 def test_a_variants_stop_time_is_placed_at_the_variant(built_fmus, tmp_path):
-    text = MSD.replace("fmu: pid,", "fmu: pid, step: 0.002,").replace("r: 0.1", "r: 0.1, T_s: 0.002")
+    text = MSD.replace("fmu: pid,", "fmu: pid, step: 0.002,") \
+        .replace("r: 0.1", "r: 0.1, T_s: 0.002")
     path = write_scenario(tmp_path, text + "variants: {odd: {stop_time: 0.013}}\n")
     resolve(load_scenario(path))  # the scenario as written is fine
     with pytest.raises(ScenarioError) as e:
@@ -122,10 +123,13 @@ def test_a_metric_window_outside_the_run(built_fmus, tmp_path, window, expect):
 
 
 def test_windows_inside_the_run_are_fine(built_fmus, tmp_path):
-    resolve(load_scenario(write_scenario(tmp_path, MSD + "metrics:\n"
-                                         "  a: {type: mean, signal: plant.pos, from: 0.0, to: 0.05}\n"
-                                         "  b: {type: mean, signal: plant.pos, last: 0.05}\n"
-                                         "  c: {type: max, signal: plant.pos, windows: [[0, 0.02]]}\n")))
+    text = MSD + """\
+metrics:
+  a: {type: mean, signal: plant.pos, from: 0.0, to: 0.05}
+  b: {type: mean, signal: plant.pos, last: 0.05}
+  c: {type: max, signal: plant.pos, windows: [[0, 0.02]]}
+"""
+    resolve(load_scenario(write_scenario(tmp_path, text)))
 
 
 # ------------------------------------------------------------------ algebraic loops
@@ -216,7 +220,8 @@ record: {{variables: [t.h]}}
 
 
 def test_start_value_of_a_calculated_output_is_refused(built_fmus, typed, tmp_path):
-    text = f"stop_time: 0.01\nstep: 0.001\ncomponents:\n  t: {{fmu: {typed}, parameters: {{y: 1}}}}\n"
+    text = (f"stop_time: 0.01\nstep: 0.001\ncomponents:\n"
+            f"  t: {{fmu: {typed}, parameters: {{y: 1}}}}\n")
     path, found = problems(tmp_path, text)
     hit = one(found, 't.y is an output computed by the FMU (initial="calculated")')
     assert hit.startswith(f"{path}:4:")

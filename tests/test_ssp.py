@@ -55,7 +55,8 @@ def test_the_round_trip_runs_bit_for_bit(point_ssp, tmp_path):
         (tmp_path / "ssp" / "recording.csv").read_bytes()
     assert from_ssp.metrics == from_yaml.metrics
     # steps, order and algorithm came through the annotation
-    ry, rs = resolve(load_scenario(POINT, variant="proposed_flow0.5")), resolve(load_scenario(point_ssp))
+    ry = resolve(load_scenario(POINT, variant="proposed_flow0.5"))
+    rs = resolve(load_scenario(point_ssp))
     assert (rs.steps, rs.ratios, rs.record_every, rs.scenario.algorithm) == \
         (ry.steps, ry.ratios, ry.record_every, ry.scenario.algorithm)
     assert rs.values == ry.values
@@ -201,7 +202,8 @@ def foreign(path: Path, built_fmus, extra="", transform="", start="0", ssv=FOREI
 
 def test_a_package_of_another_tool_runs_like_the_same_scenario(built_fmus, tmp_path):
     ssp = foreign(tmp_path / "other.ssp", built_fmus)
-    yaml_file = write_scenario(tmp_path, FOREIGN_YAML.replace("FMU_PLANT", str(built_fmus["msd_plant"]))
+    yaml_file = write_scenario(tmp_path, FOREIGN_YAML
+                               .replace("FMU_PLANT", str(built_fmus["msd_plant"]))
                                .replace("FMU_PID", str(built_fmus["pid"])))
     a = run_one(ssp, out_dir=tmp_path / "ssp")
     b = run_one(yaml_file, out_dir=tmp_path / "yaml")
@@ -210,7 +212,9 @@ def test_a_package_of_another_tool_runs_like_the_same_scenario(built_fmus, tmp_p
     assert {v.variable: v.value for v in sc.components["ctrl"].values} == {"kp": 300.0, "r": 0.05}
     assert sc.name == "other_tool_s_msd"
     assert a.recording.names == b.recording.names
-    assert np.array_equal(a.recording.data[: a.recording.rows], b.recording.data[: b.recording.rows])
+    assert a.recording.rows == b.recording.rows == 501
+    n = a.recording.rows
+    assert np.array_equal(a.recording.data[:n], b.recording.data[:n])
 
 
 @pytest.mark.parametrize("change, expect", [
@@ -278,5 +282,6 @@ def test_not_an_ssp_package(tmp_path, content, expect):
 
 def test_export_refuses_a_bad_ssp_path_first(tmp_path, capsys):
     assert main(["export", str(EXAMPLE), "--ssp", str(tmp_path)]) == 2
-    assert capsys.readouterr().err == f"error: --ssp {tmp_path}: is a folder; expected a file name\n"
+    err = capsys.readouterr().err
+    assert err == f"error: --ssp {tmp_path}: is a folder; expected a file name\n"
     assert list(tmp_path.iterdir()) == []

@@ -19,5 +19,5 @@ from .problems import suggest
 from .resolve import resolve, resolve_fmu
 
 __all__ = ["BASE", "ComponentSpec", "Connection", "EventSpec", "Pos", "ResolvedScenario",
-           "Scenario", "SourcePos", "Value", "apply_sets", "apply_variant", "load_scenario", "resolve",
-           "resolve_fmu", "suggest"]
+           "Scenario", "SourcePos", "Value", "apply_sets", "apply_variant", "load_scenario",
+           "resolve", "resolve_fmu", "suggest"]

@@ -232,7 +232,8 @@ def _scalar_values(model: ModelInfo, v: Value, p: Problems) -> list[tuple[str, o
     for n, x in zip(names, values):
         info = model.variables[n]
         if info.causality not in SETTABLE or info.variability == "constant":
-            what = "a constant" if info.variability == "constant" else f"an {info.causality}"
+            what = "a constant" if info.variability == "constant" else \
+                f"{'an' if info.causality[0] in 'aeiou' else 'a'} {info.causality}"
             p.add(v.pos, f"{v.component}.{n} is {what}; only parameters, inputs, states and "
                          'outputs with initial="exact" can be set')
             continue

@@ -14,7 +14,7 @@ Our annotation::
       <uc:Component name="flow" step="0.01" logging="false"/>
       <uc:Record><uc:Variable name="plant.q[1]"/> ...</uc:Record>
       <uc:Event time="0.5"><uc:Set variable="ctrl.r" type="Real" value="0.1"/></uc:Event>
-      <uc:Metric name="peak_force_N">{"type": "max_abs", "signal": "plant.contact_force_n"}</uc:Metric>
+      <uc:Metric name="peak_N">{"type": "max_abs", "signal": "plant.contact_force_n"}</uc:Metric>
     </uc:Scenario>
 
 (a metric's definition is its JSON text).

@@ -26,11 +26,11 @@ from pathlib import Path, PurePosixPath
 
 from lxml import etree
 
-from ...errors import ScenarioError
+from ...errors import CosimError, ScenarioError
 from ..model import ComponentSpec, Connection, EventSpec, Scenario, Value
 from ..parse import BASE, apply_sets
 from ..problems import Problems
-from .format import ANNOTATION_TYPE, FMU_MIME, NS, SSD_NAME, SSV_MIME, parse_value, schema_dir, tag
+from .format import ANNOTATION_TYPE, FMU_MIME, SSD_NAME, SSV_MIME, parse_value, schema_dir, tag
 
 
 class _Package:
@@ -295,11 +295,9 @@ def _connections(pkg: _Package, system, components) -> list[Connection]:
             continue
         transforms = [_q(t) for t in c if _q(t) not in ("ConnectionGeometry", "Annotations")]
         if transforms:
-            _unsupported(pkg, c, f"{transforms[0]} on the connection {src}.{c.get('startConnector')}"
-                                 f" -> {dst}.{c.get('endConnector')}")
+            link = f"{src}.{c.get('startConnector')} -> {dst}.{c.get('endConnector')}"
+            _unsupported(pkg, c, f"{transforms[0]} on the connection {link}")
             continue
-        if c.get("suppressUnitConversion") in ("true", "1"):
-            pass  # no unit conversion happens here anyway: connected units must be equal
         out.append(Connection(src, c.get("startConnector"), dst, c.get("endConnector"), where))
     return out
 
@@ -366,19 +364,22 @@ def _unpack_fmus(pkg: _Package, scenario: Scenario) -> None:
     a package without our annotation gets its base step from the FMUs."""
     cache = _cache_dir(pkg.path)
     members = sorted({spec.fmu for spec in scenario.components.values()})
-    if not all((cache / m).exists() for m in members):
-        cache.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{cache.name}.", dir=cache.parent))
+    if not cache.exists():
+        # unpacked beside and renamed into place: a cache folder is complete or absent; of
+        # two processes unpacking the same package at once, the second uses the first's
+        tmp = None
         try:
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{cache.name}.", dir=cache.parent))
             for m in members:
                 pkg.zf.extract(m, tmp)
-            if cache.exists():
-                shutil.rmtree(cache)
             tmp.rename(cache)
-        except OSError:
-            shutil.rmtree(tmp, ignore_errors=True)
-            if not all((cache / m).exists() for m in members):  # not another process's
-                raise
+        except OSError as e:
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
+            if not cache.exists():
+                raise CosimError(f"{pkg.path}: cannot unpack its FMUs into {cache}: "
+                                 f"{e.strerror or e}") from None
     for spec in scenario.components.values():
         spec.fmu = str(cache / spec.fmu)
     if math.isnan(scenario.step):
