@@ -3,6 +3,7 @@
     cosim build [NAME ...]             build the project's FMUs into build/fmus (cached)
     cosim run SCENARIO                 run a scenario: all its variants, or one
     cosim validate SCENARIO            check a scenario against its FMUs without running it
+    cosim export SCENARIO --ssp F      write a scenario as an SSP 1.0 package
     cosim info FMU                     variables, causality, units and dependencies of an FMU
     cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
@@ -20,7 +21,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import CosimError, ScenarioError
+from .errors import CosimError, ScenarioError, UsageError
 
 
 def _cmd_build(args) -> int:
@@ -67,35 +68,60 @@ def _print_summary(outcomes) -> None:
 
 
 def _cmd_run(args) -> int:
-    from .runner import run_file
+    """Exit 0: every run finished; 1: some run failed (the others still ran); 2: a scenario
+    or --out problem, before anything ran; 130: Ctrl-C (the interrupted run is written)."""
+    from .runner import RunInterrupted, run_file
 
-    outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
-                        out_dir=Path(args.out) if args.out else None,
-                        progress=not args.no_progress)
+    try:
+        outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
+                            out_dir=Path(args.out) if args.out else None,
+                            progress=not args.no_progress, force=args.force)
+    except RunInterrupted as e:
+        outcomes = e.outcomes
     _print_summary(outcomes)
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out}")
     failed = [o for o in outcomes if o.stats.error]
     for o in failed:
-        print(f"error: {o.stats.error} (results up to t = {o.stats.sim_time_s:g} s written to "
-              f"{o.out_dir})", file=sys.stderr)
+        label = f"{o.variant}: " if o.variant else ""
+        print(f"error: {label}{o.stats.error} (results up to t = {o.stats.sim_time_s:g} s "
+              f"written to {o.out_dir})", file=sys.stderr)
+    if outcomes[-1].interrupted:
+        o = outcomes[-1]
+        print(f"interrupted at t = {o.stats.sim_time_s:g} s; what was recorded is written to "
+              f"{o.out_dir}", file=sys.stderr)
+        return 130
     return 1 if failed else 0
 
 
 def _cmd_validate(args) -> int:
-    from .master import feedthrough_order
-    from .scenario import load_scenario, resolve
+    from .runner import resolve_all, variants_to_run
+    from .scenario.graph import feedthrough_order
 
-    scenario = load_scenario(args.scenario, sets=args.set)
-    variants = [args.variant] if args.variant else (list(scenario.variants) or [None])
-    for v in variants:
-        sc = load_scenario(args.scenario, variant=v, sets=args.set)
-        resolved = resolve(sc)
-        order = feedthrough_order(resolved) if sc.algorithm == "gauss-seidel" else list(resolved.models)
+    variants = variants_to_run(args.scenario, args.variant, args.set)
+    for v, resolved in zip(variants, resolve_all(args.scenario, variants, args.set)):
+        sc = resolved.scenario
+        order = feedthrough_order(resolved) if sc.algorithm == "gauss-seidel" \
+            else list(resolved.models)
         label = f" variant {v}" if v else ""
         print(f"{args.scenario}{label}: OK ({len(resolved.models)} components, "
               f"{len(resolved.connections)} scalar connections, order {' -> '.join(order)})")
+    return 0
+
+
+def _cmd_export(args) -> int:
+    from .outputs import check_out_file
+    from .scenario import load_scenario, resolve
+    from .scenario.ssp import export_ssp
+
+    out = check_out_file(args.ssp, option="--ssp")
+    resolved = resolve(load_scenario(args.scenario, variant=args.variant, sets=args.set))
+    export_ssp(resolved, out)
+    sc = resolved.scenario
+    print(f"written: {out} (SSP 1.0: {len(sc.components)} components, "
+          f"{len(resolved.connections)} connections, stop time {sc.stop_time:g} s"
+          f"{f', variant {sc.variant}' if sc.variant else ''})")
     return 0
 
 
@@ -158,7 +184,9 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_calibrate(args) -> int:
     from .apps.paper.calibration import calibrate
+    from .outputs import check_out_file
 
+    check_out_file(args.out)
     poses = None
     if args.poses:
         from .scenario import yamlpos
@@ -179,7 +207,9 @@ def _cmd_calibrate(args) -> int:
 
 def _cmd_report(args) -> int:
     from .apps.paper.report import report_paper
+    from .outputs import check_out_dir
 
+    check_out_dir(args.out)
     rep = report_paper(Path(args.out), workers=args.workers, progress=not args.no_progress)
     for c in rep.checks + ([rep.speed] if rep.speed else []):
         print(f"{c.verdict:8s} {c.requirement}: {c.detail}")
@@ -200,21 +230,33 @@ def make_parser() -> argparse.ArgumentParser:
     b.add_argument("--force", action="store_true", help="rebuild even if unchanged")
     b.set_defaults(func=_cmd_build)
 
-    r = sub.add_parser("run", help="run a scenario (all variants, or one)")
-    r.add_argument("scenario", help="scenario YAML file")
-    r.add_argument("--variant", help="run only this variant")
+    r = sub.add_parser("run", help="run a scenario (as written and all its variants, or one)")
+    r.add_argument("scenario", help="scenario YAML file or SSP 1.0 package (.ssp)")
+    r.add_argument("--variant", help="run only this variant ('base': the scenario as written)")
     r.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a parameter or input value (repeatable)")
     r.add_argument("--out", help="output folder (default: results/<name>-<time>)")
+    r.add_argument("--force", action="store_true",
+                   help="write into an --out that holds another scenario's results")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario against its FMUs without running it")
-    v.add_argument("scenario", help="scenario YAML file")
-    v.add_argument("--variant", help="check only this variant (default: every variant)")
+    v.add_argument("scenario", help="scenario YAML file or SSP 1.0 package (.ssp)")
+    v.add_argument("--variant", help="check only this variant (default: the scenario as "
+                   "written and every variant)")
     v.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a parameter or input value (repeatable)")
     v.set_defaults(func=_cmd_validate)
+
+    x = sub.add_parser("export", help="write a scenario as an SSP 1.0 package (FMUs, "
+                       "connections, parameter values, default experiment)")
+    x.add_argument("scenario", help="scenario YAML file")
+    x.add_argument("--ssp", required=True, metavar="FILE.ssp", help="package to write")
+    x.add_argument("--variant", help="export this variant (default: the scenario as written)")
+    x.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter or input value (repeatable)")
+    x.set_defaults(func=_cmd_export)
 
     w = sub.add_parser("sweep", help="run a grid of parameter values on worker processes")
     w.add_argument("scenario", help="scenario YAML file")
@@ -276,6 +318,9 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as e:
         for line in e.problems:
             print(f"error: {line}", file=sys.stderr)
+        return 2
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
         return 2
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from .errors import SimulationError
 from .scenario import ResolvedScenario
+from .scenario.graph import feedthrough_order
 
 MAX_CYCLE = 100_000  # base steps after which the components' step ratios repeat
 
@@ -69,48 +70,6 @@ class Schedule:
     @property
     def cycle(self) -> int:
         return len(self.phases)
-
-
-def _algebraic_loop_message(cycle: list[tuple[str, str, str, str]]) -> str:
-    parts = [f"{s}.{sv} -> {d}.{dv}" for s, sv, d, dv in cycle]
-    comps = []
-    for s, _, _, _ in cycle:
-        if s not in comps:
-            comps.append(s)
-    return (f"algebraic loop between {', '.join(comps)}: " + "; ".join(parts) +
-            " (every output on the cycle depends directly on the input before it; "
-            "break it with a component without direct feedthrough, or use algorithm: jacobi)")
-
-
-def feedthrough_order(resolved: ResolvedScenario) -> list[str]:
-    """Topological order of the components over direct-feedthrough connections."""
-    models = resolved.models
-    edges: dict[str, list[tuple[str, str, str, str]]] = {n: [] for n in models}
-    for c in resolved.connections:
-        deps = models[c.dst].dependencies
-        if any(c.dst_var in d for d in deps.values()):
-            edges[c.src].append((c.src, c.src_var, c.dst, c.dst_var))
-    order, state = [], {}
-
-    def visit(n, path):
-        state[n] = 1
-        for e in edges[n]:
-            m = e[2]
-            if state.get(m) == 1:
-                start = next(i for i, pe in enumerate(path) if pe[0] == m) if path else 0
-                cycle = path[start:] + [e]
-                if cycle[0][0] != m:
-                    cycle = [e]
-                raise SimulationError(_algebraic_loop_message(cycle))
-            if state.get(m) is None:
-                visit(m, path + [e])
-        state[n] = 2
-        order.append(n)
-
-    for n in models:
-        if state.get(n) is None:
-            visit(n, [])
-    return order[::-1]
 
 
 def visiting_order(resolved: ResolvedScenario) -> list[str]:
