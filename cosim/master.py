@@ -54,7 +54,7 @@ from functools import partial
 import numpy as np
 
 from . import execution as execution_mod
-from .errors import SimulationError
+from .errors import CosimError
 from .events import EventQueue, ValueSetter
 from .fmu_instance import FmuInstance
 from .recorder import Recorder
@@ -79,6 +79,7 @@ class RunStats:
     component_steps: dict[str, int] = field(default_factory=dict)
     error: str | None = None
     loop: str = "python"  # "C" when cosim/kernel.c stepped the run
+    interrupted: bool = False  # stopped by Ctrl-C; the recording holds the rows until then
 
     def as_dict(self) -> dict:
         rt = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else None
@@ -88,7 +89,7 @@ class RunStats:
                 "component_time_s": self.component_time_s,
                 "component_steps": self.component_steps,
                 "master_overhead_s": max(0.0, self.wall_time_s - comp_total),
-                "loop": self.loop, "error": self.error}
+                "loop": self.loop, "error": self.error, "interrupted": self.interrupted}
 
 
 @dataclass
@@ -220,9 +221,11 @@ class Master:
                 run.k_done = f.k
                 raise run.instances[f.comp].call_failed(
                     f.call, f.status, f.k * run.schedule.base) from None
-        except SimulationError as e:
+        except CosimError as e:  # an FMU call failed, or an FMU could not be loaded
             stats.error = str(e)
             log.error("%s", e)
+        except KeyboardInterrupt:  # Ctrl-C: keep what was recorded; the caller decides
+            stats.interrupted = True
         finally:
             k_done = run.k_done if run is not None else 0
             stats.steps = k_done

@@ -85,15 +85,10 @@ def run_resolved(resolved: ResolvedScenario, out_dir: Path, sets: list[str] | No
     recorded and raises :class:`RunInterrupted`."""
     scenario = resolved.scenario
     master = Master(resolved, progress=progress)
-    interrupted = False
-    try:
-        rec, stats = master.run()
-    except KeyboardInterrupt:
-        # Master.run closes its FMUs on the way out and keeps what it recorded
-        rec, stats, interrupted = getattr(master, "rec", None), master.stats, True
-    except CosimError as e:  # an FMU that cannot be loaded or instantiated here
-        rec, stats = getattr(master, "rec", None), master.stats
-        stats.error = str(e)
+    # Ctrl-C and FMU errors end the run inside Master.run, which closes its FMUs and returns
+    # what it recorded
+    rec, stats = master.run()
+    interrupted = stats.interrupted
     finished = not interrupted and not stats.error
     outcome = RunOutcome(scenario.variant, Path(out_dir), rec, stats,
                          compute_metrics(scenario.metrics, rec, finished), interrupted)

@@ -73,11 +73,12 @@ class InterruptAt:
             raise KeyboardInterrupt
 
 
-def test_ctrl_c_calls_the_hook_with_the_steps_done_and_goes_on_up(built_fmus, tmp_path):
+def test_ctrl_c_calls_the_hook_and_returns_the_run_so_far_as_interrupted(built_fmus, tmp_path):
     path = write_scenario(tmp_path, MULTIRATE)
     seen = []
     master = Master(resolve(load_scenario(path)),
                     execution=Execution(pacing=InterruptAt(15), on_interrupt=seen.append))
-    with pytest.raises(KeyboardInterrupt):
-        master.run()
+    rec, stats = master.run()
     assert seen == [15]  # interrupted while pacing, after the chunk [10, 15) was stepped
+    assert stats.interrupted and stats.error is None
+    assert stats.steps == 15 and rec.rows > 0
