@@ -49,7 +49,7 @@ def run(path: Path, seconds: float, h: float = 0.001, pipe_enabled: int = 1,
     fmu, vr, unzip = open_plant(path, pipe_enabled, physics_dt)
     ins = [vr[f"tau[{i}]"] for i in range(1, 7)] + [vr[f"v_current_B[{i}]"] for i in range(1, 4)]
     outs = [v for n, v in vr.items() if n.split("[")[0] in (
-        "q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B", "contact_force_n",
+        "q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B", "contact_normal_force",
         "probe_tilt", "in_contact")]
     n_in, n_out = len(ins), len(outs)
     vr_in = (ctypes.c_uint * n_in)(*ins)

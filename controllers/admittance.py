@@ -11,8 +11,8 @@ Frames and signs (see docs/controllers_outer.md for the derivation and the 1-D w
   pressing down with 10 N is F_d_B = (0, 0, -10, 0, 0, 0).
 - E_X = X_d - X_c (position part in m; orientation part a rotation vector e with
   R_d = Exp(e) R_c, i.e. R_c = Exp(-e) R_d), E_f = F_d - F_e.
-- mode 0 (eq. 3), every axis:      Md ddE + Bd dE + Kd E = -E_f
-  mode 1 (eqs. 21-24) on the force axis i (division-free eq. 22, no stiffness):
+- law = traditional (eq. 3), every axis:   Md ddE + Bd dE + Kd E = -E_f
+  law = variable (eqs. 21-24) on the force axis i (division-free eq. 22, no stiffness):
                                    Md ddE + Bd dE + Kp E_f + Kv dE_f - lambda Xdot = F_e,
                                    lambda = beta |F_e| (eq. 24), Xdot = measured tool twist;
   the minus in front of lambda Xdot makes eq. (23) dissipative with E_X = X_d - X_c (the
@@ -41,7 +41,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import Block, BlockBuilder
+from fmus.model_description import EnumerationType
+
+from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
 from .linalg import expm_zoh, from_row_major, rodrigues, row_major
 
 MD = [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
@@ -51,7 +53,7 @@ KP, KV = 120.0, 10.0
 # lambda = beta |F_e|: with beta = Bd_z / |F_d| = 400 / 10 s/m the adaptive damping equals the
 # nominal damping at the desired 10 N and exceeds it during an impact overshoot.
 BETA = 40.0
-F_GATE = 0.5          # N, |F_d| above which the force law runs on the force axis (mode 1)
+F_GATE = 0.5          # N, |F_d| above which the force law runs on the force axis (law variable)
 TAU_F = 0.005          # s, dE_f filter time constant (cut-off 1/(2 pi tau_f) = 32 Hz)
 F_MAX, F_RELEASE = 50.0, 25.0   # N; above the paper's worst measured peak (34.7 N)
 V_RETRACT = 0.05       # m/s
@@ -73,6 +75,16 @@ def sensor_origin_in_tool() -> list[float]:
 TWIST = "1..3 m/s, 4..6 rad/s"
 ACCEL = "1..3 m/s2, 4..6 rad/s2"
 WRENCH = "1..3 N, 4..6 N.m"
+#: per-element units of the 6-vector parameters [translational; rotational]
+MASS_UNITS = ["kg"] * 3 + ["kg.m2"] * 3
+DAMPING_UNITS = ["N.s/m"] * 3 + ["N.m.s/rad"] * 3
+STIFFNESS_UNITS = ["N/m"] * 3 + ["N.m/rad"] * 3
+POSE_UNITS = ["m"] * 3 + ["rad"] * 3
+
+#: which admittance law runs; the values are the FMU's former integer ``mode``
+ADMITTANCE_LAW = EnumerationType.of("AdmittanceLaw", [
+    ("traditional", "traditional admittance, eq. (3), on every axis"),
+    ("variable", "variable damping with adaptive feedback, eqs. (21-24), on force_axis")])
 
 
 def clamp(x, lo, hi):
@@ -80,36 +92,42 @@ def clamp(x, lo, hi):
 
 
 def admittance() -> Block:
-    b = BlockBuilder("admittance", "Outer-loop admittance: mode 0 traditional (eq. 3), mode 1 "
-                     "variable damping with adaptive feedback (eqs. 21-24) on force_axis; "
+    b = BlockBuilder("admittance", "Outer-loop admittance: law traditional (eq. 3) or variable "
+                     "damping with adaptive feedback (eqs. 21-24) on force_axis; "
                      "frames {B}, E_X = X_d - X_c, F_e = -F_ext_B (tool on environment)")
     p_d = b.input("p_d_B", 3, unit="m", description="desired tool-tip position in {B}")
     r_d_in = b.input("R_d_B", 9, start=[1, 0, 0, 0, 1, 0, 0, 0, 1],
                      description="desired tool orientation R_T_B in {B}, row-major")
-    v_d = b.input("v_d_B", 6, description=f"desired tool twist in {{B}} ({TWIST})")
-    a_d = b.input("a_d_B", 6, description=f"desired tool acceleration in {{B}} ({ACCEL})")
-    f_d = b.input("F_d_B", 6, description="desired wrench of the tool ON the environment in "
-                  f"{{B}} ({WRENCH}); pressing down 10 N = (0,0,-10,0,0,0)")
-    f_ext = b.input("F_ext_B", 6, description="estimated wrench of the environment ON the tool "
-                    f"in {{B}} ({WRENCH}), from the F/T estimator")
+    v_d = b.input("v_d_B", 6, unit=TWIST_UNITS,
+                  description=f"desired tool twist in {{B}} ({TWIST})")
+    a_d = b.input("a_d_B", 6, unit=TWIST_RATE_UNITS,
+                  description=f"desired tool acceleration in {{B}} ({ACCEL})")
+    f_d = b.input("F_d_B", 6, unit=WRENCH_UNITS, description="desired wrench of the tool ON the "
+                  f"environment in {{B}} ({WRENCH}); pressing down 10 N = (0,0,-10,0,0,0)")
+    f_ext = b.input("F_ext_B", 6, unit=WRENCH_UNITS, description="estimated wrench of the "
+                    f"environment ON the tool in {{B}} ({WRENCH}), from the F/T estimator")
     b.input("p_ee_B", 3, unit="m", description="measured tool-tip position in {B} "
             "(not used by the law; kept for logging and interface symmetry)")
-    v_ee = b.input("v_ee_B", 6, description=f"measured tool twist in {{B}} ({TWIST}), "
+    v_ee = b.input("v_ee_B", 6, unit=TWIST_UNITS,
+                   description=f"measured tool twist in {{B}} ({TWIST}), "
                    "the Xdot of eq. (23)")
 
-    mode = b.parameter("mode", type="Integer", start=0, min=0, max=1,
-                       description="0 = traditional admittance (eq. 3), 1 = variable damping "
-                       "with adaptive feedback (eqs. 21-24) on force_axis")
+    law = b.enumeration("law", ADMITTANCE_LAW, start="traditional",
+                        description="traditional admittance (eq. 3) or variable damping with "
+                        "adaptive feedback (eqs. 21-24) on force_axis")
     axis = b.parameter("force_axis", type="Integer", start=3, min=1, max=6,
-                       description="force-tracked axis of {B} in mode 1 (1..3 = x,y,z force, "
-                       "4..6 = torques)")
-    md = b.parameter("Md", 6, start=MD, description="desired inertia (1..3 kg, 4..6 kg.m2)")
-    bd = b.parameter("Bd", 6, start=BD, description="desired damping (1..3 N.s/m, "
-                     "4..6 N.m.s/rad)")
-    kd = b.parameter("Kd", 6, start=KD, description="desired stiffness (1..3 N/m, 4..6 N.m/rad)"
-                     ", not used on the force axis in mode 1")
-    f_gate = b.parameter("F_gate", start=F_GATE, unit="N", description="mode 1: the force law "
-                         "runs on force_axis while |F_d_B[force_axis]| > F_gate, eq. (3) otherwise")
+                       description="force-tracked axis of {B} under law variable (1..3 = x,y,z "
+                       "force, 4..6 = torques)")
+    md = b.parameter("Md", 6, start=MD, unit=MASS_UNITS,
+                     description="desired inertia of eq. (3) (1..3 kg, 4..6 kg.m2)")
+    bd = b.parameter("Bd", 6, start=BD, unit=DAMPING_UNITS,
+                     description="desired damping of eq. (3) (1..3 N.s/m, 4..6 N.m.s/rad)")
+    kd = b.parameter("Kd", 6, start=KD, unit=STIFFNESS_UNITS,
+                     description="desired stiffness of eq. (3) (1..3 N/m, 4..6 N.m/rad), not "
+                     "used on the force axis under law variable")
+    f_gate = b.parameter("F_gate", start=F_GATE, unit="N", description="law variable: the force "
+                         "law runs on force_axis while |F_d_B[force_axis]| > F_gate, eq. (3) "
+                         "otherwise")
     accel_ff = b.parameter("accel_ff_force", type="Integer", start=0, min=0, max=1,
                            description="1: a_c_B includes the force-tracked axis' correction "
                            "acceleration (0: a_c = a_d there, see docs)")
@@ -125,17 +143,20 @@ def admittance() -> Block:
                         description="|f_e| below which the retraction ends (hysteresis)")
     v_ret = b.parameter("v_retract", start=V_RETRACT, unit="m/s",
                         description="retraction speed along the surface normal")
-    e_max = b.parameter("E_max", 6, start=E_MAX, description="saturation of |E_X| "
-                        "(1..3 m, 4..6 rad)")
-    de_max = b.parameter("dE_max", 6, start=DE_MAX, description=f"saturation of |dE_X| ({TWIST})")
+    e_max = b.parameter("E_max", 6, start=E_MAX, unit=POSE_UNITS,
+                        description="saturation of |E_X| (1..3 m, 4..6 rad)")
+    de_max = b.parameter("dE_max", 6, start=DE_MAX, unit=TWIST_UNITS,
+                         description=f"saturation of |dE_X| ({TWIST})")
 
     p_s_t = b.parameter("p_S_T", 3, start=sensor_origin_in_tool(), unit="m",
                         description="sensor-frame origin in the tool frame {T} (the torque of "
                         "F_ext_B is about it; the law refers it to the tool tip)")
 
-    e = b.state("E_X", 6, description="correction X_d - X_c (1..3 m, 4..6 rotation vector rad)")
-    de = b.state("dE_X", 6, description=f"rate of the correction ({TWIST})")
-    z = b.state("E_f_filt", 6, description=f"low-passed force error E_f ({WRENCH})")
+    e = b.state("E_X", 6, unit=POSE_UNITS,
+                description="correction X_d - X_c (1..3 m, 4..6 rotation vector rad)")
+    de = b.state("dE_X", 6, unit=TWIST_UNITS, description=f"rate of the correction ({TWIST})")
+    z = b.state("E_f_filt", 6, unit=WRENCH_UNITS,
+                description=f"low-passed force error E_f ({WRENCH})")
     r = b.state("retract_state", description="1 while the safety retraction is active")
     started = b.state("started", description="0 before the first sample, then 1")
     ts = b.T_s
@@ -155,7 +176,8 @@ def admittance() -> Block:
     # the force law runs on the force axis while the task asks for a force there; during a
     # force-free approach that axis keeps eq. (3), which follows X_d despite sensor bias or drag
     # (eq. 21 has no stiffness and would integrate any residual force into a drift)
-    tracked = ca.vertcat(*[(mode == 1) * (axis == i + 1) * (ca.fabs(f_d[i]) > f_gate)
+    variable = law == ADMITTANCE_LAW.value_of("variable")
+    tracked = ca.vertcat(*[variable * (axis == i + 1) * (ca.fabs(f_d[i]) > f_gate)
                            for i in range(6)])
     lam = tracked * beta * ca.fabs(f_e)
     delta_f = lam * v_ee                                   # eq. (23) as printed
@@ -197,16 +219,18 @@ def admittance() -> Block:
     r_c = ca.mtimes(rodrigues(-e_new[3:]), from_row_major(r_d_in))
     b.output("p_c_B", p_d - e_new[:3], unit="m", description="compliant tool-tip position in {B}")
     b.output("R_c_B", row_major(r_c), description="compliant tool orientation R_T_B, row-major")
-    b.output("v_c_B", v_d - de_new, description=f"compliant tool twist in {{B}} ({TWIST})")
+    b.output("v_c_B", v_d - de_new, unit=TWIST_UNITS,
+             description=f"compliant tool twist in {{B}} ({TWIST})")
     # the acceleration feedforward leaves out the force-tracked axis' ddE (unless accel_ff_force):
     # there the apparent mass is Md/(1+Kp) = 0.08 kg, below the tool's mass behind the sensor,
     # and feeding ddE forward closes a sampled loop through the tool's inertial force on the
     # F/T sensor that diverges (period-2 chatter measured in the full co-simulation)
     ff = 1 - tracked * (1 - (accel_ff == 1))
-    b.output("a_c_B", a_d - ff * dde, description=f"compliant tool acceleration in {{B}} ({ACCEL})")
-    b.output("lambda", lam, description="adaptive gain beta |F_e| applied on the force axis "
-             "(eq. 24; 1..3 N.s/m, 4..6 N.m.s/rad), 0 elsewhere")
-    b.output("delta_F", delta_f, description=f"adaptive term lambda (.) Xdot of eq. (23) "
-             f"({WRENCH})")
+    b.output("a_c_B", a_d - ff * dde, unit=TWIST_RATE_UNITS,
+             description=f"compliant tool acceleration in {{B}} ({ACCEL})")
+    b.output("lambda", lam, unit=DAMPING_UNITS, description="adaptive gain beta |F_e| applied "
+             "on the force axis (eq. 24; 1..3 N.s/m, 4..6 N.m.s/rad), 0 elsewhere")
+    b.output("delta_F", delta_f, unit=WRENCH_UNITS,
+             description=f"adaptive term lambda (.) Xdot of eq. (23) ({WRENCH})")
     b.output("retract", r_new, unit="1", description="1 while the safety retraction is active")
     return b.build()

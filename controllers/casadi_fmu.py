@@ -31,12 +31,15 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from fmus.model_description import ModelInterface, ScalarVariable
+from fmus.model_description import EnumerationType, ModelInterface, ScalarVariable
 from fmus.packing import FmuSources
 from fmus.paths import C_DIR
 
-#: units of a 6-vector wrench [force; torque]
+#: units of the 6-vectors [linear; angular]: a wrench [force; torque], a twist [velocity;
+#: angular velocity] and its rate
 WRENCH_UNITS = ["N"] * 3 + ["N.m"] * 3
+TWIST_UNITS = ["m/s"] * 3 + ["rad/s"] * 3
+TWIST_RATE_UNITS = ["m/s2"] * 3 + ["rad/s2"] * 3
 
 ROLES = ("state", "input", "parameter", "output", "time", "sample_period")
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -52,9 +55,10 @@ class Port:
     start: float | list[float] = 0.0
     unit: str | list[str] | None = None  # one for every element, or a list of one per element
     description: str = ""
-    type: str = "Real"  # "Integer" only for parameters (e.g. a mode switch)
+    type: str = "Real"  # "Integer" or "Enumeration" only for scalar parameters
     min: int | None = None
     max: int | None = None
+    declared_type: EnumerationType | None = None  # the items of an Enumeration
     next_of: str | None = None  # for a state-update result: the state it updates
 
     def starts(self) -> list[float]:
@@ -121,6 +125,14 @@ class BlockBuilder:
                   min=None, max=None):
         return self._arg(Port(name, "parameter", size, start, unit, description, type, min, max))
 
+    def enumeration(self, name: str, declared_type: EnumerationType, start: str,
+                    description: str = "") -> ca.SX:
+        """A parameter choosing one item of ``declared_type`` (``start``: an item name); in the
+        CasADi graph it is the item's integer value."""
+        value = declared_type.value_of(start)
+        return self._arg(Port(name, "parameter", 1, value, None, description, "Enumeration",
+                              declared_type.min, declared_type.max, declared_type=declared_type))
+
     def state(self, name, size=1, start=0.0, unit=None, description=""):
         return self._arg(Port(name, "state", size, start, unit, description))
 
@@ -167,6 +179,7 @@ class _Layout:
     slot_of_arg: dict[str, int] = field(default_factory=dict)  # function arg -> first r[] slot
     slot_of_res: dict[str, int] = field(default_factory=dict)  # output result -> first r[] slot
     int_slots: list[int] = field(default_factory=list)
+    int_range: list[tuple[int | None, int | None]] = field(default_factory=list)  # per int slot
 
 
 def _validate(block: Block) -> None:
@@ -234,7 +247,7 @@ def _layout(block: Block) -> _Layout:
     slot = 0
     int_ports = []
     for p in ports:
-        if p.type == "Integer":
+        if p.type in ("Integer", "Enumeration"):
             int_ports.append(p)
             continue
         causality = {"sample_period": "parameter", "state": "local"}.get(p.role, p.role)
@@ -264,10 +277,14 @@ def _layout(block: Block) -> _Layout:
     slot = n_real + 1
     for p in int_ports:
         if p.size != 1 or p.role != "parameter":
-            raise ValueError(f"{block.name}: Integer is only supported for scalar parameters")
-        lay.variables.append(ScalarVariable(p.name, "parameter", type="Integer",
+            raise ValueError(f"{block.name}: {p.type} is only supported for scalar parameters")
+        enum = p.type == "Enumeration"  # its range is its declared type's, not min/max attributes
+        lay.variables.append(ScalarVariable(p.name, "parameter", type=p.type,
                                             start=int(p.starts()[0]), description=p.description,
-                                            variability="tunable", min=p.min, max=p.max))
+                                            variability="tunable", min=None if enum else p.min,
+                                            max=None if enum else p.max,
+                                            declared_type=p.declared_type))
+        lay.int_range.append((p.min, p.max))
         lay.slot_of_arg[p.name] = slot
         lay.int_slots.append(slot)
         slot += 1
@@ -304,7 +321,7 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
     cg.generate(str(workdir) + "/")
     ports = {p.name: p for p in block.ports}
     reals = [v for v in interface.variables if v.type == "Real"]
-    ints = [v for v in interface.variables if v.type == "Integer"]
+    ints = [v for v in interface.variables if v.type in ("Integer", "Enumeration")]  # fmi2Integer
     idx = {v.name: v.value_reference for v in reals}
 
     def vr_range(role):
@@ -358,8 +375,10 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
         _c_array("double", "START", starts),
         _c_array("char *const", "NAMES", names),
         _c_array("int", "INT_SLOT", [str(s) for s in lay.int_slots]),
-        _c_array("int", "INT_MIN_V", [str(v.min if v.min is not None else -2**31 + 1) for v in ints]),
-        _c_array("int", "INT_MAX_V", [str(v.max if v.max is not None else 2**31 - 1) for v in ints]),
+        _c_array("int", "INT_MIN_V", [str(lo if lo is not None else -2**31 + 1)
+                                      for lo, _ in lay.int_range]),
+        _c_array("int", "INT_MAX_V", [str(hi if hi is not None else 2**31 - 1)
+                                      for _, hi in lay.int_range]),
         _c_array("char *const", "INT_NAMES", [f'"{v.name}"' for v in ints]),
         "",
     ]

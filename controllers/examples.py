@@ -38,7 +38,7 @@ def pid() -> Block:
     r = b.input("r", unit="m", description="set point")
     y = b.input("y", unit="m", description="measurement")
     kp = b.parameter("kp", start=40.0, unit="N/m", description="proportional gain")
-    ki = b.parameter("ki", start=20.0, unit="N/m", description="integral gain, N/(m s)")
+    ki = b.parameter("ki", start=20.0, unit="N/(m.s)", description="integral gain")
     kd = b.parameter("kd", start=5.0, unit="N.s/m", description="derivative gain")
     integ = b.state("I", unit="m", description="integral of the error, m s")
     e_prev = b.state("e_prev", unit="m", description="previous error")

@@ -28,7 +28,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import Block, BlockBuilder
+from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, Block, BlockBuilder
 from .robot_model import RobotModel
 from .linalg import from_row_major
 
@@ -70,9 +70,10 @@ def ik(robot: RobotModel | None = None, q0=None) -> Block:
                   description="compliant tool-tip position in {B}")
     r_c_in = b.input("R_c_B", 9, start=list(r_home.ravel()),
                      description="compliant tool orientation R_T_B, row-major")
-    v_c = b.input("v_c_B", 6, description="compliant tool twist in {B} (1..3 m/s, 4..6 rad/s)")
-    a_c = b.input("a_c_B", 6, description="compliant tool acceleration in {B} "
-                  "(1..3 m/s2, 4..6 rad/s2)")
+    v_c = b.input("v_c_B", 6, unit=TWIST_UNITS,
+                  description="compliant tool twist in {B} (1..3 m/s, 4..6 rad/s)")
+    a_c = b.input("a_c_B", 6, unit=TWIST_RATE_UNITS,
+                  description="compliant tool acceleration in {B} (1..3 m/s2, 4..6 rad/s2)")
     q_meas = b.input("q", n, start=q0, unit="rad", description="measured joint angles "
                      "(used only on the first sample when init_from_q = 1)")
 
@@ -80,9 +81,9 @@ def ik(robot: RobotModel | None = None, q0=None) -> Block:
                       "(the plant's home pose)")
     init_q = b.parameter("init_from_q", type="Integer", start=0, min=0, max=1,
                          description="1: start from the measured q instead of q0")
-    k_ik = b.parameter("K_ik", 6, start=[K_IK] * 6, unit="Hz",
+    k_ik = b.parameter("K_ik", 6, start=[K_IK] * 6, unit="1/s",
                        description="pose-error feedback gain per task axis (1/s)")
-    e_max = b.parameter("e_max", 2, start=[E_MAX_P, E_MAX_O], unit="1",
+    e_max = b.parameter("e_max", 2, start=[E_MAX_P, E_MAX_O], unit=["m", "1"],
                         description="norm limits of the position error (m) and of the "
                         "orientation error (sin of angle) fed back")
     w0 = b.parameter("w0", start=W0, unit="1", description="manipulability |det J| below "
@@ -145,7 +146,7 @@ def ik(robot: RobotModel | None = None, q0=None) -> Block:
     b.output("q_c", q_next, unit="rad", description="joint position reference")
     b.output("qd_c", qd_c, unit="rad/s", description="joint velocity reference")
     b.output("qdd_c", qdd_c, unit="rad/s2", description="joint acceleration reference")
-    b.output("e_pose", err, description="pose error X_c - X(q_ik) before the update "
+    b.output("e_pose", err, unit=["m"] * 3 + ["1"] * 3, description="pose error X_c - X(q_ik) before the update "
              "(1..3 m, 4..6 sin(angle) axis)")
     b.output("manipulability", w, unit="1", description="|det J(q_ik)|")
     b.output("joint_locked", locked, unit="1", description="1 where the joint-limit clamping "

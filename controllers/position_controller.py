@@ -8,11 +8,15 @@ F_e = -F_ext_B):
 where J^T F_ext_B is evaluated exactly as J_S^T F_ext_B, J_S the Jacobian of the sensor origin
 (F_ext_B's torque is about that point). With e = q_c - q, de = qd_c - qd and n = C qd + D qd + G:
 
-  mode 0, CTC      tau = M (qdd_c + Kd de + Kp e) + n - J^T F_ext_B                     (eq. 2)
-  mode 1, CTC-USDE tau = M (qdd_c + Kd de + Kp e) + n - J^T F_ext_B - tau_dist_hat      (eq. 2)
-  mode 2, ST       tau = T1 |S|^1/2 sign(S) + T2 z + M xi_dot + n - J^T F_ext_B - tau_dist_hat
-                   S = de + eta e, xi_dot = qdd_c + eta de, z = int sign(S) dt         (eqs. 17-20)
-                   (``st_scale_by_M`` = 1 multiplies the two ST terms by M, i.e. eq. 19 in eq. 2)
+  ctc          tau = M (qdd_c + Kv_joint de + Kp_joint e) + n - J^T F_ext_B                (eq. 2)
+  ctc_usde     tau = M (qdd_c + Kv_joint de + Kp_joint e) + n - J^T F_ext_B - tau_dist_hat (eq. 2)
+  ctc_usde_st  tau = T1 |S|^1/2 sign(S) + T2 z + M xi_dot + n - J^T F_ext_B - tau_dist_hat
+               S = de + eta e, xi_dot = qdd_c + eta de, z = int sign(S) dt             (eqs. 17-20)
+               (``st_scale_by_M`` = 1 multiplies the two ST terms by M, i.e. eq. 19 in eq. 2)
+
+``control_law`` (an FMI Enumeration, values 0, 1, 2 in the order above) selects the law. The PD
+gains of the joint error are ``Kp_joint`` (1/s2) and ``Kv_joint`` (1/s): accelerations per rad
+and per rad/s, named apart from the admittance's stiffness ``Kd`` (N/m) and force gains.
 
 USDE (eqs. 14-16): P = M qd, H = -Mdot qd + C qd + D qd + G,
     tau_dist_hat = (P - P_f)/k + H_f - tau_f - J^T F_ef
@@ -31,6 +35,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from fmus.model_description import EnumerationType
+
 from .casadi_fmu import WRENCH_UNITS, Block, BlockBuilder
 from .robot_model import RobotModel
 
@@ -39,8 +45,14 @@ PAPER_T1 = [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
 PAPER_T2 = [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
 PAPER_K = 0.05  # s, USDE filter time constant
 K_MIN = 1e-6  # s, lower clamp of k
-KP_DEFAULT = 64.0  # 1/s2: PD of CTC with a double pole at -8 rad/s, the paper's eta
-KD_DEFAULT = 16.0  # 1/s
+KP_JOINT = 64.0  # 1/s2: PD of CTC with a double pole at -8 rad/s, the paper's eta
+KV_JOINT = 16.0  # 1/s
+
+#: which joint control law runs; the values are the FMU's former integer ``mode``
+CONTROL_LAW = EnumerationType.of("JointControlLaw", [
+    ("ctc", "computed-torque control, eq. (2)"),
+    ("ctc_usde", "CTC with the USDE disturbance estimate, eqs. (2), (14-16)"),
+    ("ctc_usde_st", "CTC-USDE with super-twisting sliding mode, eqs. (14-20)")])
 
 
 def controller_law(model: RobotModel, x: dict) -> dict:
@@ -53,8 +65,8 @@ def controller_law(model: RobotModel, x: dict) -> dict:
     poses = model.body_poses(q)
     e = x["q_c"] - q
     de = x["qd_c"] - qd
-    is_st = x["mode"] == 2
-    use_usde = x["mode"] >= 1
+    is_st = x["control_law"] == CONTROL_LAW.value_of("ctc_usde_st")
+    use_usde = x["control_law"] != CONTROL_LAW.value_of("ctc")
 
     # one Newton-Euler pass gives M accel + C qd, P = M qd and (Mdot - C) qd (accel below);
     # n = D qd + G is added separately
@@ -74,11 +86,11 @@ def controller_law(model: RobotModel, x: dict) -> dict:
     tauf = ca.if_else(first, h - jtf, x["tau_f"])
     tau_dist = (p - pf) / k + hf - tauf - model.wrench_torque(q, fef, poses)
 
-    # position law: PD (modes 0, 1) or xi_dot plus the super-twisting terms (mode 2)
+    # position law: PD (ctc, ctc_usde) or xi_dot plus the super-twisting terms (ctc_usde_st)
     s = de + x["eta"] * e
     xi_dot = x["qdd_c"] + x["eta"] * de
     st = x["T1"] * ca.sqrt(ca.fabs(s)) * ca.sign(s) + x["T2"] * x["z"]
-    pd = x["qdd_c"] + x["Kd"] * de + x["Kp"] * e
+    pd = x["qdd_c"] + x["Kv_joint"] * de + x["Kp_joint"] * e
     scale_m = x["st_scale_by_M"] > 0.5
     zero = ca.SX.zeros(model.n)
     accel_cmd = ca.if_else(is_st, xi_dot + ca.if_else(scale_m, st, zero), pd)
@@ -95,8 +107,8 @@ def controller_law(model: RobotModel, x: dict) -> dict:
            "F_ef": a * fef + (1 - a) * f_ext, "tau_f": a * tauf + (1 - a) * tau,
            "started": ca.SX(1.0)}
     # ST integral (forward Euler) with anti-windup: no integration on a joint whose torque is
-    # saturated in the direction sign(S) pushes it, and a clamp to +-z_max; held at 0 outside
-    # mode 2 so that switching to it starts clean
+    # saturated in the direction sign(S) pushes it, and a clamp to +-z_max; held at 0 under
+    # the other laws so that switching to ctc_usde_st starts clean
     sg = ca.sign(s)
     push_sat = ca.logic_or(ca.logic_and(tau_raw >= tau_max, sg > 0),
                            ca.logic_and(tau_raw <= -tau_max, sg < 0))
@@ -120,8 +132,9 @@ ERROR_PARAMETERS = (("mass", "every body mass"), ("com", "every CoM offset from 
 
 def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
     b = BlockBuilder("position_controller",
-                     "Inner-loop joint position controller of the paper: mode 0 CTC (eq. 2), "
-                     "1 CTC-USDE (eqs. 2, 14-16), 2 CTC-USDE-ST (eqs. 14-20); tau saturated",
+                     "Inner-loop joint position controller of the paper: control_law ctc "
+                     "(eq. 2), ctc_usde (eqs. 2, 14-16) or ctc_usde_st (eqs. 14-20); tau "
+                     "saturated",
                      sample_period)
     # the nominal model's errors are tunable parameters inside the graph
     errors = {key: b.parameter(f"{key}_error_pct", start=0.0,
@@ -138,12 +151,15 @@ def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
     x["F_ext_B"] = b.input("F_ext_B", 6, unit=WRENCH_UNITS,
                            description="environment's wrench on the tool in {B} (N; N.m about "
                                        "the sensor origin), from the F/T estimator")
-    x["mode"] = b.parameter("mode", start=2, type="Integer", min=0, max=2,
-                            description="0 = CTC, 1 = CTC-USDE, 2 = CTC-USDE-ST")
-    x["Kp"] = b.parameter("Kp", n, start=KP_DEFAULT, unit="1/s2",
-                          description="CTC proportional gain (modes 0, 1)")
-    x["Kd"] = b.parameter("Kd", n, start=KD_DEFAULT, unit="1/s",
-                          description="CTC derivative gain (modes 0, 1)")
+    x["control_law"] = b.enumeration("control_law", CONTROL_LAW, start="ctc_usde_st",
+                                     description="CTC (eq. 2), CTC-USDE (eqs. 2, 14-16) or "
+                                     "CTC-USDE-ST (eqs. 14-20)")
+    x["Kp_joint"] = b.parameter("Kp_joint", n, start=KP_JOINT, unit="1/s2",
+                                description="PD gain on the joint position error e, an "
+                                "acceleration per rad (ctc, ctc_usde)")
+    x["Kv_joint"] = b.parameter("Kv_joint", n, start=KV_JOINT, unit="1/s",
+                                description="PD gain on the joint velocity error de, an "
+                                "acceleration per rad/s (ctc, ctc_usde)")
     x["eta"] = b.parameter("eta", n, start=PAPER_ETA, unit="1/s",
                            description="sliding-surface slope, eq. (17)")
     x["T1"] = b.parameter("T1", n, start=PAPER_T1,

@@ -9,12 +9,13 @@ Timeline (all times in s, t = the block's sample time):
   t < t_start                          hold at the home position p_home        phase 0
   approach  [t_start, +T_approach]      p_home -> p_above = c + d_standoff n     phase 0
   contact   [.., +T_contact]            p_above -> c - depth n (along -n)      phase 1
-  hold      [.., +T_dwell] (mode 1)     at c - depth n; F_d ramps             phase 2
-            forever in mode 0 (point inspection)
-  path      mode 1 only: waypoints p_wp[1] = c -> p_wp[2] -> .. -> p_wp[n_wp], segment j
+  hold      [.., +T_dwell] (path)       at c - depth n; F_d ramps             phase 2
+            forever in a point inspection
+  path      path inspection only: waypoints p_wp[1] = c -> p_wp[2] -> .. -> p_wp[n_wp], segment j
             lasting T_wp[j], every waypoint shifted by -depth n                 phase 3
   end       hold at the last waypoint                                          phase 4
-where c = p_wp[1..3] is the contact point. Every motion is a rest-to-rest minimum-jerk (quintic)
+where c = p_wp[1..3] is the contact point; ``inspection`` (an FMI Enumeration: point = 0,
+path = 1) selects the kind. Every motion is a rest-to-rest minimum-jerk (quintic)
 segment s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, so position, velocity and acceleration are
 continuous and velocity and acceleration are zero at every waypoint. The force ramp
 F(t) = F_d s((t - t_F) / T_Fd) starts Fd_delay after the end of the contact move.
@@ -30,9 +31,16 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import Block, BlockBuilder
+from fmus.model_description import EnumerationType
+
+from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
 
 N_WP = 8   # maximum number of waypoints
+
+#: what the task inspects; the values are the FMU's former integer ``mode``
+INSPECTION = EnumerationType.of("InspectionKind", [
+    ("point", "approach, press at the contact point and hold there"),
+    ("path", "approach, press, then follow the waypoints p_wp in contact")])
 
 
 def min_jerk(tau):
@@ -78,13 +86,14 @@ def task(defaults: dict | None = None) -> Block:
     wps += [wps[-1]] * (N_WP - n_default)
     t_wp = list(dflt["T_wp"]) + [1.0] * (N_WP - 1 - len(dflt["T_wp"]))
 
-    b = BlockBuilder("task", "Task generator: point (mode 0) or path (mode 1) inspection; "
+    b = BlockBuilder("task", "Task generator: point or path inspection; "
                      "minimum-jerk X_d(t) in {B}, desired wrench F_d_B of the tool on the "
                      "environment (pressing down = negative z)")
-    mode = b.parameter("mode", type="Integer", start=0, min=0, max=1,
-                       description="0 = point inspection, 1 = path inspection along p_wp")
+    inspection = b.enumeration("inspection", INSPECTION, start="point",
+                               description="point inspection, or path inspection along p_wp")
     n_wp = b.parameter("n_wp", type="Integer", start=n_default, min=1, max=N_WP,
-                       description="number of waypoints used in mode 1 (p_wp[1..3] = contact)")
+                       description="number of waypoints of a path inspection (p_wp[1..3] = "
+                       "contact)")
     p_home = b.parameter("p_home", 3, start=list(dflt["p_home"]), unit="m",
                          description="start (home) tool-tip position in {B}")
     r_hold = b.parameter("R_d", 9, start=list(np.ravel(dflt["R_home"])),
@@ -105,7 +114,8 @@ def task(defaults: dict | None = None) -> Block:
     t_con = b.parameter("T_contact", start=3.0, unit="s",
                         description="duration of the move along -n onto the surface")
     t_dwell = b.parameter("T_dwell", start=5.0, unit="s",
-                          description="hold at the contact point before the path (mode 1)")
+                          description="hold at the contact point before the path (path "
+                          "inspection)")
     f_mag = b.parameter("F_d", start=10.0, unit="N",
                         description="desired contact force magnitude (pressing along -n)")
     fd_delay = b.parameter("Fd_delay", start=0.0, unit="s",
@@ -113,7 +123,7 @@ def task(defaults: dict | None = None) -> Block:
     t_ramp = b.parameter("T_Fd", start=1.0, unit="s", description="duration of the F_d ramp")
     t = b.t
 
-    path_on = mode == 1
+    path_on = inspection == INSPECTION.value_of("path")
     c = p_wp[0:3] - depth * n_surf
     above = p_wp[0:3] + standoff * n_surf
     t_c0 = t_start + t_app
@@ -148,11 +158,11 @@ def task(defaults: dict | None = None) -> Block:
 
     b.output("p_d_B", p, unit="m", description="desired tool-tip position in {B}")
     b.output("R_d_B", r_hold, description="desired tool orientation R_T_B, row-major")
-    b.output("v_d_B", ca.vertcat(v, ca.SX.zeros(3)),
+    b.output("v_d_B", ca.vertcat(v, ca.SX.zeros(3)), unit=TWIST_UNITS,
              description="desired tool twist in {B} (1..3 m/s, 4..6 rad/s)")
-    b.output("a_d_B", ca.vertcat(a, ca.SX.zeros(3)),
+    b.output("a_d_B", ca.vertcat(a, ca.SX.zeros(3)), unit=TWIST_RATE_UNITS,
              description="desired tool acceleration in {B} (1..3 m/s2, 4..6 rad/s2)")
-    b.output("F_d_B", ca.vertcat(force, ca.SX.zeros(3)),
+    b.output("F_d_B", ca.vertcat(force, ca.SX.zeros(3)), unit=WRENCH_UNITS,
              description="desired wrench of the tool ON the environment in {B} "
              "(1..3 N, 4..6 N.m); pressing down 10 N = (0,0,-10,0,0,0)")
     b.output("phase", phase, unit="1", description="0 approach, 1 contact move, 2 hold at "

@@ -121,11 +121,22 @@ def _cmd_info(args) -> int:
         if v.causality == "output":
             d = info.dependencies.get(n, [])
             deps = ", ".join(d) if d else "-"
-        rows.append((n, v.causality, v.type, v.unit or "", "" if v.start is None else str(v.start),
-                     deps, v.description))
+        start = "" if v.start is None else str(v.start)
+        if v.enumeration and v.start is not None:  # the item's name, as a scenario writes it
+            start = v.item_name(int(v.start)) or start
+        rows.append((n, v.causality, v.enumeration or v.type, v.unit or "", start, deps,
+                     v.description))
     widths = [min(40, max(len(r[i]) for r in rows)) for i in range(len(rows[0]) - 1)]
     for r in rows:
         print("  " + "  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1])
+    enums = [t for t in md.typeDefinitions if t.type == "Enumeration"]
+    if enums:
+        print("  enumerations (a scenario gives the item name or its value):")
+    for t in enums:
+        print(f"    {t.name}" + (f": {t.description}" if t.description else ""))
+        for item in t.items:
+            print(f"      {item.name} = {item.value}"
+                  + (f"  {item.description}" if item.description else ""))
     return 0
 
 

@@ -13,7 +13,7 @@ import shutil
 import tempfile
 import zipfile
 from ctypes import byref, c_int, c_void_p
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import fmpy
@@ -32,13 +32,19 @@ _LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: loggi
 class VariableInfo:
     name: str
     vr: int
-    type: str  # Real, Integer, Boolean, String (Enumeration counts as Integer)
+    type: str  # the FMI C type: Real, Integer, Boolean, String (an Enumeration is an Integer)
     causality: str
     variability: str
     initial: str | None
     start: object
     unit: str | None
     description: str
+    enumeration: str | None = None  # the declared type's name, for an Enumeration
+    items: dict[str, int] = field(default_factory=dict)  # its item names -> values
+
+    def item_name(self, value) -> str | None:
+        """The item of an Enumeration with this value, if any."""
+        return next((n for n, v in self.items.items() if v == value), None)
 
 
 class ModelInfo:
@@ -64,11 +70,13 @@ class ModelInfo:
         self.model_identifier = md.coSimulation.modelIdentifier
         self.variables: dict[str, VariableInfo] = {}
         for v in md.modelVariables:
-            t = "Integer" if v.type == "Enumeration" else v.type
+            enum = v.type == "Enumeration" and v.declaredType is not None
             self.variables[v.name] = VariableInfo(
-                v.name, v.valueReference, t, v.causality, v.variability, v.initial, v.start,
+                v.name, v.valueReference, "Integer" if v.type == "Enumeration" else v.type,
+                v.causality, v.variability, v.initial, v.start,
                 v.unit or (v.declaredType.unit if v.declaredType is not None else None),
-                v.description or "")
+                v.description or "", v.declaredType.name if enum else None,
+                {i.name: int(i.value) for i in v.declaredType.items} if enum else {})
         # direct feedthrough: output name -> input names (None = depends on all inputs)
         inputs = [v.name for v in md.modelVariables if v.causality == "input"]
         self.dependencies: dict[str, list[str]] = {}

@@ -4,12 +4,15 @@ Every FMU of the project (CasADi blocks, the MuJoCo plant, flow, gauge, HIL slav
 by a :class:`ModelInterface`: a list of :class:`ScalarVariable` whose value references are their
 positions in that list within each type, plus the direct-feedthrough dependencies of each output.
 Vectors are scalar variables named ``name[1]`` .. ``name[n]`` (Modelica style): use
-:func:`vector` to make them.
+:func:`vector` to make them. A variable that selects one of a few named choices (a control law,
+an inspection kind) is an FMI ``Enumeration`` of an :class:`EnumerationType`, written to
+``TypeDefinitions``; in C it is an ``fmi2Integer`` and shares the Integer value references.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import uuid
 from dataclasses import dataclass, field
 from xml.sax.saxutils import quoteattr
@@ -36,6 +39,7 @@ UNITS: dict[str, dict[str, int]] = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N/m": {"kg": 1, "s": -2},
     "N.s/m": {"kg": 1, "s": -1},
+    "N/(m.s)": {"kg": 1, "s": -3},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.s": {"kg": 1, "m": 1, "s": -1},
@@ -49,7 +53,63 @@ UNITS: dict[str, dict[str, int]] = {
 UNIT_FACTORS = {"mm": 1e-3}
 
 CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local", "independent")
-TYPES = ("Real", "Integer", "Boolean", "String")
+TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+#: the FMI 2.0 C type (and value-reference space) of each variable type
+C_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
+          "String": "String"}
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class EnumItem:
+    name: str
+    value: int
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class EnumerationType:
+    """An FMI 2.0 ``SimpleType`` with ``Enumeration`` items: named integer choices."""
+
+    name: str
+    items: tuple[EnumItem, ...]
+    description: str = ""
+
+    def __post_init__(self):
+        names = [i.name for i in self.items]
+        values = [i.value for i in self.items]
+        if not self.items:
+            raise ValueError(f"enumeration {self.name}: needs at least one item")
+        for n in names:
+            if not _NAME.match(n):
+                raise ValueError(f"enumeration {self.name}: item name {n!r} is not an identifier")
+        if len(set(names)) != len(names) or len(set(values)) != len(values):
+            raise ValueError(f"enumeration {self.name}: item names and values must be unique")
+        if values != list(range(values[0], values[0] + len(values))):
+            # C range checks (min..max) are exact only for consecutive values
+            raise ValueError(f"enumeration {self.name}: item values must be consecutive, "
+                             f"got {values}")
+
+    @classmethod
+    def of(cls, name: str, items: list[tuple[str, str]], first: int = 0,
+           description: str = "") -> "EnumerationType":
+        """Items numbered from ``first`` in the order given: [(name, description), ...]."""
+        return cls(name, tuple(EnumItem(n, first + k, d) for k, (n, d) in enumerate(items)),
+                   description)
+
+    @property
+    def min(self) -> int:
+        return self.items[0].value
+
+    @property
+    def max(self) -> int:
+        return self.items[-1].value
+
+    def value_of(self, name: str) -> int:
+        for i in self.items:
+            if i.name == name:
+                return i.value
+        raise KeyError(name)
 
 
 @dataclass
@@ -66,6 +126,7 @@ class ScalarVariable:
     initial: str | None = None
     min: float | None = None
     max: float | None = None
+    declared_type: EnumerationType | None = None  # required for (only for) an Enumeration
     value_reference: int = -1  # assigned by ModelInterface
 
     def __post_init__(self):
@@ -73,6 +134,15 @@ class ScalarVariable:
             raise ValueError(f"{self.name}: causality {self.causality!r} not in {CAUSALITIES}")
         if self.type not in TYPES:
             raise ValueError(f"{self.name}: type {self.type!r} not in {TYPES}")
+        if (self.type == "Enumeration") != (self.declared_type is not None):
+            raise ValueError(f"{self.name}: an Enumeration needs a declared_type, and only it")
+        if self.declared_type is not None:
+            if isinstance(self.start, str):  # an item name
+                self.start = self.declared_type.value_of(self.start)
+            if self.start is not None and not (self.declared_type.min <= self.start
+                                               <= self.declared_type.max):
+                raise ValueError(f"{self.name}: start {self.start} is not an item of "
+                                 f"{self.declared_type.name}")
         if self.unit is not None and self.unit not in UNITS:
             raise ValueError(f"{self.name}: unit {self.unit!r} is not one of {sorted(UNITS)}")
         if self.variability is None:
@@ -127,14 +197,18 @@ class ModelInterface:
 
     def __post_init__(self):
         self.model_identifier = self.model_identifier or self.model_name
-        counters = {t: 0 for t in TYPES}
+        counters = {t: 0 for t in C_TYPE.values()}
         names = set()
         for v in self.variables:
             if v.name in names:
                 raise ValueError(f"{self.model_name}: variable {v.name!r} declared twice")
             names.add(v.name)
-            v.value_reference = counters[v.type]
-            counters[v.type] += 1
+            v.value_reference = counters[C_TYPE[v.type]]
+            counters[C_TYPE[v.type]] += 1
+        types: dict[str, EnumerationType] = {}
+        for t in self.type_definitions():
+            if types.setdefault(t.name, t) != t:
+                raise ValueError(f"{self.model_name}: two different types named {t.name!r}")
         by_name = self.by_name()
         for out, deps in self.dependencies.items():
             if by_name.get(out) is None or by_name[out].causality != "output":
@@ -142,6 +216,10 @@ class ModelInterface:
             for d in deps:
                 if by_name.get(d) is None or by_name[d].causality != "input":
                     raise ValueError(f"{self.model_name}: {out!r} depends on {d!r}, not an input")
+
+    def type_definitions(self) -> list[EnumerationType]:
+        """The declared types of the variables, each once, in order of first use."""
+        return list(dict.fromkeys(v.declared_type for v in self.variables if v.declared_type))
 
     def by_name(self) -> dict[str, ScalarVariable]:
         return {v.name: v for v in self.variables}
@@ -153,7 +231,8 @@ class ModelInterface:
     def fingerprint(self) -> str:
         """A stable text of the interface, used for the GUID and the build cache."""
         rows = [f"{v.name}|{v.causality}|{v.type}|{v.start!r}|{v.unit}|{v.variability}|{v.initial}"
-                f"|{v.description}" for v in self.variables]
+                f"|{v.description}" + (f"|{v.declared_type!r}" if v.declared_type else "")
+                for v in self.variables]
         rows += [f"{k}<-{','.join(v)}" for k, v in sorted(self.dependencies.items())]
         return "\n".join([self.model_name, self.description] + rows)
 
@@ -182,6 +261,20 @@ class ModelInterface:
                 factor = f' factor="{UNIT_FACTORS[u]!r}"' if u in UNIT_FACTORS else ""
                 out.append(f'    <Unit name={quoteattr(u)}><BaseUnit{exps}{factor}/></Unit>')
             out.append("  </UnitDefinitions>")
+        types = self.type_definitions()
+        if types:
+            out.append("  <TypeDefinitions>")
+            for t in types:
+                desc = f" description={quoteattr(t.description)}" if t.description else ""
+                out.append(f"    <SimpleType name={quoteattr(t.name)}{desc}>")
+                out.append("      <Enumeration>")
+                for item in t.items:
+                    idesc = f" description={quoteattr(item.description)}" if item.description else ""
+                    out.append(f"        <Item name={quoteattr(item.name)} value=\"{item.value}\""
+                               f"{idesc}/>")
+                out.append("      </Enumeration>")
+                out.append("    </SimpleType>")
+            out.append("  </TypeDefinitions>")
         if self.default_step or self.default_stop:
             attrs = ""
             if self.default_stop:
@@ -198,6 +291,8 @@ class ModelInterface:
             if v.description:
                 attrs += f" description={quoteattr(v.description)}"
             type_attrs = ""
+            if v.declared_type is not None:
+                type_attrs += f" declaredType={quoteattr(v.declared_type.name)}"
             if v.unit and v.type == "Real":
                 type_attrs += f" unit={quoteattr(v.unit)}"
             if v.min is not None:
@@ -239,7 +334,7 @@ def _xb(flag: bool) -> str:
 def _xv(value, type_: str) -> str:
     if type_ == "Boolean":
         return "true" if value else "false"
-    if type_ == "Integer":
+    if type_ in ("Integer", "Enumeration"):
         return str(int(value))
     if type_ == "String":
         return str(value)

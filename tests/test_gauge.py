@@ -1,5 +1,5 @@
 """The ultrasonic thickness gauge FMU (build/fmus/gauge.fmu), driven with fmpy directly and fed
-synthetic contact inputs (the plant's contact_force_n, probe_tilt, in_contact).
+synthetic contact inputs (the plant's contact_normal_force, probe_tilt, in_contact).
 
 Checks: readings of the paper's five pipes within 0.05 mm when pressing steadily; no reading
 when tilted, barely touching, out of contact, unsettled or shaking; one reading per measurement
@@ -23,7 +23,7 @@ from fmpy.validation import validate_fmu
 
 from fmu_driver import LoggedSlave, fmpy_only_python
 
-INPUTS = ["contact_force_n", "probe_tilt", "in_contact"]
+INPUTS = ["contact_normal_force", "probe_tilt", "in_contact"]
 OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
 #: the paper's pipes (Sec. V-A): material velocity (m/s) and nominal wall (mm)
 PIPES = [(5740.0, 1.8), (5740.0, 2.8), (5740.0, 3.8), (2395.0, 6.0), (2395.0, 9.0)]
@@ -97,7 +97,7 @@ def test_validates_and_declares_no_direct_feedthrough(gauge):
     # outputs change only in doStep from the inputs held over the step: no feedthrough
     assert all(not u.dependencies for u in md.outputs)
     assert by_name["thickness_mm"].unit == "mm" and by_name["wall_thickness_mm"].unit == "mm"
-    assert by_name["contact_force_n"].unit == "N" and by_name["probe_tilt"].unit == "rad"
+    assert by_name["contact_normal_force"].unit == "N" and by_name["probe_tilt"].unit == "rad"
     assert by_name["sound_velocity"].unit == "m/s"
 
 
@@ -260,7 +260,7 @@ def test_fmu_state_restore_includes_the_random_stream_and_reset_replays(gauge):
     g.close()
 
 
-@pytest.mark.parametrize("name, value", [("contact_force_n", float("nan")),
+@pytest.mark.parametrize("name, value", [("contact_normal_force", float("nan")),
                                          ("probe_tilt", float("inf")),
                                          ("in_contact", float("-inf"))])
 def test_non_finite_input_refused_naming_it(gauge, name, value):
@@ -312,7 +312,7 @@ def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(gauge, tmp_path):
         import numpy as np
         import fmpy
         u = np.array([(0.0, 10.0, 0.01, 1.0), (10.0, 10.0, 0.01, 1.0)],
-                     dtype=[("time", float), ("contact_force_n", float), ("probe_tilt", float),
+                     dtype=[("time", float), ("contact_normal_force", float), ("probe_tilt", float),
                             ("in_contact", float)])
         r = fmpy.simulate_fmu({str(path)!r}, stop_time=10.0, step_size=0.01, input=u,
                               start_values={{"wall_thickness_mm": 6.0, "sound_velocity": 2395.0}})

@@ -49,7 +49,7 @@ def test_point_inspection_records_what_the_figures_need(runs):
     rec = runs["proposed_flow0.5"].recording
     t = rec.time
     assert t[-1] == pytest.approx(14.0, abs=0.01)
-    f = rec["plant.contact_force_n"]
+    f = rec["plant.contact_normal_force"]
     touched = np.nonzero(rec["plant.in_contact"] > 0.5)[0]
     assert touched.size and t[touched[0]] > 3.0  # no contact during the approach
     # Fig. 13: the adaptive gain lambda = beta |F_e| (beta = 4e4 s/m) is (nearly) zero before

@@ -100,7 +100,7 @@ def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
     outs = [v.name for v in md.modelVariables if v.causality == "output"]
     base = sorted({re.sub(r"\[\d+\]$", "", n) for n in outs})
     assert base == sorted(["q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B",
-                           "contact_force_n", "probe_tilt", "in_contact"])
+                           "contact_normal_force", "probe_tilt", "in_contact"])
     assert len(outs) == 6 + 6 + 6 + 3 + 9 + 6 + 6 + 3
     assert all(not u.dependencies for u in md.outputs)
     ins = sorted(v.name for v in md.modelVariables if v.causality == "input")
@@ -407,7 +407,7 @@ def test_pressing_on_each_pipe_gives_a_consistent_force_balance(plant_fmu, mj, m
     for _ in range(1500):
         p.step(ctrl(q, qd))
         q, qd = p.get("q", 6), p.get("qd", 6)
-    fc, fn = p.get("F_contact_B", 6), p.get("contact_force_n")
+    fc, fn = p.get("F_contact_B", 6), p.get("contact_normal_force")
     ft, tip = p.get("ft_raw_S", 6), p.get("p_ee_B", 3)
     in_contact, tilt = p.get("in_contact"), p.get("probe_tilt")
     p.close()

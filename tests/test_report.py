@@ -57,7 +57,7 @@ def test_runs_every_variant_and_writes_metrics_json(small_report):
         assert rec.time[-1] == pytest.approx(8.0, abs=0.01)
         m = doc["point_inspection"][v]
         assert set(m) >= {"peak_force_N", "settle_time_s", "steady_error_N", "contact_losses"}
-        assert m["peak_force_N"] == pytest.approx(np.max(np.abs(rec["plant.contact_force_n"])))
+        assert m["peak_force_N"] == pytest.approx(np.max(np.abs(rec["plant.contact_normal_force"])))
 
 
 def test_paper_md_numbers_are_those_of_metrics_json(small_report):
@@ -184,14 +184,14 @@ def test_path_figures_from_recorded_signals(tmp_path):
     variants = {}
     for i, flow in enumerate((0.0, 0.5, 1.0)):
         names = ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]",
-                 "plant.contact_force_n", "task.segment"]
+                 "plant.contact_normal_force", "task.segment"]
         if i < 2:  # the 1.0 m/s run records no desired path and no tangential force
             names += ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]",
                       "plant.F_contact_B[1]", "plant.F_contact_B[2]", "plant.F_contact_B[3]"]
         rec = Recording(names, t.size)
         rec.data[:, 0] = t
         cols = {"plant.p_ee_B[1]": 0.6 + 0.01 * (t > 8), "plant.p_ee_B[2]": 0.01 * t,
-                "plant.p_ee_B[3]": -0.1 + 0.0 * t, "plant.contact_force_n": 10 + np.sin(t) * flow,
+                "plant.p_ee_B[3]": -0.1 + 0.0 * t, "plant.contact_normal_force": 10 + np.sin(t) * flow,
                 "task.segment": np.floor(t / 4) + 1, "plant.F_contact_B[1]": 0.5 * np.cos(t),
                 "plant.F_contact_B[2]": -0.5 + 0 * t, "plant.F_contact_B[3]": 10 + 0 * t}
         cols.update({f"task.p_d_B[{k}]": cols[f"plant.p_ee_B[{k}]"] for k in (1, 2, 3)})
@@ -209,5 +209,5 @@ def test_path_figures_from_recorded_signals(tmp_path):
         assert figs[name] == tmp_path / name and (tmp_path / name).stat().st_size > 20_000
     assert figs["fig12_point_force.png"] is None
     assert any("proposed_flow1.0 records neither plant.F_contact_B" in n for n in notes)
-    assert not any("does not record plant.contact_force_n" in n for n in notes)
+    assert not any("does not record plant.contact_normal_force" in n for n in notes)
     assert not any("does not record task.p_d_B" in n for n in notes)  # drawn from 0.0 m/s

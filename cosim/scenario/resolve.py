@@ -204,9 +204,30 @@ def _sources_of_inputs(connections: list[Connection], p: Problems) -> Sources:
 # ----------------------------------------------------------------------------- values
 
 
+def _enumeration_value(value, info, pos, p: Problems, where: str) -> int | None:
+    """An Enumeration takes an item name (``law: variable``) or an item's integer value."""
+    items = info.items
+    listed = ", ".join(f"{n} ({v})" for n, v in items.items())
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, str) and value in items:
+        return items[value]
+    if isinstance(value, int) and not isinstance(value, bool) and value in items.values():
+        return value
+    if isinstance(value, str):
+        p.add(pos, f"{where}: {value!r} is not an item of {info.enumeration}"
+                   f"{suggest(value, items)}; expected one of {listed}")
+    else:
+        p.add(pos, f"{where}: {value!r} is not an item of {info.enumeration}; expected one of "
+                   f"{listed}")
+    return None
+
+
 def _coerce(value, info, pos, p: Problems, where: str):
     """A value of the variable's FMI type, or None after recording why not."""
     t = info.type
+    if info.items:
+        return _enumeration_value(value, info, pos, p, where)
     if t == "Real":
         return number(value, pos, where, p)
     if t == "Integer":

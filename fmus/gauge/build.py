@@ -57,7 +57,7 @@ def gauge_interface() -> ModelInterface:
                        description="display resolution: readings are rounded to it, mm"),
         ScalarVariable("seed", P, type="Integer", start=1,
                        description="seed of the reading noise; equal seeds give equal runs"),
-        ScalarVariable("contact_force_n", "input", start=0.0, unit="N",
+        ScalarVariable("contact_normal_force", "input", start=0.0, unit="N",
                        description="normal contact force of the probe on the surface "
                                    "(plant output of the same name; pressing is positive)"),
         ScalarVariable("probe_tilt", "input", start=0.0, unit="rad",

@@ -1,7 +1,7 @@
 /* Pulse-echo ultrasonic thickness gauge, FMI 2.0 Co-Simulation slave.
  *
  * Every sample period T_s, with the inputs held over the communication step:
- *   acceptable  = in_contact >= 0.5 and contact_force_n >= force_min and |probe_tilt| <= tilt_max
+ *   acceptable  = in_contact >= 0.5 and contact_normal_force >= force_min and |probe_tilt| <= tilt_max
  *   the force's exponentially weighted mean and variance (time constant settling_time / 3) are
  *   tracked from the first acceptable sample on; steady = their std dev <= force_std_max;
  *   settled     = acceptable for at least settling_time and steady;
@@ -68,7 +68,7 @@ static void take_reading(GaugeState *s, double tilt, double force_std) {
 
 static void gauge_sample(GaugeState *s) {
     double *r = s->r;
-    double force = r[R_contact_force_n], tilt = r[R_probe_tilt];
+    double force = r[R_contact_normal_force], tilt = r[R_probe_tilt];
     int acceptable = r[R_in_contact] >= 0.5 && force >= r[R_force_min] &&
                      fabs(tilt) <= r[R_tilt_max];
     s->since_reading++;

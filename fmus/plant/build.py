@@ -23,9 +23,11 @@ FT_SIGN = ("wrench the tool side (probe) exerts on the flange side, in the senso
            "f_S = R_B^S [0, 0, -m g]")
 
 
-def _wrench(name: str, causality: str, lin_unit: str, ang_unit: str, desc: str, start=0.0,
-            lin_label=("fx", "fy", "fz"), ang_label=("mx", "my", "mz")) -> list[ScalarVariable]:
-    """A 6-vector whose first three elements are linear and last three angular quantities."""
+def _linear_angular(name: str, causality: str, lin_unit: str, ang_unit: str, desc: str,
+                    start=0.0, lin_label=("fx", "fy", "fz"),
+                    ang_label=("mx", "my", "mz")) -> list[ScalarVariable]:
+    """A 6-vector [linear; angular] (a wrench, a twist, their noise or drift): three elements
+    in ``lin_unit`` then three in ``ang_unit``, each labelled in its description."""
     starts = list(start) if isinstance(start, (list, tuple)) else [start] * 6
     out = []
     for i in range(6):
@@ -38,7 +40,8 @@ def _wrench(name: str, causality: str, lin_unit: str, ang_unit: str, desc: str, 
 
 
 def plant_interface() -> ModelInterface:
-    """The plant's variables: the names are a contract (DESIGN.md, issue 3)."""
+    """The plant's variables: the names are a contract (fmus/plant/README.md; the design
+    notes in ../shared/DESIGN.md; issue 3)."""
     v: list[ScalarVariable] = []
     # inputs
     v += vector("tau", 6, "input", 0.0, unit="N.m",
@@ -48,19 +51,20 @@ def plant_interface() -> ModelInterface:
     # outputs (state only: no direct feedthrough)
     v += vector("q", 6, "output", unit="rad", description="joint position")
     v += vector("qd", 6, "output", unit="rad/s", description="joint velocity")
-    v += _wrench("ft_raw_S", "output", "N", "N.m",
-                 "F/T sensor reading with low-pass, noise, bias and drift: " + FT_SIGN)
+    v += _linear_angular("ft_raw_S", "output", "N", "N.m",
+                         "F/T sensor reading with low-pass, noise, bias and drift: " + FT_SIGN)
     v += vector("p_ee_B", 3, "output", unit="m", description="tool-tip (frame {T}) position in {B}")
     v += vector("R_ee_B", 9, "output", unit="1",
                 description="rotation {T} -> {B}, row-major (columns are the axes of {T} in {B})")
-    v += _wrench("v_ee_B", "output", "m/s", "rad/s",
-                 "tool-tip velocity in {B}: linear velocity of the tip point, then angular",
-                 lin_label=("vx", "vy", "vz"), ang_label=("wx", "wy", "wz"))
-    v += _wrench("F_contact_B", "output", "N", "N.m",
-                 "true contact wrench the pipe exerts on the probe, in {B}, torque about the tool tip")
-    v.append(ScalarVariable("contact_force_n", "output", unit="N",
-                            description="component of the contact force on the probe along the "
-                                        "pipe's outward surface normal (>= 0 when pressing)"))
+    v += _linear_angular("v_ee_B", "output", "m/s", "rad/s",
+                         "tool-tip velocity in {B}: linear velocity of the tip point, then angular",
+                         lin_label=("vx", "vy", "vz"), ang_label=("wx", "wy", "wz"))
+    v += _linear_angular("F_contact_B", "output", "N", "N.m", "true contact wrench the pipe "
+                         "exerts on the probe, in {B}, torque about the tool tip")
+    v.append(ScalarVariable("contact_normal_force", "output", unit="N",
+                            description="normal component of the contact force on the probe: "
+                                        "along the pipe's outward surface normal (>= 0 when "
+                                        "pressing)"))
     v.append(ScalarVariable("probe_tilt", "output", unit="rad",
                             description="angle between the probe axis z_T and the inward surface "
                                         "normal of the pipe at the point closest to the tip "
@@ -87,12 +91,15 @@ def plant_interface() -> ModelInterface:
                        ("hydro_volume_scale", "displaced volumes (buoyancy)")):
         v.append(ScalarVariable(name, "parameter", start=1.0, unit="1", min=0.0,
                                 description=f"scale factor on every body's {desc} of manipulator.xml"))
-    v += _wrench("ft_noise_std", "parameter", "N", "N.m",
-                 "standard deviation of the white noise on ft_raw_S", start=[0.05] * 3 + [0.002] * 3)
-    v += _wrench("ft_bias_S", "parameter", "N", "N.m", "sensor zero offset F_off^S at t = 0",
-                 start=[0.8, -0.6, 1.5, 0.03, -0.02, 0.01])
-    v += _wrench("ft_drift_rate", "parameter", "N/s", "N.m/s", "linear zero drift of the sensor",
-                 start=[2e-3, -1e-3, 3e-3, 5e-5, -5e-5, 2e-5])
+    v += _linear_angular("ft_noise_std", "parameter", "N", "N.m",
+                         "standard deviation of the white noise on ft_raw_S",
+                         start=[0.05] * 3 + [0.002] * 3)
+    v += _linear_angular("ft_bias_S", "parameter", "N", "N.m",
+                         "sensor zero offset F_off^S at t = 0",
+                         start=[0.8, -0.6, 1.5, 0.03, -0.02, 0.01])
+    v += _linear_angular("ft_drift_rate", "parameter", "N/s", "N.m/s",
+                         "linear zero drift of the sensor",
+                         start=[2e-3, -1e-3, 3e-3, 5e-5, -5e-5, 2e-5])
     v.append(ScalarVariable("ft_cutoff", "parameter", start=200.0, unit="Hz", min=0.0,
                             description="first-order low-pass cut-off of the sensor (0 = none)"))
     v.append(ScalarVariable("pipe_material", "parameter", type="Integer", start=1, min=1, max=5,

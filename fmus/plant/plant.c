@@ -204,7 +204,7 @@ static void contact_outputs(Plant *p) {
         touching = 1;
     }
     for (int i = 0; i < 6; i++) R[VR_F_CONTACT_B + i] = F[i];
-    R[VR_CONTACT_FORCE_N] = fn;
+    R[VR_CONTACT_NORMAL_FORCE] = fn;
     R[VR_IN_CONTACT] = (touching && fn > 0.0) ? 1.0 : 0.0;
 }
 

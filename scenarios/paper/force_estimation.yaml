@@ -19,7 +19,7 @@ step: 0.001
 components:
   pos:
     fmu: position_controller
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0,
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0,
                  q_c: [0.0, 0.7678, 1.4274, 1.5707963, 1.5707963, 0.0], qd_c: 0.0, qdd_c: 0.0}
   est0:
     fmu: ft_estimator

@@ -15,11 +15,11 @@ step: 0.001
 components:
   task:
     fmu: task
-    parameters: {mode: 1, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
+    parameters: {inspection: path, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
                  Fd_delay: -1.0, depth: 0.0, T_dwell: 5.0}
   adm:
     fmu: admittance
-    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
                  Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
                  Kp: 120.0, Kv: 10.0, beta: 40000.0}
@@ -27,7 +27,7 @@ components:
     fmu: ik
   pos:
     fmu: position_controller
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
                  T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
@@ -67,12 +67,12 @@ connections:
   - flow.v_current_B -> plant.v_current_B
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
-  - plant.contact_force_n -> gauge.contact_force_n
+  - plant.contact_normal_force -> gauge.contact_normal_force
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
 record:
   interval: 0.005
-  variables: [plant.contact_force_n, plant.in_contact, plant.F_contact_B, est.F_ext_B,
+  variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,
               task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
               adm.delta_F, adm.retract, task.phase, task.segment, gauge.thickness_mm, gauge.new_reading,
               flow.v_current_B]
@@ -80,12 +80,12 @@ metrics:
   # f_z of the pipe on the probe (the tracked component, Fig. 15) against 10 N, per segment
   force_rms_error_N: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
                       windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}  # [seg1, seg2, seg3]
-  peak_force_N: {type: max_abs, signal: plant.contact_force_n}
+  peak_force_N: {type: max_abs, signal: plant.contact_normal_force}
   path_rmse_mm: {type: rmse_vector, signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"],
                  references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],
                  from: 10.5, to: 28.0, scale: 1000.0}
   contact_losses: {type: falls, signal: plant.in_contact}
 variants:
-  proposed_flow0.0: {adm.mode: 1, flow.mean_speed: 0.0}
-  proposed_flow0.5: {adm.mode: 1, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  proposed_flow1.0: {adm.mode: 1, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
+  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}

@@ -28,11 +28,11 @@ step: 0.001
 components:
   task:
     fmu: task
-    parameters: {mode: 0, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
+    parameters: {inspection: point, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
                  Fd_delay: -1.0, depth: 0.0005}
   adm:
     fmu: admittance
-    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
                  Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
                  Kp: 120.0, Kv: 10.0, beta: 40000.0}
@@ -40,7 +40,7 @@ components:
     fmu: ik
   pos:
     fmu: position_controller
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
                  T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
@@ -80,23 +80,23 @@ connections:
   - flow.v_current_B -> plant.v_current_B
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
-  - plant.contact_force_n -> gauge.contact_force_n
+  - plant.contact_normal_force -> gauge.contact_normal_force
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
 record:
   interval: 0.005
-  variables: [plant.contact_force_n, plant.in_contact, plant.F_contact_B, est.F_ext_B,
+  variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,
               task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
               adm.delta_F, adm.retract, task.phase, gauge.thickness_mm, gauge.new_reading,
               flow.v_current_B]
 metrics:
-  peak_force_N: {type: max_abs, signal: plant.contact_force_n}
-  settle_time_s: {type: contact_settle_time, signal: plant.contact_force_n,
+  peak_force_N: {type: max_abs, signal: plant.contact_normal_force}
+  settle_time_s: {type: contact_settle_time, signal: plant.contact_normal_force,
                   contact: plant.in_contact, target: 10.0, band: 1.0}
-  steady_error_N: {type: rms_error, signal: plant.contact_force_n, reference: 10.0, last: 2.0}
+  steady_error_N: {type: rms_error, signal: plant.contact_normal_force, reference: 10.0, last: 2.0}
   contact_losses: {type: falls, signal: plant.in_contact}
 variants:
-  traditional_flow0.0: {adm.mode: 0, flow.mean_speed: 0.0}
-  proposed_flow0.0: {adm.mode: 1, flow.mean_speed: 0.0}
-  proposed_flow0.5: {adm.mode: 1, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  proposed_flow1.0: {adm.mode: 1, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  traditional_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0}
+  proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
+  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}

@@ -17,7 +17,7 @@ components:
   task:
     fmu: task
     parameters:
-      mode: 0
+      inspection: point
       F_d: 10.0
       t_start: 0.5
       T_approach: 2.0
@@ -40,7 +40,7 @@ components:
   adm:
     fmu: admittance
     # as point_inspection.yaml (proposed law; translational Md, Bd, Kd read per millimetre)
-    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
                  Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
                  Kp: 120.0, Kv: 10.0, beta: 40000.0}
@@ -49,7 +49,7 @@ components:
   pos:
     fmu: position_controller
     # as point_inspection.yaml (CTC-USDE-ST, ST gains and k raised against joint friction)
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
                  T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
@@ -91,13 +91,13 @@ connections:
   - flow.v_current_B -> plant.v_current_B
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
-  - plant.contact_force_n -> gauge.contact_force_n
+  - plant.contact_normal_force -> gauge.contact_normal_force
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
 record:
   interval: 0.005
   variables: [gauge.thickness_mm, gauge.new_reading, gauge.valid, gauge.settled, gauge.n_valid,
-              plant.contact_force_n, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
+              plant.contact_normal_force, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
               task.p_d_B, task.phase, est.F_ext_B]
 metrics:
   min_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: min, from: 7.5075}
@@ -131,7 +131,7 @@ variants:
     plant.pipe_material: 1
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 1.81
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.505
@@ -139,7 +139,7 @@ variants:
     plant.pipe_material: 2
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 2.84
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.505
@@ -147,7 +147,7 @@ variants:
     plant.pipe_material: 3
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 3.84
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.505
@@ -155,7 +155,7 @@ variants:
     plant.pipe_material: 4
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 6.05
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.505
@@ -163,7 +163,7 @@ variants:
     plant.pipe_material: 5
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 9.12
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.505

@@ -15,7 +15,7 @@ components:
   task:
     fmu: task
     parameters:
-      mode: 1
+      inspection: path
       F_d: 0.0
       t_start: 0.5
       T_approach: 2.0
@@ -36,10 +36,10 @@ components:
     fmu: ik
   pos:
     fmu: position_controller
-    # Kp, Kd (CTC and CTC-USDE) and eta (CTC-USDE-ST) all put the error dynamics at 8 rad/s;
-    # k = 0.05 s and eta = 8 are the paper's; T1, T2 are 3x the paper's (see the notes).
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0,
-                 Kp: 64.0, Kd: 16.0, eta: 8.0, k: 0.05,
+    # Kp_joint, Kv_joint (CTC and CTC-USDE) and eta (CTC-USDE-ST) all put the error dynamics
+    # at 8 rad/s; k = 0.05 s and eta = 8 are the paper's; T1, T2 are 3x the paper's (see the notes).
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0,
+                 Kp_joint: 64.0, Kv_joint: 16.0, eta: 8.0, k: 0.05,
                  T1: [6.0, 6.0, 6.0, 3.0, 3.0, 3.0], T2: [18.0, 18.0, 18.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
@@ -88,12 +88,12 @@ metrics:
     to: 15.5
     scale: 1000.0
 variants:
-  ctc_flow0.0: {pos.mode: 0, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
-  ctc_usde_flow0.0: {pos.mode: 1, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
-  ctc_usde_st_flow0.0: {pos.mode: 2, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
-  ctc_flow0.5: {pos.mode: 0, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  ctc_usde_flow0.5: {pos.mode: 1, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  ctc_usde_st_flow0.5: {pos.mode: 2, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  ctc_flow1.0: {pos.mode: 0, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
-  ctc_usde_flow1.0: {pos.mode: 1, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
-  ctc_usde_st_flow1.0: {pos.mode: 2, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_flow0.0: {pos.control_law: ctc, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_usde_flow0.0: {pos.control_law: ctc_usde, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_usde_st_flow0.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_flow0.5: {pos.control_law: ctc, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_usde_flow0.5: {pos.control_law: ctc_usde, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_usde_st_flow0.5: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_flow1.0: {pos.control_law: ctc, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_usde_flow1.0: {pos.control_law: ctc_usde, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_usde_st_flow1.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}

@@ -66,7 +66,7 @@ def calibration_scenario(poses: np.ndarray, hold: float, flow_speed: float,
                                      **(plant_parameters or {})}},
             "flow": {"fmu": "flow", "step": 0.01, "parameters": {"mean_speed": flow_speed}},
             "hold": {"fmu": "position_controller",
-                     "parameters": {"mode": 1, "q_c": [float(x) for x in poses[0]],
+                     "parameters": {"control_law": "ctc_usde", "q_c": [float(x) for x in poses[0]],
                                     "qd_c": 0.0, "qdd_c": 0.0, "F_ext_B": 0.0}},
         },
         "connections": ["plant.q -> hold.q", "plant.qd -> hold.qd", "hold.tau -> plant.tau",
@@ -166,13 +166,13 @@ TURBULENCE = 0.05  # sigma / mean speed
 
 def flow_overrides(speed: float) -> dict:
     """The calibration co-simulation in the experiment's current. The hold servo is stiffer
-    than the controller's default (Kp 256, Kd 32) because :func:`calibrate` refuses poses where
-    the arm still moves (|qd| > 0.02 rad/s), which the turbulence at 1 m/s causes with the
-    default gains."""
+    (Kp_joint 256, Kv_joint 32) than the controller's default because :func:`calibrate`
+    refuses poses where the arm still moves (|qd| > 0.02 rad/s), which the turbulence at 1 m/s
+    causes with the default gains."""
     return {"plant.pipe_enabled": 0, "flow.direction_B": [0.0, -1.0, 0.0],
             "flow.turbulence_intensity": TURBULENCE * speed,
             "flow.turbulence_time_constant": 0.5, "flow.seed": 5, "flow.ramp_time": 1.0,
-            "hold.Kp": 256.0, "hold.Kd": 32.0}
+            "hold.Kp_joint": 256.0, "hold.Kv_joint": 32.0}
 
 
 def make_flow_calibration(posture: str, speed: float, out_dir: Path | None = None,

@@ -5,7 +5,7 @@ recorded is skipped and noted. Where a scenario's metric declares the signals it
 example ``rmse_mm: {type: rmse_vector, signals: [...], references: [...]}``), the figure
 plots those same signals, so the pictures show what the numbers measure.
 
-Sign convention of the contact force plots: ``plant.contact_force_n``, the normal force of the
+Sign convention of the contact force plots: ``plant.contact_normal_force``, the normal force of the
 pipe on the probe, positive when pressing (the paper plots f_z, the force the tool applies,
 which is its negative).
 
@@ -247,9 +247,9 @@ def fig_point_force(sr, path: Path, notes: list[str]):
     for v, label, colour, paper_peak in panel_a:
         vr = sr.variants.get(v)
         rec = vr.recording() if vr else None
-        x = _sig(rec, "plant.contact_force_n")
+        x = _sig(rec, "plant.contact_normal_force")
         if x is None:
-            notes.append(f"fig12: {v} not run or plant.contact_force_n not recorded")
+            notes.append(f"fig12: {v} not run or plant.contact_normal_force not recorded")
             continue
         ax_a.plot(rec.time, x, color=colour, lw=0.9, label=label)
         ax_a.axhline(abs(paper_peak), color=colour, ls=":", lw=1.0,
@@ -257,9 +257,9 @@ def fig_point_force(sr, path: Path, notes: list[str]):
         drew = True
     for f, vr in _by_flow(sr, "proposed_"):
         rec = vr.recording()
-        x = _sig(rec, "plant.contact_force_n")
+        x = _sig(rec, "plant.contact_normal_force")
         if x is None:
-            notes.append(f"fig12: {vr.name} does not record plant.contact_force_n")
+            notes.append(f"fig12: {vr.name} does not record plant.contact_normal_force")
             continue
         ax_b.plot(rec.time, x, color=_colour(f), lw=0.9, label=f"proposed, {f:.1f} m/s")
         drew = True
@@ -414,9 +414,9 @@ def fig_path_force(sr, path: Path, notes: list[str]):
         if src is None:
             notes.append(f"fig15: {vr.name} records neither plant.F_contact_B nor est.F_ext_B; "
                          "only the normal force is drawn")
-            x = _sig(rec, "plant.contact_force_n")
+            x = _sig(rec, "plant.contact_normal_force")
             if x is None:
-                notes.append(f"fig15: {vr.name} does not record plant.contact_force_n")
+                notes.append(f"fig15: {vr.name} does not record plant.contact_normal_force")
             else:
                 ax.plot(rec.time, x, color="tab:blue", lw=0.9, label="normal f_n (pressing > 0)")
                 drew = True

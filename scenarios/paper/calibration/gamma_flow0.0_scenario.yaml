@@ -21,7 +21,7 @@ components:
   hold:
     fmu: position_controller
     parameters:
-      mode: 1
+      control_law: ctc_usde
       q_c:
       - 0.0
       - 0.3

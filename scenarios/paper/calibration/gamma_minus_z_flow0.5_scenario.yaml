@@ -30,7 +30,7 @@ components:
   hold:
     fmu: position_controller
     parameters:
-      mode: 1
+      control_law: ctc_usde
       q_c:
       - 0.0
       - 0.017800000000000038
@@ -41,8 +41,8 @@ components:
       qd_c: 0.0
       qdd_c: 0.0
       F_ext_B: 0.0
-      Kp: 256.0
-      Kd: 32.0
+      Kp_joint: 256.0
+      Kv_joint: 32.0
 connections:
 - plant.q -> hold.q
 - plant.qd -> hold.qd
