@@ -6,24 +6,18 @@ same kind as F_e (pressing down 10 N: F_d_z = -10), E_X = X_d - X_c, E_f = F_d -
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-import textwrap
-
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.validation import validate_fmu
 from scipy.linalg import expm
 
-from fmu_driver import Slave, blocking_preamble
+from fmu_driver import FmuDriver
 
 T_S = 1e-3
 IN = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "F_ext_B": 6, "p_ee_B": 3,
       "v_ee_B": 6}
 OUT = {"p_c_B": 3, "R_c_B": 9, "v_c_B": 6, "a_c_B": 6, "lambda": 6, "delta_F": 6, "retract": 1}
-DEFAULTS = dict(mode=0, force_axis=3, Md=[10, 10, 10, 1, 1, 1], Bd=[400, 400, 400, 40, 40, 40],
+DEFAULTS = dict(law="traditional", force_axis=3, Md=[10, 10, 10, 1, 1, 1], Bd=[400, 400, 400, 40, 40, 40],
                 Kd=[1000, 1000, 1000, 100, 100, 100], Kp=120.0, Kv=10.0, beta=40.0,
                 tau_f=0.005, F_max=50.0, F_release=25.0, v_retract=0.05,
                 E_max=[0.1, 0.1, 0.1, 0.3, 0.3, 0.3], dE_max=[0.1, 0.1, 0.1, 0.5, 0.5, 0.5],
@@ -61,7 +55,7 @@ class AdmittanceRef:
         z_next = z + (1 - np.exp(-T_S / P["tau_f"])) * (e_f - z)
         tracked = np.zeros(6)
         i_f = P["force_axis"] - 1
-        if P["mode"] == 1 and abs(F_d[i_f]) > P["F_gate"]:
+        if P["law"] == "variable" and abs(F_d[i_f]) > P["F_gate"]:
             tracked[i_f] = 1.0
         lam = tracked * P["beta"] * np.abs(f_e)
         delta_f = lam * v_ee
@@ -103,22 +97,19 @@ def fmu(built_fmus):
     return built_fmus["admittance"]
 
 
-def test_validates(fmu):
-    assert validate_fmu(str(fmu)) == []
-
-
-@pytest.mark.parametrize("mode", [0, 1])
-def test_matches_numpy_reference(fmu, mode):
-    rng = np.random.default_rng(10 + mode)
-    params = dict(mode=mode, force_axis=int(rng.integers(1, 7)) if mode else 3,
+@pytest.mark.parametrize("law", ["traditional", "variable"])
+def test_matches_numpy_reference(fmu, law):
+    variable = int(law == "variable")
+    rng = np.random.default_rng(10 + variable)
+    params = dict(law=law, force_axis=int(rng.integers(1, 7)) if variable else 3,
                   Md=list(rng.uniform(0.5, 12, 6)), Bd=list(rng.uniform(20, 500, 6)),
                   Kd=list(rng.uniform(50, 1500, 6)), Kp=float(rng.uniform(50, 150)),
                   Kv=float(rng.uniform(1, 12)), beta=float(rng.uniform(5, 60)),
                   tau_f=float(rng.uniform(0.002, 0.03)), F_max=40.0, F_release=20.0,
-                  p_S_T=list(rng.normal(size=3) * 0.1), F_gate=4.0, accel_ff_force=mode,
+                  p_S_T=list(rng.normal(size=3) * 0.1), F_gate=4.0, accel_ff_force=variable,
                   E_max=[0.02, 0.05, 0.05, 0.1, 0.2, 0.2])
     ref = AdmittanceRef(**params)
-    sl = Slave(fmu, params)
+    sl = FmuDriver(fmu, params)
     worst = 0.0
     n_retract = 0
     for k in range(400):
@@ -129,8 +120,8 @@ def test_matches_numpy_reference(fmu, mode):
         for name, val in u.items():
             sl.set(name, val)
         want = ref.step(**u)
-        for name, n in OUT.items():
-            worst = max(worst, np.max(np.abs(sl.get(name, n) - want[name])))
+        for name in OUT:
+            worst = max(worst, np.max(np.abs(sl.get(name) - want[name])))
         n_retract += int(want["retract"][0])
         sl.step()
     sl.close()
@@ -150,17 +141,17 @@ def test_declared_feedthrough(fmu):
     assert not any("p_ee_B" in d for ds in deps.values() for d in ds)
     assert names  # Real variables exist
     # and the feedthrough is real: a new F_ext changes p_c without a step
-    sl = Slave(fmu, {"mode": 1})
-    before = sl.get("p_c_B", 3)
+    sl = FmuDriver(fmu, {"law": "variable"})
+    before = sl.get("p_c_B")
     sl.set("F_ext_B", [0, 0, 5.0, 0, 0, 0])
-    after = sl.get("p_c_B", 3)
+    after = sl.get("p_c_B")
     sl.close()
     assert after[2] != before[2] and np.all(after[:2] == before[:2])
 
 
-@pytest.mark.parametrize("mode", [0, 1])
-def test_free_space_tracks_desired(fmu, mode):
-    sl = Slave(fmu, {"mode": mode})
+@pytest.mark.parametrize("law", ["traditional", "variable"])
+def test_free_space_tracks_desired(fmu, law):
+    sl = FmuDriver(fmu, {"law": law})
     worst = 0.0
     for k in range(1500):
         t = k * T_S
@@ -170,23 +161,23 @@ def test_free_space_tracks_desired(fmu, mode):
         a = np.array([-0.4 * np.sin(2 * t), 0, -0.18 * np.cos(3 * t), 0, 0, 0])
         for name, val in (("p_d_B", p), ("R_d_B", rd), ("v_d_B", v), ("a_d_B", a)):
             sl.set(name, val)
-        out = {n: sl.get(n, k_) for n, k_ in OUT.items()}
+        out = {n: sl.get(n) for n in OUT}
         worst = max(worst, *np.abs(out["p_c_B"] - p), *np.abs(out["R_c_B"] - rd),
                     *np.abs(out["v_c_B"] - v), *np.abs(out["a_c_B"] - a))
-        assert out["retract"][0] == 0.0 and not np.any(out["lambda"])
+        assert out["retract"] == 0.0 and not np.any(out["lambda"])
         sl.step()
     sl.close()
     assert worst < 1e-12
 
 
-def wall_run(fmu, mode, k_wall=1.55e4, c_wall=60.0, depth=0.01, t_end=6.0):
+def wall_run(fmu, law, k_wall=1.55e4, c_wall=60.0, depth=0.01, t_end=6.0):
     """1-D point inspection on a wall at z = 0, pressing down with F_d = -10 N.
 
     The tool is a 2 kg mass held by a critically damped 40 rad/s position servo on X_c (a stand-in
     for inner loop + arm), integrated at 0.1 ms; X_d comes down from 5 cm above the wall to
     ``depth`` below its surface (a surface-position error) in 2 s (minimum jerk).
     """
-    sl = Slave(fmu, {"mode": mode})
+    sl = FmuDriver(fmu, {"law": law})
     m_t, w_s = 2.0, 40.0
     k_s, c_s = m_t * w_s**2, 2 * m_t * w_s
     z, v = 0.05, 0.0
@@ -203,7 +194,7 @@ def wall_run(fmu, mode, k_wall=1.55e4, c_wall=60.0, depth=0.01, t_end=6.0):
         sl.set("F_d_B", [0, 0, -10.0, 0, 0, 0])
         sl.set("F_ext_B", [0, 0, f_env, 0, 0, 0])
         sl.set("v_ee_B", [0, 0, v, 0, 0, 0])
-        zc, vc = sl.get("p_c_B", 3)[2], sl.get("v_c_B", 6)[2]
+        zc, vc = sl.get("p_c_B")[2], sl.get("v_c_B")[2]
         fz.append(-f_env)          # F_e,z: the paper's sign (negative while pressing)
         for _ in range(10):
             pen = -z
@@ -216,7 +207,7 @@ def wall_run(fmu, mode, k_wall=1.55e4, c_wall=60.0, depth=0.01, t_end=6.0):
 
 
 def test_wall_proposed_has_smaller_peak_and_settles(fmu):
-    trad, prop = wall_run(fmu, 0), wall_run(fmu, 1)
+    trad, prop = wall_run(fmu, "traditional"), wall_run(fmu, "variable")
     f_d = -10.0
     assert prop.min() > trad.min() + 3.0            # smaller peak |f_z| (Fig. 12a)
     assert abs(prop.min()) < 1.1 * abs(f_d)         # hardly any overshoot
@@ -232,15 +223,15 @@ def test_torque_is_referred_to_the_tool_tip(fmu):
     r_d = rot_exp([np.pi, 0, 0])                       # probe pointing down
     f = np.array([3.0, -2.0, 8.0])
     mu_s = np.cross(r_d @ np.array([0, 0, 0.16]), f)  # p_tip - p_S = R_d (0, 0, 0.16)
-    for mode in (0, 1):
-        sl = Slave(fmu, {"mode": mode})
+    for law in ("traditional", "variable"):
+        sl = FmuDriver(fmu, {"law": law})
         sl.set("R_d_B", r_d.ravel())
         for _ in range(100):
             sl.set("F_ext_B", np.r_[f, mu_s])
             sl.step()
-        assert np.allclose(sl.get("R_c_B", 9), r_d.ravel(), atol=1e-14)
-        assert np.allclose(sl.get("v_c_B", 6)[3:], 0, atol=1e-14)
-        assert np.abs(sl.get("p_c_B", 3)).max() > 1e-4       # the force part does act
+        assert np.allclose(sl.get("R_c_B"), r_d.ravel(), atol=1e-14)
+        assert np.allclose(sl.get("v_c_B")[3:], 0, atol=1e-14)
+        assert np.abs(sl.get("p_c_B")).max() > 1e-4       # the force part does act
         sl.close()
 
 
@@ -249,12 +240,12 @@ def test_adaptive_term_is_dissipative(fmu):
     against that velocity (the adaptive term adds damping)."""
     acc = {}
     for beta in (0.0, 40.0):
-        sl = Slave(fmu, {"mode": 1, "beta": beta, "accel_ff_force": 1})
+        sl = FmuDriver(fmu, {"law": "variable", "beta": beta, "accel_ff_force": 1})
         sl.set("F_d_B", [0, 0, -10.0, 0, 0, 0])
         sl.set("F_ext_B", [0, 0, 10.0, 0, 0, 0])
         sl.set("v_ee_B", [0, 0, -0.01, 0, 0, 0])     # moving down into the surface
-        acc[beta] = sl.get("a_c_B", 6)[2]
-        lam, df = sl.get("lambda", 6), sl.get("delta_F", 6)
+        acc[beta] = sl.get("a_c_B")[2]
+        lam, df = sl.get("lambda"), sl.get("delta_F")
         sl.close()
     assert lam[2] == pytest.approx(400.0) and np.all(lam[[0, 1, 3, 4, 5]] == 0)
     assert df[2] == pytest.approx(-4.0)
@@ -265,61 +256,35 @@ def test_adaptive_term_is_dissipative(fmu):
 def test_force_gate_and_acceleration_feedforward(fmu):
     """Mode 1, no force wanted: eq. (3) on z (a sensor bias gives a bounded offset, no drift);
     force wanted: the force law runs and, by default, a_c_z = a_d_z."""
-    sl = Slave(fmu, {"mode": 1})
+    sl = FmuDriver(fmu, {"law": "variable"})
     sl.set("F_ext_B", [0, 0, -1.5, 0, 0, 0])          # an uncalibrated offset, free space
     sl.set("a_d_B", [0, 0, 0.3, 0, 0, 0])
     for _ in range(3000):
         sl.step()
     # eq. (3) at rest: Kd E = -E_f = F_e = 1.5 N -> X_c 1.5 mm below X_d
-    assert sl.get("p_c_B", 3)[2] == pytest.approx(-1.5 / 1000, rel=1e-3)
-    assert sl.get("a_c_B", 6)[2] == pytest.approx(0.3, abs=1e-4)   # settled (slow pole 2.7 1/s)
-    assert sl.get("lambda", 6)[2] == 0.0
+    assert sl.get("p_c_B")[2] == pytest.approx(-1.5 / 1000, rel=1e-3)
+    assert sl.get("a_c_B")[2] == pytest.approx(0.3, abs=1e-4)   # settled (slow pole 2.7 1/s)
+    assert sl.get("lambda")[2] == 0.0
     sl.set("F_d_B", [0, 0, -10.0, 0, 0, 0])
-    assert sl.get("lambda", 6)[2] == pytest.approx(40 * 1.5)
+    assert sl.get("lambda")[2] == pytest.approx(40 * 1.5)
     sl.step()
-    assert sl.get("a_c_B", 6)[2] == 0.3                    # correction not fed forward
-    assert sl.get("v_c_B", 6)[2] < 0                       # seeking the surface (down)
+    assert sl.get("a_c_B")[2] == 0.3                    # correction not fed forward
+    assert sl.get("v_c_B")[2] < 0                       # seeking the surface (down)
     sl.close()
 
 
 def test_safety_retracts_with_hysteresis(fmu):
-    sl = Slave(fmu, {"mode": 1})
+    sl = FmuDriver(fmu, {"law": "variable"})
     sl.set("F_d_B", [0, 0, -10.0, 0, 0, 0])
     z = []
     flags = []
     for f in [10.0] * 50 + [60.0] * 200 + [30.0] * 100 + [10.0] * 50:
         sl.set("F_ext_B", [0, 0, f, 0, 0, 0])      # environment pushes the tool up
-        flags.append(sl.get("retract")[0])
-        z.append(sl.get("p_c_B", 3)[2])
+        flags.append(sl.get("retract"))
+        z.append(sl.get("p_c_B")[2])
         sl.step()
     sl.close()
     flags, z = np.array(flags), np.array(z)
     assert not flags[:50].any() and flags[50:350].all() and not flags[350:].any()
     # retracting: X_c goes up (away from the surface, -F_e direction) at v_retract
     assert np.allclose(np.diff(z[51:350]), 0.05 * T_S, atol=1e-12)
-
-
-def test_refuses_non_finite_input(fmu):
-    sl = Slave(fmu)
-    with pytest.raises(Exception):
-        sl.set("F_ext_B", [0, 0, float("nan"), 0, 0, 0])
-    sl.close()
-
-
-ISOLATED = blocking_preamble() + textwrap.dedent("""
-    from fmpy import simulate_fmu
-    res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=0.05, output_interval=1e-3,
-                       start_values={'mode': int(sys.argv[2]), 'F_ext_B[3]': 12.0,
-                                     'F_d_B[3]': -10.0, 'p_d_B[3]': 0.3},
-                       output=['p_c_B[3]', 'retract'])
-    print(json.dumps([float(res['p_c_B[3]'][-1]), float(res['retract'][-1])]))
-""")
-
-
-@pytest.mark.parametrize("mode", [0, 1])
-def test_runs_without_casadi(fmu, mode, tmp_path):
-    out = subprocess.run([sys.executable, "-I", "-c", ISOLATED, str(fmu), str(mode)],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0, out.stderr
-    z, flag = json.loads(out.stdout.strip().splitlines()[-1])
-    assert np.isfinite(z) and z != 0.3 and flag == 0.0

@@ -2,75 +2,35 @@
 
 Checks: the deterministic shape (ramp, step, gust) to rounding, the Gauss-Markov turbulence's
 standard deviation and correlation time for two sample periods, the measured-series reader
-(interpolation, path lookup, errors naming file and line), determinism, FMU state
-save/restore and Reset, refusal of bad values, fmpy validation, and a run in a Python that has
-fmpy but neither casadi, mujoco nor this project.
+(interpolation, path lookup, errors naming file and line), refusal of invalid parameters. The
+FMI contract (validation, determinism, FMU state, Reset, non-finite values, step multiples, a
+run in plain fmpy) is tests/test_fmu_contract.py's.
 """
 
 from __future__ import annotations
 
 import math
-import subprocess
 import textwrap
-from ctypes import c_double
 from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2True, fmi2ValueReference
-from fmpy.validation import validate_fmu
 
-from fmu_driver import LoggedSlave, fmpy_only_python
+from fmu_driver import FmuDriver
 
 V = ["v_current_B[1]", "v_current_B[2]", "v_current_B[3]"]
 
 
 @pytest.fixture(scope="module")
-def flow(built_fmus, tmp_path_factory):
-    path = built_fmus["flow"]
-    md = read_model_description(str(path))
-    unzipped = extract(str(path), unzipdir=str(tmp_path_factory.mktemp("flow")))
-    return path, md, unzipped
-
-
-class Slave(LoggedSlave):
-    """One flow instance with its log messages collected in ``messages``."""
-
-    def __init__(self, flow, start=0.0, **params):
-        _, md, unzipped = flow
-        self.t0, self.k = start, 0  # time = t0 + k h, from a step counter (no drift)
-        super().__init__(md, unzipped, "flow", start, **params)
-
-    def set(self, **params):
-        for name, value in params.items():
-            if name == "direction_B":  # a whole vector
-                self.set(**{f"direction_B[{i + 1}]": x for i, x in enumerate(value)})
-            else:
-                super().set(**{name: value})
-
-    def v(self) -> np.ndarray:
-        return np.array(self.fmu.getReal([self.vr[n] for n in V]))
-
-    def run(self, h: float, n: int) -> np.ndarray:
-        """n communication steps of h; returns the (n, 3) outputs after each step (raw calls,
-        so that 10^5 steps take about a second)."""
-        f, c = self.fmu, self.fmu.component
-        vrs = (fmi2ValueReference * 3)(*[self.vr[n_] for n_ in V])
-        buf = (c_double * 3)()
-        out = np.empty((n, 3))
-        for j in range(n):
-            f.fmi2DoStep(c, self.t0 + self.k * h, h, fmi2True)
-            f.fmi2GetReal(c, vrs, 3, buf)
-            out[j] = buf
-            self.k += 1
-        return out
+def flow(built_fmus):
+    return built_fmus["flow"]
 
 
 def run_flow(flow, h, n, **params):
-    s = Slave(flow, **params).start()
-    out = s.run(h, n)
+    """n communication steps of h from t = 0; the (n, 3) current after each step."""
+    s = FmuDriver(flow, params)
+    out = s.run(n, V, h=h)
     s.close()
     return out
 
@@ -82,9 +42,8 @@ def direction(d):
 
 # ---- interface -----------------------------------------------------------------------------
 
-def test_validates_and_has_no_inputs(flow):
-    path, md, _ = flow
-    assert validate_fmu(str(path)) == []
+def test_has_no_inputs(flow):
+    md = FmuDriver(flow, initialize=False).md
     assert not [v for v in md.modelVariables if v.causality == "input"]
     outs = {u.variable.name: u for u in md.outputs}
     assert set(outs) == set(V)
@@ -113,9 +72,9 @@ def test_ramp_step_and_gust_shape_exact(flow):
 
 
 def test_ramp_counts_from_the_start_time_and_output_at_start(flow):
-    s = Slave(flow, start=10.0, mean_speed=0.8, ramp_time=1.0).start()
-    assert np.allclose(s.v(), 0.0)  # at the start time the ramp is at 0
-    out = s.run(0.01, 100)
+    s = FmuDriver(flow, {"mean_speed": 0.8, "ramp_time": 1.0}, start_time=10.0)
+    assert np.allclose(s.get("v_current_B"), 0.0)  # at the start time the ramp is at 0
+    out = s.run(100, V, h=0.01)
     assert np.dot(out[49], [0, -1, 0]) == pytest.approx(0.4, abs=1e-12)  # default direction -y
     assert np.allclose(out[-1], [0.0, -0.8, 0.0], atol=1e-12)
     s.close()
@@ -227,107 +186,31 @@ def test_series_relative_path_from_resources_then_working_folder(flow, tmp_path,
 def test_malformed_series_is_an_error_naming_file_and_line(flow, tmp_path, content, line, words):
     f = tmp_path / "bad.csv"
     f.write_text(content)
-    s = Slave(flow, series_file=str(f))
+    s = FmuDriver(flow, {"series_file": str(f)}, initialize=False)
     with pytest.raises(FMICallException):
-        s.fmu.exitInitializationMode()
+        s.start()
     text = " ".join(s.messages)
     assert str(f) in text and words in text
     if line is not None:
         assert f"line {line}" in text
-    s.fmu.freeInstance()
-
-
-def test_missing_series_file_is_an_error_naming_it(flow):
-    s = Slave(flow, series_file="no_such_flow_file.csv")
-    with pytest.raises(FMICallException):
-        s.fmu.exitInitializationMode()
-    assert any("no_such_flow_file.csv" in m and "cannot open" in m for m in s.messages)
-    s.fmu.freeInstance()
-
-
-# ---- determinism, state, refusals ------------------------------------------------------------
-
-TURBULENT = dict(mean_speed=0.5, turbulence_intensity=0.2, turbulence_time_constant=0.3)
-
-
-def test_deterministic_for_a_seed(flow):
-    a = run_flow(flow, 0.01, 300, seed=5, **TURBULENT)
-    b = run_flow(flow, 0.01, 300, seed=5, **TURBULENT)
-    c = run_flow(flow, 0.01, 300, seed=6, **TURBULENT)
-    assert np.array_equal(a, b)
-    assert not np.allclose(a, c)
-
-
-def test_fmu_state_restore_and_reset_replay(flow, tmp_path):
-    f = write_csv(tmp_path / "s.csv", "0, 0\n5, 1\n")
-    s = Slave(flow, seed=9, series_file=str(f), **TURBULENT).start()
-    s.run(0.01, 100)
-    state = s.fmu.getFMUstate()
-    first = s.run(0.01, 200)
-    s.fmu.setFMUstate(state)
-    s.k = 100
-    again = s.run(0.01, 200)
-    assert np.array_equal(first, again)
-    s.fmu.freeFMUstate(state)
-    # Reset: back to the defaults, then the same parameters give the same run
-    s.fmu.reset()
-    s.fmu.setupExperiment(startTime=0.0)
-    s.k = 0
-    s.fmu.enterInitializationMode()
-    s.set(seed=9, series_file=str(f), **TURBULENT)
-    s.fmu.exitInitializationMode()
-    replay = s.run(0.01, 300)
-    assert np.array_equal(replay[100:], first)
     s.close()
 
 
-def test_non_finite_parameter_refused_naming_it(flow):
-    s = Slave(flow)
+def test_missing_series_file_is_an_error_naming_it(flow):
+    s = FmuDriver(flow, {"series_file": "no_such_flow_file.csv"}, initialize=False)
     with pytest.raises(FMICallException):
-        s.fmu.setReal([s.vr["mean_speed"]], [float("nan")])
-    with pytest.raises(FMICallException):
-        s.fmu.setReal([s.vr["gust_amplitude"]], [float("inf")])
-    assert any("mean_speed" in m and "non-finite" in m for m in s.messages)
-    assert any("gust_amplitude" in m for m in s.messages)
-    s.fmu.freeInstance()
+        s.start()
+    assert any("no_such_flow_file.csv" in m and "cannot open" in m for m in s.messages)
+    s.close()
 
+
+# ---- refusals ----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name, value", [("T_s", 0.0), ("turbulence_time_constant", -1.0),
                                          ("gust_period", 0.0), ("direction_B[2]", 0.0)])
 def test_invalid_parameters_refused_at_initialization(flow, name, value):
-    s = Slave(flow)
-    s.fmu.setReal([s.vr[name]], [value])
+    s = FmuDriver(flow, {name: value}, initialize=False)
     with pytest.raises(FMICallException):
-        s.fmu.exitInitializationMode()
+        s.start()
     assert any(name.split("[")[0] in m for m in s.messages)
-    s.fmu.freeInstance()
-
-
-def test_step_not_a_whole_multiple_is_refused(flow):
-    s = Slave(flow, T_s=0.01).start()
-    with pytest.raises(FMICallException):
-        s.fmu.doStep(0.0, 0.015)
-    assert any("whole multiple" in m for m in s.messages)
-    s.fmu.doStep(0.0, 0.02)  # still usable
-    with pytest.raises(FMICallException):  # parameters are fixed after initialization
-        s.fmu.setReal([s.vr["mean_speed"]], [1.0])
     s.close()
-
-
-# ---- runs without this project, casadi or mujoco -------------------------------------------
-
-def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(flow, tmp_path):
-    path = flow[0]
-    cmd = fmpy_only_python(tmp_path)
-    cmd[-1] += textwrap.dedent(f"""
-        import fmpy
-        r = fmpy.simulate_fmu({str(path)!r}, stop_time=10.0, step_size=0.01,
-                              start_values={{"series_file": "flow_series.csv",
-                                             "turbulence_intensity": 0.05, "seed": 2}})
-        print(len(r), r["v_current_B[2]"][-1])
-        """)
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr + proc.stdout
-    n, vy = proc.stdout.split()
-    assert int(n) == 1001
-    assert -0.7 < float(vy) < -0.3  # 0.5 m/s along -y from the sample series plus turbulence

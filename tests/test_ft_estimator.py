@@ -9,12 +9,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 
 from controllers import calibration as cal
 from controllers.robot_model import RobotModel
 from fmus.plant import model as plant_model
+from fmu_driver import FmuDriver
 
 G0 = 9.81
 RHO = 1000.0
@@ -128,54 +128,11 @@ def test_parameter_file_round_trip(tmp_path, rotations):
 
 
 # ---------------------------------------------------------------------------------- the FMU
-class Slave:
-    """Minimal fmpy driver of one CS FMU (set by name, init, step)."""
-
-    def __init__(self, path, name="x"):
-        self.md = read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.type = {v.name: v.type for v in self.md.modelVariables}
-        self.dir = extract(str(path))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        self.t = 0.0
-
-    def set(self, name, values):
-        values = np.atleast_1d(values)
-        names = [name] if len(values) == 1 and name in self.vr else \
-            [f"{name}[{i + 1}]" for i in range(len(values))]
-        vrs = [self.vr[n] for n in names]
-        if self.type[names[0]] == "Integer":
-            self.fmu.setInteger(vrs, [int(v) for v in values])
-        else:
-            self.fmu.setReal(vrs, [float(v) for v in values])
-
-    def get(self, name, n=None):
-        names = [name] if n is None else [f"{name}[{i + 1}]" for i in range(n)]
-        return np.array(self.fmu.getReal([self.vr[k] for k in names]))
-
-    def init(self):
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-
-    def step(self, h):
-        self.fmu.doStep(self.t, h)
-        self.t += h
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-
-
 def test_estimator_fmu_equals_numpy_eq13(built_fmus, model):
     m = plant_model.load_model()
     d = mujoco.MjData(m)
     rng = np.random.default_rng(11)
-    fmu = Slave(built_fmus["ft_estimator"])
-    fmu.init()
+    fmu = FmuDriver(built_fmus["ft_estimator"])
     for _ in range(20):
         q = rng.uniform(model.q_min, model.q_max)
         raw = rng.normal(size=6) * [20, 20, 20, 2, 2, 2]
@@ -192,7 +149,7 @@ def test_estimator_fmu_equals_numpy_eq13(built_fmus, model):
         fmu.set("g0", g0)
         fmu.set("q", q)
         fmu.set("ft_raw_S", raw)
-        np.testing.assert_allclose(fmu.get("F_ext_B", 6), expected, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(fmu.get("F_ext_B"), expected, atol=1e-9, rtol=0)
     fmu.close()
 
 
@@ -201,15 +158,15 @@ def test_estimator_removes_tool_load_and_keeps_contact(built_fmus, model, rotati
     tip: the estimator (with the calibrated gamma) returns [0, 0, 10] N in {B}."""
     res = cal.calibrate(rotations, [tool_wrench_numpy(r, **TOOL) for r in rotations])
     tip_s = plant_model.tool_params().p_tip_S
-    fmu = Slave(built_fmus["ft_estimator"])
+    fmu = FmuDriver(built_fmus["ft_estimator"], initialize=False)
     fmu.set("gamma", res.gamma)
-    fmu.init()
+    fmu.start()
     for q, r in zip(cal.default_poses(), rotations):
         f_env_s = r.T @ [0, 0, 10.0]
         raw = tool_wrench_numpy(r, **TOOL) + np.concatenate([f_env_s, np.cross(tip_s, f_env_s)])
         fmu.set("q", q)
         fmu.set("ft_raw_S", raw)
-        out = fmu.get("F_ext_B", 6)
+        out = fmu.get("F_ext_B")
         np.testing.assert_allclose(out[:3], [0, 0, 10.0], atol=1e-9)
         np.testing.assert_allclose(out[3:], r @ np.cross(tip_s, f_env_s), atol=1e-9)
     fmu.close()
@@ -243,15 +200,15 @@ def test_calibration_through_the_plant_fmu(built_fmus):
     through the default poses (1 s cosine moves, 0.4 s settle, 0.3 s averaging), the raw wrist
     wrench is averaged, gamma is fitted. Sensor noise on (plant default), drift off. Bounds:
     10 g, 50 mN, 5 mN.m against the MJCF's tool and the plant's sensor bias."""
-    plant = Slave(built_fmus["plant"], "plant")
-    pc = Slave(built_fmus["position_controller"], "pc")
+    plant = FmuDriver(built_fmus["plant"], name="plant", initialize=False)
+    pc = FmuDriver(built_fmus["position_controller"], name="pc", initialize=False)
     plant.set("pipe_enabled", 0)
     plant.set("ft_drift_rate", [0.0] * 6)
-    plant.init()
-    pc.init()
+    plant.start()
+    pc.start()
     bias = np.array([float(v.start) for v in plant.md.modelVariables
                      if v.name.startswith("ft_bias_S")])
-    q_from = plant.get("q", 6)
+    q_from = plant.get("q")
     qs, wrenches = [], []
     move, settle, average = 1000, 400, 300
     for target in cal.default_poses():
@@ -263,12 +220,12 @@ def test_calibration_through_the_plant_fmu(built_fmus):
             pc.set("q_c", q_from + (target - q_from) * w)
             pc.set("qd_c", (target - q_from) * wd / (move * 1e-3))
             pc.set("qdd_c", (target - q_from) * wdd / (move * 1e-3) ** 2)
-            q = plant.get("q", 6)
+            q = plant.get("q")
             pc.set("q", q)
-            pc.set("qd", plant.get("qd", 6))
-            plant.set("tau", pc.get("tau", 6))
+            pc.set("qd", plant.get("qd"))
+            plant.set("tau", pc.get("tau"))
             if k >= move + settle:
-                acc.append(plant.get("ft_raw_S", 6))
+                acc.append(plant.get("ft_raw_S"))
             plant.step(1e-3)
             pc.step(1e-3)
         qs.append(q)

@@ -3,25 +3,19 @@ synthetic contact inputs (the plant's contact_normal_force, probe_tilt, in_conta
 
 Checks: readings of the paper's five pipes within 0.05 mm when pressing steadily; no reading
 when tilted, barely touching, out of contact, unsettled or shaking; one reading per measurement
-interval; quantisation; the noise model's growth with tilt and force fluctuation; determinism,
-FMU state save/restore (random stream included) and Reset; refusals; fmpy validation; a run in
-a Python that has fmpy but neither casadi, mujoco nor this project.
+interval; quantisation; the noise model's growth with tilt and force fluctuation; refusal of
+invalid parameters. The FMI contract (validation, no feedthrough, determinism, FMU state with
+its random stream, Reset, non-finite values, step multiples, a run in plain fmpy) is
+tests/test_fmu_contract.py's.
 """
 
 from __future__ import annotations
 
-import subprocess
-import textwrap
-from ctypes import c_double
-
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2True, fmi2ValueReference
-from fmpy.validation import validate_fmu
 
-from fmu_driver import LoggedSlave, fmpy_only_python
+from fmu_driver import FmuDriver
 
 INPUTS = ["contact_normal_force", "probe_tilt", "in_contact"]
 OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
@@ -31,38 +25,22 @@ H = 0.01  # communication step of the tests: 10 samples of the default T_s = 1 m
 
 
 @pytest.fixture(scope="module")
-def gauge(built_fmus, tmp_path_factory):
-    path = built_fmus["gauge"]
-    md = read_model_description(str(path))
-    unzipped = extract(str(path), unzipdir=str(tmp_path_factory.mktemp("gauge")))
-    return path, md, unzipped
+def gauge(built_fmus):
+    return built_fmus["gauge"]
 
 
-class Gauge(LoggedSlave):
-    """One gauge instance; ``messages`` collects its log."""
+class Gauge(FmuDriver):
+    """One gauge instance stepped by H with the contact inputs of each step."""
 
-    def __init__(self, gauge, **params):
-        _, md, unzipped = gauge
-        self.k = 0
-        super().__init__(md, unzipped, "gauge", **params)
+    def __init__(self, path, **params):
+        super().__init__(path, params, step=H)
 
-    def run(self, force, tilt, contact) -> dict[str, np.ndarray]:
+    def press(self, force, tilt, contact) -> dict[str, np.ndarray]:
         """One communication step of H per element of the (broadcast) input arrays; returns
         each output after each step."""
-        force, tilt, contact = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
-                                                     for a in (force, tilt, contact)))
-        f, c = self.fmu, self.fmu.component
-        vin = (fmi2ValueReference * 3)(*[self.vr[n] for n in INPUTS])
-        vout = (fmi2ValueReference * len(OUTPUTS))(*[self.vr[n] for n in OUTPUTS])
-        uin, buf = (c_double * 3)(), (c_double * len(OUTPUTS))()
-        out = np.empty((len(force), len(OUTPUTS)))
-        for j in range(len(force)):
-            uin[:] = [force[j], tilt[j], contact[j]]
-            f.fmi2SetReal(c, vin, 3, uin)
-            assert f.fmi2DoStep(c, self.k * H, H, fmi2True) == 0
-            f.fmi2GetReal(c, vout, len(OUTPUTS), buf)
-            out[j] = buf
-            self.k += 1
+        u = np.column_stack(np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
+                                                  for a in (force, tilt, contact))))
+        out = self.run(len(u), OUTPUTS, INPUTS, u)
         return {n: out[:, i] for i, n in enumerate(OUTPUTS)}
 
 
@@ -88,9 +66,8 @@ def concat(*phases):
 
 # ---- interface -----------------------------------------------------------------------------
 
-def test_validates_and_declares_no_direct_feedthrough(gauge):
-    path, md, _ = gauge
-    assert validate_fmu(str(path)) == []
+def test_interface_and_no_direct_feedthrough(gauge):
+    md = FmuDriver(gauge, initialize=False).md
     by_name = {v.name: v for v in md.modelVariables}
     assert [v.name for v in md.modelVariables if v.causality == "input"] == INPUTS
     assert {u.variable.name for u in md.outputs} == set(OUTPUTS)
@@ -101,12 +78,12 @@ def test_validates_and_declares_no_direct_feedthrough(gauge):
     assert by_name["sound_velocity"].unit == "m/s"
 
 
-def test_outputs_do_not_change_on_set_real_alone(gauge):
-    g = Gauge(gauge, settling_time=0.0).start()
-    g.fmu.setReal([g.vr[n] for n in INPUTS], [10.0, 0.0, 1.0])
-    assert g.fmu.getReal([g.vr["n_valid"], g.vr["settled"]]) == [0.0, 0.0]
-    g.run(10.0, 0.0, 1.0)
-    assert g.fmu.getReal([g.vr["n_valid"]]) == [1.0]
+def test_a_reading_after_one_step_with_no_settling(gauge):
+    g = Gauge(gauge, settling_time=0.0)
+    g.set_many(dict(zip(INPUTS, [10.0, 0.0, 1.0])))
+    assert g.get("n_valid") == 0.0 and g.get("settled") == 0.0  # nothing before a step
+    g.press(10.0, 0.0, 1.0)
+    assert g.get("n_valid") == 1.0
     g.close()
 
 
@@ -115,8 +92,8 @@ def test_outputs_do_not_change_on_set_real_alone(gauge):
 @pytest.mark.parametrize("velocity, wall", PIPES)
 def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
     g = Gauge(gauge, sound_velocity=velocity, wall_thickness_mm=wall, measurement_interval=0.25,
-              seed=int(wall * 10)).start()
-    out = g.run(*concat(released(1.0), steady_press(10.0, seed=int(wall))))
+              seed=int(wall * 10))
+    out = g.press(*concat(released(1.0), steady_press(10.0, seed=int(wall))))
     r = readings(out)
     # settled 0.5 s after touching at t = 1 s, then every 0.25 s up to t = 11 s
     assert len(r) == 39 and out["n_valid"][-1] == 39
@@ -131,8 +108,8 @@ def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
 def test_calibration_error_and_zero_offset_bias_the_reading(gauge):
     g = Gauge(gauge, wall_thickness_mm=6.0, sound_velocity=2395.0, noise_std_mm=0.0,
               noise_tilt_mm=0.0, noise_force_mm=0.0, velocity_calibration_error=0.01,
-              zero_offset_mm=0.02, settling_time=0.1).start()
-    r = readings(g.run(*steady_press(1.0)))
+              zero_offset_mm=0.02, settling_time=0.1)
+    r = readings(g.press(*steady_press(1.0)))
     assert r[0] == pytest.approx(6.0 * 1.01 + 0.02, abs=1e-9)  # v_cal t / 2 + offset = 6.08
     g.close()
 
@@ -148,25 +125,25 @@ def test_calibration_error_and_zero_offset_bias_the_reading(gauge):
      (10.0 + 5.0 * np.sin(2 * np.pi * 2.0 * H * np.arange(500)), np.zeros(500), np.ones(500))),
 ])
 def test_no_reading_without_a_steady_square_firm_contact(gauge, case, inputs):
-    g = Gauge(gauge).start()
-    out = g.run(*inputs)
+    g = Gauge(gauge)
+    out = g.press(*inputs)
     assert out["n_valid"][-1] == 0, case
     assert not out["valid"].any() and not out["new_reading"].any()
     g.close()
 
 
 def test_a_reading_once_settled(gauge):
-    g = Gauge(gauge, settling_time=0.5).start()
-    out = g.run(*steady_press(0.49))
+    g = Gauge(gauge, settling_time=0.5)
+    out = g.press(*steady_press(0.49))
     assert out["n_valid"][-1] == 0 and not out["settled"].any()
-    out = g.run(*steady_press(0.02))  # 0.51 s of contact in a row
+    out = g.press(*steady_press(0.02))  # 0.51 s of contact in a row
     assert out["n_valid"][-1] == 1 and out["settled"][-1] == 1.0
     g.close()
 
 
 def test_count_increments_once_per_measurement_interval(gauge):
-    g = Gauge(gauge, settling_time=0.5, measurement_interval=3.0).start()
-    out = g.run(*steady_press(10.0))
+    g = Gauge(gauge, settling_time=0.5, measurement_interval=3.0)
+    out = g.press(*steady_press(10.0))
     steps = np.flatnonzero(np.diff(np.concatenate([[0.0], out["n_valid"]])))
     assert np.allclose((steps + 1) * H, [0.5, 3.5, 6.5, 9.5])
     assert np.array_equal(np.flatnonzero(out["new_reading"]), steps)
@@ -175,26 +152,26 @@ def test_count_increments_once_per_measurement_interval(gauge):
 
 
 def test_valid_holds_while_in_contact_and_the_reading_is_kept(gauge):
-    g = Gauge(gauge, measurement_interval=3.0).start()
-    press = g.run(*steady_press(2.0))
+    g = Gauge(gauge, measurement_interval=3.0)
+    press = g.press(*steady_press(2.0))
     first = np.flatnonzero(press["new_reading"])[0]
     assert not press["valid"][:first].any() and press["valid"][first:].all()
-    lifted = g.run(*released(1.0))
+    lifted = g.press(*released(1.0))
     assert not lifted["valid"].any() and not lifted["settled"].any()
     assert np.all(lifted["thickness_mm"] == press["thickness_mm"][-1])  # last reading kept
-    again = g.run(*steady_press(1.0))  # re-settles; 3 s since the last reading: reads again
+    again = g.press(*steady_press(1.0))  # re-settles; 3 s since the last reading: reads again
     assert again["n_valid"][-1] == 2
     g.close()
 
 
 def test_readings_are_quantised(gauge):
-    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8).start()
-    r = readings(g.run(*steady_press(2.0)))
+    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8)
+    r = readings(g.press(*steady_press(2.0)))
     assert len(r) > 100 and len(np.unique(r)) > 2
     assert np.max(np.abs(r * 100 - np.round(r * 100))) < 1e-9
     g.close()
-    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8, resolution_mm=0.1).start()
-    r = readings(g.run(*steady_press(2.0)))
+    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8, resolution_mm=0.1)
+    r = readings(g.press(*steady_press(2.0)))
     assert np.max(np.abs(r * 10 - np.round(r * 10))) < 1e-9
     g.close()
 
@@ -203,8 +180,8 @@ def test_noise_grows_with_tilt_and_force_fluctuation(gauge):
     """sigma = noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) / force_std_max."""
     def spread(**press):
         g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=9.0, sound_velocity=2395.0,
-                  seed=4).start()
-        out = g.run(*steady_press(6.0, **press))
+                  seed=4)
+        out = g.press(*steady_press(6.0, **press))
         g.close()
         # a reading every 1 ms sample; the last of each 10 ms step is seen
         assert out["n_valid"][-1] > 5000
@@ -222,104 +199,14 @@ def test_noise_grows_with_tilt_and_force_fluctuation(gauge):
     assert all(abs(m - 9.0) < 0.005 for m in (m0, m1, m2))  # unbiased
 
 
-# ---- determinism, state, refusals ----------------------------------------------------------
-
-def test_deterministic_for_a_seed(gauge):
-    def run(seed):
-        g = Gauge(gauge, measurement_interval=0.1, seed=seed).start()
-        r = readings(g.run(*steady_press(5.0, force_noise=0.3, tilt=0.05)))
-        g.close()
-        return r
-
-    a, b, c = run(3), run(3), run(4)
-    assert len(a) == 46 and np.array_equal(a, b)
-    assert not np.array_equal(a, c)
-
-
-def test_fmu_state_restore_includes_the_random_stream_and_reset_replays(gauge):
-    params = dict(measurement_interval=0.1, seed=8)
-    press = steady_press(6.0, force_noise=0.3, tilt=0.05)
-    g = Gauge(gauge, **params).start()
-    g.run(*(a[:200] for a in press))
-    state = g.fmu.getFMUstate()
-    first = g.run(*(a[200:] for a in press))
-    g.fmu.setFMUstate(state)
-    g.k = 200
-    again = g.run(*(a[200:] for a in press))
-    for name in OUTPUTS:
-        assert np.array_equal(first[name], again[name]), name
-    g.fmu.freeFMUstate(state)
-    g.fmu.reset()
-    g.fmu.setupExperiment(startTime=0.0)
-    g.k = 0
-    g.fmu.enterInitializationMode()
-    g.set(**params)
-    g.fmu.exitInitializationMode()
-    replay = g.run(*press)
-    assert np.array_equal(replay["thickness_mm"][200:], first["thickness_mm"])
-    g.close()
-
-
-@pytest.mark.parametrize("name, value", [("contact_normal_force", float("nan")),
-                                         ("probe_tilt", float("inf")),
-                                         ("in_contact", float("-inf"))])
-def test_non_finite_input_refused_naming_it(gauge, name, value):
-    g = Gauge(gauge).start()
-    with pytest.raises(FMICallException):
-        g.fmu.setReal([g.vr[name]], [value])
-    assert any(name in m and "non-finite" in m for m in g.messages)
-    out = g.run(10.0, 0.0, 1.0)  # still usable
-    assert out["n_valid"][-1] == 0
-    g.close()
-
-
-def test_non_finite_parameter_refused_naming_it(gauge):
-    g = Gauge(gauge)
-    with pytest.raises(FMICallException):
-        g.fmu.setReal([g.vr["sound_velocity"]], [float("nan")])
-    assert any("sound_velocity" in m for m in g.messages)
-    g.fmu.freeInstance()
-
+# ---- refusals ----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name, value", [("tilt_max", 0.0), ("wall_thickness_mm", -1.0),
                                          ("sound_velocity", 0.0), ("resolution_mm", 0.0),
                                          ("force_std_max", 0.0), ("T_s", -0.001)])
 def test_invalid_parameters_refused_at_initialization(gauge, name, value):
-    g = Gauge(gauge, **{name: value})
+    g = FmuDriver(gauge, {name: value}, initialize=False)
     with pytest.raises(FMICallException):
-        g.fmu.exitInitializationMode()
+        g.start()
     assert any(name in m for m in g.messages)
-    g.fmu.freeInstance()
-
-
-def test_step_not_a_whole_multiple_is_refused(gauge):
-    g = Gauge(gauge).start()
-    with pytest.raises(FMICallException):
-        g.fmu.doStep(0.0, 0.0015)
-    assert any("whole multiple" in m for m in g.messages)
-    g.fmu.doStep(0.0, 0.002)
-    with pytest.raises(FMICallException):  # parameters are fixed after initialization
-        g.fmu.setReal([g.vr["force_min"]], [1.0])
     g.close()
-
-
-# ---- runs without this project, casadi or mujoco -------------------------------------------
-
-def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(gauge, tmp_path):
-    path = gauge[0]
-    cmd = fmpy_only_python(tmp_path)
-    cmd[-1] += textwrap.dedent(f"""
-        import numpy as np
-        import fmpy
-        u = np.array([(0.0, 10.0, 0.01, 1.0), (10.0, 10.0, 0.01, 1.0)],
-                     dtype=[("time", float), ("contact_normal_force", float), ("probe_tilt", float),
-                            ("in_contact", float)])
-        r = fmpy.simulate_fmu({str(path)!r}, stop_time=10.0, step_size=0.01, input=u,
-                              start_values={{"wall_thickness_mm": 6.0, "sound_velocity": 2395.0}})
-        print(r["n_valid"][-1], r["thickness_mm"][-1])
-        """)
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr + proc.stdout
-    n, mm = map(float, proc.stdout.split())
-    assert n == 4  # readings at 0.5, 3.5, 6.5 and 9.5 s
-    assert abs(mm - 6.0) <= 0.05

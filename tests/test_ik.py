@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-import textwrap
-
 import mujoco
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.validation import validate_fmu
 
 from fmus.plant import model as pm
-from fmu_driver import Slave, blocking_preamble
+from fmu_driver import FmuDriver
 
 T_S = 1e-3
 OUT = {"q_c": 6, "qd_c": 6, "qdd_c": 6, "e_pose": 6, "manipulability": 1, "joint_locked": 6}
@@ -104,8 +98,7 @@ def arm():
     return Arm()
 
 
-def test_validates_and_declares_feedthrough(fmu):
-    assert validate_fmu(str(fmu)) == []
+def test_declares_feedthrough(fmu):
     md = read_model_description(str(fmu))
     deps = {o.variable.name: {d.name for d in (o.dependencies or [])} for o in md.outputs}
     for i in range(1, 7):
@@ -125,7 +118,7 @@ def test_matches_numpy_mujoco_reference(fmu, arm):
     q0 = rng.uniform(arm.q_min * 0.7, arm.q_max * 0.7)
     params = {"q0": q0, "K_ik": rng.uniform(20, 150, 6), "w0": 0.03, "qd_max": 1.5}
     ref = IkRef(arm, q0, **{k: v for k, v in params.items() if k != "q0"})
-    sl = Slave(fmu, params)
+    sl = FmuDriver(fmu, params)
     p_goal, r_goal, _, _ = arm.kin(rng.uniform(arm.q_min * 0.8, arm.q_max * 0.8))
     worst, n_locked, n_scaled = 0.0, 0, 0
     for k in range(300):
@@ -137,8 +130,8 @@ def test_matches_numpy_mujoco_reference(fmu, arm):
             sl.set(name, val)
         sl.set("q", rng.normal(size=6))          # ignored (init_from_q = 0)
         want = ref.step(*u.values())
-        for name, n in OUT.items():
-            got = sl.get(name, n)
+        for name in OUT:
+            got = sl.get(name)
             scale = max(1.0, np.abs(want[name]).max())
             worst = max(worst, np.abs(got - want[name]).max() / scale)
         n_locked += int(want["joint_locked"].any())
@@ -154,7 +147,7 @@ def test_joint_limit_lock_matches_reference(fmu, arm):
     q0 = pm.home_q0().copy()
     q0[5] = arm.q_max[5] - 0.021
     ref = IkRef(arm, q0)
-    sl = Slave(fmu, {"q0": q0})
+    sl = FmuDriver(fmu, {"q0": q0})
     p, r, _, _ = arm.kin(q0)
     r_c = rot_exp(np.array([0, 0, -0.3])) @ r         # needs j6 beyond its upper limit
     worst, locked = 0.0, 0
@@ -162,7 +155,7 @@ def test_joint_limit_lock_matches_reference(fmu, arm):
         for name, val in (("p_c_B", p), ("R_c_B", r_c.ravel())):
             sl.set(name, val)
         want = ref.step(p, r_c.ravel(), np.zeros(6), np.zeros(6))
-        got = {n: sl.get(n, k_) for n, k_ in OUT.items()}
+        got = {n: sl.get(n) for n in OUT}
         worst = max(worst, *(np.abs(got[n] - want[n]).max() / max(1.0, np.abs(want[n]).max())
                              for n in ("q_c", "qd_c", "qdd_c")))
         locked += int(got["joint_locked"][5])
@@ -176,13 +169,13 @@ def test_converges_to_reachable_pose(fmu, arm):
     q_home = pm.home_q0()
     q_goal = q_home + np.array([0.3, -0.2, 0.25, 0.4, -0.3, 0.5])
     p_goal, r_goal, _, _ = arm.kin(q_goal)
-    sl = Slave(fmu)
+    sl = FmuDriver(fmu)
     sl.set("p_c_B", p_goal)
     sl.set("R_c_B", r_goal.ravel())
     for _ in range(1500):
         sl.step()
-    q = sl.get("q_c", 6)
-    qd = sl.get("qd_c", 6)
+    q = sl.get("q_c")
+    qd = sl.get("qd_c")
     sl.close()
     p, r, _, _ = arm.kin(q)
     assert np.linalg.norm(p - p_goal) < 1e-6
@@ -204,19 +197,19 @@ def test_stays_finite_and_within_limits(fmu, arm, case):
     else:                                                          # straight up: elbow singular
         targets = [(np.array([0.05 * (1 - k / 3000), 0.0, 1.2 + 0.15 * k / 3000]), np.eye(3))
                    for k in range(3000)]
-    sl = Slave(fmu)
+    sl = FmuDriver(fmu)
     qs, ws, qds = [], [], []
     for tgt in targets:
         p_t, r_t = (tgt, r_home) if case == "unreachable" else tgt
         sl.set("p_c_B", p_t)
         sl.set("R_c_B", np.asarray(r_t).ravel())
         sl.step()
-        qs.append(sl.get("q_c", 6))
-        ws.append(sl.get("manipulability")[0])
-        qd = sl.get("qd_c", 6)
+        qs.append(sl.get("q_c"))
+        ws.append(sl.get("manipulability"))
+        qd = sl.get("qd_c")
         qds.append(qd)
         assert np.all(np.isfinite(qd)) and np.abs(qd).max() <= 2.0 + 1e-9
-        assert np.all(np.isfinite(sl.get("qdd_c", 6)))
+        assert np.all(np.isfinite(sl.get("qdd_c")))
     sl.close()
     qs = np.array(qs)
     assert np.all(qs >= arm.q_min + 0.02 - 1e-12) and np.all(qs <= arm.q_max - 0.02 + 1e-12)
@@ -227,41 +220,21 @@ def test_stays_finite_and_within_limits(fmu, arm, case):
         assert gap < np.linalg.norm(p_home - targets[0]) - 0.1
 
 
-ISOLATED = blocking_preamble(("casadi", "controllers", "fmus", "cosim", "mujoco")) + \
-    textwrap.dedent("""
-    from fmpy import simulate_fmu
-    res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=0.2, output_interval=1e-3,
-                       start_values={'init_from_q': 1, 'p_c_B[3]': -0.02},
-                       output=['q_c[2]', 'q_c[3]', 'q_c[5]'])
-    print(json.dumps([float(res[n][-1]) for n in ('q_c[2]', 'q_c[3]', 'q_c[5]')]))
-""")
-
-
-def test_runs_without_casadi(fmu, tmp_path):
-    out = subprocess.run([sys.executable, "-I", "-c", ISOLATED, str(fmu)], cwd=tmp_path,
-                         capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0, out.stderr
-    q = json.loads(out.stdout.strip().splitlines()[-1])
-    assert np.all(np.isfinite(q)) and not np.allclose(q, pm.home_q0()[[1, 2, 4]])
-
-
 def test_chain_task_admittance_ik_free_space(built_fmus, arm):
     """task -> admittance (no contact) -> IK: the joint reference puts the tool on X_d(t)."""
-    task = Slave(built_fmus["task"], {"mode": 1, "F_d": 0.0})   # no contact: no force wanted
-    adm = Slave(built_fmus["admittance"], {"mode": 1})
-    ik = Slave(built_fmus["ik"])
+    task = FmuDriver(built_fmus["task"], {"inspection": "path", "F_d": 0.0})  # no force wanted
+    adm = FmuDriver(built_fmus["admittance"], {"law": "variable"})
+    ik = FmuDriver(built_fmus["ik"])
     worst_p, worst_r = 0.0, 0.0
     for k in range(12000):
         for name in ("p_d_B", "R_d_B", "v_d_B", "a_d_B", "F_d_B"):
-            n = {"p_d_B": 3, "R_d_B": 9}.get(name, 6)
-            adm.set(name, task.get(name, n))
-        for src, dst, n in (("p_c_B", "p_c_B", 3), ("R_c_B", "R_c_B", 9), ("v_c_B", "v_c_B", 6),
-                            ("a_c_B", "a_c_B", 6)):
-            ik.set(dst, adm.get(src, n))
+            adm.set(name, task.get(name))
+        for name in ("p_c_B", "R_c_B", "v_c_B", "a_c_B"):
+            ik.set(name, adm.get(name))
         if k % 50 == 0:
-            p, r, _, _ = arm.kin(ik.get("q_c", 6))
-            worst_p = max(worst_p, np.linalg.norm(p - task.get("p_d_B", 3)))
-            worst_r = max(worst_r, np.abs(r.ravel() - task.get("R_d_B", 9)).max())
+            p, r, _, _ = arm.kin(ik.get("q_c"))
+            worst_p = max(worst_p, np.linalg.norm(p - task.get("p_d_B")))
+            worst_r = max(worst_r, np.abs(r.ravel() - task.get("R_d_B")).max())
         for s in (task, adm, ik):
             s.step()
     for s in (task, adm, ik):

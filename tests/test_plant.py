@@ -2,23 +2,21 @@
 
 The expectations are computed independently in Python from the MJCF (fmus.plant.model + mujoco):
 eq. (5) of the paper for the static F/T reading, 1/2 rho Cd A v^2 for the drag, F / k for the
-contact penetration.  The arm is held with torques computed here from mujoco.
+contact penetration.  The arm is held with torques computed here from mujoco. The FMI contract
+(validation, determinism, FMU state, Reset, non-finite inputs, step multiples, a run in plain
+fmpy loading the bundled libmujoco) is tests/test_fmu_contract.py's.
 """
 
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
-import textwrap
 
 import mujoco
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 
-from fmu_driver import LoggedSlave
+from fmu_driver import FmuDriver
 
 from fmus.plant import model as pm
 
@@ -28,34 +26,17 @@ NOISE_OFF = {**{f"ft_noise_std[{i}]": 0.0 for i in range(1, 7)},
 H = 0.001  # communication step (s)
 
 
-class PlantRun(LoggedSlave):
-    """One plant.fmu instance driven through fmpy, with every log message collected."""
+class PlantRun(FmuDriver):
+    """One plant.fmu instance, every log message collected; ``push`` sets the torques and the
+    current and makes one communication step."""
 
     def __init__(self, path, reals=None, ints=None):
-        md = read_model_description(str(path))
-        self.unzip = extract(str(path))
-        super().__init__(md, self.unzip, "plant", logging_on=True, min_status=0, **(reals or {}))
-        self.set(**(ints or {}))
-        self.start()
-        self.t = 0.0
+        super().__init__(path, {**(reals or {}), **(ints or {})}, logging_on=True, min_status=0)
 
-    def vrs(self, name, n):
-        return [self.vr[f"{name}[{i + 1}]"] for i in range(n)]
-
-    def get(self, name, n=None):
-        vr = self.vrs(name, n) if n else [self.vr[name]]
-        out = np.array(self.fmu.getReal(vr))
-        return out if n else float(out[0])
-
-    def step(self, tau, current=(0.0, 0.0, 0.0), h=H):
-        self.fmu.setReal(self.vrs("tau", 6), [float(x) for x in tau])
-        self.fmu.setReal(self.vrs("v_current_B", 3), [float(x) for x in current])
-        self.fmu.doStep(self.t, h)
-        self.t += h
-
-    def outputs(self):
-        names = [v.name for v in self.md.modelVariables if v.causality == "output"]
-        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
+    def push(self, tau, current=(0.0, 0.0, 0.0), h=H):
+        self.set("tau", [float(x) for x in tau])
+        self.set("v_current_B", [float(x) for x in current])
+        self.step(h)
 
 
 @pytest.fixture(scope="module")
@@ -89,14 +70,8 @@ Q_OTHER = pm.home_q0() + np.array([0.4, -0.2, 0.3, 0.9, -0.5, 1.2])
 
 
 # --------------------------------------------------------------------------- interface
-def test_fmpy_validate_finds_no_problem(plant_fmu):
-    from fmpy.validation import validate_fmu
-
-    assert validate_fmu(str(plant_fmu)) == []
-
-
 def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
-    md = read_model_description(str(plant_fmu))
+    md = FmuDriver(plant_fmu, initialize=False).md
     outs = [v.name for v in md.modelVariables if v.causality == "output"]
     base = sorted({re.sub(r"\[\d+\]$", "", n) for n in outs})
     assert base == sorted(["q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B",
@@ -126,8 +101,8 @@ def test_static_ft_reading_is_eq5(plant_fmu, mj, q, rho):
     p = PlantRun(plant_fmu, {**NOISE_OFF, "water_density": rho,
                              **{f"q0[{i + 1}]": q[i] for i in range(6)}}, {"pipe_enabled": 0})
     for _ in range(300):
-        p.step(tau)
-    ft, q_end = p.get("ft_raw_S", 6), p.get("q", 6)
+        p.push(tau)
+    ft, q_end = p.get("ft_raw_S"), p.get("q")
     p.close()
     assert np.abs(q_end - q).max() < 1e-9  # held still
     expected = eq5_wrench(pose_of(m, d, q), rho)
@@ -148,8 +123,8 @@ def test_bias_and_drift_are_added_to_the_reading(plant_fmu, mj):
     p = PlantRun(plant_fmu, reals, {"pipe_enabled": 0})
     tau = pm.static_hold_torque(q, model=m)
     for _ in range(500):
-        p.step(tau)
-    ft = p.get("ft_raw_S", 6)
+        p.push(tau)
+    ft = p.get("ft_raw_S")
     p.close()
     np.testing.assert_allclose(ft, eq5_wrench(pose_of(m, d, q)) + bias + drift * 0.5, atol=1e-9)
 
@@ -158,9 +133,9 @@ def test_pose_outputs_match_mujoco_forward_kinematics(plant_fmu, mj):
     m, d = mj
     p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
     for _ in range(50):  # a free motion
-        p.step([3.0, 20.0, 5.0, 1.0, -1.0, 0.5])
-    q, qd = p.get("q", 6), p.get("qd", 6)
-    pos, Rm, v = p.get("p_ee_B", 3), p.get("R_ee_B", 9).reshape(3, 3), p.get("v_ee_B", 6)
+        p.push([3.0, 20.0, 5.0, 1.0, -1.0, 0.5])
+    q, qd = p.get("q"), p.get("qd")
+    pos, Rm, v = p.get("p_ee_B"), p.get("R_ee_B").reshape(3, 3), p.get("v_ee_B")
     p.close()
     d.qpos[:], d.qvel[:] = q, qd
     mujoco.mj_forward(m, d)
@@ -182,8 +157,8 @@ def test_sensor_noise_has_the_configured_standard_deviation(plant_fmu, mj):
     tau = pm.static_hold_torque(q, model=m)
     rows = []
     for _ in range(3000):
-        p.step(tau)
-        rows.append(p.get("ft_raw_S", 6))
+        p.push(tau)
+        rows.append(p.get("ft_raw_S"))
     p.close()
     rows = np.array(rows)
     np.testing.assert_allclose(rows.std(axis=0), std, rtol=0.06)
@@ -198,12 +173,12 @@ def test_sensor_low_pass_has_the_configured_cut_off(plant_fmu, mj):
     q, fc, dt = pm.home_q0(), 20.0, 0.0005
     current = pose_of(m, d, q) @ np.array([0.0, 0.0, -1.0])  # 1 m/s along -z_S
     p = PlantRun(plant_fmu, {**NOISE_OFF, "ft_cutoff": fc}, {"pipe_enabled": 0})
-    f0 = p.get("ft_raw_S", 6)[2]
+    f0 = p.get("ft_raw_S")[2]
     tau = pm.static_hold_torque(q, current, model=m)
     rise = []
     for _ in range(40):
-        p.step(tau, current)
-        rise.append(p.get("ft_raw_S", 6)[2] - f0)
+        p.push(tau, current)
+        rise.append(p.get("ft_raw_S")[2] - f0)
     p.close()
     final = pm.hydro_params(m)["probe"].drag_force([0.0, 0.0, 1.0])[2]
     alpha = 1.0 - np.exp(-2.0 * np.pi * fc * dt)
@@ -250,9 +225,9 @@ def test_drag_on_held_tool_is_felt_by_the_sensor(plant_fmu, mj, speed, axis):
         p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
         tau = pm.static_hold_torque(q, current, model=m)
         for _ in range(200):
-            p.step(tau, current)
-        assert np.abs(p.get("q", 6) - q).max() < 1e-9
-        readings.append(p.get("ft_raw_S", 6))
+            p.push(tau, current)
+        assert np.abs(p.get("q") - q).max() < 1e-9
+        readings.append(p.get("ft_raw_S"))
         p.close()
     delta = readings[1] - readings[0]
     hp = pm.hydro_params(m)["probe"]
@@ -290,9 +265,9 @@ def test_unactuated_arm_in_still_water_loses_energy_and_stops(plant_fmu, mj):
     p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
     energies, speeds = [], []
     for k in range(4000):
-        p.step(np.zeros(6))
+        p.push(np.zeros(6))
         if k % 10 == 0:
-            q, qd = p.get("q", 6), p.get("qd", 6)
+            q, qd = p.get("q"), p.get("qd")
             free = bool(np.all((q > lo) & (q < hi)))
             energies.append((mechanical_energy(m, d, q, qd), free))
             speeds.append(np.abs(qd).max())
@@ -308,8 +283,8 @@ def test_water_damps_a_fast_motion_more_than_air(plant_fmu):
     def swing(rho):
         p = PlantRun(plant_fmu, {**NOISE_OFF, "water_density": rho}, {"pipe_enabled": 0})
         for _ in range(300):
-            p.step([60.0, 0, 0, 0, 0, 0])  # spin the base joint
-        w = abs(p.get("qd", 6)[0])
+            p.push([60.0, 0, 0, 0, 0, 0])  # spin the base joint
+        w = abs(p.get("qd")[0])
         p.close()
         return w
 
@@ -321,8 +296,8 @@ def test_added_mass_slows_an_acceleration_from_rest(plant_fmu):
         p = PlantRun(plant_fmu, {**NOISE_OFF, "hydro_added_mass_scale": scale},
                      {"pipe_enabled": 0})
         for _ in range(20):  # 20 ms from rest: drag is still negligible
-            p.step([40.0, 0, 0, 0, 0, 0])
-        w = p.get("qd", 6)[0]
+            p.push([40.0, 0, 0, 0, 0, 0])
+        w = p.get("qd")[0]
         p.close()
         return w
 
@@ -354,14 +329,14 @@ def test_neutrally_buoyant_arm_floats_still(neutral_plant_fmu, plant_fmu):
     q0 = pm.home_q0()
     p = PlantRun(neutral_plant_fmu, NOISE_OFF, {"pipe_enabled": 0})
     for _ in range(2000):
-        p.step(np.zeros(6))
-    assert np.abs(p.get("q", 6) - q0).max() < 1e-9
-    assert np.abs(p.get("qd", 6)).max() < 1e-9
+        p.push(np.zeros(6))
+    assert np.abs(p.get("q") - q0).max() < 1e-9
+    assert np.abs(p.get("qd")).max() < 1e-9
     p.close()
     p = PlantRun(plant_fmu, NOISE_OFF, {"pipe_enabled": 0})  # the real arm sinks
     for _ in range(200):
-        p.step(np.zeros(6))
-    assert np.abs(p.get("q", 6) - q0).max() > 1e-2
+        p.push(np.zeros(6))
+    assert np.abs(p.get("q") - q0).max() > 1e-2
     p.close()
 
 
@@ -405,10 +380,10 @@ def test_pressing_on_each_pipe_gives_a_consistent_force_balance(plant_fmu, mj, m
     ctrl = press_controller(m, d, tip0, f_press)
     q, qd = q0, np.zeros(6)
     for _ in range(1500):
-        p.step(ctrl(q, qd))
-        q, qd = p.get("q", 6), p.get("qd", 6)
-    fc, fn = p.get("F_contact_B", 6), p.get("contact_normal_force")
-    ft, tip = p.get("ft_raw_S", 6), p.get("p_ee_B", 3)
+        p.push(ctrl(q, qd))
+        q, qd = p.get("q"), p.get("qd")
+    fc, fn = p.get("F_contact_B"), p.get("contact_normal_force")
+    ft, tip = p.get("ft_raw_S"), p.get("p_ee_B")
     in_contact, tilt = p.get("in_contact"), p.get("probe_tilt")
     p.close()
     assert in_contact == 1.0
@@ -448,68 +423,16 @@ def run_outputs(path, seed, steps=200, ints=None):
     p = PlantRun(path, {}, {"seed": seed, **(ints or {})})
     rows = []
     for k in range(steps):
-        p.step([0.0, 25.0, 10.0, 0.0, 1.0, 0.0], [0.0, -0.5 * (k > 50), 0.0])
+        p.push([0.0, 25.0, 10.0, 0.0, 1.0, 0.0], [0.0, -0.5 * (k > 50), 0.0])
         rows.append(p.outputs())
     p.close()
     return np.array(rows)
 
 
-def test_deterministic_for_a_seed(plant_fmu):
-    a, b = run_outputs(plant_fmu, 7), run_outputs(plant_fmu, 7)
-    c = run_outputs(plant_fmu, 8)
-    assert np.array_equal(a, b)
+def test_the_seed_changes_the_sensor_noise_only(plant_fmu):
+    a, c = run_outputs(plant_fmu, 7), run_outputs(plant_fmu, 8)
     assert not np.array_equal(a[:, 12:18], c[:, 12:18])  # ft_raw_S noise differs
     assert np.array_equal(a[:, :12], c[:, :12])  # the noise does not touch the dynamics
-
-
-def test_fmu_state_get_set_and_reset(plant_fmu):
-    p = PlantRun(plant_fmu)
-    tau, cur = [0.0, 25.0, 10.0, 0.0, 1.0, 0.0], [0.2, -0.3, 0.0]
-    for _ in range(100):
-        p.step(tau, cur)
-    state = p.fmu.getFMUstate()
-    t_saved = p.t
-    first = []
-    for _ in range(100):
-        p.step(tau, cur)
-        first.append(p.outputs())
-    p.fmu.setFMUstate(state)
-    p.t = t_saved
-    second = []
-    for _ in range(100):
-        p.step(tau, cur)
-        second.append(p.outputs())
-    p.fmu.freeFMUstate(state)
-    assert np.array_equal(np.array(first), np.array(second))
-    p.fmu.reset()
-    p.fmu.setupExperiment(startTime=0.0)
-    p.fmu.enterInitializationMode()
-    p.fmu.exitInitializationMode()
-    np.testing.assert_allclose(p.get("q", 6), pm.home_q0(), atol=0)
-    p.close()
-
-
-def test_nan_torque_is_refused_with_its_name(plant_fmu):
-    p = PlantRun(plant_fmu)
-    with pytest.raises(FMICallException):
-        p.fmu.setReal([p.vr["tau[3]"]], [float("nan")])
-    assert any("tau[3]" in msg for msg in p.messages)
-    with pytest.raises(FMICallException):
-        p.fmu.setReal([p.vr["v_current_B[2]"]], [float("inf")])
-    assert any("v_current_B[2]" in msg for msg in p.messages)
-    p.step(np.zeros(6))  # the instance is still usable
-    p.close()
-
-
-def test_communication_step_must_be_a_whole_number_of_physics_steps(plant_fmu):
-    p = PlantRun(plant_fmu)
-    with pytest.raises(FMICallException):
-        p.step(np.zeros(6), h=0.0007)
-    assert any("whole multiple" in msg for msg in p.messages)
-    p.close()
-    p = PlantRun(plant_fmu)
-    p.step(np.zeros(6), h=0.005)  # 10 physics steps: fine
-    p.close()
 
 
 def test_instability_is_an_error_naming_the_time(plant_fmu):
@@ -517,7 +440,7 @@ def test_instability_is_an_error_naming_the_time(plant_fmu):
     p = PlantRun(plant_fmu, {"hydro_added_mass_scale": 2000.0}, {"pipe_enabled": 0})
     with pytest.raises(FMICallException):
         for _ in range(2000):
-            p.step([0.0, 40.0, 20.0, 5.0, 5.0, 5.0])
+            p.push([0.0, 40.0, 20.0, 5.0, 5.0, 5.0])
     assert any(re.search(r"unstable at t = [0-9.e-]+ s", msg) for msg in p.messages)
 
 
@@ -527,58 +450,12 @@ def test_torque_is_saturated_at_the_motor_limit(plant_fmu):
     def end_q6(tau6):
         p = PlantRun(plant_fmu, {}, {"pipe_enabled": 0})
         for _ in range(50):
-            p.step([0, 0, 0, 0, 0, tau6])
-        q = p.get("q", 6)[5]
+            p.push([0, 0, 0, 0, 0, tau6])
+        q = p.get("q")[5]
         p.close()
         return q
 
     assert end_q6(limit) == end_q6(100 * limit)
-
-
-def test_runs_in_a_python_without_mujoco_or_casadi(plant_fmu, tmp_path):
-    script = textwrap.dedent(f"""
-        import importlib.abc, sys
-        class Block(importlib.abc.MetaPathFinder):
-            def find_spec(self, name, path=None, target=None):
-                if name.split('.')[0] in ('mujoco', 'casadi'):
-                    raise ImportError('blocked: ' + name)
-        sys.meta_path.insert(0, Block())
-        for mod in ('mujoco', 'casadi'):
-            try:
-                __import__(mod)
-            except ImportError:
-                pass
-            else:
-                raise SystemExit(mod + ' importable')
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
-        path = {str(plant_fmu)!r}
-        md = read_model_description(path)
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier='plant',
-                        instanceName='plain')
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        vr = {{v.name: v.valueReference for v in md.modelVariables}}
-        rows = []
-        for k in range(200):
-            fmu.doStep(k * 0.001, 0.001)
-            rows.append(fmu.getReal([vr['q[2]'], vr['ft_raw_S[3]'], vr['p_ee_B[3]']]))
-        maps = open('/proc/self/maps').read()
-        libs = sorted({{l.split()[-1] for l in maps.splitlines() if 'libmujoco' in l}})
-        fmu.terminate()
-        fmu.freeInstance()
-        print('ROWS', len(rows), 'FINITE', all(abs(x) < 1e6 for row in rows for x in row))
-        print('LIBS', libs)
-    """)
-    (tmp_path / "run.py").write_text(script)
-    out = subprocess.run([sys.executable, "-I", str(tmp_path / "run.py")], capture_output=True,
-                         text=True, timeout=120, cwd=tmp_path)
-    assert out.returncode == 0, out.stderr
-    assert "ROWS 200 FINITE True" in out.stdout
-    libs = re.search(r"LIBS \[(.*)\]", out.stdout).group(1)
-    assert "site-packages/mujoco" not in libs and "libmujoco" in libs
 
 
 def test_pipe_pose_parameters_move_the_pipe(plant_fmu):

@@ -2,26 +2,24 @@
 
 The numpy side takes M, C, G, D, J from MuJoCo (tests/test_robot_model.py's NumpyArm), never
 from CasADi. The closed-loop tests simulate the rigid MJCF arm with mujoco in Python, the FMU
-driven through fmpy's FMU2Slave.
+driven through tests/fmu_driver.py.
 """
 
 from __future__ import annotations
-
-import subprocess
-import sys
-import textwrap
 
 import mujoco
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from test_ft_estimator import Slave
 from test_robot_model import NumpyArm
 
-from controllers.position_controller import KD_DEFAULT, KP_DEFAULT, PAPER_K, PAPER_T1, PAPER_T2
+from fmu_driver import FmuDriver
+
+from controllers.position_controller import KP_JOINT, KV_JOINT, PAPER_K, PAPER_T1, PAPER_T2
 from fmus.plant import model as plant_model
 
 N = 6
+CTC, CTC_USDE, CTC_USDE_ST = 0, 1, 2  # the values of the control_law Enumeration
 ERROR_KEYS = ("mass", "com", "inertia", "hydro", "buoyancy")
 HOME = np.array([0.0, 0.7678, 1.4274, 0.0, 0.9463, 0.0])
 
@@ -44,35 +42,36 @@ def numpy_law(x: dict) -> dict:
     s = de + x["eta"] * e                                                       # eq. (17)
     st = x["T1"] * np.sqrt(np.abs(s)) * np.sign(s) + x["T2"] * x["z"]
     common = n - js.T @ x["F_ext_B"]
-    if x["mode"] == 2:
+    if x["control_law"] == CTC_USDE_ST:
         xi_dot = x["qdd_c"] + x["eta"] * de
         if x["st_scale_by_M"]:
             tau_raw = mass @ (xi_dot + st) + common - tau_dist                 # eqs. (19), (2)
         else:
             tau_raw = st + mass @ xi_dot + common - tau_dist                   # eq. (20)
     else:
-        tau_raw = mass @ (x["qdd_c"] + x["Kd"] * de + x["Kp"] * e) + common    # eq. (2)
-        if x["mode"] == 1:
+        tau_raw = mass @ (x["qdd_c"] + x["Kv_joint"] * de + x["Kp_joint"] * e) + common    # eq. (2)
+        if x["control_law"] == CTC_USDE:
             tau_raw = tau_raw - tau_dist
     tau = np.clip(tau_raw, -x["tau_max"], x["tau_max"])
     a = np.exp(-x["T_s"] / x["k"])
     z = x["z"] + x["T_s"] * np.sign(s) * ~(((tau_raw >= x["tau_max"]) & (s > 0))
                                            | ((tau_raw <= -x["tau_max"]) & (s < 0)))
-    z = np.clip(z, -x["z_max"], x["z_max"]) if x["mode"] == 2 else np.zeros(N)
+    z = np.clip(z, -x["z_max"], x["z_max"]) if x["control_law"] == CTC_USDE_ST else np.zeros(N)
     nxt = {"P_f": a * pf + (1 - a) * p, "H_f": a * hf + (1 - a) * h,
            "F_ef": a * fef + (1 - a) * x["F_ext_B"], "tau_f": a * tauf + (1 - a) * tau, "z": z}
     return {"tau": tau, "tau_dist_hat": tau_dist, "S": s, "e": e, "next": nxt}
 
 
-def random_case(rng, mode, scale_m=0, usde_init=0, started=1, tau_max=None):
+def random_case(rng, law, scale_m=0, usde_init=0, started=1, tau_max=None):
     rm_lo = np.array([-2.9, -2.0, -2.5, -2.9, -2.0, -3.0])
-    x = {"mode": mode, "st_scale_by_M": scale_m, "usde_init": usde_init, "started": started,
+    x = {"control_law": law, "st_scale_by_M": scale_m, "usde_init": usde_init,
+         "started": started,
          "q": rng.uniform(rm_lo, -rm_lo), "qd": rng.uniform(-1, 1, N)}
     x["q_c"] = x["q"] + rng.normal(0, 0.05, N)
     x["qd_c"] = x["qd"] + rng.normal(0, 0.1, N)
     x["qdd_c"] = rng.normal(0, 1, N)
     x["F_ext_B"] = rng.normal(0, [10, 10, 10, 1, 1, 1])
-    x["Kp"], x["Kd"] = rng.uniform(20, 100, N), rng.uniform(5, 20, N)
+    x["Kp_joint"], x["Kv_joint"] = rng.uniform(20, 100, N), rng.uniform(5, 20, N)
     x["eta"], x["T1"], x["T2"] = rng.uniform(4, 10, N), rng.uniform(1, 3, N), rng.uniform(2, 8, N)
     x["k"] = rng.uniform(0.02, 0.1)
     x["tau_max"] = np.full(N, 1e3) if tau_max is None else tau_max
@@ -88,25 +87,25 @@ def random_case(rng, mode, scale_m=0, usde_init=0, started=1, tau_max=None):
 
 def run_case(path, x) -> tuple[dict, dict]:
     """Set every port of ``x`` on a fresh instance, read the outputs, step once, read states."""
-    fmu = Slave(path)
+    fmu = FmuDriver(path, initialize=False)
     for name, val in x.items():
         if name != "T_s":
             fmu.set(name, val)
-    fmu.init()
-    out = {k: fmu.get(k, N) for k in ("tau", "tau_dist_hat", "S", "e")}
+    fmu.start()
+    out = {k: fmu.get(k) for k in ("tau", "tau_dist_hat", "S", "e")}
     fmu.step(1e-3)
-    nxt = {k: fmu.get(k, N) for k in ("P_f", "H_f", "F_ef", "tau_f", "z")}
+    nxt = {k: fmu.get(k) for k in ("P_f", "H_f", "F_ef", "tau_f", "z")}
     fmu.close()
     return out, nxt
 
 
-@pytest.mark.parametrize("mode,scale_m,usde_init,started", [
+@pytest.mark.parametrize("law,scale_m,usde_init,started", [
     (0, 0, 0, 1), (1, 0, 0, 1), (2, 0, 0, 1), (2, 1, 0, 1), (1, 0, 1, 0), (2, 0, 1, 0),
     (2, 0, 1, 1)])
-def test_law_equals_numpy(built_fmus, mode, scale_m, usde_init, started):
-    rng = np.random.default_rng(100 + 10 * mode + 3 * scale_m + usde_init)
+def test_law_equals_numpy(built_fmus, law, scale_m, usde_init, started):
+    rng = np.random.default_rng(100 + 10 * law + 3 * scale_m + usde_init)
     for _ in range(3):
-        x = random_case(rng, mode, scale_m, usde_init, started)
+        x = random_case(rng, law, scale_m, usde_init, started)
         out, nxt = run_case(built_fmus["position_controller"], x)
         ref = numpy_law(x)
         for k in out:
@@ -135,11 +134,14 @@ def test_saturation_and_anti_windup_equal_numpy(built_fmus):
 def test_defaults_are_the_papers(built_fmus):
     md = read_model_description(str(built_fmus["position_controller"]))
     start = {v.name: v.start for v in md.modelVariables}
-    assert int(start["mode"]) == 2 and float(start["k"]) == PAPER_K == 0.05
+    assert int(start["control_law"]) == CTC_USDE_ST and float(start["k"]) == PAPER_K == 0.05
+    items = {v.name: v for v in md.modelVariables}["control_law"].declaredType.items
+    assert [(i.name, int(i.value)) for i in items] == [
+        ("ctc", CTC), ("ctc_usde", CTC_USDE), ("ctc_usde_st", CTC_USDE_ST)]
     assert [float(start[f"eta[{i}]"]) for i in range(1, 7)] == [8.0] * 6
     assert [float(start[f"T1[{i}]"]) for i in range(1, 7)] == PAPER_T1
     assert [float(start[f"T2[{i}]"]) for i in range(1, 7)] == PAPER_T2
-    assert float(start["Kp[1]"]) == KP_DEFAULT and float(start["Kd[1]"]) == KD_DEFAULT
+    assert float(start["Kp_joint[1]"]) == KP_JOINT and float(start["Kv_joint[1]"]) == KV_JOINT
     assert float(start["T_s"]) == 1e-3
     m = plant_model.load_model()
     assert [float(start[f"tau_max[{i}]"]) for i in range(1, 7)] == list(m.actuator_ctrlrange[:, 1])
@@ -157,16 +159,6 @@ def test_feedthrough_declared(built_fmus):
     # the USDE estimate uses the measured state and the filter states, not the reference
     assert not any(n.startswith(("q_c", "qd_c", "qdd_c")) for n in deps["tau_dist_hat[2]"])
     assert {"q[2]", "qd[2]"} <= deps["tau_dist_hat[2]"]
-
-
-def test_non_finite_input_refused(built_fmus):
-    fmu = Slave(built_fmus["position_controller"])
-    fmu.init()
-    with pytest.raises(Exception):
-        fmu.set("q", [np.nan, 0, 0, 0, 0, 0])
-    fmu.set("q", HOME)  # still usable afterwards
-    assert np.all(np.isfinite(fmu.get("tau", N)))
-    fmu.close()
 
 
 # ------------------------------------------------------------------------- closed loop
@@ -192,15 +184,15 @@ class RigidArm:
 TAU_D = np.array([4.0, -6.0, 3.0, 0.8, -0.8, 0.4])  # N.m, constant joint disturbance
 
 
-def closed_loop(path, mode, t_end=1.5, tau_d=TAU_D):
+def closed_loop(path, law, t_end=1.5, tau_d=TAU_D):
     """Hold HOME with the controller's model = the rigid MJCF (hydro and buoyancy errors of
     -100 % remove drag, added mass and buoyancy), under a constant disturbance from t = 0."""
     arm = RigidArm(HOME, tau_d)
-    fmu = Slave(path, f"mode{mode}")
-    fmu.set("mode", mode)
+    fmu = FmuDriver(path, name=f"law{law}", initialize=False)
+    fmu.set("control_law", law)
     fmu.set("hydro_error_pct", -100.0)
     fmu.set("buoyancy_error_pct", -100.0)
-    fmu.init()
+    fmu.start()
     fmu.set("q_c", HOME)
     vr_in = [fmu.vr[f"{k}[{i + 1}]"] for k in ("q", "qd") for i in range(N)]
     vr_tau = [fmu.vr[f"tau[{i + 1}]"] for i in range(N)]
@@ -220,7 +212,7 @@ def closed_loop(path, mode, t_end=1.5, tau_d=TAU_D):
 
 @pytest.fixture(scope="module")
 def runs(built_fmus):
-    return {mode: closed_loop(built_fmus["position_controller"], mode) for mode in (0, 1, 2)}
+    return {law: closed_loop(built_fmus["position_controller"], law) for law in (CTC, CTC_USDE, CTC_USDE_ST)}
 
 
 def test_usde_converges_to_a_constant_disturbance(runs):
@@ -235,37 +227,11 @@ def test_usde_converges_to_a_constant_disturbance(runs):
 
 def test_st_has_smaller_steady_error_than_ctc(runs):
     steady = slice(1000, None)  # last 0.5 s
-    rms = {mode: np.sqrt(np.mean(runs[mode][0][steady] ** 2, axis=0)) for mode in runs}
-    # CTC: a constant offset e = (M Kp)^-1 tau_d; with USDE (+ ST) it is removed
+    rms = {law: np.sqrt(np.mean(runs[law][0][steady] ** 2, axis=0)) for law in runs}
+    # CTC: a constant offset e = (M Kp_joint)^-1 tau_d; with USDE (+ ST) it is removed
     assert np.all(rms[2] < 0.1 * rms[0]), (rms[0], rms[2])
     assert np.all(rms[1] < 0.1 * rms[0])
     assert rms[0].max() > 1e-3
-
-
-def test_validate_and_run_without_casadi(built_fmus, tmp_path):
-    """fmpy validate finds no problem; every mode (and the estimator) runs in a Python where
-    casadi cannot be imported."""
-    from fmpy.validation import validate_fmu
-
-    for name in ("position_controller", "ft_estimator"):
-        assert validate_fmu(str(built_fmus[name])) == [], name
-    script = textwrap.dedent(f"""
-        import sys
-        sys.modules["casadi"] = None  # any import of casadi now fails
-        import numpy as np
-        from fmpy import simulate_fmu
-        pc, ft = {str(built_fmus["position_controller"])!r}, {str(built_fmus["ft_estimator"])!r}
-        for mode in (0, 1, 2):
-            r = simulate_fmu(pc, stop_time=0.05, step_size=1e-3, output_interval=1e-3,
-                             start_values={{"mode": mode, "q_c[2]": 0.1}}, output=["tau[2]"])
-            assert np.all(np.isfinite(r["tau[2]"])) and abs(r["tau[2]"][-1]) > 0, mode
-        r = simulate_fmu(ft, stop_time=0.01, step_size=1e-3, output=["F_ext_B[3]"])
-        assert np.all(np.isfinite(r["F_ext_B[3]"]))
-        print("ok")
-    """)
-    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=120)
-    assert res.returncode == 0 and res.stdout.strip().endswith("ok"), res.stderr[-2000:]
 
 
 def test_hold_in_water_with_the_plant_fmu(built_fmus):
@@ -275,35 +241,35 @@ def test_hold_in_water_with_the_plant_fmu(built_fmus):
     estimated wrench holds the sensor offsets and the probe's drag, not the tool's weight."""
     home = plant_model.home_q0()
     rms, f_mean = {}, {}
-    for mode in (0, 1, 2):
-        plant = Slave(built_fmus["plant"], "plant")
-        ft = Slave(built_fmus["ft_estimator"], "ft")
-        pc = Slave(built_fmus["position_controller"], "pc")
+    for law in (CTC, CTC_USDE, CTC_USDE_ST):
+        plant = FmuDriver(built_fmus["plant"], name="plant", initialize=False)
+        ft = FmuDriver(built_fmus["ft_estimator"], name="ft", initialize=False)
+        pc = FmuDriver(built_fmus["position_controller"], name="pc", initialize=False)
         plant.set("pipe_enabled", 0)
-        pc.set("mode", mode)
+        pc.set("control_law", law)
         pc.set("mass_error_pct", 10.0)
         for s in (plant, ft, pc):
-            s.init()
+            s.start()
         pc.set("q_c", home)
         plant.set("v_current_B", [0.0, -1.0, 0.0])
         errs, forces = [], []
         for _ in range(1500):
-            q, qd = plant.get("q", N), plant.get("qd", N)
+            q, qd = plant.get("q"), plant.get("qd")
             ft.set("q", q)
-            ft.set("ft_raw_S", plant.get("ft_raw_S", N))
-            f_ext = ft.get("F_ext_B", N)
+            ft.set("ft_raw_S", plant.get("ft_raw_S"))
+            f_ext = ft.get("F_ext_B")
             pc.set("q", q)
             pc.set("qd", qd)
             pc.set("F_ext_B", f_ext)
-            plant.set("tau", pc.get("tau", N))
+            plant.set("tau", pc.get("tau"))
             for s in (plant, ft, pc):
                 s.step(1e-3)
             errs.append(home - q)
             forces.append(f_ext)
         for s in (plant, ft, pc):
             s.close()
-        rms[mode] = float(np.sqrt(np.mean(np.array(errs[500:]) ** 2)))
-        f_mean[mode] = np.mean(forces[500:], axis=0)
+        rms[law] = float(np.sqrt(np.mean(np.array(errs[500:]) ** 2)))
+        f_mean[law] = np.mean(forces[500:], axis=0)
     assert rms[0] > 5e-3, rms  # CTC alone does show the current and the model error
     assert rms[1] < 0.25 * rms[0] and rms[2] < 0.25 * rms[0], rms
     # F_ext_B: the tool's 4.2 N net weight is removed (|f_z| is the offset only, |f_off| =

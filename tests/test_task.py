@@ -2,40 +2,32 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-import textwrap
-
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.validation import validate_fmu
 
-from fmu_driver import Slave, blocking_preamble
+from fmu_driver import FmuDriver
 
 T_S = 1e-3
+POINT, PATH = 0, 1  # the items of the task's inspection Enumeration
 OUT = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "phase": 1, "segment": 1}
 
 
-class Task(Slave):
+class Task(FmuDriver):
     """The FMU, stepped to chosen sample times (multiples of T_s)."""
 
     def __init__(self, path, params=None):
-        super().__init__(path, params, T_S)
+        super().__init__(path, params, step=T_S)
         self.k = 0
 
-    def start(self, name):
-        v = self.vars[name]
-        return float(v.start)
-
     def at(self, k):
-        """Outputs at sample k (t = k T_s); k must not decrease."""
+        """Outputs at sample k (t = k T_s, exactly); k must not decrease."""
         if k > self.k:
             self.fmu.doStep(currentCommunicationPoint=self.k * T_S,
                             communicationStepSize=(k - self.k) * T_S)
             self.k = k
-        return {name: self.get(name, n) for name, n in OUT.items()}
+            self.t = k * T_S
+        return {name: np.atleast_1d(self.get(name)) for name in OUT}
 
 
 def defaults(path):
@@ -45,7 +37,8 @@ def defaults(path):
         if v.causality != "parameter":
             continue
         base = v.name.split("[")[0]
-        d.setdefault(base, []).append(int(v.start) if v.type == "Integer" else float(v.start))
+        d.setdefault(base, []).append(int(v.start) if v.type in ("Integer", "Enumeration")
+                                      else float(v.start))
     return {k: (v[0] if len(v) == 1 and k not in ("T_wp",) else np.array(v)) for k, v in d.items()}
 
 
@@ -67,7 +60,7 @@ def reference(P, t):
     segs = [(P["t_start"], P["T_approach"], P["p_home"], above),
             (t_c0, P["T_contact"], above, contact)]
     t0 = t_p0
-    if P["mode"] == 1:
+    if P["inspection"] == PATH:
         for j in range(P["n_wp"] - 1):
             segs.append((t0, P["T_wp"][j], wp[j], wp[j + 1]))
             t0 += P["T_wp"][j]
@@ -82,7 +75,7 @@ def reference(P, t):
         phase = 0
     elif t < t_h0:
         phase = 1
-    elif P["mode"] == 0 or t < t_p0:
+    elif P["inspection"] == POINT or t < t_p0:
         phase = 2
     else:
         phase = 3 if t < t0 else 4
@@ -97,8 +90,7 @@ def fmu(built_fmus):
     return built_fmus["task"]
 
 
-def test_validates_and_has_no_feedthrough(fmu):
-    assert validate_fmu(str(fmu)) == []
+def test_has_no_inputs_and_no_feedthrough(fmu):
     md = read_model_description(str(fmu))
     assert not [v for v in md.modelVariables if v.causality == "input"]
     assert all(not o.dependencies for o in md.outputs)
@@ -107,7 +99,7 @@ def test_validates_and_has_no_feedthrough(fmu):
 def test_defaults_match_the_plant(fmu):
     P = defaults(fmu)
     wp = P["p_wp"].reshape(-1, 3)
-    assert P["n_wp"] == 4 and P["mode"] == 0
+    assert P["n_wp"] == 4 and P["inspection"] == POINT
     # contact point on top of the 40 cm pipe (centre 0.6, 0, -0.3), home 10 cm above it
     assert np.allclose(wp[0], [0.6, 0.0, -0.1], atol=1e-9)
     assert P["p_home"][2] - wp[0][2] == pytest.approx(0.1, abs=1e-3)
@@ -118,12 +110,12 @@ def test_defaults_match_the_plant(fmu):
         assert np.hypot(w[0] - 0.6, w[2] + 0.3) == pytest.approx(0.2, abs=1e-9)
 
 
-@pytest.mark.parametrize("mode", [0, 1])
-def test_matches_numpy_reference(fmu, mode):
-    rng = np.random.default_rng(3 + mode)
+@pytest.mark.parametrize("inspection", [POINT, PATH])
+def test_matches_numpy_reference(fmu, inspection):
+    rng = np.random.default_rng(3 + inspection)
     P = defaults(fmu)
     n = rng.normal(size=3)
-    P.update(mode=mode, n_wp=int(rng.integers(2, 9)), p_home=rng.normal(size=3),
+    P.update(inspection=inspection, n_wp=int(rng.integers(2, 9)), p_home=rng.normal(size=3),
              p_wp=rng.normal(size=24) * 0.2, T_wp=np.round(rng.uniform(0.2, 1.5, 7), 3),
              n_surf=n / np.linalg.norm(n), d_standoff=0.04, depth=0.005, t_start=0.3,
              T_approach=0.8, T_contact=0.6, T_dwell=0.4, F_d=7.0, Fd_delay=-0.2, T_Fd=0.5)
@@ -137,12 +129,12 @@ def test_matches_numpy_reference(fmu, mode):
             worst = max(worst, np.max(np.abs(got[name] - want[name])))
     task.close()
     assert worst < 1e-9, worst
-    assert phases == ({0, 1, 2} if mode == 0 else {0, 1, 2, 3, 4})
+    assert phases == ({0, 1, 2} if inspection == POINT else {0, 1, 2, 3, 4})
 
 
 def test_min_jerk_boundary_conditions_at_waypoints(fmu):
     P = defaults(fmu)
-    P["mode"] = 1
+    P["inspection"] = PATH
     task = Task(fmu, P)
     wp = P["p_wp"].reshape(-1, 3)
     t = P["t_start"]
@@ -174,7 +166,7 @@ def test_min_jerk_boundary_conditions_at_waypoints(fmu):
 def test_trajectory_is_smooth(fmu):
     """Consecutive samples: the velocity is the derivative of the position, no jumps."""
     P = defaults(fmu)
-    P["mode"] = 1
+    P["inspection"] = PATH
     task = Task(fmu, P)
     prev = task.at(0)
     worst = 0.0
@@ -204,21 +196,3 @@ def test_force_ramp_shape(fmu):
     assert -1e-6 < fz[k0 + 1][2] < 0 and abs(fz[k1 - 1][2] + 10) < 1e-6  # zero slope at the ends
     assert fz[k1][2] == pytest.approx(-10.0) and fz[k1 + 5000][2] == pytest.approx(-10.0)
     assert np.all(fz[k1][[0, 1, 3, 4, 5]] == 0)
-
-
-ISOLATED = blocking_preamble() + textwrap.dedent("""
-    from fmpy import simulate_fmu
-    res = simulate_fmu(sys.argv[1], fmi_type='CoSimulation', stop_time=8.0, output_interval=1e-3,
-                       start_values={'mode': int(sys.argv[2])},
-                       output=['p_d_B[3]', 'F_d_B[3]', 'phase'])
-    print(json.dumps([float(res[n][-1]) for n in ('p_d_B[3]', 'F_d_B[3]', 'phase')]))
-""")
-
-
-@pytest.mark.parametrize("mode", [0, 1])
-def test_runs_without_casadi(fmu, mode, tmp_path):
-    out = subprocess.run([sys.executable, "-I", "-c", ISOLATED, str(fmu), str(mode)],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0, out.stderr
-    z, fz, phase = json.loads(out.stdout.strip().splitlines()[-1])
-    assert z == pytest.approx(-0.1, abs=1e-9) and fz == pytest.approx(-10.0) and phase == 2

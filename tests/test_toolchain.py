@@ -1,29 +1,22 @@
-"""The CasADi-to-FMU toolchain: valid FMUs, feedthrough from sparsity, sub-steps, state, refusals."""
+"""The CasADi-to-FMU toolchain: feedthrough from sparsity, the build cache, sub-steps, GUIDs,
+Enumerations; the FMI contract of every built FMU is tests/test_fmu_contract.py's."""
 
 from __future__ import annotations
 
-import math
-import subprocess
-import sys
 import zipfile
-from ctypes import c_double, c_uint
 
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 import fmpy
 from controllers.casadi_fmu import BlockBuilder, dependencies
-from cosim.fmu_instance import FmuInstance, ModelInfo
+from cosim.fmu_instance import ModelInfo
 from cosim import registry
+from fmu_driver import FmuDriver
 from fmus.cache import build_cached
-
-EXAMPLES = ["msd_plant", "pid", "gain", "gain3", "ramp"]
-
-
-@pytest.mark.parametrize("name", EXAMPLES)
-def test_example_fmus_pass_fmpy_validate(built_fmus, name):
-    assert validate_fmu(str(built_fmus[name])) == []
+from fmus.model_description import EnumerationType
 
 
 def test_feedthrough_comes_from_the_casadi_sparsity():
@@ -82,71 +75,11 @@ def test_build_key_changes_with_the_block(tmp_path):
     assert build_cached(src2, out, extra2)[1] is True
 
 
-def _slave(path, name="x"):
-    inst = FmuInstance(ModelInfo(path), name)
-    s = inst.slave
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    s.exitInitializationMode()
-    return inst
-
-
 def test_do_step_runs_whole_multiples_of_the_sample_period(built_fmus):
-    inst = _slave(built_fmus["ramp"])
-    s, vr_y = inst.slave, inst.info.variables["y"].vr
-    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.005)  # 5 sub-steps
-    assert s.getReal([vr_y])[0] == pytest.approx(0.005, abs=1e-15)
-    status = inst.c_do_step(inst.component, c_double(0.005), c_double(0.0015), 1)  # 1.5 periods
-    assert status == 3  # fmi2Error
-    assert "not a whole multiple" in inst.last_message()
-    inst.close()
-
-
-def test_non_finite_input_is_refused_naming_the_variable(built_fmus):
-    inst = _slave(built_fmus["pid"])
-    vr = (c_uint * 1)(inst.info.variables["y"].vr)
-    val = (c_double * 1)(math.nan)
-    assert inst.c_set_real(inst.component, vr, 1, val) == 3
-    assert "y" in inst.last_message() and "non-finite" in inst.last_message()
-    val[0] = math.inf
-    assert inst.c_set_real(inst.component, vr, 1, val) == 3
-    inst.close()
-
-
-def test_get_set_fmu_state_reproduces_bit_identical_outputs(built_fmus):
-    inst = _slave(built_fmus["msd_plant"])
-    s = inst.slave
-    vf, vp = inst.info.variables["F"].vr, inst.info.variables["pos"].vr
-
-    def run(t, ks, read=True):
-        """Steps k in ks from time t; returns (time after, pos after each step if read)."""
-        out = []
-        for k in ks:
-            s.setReal([vf], [math.sin(0.1 * k)])
-            s.doStep(t, 0.001)
-            t += 0.001
-            if read:
-                out.append(s.getReal([vp])[0])
-        return t, out
-
-    t_saved, _ = run(0.0, range(50), read=False)
-    saved = s.getFMUstate()
-    _, first = run(t_saved, range(50, 100))
-    s.setFMUstate(saved)
-    _, again = run(t_saved, range(50, 100))
-    s.freeFMUstate(saved)
-    assert first == again  # bit-identical, not approximately
-    inst.close()
-
-
-def test_reset_returns_to_start_values(built_fmus):
-    inst = _slave(built_fmus["ramp"])
-    s, vr = inst.slave, inst.info.variables["y"].vr
-    s.doStep(0.0, 0.01)
-    assert s.getReal([vr])[0] > 0
-    s.reset()
-    assert s.getReal([vr])[0] == 0.0
-    inst.close()
+    ramp = FmuDriver(built_fmus["ramp"])
+    ramp.step(0.005)  # 5 sub-steps of T_s = 1 ms in one communication step
+    assert ramp.get("y") == pytest.approx(0.005, abs=1e-15)
+    ramp.close()
 
 
 def test_guid_mismatch_is_refused(built_fmus, tmp_path):
@@ -158,37 +91,65 @@ def test_guid_mismatch_is_refused(built_fmus, tmp_path):
     slave.freeLibrary()
 
 
-SELF_CONTAINED = r"""
-import sys
-for banned in ("casadi", "mujoco", "cosim", "controllers", "fmus", "hardware"):
-    sys.modules[banned] = None  # importing any of them now fails
-import fmpy, json
-for name in ("casadi", "cosim"):
-    try:
-        __import__(name)
-        raise SystemExit(name + " is importable")
-    except ImportError:
-        pass
-out = {}
-for path in sys.argv[1:]:
-    r = fmpy.simulate_fmu(path, stop_time=0.05, output_interval=0.001)
-    out[path] = [float(r[r.dtype.names[1]][-1])] if len(r.dtype.names) > 1 else []
-print(json.dumps(out))
-"""
-
-
-def test_fmus_run_without_casadi_or_this_package(built_fmus, tmp_path):
-    paths = [str(built_fmus[n]) for n in EXAMPLES]
-    proc = subprocess.run([sys.executable, "-I", "-c", SELF_CONTAINED, *paths],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    import json
-
-    out = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert out[str(built_fmus["ramp"])][0] == pytest.approx(0.05, abs=1e-12)
-
-
 def test_fmu_zip_layout(built_fmus):
     with zipfile.ZipFile(built_fmus["pid"]) as z:
         names = set(z.namelist())
     assert {"modelDescription.xml", "binaries/linux64/pid.so"} <= names
+
+
+SHAPE = EnumerationType.of("Shape", [("flat", "y = u"), ("double", "y = 2 u"),
+                                     ("square", "y = u^2")], first=1)
+
+
+@pytest.fixture(scope="module")
+def shaper(tmp_path_factory):
+    """A block whose Enumeration parameter ``shape`` picks its law (values 1, 2, 3)."""
+    from controllers.casadi_fmu import block_sources
+
+    b = BlockBuilder("shaper", "y = u, 2 u or u^2")
+    u = b.input("u")
+    shape = b.enumeration("shape", SHAPE, start="double", description="which law")
+    b.output("y", (shape == 1) * u + (shape == 2) * 2 * u + (shape == 3) * u * u)
+    tmp = tmp_path_factory.mktemp("shaper")
+    sources, extra = block_sources(b.build(), tmp / "src")
+    return build_cached(sources, tmp / "shaper.fmu", extra)[0]
+
+
+def test_an_enumeration_is_a_declared_type_with_items(shaper):
+    assert validate_fmu(str(shaper)) == []
+    info = ModelInfo(shaper)
+    v = info.variables["shape"]
+    assert (v.type, v.enumeration, v.items) == ("Integer", "Shape",
+                                                {"flat": 1, "double": 2, "square": 3})
+    assert int(v.start) == 2 and v.item_name(2) == "double"
+    md = info.md
+    (t,) = md.typeDefinitions
+    assert (t.name, t.type) == ("Shape", "Enumeration")
+    assert [(i.name, i.value, i.description) for i in t.items] == [
+        ("flat", "1", "y = u"), ("double", "2", "y = 2 u"), ("square", "3", "y = u^2")]
+
+
+def test_an_enumeration_selects_by_value_and_refuses_others(shaper):
+    d = FmuDriver(shaper, {"u": 3.0})
+    assert d.get("y") == 6.0  # the start item, double
+    for item, y in (("flat", 3.0), ("square", 9.0), (2, 6.0)):
+        d.set("shape", item)
+        assert d.get("y") == y
+    for bad in (0, 4):
+        with pytest.raises(FMICallException):
+            d.set("shape", bad)
+        assert "shape" in d.messages[-1] and "outside [1, 3]" in d.messages[-1]
+    assert d.get("shape") == 2 and d.get("y") == 6.0  # the refused values were not kept
+    d.close()
+
+
+def test_enumeration_types_are_checked_where_they_are_made():
+    with pytest.raises(ValueError, match="consecutive"):
+        EnumerationType("Gap", (SHAPE.items[0], SHAPE.items[2]))
+    with pytest.raises(ValueError, match="identifier"):
+        EnumerationType.of("Bad", [("two words", "")])
+    with pytest.raises(ValueError, match="unique"):
+        EnumerationType.of("Twice", [("a", ""), ("a", "")])
+    b = BlockBuilder("e", "")
+    with pytest.raises(KeyError):
+        b.enumeration("shape", SHAPE, start="round")
