@@ -72,11 +72,6 @@ def regressor(rotation_S_B, g0: float = G0) -> np.ndarray:
     return phi
 
 
-def tool_wrench(rotation_S_B, gamma, g0: float = G0) -> np.ndarray:
-    """F_tool^S + F_off^S (eq. 6) for one pose."""
-    return regressor(rotation_S_B, g0) @ np.asarray(gamma, float)
-
-
 def condition_number(rotations, g0: float = G0) -> float:
     phi = np.vstack([regressor(r, g0) for r in rotations])
     phi[:, 0] /= g0

@@ -146,7 +146,8 @@ def ik(robot: RobotModel | None = None, q0=None) -> Block:
     b.output("q_c", q_next, unit="rad", description="joint position reference")
     b.output("qd_c", qd_c, unit="rad/s", description="joint velocity reference")
     b.output("qdd_c", qdd_c, unit="rad/s2", description="joint acceleration reference")
-    b.output("e_pose", err, unit=["m"] * 3 + ["1"] * 3, description="pose error X_c - X(q_ik) before the update "
+    b.output("e_pose", err, unit=["m"] * 3 + ["1"] * 3,
+             description="pose error X_c - X(q_ik) before the update "
              "(1..3 m, 4..6 sin(angle) axis)")
     b.output("manipulability", w, unit="1", description="|det J(q_ik)|")
     b.output("joint_locked", locked, unit="1", description="1 where the joint-limit clamping "

@@ -383,11 +383,6 @@ class RobotModel:
             out["mdot_minus_c"] = ca.vertcat(*extra)
         return out
 
-    def rnea(self, q, qd, qdd, gravity: bool = True, poses=None) -> ca.SX:
-        """M qdd + C qd (+ the rigid weight if ``gravity``), N.m; as MuJoCo's mj_rne."""
-        tau = self.newton_euler(q, qd, qdd, poses)["tau"]
-        return tau + self.gravity(q, poses) if gravity else tau
-
     def mass_matrix(self, q) -> ca.SX:
         """M(q) including the rotor armature on the diagonal (as MuJoCo's mj_fullM)."""
         poses = self.body_poses(q)

@@ -3,7 +3,7 @@
     cosim build [NAME ...]             build the project's FMUs into build/fmus (cached)
     cosim run SCENARIO                 run a scenario: all its variants, or one
     cosim validate SCENARIO            check a scenario against its FMUs without running it
-    cosim info FMU                     variables, causality, units and dependencies of an FMU
+    cosim info FMU                     an FMU's variables (causality, units, dependencies, items)
     cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
@@ -134,8 +134,9 @@ def _cmd_info(args) -> int:
         print("  enumerations (a scenario gives the item name or its value):")
     for t in enums:
         print(f"    {t.name}" + (f": {t.description}" if t.description else ""))
+        width = max(len(item.name) for item in t.items)
         for item in t.items:
-            print(f"      {item.name} = {item.value}"
+            print(f"      {item.name.ljust(width)} = {item.value}"
                   + (f"  {item.description}" if item.description else ""))
     return 0
 
@@ -261,7 +262,8 @@ def make_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     rp.set_defaults(func=_cmd_report)
 
-    i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
+    i = sub.add_parser("info", help="an FMU's variables: causality, type, unit, start, direct "
+                       "dependencies, and the items of its Enumerations")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
     return p

@@ -269,7 +269,8 @@ class ModelInterface:
                 out.append(f"    <SimpleType name={quoteattr(t.name)}{desc}>")
                 out.append("      <Enumeration>")
                 for item in t.items:
-                    idesc = f" description={quoteattr(item.description)}" if item.description else ""
+                    idesc = (f" description={quoteattr(item.description)}"
+                             if item.description else "")
                     out.append(f"        <Item name={quoteattr(item.name)} value=\"{item.value}\""
                                f"{idesc}/>")
                 out.append("      </Enumeration>")

@@ -17,7 +17,8 @@ T_S = 1e-3
 IN = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "F_ext_B": 6, "p_ee_B": 3,
       "v_ee_B": 6}
 OUT = {"p_c_B": 3, "R_c_B": 9, "v_c_B": 6, "a_c_B": 6, "lambda": 6, "delta_F": 6, "retract": 1}
-DEFAULTS = dict(law="traditional", force_axis=3, Md=[10, 10, 10, 1, 1, 1], Bd=[400, 400, 400, 40, 40, 40],
+DEFAULTS = dict(law="traditional", force_axis=3, Md=[10, 10, 10, 1, 1, 1],
+                Bd=[400, 400, 400, 40, 40, 40],
                 Kd=[1000, 1000, 1000, 100, 100, 100], Kp=120.0, Kv=10.0, beta=40.0,
                 tau_f=0.005, F_max=50.0, F_release=25.0, v_retract=0.05,
                 E_max=[0.1, 0.1, 0.1, 0.3, 0.3, 0.3], dE_max=[0.1, 0.1, 0.1, 0.5, 0.5, 0.5],

@@ -12,6 +12,7 @@ from cosim.fmu_instance import ModelInfo
 from fmus.plant import model as plant_model
 
 
+@pytest.mark.slow
 def test_calibration_in_cosimulation_recovers_tool_and_offsets(built_fmus, tmp_path):
     built_fmus["plant"]
     run = calibrate(tmp_path / "gamma.yaml")
@@ -35,6 +36,7 @@ def test_calibrate_refuses_bad_arguments(capsys):
     assert "settle" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_calibration_writes_its_metadata_as_data(built_fmus, tmp_path):
     """The sidecar says how the file was made; the report reads it, not comments."""
     from cosim.apps.paper.calibration import read_calibration

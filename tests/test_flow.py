@@ -92,7 +92,8 @@ def test_sub_steps_do_not_change_the_result(flow):
 
 # ---- turbulence statistics -----------------------------------------------------------------
 
-@pytest.mark.parametrize("T_s", [0.1, 0.01, 0.002])  # T_s / tau from 0.5 to 0.01
+# T_s / tau from 0.5 to 0.01; 2 10^5 samples at the smallest
+@pytest.mark.parametrize("T_s", [0.1, 0.01, pytest.param(0.002, marks=pytest.mark.slow)])
 def test_gauss_markov_std_and_correlation_time(flow, T_s):
     """sigma = 0.3 m/s, tau = 0.2 s over 400 s (1000 correlation times per axis, 3 axes).
 

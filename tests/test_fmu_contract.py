@@ -312,7 +312,12 @@ for k, u in enumerate(job["values"]):
 loaded = sorted(libraries() - before)
 fmu.terminate()
 fmu.freeInstance()
-print(json.dumps({"rows": rows, "libraries": loaded, "unzip": unzip}))
+# and through fmpy's own simulation loop, the inputs held at their start values
+from fmpy import simulate_fmu
+r = simulate_fmu(job["path"], start_values=dict(job["params"]), stop_time=len(rows) * h,
+                 step_size=h, output_interval=h, output=job["outputs"])
+simulated = [[float(r[n][k]) for n in job["outputs"]] for k in range(len(r))]
+print(json.dumps({"rows": rows, "libraries": loaded, "unzip": unzip, "simulated": simulated}))
 """
 
 
@@ -342,6 +347,12 @@ def test_runs_in_a_python_with_only_fmpy(case, tmp_path):
     got = json.loads(proc.stdout.strip().splitlines()[-1])
     assert np.all(np.isfinite(expected)) and non_trivial(expected)
     assert np.array_equal(np.array(got["rows"]), expected)
+    # fmpy.simulate_fmu: its grid k h may differ from ours in the last bit of the step size
+    held = np.tile([float(d.vars[n].start) for n in case.inputs], (len(case.values), 1))
+    simulated = np.array(got["simulated"])
+    assert simulated.shape == (len(case.values) + 1, len(job["outputs"]))
+    np.testing.assert_allclose(simulated[1:], case.fresh_run(values=held), rtol=1e-9,
+                               atol=1e-12)
     # every library it loaded is its own or the system's; the ones it bundles come from it
     binaries = f"{got['unzip']}/binaries/linux64/"
     for lib in got["libraries"]:

@@ -195,6 +195,7 @@ def test_estimator_declares_feedthrough(built_fmus):
     assert names  # value references are there
 
 
+@pytest.mark.slow
 def test_calibration_through_the_plant_fmu(built_fmus):
     """The whole procedure on the real plant: the position controller FMU moves the plant FMU
     through the default poses (1 s cosine moves, 0.4 s settle, 0.3 s averaging), the raw wrist

@@ -220,6 +220,7 @@ def test_stays_finite_and_within_limits(fmu, arm, case):
         assert gap < np.linalg.norm(p_home - targets[0]) - 0.1
 
 
+@pytest.mark.slow
 def test_chain_task_admittance_ik_free_space(built_fmus, arm):
     """task -> admittance (no contact) -> IK: the joint reference puts the tool on X_d(t)."""
     task = FmuDriver(built_fmus["task"], {"inspection": "path", "F_d": 0.0})  # no force wanted

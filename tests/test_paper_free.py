@@ -14,6 +14,9 @@ from fmus.paths import project_root
 PAPER = project_root() / "scenarios" / "paper"
 FMUS = ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant", "flow", "gauge")
 
+#: full co-simulations of the paper's scenarios: several seconds each on a shared machine
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def run(built_fmus, tmp_path_factory):

@@ -82,6 +82,14 @@ def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
     assert ins == sorted([f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in (1, 2, 3)])
 
 
+def test_pipe_material_items_are_the_mjcf_materials(plant_fmu):
+    md = FmuDriver(plant_fmu, initialize=False).md
+    v = next(v for v in md.modelVariables if v.name == "pipe_material")
+    assert v.type == "Enumeration" and v.declaredType.name == "PipeMaterial"
+    assert {int(i.value): i.name for i in v.declaredType.items} == pm.MATERIAL_ITEMS
+    assert set(pm.MATERIAL_ITEMS) == set(pm.pipe_materials())
+
+
 def test_material_table_follows_the_documented_formulas():
     for mat in pm.pipe_materials().values():
         k = pm.contact_stiffness(mat.youngs_modulus, mat.poisson, mat.thickness)
@@ -375,7 +383,7 @@ def test_pressing_on_each_pipe_gives_a_consistent_force_balance(plant_fmu, mj, m
     tip0 = d.site_xpos[m.site(pm.TOOL_SITE).id].copy()
     top = tip0[2] - 0.002  # pipe top 2 mm below the tip
     pipe = {"pipe_pos_B[1]": tip0[0], "pipe_pos_B[2]": 0.0, "pipe_pos_B[3]": top - pm.PIPE_RADIUS}
-    p = PlantRun(plant_fmu, {**NOISE_OFF, **pipe}, {"pipe_material": material})
+    p = PlantRun(plant_fmu, {**NOISE_OFF, **pipe}, {"pipe_material": pm.MATERIAL_ITEMS[material]})
     f_press = 10.0
     ctrl = press_controller(m, d, tip0, f_press)
     q, qd = q0, np.zeros(6)

@@ -212,7 +212,8 @@ def closed_loop(path, law, t_end=1.5, tau_d=TAU_D):
 
 @pytest.fixture(scope="module")
 def runs(built_fmus):
-    return {law: closed_loop(built_fmus["position_controller"], law) for law in (CTC, CTC_USDE, CTC_USDE_ST)}
+    return {law: closed_loop(built_fmus["position_controller"], law)
+            for law in (CTC, CTC_USDE, CTC_USDE_ST)}
 
 
 def test_usde_converges_to_a_constant_disturbance(runs):

@@ -42,6 +42,7 @@ def small_report(built_fmus, tmp_path_factory):
     return rep, out
 
 
+@pytest.mark.slow  # the small report: 4 co-simulations
 def test_runs_every_variant_and_writes_metrics_json(small_report):
     rep, out = small_report
     doc = json.loads((out / "metrics.json").read_text())
@@ -60,6 +61,7 @@ def test_runs_every_variant_and_writes_metrics_json(small_report):
         assert m["peak_force_N"] == pytest.approx(np.max(np.abs(rec["plant.contact_normal_force"])))
 
 
+@pytest.mark.slow  # the small report: 4 co-simulations
 def test_paper_md_numbers_are_those_of_metrics_json(small_report):
     rep, out = small_report
     text = rep.paper_md.read_text()
@@ -79,6 +81,7 @@ def test_paper_md_numbers_are_those_of_metrics_json(small_report):
     assert "Total wall time of this report" in text
 
 
+@pytest.mark.slow  # the small report: 4 co-simulations
 def test_missing_and_broken_scenarios_are_reported_not_run(small_report):
     rep, out = small_report
     text = rep.paper_md.read_text()
@@ -98,6 +101,7 @@ def test_missing_and_broken_scenarios_are_reported_not_run(small_report):
             assert c.requirement in disagree
 
 
+@pytest.mark.slow  # the small report: 4 co-simulations
 def test_figures_are_pngs_and_missing_ones_are_noted(small_report):
     rep, out = small_report
     for name in ("fig12_point_force.png", "fig13_velocity_adaptive.png"):
@@ -191,7 +195,8 @@ def test_path_figures_from_recorded_signals(tmp_path):
         rec = Recording(names, t.size)
         rec.data[:, 0] = t
         cols = {"plant.p_ee_B[1]": 0.6 + 0.01 * (t > 8), "plant.p_ee_B[2]": 0.01 * t,
-                "plant.p_ee_B[3]": -0.1 + 0.0 * t, "plant.contact_normal_force": 10 + np.sin(t) * flow,
+                "plant.p_ee_B[3]": -0.1 + 0.0 * t,
+                "plant.contact_normal_force": 10 + np.sin(t) * flow,
                 "task.segment": np.floor(t / 4) + 1, "plant.F_contact_B[1]": 0.5 * np.cos(t),
                 "plant.F_contact_B[2]": -0.5 + 0 * t, "plant.F_contact_B[3]": 10 + 0 * t}
         cols.update({f"task.p_d_B[{k}]": cols[f"plant.p_ee_B[{k}]"] for k in (1, 2, 3)})

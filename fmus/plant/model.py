@@ -157,6 +157,9 @@ class PipeMaterial:
 
 MATERIAL_NAMES = {1: "stainless steel 1.8 mm", 2: "stainless steel 2.8 mm",
                   3: "stainless steel 3.8 mm", 4: "PVC 6 mm", 5: "PVC 9 mm"}
+#: the FMU's Enumeration item of each material (the item's value is the key above)
+MATERIAL_ITEMS = {1: "steel_1_8mm", 2: "steel_2_8mm", 3: "steel_3_8mm", 4: "pvc_6mm",
+                  5: "pvc_9mm"}
 
 
 def pipe_materials(model=None) -> dict[int, PipeMaterial]:

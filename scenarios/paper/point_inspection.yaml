@@ -47,7 +47,7 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    parameters: {pipe_material: 2, physics_dt: 0.001, n_substeps: 1}
+    parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01

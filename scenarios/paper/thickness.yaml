@@ -1,8 +1,8 @@
 name: thickness
 description: >
   Paper Table II: ultrasonic wall-thickness readings on the five 40 cm pipes (plant.pipe_material
-  1..5: stainless steel 1.8 / 2.8 / 3.8 mm, PVC 6.0 / 9.0 mm) at a 0.5 m/s current along -y of
-  {B} (5 % turbulence). Point mode: approach, press with F_d = 10 N on the top of the pipe and
+  steel_1_8mm .. pvc_9mm: stainless steel 1.8 / 2.8 / 3.8 mm, PVC 6.0 / 9.0 mm) at a 0.5 m/s
+  current along -y of {B} (5 % turbulence). Point mode: approach, press with F_d = 10 N on the top of the pipe and
   take a reading every 1 s, 10 readings. Path mode: after the same approach and contact, move
   along a 54 s six-segment path on the pipe surface (along the axis and around it, within
   +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. The gauge is
@@ -56,7 +56,7 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    parameters: {pipe_material: 2, physics_dt: 0.001, n_substeps: 1}
+    parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
@@ -108,27 +108,27 @@ metrics:
   contact_losses: {type: falls, signal: plant.in_contact}
 variants:
   ss1.8_point:
-    plant.pipe_material: 1
+    plant.pipe_material: steel_1_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 1.81
   ss2.8_point:
-    plant.pipe_material: 2
+    plant.pipe_material: steel_2_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 2.84
   ss3.8_point:
-    plant.pipe_material: 3
+    plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 3.84
   pvc6.0_point:
-    plant.pipe_material: 4
+    plant.pipe_material: pvc_6mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 6.05
   pvc9.0_point:
-    plant.pipe_material: 5
+    plant.pipe_material: pvc_9mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 9.12
   ss1.8_path:
-    plant.pipe_material: 1
+    plant.pipe_material: steel_1_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 1.81
     task.inspection: path
@@ -136,7 +136,7 @@ variants:
     gauge.measurement_interval: 3.0
     stop_time: 61.505
   ss2.8_path:
-    plant.pipe_material: 2
+    plant.pipe_material: steel_2_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 2.84
     task.inspection: path
@@ -144,7 +144,7 @@ variants:
     gauge.measurement_interval: 3.0
     stop_time: 61.505
   ss3.8_path:
-    plant.pipe_material: 3
+    plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 3.84
     task.inspection: path
@@ -152,7 +152,7 @@ variants:
     gauge.measurement_interval: 3.0
     stop_time: 61.505
   pvc6.0_path:
-    plant.pipe_material: 4
+    plant.pipe_material: pvc_6mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 6.05
     task.inspection: path
@@ -160,7 +160,7 @@ variants:
     gauge.measurement_interval: 3.0
     stop_time: 61.505
   pvc9.0_path:
-    plant.pipe_material: 5
+    plant.pipe_material: pvc_9mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 9.12
     task.inspection: path

@@ -58,18 +58,6 @@ def _colour(flow: float) -> str:
     return FLOW_COLOURS.get(round(flow, 1), "tab:gray")
 
 
-def _spec_signal(sr, metric: str, key: str = "signal"):
-    body = sr.metric_specs.get(metric) or {}
-    return body.get(key)
-
-
-def _window_mask(t, body: dict):
-    lo, hi = float(body.get("from", -np.inf)), float(body.get("to", np.inf))
-    if "last" in body and t.size:
-        lo = max(lo, t[-1] - float(body["last"]))
-    return (t >= lo) & (t <= hi)
-
-
 def _first_contact(rec):
     c = _sig(rec, "plant.in_contact")
     if c is None:
