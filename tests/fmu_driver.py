@@ -139,7 +139,10 @@ class FmuDriver:
     @staticmethod
     def _integer(v, x) -> int:
         if isinstance(x, str) and v.declaredType is not None:
-            return next(int(i.value) for i in v.declaredType.items if i.name == x)
+            items = {i.name: int(i.value) for i in v.declaredType.items}
+            if x not in items:
+                raise ValueError(f"{v.name}: {x!r} is not one of {sorted(items)}")
+            return items[x]
         return int(x)
 
     def set_many(self, values: dict) -> None:
@@ -147,7 +150,8 @@ class FmuDriver:
             self.set(name, value)
 
     def get(self, name: str):
-        """A float (an int for Integer and Enumeration) for a scalar, an array for a vector."""
+        """A float (an int for Integer and Enumeration, a str for String) for a scalar, an array
+        for a vector."""
         names = self.names(name)
         vrs = [self.vr[n] for n in names]
         t = self.vars[names[0]].type
@@ -158,7 +162,8 @@ class FmuDriver:
         elif t == "Boolean":
             out = np.array(self.fmu.getBoolean(vrs))
         else:
-            return self.fmu.getString(vrs)[0] if name in self.vars else self.fmu.getString(vrs)
+            texts = [b.decode() for b in self.fmu.getString(vrs)]
+            return texts[0] if name in self.vars else texts
         return out[0].item() if name in self.vars else out
 
     def output_names(self) -> list[str]:
