@@ -4,10 +4,11 @@
     cosim run SCENARIO                 run a scenario: all its variants, or one
     cosim validate SCENARIO            check a scenario against its FMUs without running it
     cosim export SCENARIO --ssp F      write a scenario as an SSP 1.0 package
-    cosim info FMU                     variables, causality, units and dependencies of an FMU
+    cosim info FMU                     an FMU's variables (causality, units, dependencies, items)
     cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
+    cosim hil serve|netem              hardware-in-the-loop: DCP slave emulator, fault relay
 
 Errors are one line each on stderr with a non-zero exit code and no traceback
 (``COSIM_DEBUG=1`` shows tracebacks for developers).
@@ -147,11 +148,23 @@ def _cmd_info(args) -> int:
         if v.causality == "output":
             d = info.dependencies.get(n, [])
             deps = ", ".join(d) if d else "-"
-        rows.append((n, v.causality, v.type, v.unit or "", "" if v.start is None else str(v.start),
-                     deps, v.description))
+        start = "" if v.start is None else str(v.start)
+        if v.enumeration and v.start is not None:  # the item's name, as a scenario writes it
+            start = v.item_name(int(v.start)) or start
+        rows.append((n, v.causality, v.enumeration or v.type, v.unit or "", start, deps,
+                     v.description))
     widths = [min(40, max(len(r[i]) for r in rows)) for i in range(len(rows[0]) - 1)]
     for r in rows:
         print("  " + "  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1])
+    enums = [t for t in md.typeDefinitions if t.type == "Enumeration"]
+    if enums:
+        print("  enumerations (a scenario gives the item name or its value):")
+    for t in enums:
+        print(f"    {t.name}" + (f": {t.description}" if t.description else ""))
+        width = max(len(item.name) for item in t.items)
+        for item in t.items:
+            print(f"      {item.name.ljust(width)} = {item.value}"
+                  + (f"  {item.description}" if item.description else ""))
     return 0
 
 
@@ -292,7 +305,8 @@ def make_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     rp.set_defaults(func=_cmd_report)
 
-    i = sub.add_parser("info", help="variables, causality, units and dependencies of an FMU")
+    i = sub.add_parser("info", help="an FMU's variables: causality, type, unit, start, direct "
+                       "dependencies, and the items of its Enumerations")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
 

@@ -14,6 +14,9 @@ from fmus.paths import project_root
 SCENARIO = project_root() / "scenarios" / "paper" / "point_inspection.yaml"
 FMUS = ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant", "flow", "gauge")
 
+#: full co-simulations of the paper's scenarios: several seconds each on a shared machine
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def runs(built_fmus, tmp_path_factory):
@@ -49,7 +52,7 @@ def test_point_inspection_records_what_the_figures_need(runs):
     rec = runs["proposed_flow0.5"].recording
     t = rec.time
     assert t[-1] == pytest.approx(14.0, abs=0.01)
-    f = rec["plant.contact_force_n"]
+    f = rec["plant.contact_normal_force"]
     touched = np.nonzero(rec["plant.in_contact"] > 0.5)[0]
     assert touched.size and t[touched[0]] > 3.0  # no contact during the approach
     # Fig. 13: the adaptive gain lambda = beta |F_e| (beta = 4e4 s/m) is (nearly) zero before

@@ -1,8 +1,8 @@
 name: thickness
 description: >
   Paper Table II: ultrasonic wall-thickness readings on the five 40 cm pipes (plant.pipe_material
-  1..5: stainless steel 1.8 / 2.8 / 3.8 mm, PVC 6.0 / 9.0 mm) at a 0.5 m/s current along -y of
-  {B} (5 % turbulence). Point mode: approach, press with F_d = 10 N on the top of the pipe and
+  steel_1_8mm .. pvc_9mm: stainless steel 1.8 / 2.8 / 3.8 mm, PVC 6.0 / 9.0 mm) at a 0.5 m/s
+  current along -y of {B} (5 % turbulence). Point mode: approach, press with F_d = 10 N on the top of the pipe and
   take a reading every 1 s, 10 readings. Path mode: after the same approach and contact, move
   along a 54 s six-segment path on the pipe surface (along the axis and around it, within
   +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. The gauge is
@@ -17,7 +17,7 @@ components:
   task:
     fmu: task
     parameters:
-      mode: 0
+      inspection: point
       F_d: 10.0
       t_start: 0.5
       T_approach: 2.0
@@ -40,7 +40,7 @@ components:
   adm:
     fmu: admittance
     # as point_inspection.yaml (proposed law; translational Md, Bd, Kd read per millimetre)
-    parameters: {mode: 1, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
                  Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
                  Kp: 120.0, Kv: 10.0, beta: 40000.0}
@@ -49,14 +49,14 @@ components:
   pos:
     fmu: position_controller
     # as point_inspection.yaml (CTC-USDE-ST, ST gains and k raised against joint friction)
-    parameters: {mode: 2, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
                  T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    parameters: {pipe_material: 2, physics_dt: 0.001, n_substeps: 1}
+    parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
@@ -91,13 +91,13 @@ connections:
   - flow.v_current_B -> plant.v_current_B
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
-  - plant.contact_force_n -> gauge.contact_force_n
+  - plant.contact_normal_force -> gauge.contact_normal_force
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
 record:
   interval: 0.005
   variables: [gauge.thickness_mm, gauge.new_reading, gauge.valid, gauge.settled, gauge.n_valid,
-              plant.contact_force_n, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
+              plant.contact_normal_force, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
               task.p_d_B, task.phase, est.F_ext_B]
 metrics:
   min_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: min, from: 7.5125}
@@ -108,62 +108,62 @@ metrics:
   contact_losses: {type: falls, signal: plant.in_contact}
 variants:
   ss1.8_point:
-    plant.pipe_material: 1
+    plant.pipe_material: steel_1_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 1.81
   ss2.8_point:
-    plant.pipe_material: 2
+    plant.pipe_material: steel_2_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 2.84
   ss3.8_point:
-    plant.pipe_material: 3
+    plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 3.84
   pvc6.0_point:
-    plant.pipe_material: 4
+    plant.pipe_material: pvc_6mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 6.05
   pvc9.0_point:
-    plant.pipe_material: 5
+    plant.pipe_material: pvc_9mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 9.12
   ss1.8_path:
-    plant.pipe_material: 1
+    plant.pipe_material: steel_1_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 1.81
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   ss2.8_path:
-    plant.pipe_material: 2
+    plant.pipe_material: steel_2_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 2.84
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   ss3.8_path:
-    plant.pipe_material: 3
+    plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 3.84
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   pvc6.0_path:
-    plant.pipe_material: 4
+    plant.pipe_material: pvc_6mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 6.05
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   pvc9.0_path:
-    plant.pipe_material: 5
+    plant.pipe_material: pvc_9mm
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 9.12
-    task.mode: 1
+    task.inspection: path
     task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
