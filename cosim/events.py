@@ -28,25 +28,20 @@ class ValueSetter:
 
     def __call__(self, comp: str, values: dict[str, object], t: float) -> None:
         inst = self.instances[comp]
-        info, slave = inst.info, inst.slave
+        info = inst.info
         by_type: dict[str, tuple[list[int], list]] = {}
         for n, v in values.items():
             vi = info.variables[n]
             slot = self.mirrored.get((comp, n))
             if slot is not None:  # the recording reads it from the signal vector
-                self.signals[slot] = v
+                self.signals[slot] = float(v)
             vrs, vals = by_type.setdefault(vi.type, ([], []))
             vrs.append(vi.vr)
             vals.append(v)
         for type_, (vrs, vals) in by_type.items():
-            fn = {"Real": slave.setReal, "Integer": slave.setInteger,
-                  "Boolean": slave.setBoolean, "String": slave.setString}[type_]
-            if type_ == "String":
-                vals = [str(v).encode() for v in vals]
-            try:
-                fn(vrs, vals)
-            except Exception as e:  # fmpy raises on a status above fmi2Warning
-                raise inst.call_failed(f"fmi2Set{type_}", getattr(e, "status", 3), t) from None
+            status = inst.set_values(type_, vrs, vals)  # strings are encoded there, once
+            if status > 1:
+                raise inst.call_failed(f"fmi2Set{type_}", status, t)
 
 
 class EventQueue:

@@ -88,7 +88,9 @@ class ProgressBar:
 
 
 class Execution:
-    """Runs ``advance(k0, k1)`` over base steps 0 .. n_steps-1 in chunks.
+    """Runs ``advance(k0, k1)`` over base steps 0 .. n_steps-1 in chunks. ``advance`` may end
+    the run early by raising (the master's way to stop at a stop condition or when an FMU asks
+    to terminate); the exception goes on up.
 
     ``on_interrupt(k_done)`` is called when Ctrl-C (KeyboardInterrupt) stops the loop, with
     the number of base steps completed (a chunk it hit while stepping does not count); the
@@ -99,6 +101,9 @@ class Execution:
         self.pacing = pacing or Unpaced()
         self.progress = progress
         self.on_interrupt = on_interrupt
+        # wall time of the last run's chunks (stepping, pacing, bar updates), s; opening and
+        # closing the bar are not in it
+        self.loop_time_s = 0.0
 
     def chunk_steps(self, n_steps: int) -> int:
         chunk = max(1, n_steps)
@@ -114,6 +119,7 @@ class Execution:
         if bar is not None:
             bar.open(n_steps)
         k = done = 0
+        t0 = time.perf_counter()
         try:
             pacing.start(base)
             while k < n_steps:
@@ -129,6 +135,7 @@ class Execution:
                 self.on_interrupt(done)
             raise
         finally:
+            self.loop_time_s = time.perf_counter() - t0
             if bar is not None:
                 bar.close()
 

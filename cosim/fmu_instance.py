@@ -12,7 +12,7 @@ import logging
 import shutil
 import tempfile
 import zipfile
-from ctypes import byref, c_int, c_void_p
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +21,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
 
 from .errors import FmuLoadError, SimulationError
+from .lifecycle import Lifecycle
 
 STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal",
           5: "fmi2Pending"}
@@ -145,12 +146,20 @@ def make_callbacks(name: str, sink: list, min_status: int = 2) -> fmi2CallbackFu
 
 
 class FmuInstance:
-    """An instantiated FMU: fmpy's FMU2Slave plus raw C entry points and its log messages."""
+    """An instantiated FMU: fmpy's FMU2Slave plus raw C entry points, its log messages and its
+    place in the FMI 2.0 state machine (``lifecycle``, cosim/lifecycle.py).
+
+    Every FMI call outside the stepping loops goes through :meth:`call`, which refuses a call
+    the state machine does not allow and moves the state on by the call's status; the loops
+    call the FMU's functions directly and report a failing call with :meth:`loop_failed`."""
 
     def __init__(self, info: ModelInfo, instance_name: str, logging_on: bool = False):
         self.info = info
         self.name = instance_name
+        self.logging_on = logging_on
         self.messages: list[str] = []  # warnings and errors the FMU logged
+        self.lifecycle = Lifecycle()
+        self.used = False  # whether a run has set it up since fmi2Instantiate or fmi2Reset
         self._tmp = tempfile.mkdtemp(prefix=f"cosim-{instance_name}-")
         try:
             unzipdir = fmpy.extract(str(info.path), unzipdir=self._tmp)
@@ -171,6 +180,7 @@ class FmuInstance:
         except Exception:
             msg = self.messages[-1] if self.messages else "fmi2Instantiate returned NULL"
             self.slave.freeLibrary()
+            self.slave = None
             self.close()
             raise FmuLoadError(f"{info.path}: instantiation failed: {msg}") from None
         self.component = c_void_p(self.slave.component)
@@ -178,9 +188,94 @@ class FmuInstance:
         # fresh function objects without fmpy's argtypes: arguments are passed as ready ctypes
         self.c_get_real = dll["fmi2GetReal"]
         self.c_set_real = dll["fmi2SetReal"]
+        self.c_get_integer = dll["fmi2GetInteger"]
+        self.c_set_integer = dll["fmi2SetInteger"]
+        self.c_get_boolean = dll["fmi2GetBoolean"]
+        self.c_set_boolean = dll["fmi2SetBoolean"]
         self.c_do_step = dll["fmi2DoStep"]
-        for f in (self.c_get_real, self.c_set_real, self.c_do_step):
+        for f in (self.c_get_real, self.c_set_real, self.c_get_integer, self.c_set_integer,
+                  self.c_get_boolean, self.c_set_boolean, self.c_do_step):
             f.restype = c_int
+        # the other calls, with argtypes, for `call`
+        self._fn = {}
+        for name, args in _SIGNATURES.items():
+            f = dll[name]
+            f.argtypes = [c_void_p, *args]
+            f.restype = None if name == "fmi2FreeInstance" else c_int
+            self._fn[name] = f
+
+    # ------------------------------------------------------------------ calls
+
+    def call(self, name: str, *args) -> int:
+        """``name`` (an FMI function) on this instance; returns its status. Raises
+        SimulationError if the state machine does not allow the call now."""
+        if not self.lifecycle.allows(name):
+            raise SimulationError(f"component {self.name!r}: {name} is not allowed in state "
+                                  f"{self.lifecycle.state} (FMI 2.0 state machine)")
+        if name == "fmi2FreeInstance":
+            self._fn[name](self.component)
+            status = 0
+        else:
+            status = self._fn[name](self.component, *args)
+        self.lifecycle.after(name, status)
+        return status
+
+    def checked(self, name: str, t: float, *args) -> int:
+        """:meth:`call`, raising the SimulationError of ``call_failed`` above fmi2Warning."""
+        status = self.call(name, *args)
+        if status > 1:
+            raise self.call_failed(name, status, t)
+        return status
+
+    def loop_failed(self, call: str, status: int) -> None:
+        """A stepping loop's direct call ``call`` returned ``status`` (above fmi2Warning)."""
+        self.lifecycle.after(call, status)
+
+    def set_values(self, type_: str, vrs: list[int], values: list) -> int:
+        """One fmi2Set<type_> of ``values`` (Python numbers, bools or str); its status."""
+        n = len(vrs)
+        vr = (c_uint * n)(*vrs)
+        if type_ == "Real":
+            buf = (c_double * n)(*[float(v) for v in values])
+        elif type_ in ("Integer", "Boolean"):
+            buf = (c_int * n)(*[int(v) for v in values])
+        elif type_ == "String":
+            buf = (c_char_p * n)(*[str(v).encode("utf-8") for v in values])
+        else:
+            raise ValueError(f"no FMI 2.0 type {type_!r}")
+        return self.call(f"fmi2Set{type_}", vr, n, buf)
+
+    def terminated_by_itself(self) -> bool:
+        """fmi2GetBooleanStatus(fmi2Terminated): whether the FMU asked to end the simulation
+        (asked after fmi2DoStep returned fmi2Discard)."""
+        value = c_int(0)
+        if not self.lifecycle.allows("fmi2GetBooleanStatus"):
+            return False
+        status = self.call("fmi2GetBooleanStatus", FMI2_TERMINATED, byref(value))
+        return status <= 1 and bool(value.value)
+
+    # ------------------------------------------------------------------ end of a run
+
+    def terminate(self) -> None:
+        """fmi2Terminate if the instance is initialised (never after fmi2Error or before
+        initialisation); a failure only changes its state."""
+        if self.lifecycle.initialized:
+            self.call("fmi2Terminate")
+
+    def reset(self) -> bool:
+        """Back to the state right after instantiation (fmi2Reset), for another run; False
+        when that is not possible (fmi2Fatal, or fmi2Reset failed)."""
+        if getattr(self, "slave", None) is None or not self.lifecycle.reusable:
+            return False
+        self.terminate()
+        if not self.lifecycle.reusable:
+            return False
+        if not self.used:
+            return True
+        ok = self.call("fmi2Reset") <= 1
+        self.messages.clear()
+        self.used = not ok
+        return ok
 
     def last_message(self) -> str:
         return self.messages[-1] if self.messages else ""
@@ -193,19 +288,38 @@ class FmuInstance:
             f"t = {t:.6g} s" + (f": {msg}" if msg else ""), time=t)
 
     def close(self) -> None:
+        """Terminate (when initialised) and free the instance, then unload its library."""
         slave = getattr(self, "slave", None)
         if slave is not None:
             try:
-                slave.terminate()
+                self.terminate()
             except Exception:
                 pass
-            try:
-                slave.freeInstance()
-            except Exception:
-                pass
+            if self.lifecycle.state != "freed":
+                try:
+                    self.call("fmi2FreeInstance")
+                except Exception:
+                    pass
             try:
                 slave.freeLibrary()
             except Exception:
                 pass
             self.slave = None
         shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+FMI2_TERMINATED = 3  # fmi2StatusKind fmi2Terminated
+# argument types after the component of the calls made through FmuInstance.call
+_SIGNATURES = {
+    "fmi2SetupExperiment": [c_int, c_double, c_double, c_int, c_double],
+    "fmi2EnterInitializationMode": [],
+    "fmi2ExitInitializationMode": [],
+    "fmi2Terminate": [],
+    "fmi2Reset": [],
+    "fmi2FreeInstance": [],
+    "fmi2SetReal": [POINTER(c_uint), c_size_t, POINTER(c_double)],
+    "fmi2SetInteger": [POINTER(c_uint), c_size_t, POINTER(c_int)],
+    "fmi2SetBoolean": [POINTER(c_uint), c_size_t, POINTER(c_int)],
+    "fmi2SetString": [POINTER(c_uint), c_size_t, POINTER(c_char_p)],
+    "fmi2GetBooleanStatus": [c_int, POINTER(c_int)],
+}

@@ -23,7 +23,7 @@ from . import kernel_layout
 from .fmu_instance import FmuInstance
 from .kernel_layout import CALLS, KComp, KOp, KPlan, KRun
 from .recording import Recording
-from .schedule import Schedule
+from .schedule import KINDS, Schedule
 from .stepping import StepFailed
 
 log = logging.getLogger("cosim.kernel")
@@ -104,12 +104,21 @@ def _double_ptr(signals: np.ndarray, slot: int):
     return ctypes.cast(signals.ctypes.data + 8 * slot, POINTER(c_double))
 
 
+def _int_ptr(discrete: np.ndarray, slot: int):
+    return ctypes.cast(discrete.ctypes.data + 4 * slot, POINTER(c_int))
+
+
+def _fn(f) -> int:
+    return ctypes.cast(f, ctypes.c_void_p).value
+
+
 class Plan:
     """A schedule laid out as a KPlan over the run's FMUs, signal vector and recording; keeps
     every buffer the plan points to alive."""
 
     def __init__(self, schedule: Schedule, instances: list[FmuInstance], signals: np.ndarray,
-                 rec_slots: np.ndarray, every: int, recording: Recording, acc: list):
+                 discrete: np.ndarray, rec_slots: np.ndarray, every: int,
+                 recording: Recording, acc: list):
         slots = schedule.components
         self.keep: list = []  # the ctypes arrays the plan points into
         self.kcomps = (KComp * len(slots))()
@@ -118,9 +127,10 @@ class Plan:
             out_vr = (c_uint * max(1, n_out))(*slot.out_vrs)
             self.keep.append(out_vr)
             kc.instance = inst.component.value
-            kc.set_real = ctypes.cast(inst.c_set_real, ctypes.c_void_p).value
-            kc.get_real = ctypes.cast(inst.c_get_real, ctypes.c_void_p).value
-            kc.do_step = ctypes.cast(inst.c_do_step, ctypes.c_void_p).value
+            kc.set_real, kc.get_real = _fn(inst.c_set_real), _fn(inst.c_get_real)
+            kc.do_step = _fn(inst.c_do_step)
+            kc.set_integer, kc.set_boolean = _fn(inst.c_set_integer), _fn(inst.c_set_boolean)
+            kc.get_integer, kc.get_boolean = _fn(inst.c_get_integer), _fn(inst.c_get_boolean)
             kc.h = slot.h
             kc.out_vr = ctypes.cast(out_vr, POINTER(c_uint))
             kc.n_out = n_out
@@ -130,24 +140,41 @@ class Plan:
                 dummy = (c_double * 1)()
                 self.keep.append(dummy)
                 kc.out = ctypes.cast(dummy, POINTER(c_double))
-        # every component's early runs, then its late runs; an op names its range
+            int_vr = (c_uint * max(1, len(slot.int_vrs)))(*slot.int_vrs)
+            bool_vr = (c_uint * max(1, len(slot.bool_vrs)))(*slot.bool_vrs)
+            self.keep += [int_vr, bool_vr]
+            kc.int_vr, kc.n_int = ctypes.cast(int_vr, POINTER(c_uint)), len(slot.int_vrs)
+            kc.bool_vr, kc.n_bool = ctypes.cast(bool_vr, POINTER(c_uint)), len(slot.bool_vrs)
+            kc.discrete = _int_ptr(discrete, slot.discrete_offset)
+            kc.copies = _double_ptr(signals, slot.copy_offset)
+        # every component's early runs, then its late runs, each group Real runs first; an op
+        # names its ranges (Real [run0, run1), Integer and Boolean [run1, run2))
         runs: list[tuple[int, object]] = []
         early_range, late_range = {}, {}
         for slot in slots:
             for group, ranges in ((slot.early, early_range), (slot.late, late_range)):
                 start = len(runs)
-                runs += [(slot.index, r) for r in group]
-                ranges[slot.index] = (start, len(runs))
+                real = [r for r in group if r.kind == "Real"]
+                runs += [(slot.index, r) for r in real]
+                middle = len(runs)
+                runs += [(slot.index, r) for r in group if r.kind != "Real"]
+                ranges[slot.index] = (start, middle, len(runs))
         self.kruns = (KRun * max(1, len(runs)))()
         for kr, (ci, run) in zip(self.kruns, runs):
             vr = (c_uint * len(run.vrs))(*run.vrs)
             self.keep.append(vr)
             kr.comp, kr.vr, kr.n = ci, ctypes.cast(vr, POINTER(c_uint)), len(run.vrs)
-            kr.src = _double_ptr(signals, run.first_slot)
+            kr.kind = KINDS.index(run.kind)
+            if run.kind == "Real":
+                kr.src = _double_ptr(signals, run.first_slot)
+                kr.isrc = _int_ptr(discrete, 0)
+            else:
+                kr.src = _double_ptr(signals, 0)
+                kr.isrc = _int_ptr(discrete, run.first_slot)
         p1, p2, do, p1s, p2s, dos = [], [], [], [0], [0], [0]
         for phase in schedule.phases:
-            p1 += [KOp(i, *early_range[i]) for i in phase.pass1]
-            p2 += [KOp(i, *late_range[i]) for i in phase.pass2]
+            p1 += [KOp(i, *early_range[i], slots[i].n_discrete > 0) for i in phase.pass1]
+            p2 += [KOp(i, *late_range[i], 0) for i in phase.pass2]
             do += list(phase.step)
             p1s.append(len(p1))
             p2s.append(len(p2))
@@ -159,7 +186,7 @@ class Plan:
         self.rec_idx = np.ascontiguousarray(rec_slots, dtype=np.int64)
         self.acc = np.zeros(len(slots), dtype=np.int64)
         self.component_ns = acc  # the master's per-component times, ns
-        self.signals = signals
+        self.signals, self.discrete = signals, discrete
         self.recording = recording
         self.plan = KPlan(
             n_comps=len(slots), comps=self.kcomps, runs=self.kruns, L=schedule.cycle,

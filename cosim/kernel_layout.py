@@ -19,6 +19,8 @@ FUNCTION_TYPES = {
     "SetRealFn": "int (*SetRealFn)(void *, const unsigned *, size_t, const double *)",
     "GetRealFn": "int (*GetRealFn)(void *, const unsigned *, size_t, double *)",
     "DoStepFn": "int (*DoStepFn)(void *, double, double, int)",
+    "SetIntFn": "int (*SetIntFn)(void *, const unsigned *, size_t, const int *)",
+    "GetIntFn": "int (*GetIntFn)(void *, const unsigned *, size_t, int *)",
 }
 _SCALARS = {"int": c_int, "unsigned": c_uint, "long": c_long, "long long": c_longlong,
             "size_t": c_size_t, "double": c_double}
@@ -39,7 +41,7 @@ class StructDecl:
 
 
 STRUCTS = (
-    StructDecl("KComp", "one component: its FMU instance and entry points, its Real outputs", (
+    StructDecl("KComp", "one component: its FMU instance and entry points, its outputs", (
         Field("void *", "instance"),
         Field("SetRealFn", "set_real"),
         Field("GetRealFn", "get_real"),
@@ -48,17 +50,31 @@ STRUCTS = (
         Field("const unsigned *", "out_vr"),
         Field("size_t", "n_out"),
         Field("double *", "out", "its slots in the signal vector"),
+        Field("SetIntFn", "set_integer"),
+        Field("SetIntFn", "set_boolean"),
+        Field("GetIntFn", "get_integer"),
+        Field("GetIntFn", "get_boolean"),
+        Field("const unsigned *", "int_vr", "Integer outputs"),
+        Field("size_t", "n_int"),
+        Field("const unsigned *", "bool_vr", "Boolean outputs"),
+        Field("size_t", "n_bool"),
+        Field("int *", "discrete", "its Integer then Boolean slots in the discrete vector"),
+        Field("double *", "copies", "their Real copies in the signal vector"),
     )),
-    StructDecl("KRun", "one fmi2SetReal: n inputs read from consecutive signal slots", (
+    StructDecl("KRun", "one fmi2Set<kind>: n inputs read from consecutive slots", (
         Field("int", "comp"),
         Field("const unsigned *", "vr"),
         Field("size_t", "n"),
-        Field("const double *", "src"),
+        Field("const double *", "src", "Real: slots of the signal vector"),
+        Field("int", "kind", "0 Real, 1 Integer, 2 Boolean"),
+        Field("const int *", "isrc", "Integer, Boolean: slots of the discrete vector"),
     )),
-    StructDecl("KOp", "a component's input runs [run0, run1), then (pass 1) its outputs", (
+    StructDecl("KOp", "a component's input runs, then (pass 1) its outputs", (
         Field("int", "comp"),
-        Field("int", "run0"),
+        Field("int", "run0", "Real runs [run0, run1)"),
         Field("int", "run1"),
+        Field("int", "run2", "Integer and Boolean runs [run1, run2)"),
+        Field("int", "discrete", "pass 1: it has Integer or Boolean outputs"),
     )),
     StructDecl("KPlan", "the whole schedule of one run, and where a failure happened", (
         Field("int", "n_comps"),
@@ -83,11 +99,13 @@ STRUCTS = (
         Field("long long *", "acc_ns", "per component"),
         Field("long", "fail_k", "out: where it failed"),
         Field("int", "fail_comp"),
-        Field("int", "fail_call", "0 fmi2SetReal, 1 fmi2GetReal, 2 fmi2DoStep"),
+        Field("int", "fail_call", "index in CALLS (cosim/kernel_layout.py)"),
         Field("int", "fail_status"),
     )),
 )
-CALLS = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")  # fail_call's values
+# fail_call's values; the header names each as CALL_<name without fmi2> (CALL_SetReal, ...)
+CALLS = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep", "fmi2SetInteger", "fmi2SetBoolean",
+         "fmi2GetInteger", "fmi2GetBoolean")
 
 
 def _ctype(spelling: str, structs: dict[str, type]):
@@ -152,6 +170,8 @@ def header() -> str:
              "#ifndef COSIM_KERNEL_PLAN_H", "#define COSIM_KERNEL_PLAN_H", "",
              "#include <stddef.h>", ""]
     lines += [f"typedef {sig};" for sig in FUNCTION_TYPES.values()]
+    lines += ["", "/* KPlan.fail_call: which FMI function failed */",
+              "enum { " + ", ".join(f"CALL_{c[4:]} = {i}" for i, c in enumerate(CALLS)) + " };"]
     for decl in STRUCTS:
         lines += ["", f"/* {decl.comment} */", "typedef struct {"]
         lines += [_declaration(f) for f in decl.fields]

@@ -28,14 +28,36 @@ loop from event step to event step and fills RunStats. The other layers of a run
   and steps of every phase of the multirate cycle), built once from the resolved scenario;
 * cosim/stepping.py and cosim/kernel.c (through cosim/kernel.py, layout in
   cosim/kernel_layout.py): the two stepping loops over that schedule. The C loop runs unless
-  ``use_kernel=False``, a recorded variable must be read from an FMU (a state, an Integer or
-  Boolean), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
-  exactly the same calls in the same order (tested bit-identical);
+  ``use_kernel=False``, a recorded variable must be read from an FMU (a state or another
+  local), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
+  exactly the same calls in the same order (tested bit-identical). Both move Real, Integer
+  (Enumerations included) and Boolean values, and widen Integer outputs to Real inputs;
 * cosim/recorder.py: the recording, an observer told each record instant (the C loop writes
   the rows of Real signals itself);
 * cosim/events.py: the manipulators: scenario values and events set on the FMUs;
 * cosim/execution.py: chunks, progress bar, real-time pacing (between chunks: a paced run
-  steps one base step per chunk), the Ctrl-C hook.
+  steps one base step per chunk), the Ctrl-C hook;
+* cosim/fmu_instance.py and cosim/lifecycle.py: each FMU instance and its place in the FMI 2.0
+  state machine, which decides what is called on it after a failure; cosim/pool.py: instances
+  kept for the next run (fmi2Reset instead of a new instantiation);
+* cosim/stop.py: conditions that end a run early.
+
+How a run ends (``RunStats.ended_by``, ``error``):
+
+* at the stop time: ``ended_by`` None, ``error`` None;
+* a component's fmi2DoStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) is
+  true: the FMU asks to end the simulation. The run ends at that communication point t_k
+  (every component's outputs at t_k are known; the row at t_k is the last one), ``ended_by``
+  is "component X requested termination at t = ... s", no error. Recorded states of
+  components that had already stepped past t_k are NaN in that row;
+* a stop condition holds at a record instant (cosim/stop.py): that row is the last one,
+  ``ended_by`` is "stop condition ... at t = ... s";
+* an FMU call fails (fmi2Error, fmi2Fatal, or fmi2Discard without termination): ``error``
+  names the component, the call and the time; everything recorded until then is kept.
+
+Afterwards each instance gets only the calls the FMI 2.0 state machine allows in its state:
+fmi2Terminate if it is initialised (never after fmi2Error or before initialisation), then
+fmi2FreeInstance (or, in a pool, fmi2Reset before the next run).
 
 Per active component and base step a loop makes one ``fmi2GetReal`` (outputs written
 straight into one vector of all outputs), one ``fmi2SetReal`` per run of consecutive source
@@ -48,20 +70,22 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from . import execution as execution_mod
-from .errors import SimulationError
+from .errors import CosimError, SimulationError
 from .events import EventQueue, ValueSetter
-from .fmu_instance import FmuInstance
+from .fmu_instance import STATUS, FmuInstance
+from .pool import InstancePool
 from .recorder import Recorder
 from .recording import Recording
 from .scenario import ResolvedScenario
 from .schedule import Schedule, build_schedule, feedthrough_order, visiting_order
 from .stepping import PythonLoop, StepFailed, Stepper
+from .stop import CHECK_STEPS, StopCondition, StopMonitor, as_condition
 
 __all__ = ["Master", "RunStats", "feedthrough_order"]
 log = logging.getLogger("cosim.master")
@@ -69,41 +93,60 @@ log = logging.getLogger("cosim.master")
 
 @dataclass
 class RunStats:
-    sim_time_s: float = 0.0
-    wall_time_s: float = 0.0  # the stepping loop alone
-    init_time_s: float = 0.0
+    sim_time_s: float = 0.0  # simulated time reached
+    # the stepping loop alone, from its first base step to the outputs at the end (pacing
+    # included when paced); set-up and initialisation are not in it
+    wall_time_s: float = 0.0
+    setup_time_s: float = 0.0  # FMUs extracted and instantiated (or reset), schedule, plan
+    init_time_s: float = 0.0  # values set, initialisation mode, outputs at t = 0
     steps: int = 0
     # time charged to each component: from the clock reading before its FMU calls to the one
-    # after them, so it includes the master's per-call bookkeeping (a fraction of a us)
+    # after them, so it includes the master's per-call bookkeeping (a fraction of a us); their
+    # sum plus master_overhead_s is wall_time_s
     component_time_s: dict[str, float] = field(default_factory=dict)
     component_steps: dict[str, int] = field(default_factory=dict)
     error: str | None = None
+    # why the run ended before its stop time without an error: "component X requested
+    # termination at t = ... s" or "stop condition ... at t = ... s"; None otherwise
+    ended_by: str | None = None
     loop: str = "python"  # "C" when cosim/kernel.c stepped the run
 
     def as_dict(self) -> dict:
         rt = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else None
         comp_total = sum(self.component_time_s.values())
         return {"sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s,
-                "real_time_factor": rt, "init_time_s": self.init_time_s, "steps": self.steps,
+                "real_time_factor": rt, "setup_time_s": self.setup_time_s,
+                "init_time_s": self.init_time_s, "steps": self.steps,
                 "component_time_s": self.component_time_s,
                 "component_steps": self.component_steps,
-                "master_overhead_s": max(0.0, self.wall_time_s - comp_total),
-                "loop": self.loop, "error": self.error}
+                "master_overhead_s": self.wall_time_s - comp_total,
+                "loop": self.loop, "ended_by": self.ended_by, "error": self.error}
+
+
+class _Ended(Exception):
+    """The run ends early at base step ``k`` (its row is the last one), without an error."""
+
+    def __init__(self, k: int, reason: str):
+        self.k, self.reason = k, reason
+        super().__init__(reason)
 
 
 @dataclass
 class _Run:
     """What ``Master._setup`` builds for one run."""
 
+    resolved: ResolvedScenario
     schedule: Schedule
     instances: list[FmuInstance]  # in visiting order
-    signals: np.ndarray  # every Real output, then the mirrored values
+    signals: np.ndarray  # every Real output, the Real copies of the others, mirrored values
+    discrete: np.ndarray  # every Integer and Boolean output (int32)
     set_values: ValueSetter
     events: EventQueue
     recorder: Recorder
     acc: list[int]  # ns charged to each component
     python_loop: PythonLoop  # also does the passes at initialization and at the end
     loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
+    monitor: StopMonitor | None
     k_done: int = 0  # base steps completed
 
 
@@ -112,39 +155,94 @@ class Master:
     recording holds every row up to the failure and ``stats.error`` says what happened.
 
     ``execution`` (cosim/execution.py) says how the loop is driven: by default it paces to the
-    wall clock when the scenario says ``realtime: true`` and shows a bar when ``progress``."""
+    wall clock when the scenario says ``realtime: true`` and shows a bar when ``progress``.
+    ``stop_when`` (cosim/stop.py: a condition or its text, e.g. "plant.f > 50") ends the run at
+    the first record instant where it holds. ``pool`` (cosim/pool.py) keeps the FMU instances
+    after the run for the next one; without it each run instantiates its FMUs and frees them.
+    Used as a context manager (``with Master(r) as m: m.run(); m.rerun({...})``) a master keeps
+    its own pool until the block ends."""
 
     def __init__(self, resolved: ResolvedScenario, progress: bool = False,
-                 use_kernel: bool = True, execution: execution_mod.Execution | None = None):
+                 use_kernel: bool = True, execution: execution_mod.Execution | None = None,
+                 stop_when: StopCondition | str | None = None,
+                 pool: InstancePool | None = None):
         self.resolved = resolved
         self.use_kernel = use_kernel  # the C loop (cosim/kernel.c); False: the Python loop
         self.order = visiting_order(resolved)  # refuses an algebraic loop here
         sc = resolved.scenario
         self.execution = execution or execution_mod.for_scenario(sc.realtime, progress, sc.name)
+        self.stop_when = as_condition(stop_when)
+        if self.stop_when is not None:
+            self._check_stop_signals(self.stop_when)
+        self.pool = pool
+        self._own_pool = False
         self.used_kernel = False  # whether the last run() stepped in C
+
+    def _check_stop_signals(self, cond: StopCondition) -> None:
+        models = self.resolved.models
+        for sig in cond.signals:
+            comp, _, var = sig.partition(".")
+            if comp not in models or var not in models[comp].variables:
+                raise CosimError(f"stop condition {cond.text!r}: no variable {sig!r} "
+                                 "(expected component.variable of a scalar Real, Integer or "
+                                 "Boolean variable)")
+            if models[comp].variables[var].type == "String":
+                raise CosimError(f"stop condition {cond.text!r}: {sig} is a String")
+
+    def __enter__(self) -> "Master":
+        if self.pool is None:
+            self.pool, self._own_pool = InstancePool(), True
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Free the instances of the master's own pool (a pool given to it stays open)."""
+        if self._own_pool and self.pool is not None:
+            self.pool.close()
+            self.pool, self._own_pool = None, False
 
     # ------------------------------------------------------------------ set-up
 
-    def _setup(self, instances: list[FmuInstance]) -> _Run:
-        """Everything a run needs. FMUs are appended to ``instances`` as they are loaded, so
-        that the caller closes them whatever fails."""
-        r = self.resolved
-        schedule = build_schedule(r, self.order)
-        for name in self.order:
-            instances.append(FmuInstance(r.models[name], name,
-                                         logging_on=r.scenario.components[name].logging))
-        signals = np.zeros(schedule.n_signals)
-        set_values = ValueSetter(dict(zip(self.order, instances)), schedule.mirrored, signals)
-        events = EventQueue(r.events, schedule.base, set_values)
-        recorder = Recorder(r, schedule, instances, signals)
-        acc = [0] * len(instances)
-        python_loop = PythonLoop(schedule, instances, signals, recorder.observe,
-                                 recorder.every, acc)
-        plan = self._kernel_plan(schedule, instances, signals, recorder, acc)
-        return _Run(schedule, instances, signals, set_values, events, recorder, acc,
-                    python_loop, plan if plan is not None else python_loop)
+    def _record_list(self, resolved: ResolvedScenario) -> list[tuple[str, str]]:
+        """The scenario's recording, plus what the stop condition reads."""
+        record = list(resolved.record)
+        if self.stop_when is not None:
+            for sig in self.stop_when.signals:
+                key = tuple(sig.split(".", 1))
+                if key not in record:
+                    record.append(key)
+        return record
 
-    def _kernel_plan(self, schedule, instances, signals, recorder: Recorder, acc):
+    def _setup(self, resolved: ResolvedScenario, instances: list[FmuInstance],
+               pool: InstancePool) -> _Run:
+        """Everything a run needs. FMUs are appended to ``instances`` as they are taken from
+        the pool, so that the caller gives them back whatever fails."""
+        if self.stop_when is not None:
+            resolved = replace(resolved, record=self._record_list(resolved))
+        schedule = build_schedule(resolved, self.order)
+        for name in self.order:
+            inst = pool.take(resolved.models[name], name,
+                             logging_on=resolved.scenario.components[name].logging)
+            instances.append(inst)
+            inst.used = True
+        signals = np.zeros(schedule.n_signals)
+        discrete = np.zeros(schedule.n_discrete, dtype=np.int32)
+        set_values = ValueSetter(dict(zip(self.order, instances)), schedule.mirrored, signals)
+        events = EventQueue(resolved.events, schedule.base, set_values)
+        recorder = Recorder(resolved, schedule, instances, signals)
+        acc = [0] * len(instances)
+        python_loop = PythonLoop(schedule, instances, signals, discrete, recorder.observe,
+                                 recorder.every, acc)
+        plan = self._kernel_plan(schedule, instances, signals, discrete, recorder, acc)
+        monitor = StopMonitor(self.stop_when, recorder.recording) \
+            if self.stop_when is not None else None
+        return _Run(resolved, schedule, instances, signals, discrete, set_values, events,
+                    recorder, acc, python_loop, plan if plan is not None else python_loop,
+                    monitor)
+
+    def _kernel_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
         """The C loop's plan when it can step this run, else None (the Python loop)."""
         rec_slots = recorder.c_fast_path()
         if not self.use_kernel or rec_slots is None:
@@ -153,40 +251,49 @@ class Master:
 
         if kernel.library() is None:
             return None
-        return kernel.Plan(schedule, instances, signals, rec_slots, recorder.every,
+        return kernel.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
                            recorder.recording, acc)
 
     def _initialize(self, run: _Run) -> None:
         """Values set, initialization mode, outputs at t = 0 passed to the connected inputs."""
-        stop = self.resolved.scenario.stop_time
+        stop = run.resolved.scenario.stop_time
         for name, inst in zip(self.order, run.instances):
-            inst.slave.setupExperiment(startTime=0.0, stopTime=stop)
-            run.set_values(name, self.resolved.values[name], 0.0)
+            inst.checked("fmi2SetupExperiment", 0.0, 0, 0.0, 0.0, 1, stop)
+            run.set_values(name, run.resolved.values[name], 0.0)
         for inst in run.instances:
-            try:
-                inst.slave.enterInitializationMode()
-            except Exception as e:
-                raise inst.call_failed("fmi2EnterInitializationMode", getattr(e, "status", 3),
-                                       0.0) from None
+            inst.checked("fmi2EnterInitializationMode", 0.0)
         run.python_loop.passes(0, 0)
         for inst in run.instances:
-            try:
-                inst.slave.exitInitializationMode()
-            except Exception as e:
-                raise inst.call_failed("fmi2ExitInitializationMode", getattr(e, "status", 3),
-                                       0.0) from None
+            inst.checked("fmi2ExitInitializationMode", 0.0)
         run.acc[:] = [0] * len(run.acc)  # component times count the stepping loop only
 
     # ------------------------------------------------------------------ the algorithm
 
     def _advance(self, run: _Run, k0: int, k1: int) -> None:
-        """Base steps k0 .. k1-1: the loop runs from event step to event step."""
+        """Base steps k0 .. k1-1: the loop runs from event step to event step (and, with a
+        stop condition, at most CHECK_STEPS steps between checks)."""
         k = k0
         while k < k1:
             run.events.apply_due(k)
             stop = run.events.next_stop(k, k1)
+            if run.monitor is not None:
+                stop = min(stop, k + CHECK_STEPS)
             run.loop.run(k, stop)
             run.k_done = k = stop
+            self._check_stop(run)
+
+    def _check_stop(self, run: _Run) -> None:
+        """Raise _Ended at the first new recorded row where the stop condition holds."""
+        if run.monitor is None:
+            return
+        row = run.monitor.check()
+        if row is None:
+            return
+        rec = run.recorder.recording
+        rec.rows = row + 1  # nothing after the row that ended the run is kept
+        t = float(rec.data[row, 0])
+        raise _Ended(int(round(t / run.schedule.base)),
+                     f"stop condition {self.stop_when.text} at t = {t:.6g} s")
 
     def _finish(self, run: _Run) -> None:
         """Outputs at the stop time, for the last recorded row."""
@@ -194,44 +301,92 @@ class Master:
         run.python_loop.passes(0, n)
         if n % run.recorder.every == 0:
             run.recorder.observe(n, n * run.schedule.base)
+        self._check_stop(run)
+
+    def _step_failed(self, run: _Run, f: StepFailed) -> None:
+        """A loop's FMU call failed at base step f.k: a component that ends the simulation
+        (fmi2Discard and fmi2Terminated) ends the run there; anything else is an error."""
+        run.k_done = f.k
+        inst = run.instances[f.comp]
+        inst.loop_failed(f.call, f.status)
+        t = f.k * run.schedule.base
+        if f.call == "fmi2DoStep" and f.status == 2:
+            if inst.terminated_by_itself():
+                if f.k % run.recorder.every != 0:  # the row at t_k was not written yet
+                    step = run.schedule.phases[f.k % run.schedule.cycle].step
+                    stepped = frozenset(step[:step.index(f.comp)])
+                    run.recorder.observe(f.k, t, stale=stepped)
+                raise _Ended(f.k, f"component {inst.name!r} requested termination at "
+                                  f"t = {t:.6g} s")
+            err = inst.call_failed(f.call, f.status, t)
+            raise SimulationError(f"{err} (and fmi2GetBooleanStatus(fmi2Terminated) is false: "
+                                  "the FMU did not ask to end the simulation)", time=t)
+        raise inst.call_failed(f.call, f.status, t)
 
     def run(self) -> tuple[Recording | None, RunStats]:
+        """One run of the resolved scenario."""
+        return self._run(self.resolved)
+
+    def rerun(self, values: dict[str, object]) -> tuple[Recording | None, RunStats]:
+        """Run again with other values: ``{"comp.var": value}`` (vector names take a list or
+        one number) over the scenario's own, checked as ``--set`` is. With a pool (or inside
+        ``with Master(...)``) the FMUs are reset, not instantiated again."""
+        from .scenario.resolve import override_values
+
+        return self._run(replace(self.resolved,
+                                 values=override_values(self.resolved, values)))
+
+    def _run(self, resolved: ResolvedScenario) -> tuple[Recording | None, RunStats]:
         stats = RunStats()
-        t_init = time.perf_counter()
+        t_setup = time.perf_counter()
+        pool = self.pool if self.pool is not None else InstancePool()
         instances: list[FmuInstance] = []
         run: _Run | None = None
         stepped = False  # whether the loop started (then component times are reported)
         try:
             try:
-                run = self._setup(instances)
+                run = self._setup(resolved, instances, pool)
+                t_init = time.perf_counter()
+                stats.setup_time_s = t_init - t_setup
                 self._initialize(run)
                 stats.init_time_s = time.perf_counter() - t_init
                 self.used_kernel = run.loop is not run.python_loop
                 stats.loop = "C" if self.used_kernel else "python"
                 stepped = True
-                t0 = time.perf_counter()
                 try:
                     self.execution.run(partial(self._advance, run), run.schedule.n_steps,
                                        run.schedule.base)
-                finally:
-                    stats.wall_time_s = time.perf_counter() - t0
-                self._finish(run)
+                finally:  # the loop alone, as the execution layer timed it
+                    stats.wall_time_s = self.execution.loop_time_s
+                run.k_done = run.schedule.n_steps
+                t_end = time.perf_counter()
+                try:
+                    self._finish(run)
+                finally:  # the outputs at the stop time belong to the loop
+                    stats.wall_time_s += time.perf_counter() - t_end
             except StepFailed as f:
-                run.k_done = f.k
-                raise run.instances[f.comp].call_failed(
-                    f.call, f.status, f.k * run.schedule.base) from None
+                self._step_failed(run, f)
+        except _Ended as e:
+            run.k_done = e.k
+            stats.ended_by = e.reason
+            log.info("%s", e.reason)
         except SimulationError as e:
             stats.error = str(e)
             log.error("%s", e)
         finally:
             k_done = run.k_done if run is not None else 0
             stats.steps = k_done
-            stats.sim_time_s = k_done * self.resolved.scenario.step
+            stats.sim_time_s = k_done * resolved.scenario.step
             if stepped:
                 for slot in run.schedule.components:
                     stats.component_time_s[slot.name] = float(run.acc[slot.index]) * 1e-9
                     stats.component_steps[slot.name] = k_done // slot.ratio + (
                         1 if k_done % slot.ratio else 0)
             for inst in instances:
-                inst.close()
+                if self.pool is not None:
+                    pool.give_back(inst)
+                else:
+                    inst.close()
+            if self.pool is None:
+                pool.close()
         return (run.recorder.recording if run is not None else None), stats

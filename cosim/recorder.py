@@ -1,9 +1,10 @@
 """The recording as an observer of the run: told each record instant, it writes one row.
 
-A row is the time, then the recorded slots of the signal vector (Real outputs, values the
-master sets, inputs that equal an output), then the recorded variables it must ask the FMUs
-for with fmi2GetReal/Integer/Boolean (states, locals, Integer and Boolean outputs). When there
-are none of the latter, the C loop records the rows itself from ``c_fast_path()``.
+A row is the time, then the recorded slots of the signal vector (Real outputs, the Real copies
+of Integer and Boolean outputs, values the master sets, inputs that equal an output), then the
+recorded variables it must ask the FMUs for with fmi2GetReal/Integer/Boolean (states and other
+locals). When there are none of the latter, the C loop records the rows itself from
+``c_fast_path()``.
 """
 
 from __future__ import annotations
@@ -61,8 +62,10 @@ class Recorder:
         """The recorded signal slots, when a row needs nothing but them; else None."""
         return None if self.reads else self.signal_slots
 
-    def observe(self, k: int, t: float) -> None:
-        """Write the row of base step k (time t); rows past the preallocated ones are dropped."""
+    def observe(self, k: int, t: float, stale: frozenset[int] = frozenset()) -> None:
+        """Write the row of base step k (time t); rows past the preallocated ones are dropped.
+        Variables read from the components in ``stale`` (those that already stepped past t
+        when another ended the run) are NaN."""
         rec = self.recording
         row = rec.rows
         if row >= rec.data.shape[0]:
@@ -73,8 +76,11 @@ class Recorder:
         if n:
             data[row, 1:1 + n] = self.signals[self.signal_slots]
         for ci, instance, fn, vr, nn, buf, view, cols, call in self.reads:
+            if ci in stale:
+                data[row, cols] = np.nan
+                continue
             st = fn(instance, vr, nn, buf)
             if st > 1:
                 raise StepFailed(k, ci, call, st)
-            data[row, cols] = view
+            data[row, cols] = view if call != "fmi2GetBoolean" else view != 0
         rec.rows = row + 1

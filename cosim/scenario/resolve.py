@@ -176,10 +176,10 @@ def _scalar_connection_ok(c: Connection, src: ModelInfo, s: str, dst: ModelInfo,
     elif di.causality != "input":
         p.add(c.pos, f"{c.dst}.{d} is an {di.causality}, not an input; a connection "
                      "goes from an output to an input")
-    elif si.type != di.type:
+    elif si.type != di.type and (si.type, di.type) != ("Integer", "Real"):  # widening: ok
         p.add(c.pos, f"{c.src}.{s} is {si.type} but {c.dst}.{d} is {di.type}")
-    elif si.type != "Real":
-        p.add(c.pos, f"{c.src}.{s}: only Real connections are supported, not {si.type}")
+    elif si.type == "String":
+        p.add(c.pos, f"{c.src}.{s}: String connections are not supported")
     elif si.unit and di.unit and si.unit != di.unit:
         p.add(c.pos, f"unit mismatch: {c.src}.{s} is in {si.unit}, {c.dst}.{d} in {di.unit}")
     else:
@@ -313,14 +313,11 @@ def _events(scenario: Scenario, models: dict[str, ModelInfo], sources: Sources,
 
 
 def _event_may_set(model: ModelInfo, v: Value, n: str, sources: Sources, p: Problems) -> bool:
-    """During a run only unconnected Real inputs and tunable parameters may change."""
+    """During a run only unconnected inputs and tunable parameters may change."""
     if (v.component, n) in sources:
         p.add(v.pos, f"event: {v.component}.{n} is connected; an event cannot set it")
         return False
     info = model.variables[n]
-    if info.type != "Real":
-        p.add(v.pos, f"event: {v.component}.{n}: events set Real variables only")
-        return False
     if info.causality == "parameter" and info.variability == "fixed":
         p.add(v.pos, f"event: {v.component}.{n} is a fixed parameter; only inputs "
                      "and tunable parameters can change during a run")
@@ -390,3 +387,29 @@ def _check_metrics(scenario: Scenario, models: dict[str, ModelInfo], p: Problems
     for mname, body in scenario.metrics.items():
         for problem in check_metric(body, models):
             p.add(scenario.metrics_pos.get(mname), f"metrics.{mname}: {problem}")
+
+
+# ----------------------------------------------------------------------------- reruns
+
+
+def override_values(resolved: ResolvedScenario,
+                    overrides: dict[str, object]) -> dict[str, dict[str, object]]:
+    """``resolved.values`` with ``{"comp.var": value}`` over them (a vector name takes a list
+    or one number), checked as a scenario's parameters are (for ``Master.rerun``)."""
+    p = Problems()
+    values = {c: dict(v) for c, v in resolved.values.items()}
+    sources = {(c.dst, c.dst_var): c for c in resolved.connections}
+    for key, value in overrides.items():
+        comp, _, var = str(key).partition(".")
+        where = f"rerun value {key}"
+        if comp not in resolved.models or not var:
+            p.add(where, f"expected component.variable with a component of "
+                         f"{', '.join(resolved.models)}")
+            continue
+        for n, x in _scalar_values(resolved.models[comp], Value(comp, var, value, where), p):
+            if (comp, n) in sources:
+                p.add(where, f"{comp}.{n} is connected; it cannot be given a value")
+            else:
+                values[comp][n] = x
+    p.raise_if_any()
+    return values
