@@ -20,3 +20,11 @@ class _BuiltFmus(dict):
 @pytest.fixture(scope="session")
 def built_fmus() -> dict:
     return _BuiltFmus()
+
+
+@pytest.fixture(scope="session")
+def test_fmus(tmp_path_factory) -> dict:
+    """name -> path of the conformance tests' own FMUs (tests/fmus/), built once."""
+    from conformance_fmus import build_all
+
+    return build_all(tmp_path_factory.mktemp("test_fmus"))
