@@ -97,9 +97,9 @@ def main() -> None:
             naive.append(run_naive(args.n, args.steps) * per)
     m_ours, m_py, m_naive = (statistics.median(x) for x in (ours, ours_py, naive))
     print(f"chain of {args.n} FMUs, {args.steps} steps of 1 ms, median of {args.repeats}")
-    print(f"  cosim master, C loop      : {m_ours:6.2f} us per component per step "
+    print(f"  cosim master, C loop      : {m_ours:6.3f} us per component per step "
           "(incl. the FMU calls)")
-    print(f"  cosim master, Python loop : {m_py:6.2f} us per component per step")
+    print(f"  cosim master, Python loop : {m_py:6.3f} us per component per step")
     print(f"  naive fmpy                : {m_naive:6.2f} us per component per step")
     print(f"  speed-up vs naive         : {m_naive / m_ours:6.1f}x (C), {m_naive / m_py:.1f}x "
           "(Python)")

@@ -75,7 +75,7 @@ class Lifecycle:
             self.state = "freed"
         elif status == FATAL:
             self.state = "fatal"
-        elif status == ERROR:
+        elif status in (ERROR, PENDING):  # we never ask for asynchronous steps
             self.state = "error"
         elif status == DISCARD and call == "fmi2DoStep":
             self.state = "step_failed"

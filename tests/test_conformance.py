@@ -431,3 +431,42 @@ def test_component_times_and_overhead_add_up_to_the_loop_time(test_fmus, tmp_pat
     assert abs(total - d["wall_time_s"]) <= 0.01 * d["wall_time_s"]
     assert d["setup_time_s"] > 0 and d["init_time_s"] > 0
     assert d["real_time_factor"] == pytest.approx(d["sim_time_s"] / d["wall_time_s"])
+
+
+def test_the_plant_and_controllers_reused_for_a_batch_match_fresh_runs(built_fmus):
+    # the studies' case: the paper's point inspection (MuJoCo plant, CasADi controllers)
+    sc = load_scenario(Path(__file__).parents[1] / "scenarios/paper/point_inspection.yaml",
+                       variant="proposed_flow0.5")
+    resolved = resolve(replace(sc, stop_time=0.3))
+    fresh, _ = Master(resolved).run()
+    with Master(resolved) as master:
+        master.run()
+        reused, stats = master.rerun({})
+        assert master.pool.reused == len(resolved.models)
+    assert stats.error is None
+    np.testing.assert_array_equal(reused.data[:reused.rows], fresh.data[:fresh.rows])
+
+
+def test_the_state_machine_allows_only_what_fmi_2_allows():
+    from cosim.lifecycle import Lifecycle
+
+    life = Lifecycle()
+    assert not life.allows("fmi2Terminate") and not life.allows("fmi2DoStep")
+    for call in ("fmi2SetupExperiment", "fmi2SetReal", "fmi2EnterInitializationMode"):
+        assert life.allows(call)
+        life.after(call, 0)
+    assert life.state == "initializing" and not life.allows("fmi2Terminate")
+    life.after("fmi2ExitInitializationMode", 0)
+    assert life.allows("fmi2DoStep") and life.initialized
+    life.after("fmi2DoStep", 2)  # fmi2Discard
+    assert life.state == "step_failed" and life.allows("fmi2GetBooleanStatus")
+    assert life.allows("fmi2Terminate") and not life.allows("fmi2DoStep")
+    life.after("fmi2GetRealStatus", 3)  # fmi2Error
+    assert [c for c in ("fmi2Terminate", "fmi2SetReal", "fmi2GetReal", "fmi2DoStep",
+                        "fmi2Reset", "fmi2FreeInstance") if life.allows(c)] == \
+        ["fmi2Reset", "fmi2FreeInstance"]
+    life.after("fmi2Reset", 0)
+    assert life.state == "instantiated"
+    life.after("fmi2SetReal", 4)  # fmi2Fatal
+    assert not life.reusable and [c for c in ("fmi2Reset", "fmi2FreeInstance")
+                                  if life.allows(c)] == ["fmi2FreeInstance"]
