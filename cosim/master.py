@@ -78,7 +78,7 @@ import numpy as np
 from . import execution as execution_mod
 from .errors import CosimError, SimulationError
 from .events import EventQueue, ValueSetter
-from .fmu_instance import STATUS, FmuInstance
+from .fmu_instance import FmuInstance
 from .pool import InstancePool
 from .recorder import Recorder
 from .recording import Recording
