@@ -371,8 +371,8 @@ def test_rerun_values_are_checked(test_fmus, tmp_path):
     master = Master(resolve(load_scenario(path)))
     with pytest.raises(ScenarioError, match="a.n_in is connected"):
         master.rerun({"a.n_in": 3})
-    with pytest.raises(ScenarioError, match="expected an integer"):
-        master.rerun({"a.mode": "fast"})
+    with pytest.raises(ScenarioError, match="'medium' is not an item of Mode"):
+        master.rerun({"a.mode": "medium"})  # an Enumeration takes its item names or values
     with pytest.raises(ScenarioError, match="has no variable 'nope'"):
         master.rerun({"a.nope": 1})
 
@@ -437,7 +437,7 @@ def test_the_plant_and_controllers_reused_for_a_batch_match_fresh_runs(built_fmu
     # the studies' case: the paper's point inspection (MuJoCo plant, CasADi controllers)
     sc = load_scenario(Path(__file__).parents[1] / "scenarios/paper/point_inspection.yaml",
                        variant="proposed_flow0.5")
-    resolved = resolve(replace(sc, stop_time=0.3))
+    resolved = resolve(replace(sc, stop_time=0.3, metrics={}))  # its windows lie later
     fresh, _ = Master(resolved).run()
     with Master(resolved) as master:
         master.run()
