@@ -4,7 +4,7 @@
     cosim run SCENARIO                 run a scenario: all its variants, or one
     cosim validate SCENARIO            check a scenario against its FMUs without running it
     cosim info FMU                     variables, causality, units and dependencies of an FMU
-    cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
+    cosim sweep SCENARIO --grid ...    a grid or samples of parameter values, on Dask
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
 
@@ -130,30 +130,64 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .runner import default_out_dir
     from .scenario import load_scenario
-    from .sweep import parse_grid, sweep
+    from .studies import samplers
+    from .studies.errors import InputError
+    from .studies.sweep import default_folder_name, sweep
 
-    grid = parse_grid(args.grid)
-    if not grid:
-        raise CosimError("sweep: give at least one --grid component.variable=v1,v2,...")
+    grid = samplers.parse_grid(args.grid)
+    vary = samplers.parse_vary(args.vary)
+    if not grid and not vary:
+        raise InputError("sweep: give at least one --grid component.variable=v1,v2,... or "
+                         "--vary component.variable=DIST(...) with --samples N")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 1")
+    if vary and args.samples is None:
+        raise InputError("--vary needs --samples N (N >= 1)")
+    points = samplers.points(grid, vary, args.samples, args.sampler, args.seed)
     name = load_scenario(args.scenario, variant=args.variant).name
-    out = Path(args.out) if args.out else default_out_dir(f"{name}-sweep")
-    results = sweep(args.scenario, grid, out, variant=args.variant, sets=args.set,
-                    workers=args.workers, progress=not args.no_progress)
-    keys = [k for k, _ in grid]
-    names = sorted({m for r in results for m in r["metrics"]})
-    table = [[*keys, *names, "error"]]
-    for r in results:
-        table.append([*[_fmt(r["point"][k]) for k in keys],
-                      *[_fmt(r["metrics"].get(m)) for m in names], r["error"] or ""])
-    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
-    for j, row in enumerate(table):
-        print("  ".join(c.ljust(w) for c, w in zip(row, widths)))
-        if j == 0:
-            print("  ".join("-" * w for w in widths))
-    print(f"results: {out} (sweep.csv)")
-    return 1 if any(r["error"] for r in results) else 0
+    if args.out:
+        out = Path(args.out)
+    else:
+        from fmus.paths import project_root
+
+        tag = default_folder_name(args.scenario, args.variant, args.set, {
+            "grid": args.grid, "vary": args.vary, "samples": args.samples,
+            "sampler": args.sampler, "seed": args.seed, "stop": args.stop})
+        out = project_root() / "results" / f"{name}-sweep-{tag}"
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is a file; expected a folder")
+    try:
+        res = sweep(args.scenario, points, out, variant=args.variant, sets=args.set,
+                    workers=args.workers, scheduler=args.scheduler,
+                    progress=not args.no_progress, stop=args.stop,
+                    keep_recordings=not args.no_recordings)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs kept in {out} (runs.sqlite, sweep.csv); run the "
+              "same command to go on", file=sys.stderr)
+        raise
+    keys = res.param_names
+    names = [m for m in sorted({m for _, _, r in res.rows if r for m in (r.metrics or {})})]
+    table = [["point", *keys, *names, "status"]]
+    for label, pt, r in res.rows:
+        table.append([label, *[_fmt(pt.get(k)) for k in keys],
+                      *[_fmt((r.metrics or {}).get(m)) if r else "" for m in names],
+                      r.status if r else "not run"])
+    if len(table) <= 41:
+        widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+        for j, row in enumerate(table):
+            print("  ".join(c.ljust(w) for c, w in zip(row, widths)))
+            if j == 0:
+                print("  ".join("-" * w for w in widths))
+    ok = sum(1 for _, _, r in res.rows if r and r.status == "ok")
+    print(f"{len(res.rows)} runs: {ok} ok, {len(res.rows) - ok} failed or stopped"
+          + (f" ({res.skipped} found in the store, not run again)" if res.skipped else ""))
+    for label, _, r in res.rows:
+        if r and r.error:
+            print(f"error: {label}: {r.error}", file=sys.stderr)
+    print(f"results: {out} (sweep.csv, runs.sqlite"
+          + "".join(f", {p.name}" for p in res.plots) + ")")
+    return 1 if res.failed else 0
 
 
 def _cmd_calibrate(args) -> int:
@@ -216,15 +250,31 @@ def make_parser() -> argparse.ArgumentParser:
                    help="override a parameter or input value (repeatable)")
     v.set_defaults(func=_cmd_validate)
 
-    w = sub.add_parser("sweep", help="run a grid of parameter values on worker processes")
+    w = sub.add_parser("sweep", help="run a grid or samples of parameter values on Dask "
+                       "(local cores or a cluster); stored as they finish, resumable")
     w.add_argument("scenario", help="scenario YAML file")
     w.add_argument("--grid", action="append", default=[], metavar="COMP.VAR=V1,V2,...",
                    help="values of one parameter (repeatable: the grid is their product)")
+    w.add_argument("--vary", action="append", default=[], metavar="COMP.VAR=DIST(...)",
+                   help="a sampled parameter: uniform(lo,hi), loguniform(lo,hi), "
+                   "normal(mean,std), lognormal(mu,sigma), choice(a,b,...) (repeatable)")
+    w.add_argument("--samples", type=int, help="number of --vary samples")
+    w.add_argument("--sampler", choices=["random", "lhs"], default="random",
+                   help="random (Monte-Carlo) or lhs (Latin hypercube); default random")
+    w.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     w.add_argument("--variant", help="sweep this variant of the scenario")
     w.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a value in every point (repeatable)")
-    w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    w.add_argument("--out", help="output folder (default: results/<name>-sweep-<time>)")
+    w.add_argument("--stop", metavar="EXPR", help="stop condition over recorded signals, "
+                   "e.g. 'plant.contact_force_n > 50': such runs are reported as stopped")
+    w.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the embedded cluster (default: all cores)")
+    w.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="run on this Dask cluster instead of an embedded one")
+    w.add_argument("--out", help="study folder (default: results/<name>-sweep-<hash of the "
+                   "command>, so that the same command resumes)")
+    w.add_argument("--no-recordings", action="store_true",
+                   help="keep only the store and sweep.csv, no recording per point")
     w.add_argument("--no-progress", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
 

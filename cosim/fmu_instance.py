@@ -8,9 +8,12 @@ arrays on every call (about 2 us each), which would dominate a 1 kHz co-simulati
 
 from __future__ import annotations
 
+import atexit
 import logging
+import os
 import shutil
 import tempfile
+import threading
 import zipfile
 from ctypes import byref, c_int, c_void_p
 from dataclasses import dataclass
@@ -41,6 +44,65 @@ class VariableInfo:
     description: str
 
 
+# Reuse between runs in one process (the sweep's workers turn it on with keep_loaded_fmus()):
+# model descriptions parsed once and FMUs extracted once, keyed by the file's path, size and
+# mtime (a rebuilt FMU is a new key). Extracted copies are pooled: an instance takes a copy
+# no other live instance uses, so two instances never share one loaded binary (an FMU's
+# globals stay per instance, as with a fresh extraction). Off by default: one-off runs stay
+# exactly as before.
+_REUSE = {"on": False}
+_MD_CACHE: dict[tuple, object] = {}
+_EXTRACTED: dict[tuple, list[str]] = {}  # key -> free extracted folders
+_POOL_LOCK = threading.Lock()
+_POOL_ROOT: list[str] = []
+
+
+def keep_loaded_fmus(on: bool = True) -> None:
+    """Reuse parsed model descriptions and extracted FMUs for the rest of this process."""
+    _REUSE["on"] = on
+
+
+def _file_key(path: Path) -> tuple:
+    st = os.stat(path)
+    return (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+
+
+def _read_model_description(path: Path):
+    if not _REUSE["on"]:
+        return fmpy.read_model_description(str(path), validate=False)
+    key = _file_key(path)
+    md = _MD_CACHE.get(key)
+    if md is None:
+        md = _MD_CACHE[key] = fmpy.read_model_description(str(path), validate=False)
+    return md
+
+
+def _take_extracted(path: Path) -> tuple[str, tuple | None]:
+    """A folder holding the extracted FMU, and the pool key to give it back under (None: a
+    private copy, removed on close)."""
+    if not _REUSE["on"]:
+        tmp = tempfile.mkdtemp(prefix="cosim-fmu-")
+        return fmpy.extract(str(path), unzipdir=tmp), None
+    key = _file_key(path)
+    with _POOL_LOCK:
+        free = _EXTRACTED.setdefault(key, [])
+        if free:
+            return free.pop(), key
+        if not _POOL_ROOT:
+            _POOL_ROOT.append(tempfile.mkdtemp(prefix="cosim-fmu-pool-"))
+            atexit.register(shutil.rmtree, _POOL_ROOT[0], True)
+    tmp = tempfile.mkdtemp(dir=_POOL_ROOT[0])
+    return fmpy.extract(str(path), unzipdir=tmp), key
+
+
+def _give_back(folder: str, key: tuple | None) -> None:
+    if key is None:
+        shutil.rmtree(folder, ignore_errors=True)
+    else:
+        with _POOL_LOCK:
+            _EXTRACTED.setdefault(key, []).append(folder)
+
+
 class ModelInfo:
     """What the master needs of a model description: variables by name, dependencies."""
 
@@ -49,7 +111,7 @@ class ModelInfo:
         if not self.path.exists():
             raise FmuLoadError(f"{self.path}: FMU file not found")
         try:
-            md = fmpy.read_model_description(str(self.path), validate=False)
+            md = _read_model_description(self.path)
         except (zipfile.BadZipFile, KeyError, OSError) as e:
             raise FmuLoadError(f"{self.path}: not a valid FMU (expected a zip with "
                                f"modelDescription.xml): {e}") from None
@@ -151,12 +213,12 @@ class FmuInstance:
         self.info = info
         self.name = instance_name
         self.messages: list[str] = []  # warnings and errors the FMU logged
-        self._tmp = tempfile.mkdtemp(prefix=f"cosim-{instance_name}-")
+        self._tmp, self._pool_key = None, None
         try:
-            unzipdir = fmpy.extract(str(info.path), unzipdir=self._tmp)
+            unzipdir, self._pool_key = _take_extracted(info.path)
         except Exception as e:
-            self.close()
             raise FmuLoadError(f"{info.path}: cannot extract the FMU: {e}") from None
+        self._tmp = unzipdir
         try:
             self.slave = FMU2Slave(guid=info.md.guid, unzipDirectory=unzipdir,
                                    modelIdentifier=info.model_identifier,
@@ -201,4 +263,6 @@ class FmuInstance:
             except Exception:
                 pass
             self.slave = None
-        shutil.rmtree(self._tmp, ignore_errors=True)
+        if self._tmp is not None:
+            _give_back(self._tmp, self._pool_key)
+            self._tmp = None

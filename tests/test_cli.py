@@ -76,7 +76,7 @@ def test_sweep_runs_the_grid_on_workers(built_fmus, tmp_path):
 
 
 def test_grid_values_may_be_a_yaml_list_of_vectors():
-    from cosim.sweep import parse_grid
+    from cosim.studies.samplers import parse_grid
 
     assert parse_grid(["a.k=1,2.5"]) == [("a.k", [1, 2.5])]
     assert parse_grid(["a.v=[[1, 2], [3, 4]]"]) == [("a.v", [[1, 2], [3, 4]])]

@@ -1,0 +1,145 @@
+"""Runs on Dask distributed: an embedded ``LocalCluster`` (one single-threaded worker process
+per core, nothing to start) or an external cluster (``--scheduler tcp://HOST:8786``, started
+with ``dask scheduler`` / ``dask worker``). Both go through the same code below.
+
+- Every FMU a batch needs is sent once to the cluster (scattered, keyed by its SHA-256); the
+  workers write it into their own cache (:mod:`.fmu_cache`), so no shared file system is
+  needed.
+- A run's own failure (an FMU error, a bad value) is a result, not an exception: it is
+  recorded with its error. A worker that dies mid-run is handled by Dask, which reruns the
+  task elsewhere up to ``allowed-failures`` times; then the run is recorded as failed with
+  that error. A task that raised is retried ``retries`` times. Nothing aborts the batch.
+- Ctrl-C cancels every queued run and raises KeyboardInterrupt after the finished ones were
+  handed to ``on_result`` (the caller stores them as they come).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from pathlib import Path
+from typing import Callable, Iterable
+
+from .errors import InputError
+from .fmu_cache import sha256_of
+from .runs import RunSpec, execute
+
+ALLOWED_FAILURES = 2  # a run whose worker died this many times is recorded as failed
+RETRIES = 1  # reruns of a task that raised (the run function itself never raises)
+
+
+def _quiet_dask() -> None:
+    # a worker killed or a cluster closed on Ctrl-C is handled here; Dask's own warnings
+    # about it (and its tracebacks) would bury the one line the user needs
+    for name in ("distributed", "distributed.nanny", "distributed.scheduler",
+                 "distributed.worker", "distributed.core", "distributed.client",
+                 "distributed.batched", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+class Executor:
+    """``with Executor(workers=2) as ex: ex.run(specs, fmu_files, on_result)``."""
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 retries: int = RETRIES):
+        if workers is not None and workers < 1:
+            raise InputError(f"--workers {workers}: expected a whole number >= 1")
+        if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://",
+                                                              "ucx://", "ws://", "wss://")):
+            raise InputError(f"--scheduler {scheduler}: expected an address such as "
+                             "tcp://HOST:8786")
+        self.scheduler = scheduler
+        self.workers = workers
+        self.retries = retries
+        self.cluster = None
+        self.client = None
+
+    def __enter__(self) -> "Executor":
+        import dask
+        from distributed import Client, LocalCluster
+
+        _quiet_dask()
+        dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+                         "distributed.worker.daemon": False})
+        if self.scheduler:
+            try:
+                self.client = Client(self.scheduler, timeout="10s")
+            except (OSError, TimeoutError) as e:
+                raise InputError(f"--scheduler {self.scheduler}: cannot connect ({e})") from None
+        else:
+            n = self.workers or os.cpu_count() or 1
+            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                        dashboard_address=None, silence_logs=logging.CRITICAL)
+            self.client = Client(self.cluster)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for closer in (self.client, self.cluster):
+            if closer is not None:
+                try:
+                    closer.close()
+                except Exception:  # closing after Ctrl-C or a dead worker: nothing to save
+                    pass
+
+    def n_workers(self) -> int:
+        return len(self.client.scheduler_info(n_workers=-1).get("workers", {})) \
+            if self.client else 0
+
+    def run(self, specs: list[RunSpec], fmu_files: dict[str, Path],
+            on_result: Callable[[dict], None], progress: bool = False) -> None:
+        """Run every spec; ``on_result(result)`` in the order they finish. ``fmu_files``:
+        sha256 -> local file of every FMU the specs name."""
+        from distributed import as_completed
+
+        if not specs:
+            return
+        needed = sorted({sha for s in specs for sha in s.fmus.values()})
+        blobs = self.client.scatter({sha: Path(fmu_files[sha]).read_bytes() for sha in needed},
+                                    broadcast=True, hash=False)
+        futures = {}
+        for s in specs:
+            f = self.client.submit(execute, s, {sha: blobs[sha] for sha in set(s.fmus.values())},
+                                   pure=False, retries=self.retries)
+            futures[f] = s
+        bar = _bar(len(specs), progress)
+        pending = set(futures)
+        try:
+            for f in as_completed(list(futures)):
+                pending.discard(f)
+                on_result(_result_of(f, futures[f]))
+                if bar is not None:
+                    bar.update(1)
+        except KeyboardInterrupt:
+            self.client.cancel(list(pending), force=True)
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+
+
+def _result_of(f, spec: RunSpec) -> dict:
+    """The run's result dict; a task that never completed becomes a failed run with why."""
+    try:
+        return f.result()
+    except KeyboardInterrupt:
+        raise
+    except BaseException as e:  # KilledWorker, CancelledError, a worker-side exception
+        name = type(e).__name__
+        why = "its worker died" if name == "KilledWorker" else f"{name}: {e}"
+        return {"key": spec.key, "label": spec.label, "metrics": None, "status": "failed",
+                "error": f"not run: {why} (tried {ALLOWED_FAILURES} times)"
+                if name == "KilledWorker" else f"not run: {why}",
+                "ended_by": None, "real_time_factor": None, "loop_time_s": None,
+                "wall_time_s": None, "worker": None, "files": {}}
+
+
+def _bar(n: int, progress: bool):
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=n, unit="run", desc="runs")
+
+
+def fmu_files_of(paths: Iterable[Path]) -> dict[str, Path]:
+    return {sha256_of(p): Path(p) for p in paths}

@@ -1,0 +1,101 @@
+"""Parameter sweeps: the points of a sampler (:mod:`.samplers`) run on Dask (:mod:`.executor`)
+and stored as they finish (:mod:`.store`).
+
+``cosim sweep SCENARIO --grid ctrl.kp=100,200,400 --grid ctrl.kd=10,20`` runs the Cartesian
+product; ``--vary K=DIST --samples N --sampler random|lhs --seed S`` runs N seeded draws (at
+every grid point, if both are given). The study folder (``--out``; by default one named after
+the scenario and a hash of the command, so the same command finds it again) holds
+``runs.sqlite`` (one row per finished run), ``sweep.csv`` and the plots exported from it, and
+``pointNNNN/`` (``run.json``, ``recording.npz``) per point unless ``--no-recordings``.
+Running the same command again runs only what is not in the store.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .executor import Executor
+from .prepare import check_points, prepare
+from .runs import package_version, write_files
+from .store import RunRow, Store
+
+STUDY = "sweep"
+
+
+@dataclass
+class SweepResult:
+    out_dir: Path
+    param_names: list[str]
+    rows: list[tuple[str, dict, RunRow | None]]  # label, point, stored row
+    skipped: int = 0  # runs found in the store, not run again
+    interrupted: bool = False
+    plots: list[Path] = field(default_factory=list)
+
+    @property
+    def failed(self) -> list:
+        return [r for _, _, r in self.rows if r is None or r.status != "ok"]
+
+
+def default_folder_name(scenario: str, variant, sets, options: dict) -> str:
+    """<scenario>-sweep-<hash of the command>: the same command finds its store again."""
+    doc = json.dumps({"scenario": str(Path(scenario).resolve()), "variant": variant,
+                      "sets": list(sets or []), **options}, sort_keys=True, default=str)
+    return hashlib.sha256(doc.encode()).hexdigest()[:10]
+
+
+def store_result(store: Store, result: dict, spec, position: int, study: str,
+                 out_dir: Path | None) -> RunRow:
+    """Write one finished run: its files (if kept) and its row, at once."""
+    if out_dir is not None and result.get("files"):
+        write_files(out_dir / result["label"], result["files"])
+    row = RunRow(key=spec.key, study=study, label=spec.label, position=position,
+                 variant=spec.scenario.variant, sets=spec.sets, params=spec.params,
+                 metrics=result.get("metrics"), status=result["status"],
+                 error=result.get("error"), ended_by=result.get("ended_by"),
+                 wall_time_s=result.get("wall_time_s"), loop_time_s=result.get("loop_time_s"),
+                 real_time_factor=result.get("real_time_factor"), worker=result.get("worker"),
+                 version=package_version())
+    store.put(row)
+    return row
+
+
+def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = None,
+          sets: list[str] | None = None, workers: int | None = None,
+          scheduler: str | None = None, progress: bool = True, stop: str | None = None,
+          keep_recordings: bool = True, plot: bool = True) -> SweepResult:
+    """Run every point not yet in the store of ``out_dir``; export sweep.csv (and plots)."""
+    prep = prepare(scenario, variant, sets)
+    check_points(prep, points, stop=stop)
+    param_names = list(dict.fromkeys(k for p in points for k in p))
+    specs = [prep.spec(f"point{i:04d}", p, stop=stop, keep_files=keep_recordings)
+             for i, p in enumerate(points)]
+    first: dict[str, tuple[int, object]] = {}
+    for i, s in enumerate(specs):  # a point drawn twice is run once
+        first.setdefault(s.key, (i, s))
+    out_dir = Path(out_dir)
+    store = Store(out_dir)
+    done = store.done_keys()
+    todo = [s for _, s in first.values() if s.key not in done]
+    result = SweepResult(out_dir, param_names, [], skipped=len(first) - len(todo))
+    try:
+        if todo:
+            with Executor(scheduler, workers) as ex:
+                ex.run(todo, prep.fmu_files, lambda r: store_result(
+                    store, r, first[r["key"]][1], first[r["key"]][0], STUDY,
+                    out_dir if keep_recordings else None), progress=progress)
+    except KeyboardInterrupt:
+        result.interrupted = True
+        raise
+    finally:
+        entries = [(s.label, s.key, s.params) for s in specs]
+        stored = store.export_csv(out_dir / "sweep.csv", entries, param_names)
+        result.rows = [(label, s.params, r) for (label, r), s in zip(stored, specs)]
+        if plot and not result.interrupted:
+            from .plots import sweep_plots
+
+            result.plots = sweep_plots(out_dir, param_names, result.rows)
+        store.close()
+    return result
