@@ -69,7 +69,8 @@ class Executor:
         else:
             n = self.workers or os.cpu_count() or 1
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.CRITICAL)
+                                        dashboard_address="127.0.0.1:0", host="127.0.0.1",
+                                        silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
         return self
 

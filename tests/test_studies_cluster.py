@@ -1,0 +1,130 @@
+"""A real Dask cluster on localhost: a `dask scheduler` and two `dask worker` processes on
+random free ports, each in its own process group and always torn down. A sweep on it gives
+the same results as on the embedded cluster, bit for bit, and survives a worker killed
+mid-sweep. The workers get the FMUs as bytes (their cache folder starts empty)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.studies.sweep import sweep
+
+from test_studies_store import ROOT, rows_in, slow_msd
+
+EXAMPLE = ROOT / "scenarios/examples/msd_pid.yaml"
+GRID = [{"ctrl.kp": kp, "ctrl.kd": kd} for kp in (100.0, 400.0) for kd in (10.0, 40.0)]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class LocalDaskCluster:
+    def __init__(self, tmp: Path, n_workers: int = 2):
+        self.procs: list[subprocess.Popen] = []
+        self.workers: list[subprocess.Popen] = []
+        port = free_port()
+        self.address = f"tcp://127.0.0.1:{port}"
+        self.cache = tmp / "worker-fmu-cache"
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "COSIM_FMU_CACHE": str(self.cache)}
+        dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+        self._start(dask + ["--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                    env, tmp / "scheduler.log")
+        for i in range(n_workers):
+            p = self._start([sys.executable, "-m", "distributed.cli.dask_worker", self.address,
+                             "--nthreads", "1", "--no-nanny", "--no-dashboard", "--name",
+                             f"w{i}", "--local-directory", str(tmp / f"w{i}")], env,
+                            tmp / f"worker{i}.log")
+            self.workers.append(p)
+        from distributed import Client
+
+        with Client(self.address, timeout="30s") as c:
+            c.wait_for_workers(n_workers, timeout=60)
+
+    def _start(self, cmd, env, log: Path) -> subprocess.Popen:
+        p = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=open(log, "w"),
+                             stderr=subprocess.STDOUT, start_new_session=True)
+        self.procs.append(p)
+        return p
+
+    def kill_worker(self, i: int) -> None:
+        os.killpg(self.workers[i].pid, signal.SIGKILL)
+
+    def close(self) -> None:
+        for p in reversed(self.procs):
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait(timeout=30)
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    cluster = LocalDaskCluster(tmp_path)
+    yield cluster
+    cluster.close()
+    assert all(p.poll() is not None for p in cluster.procs)
+
+
+def _recordings(folder: Path) -> dict:
+    out = {}
+    for d in sorted(folder.glob("point*")):
+        with np.load(d / "recording.npz") as z:
+            out[d.name] = {k: z[k].tobytes() for k in z.files}
+    return out
+
+
+def test_external_cluster_gives_the_embedded_results_bit_for_bit(built_fmus, tmp_path,
+                                                                 dask_cluster):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    ext = sweep(EXAMPLE, GRID, tmp_path / "ext", scheduler=dask_cluster.address,
+                progress=False, plot=False)
+    emb = sweep(EXAMPLE, GRID, tmp_path / "emb", workers=2, progress=False, plot=False)
+    assert [r.status for _, _, r in ext.rows] == ["ok"] * 4
+    assert [r.metrics for _, _, r in ext.rows] == [r.metrics for _, _, r in emb.rows]
+    rec_ext, rec_emb = _recordings(tmp_path / "ext"), _recordings(tmp_path / "emb")
+    assert len(rec_ext) == 4 and rec_ext == rec_emb
+    # the remote workers ran from their own cache, filled with the bytes they were sent
+    assert len(list(dask_cluster.cache.glob("*.fmu"))) == 2
+    workers = {r.worker for _, _, r in ext.rows}
+    assert all(w and w.split(":")[0] == socket.gethostname() for w in workers)
+
+
+def test_a_worker_killed_mid_sweep_loses_no_run(built_fmus, tmp_path, dask_cluster):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 200.0)
+    points = [{"ctrl.kp": 100.0 + 20 * i} for i in range(10)]
+    out = tmp_path / "study"
+    killed = threading.Event()
+
+    def killer():
+        deadline = time.monotonic() + 120
+        while rows_in(out / "runs.sqlite") < 2 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        dask_cluster.kill_worker(0)
+        killed.set()
+
+    t = threading.Thread(target=killer, daemon=True)
+    t.start()
+    res = sweep(scenario, points, out, scheduler=dask_cluster.address, progress=False,
+                keep_recordings=False, plot=False)
+    t.join(timeout=5)
+    assert killed.is_set() and dask_cluster.workers[0].poll() is not None
+    assert [r.status if r else None for _, _, r in res.rows] == ["ok"] * 10
+    with sqlite3.connect(out / "runs.sqlite") as c:
+        workers = {w for (w,) in c.execute("SELECT worker FROM runs")}
+    assert len(workers) == 2  # both ran some before one died; the survivor ran the rest

@@ -1,0 +1,112 @@
+"""The results store: a row per finished run, written at once; the same command resumes;
+kill -9 loses at most the runs in flight; bad sweep input is one line, exit 2, before any run."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = str(ROOT / "scenarios/examples/msd_pid.yaml")
+
+
+def slow_msd(tmp_path: Path, stop_time: float) -> Path:
+    """The PID example, long enough that a sweep of it can be killed mid-way."""
+    text = (ROOT / "scenarios/examples/msd_pid.yaml").read_text()
+    text = text.replace("stop_time: 5.0", f"stop_time: {stop_time}").replace(
+        "interval: 0.01", "interval: 0.1")
+    path = tmp_path / "msd_long.yaml"
+    path.write_text(text)
+    return path
+
+
+def rows_in(db: Path) -> int:
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(db, timeout=5) as c:
+            return c.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    except sqlite3.OperationalError:  # the table is not created yet
+        return 0
+
+
+def test_rerunning_the_same_sweep_runs_nothing_again(built_fmus, tmp_path, capsys):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    args = ["sweep", EXAMPLE, "--grid", "ctrl.kd=10,40", "--grid", "ctrl.kp=100,400",
+            "--workers", "2", "--out", str(tmp_path), "--no-progress", "--no-recordings"]
+    assert main(args) == 0
+    first = list(csv.DictReader(open(tmp_path / "sweep.csv")))
+    assert main(args + ["--grid", "ctrl.ki=200"]) == 0  # a new key: new runs
+    assert "found in the store" not in capsys.readouterr().out
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "4 found in the store, not run again" in out
+    again = list(csv.DictReader(open(tmp_path / "sweep.csv")))
+    assert again == first
+    with sqlite3.connect(tmp_path / "runs.sqlite") as c:
+        n, versions, workers = c.execute(
+            "SELECT COUNT(*), COUNT(DISTINCT version), COUNT(worker) FROM runs").fetchone()
+    assert n == 8 and versions == 1 and workers == 8
+    assert not (tmp_path / "point0000").exists()  # --no-recordings
+
+
+def test_kill_9_loses_at_most_the_runs_in_flight(built_fmus, tmp_path):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 400.0)
+    out = tmp_path / "study"
+    n_points = 16
+    args = ["sweep", str(scenario), "--grid",
+            "ctrl.kp=" + ",".join(str(100 + 10 * i) for i in range(n_points)),
+            "--workers", "1", "--out", str(out), "--no-progress", "--no-recordings"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while rows_in(out / "runs.sqlite") < 3 and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+    finally:  # kill -9 the sweep and its cluster (its own process group)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    kept = rows_in(out / "runs.sqlite")
+    assert 3 <= kept < n_points
+    with sqlite3.connect(out / "runs.sqlite") as c:
+        assert c.execute("SELECT COUNT(*) FROM runs WHERE status = 'ok' AND metrics IS NOT "
+                         "NULL").fetchone()[0] == kept
+    t0 = time.monotonic()
+    assert main(args) == 0
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert len(rows) == n_points and all(r["status"] == "ok" for r in rows)
+    with sqlite3.connect(out / "runs.sqlite") as c:
+        assert c.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == n_points
+    assert time.monotonic() - t0 < 120
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--grid", "ctrl.kp=1,2", "--grid", "ctrl.kp=3"], "--grid ctrl.kp: given twice"),
+    (["--grid", "ctrl.kpp=1,2"], "kpp"),
+    (["--grid", "ctrl.kp=1,2", "--workers", "0"], "--workers 0: expected a whole number >= 1"),
+    (["--vary", "ctrl.kp=uniform(1,2)"], "--vary needs --samples"),
+    (["--grid", "ctrl.kp=1,abc"], "abc"),
+])
+def test_bad_sweep_input_is_one_line_exit_2_before_any_run(built_fmus, tmp_path, capsys, argv,
+                                                           message):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    out = tmp_path / "o"
+    assert main(["sweep", EXAMPLE, *argv, "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], err
+    assert "Traceback" not in err[0]
+    assert not (out / "runs.sqlite").exists()  # nothing ran
