@@ -110,3 +110,36 @@ def test_bad_sweep_input_is_one_line_exit_2_before_any_run(built_fmus, tmp_path,
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], err
     assert "Traceback" not in err[0]
     assert not (out / "runs.sqlite").exists()  # nothing ran
+
+
+def test_ctrl_c_cancels_the_queue_keeps_the_finished_runs_and_exits_130(built_fmus, tmp_path):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 400.0)
+    out = tmp_path / "study"
+    args = ["sweep", str(scenario), "--grid",
+            "ctrl.kp=" + ",".join(str(100 + 10 * i) for i in range(20)),
+            "--workers", "2", "--out", str(out), "--no-progress", "--no-recordings"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while rows_in(out / "runs.sqlite") < 2 and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        rc = proc.wait(timeout=60)
+        err = proc.stderr.read().decode()
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # the whole group, should anything be left
+        except ProcessLookupError:
+            pass
+    assert rc == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    done = [r for r in rows if r["status"] == "ok"]
+    assert len(rows) == 20 and 2 <= len(done) < 20
+    assert {r["status"] for r in rows} <= {"ok", "not run"}
+    assert rows_in(out / "runs.sqlite") == len(done)

@@ -15,8 +15,11 @@ with ``dask scheduler`` / ``dask worker``). Both go through the same code below.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import signal
+import threading
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -35,6 +38,18 @@ def _quiet_dask() -> None:
                  "distributed.worker", "distributed.core", "distributed.client",
                  "distributed.batched", "tornado", "asyncio"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 class Executor:
@@ -68,9 +83,12 @@ class Executor:
                 raise InputError(f"--scheduler {self.scheduler}: cannot connect ({e})") from None
         else:
             n = self.workers or os.cpu_count() or 1
-            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                        dashboard_address="127.0.0.1:0", host="127.0.0.1",
-                                        silence_logs=logging.CRITICAL)
+            # the worker processes inherit an ignored SIGINT (Python keeps it ignored), so a
+            # terminal's Ctrl-C reaches only this process, which cancels and closes them
+            with _sigint_ignored():
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                            dashboard_address="127.0.0.1:0", host="127.0.0.1",
+                                            silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
         return self
 
