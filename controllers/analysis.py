@@ -1,0 +1,655 @@
+"""Linearised discrete loops of a scenario, for stability margins before simulating.
+
+Both loops are sampled at the controllers' period T_s, with the master's Gauss-Seidel
+schedule (the plant's outputs are state-only; est -> adm -> ik -> pos add no delay within a
+sample) and the plant's own integrator: T_s / physics_dt steps of semi-implicit Euler with
+the input held (which, unlike an exact ZOH discretisation, has no zero at z = -1: it decides
+the loops near the Nyquist frequency, where this plant goes unstable first).
+
+1. **Inner loop, per joint j** (``position_controller``). Computed torque cancels the arm's
+   dynamics, so joint j is a double integrator in acceleration, times the controller's mass
+   error (M_hat / M = 1 + mass_error_pct / 100). Position and velocity are measured
+   (``plant.q``, ``plant.qd``). Mode 0/1 (CTC, CTC-USDE): a = Kp e + Kd de. Mode 2 (CTC-USDE-ST,
+   eq. 20): a = eta de + (T1 |S|^1/2 sign S + T2 int sign S) / M_jj, S = de + eta e, the two
+   nonlinear terms replaced by their describing-function gains at an amplitude A of S
+   (``st_amplitude``, rad/s): 1.1128 T1 / sqrt(A) and 4 T2 / (pi A) on a forward-Euler
+   integral. The analysis also reports the smallest A at which that loop is stable: below it
+   the ST terms chatter (a limit cycle of about that amplitude). USDE is left out: with an
+   exact model it estimates zero. L_j is broken at the plant input.
+2. **Force loop** along the surface normal (z of {B}; the ``admittance``'s force axis):
+   admittance -> IK (closed-loop IK, K_ik, exact kinematics) -> the joints' laws combined at
+   the tip with the weights w_j = J_zj (J^-1)_jz of the Jacobian at the contact pose
+   (sum w_j = 1) -> tip of operational-space mass m_t (MuJoCo's mass matrix at that pose) ->
+   pipe contact k, c (``fmus/plant/model.py``, the plant's ``pipe_material``) -> F/T sensor,
+   which also measures the probe's own inertial force (mass + added mass), through the plant's
+   first-order low-pass (``ft_cutoff``, one physics step late) -> estimator (static) -> back to
+   the admittance and, fed forward (-J^T F_ext_B), to the arm. Mode 1 (eqs. 21-24, division
+   free): Md ddE + Bd dE = (1 + Kp) f_e - Kv dE_f + lambda v, lambda = beta |F_d|, dE_f the
+   tau_f-filtered derivative; mode 0 (eq. 3): Md ddE + Bd dE + Kd E = f_e; each the exact ZOH
+   discretisation with X_c = X_d - E[k+1] fed through in the same sample, as in the FMU.
+   L is broken at X_c.
+
+Delays and actuator: a plant that declares ``tau_delay`` / ``command_delay`` (s, on the
+torque) or ``sensor_delay`` / ``ft_delay`` (s, on the F/T reading) gets that many samples of
+delay; ``torque_bandwidth`` (Hz) a first-order lag on the torque. Every number comes from the
+scenario (its values, else the FMU's start values). Not modelled: dry friction, joint
+elasticity, saturations, rate limits, the flow.
+
+Margins: gain margin (factor), phase margin (deg), delay margin (s: phase margin / crossover
+frequency: the extra delay the loop tolerates), from the loop's frequency response; stability
+from the closed loop's poles (all inside the unit circle).
+
+What it predicts, measured (tests/test_analysis.py): the inner loop's sampled-data limit on
+Kd (mode 1) within 10 % of the simulated one. In mode 2 the force loop's first instability
+is a period-2 (Nyquist) oscillation through the probe's inertia on the sensor, as simulated;
+where it starts depends on A, so the Kv or Md at which it begins is predicted only roughly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+DF_SQRT = 1.1128  # describing-function gain of |x|^1/2 sign x at amplitude A is DF_SQRT/sqrt(A)
+DEFAULT_ST_AMPLITUDE = 1e-3  # rad/s, amplitude of S at which the ST terms are linearised
+PM_LIMIT_DEG = 30.0  # default phase-margin limit of the tuner's pre-check
+
+
+# ----------------------------------------------------------------------------- parameters
+
+
+@dataclass
+class JointLoop:
+    joint: int  # 1..6
+    weight: float  # w_j = J_zj (J^-1)_jz: share of the tip's z motion
+    inertia: float  # M_jj (kg.m2)
+    loop: object = None  # discrete L_j (python-control)
+    closed: object = None  # q_c -> q
+    stable: bool = False
+    gm: float = math.nan
+    pm_deg: float = math.nan
+    delay_margin_s: float = math.nan
+    crossover_rad_s: float = math.nan
+    bandwidth_rad_s: float = math.nan
+    chatter_amplitude: float | None = None  # mode 2: smallest stable A of S (rad/s)
+
+
+@dataclass
+class LoopAnalysis:
+    scenario: str
+    variant: str | None
+    T_s: float
+    params: dict  # every number the model used, by name
+    joints: list[JointLoop] = field(default_factory=list)
+    force_loop: object = None  # discrete L (python-control), broken at X_c
+    force_closed: object = None  # F_d -> f_e (closed loop)
+    force_stable: bool = False
+    force_gm: float = math.nan
+    force_pm_deg: float = math.nan
+    force_delay_margin_s: float = math.nan
+    force_crossover_rad_s: float = math.nan
+    force_poles_max: float = math.nan  # largest |pole| of the closed force loop
+
+    def ok(self, pm_limit_deg: float = PM_LIMIT_DEG) -> tuple[bool, str]:
+        """Whether every loop is stable with at least ``pm_limit_deg`` of phase margin; why not."""
+        if not self.force_stable:
+            return False, f"force loop unstable (largest closed-loop |pole| " \
+                          f"{self.force_poles_max:.4f})"
+        if not math.isnan(self.force_pm_deg) and self.force_pm_deg < pm_limit_deg:
+            return False, f"force-loop phase margin {self.force_pm_deg:.1f} deg < " \
+                          f"{pm_limit_deg:g} deg"
+        for j in self.joints:
+            if not j.stable:
+                return False, f"joint {j.joint} inner loop unstable"
+        return True, "stable"
+
+
+class _Values:
+    """A component's parameter values: the scenario's, else the FMU's start values."""
+
+    def __init__(self, resolved, comp: str | None):
+        self.comp = comp
+        self.values = resolved.values.get(comp, {}) if comp else {}
+        self.model = resolved.models.get(comp) if comp else None
+
+    def has(self, name: str) -> bool:
+        return self.model is not None and (name in self.model.variables or
+                                           f"{name}[1]" in self.model.variables)
+
+    def get(self, name: str, default=None):
+        if self.model is None:
+            return default
+        if name in self.model.variables:
+            v = self.values.get(name, self.model.variables[name].start)
+            return default if v is None else float(v)
+        vec = self.model.vectors().get(name)
+        if vec:
+            return [float(self.values.get(n, self.model.variables[n].start)) for n in vec]
+        return default
+
+    def first(self, names, default=0.0):
+        for n in names:
+            if self.has(n):
+                return self.get(n)
+        return default
+
+
+def _component(resolved, fmu_name: str) -> str | None:
+    for name, spec in resolved.scenario.components.items():
+        if spec.project_fmu == fmu_name:
+            return name
+    return None
+
+
+def contact_pose(pipe_top_z: float | None = None):
+    """Joint angles with the tool tip on the pipe's top below the home pose (probe down, home
+    orientation), by Newton steps on MuJoCo's site Jacobian; returns (model, data, q)."""
+    import mujoco
+
+    from fmus.plant import model as pm
+
+    m = pm.load_model()
+    d = mujoco.MjData(m)
+    d.qpos[:] = pm.home_q0(m)
+    mujoco.mj_kinematics(m, d)
+    site = m.site(pm.TOOL_SITE).id
+    target = d.site_xpos[site].copy()
+    if pipe_top_z is not None:
+        target[2] = pipe_top_z
+    r_goal = d.site_xmat[site].reshape(3, 3).copy()
+    jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    for _ in range(30):
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        r = d.site_xmat[site].reshape(3, 3)
+        e_o = 0.5 * sum(np.cross(r[:, i], r_goal[:, i]) for i in range(3))
+        err = np.concatenate([target - d.site_xpos[site], e_o])
+        if np.linalg.norm(err) < 1e-10:
+            break
+        mujoco.mj_jacSite(m, d, jp, jr, site)
+        d.qpos[:] += np.linalg.solve(np.vstack([jp, jr]), err)
+    mujoco.mj_forward(m, d)
+    return m, d, d.qpos.copy()
+
+
+def _arm_at_contact(plant: _Values):
+    """Weights w_j, joint inertias M_jj and the tip's operational-space mass along z."""
+    import mujoco
+
+    from fmus.plant import model as pm
+
+    pipe_pos = plant.get("pipe_pos_B", [0.6, 0.0, -0.3])
+    m, d, _ = contact_pose(pipe_pos[2] + pm.PIPE_RADIUS)
+    jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    mujoco.mj_jacSite(m, d, jp, jr, m.site(pm.TOOL_SITE).id)
+    jac = np.vstack([jp, jr])
+    jinv = np.linalg.inv(jac)
+    weights = jac[2, :] * jinv[:, 2]
+    mm = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, mm)
+    lam = jac @ np.linalg.solve(mm, jac.T)
+    return weights, np.diag(mm).copy(), 1.0 / lam[2, 2]
+
+
+def scenario_parameters(resolved) -> dict:
+    """Every number the loop models need, read from the resolved scenario."""
+    from fmus.plant import model as pm
+
+    sc = resolved.scenario
+    adm = _Values(resolved, _component(resolved, "admittance"))
+    pos = _Values(resolved, _component(resolved, "position_controller"))
+    plant = _Values(resolved, _component(resolved, "plant"))
+    task = _Values(resolved, _component(resolved, "task"))
+    if pos.model is None:
+        from cosim.errors import CosimError
+
+        raise CosimError(f"{sc.path}: loop analysis needs a position_controller component "
+                         "(and an admittance for the force loop)")
+    ts_comp = _component(resolved, "position_controller")
+    T_s = resolved.steps[ts_comp]
+    axis = int(adm.get("force_axis", 3)) if adm.model else 3
+    material = int(plant.get("pipe_material", 1))
+    mat = pm.pipe_materials()[material]
+    weights, inertias, m_tip = _arm_at_contact(plant)
+    tool = pm.tool_params()
+    probe = pm.hydro_params()[pm.TOOL_BODY]
+    # the probe's mass and its added mass along its axis (the probe is along z of {B} here)
+    m_tool = tool.mass + plant.get("hydro_added_mass_scale", 1.0) * float(probe.m_added[2])
+    f_d = abs(task.get("F_d", 10.0)) if task.model else 10.0
+    mode_adm = int(adm.get("mode", 1)) if adm.model else None
+    gate = adm.get("F_gate", 0.5) if adm.model else 0.0
+    ax = axis - 1
+    p = {
+        "T_s": T_s, "physics_dt": plant.get("physics_dt", T_s),
+        "n_substeps": T_s / plant.get("physics_dt", T_s),
+        "pipe_material": material, "pipe_name": mat.name,
+        "k_contact": mat.stiffness, "c_contact": mat.damping,
+        "ft_cutoff_hz": plant.get("ft_cutoff", 0.0),
+        "torque_delay_s": plant.first(("tau_delay", "command_delay"), 0.0),
+        "sensor_delay_s": plant.first(("sensor_delay", "ft_delay"), 0.0),
+        "torque_bandwidth_hz": plant.first(("torque_bandwidth",), 0.0),
+        "m_tip": float(m_tip), "m_tool": float(m_tool), "weights": [float(w) for w in weights],
+        "inertias": [float(x) for x in inertias],
+        "pos_mode": int(pos.get("mode", 2)), "mass_error_pct": pos.get("mass_error_pct", 0.0),
+        "Kp_joint": pos.get("Kp"), "Kd_joint": pos.get("Kd"), "eta": pos.get("eta"),
+        "T1": pos.get("T1"), "T2": pos.get("T2"), "st_scale_by_M": int(pos.get("st_scale_by_M", 0)),
+        "adm_mode": (1 if mode_adm == 1 and f_d > gate else 0) if adm.model else None,
+        "F_d": f_d,
+    }
+    ik = _Values(resolved, _component(resolved, "ik"))
+    p["K_ik"] = ik.get("K_ik")[ax] if ik.model else 1.0 / T_s
+    if adm.model:
+        p.update(Md=adm.get("Md")[ax], Bd=adm.get("Bd")[ax], Kd=adm.get("Kd")[ax],
+                 Kp=adm.get("Kp"), Kv=adm.get("Kv"), beta=adm.get("beta"),
+                 tau_f=max(adm.get("tau_f"), 1e-6), force_axis=axis)
+    p["scenario_name"] = sc.name
+    return p
+
+
+# ----------------------------------------------------------------------------- loop models
+
+
+def _ct():
+    import control
+
+    return control
+
+
+def _delay(n: int, T_s: float):
+    ct = _ct()
+    return ct.tf([1.0], [1.0] + [0.0] * n, T_s) if n > 0 else ct.tf([1.0], [1.0], T_s)
+
+
+def _joint_terms(p: dict, j: int, amplitude: float) -> tuple[float, float, float, float]:
+    """Joint j's linearised law a = P_e e + P_de de + xi, xi[k+1] = xi[k] + T_s (I_e e +
+    I_de de) (e = q_c - q, de = qd_c - qd): returns (P_e, P_de, I_e, I_de), already times
+    the computed-torque gain M_hat / M."""
+    gain = 1.0 + p["mass_error_pct"] / 100.0
+    if p["pos_mode"] in (0, 1):
+        return gain * p["Kp_joint"][j], gain * p["Kd_joint"][j], 0.0, 0.0
+    eta = p["eta"][j]
+    scale = 1.0 if p["st_scale_by_M"] else 1.0 / p["inertias"][j]
+    k1 = DF_SQRT * p["T1"][j] / math.sqrt(amplitude) * scale
+    k2 = 4.0 / (math.pi * amplitude) * p["T2"][j] * scale
+    # a = eta de + k1 S + k2 int(S), S = de + eta e (the ST integral is forward Euler)
+    return gain * k1 * eta, gain * (eta + k1), gain * k2 * eta, gain * k2
+
+
+def _controller(terms, T_s: float, name: str):
+    """The law of _joint_terms as a discrete state-space block: inputs e, de; output a."""
+    ct = _ct()
+    pe, pde, ie, ide = terms
+    if ie == 0.0 and ide == 0.0:
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[pe, pde]], T_s,
+                     inputs=["e", "de"], outputs=["a"], name=name)
+    return ct.ss([[1.0]], [[T_s * ie, T_s * ide]], [[1.0]], [[pe, pde]], T_s,
+                 inputs=["e", "de"], outputs=["a"], name=name)
+
+
+def _tip_controller(p: dict, amplitude: float, name: str = "ctrl"):
+    """The joints' laws seen at the tip along z: sum_j w_j (law of joint j)."""
+    terms = np.zeros(4)
+    for j in range(6):
+        terms += p["weights"][j] * np.array(_joint_terms(p, j, amplitude))
+    return _controller(tuple(terms), p["T_s"], name)
+
+
+def _semi_implicit(acc_x: np.ndarray, acc_u: np.ndarray, p: dict):
+    """One communication step of the plant's integrator, as the MuJoCo plant does it:
+    T_s / physics_dt steps of semi-implicit Euler (v+ = v + dt a(x, v, u), x+ = x + dt v+)
+    with the input held. Unlike an exact ZOH discretisation this has no zero at z = -1, which
+    decides the loops near the Nyquist frequency. Returns (A, B) over states [x, v]."""
+    dt = p["physics_dt"]
+    n = max(1, int(round(p["T_s"] / dt)))
+    a1 = np.array([[1.0, 0.0], [0.0, 1.0]]) + dt * np.vstack([np.zeros((1, 2)), acc_x])
+    b1 = dt * np.vstack([np.zeros((1, acc_u.shape[1])), acc_u])
+    # x+ = x + dt v+: fold the updated velocity into the position row
+    a1[0] += dt * a1[1]
+    b1[0] += dt * b1[1]
+    a, b = np.eye(2), np.zeros_like(b1)
+    for _ in range(n):
+        a, b = a1 @ a, a1 @ b + b1
+    return a, b
+
+
+def _actuator(p: dict, name: str):
+    """Commanded -> applied acceleration: torque delay (samples) and torque bandwidth."""
+    ct = _ct()
+    T_s = p["T_s"]
+    blocks = []
+    n = int(round(p["torque_delay_s"] / T_s))
+    if n > 0:
+        blocks.append(ct.ss(_delay(n, T_s)))
+    wb = 2 * math.pi * p["torque_bandwidth_hz"]
+    if wb > 0:
+        blocks.append(ct.c2d(ct.ss(ct.tf([wb], [1.0, wb])), T_s, "zoh"))
+    sys = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], T_s)
+    for b in blocks:
+        sys = b * sys
+    return ct.ss(sys, inputs=["a_cmd"], outputs=["a_act"], name=name)
+
+
+def _ik_difference(T_s: float, inp: str, out: str, name: str):
+    """qd_c[k] = (q_c[k] - q_c[k-1]) / T_s, as the IK outputs its velocity."""
+    ct = _ct()
+    return ct.ss([[0.0]], [[1.0]], [[-1.0 / T_s]], [[1.0 / T_s]], T_s, inputs=[inp],
+                 outputs=[out], name=name)
+
+
+def joint_loop(p: dict, j: int, amplitude: float = DEFAULT_ST_AMPLITUDE) -> JointLoop:
+    """Inner loop of joint j (0-based): L broken at the plant input; closed q_c -> q."""
+    ct = _ct()
+    T_s = p["T_s"]
+    ad, bd = _semi_implicit(np.zeros((1, 2)), np.ones((1, 1)), p)
+    plant = ct.ss(ad, bd, np.eye(2), np.zeros((2, 1)), T_s, inputs=["a_act"],
+                  outputs=["q", "qd"], name="joint")
+    terms = _joint_terms(p, j, amplitude)
+    blocks = [plant, _actuator(p, "act"), _controller(terms, T_s, "ctrl"),
+              _ik_difference(T_s, "q_c", "qd_c", "ik"),
+              ct.summing_junction(["q_c", "-q"], "e", name="se", dt=T_s),
+              ct.summing_junction(["qd_c", "-qd"], "de", name="sde", dt=T_s)]
+    # open loop at the plant input (reference 0): a_cmd -> -(a of the controller)
+    opened = ct.interconnect(blocks[:2] + [blocks[2]] + [
+        ct.summing_junction(["-q"], "e", name="se", dt=T_s),
+        ct.summing_junction(["-qd"], "de", name="sde", dt=T_s)],
+        inplist=["act.a_cmd"], outlist=["ctrl.a"], dt=T_s, check_unused=False)
+    loop = -opened  # positive a_cmd -> q up -> e down -> a down: L = -(a / a_cmd)
+    closed = ct.interconnect(blocks + [ct.summing_junction(["a"], "a_cmd", name="sa",
+                                                           dt=T_s)],
+                             inplist=["q_c"], outlist=["q"], dt=T_s, check_unused=False)
+    jl = JointLoop(j + 1, p["weights"][j], p["inertias"][j], loop, closed)
+    _margins_into(jl, loop, "joint")
+    jl.bandwidth_rad_s = _bandwidth(closed) if jl.stable else math.nan
+    if p["pos_mode"] == 2:
+        jl.chatter_amplitude = _smallest_stable_amplitude(p, j)
+    return jl
+
+
+def _smallest_stable_amplitude(p: dict, j: int) -> float | None:
+    """Smallest amplitude A of S (log bisection over 1e-9 .. 1e2 rad/s) at which the
+    describing-function loop of joint j is stable: the ST terms chatter below it."""
+    ct = _ct()
+
+    def stable(a):
+        q = dict(p, pos_mode=2)
+        ad, bd = _semi_implicit(np.zeros((1, 2)), np.ones((1, 1)), p)
+        pe, pde, ie, ide = _joint_terms(q, j, a)
+        # closed loop a = -(pe q + pde qd) + xi, xi+ = xi - T_s (ie q + ide qd)
+        A = np.zeros((3, 3))
+        k = np.array([[pe, pde]])
+        A[:2, :2] = ad - bd @ k
+        A[:2, 2:] = bd
+        A[2, :2] = -p["T_s"] * np.array([ie, ide])
+        A[2, 2] = 1.0
+        return bool(np.all(np.abs(np.linalg.eigvals(A)) < 1.0))
+
+    grid = np.logspace(-9, 2, 67)  # 6 per decade: the first stable one, then bisection
+    flags = [stable(a) for a in grid]
+    if flags[0]:
+        return float(grid[0])
+    if not any(flags):
+        return None
+    i = flags.index(True)
+    lo, hi = grid[i - 1], grid[i]
+    for _ in range(30):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if stable(mid) else (mid, hi)
+    return float(hi)
+
+
+def _bandwidth(sys) -> float:
+    """-3 dB frequency of a closed loop (rad/s), up to Nyquist."""
+    ct = _ct()
+    T_s = sys.dt
+    w = np.logspace(-2, math.log10(math.pi / T_s) - 1e-3, 600)
+    mag = np.abs(ct.frequency_response(sys, w).frdata[0, 0])
+    below = np.flatnonzero(mag < mag[0] / math.sqrt(2))
+    return float(w[below[0]]) if below.size else float(w[-1])
+
+
+def _margins_into(obj, loop, prefix: str) -> None:
+    import warnings
+
+    ct = _ct()
+    cl = ct.feedback(loop, 1.0)
+    poles = np.abs(ct.poles(cl))
+    stable = bool(np.all(poles < 1.0 - 1e-12))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gm, pm, _, _, wgc, _ = ct.stability_margins(ct.tf(loop), method="frd")
+    dm = (pm * math.pi / 180.0) / wgc if wgc and math.isfinite(wgc) and wgc > 0 else math.nan
+    if prefix == "joint":
+        obj.stable, obj.gm, obj.pm_deg, obj.crossover_rad_s = stable, gm, pm, wgc
+        obj.delay_margin_s = dm
+    else:
+        obj.force_stable, obj.force_gm, obj.force_pm_deg = stable, gm, pm
+        obj.force_crossover_rad_s, obj.force_delay_margin_s = wgc, dm
+        obj.force_poles_max = float(poles.max()) if poles.size else 0.0
+
+
+def force_loop(p: dict, amplitude: float = DEFAULT_ST_AMPLITUDE):
+    """(L, closed) of the force loop: L broken at X_c, closed F_d -> f_e (both discrete)."""
+    ct = _ct()
+    T_s = p["T_s"]
+    k, c, m_t = p["k_contact"], p["c_contact"], p["m_tip"]
+    # tip along z: m_t x'' + c x' + k x = m_t a_act - F_est (the estimate fed forward, held);
+    # outputs x, v and F_true = -k x - c v (the pipe on the probe, +z up)
+    acc_x, acc_u = np.array([[-k / m_t, -c / m_t]]), np.array([[1.0, -1.0 / m_t]])
+    ad, bd = _semi_implicit(acc_x, acc_u, p)
+    # the F/T sensor sits between the arm and the tool: besides the contact it measures the
+    # tool's own inertial force, -m_tool a, with the acceleration of the same step (the
+    # plant's sensors are evaluated in its acceleration stage); the estimator does not remove
+    # it (it compensates the static weight and buoyancy only)
+    m_tool = p["m_tool"]
+    c_meas = np.array([[-k, -c]]) - m_tool * acc_x
+    d_meas = -m_tool * acc_u
+    tip = ct.ss(ad, bd, np.vstack([np.eye(2), [[-k, -c]], c_meas]),
+                np.vstack([np.zeros((3, 2)), d_meas]), T_s, inputs=["a_act", "F_est"],
+                outputs=["x", "v", "F_true", "F_meas"], name="tip")
+    blocks = [tip, _sensor(p), _actuator(p, "act"), _tip_controller(p, amplitude), _ik(p),
+              ct.summing_junction(["q_c", "-x"], "e", name="se", dt=T_s),
+              ct.summing_junction(["qd_c", "-v"], "de", name="sde", dt=T_s),
+              ct.summing_junction(["a", "qdd_c"], "a_cmd", name="sa", dt=T_s), _admittance(p)]
+    # x_c in -> ... -> admittance -> x_c_out; the loop closes x_c = x_c_out: 1 + L = 0, L = -H
+    h = ct.interconnect(blocks, inplist=["x_c", "F_d"], outlist=["x_c_out"], dt=T_s,
+                        check_unused=False)
+    loop = -h[0, 0]
+    closed = ct.interconnect(
+        blocks + [ct.summing_junction(["x_c_out"], "x_c", name="close", dt=T_s)],
+        inplist=["F_d"], outlist=["f_e"], dt=T_s, check_unused=False)
+    return loop, closed
+
+
+def _ik(p: dict):
+    """The IK along the force axis (closed-loop IK with exact kinematics, tip coordinates):
+    qd_c = v_c + K_ik (x_c - x_ik), x_ik+ = x_ik + T_s qd_c, q_c = x_ik+ (the output is the
+    post-update value), qdd_c = K_ik (v_c - qd_c) (its acceleration feedforward, a_c = a_d on
+    the force axis). Inputs x_c, v_c; outputs q_c, qd_c, qdd_c."""
+    ct = _ct()
+    T_s, k = p["T_s"], p["K_ik"]
+    # state x_ik; u = [x_c, v_c]
+    A = [[1.0 - T_s * k]]
+    B = [[T_s * k, T_s]]
+    C = [[1.0 - T_s * k], [-k], [k * k]]
+    D = [[T_s * k, T_s], [k, 1.0], [-k * k, 0.0]]
+    return ct.ss(A, B, C, D, T_s, inputs=["x_c", "v_c"], outputs=["q_c", "qd_c", "qdd_c"],
+                 name="ik")
+
+
+def _sensor(p: dict):
+    """The plant's F/T low-pass (first order at its physics step, fed with the wrench at the
+    step's start) and any sensor delay: F_meas -> F_est."""
+    ct = _ct()
+    T_s, dt, fc = p["T_s"], p["physics_dt"], p["ft_cutoff_hz"]
+    if fc > 0:
+        alpha = 1.0 - math.exp(-2 * math.pi * fc * dt)
+        if abs(dt - T_s) < 1e-12:
+            sys = ct.ss([[1.0 - alpha]], [[alpha]], [[1.0]], [[0.0]], T_s)
+        else:
+            wf = -math.log(1.0 - alpha) / dt
+            sys = ct.c2d(ct.ss([[-wf]], [[wf]], [[1.0]], [[0.0]]), T_s, "zoh")
+    else:
+        sys = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], T_s)
+    n = int(round(p["sensor_delay_s"] / T_s))
+    if n > 0:
+        sys = ct.ss(_delay(n, T_s)) * sys
+    return ct.ss(sys, inputs=["F_meas"], outputs=["F_est"], name="sensor")
+
+
+def _admittance(p: dict):
+    """The admittance's force axis (perturbation model): inputs F_est (environment on tool,
+    +z up), v (measured tool velocity), F_d (desired, tool on environment); output
+    x_c_out = -E[k+1], v_c = -dE[k+1] (the compliant frame's rate, which the IK gets) and
+    f_e = -F_est (tool on environment)."""
+    ct = _ct()
+    from scipy.linalg import expm
+
+    T_s = p["T_s"]
+    md, bd = p["Md"], p["Bd"]
+    kd = p["Kd"] if p["adm_mode"] == 0 else 0.0
+    a = np.array([[0.0, 1.0], [-kd / md, -bd / md]])
+    big = np.zeros((3, 3))
+    big[:2, :2], big[:2, 2] = a, [0.0, 1.0 / md]
+    e = expm(big * T_s)
+    ad, bz = e[:2, :2], e[:2, 2:3]
+    if p["adm_mode"] == 1:
+        kp, kv, tau = p["Kp"], p["Kv"], p["tau_f"]
+        lam = p["beta"] * p["F_d"]
+        alpha = 1.0 - math.exp(-T_s / tau)
+        # states [E, dE, z_f]; e_f = F_d - f_e = F_d + F_est; de_f = (e_f - z_f) / tau
+        # u = f_e - Kp e_f - Kv de_f + lam v = -F_est - Kp (F_d + F_est) - Kv (e_f - z_f)/tau + lam v
+        # inputs [F_est, v, F_d]
+        du = np.array([[-1.0 - kp - kv / tau, lam, -kp - kv / tau]])
+        cu = np.array([[0.0, 0.0, kv / tau]])  # u's dependence on the states (z_f)
+        A = np.zeros((3, 3))
+        A[:2, :2] = ad
+        A[:2, :] += bz @ cu
+        A[2, 2] = 1.0 - alpha
+        B = np.zeros((3, 3))
+        B[:2, :] = bz @ du
+        B[2, :] = alpha * np.array([1.0, 0.0, 1.0])
+        # outputs: x_c_out = -E[k+1], v_c = -dE[k+1] (rows 0, 1 of A x + B u); f_e = -F_est
+        C = np.vstack([-A[0:2, :], np.zeros((1, 3))])
+        D = np.vstack([-B[0:2, :], [[-1.0, 0.0, 0.0]]])
+    else:
+        # eq. 3: u = -E_f = f_e - F_d = -F_est - F_d; states [E, dE]
+        du = np.array([[-1.0, 0.0, -1.0]])
+        A = ad
+        B = bz @ du
+        C = np.vstack([-A[0:2, :], np.zeros((1, 2))])
+        D = np.vstack([-B[0:2, :], [[-1.0, 0.0, 0.0]]])
+    return ct.ss(A, B, C, D, T_s, inputs=["F_est", "v", "F_d"],
+                 outputs=["x_c_out", "v_c", "f_e"], name="adm")
+
+
+# ----------------------------------------------------------------------------- entry points
+
+
+def analyze_resolved(resolved, st_amplitude: float = DEFAULT_ST_AMPLITUDE,
+                     joints: bool = True) -> LoopAnalysis:
+    p = scenario_parameters(resolved)
+    sc = resolved.scenario
+    res = LoopAnalysis(sc.name, sc.variant, p["T_s"], p)
+    if joints:
+        res.joints = [joint_loop(p, j, st_amplitude) for j in range(6)]
+    if p.get("adm_mode") is not None:
+        loop, closed = force_loop(p, st_amplitude)
+        res.force_loop, res.force_closed = loop, closed
+        _margins_into(res, loop, "force")
+    return res
+
+
+def analyze(path, variant: str | None = None, sets: list[str] | None = None,
+            st_amplitude: float = DEFAULT_ST_AMPLITUDE, joints: bool = True) -> LoopAnalysis:
+    """The loops of a scenario file (a variant, ``--set`` values)."""
+    from cosim.scenario import load_scenario, resolve
+
+    return analyze_resolved(resolve(load_scenario(path, variant=variant, sets=sets)),
+                            st_amplitude, joints)
+
+
+def plots(res: LoopAnalysis, out_dir: Path) -> list[Path]:
+    """bode.png (every loop's L) and step.png (force response to an F_d step; joints' q_c
+    steps)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ct = _ct()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    w = np.logspace(-1, math.log10(math.pi / res.T_s) - 1e-3, 500)
+    fig, (am, ph) = plt.subplots(2, 1, figsize=(7.5, 6), sharex=True)
+    loops = ([("force loop", res.force_loop)] if res.force_loop is not None else []) + \
+        [(f"joint {j.joint}", j.loop) for j in res.joints]
+    for name, loop in loops:
+        fr = ct.frequency_response(loop, w).frdata[0, 0]
+        am.semilogx(w, 20 * np.log10(np.abs(fr)), label=name)
+        ph.semilogx(w, np.degrees(np.unwrap(np.angle(fr))), label=name)
+    am.axhline(0, color="k", lw=0.6)
+    ph.axhline(-180, color="k", lw=0.6)
+    am.set_ylabel("|L| (dB)")
+    ph.set_ylabel("phase (deg)")
+    ph.set_xlabel("rad/s")
+    am.legend(fontsize=7)
+    am.set_title(f"{res.scenario} {res.variant or ''}: loop transfer functions")
+    fig.tight_layout()
+    bode = out_dir / "bode.png"
+    fig.savefig(bode, dpi=90)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    t = np.arange(0, 2000) * res.T_s
+    if res.force_closed is not None:
+        y = ct.forced_response(res.force_closed, T=t, U=np.ones_like(t)).outputs
+        axes[0].plot(t, np.ravel(y))
+        axes[0].set_title("force f_e after a 1 N step of F_d (linear)")
+        axes[0].set_xlabel("s")
+    for j in res.joints:
+        y = ct.forced_response(j.closed, T=t[:1000], U=np.ones(1000)).outputs
+        axes[1].plot(t[:1000], np.ravel(y), label=f"joint {j.joint}")
+    axes[1].set_title("joint q after a 1 rad step of q_c (linear)")
+    axes[1].set_xlabel("s")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    step = out_dir / "step.png"
+    fig.savefig(step, dpi=90)
+    plt.close(fig)
+    return [bode, step]
+
+
+def summary_lines(res: LoopAnalysis) -> list[str]:
+    p = res.params
+    out = [f"{res.scenario}{' variant ' + res.variant if res.variant else ''}: T_s = "
+           f"{res.T_s * 1e3:g} ms, pipe {p['pipe_material']} ({p['pipe_name']}, k = "
+           f"{p['k_contact']:.4g} N/m, c = {p['c_contact']:.4g} N.s/m), tip mass "
+           f"{p['m_tip']:.3g} kg, F/T low-pass {p['ft_cutoff_hz']:g} Hz, delays torque "
+           f"{p['torque_delay_s'] * 1e3:g} ms / sensor {p['sensor_delay_s'] * 1e3:g} ms"]
+    if res.force_loop is not None:
+        law = "eq. 21-24 (Kp %g, Kv %g s, beta %g s/m)" % (p["Kp"], p["Kv"], p["beta"]) \
+            if p["adm_mode"] == 1 else "eq. 3 (Kd %g N/m)" % p["Kd"]
+        out.append(f"force loop, {law}, Md {p['Md']:g} kg, Bd {p['Bd']:g} N.s/m: "
+                   f"{'STABLE' if res.force_stable else 'UNSTABLE'}; " + _margin_text(
+                       res.force_gm, res.force_pm_deg, res.force_delay_margin_s,
+                       res.force_crossover_rad_s) +
+                   f"; largest closed-loop |pole| {res.force_poles_max:.4f}")
+    for j in res.joints:
+        extra = f"; ST chatters below |S| = {j.chatter_amplitude:.3g} rad/s" \
+            if j.chatter_amplitude else ""
+        out.append(f"joint {j.joint} (w = {j.weight:+.3f}, M_jj = {j.inertia:.3g} kg.m2): "
+                   f"{'STABLE' if j.stable else 'UNSTABLE'}; " + _margin_text(
+                       j.gm, j.pm_deg, j.delay_margin_s, j.crossover_rad_s) +
+                   f"; bandwidth {j.bandwidth_rad_s:.3g} rad/s{extra}")
+    return out
+
+
+def _margin_text(gm, pm, dm, wc) -> str:
+    def f(x, fmt):
+        return "inf" if x is None or (isinstance(x, float) and math.isinf(x)) else \
+            ("-" if isinstance(x, float) and math.isnan(x) else fmt % x)
+
+    return (f"gain margin {f(gm, '%.3g')}x, phase margin {f(pm, '%.1f')} deg, delay margin "
+            f"{f(dm * 1e3 if isinstance(dm, float) and math.isfinite(dm) else dm, '%.3g')} ms"
+            f" (crossover {f(wc, '%.3g')} rad/s)")
