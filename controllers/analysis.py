@@ -102,7 +102,9 @@ class LoopAnalysis:
             return False, f"force-loop phase margin {self.force_pm_deg:.1f} deg < " \
                           f"{pm_limit_deg:g} deg"
         for j in self.joints:
-            if not j.stable:
+            # in mode 2 an unstable describing-function loop at the chosen amplitude is the
+            # ST's chatter (reported with its amplitude), which the force loop already sees
+            if not j.stable and self.params.get("pos_mode") != 2:
                 return False, f"joint {j.joint} inner loop unstable"
         return True, "stable"
 
@@ -608,9 +610,10 @@ def plots(res: LoopAnalysis, out_dir: Path) -> list[Path]:
         axes[0].set_title("force f_e after a 1 N step of F_d (linear)")
         axes[0].set_xlabel("s")
     for j in res.joints:
-        y = ct.forced_response(j.closed, T=t[:1000], U=np.ones(1000)).outputs
-        axes[1].plot(t[:1000], np.ravel(y), label=f"joint {j.joint}")
-    axes[1].set_title("joint q after a 1 rad step of q_c (linear)")
+        if j.stable:  # an unstable linearised loop (ST chatter) has no step response to show
+            y = ct.forced_response(j.closed, T=t[:1000], U=np.ones(1000)).outputs
+            axes[1].plot(t[:1000], np.ravel(y), label=f"joint {j.joint}")
+    axes[1].set_title("joint q after a 1 rad step of q_c (linear, stable loops)")
     axes[1].set_xlabel("s")
     axes[1].legend(fontsize=7)
     fig.tight_layout()
@@ -618,6 +621,30 @@ def plots(res: LoopAnalysis, out_dir: Path) -> list[Path]:
     fig.savefig(step, dpi=90)
     plt.close(fig)
     return [bode, step]
+
+
+def as_dict(res: LoopAnalysis) -> dict:
+    """The numbers of an analysis (for analysis.json and the tuner's records)."""
+    def num(x):
+        return None if x is None or (isinstance(x, float) and not math.isfinite(x)) \
+            else float(x)
+
+    return {
+        "scenario": res.scenario, "variant": res.variant, "T_s": res.T_s,
+        "parameters": {k: v for k, v in res.params.items()},
+        "force_loop": None if res.force_loop is None else {
+            "stable": res.force_stable, "gain_margin": num(res.force_gm),
+            "phase_margin_deg": num(res.force_pm_deg),
+            "delay_margin_s": num(res.force_delay_margin_s),
+            "crossover_rad_s": num(res.force_crossover_rad_s),
+            "largest_pole": num(res.force_poles_max)},
+        "joints": [{"joint": j.joint, "weight": j.weight, "inertia": j.inertia,
+                    "stable": j.stable, "gain_margin": num(j.gm),
+                    "phase_margin_deg": num(j.pm_deg), "delay_margin_s": num(j.delay_margin_s),
+                    "crossover_rad_s": num(j.crossover_rad_s),
+                    "bandwidth_rad_s": num(j.bandwidth_rad_s),
+                    "st_chatter_amplitude": j.chatter_amplitude} for j in res.joints],
+    }
 
 
 def summary_lines(res: LoopAnalysis) -> list[str]:

@@ -5,6 +5,7 @@
     cosim validate SCENARIO            check a scenario against its FMUs without running it
     cosim info FMU                     variables, causality, units and dependencies of an FMU
     cosim sweep SCENARIO --grid ...    a grid or samples of parameter values, on Dask
+    cosim analyze SCENARIO             linearised loops: stability and margins before running
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
 
@@ -190,6 +191,35 @@ def _cmd_sweep(args) -> int:
     return 1 if res.failed else 0
 
 
+def _cmd_analyze(args) -> int:
+    import json
+    import warnings
+
+    from controllers import analysis
+
+    if args.st_amplitude <= 0:
+        from .studies.errors import InputError
+
+        raise InputError(f"--st-amplitude {args.st_amplitude}: expected a positive number "
+                         "(rad/s)")
+    with warnings.catch_warnings():  # python-control's numerical notes are not the user's
+        warnings.simplefilter("ignore")
+        res = analysis.analyze(args.scenario, variant=args.variant, sets=args.set,
+                               st_amplitude=args.st_amplitude)
+        for line in analysis.summary_lines(res):
+            print(line)
+        ok, why = res.ok(args.pm_limit)
+        print(f"pre-check (phase margin >= {args.pm_limit:g} deg): "
+              f"{'PASS' if ok else 'REJECT'}: {why}")
+        if args.out:
+            out = Path(args.out)
+            files = analysis.plots(res, out)
+            (out / "analysis.json").write_text(json.dumps(analysis.as_dict(res), indent=2)
+                                               + "\n")
+            print(f"written: {', '.join(str(f) for f in files)}, {out / 'analysis.json'}")
+    return 0
+
+
 def _cmd_calibrate(args) -> int:
     from .calibrate import calibrate
 
@@ -277,6 +307,20 @@ def make_parser() -> argparse.ArgumentParser:
                    help="keep only the store and sweep.csv, no recording per point")
     w.add_argument("--no-progress", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
+
+    a = sub.add_parser("analyze", help="linearised discrete loops of a scenario: stability, "
+                       "gain/phase/delay margins, Bode and step plots")
+    a.add_argument("scenario", help="scenario YAML file")
+    a.add_argument("--variant", help="analyse this variant")
+    a.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a value (repeatable)")
+    a.add_argument("--st-amplitude", type=float, default=1e-3, metavar="RAD_S",
+                   help="amplitude of S at which the super-twisting terms are linearised "
+                   "(default 1e-3 rad/s)")
+    a.add_argument("--pm-limit", type=float, default=30.0, metavar="DEG",
+                   help="phase margin the pre-check asks of the force loop (default 30)")
+    a.add_argument("--out", help="folder for bode.png, step.png and analysis.json")
+    a.set_defaults(func=_cmd_analyze)
 
     c = sub.add_parser("calibrate", help="identify the F/T tool parameters gamma (eqs. 7-12) "
                        "by holding the arm at static poses in co-simulation")
