@@ -104,32 +104,62 @@ class Executor:
         return len(self.client.scheduler_info(n_workers=-1).get("workers", {})) \
             if self.client else 0
 
+    # -- incremental use (the tuner): ship FMUs, submit runs, take results as they finish
+
+    def ship(self, fmu_files: dict[str, Path]) -> None:
+        """Send every FMU not yet sent to the cluster, once, keyed by its SHA-256."""
+        if not hasattr(self, "_blobs"):
+            self._blobs, self._done, self._specs = {}, None, {}
+        new = {sha: Path(p).read_bytes() for sha, p in fmu_files.items() if sha not in self._blobs}
+        if new:
+            self._blobs.update(self.client.scatter(new, broadcast=True, hash=False))
+
+    def submit(self, spec: RunSpec):
+        from distributed import as_completed
+
+        f = self.client.submit(execute, spec, {sha: self._blobs[sha]
+                                               for sha in set(spec.fmus.values())},
+                               pure=False, retries=self.retries)
+        self._specs[f] = spec
+        if self._done is None:
+            self._done = as_completed([f])
+        else:
+            self._done.add(f)
+        return f
+
+    def in_flight(self) -> int:
+        return len(self._specs) if hasattr(self, "_specs") else 0
+
+    def next_result(self) -> dict:
+        """The next finished run (blocks); a run that could not finish comes back failed."""
+        f = next(self._done)
+        return _result_of(f, self._specs.pop(f))
+
+    def cancel_all(self) -> None:
+        if getattr(self, "_specs", None):
+            self.client.cancel(list(self._specs), force=True)
+            self._specs.clear()
+
+    # -- batch use (sweeps, the paper report)
+
     def run(self, specs: list[RunSpec], fmu_files: dict[str, Path],
             on_result: Callable[[dict], None], progress: bool = False) -> None:
         """Run every spec; ``on_result(result)`` in the order they finish. ``fmu_files``:
         sha256 -> local file of every FMU the specs name."""
-        from distributed import as_completed
-
         if not specs:
             return
-        needed = sorted({sha for s in specs for sha in s.fmus.values()})
-        blobs = self.client.scatter({sha: Path(fmu_files[sha]).read_bytes() for sha in needed},
-                                    broadcast=True, hash=False)
-        futures = {}
+        needed = {sha for s in specs for sha in s.fmus.values()}
+        self.ship({sha: fmu_files[sha] for sha in needed})
         for s in specs:
-            f = self.client.submit(execute, s, {sha: blobs[sha] for sha in set(s.fmus.values())},
-                                   pure=False, retries=self.retries)
-            futures[f] = s
+            self.submit(s)
         bar = _bar(len(specs), progress)
-        pending = set(futures)
         try:
-            for f in as_completed(list(futures)):
-                pending.discard(f)
-                on_result(_result_of(f, futures[f]))
+            while self.in_flight():
+                on_result(self.next_result())
                 if bar is not None:
                     bar.update(1)
         except KeyboardInterrupt:
-            self.client.cancel(list(pending), force=True)
+            self.cancel_all()
             raise
         finally:
             if bar is not None:
