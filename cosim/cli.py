@@ -5,6 +5,7 @@
     cosim validate SCENARIO            check a scenario against its FMUs without running it
     cosim info FMU                     variables, causality, units and dependencies of an FMU
     cosim sweep SCENARIO --grid ...    a grid or samples of parameter values, on Dask
+    cosim tune STUDY                   tune gains (Optuna on Dask), validate, write tune.md
     cosim analyze SCENARIO             linearised loops: stability and margins before running
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
@@ -191,6 +192,45 @@ def _cmd_sweep(args) -> int:
     return 1 if res.failed else 0
 
 
+def _cmd_tune(args) -> int:
+    from .studies import spec as study_spec
+    from .studies.errors import InputError
+    from .studies.tune import default_folder, tune
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 1")
+    if args.trials is not None and args.trials < 1:
+        raise InputError(f"--trials {args.trials}: expected a whole number >= 1")
+    sp = study_spec.load_tune(args.study)
+    out = Path(args.out) if args.out else default_folder(sp)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is a file; expected a folder")
+    try:
+        res = tune(sp, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler,
+                   sampler=args.sampler, progress=not args.no_progress,
+                   validate=not args.no_validation)
+    except KeyboardInterrupt:
+        print(f"interrupted: the study and the finished runs are kept in {out}; run the same "
+              "command to go on", file=sys.stderr)
+        raise
+    print(f"{res.n_trials} trials: {res.n_complete} complete, {res.n_failed} failed, "
+          f"{res.n_rejected} rejected by the loop pre-check before simulating")
+    if res.best:
+        b = res.best
+        print(f"best: trial {b['number']}, training score {_fmt(b['score'])}"
+              + ("" if b["feasible"] else " (violates a constraint: no trial met all)"))
+        for k, v in b["values"].items():
+            print(f"  {k} = {_fmt(v)}")
+    for name, v in res.validation.items():
+        pr = v["pass_rate"]
+        print(f"validation ({name}): score {_fmt(v['score'])}"
+              + ("" if pr is None else f", pass rate {100 * pr:.0f} %")
+              + (f", failed: {v['failed']}" if v["failed"] else ""))
+    print(f"report: {res.report}" + (f"; best gains: {', '.join(str(f) for f in res.files)}"
+                                     if res.files else ""))
+    return 0 if res.best else 1
+
+
 def _cmd_analyze(args) -> int:
     import json
     import warnings
@@ -307,6 +347,23 @@ def make_parser() -> argparse.ArgumentParser:
                    help="keep only the store and sweep.csv, no recording per point")
     w.add_argument("--no-progress", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
+
+    t = sub.add_parser("tune", help="tune gains with Optuna (TPE or CMA-ES) on Dask: loop "
+                       "pre-check, objective over cases and seeds, validation, tune.md")
+    t.add_argument("study", help="study file (YAML: scenario, parameters, cases, seeds, "
+                   "objective, constraints; see cosim/studies/spec.py)")
+    t.add_argument("--trials", type=int, help="total trials of the study (default: the file's)")
+    t.add_argument("--sampler", choices=["tpe", "cmaes"], help="override the file's sampler")
+    t.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the embedded cluster (default: all cores)")
+    t.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="run on this Dask cluster instead of an embedded one")
+    t.add_argument("--out", help="study folder (default: results/<file>-tune-<hash>; the "
+                   "same folder resumes)")
+    t.add_argument("--no-validation", action="store_true",
+                   help="skip the held-out validation runs")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_tune)
 
     a = sub.add_parser("analyze", help="linearised discrete loops of a scenario: stability, "
                        "gain/phase/delay margins, Bode and step plots")

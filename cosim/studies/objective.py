@@ -1,0 +1,97 @@
+"""A tuning objective and its constraints, written over a run's metrics, and their values
+over the several runs (cases x seeds) of one candidate.
+
+- ``objective: settle_time_s + 0.05 * peak_force_N`` is evaluated on each run's metrics;
+  ``aggregate: mean`` averages it over the runs, ``worst`` takes the largest (minimised).
+- ``constraints: [contact_losses == 0, peak_force_N <= 13]`` must hold on every run; their
+  violation (0 when met, see :meth:`.Expression.violation`) is the largest over the runs.
+- A run that failed, was stopped by the stop condition, or has a metric the expressions need
+  as null makes the candidate fail (it cannot be scored, and such gains are not wanted),
+  unless ``missing`` gives that metric a value for null (a settle time that never came:
+  the run's length).
+- ``pass`` (optional): an expression that says whether one run is good enough, for pass
+  rates (validation, Monte-Carlo).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .errors import InputError
+from .expressions import Expression
+
+AGGREGATES = ("mean", "worst")
+
+
+@dataclass
+class Score:
+    value: float | None  # None: the candidate failed
+    violations: list[float] = field(default_factory=list)
+    failed: str | None = None  # why it could not be scored
+    per_run: list[float | None] = field(default_factory=list)
+
+    @property
+    def feasible(self) -> bool:
+        return self.failed is None and all(v <= 0 for v in self.violations)
+
+
+class Objective:
+    def __init__(self, objective: str, constraints: list[str] | None = None,
+                 aggregate: str = "mean", passes: str | None = None,
+                 missing: dict[str, float] | None = None):
+        if aggregate not in AGGREGATES:
+            raise InputError(f"aggregate {aggregate!r}: expected mean or worst")
+        self.expr = Expression(objective, "objective")
+        self.constraints = [Expression(c, "constraint") for c in (constraints or [])]
+        self.aggregate = aggregate
+        self.passes = Expression(passes, "pass") if passes else None
+        self.missing = dict(missing or {})  # metric -> value when null (never settled: T)
+
+    @property
+    def metric_names(self) -> set[str]:
+        names = set(self.expr.names)
+        for c in self.constraints + ([self.passes] if self.passes else []):
+            names |= set(c.names)
+        return names
+
+    def check_metrics(self, available: set[str]) -> None:
+        missing = sorted(self.metric_names - available)
+        if missing:
+            raise InputError(f"objective/constraints name {', '.join(missing)}: not a metric of "
+                             f"the scenario (metrics: {', '.join(sorted(available))})")
+
+    def _env(self, metrics: dict | None):
+        if not metrics:
+            return None
+        env = {}
+        for n in self.metric_names:
+            v = metrics.get(n)
+            if v is None and n in self.missing:
+                v = self.missing[n]
+            if v is None or isinstance(v, list) or not math.isfinite(float(v)):
+                return None
+            env[n] = float(v)
+        return env
+
+    def run_value(self, result: dict) -> float | None:
+        env = self._env(result.get("metrics")) if result.get("status") == "ok" else None
+        return None if env is None else float(self.expr.evaluate(env))
+
+    def run_passes(self, result: dict) -> bool:
+        if self.passes is None or result.get("status") != "ok":
+            return False
+        env = self._env(result.get("metrics"))
+        return env is not None and bool(self.passes.evaluate(env))
+
+    def score(self, results: list[dict]) -> Score:
+        per_run = [self.run_value(r) for r in results]
+        bad = [r for r, v in zip(results, per_run) if v is None]
+        if bad:
+            r = bad[0]
+            why = r.get("ended_by") or r.get("error") or "a metric it needs is null"
+            return Score(None, failed=f"{r['label']}: {r['status']}: {why}", per_run=per_run)
+        value = max(per_run) if self.aggregate == "worst" else sum(per_run) / len(per_run)
+        viol = [max(c.violation(self._env(r["metrics"])) for r in results)
+                for c in self.constraints]
+        return Score(value, viol, per_run=per_run)

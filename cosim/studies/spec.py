@@ -1,0 +1,263 @@
+"""Study files: a tuning or a campaign as one YAML file, so that it is one command
+(``cosim tune FILE``, ``cosim sweep --study FILE``). Paths inside are relative to the file.
+
+Common keys: ``scenario`` (path), ``variant``, ``sets`` (list of ``comp.var=value`` applied
+to every run), ``stop`` (stop condition), ``pass`` (an expression over metrics: one run is
+good enough), ``workers``.
+
+Tuning (``cosim tune``): ``parameters`` (name -> ``{low, high, log, type: float|int}`` or
+``{choices: [...]}``; a name is ``comp.var`` or any label with ``targets: [comp.var, ...]``,
+which all get the value), ``cases`` (name -> list of sets: each candidate runs every case),
+``seeds`` / ``validation_seeds`` (variable -> list of values, zipped: replicate i sets
+element i of every list; the validation seeds are never seen by the tuner), ``objective``,
+``aggregate`` (mean | worst), ``constraints``, ``sampler`` (tpe | cmaes), ``trials``,
+``seed``, ``pm_limit`` (deg; the loop pre-check), ``st_amplitude``, ``missing`` (metric ->
+value when null), ``baseline`` (sets of the reference gains, validated beside the best).
+
+Campaign (``cosim sweep --study``): ``grid`` (variable -> values), ``vary`` (variable ->
+``uniform(a,b)`` ...), ``samples``, ``sampler`` (random | lhs), ``seed``, ``groups`` (name ->
+``{sets: [...], parameters_files: {component: file}}``: every point runs once per group,
+e.g. tuned against paper gains), ``keep_recordings``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from .errors import InputError
+from .runs import format_value
+
+TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
+             "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",
+             "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing"}
+CAMPAIGN_KEYS = {"scenario", "variant", "sets", "grid", "vary", "samples", "sampler", "seed",
+                 "groups", "stop", "pass", "workers", "description", "keep_recordings"}
+
+
+@dataclass
+class Param:
+    name: str
+    targets: list[str]
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+    integer: bool = False
+    choices: list | None = None
+
+
+@dataclass
+class TuneSpec:
+    file: Path
+    scenario: Path
+    variant: str | None
+    sets: list[str]
+    params: list[Param]
+    cases: dict[str, list[str]]
+    seeds: list[list[str]]  # replicate -> sets
+    validation_seeds: list[list[str]]
+    objective: str
+    aggregate: str = "mean"
+    constraints: list[str] = field(default_factory=list)
+    sampler: str = "tpe"
+    trials: int = 30
+    seed: int = 0
+    pm_limit: float | None = 30.0
+    st_amplitude: float = 1e-3
+    stop: str | None = None
+    passes: str | None = None
+    workers: int | None = None
+    baseline: list[str] = field(default_factory=list)  # sets of the reference gains
+    missing: dict = field(default_factory=dict)  # metric -> value when null
+
+
+@dataclass
+class CampaignSpec:
+    file: Path
+    scenario: Path
+    variant: str | None
+    sets: list[str]
+    grid: list[tuple[str, list]]
+    vary: list[tuple[str, str]]
+    samples: int | None
+    sampler: str
+    seed: int
+    groups: dict[str, list[str]]
+    stop: str | None = None
+    passes: str | None = None
+    workers: int | None = None
+    keep_recordings: bool = False
+
+
+def _load(path: Path, allowed: set[str]) -> dict:
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: study file not found")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise InputError(f"{path}: not YAML: {str(e).splitlines()[0]}") from None
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: expected a mapping of study keys")
+    for k in doc:
+        if k not in allowed:
+            raise InputError(f"{path}: unknown key {k!r}; expected one of "
+                             f"{', '.join(sorted(allowed))}")
+    if "scenario" not in doc:
+        raise InputError(f"{path}: missing 'scenario' (path of the scenario file)")
+    return doc
+
+
+def _sets(value, where: str) -> list[str]:
+    if value is None:
+        return []
+    if isinstance(value, dict):
+        return [f"{k}={format_value(v)}" for k, v in value.items()]
+    if not isinstance(value, list) or not all(isinstance(s, str) and "=" in s for s in value):
+        raise InputError(f"{where}: expected a list of 'component.variable=value' or a mapping")
+    return list(value)
+
+
+def _replicates(doc: dict, key: str, where: Path) -> list[list[str]]:
+    value = doc.get(key)
+    if value is None:
+        return [[]]
+    if not isinstance(value, dict) or not all(isinstance(v, list) and v for v in value.values()):
+        raise InputError(f"{where}: {key}: expected variable -> non-empty list of values")
+    lengths = {len(v) for v in value.values()}
+    if len(lengths) != 1:
+        raise InputError(f"{where}: {key}: every list must have the same length (they are "
+                         "zipped: replicate i takes element i of each)")
+    n = lengths.pop()
+    return [[f"{k}={format_value(v[i])}" for k, v in value.items()] for i in range(n)]
+
+
+def _number(doc, key, where, default, kind=float, positive=False):
+    v = doc.get(key, default)
+    if v is None:
+        return None
+    try:
+        if isinstance(v, bool):
+            raise ValueError
+        v = kind(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: {key}: expected a number, got {v!r}") from None
+    if positive and v <= 0:
+        raise InputError(f"{where}: {key}: expected a number > 0, got {v!r}")
+    return v
+
+
+def load_tune(path) -> TuneSpec:
+    path = Path(path)
+    doc = _load(path, TUNE_KEYS)
+    params = []
+    for name, body in (doc.get("parameters") or {}).items():
+        where = f"{path}: parameters.{name}"
+        if not isinstance(body, dict):
+            raise InputError(f"{where}: expected {{low: .., high: .., log: ..}} or {{choices: "
+                             "[..]}}")
+        targets = body.get("targets", [name])
+        if not isinstance(targets, list) or not all(isinstance(t, str) and "." in t
+                                                    for t in targets):
+            raise InputError(f"{where}: targets: expected a list of component.variable")
+        if "choices" in body:
+            if not isinstance(body["choices"], list) or not body["choices"]:
+                raise InputError(f"{where}: choices: expected a non-empty list")
+            params.append(Param(name, targets, choices=body["choices"]))
+            continue
+        lo, hi = _number(body, "low", where, None), _number(body, "high", where, None)
+        if lo is None or hi is None or not lo < hi:
+            raise InputError(f"{where}: expected low < high")
+        log = bool(body.get("log", False))
+        if log and lo <= 0:
+            raise InputError(f"{where}: a log range needs low > 0")
+        params.append(Param(name, targets, lo, hi, log, body.get("type", "float") == "int"))
+    if not params:
+        raise InputError(f"{path}: parameters: give at least one parameter to tune")
+    cases = doc.get("cases") or {"base": []}
+    if not isinstance(cases, dict):
+        raise InputError(f"{path}: cases: expected name -> list of sets")
+    if "objective" not in doc:
+        raise InputError(f"{path}: missing 'objective' (an expression over metrics)")
+    sampler = str(doc.get("sampler", "tpe"))
+    if sampler not in ("tpe", "cmaes"):
+        raise InputError(f"{path}: sampler: expected tpe or cmaes, got {sampler!r}")
+    constraints = doc.get("constraints") or []
+    if isinstance(constraints, str):
+        constraints = [constraints]
+    return TuneSpec(
+        file=path, scenario=(path.parent / doc["scenario"]).resolve(), variant=doc.get("variant"),
+        sets=_sets(doc.get("sets"), f"{path}: sets"), params=params,
+        cases={str(k): _sets(v, f"{path}: cases.{k}") for k, v in cases.items()},
+        seeds=_replicates(doc, "seeds", path),
+        validation_seeds=_replicates(doc, "validation_seeds", path) if doc.get(
+            "validation_seeds") else [],
+        objective=str(doc["objective"]), aggregate=str(doc.get("aggregate", "mean")),
+        constraints=[str(c) for c in constraints], sampler=sampler,
+        trials=_number(doc, "trials", path, 30, int, positive=True),
+        seed=_number(doc, "seed", path, 0, int), pm_limit=_number(doc, "pm_limit", path, 30.0),
+        st_amplitude=_number(doc, "st_amplitude", path, 1e-3, positive=True),
+        stop=doc.get("stop"), passes=doc.get("pass"),
+        workers=_number(doc, "workers", path, None, int, positive=True),
+        baseline=_sets(doc.get("baseline"), f"{path}: baseline"),
+        missing=_missing(doc.get("missing"), path))
+
+
+def _missing(value, path) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, dict) or not all(isinstance(v, (int, float)) and
+                                              not isinstance(v, bool) for v in value.values()):
+        raise InputError(f"{path}: missing: expected metric -> number (its value when null)")
+    return {str(k): float(v) for k, v in value.items()}
+
+
+def group_sets(body, where: str, base: Path) -> list[str]:
+    """A group's --set list: its ``sets`` and every value of its ``parameters_files``."""
+    if body is None:
+        return []
+    if not isinstance(body, dict):
+        raise InputError(f"{where}: expected {{sets: [...], parameters_files: {{comp: file}}}}")
+    out = _sets(body.get("sets"), f"{where}.sets")
+    for comp, rel in (body.get("parameters_files") or {}).items():
+        f = (base / rel).resolve()
+        if not f.exists():
+            raise InputError(f"{where}.parameters_files.{comp}: {f} not found")
+        values = yaml.safe_load(f.read_text()) or {}
+        if not isinstance(values, dict):
+            raise InputError(f"{where}.parameters_files.{comp}: {f} must map variable -> value")
+        out += [f"{comp}.{k}={format_value(v)}" for k, v in values.items()]
+    return out
+
+
+def load_campaign(path) -> CampaignSpec:
+    from . import samplers
+
+    path = Path(path)
+    doc = _load(path, CAMPAIGN_KEYS)
+    grid = doc.get("grid") or {}
+    vary = doc.get("vary") or {}
+    if not isinstance(grid, dict) or not isinstance(vary, dict):
+        raise InputError(f"{path}: grid and vary: expected variable -> values / distribution")
+    grid_items = []
+    for k, v in grid.items():
+        if not isinstance(v, list) or not v:
+            raise InputError(f"{path}: grid.{k}: expected a non-empty list of values")
+        grid_items.append((k, v))
+    for k, v in vary.items():
+        samplers.parse_distribution(v, f"{path}: vary.{k}")
+    groups = {str(g): group_sets(b, f"{path}: groups.{g}", path.parent)
+              for g, b in (doc.get("groups") or {"all": None}).items()}
+    sampler = str(doc.get("sampler", "random"))
+    if sampler not in ("random", "lhs"):
+        raise InputError(f"{path}: sampler: expected random or lhs")
+    return CampaignSpec(
+        file=path, scenario=(path.parent / doc["scenario"]).resolve(), variant=doc.get("variant"),
+        sets=_sets(doc.get("sets"), f"{path}: sets"), grid=grid_items,
+        vary=[(k, str(v)) for k, v in vary.items()],
+        samples=_number(doc, "samples", path, None, int, positive=True), sampler=sampler,
+        seed=_number(doc, "seed", path, 0, int), groups=groups, stop=doc.get("stop"),
+        passes=doc.get("pass"), workers=_number(doc, "workers", path, None, int, positive=True),
+        keep_recordings=bool(doc.get("keep_recordings", False)))

@@ -1,0 +1,396 @@
+"""``cosim tune STUDY.yaml``: gain tuning with Optuna, trials evaluated in parallel on Dask.
+
+Each candidate (an Optuna trial: TPE by default, CMA-ES as an option, over ranges with
+optional log scales) is first checked by the loop analysis (controllers/analysis.py): if its
+linearised force loop is unstable or its phase margin is below ``pm_limit``, it is rejected
+without simulating (and counted). Otherwise it runs every case (e.g. each flow speed) with
+every training seed; the objective and constraints over those runs' metrics give its score
+(:mod:`.objective`). A run that fails or meets the stop condition fails the trial.
+
+Everything persists in the study folder: the Optuna study (``optuna.sqlite``: an interrupted
+tuning resumes where it stopped, the trials it was running are asked again) and every run
+(``runs.sqlite``: a trial asked again reuses its finished runs). At the end, the best
+feasible gains, and the scenario's own gains (``baseline``), run on held-out validation
+seeds that the tuner never saw; both scores go into ``tune.md`` with the figures, and the
+best gains into ``best_parameters/<component>.yaml``, ready to use as ``parameters_file``.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ..errors import CosimError
+from .executor import Executor
+from .objective import Objective
+from .prepare import Prepared, check_points, prepare
+from .runs import format_value, package_version
+from .spec import TuneSpec
+from .store import RunRow, Store
+from .sweep import store_result
+
+STUDY_NAME = "tune"
+PENALTY = 1e3  # CMA-ES has no constraints: objective + PENALTY * violation
+
+
+@dataclass
+class Candidate:
+    number: int
+    trial: object  # optuna Trial
+    values: dict  # target variable -> value
+    specs: list = field(default_factory=list)
+    results: dict = field(default_factory=dict)  # spec key -> result dict
+
+
+@dataclass
+class TuneResult:
+    out_dir: Path
+    n_trials: int = 0
+    n_complete: int = 0
+    n_failed: int = 0
+    n_rejected: int = 0
+    best: dict | None = None  # {"number", "params", "values", "score", "feasible"}
+    validation: dict = field(default_factory=dict)  # label -> {"score", "pass_rate", "rows"}
+    report: Path | None = None
+    files: list[Path] = field(default_factory=list)
+
+
+def default_folder(spec: TuneSpec) -> Path:
+    from fmus.paths import project_root
+
+    tag = hashlib.sha256(spec.file.read_bytes()).hexdigest()[:10]
+    return project_root() / "results" / f"{spec.file.stem}-tune-{tag}"
+
+
+def _target_values(spec: TuneSpec, params: dict) -> dict:
+    out = {}
+    for p in spec.params:
+        for t in p.targets:
+            out[t] = params[p.name]
+    return out
+
+
+def _suggest(trial, spec: TuneSpec) -> dict:
+    out = {}
+    for p in spec.params:
+        if p.choices is not None:
+            out[p.name] = trial.suggest_categorical(p.name, p.choices)
+        elif p.integer:
+            out[p.name] = trial.suggest_int(p.name, int(p.low), int(p.high), log=p.log)
+        else:
+            out[p.name] = trial.suggest_float(p.name, p.low, p.high, log=p.log)
+    return out
+
+
+def _sampler(spec: TuneSpec, name: str):
+    import optuna
+
+    if name == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=spec.seed, n_startup_trials=1)
+    kwargs = {}
+    if not _HAS_SET_CONSTRAINT():  # Optuna < 5 reads constraints through a function
+        kwargs["constraints_func"] = lambda t: t.user_attrs.get("constraints", [1.0])
+    return optuna.samplers.TPESampler(seed=spec.seed, multivariate=True, constant_liar=True,
+                                      **kwargs)
+
+
+def _HAS_SET_CONSTRAINT() -> bool:
+    import optuna
+
+    return hasattr(optuna.trial.Trial, "set_constraint")
+
+
+class _PreCheck:
+    """The loop analysis of a candidate, before any simulation (None: not applicable)."""
+
+    def __init__(self, prep: Prepared, spec: TuneSpec, extra_sets: list[str]):
+        self.prep, self.spec, self.extra = prep, spec, extra_sets
+        self.enabled = spec.pm_limit is not None
+        self.note = ""
+        if self.enabled:
+            try:
+                self.check({})
+            except CosimError as e:
+                self.enabled = False
+                self.note = f"no loop pre-check: {e}"
+
+    def check(self, values: dict) -> tuple[bool, str, dict]:
+        import warnings
+
+        from controllers import analysis
+
+        from ..scenario import apply_sets, resolve
+
+        sc = copy.deepcopy(self.prep.scenario)
+        apply_sets(sc, self.prep.base_sets + self.extra +
+                   [f"{k}={format_value(v)}" for k, v in values.items()])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            resolved = resolve(sc, build=False)
+            p = analysis.scenario_parameters(resolved)
+            res = analysis.analyze_resolved(resolved, self.spec.st_amplitude,
+                                            joints=p["pos_mode"] != 2)
+            ok, why = res.ok(self.spec.pm_limit)
+        margins = {"force_stable": res.force_stable,
+                   "force_pm_deg": _finite(res.force_pm_deg),
+                   "force_largest_pole": _finite(res.force_poles_max)}
+        return ok, why, margins
+
+
+def _finite(x):
+    return None if x is None or not math.isfinite(float(x)) else float(x)
+
+
+def _runs_of(prep: Prepared, spec: TuneSpec, label: str, values: dict,
+             replicates: list[list[str]], extra: list[str] | None = None) -> list:
+    out = []
+    for case, case_sets in spec.cases.items():
+        for i, rep in enumerate(replicates):
+            s = prep.spec(f"{label}/{case}/r{i}", values, extra_sets=list(extra or []) +
+                          case_sets + rep, stop=spec.stop, keep_files=False)
+            out.append(s)
+    return out
+
+
+def _mean_metrics(results: list[dict]) -> dict:
+    sums: dict[str, list] = {}
+    for r in results:
+        for k, v in (r.get("metrics") or {}).items():
+            if isinstance(v, (int, float)) and v is not None and math.isfinite(v):
+                sums.setdefault(k, []).append(float(v))
+    return {k: sum(v) / len(v) for k, v in sums.items() if len(v) == len(results)}
+
+
+def _row_result(row: RunRow) -> dict:
+    return {"key": row.key, "label": row.label, "metrics": row.metrics, "status": row.status,
+            "error": row.error, "ended_by": row.ended_by, "wall_time_s": row.wall_time_s,
+            "real_time_factor": row.real_time_factor, "worker": row.worker}
+
+
+def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int | None = None,
+         scheduler: str | None = None, sampler: str | None = None, progress: bool = True,
+         validate: bool = True) -> TuneResult:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    objective = Objective(spec.objective, spec.constraints, spec.aggregate, spec.passes,
+                          spec.missing)
+    prep = prepare(spec.scenario, spec.variant, spec.sets)
+    objective.check_metrics(set(prep.scenario.metrics))
+    first_case = next(iter(spec.cases.values()))
+    # every name and range end, every case and seed: checked before any worker starts
+    for case, case_sets in spec.cases.items():
+        for rep in spec.seeds + spec.validation_seeds:
+            check_points(prep, [], extra_sets=case_sets + rep, stop=spec.stop)
+    ends = []
+    for p in spec.params:
+        for v in (p.choices if p.choices is not None else [p.low, p.high]):
+            ends.append({t: (int(v) if p.integer else v) for t in p.targets})
+    check_points(prep, ends, extra_sets=first_case + spec.seeds[0])
+    sampler_name = sampler or spec.sampler
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    study = optuna.create_study(study_name=STUDY_NAME, direction="minimize",
+                                storage=f"sqlite:///{out_dir / 'optuna.sqlite'}",
+                                sampler=_sampler(spec, sampler_name), load_if_exists=True)
+    study.set_user_attr("spec", spec.file.name)
+    # trials a killed session was running: failed, and asked again (their runs are stored)
+    for t in study.get_trials(deepcopy=False, states=[optuna.trial.TrialState.RUNNING]):
+        study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number})
+    store = Store(out_dir)
+    precheck = _PreCheck(prep, spec, first_case + spec.seeds[0])
+    target = trials or spec.trials
+    result = TuneResult(out_dir)
+    runs_per_trial = len(spec.cases) * len(spec.seeds)
+    bar = None
+    try:
+        with Executor(scheduler, workers or spec.workers) as ex:
+            ex.ship(prep.fmu_files)
+            n_workers = max(1, ex.n_workers())
+            parallel = max(1, math.ceil(2 * n_workers / runs_per_trial))
+            if progress:
+                from tqdm import tqdm
+
+                bar = tqdm(total=target, unit="trial", desc="trials")
+            open_: dict[int, Candidate] = {}
+            by_key: dict[str, list[Candidate]] = {}
+
+            def finished() -> int:
+                return sum(1 for t in study.get_trials(deepcopy=False)
+                           if t.state.is_finished())
+
+            done0 = finished()
+            if bar is not None:
+                bar.update(min(done0, target))
+            asked = done0
+            while True:
+                while len(open_) < parallel and asked < target:
+                    asked += 1
+                    trial = study.ask()
+                    params = _suggest(trial, spec)
+                    values = _target_values(spec, params)
+                    if precheck.enabled:
+                        ok, why, margins = precheck.check(values)
+                        trial.set_user_attr("precheck", margins)
+                        if not ok:
+                            trial.set_user_attr("rejected", why)
+                            study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                            if bar is not None:
+                                bar.update(1)
+                            continue
+                    cand = Candidate(trial.number, trial, values,
+                                     _runs_of(prep, spec, f"trial{trial.number:04d}", values,
+                                              spec.seeds))
+                    open_[trial.number] = cand
+                    for s in cand.specs:
+                        row = store.get(s.key)
+                        if row is not None:
+                            cand.results[s.key] = _row_result(row)
+                        elif s.key not in by_key:
+                            by_key[s.key] = [cand]
+                            ex.submit(s)
+                        else:
+                            by_key[s.key].append(cand)
+                for n in [n for n, c in open_.items() if len(c.results) == len(c.specs)]:
+                    _tell(study, spec, objective, open_.pop(n), sampler_name)
+                    if bar is not None:
+                        bar.update(1)
+                if not open_ and asked >= target:
+                    break
+                if not ex.in_flight():
+                    continue
+                r = ex.next_result()
+                waiting = by_key.pop(r["key"])
+                spec_of = next(s for s in waiting[0].specs if s.key == r["key"])
+                store_result(store, r, spec_of, waiting[0].number, STUDY_NAME, None)
+                for c in waiting:
+                    c.results[r["key"]] = r
+            if validate:
+                result.validation = _validate(ex, store, prep, spec, objective, study)
+    finally:
+        if bar is not None:
+            bar.close()
+        store.close()
+    _summarise(study, spec, objective, result)
+    from .tune_report import write_report
+
+    write_report(result, study, spec, objective, precheck.note)
+    return result
+
+
+def _tell(study, spec: TuneSpec, objective: Objective, cand: Candidate, sampler: str) -> None:
+    import optuna
+
+    results = [cand.results[s.key] for s in cand.specs]
+    score = objective.score(results)
+    cand.trial.set_user_attr("metrics_mean", _mean_metrics(results))
+    cand.trial.set_user_attr("runs", [r.get("label") for r in results])
+    if score.failed:
+        cand.trial.set_user_attr("failed", score.failed)
+        study.tell(cand.trial, state=optuna.trial.TrialState.FAIL)
+        return
+    cand.trial.set_user_attr("constraints", list(score.violations))
+    if _HAS_SET_CONSTRAINT() and score.violations:
+        cand.trial.set_constraint(list(score.violations))
+    cand.trial.set_user_attr("objective", score.value)
+    value = score.value
+    if sampler == "cmaes" and not score.feasible:
+        value += PENALTY * sum(score.violations)
+    study.tell(cand.trial, value)
+
+
+def _feasible(t) -> bool:
+    return all(v <= 0 for v in t.user_attrs.get("constraints", [1.0]))
+
+
+def best_trial(study):
+    import optuna
+
+    done = [t for t in study.get_trials(deepcopy=False,
+                                        states=[optuna.trial.TrialState.COMPLETE])]
+    if not done:
+        return None, False
+    feasible = [t for t in done if _feasible(t)]
+    pool = feasible or done
+    best = min(pool, key=lambda t: t.user_attrs.get("objective", t.value))
+    return best, bool(feasible)
+
+
+def _validate(ex: Executor, store: Store, prep: Prepared, spec: TuneSpec,
+              objective: Objective, study) -> dict:
+    """The best gains and the baseline on the held-out seeds (runs stored as 'validation')."""
+    best, _ = best_trial(study)
+    if best is None or not spec.validation_seeds:
+        return {}
+    groups = {"best": (_target_values(spec, best.params), []),
+              "baseline": ({}, spec.baseline)}
+    out = {}
+    for name, (values, extra) in groups.items():
+        specs = _runs_of(prep, spec, f"validation/{name}", values, spec.validation_seeds, extra)
+        results = {}
+        todo = []
+        for s in specs:
+            row = store.get(s.key)
+            if row is not None:
+                results[s.key] = _row_result(row)
+            else:
+                todo.append(s)
+        pos = {s.key: s for s in todo}
+
+        def keep(r, pos=pos, results=results):
+            store_result(store, r, pos[r["key"]], None, "validation", None)
+            results[r["key"]] = r
+
+        ex.run(todo, prep.fmu_files, keep)
+        rs = [results[s.key] for s in specs]
+        score = objective.score(rs)
+        out[name] = {"score": score.value, "feasible": score.feasible, "failed": score.failed,
+                     "violations": score.violations,
+                     "pass_rate": (sum(objective.run_passes(r) for r in rs) / len(rs))
+                     if objective.passes else None,
+                     "runs": [{"label": r["label"], "status": r["status"],
+                               "metrics": r.get("metrics"), "passes": objective.run_passes(r),
+                               "value": v} for r, v in zip(rs, score.per_run)]}
+    return out
+
+
+def _summarise(study, spec: TuneSpec, objective: Objective, result: TuneResult) -> None:
+    import optuna
+
+    trials = study.get_trials(deepcopy=False)
+    result.n_trials = len(trials)
+    result.n_complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    result.n_rejected = sum("rejected" in t.user_attrs for t in trials)
+    result.n_failed = sum(t.state == optuna.trial.TrialState.FAIL and
+                          "rejected" not in t.user_attrs for t in trials)
+    best, feasible = best_trial(study)
+    if best is None:
+        return
+    values = _target_values(spec, best.params)
+    result.best = {"number": best.number, "params": best.params, "values": values,
+                   "score": best.user_attrs.get("objective"), "feasible": feasible,
+                   "constraints": best.user_attrs.get("constraints"),
+                   "metrics_mean": best.user_attrs.get("metrics_mean")}
+    folder = result.out_dir / "best_parameters"
+    folder.mkdir(exist_ok=True)
+    by_comp: dict[str, dict] = {}
+    for target, v in values.items():
+        comp, var = target.split(".", 1)
+        by_comp.setdefault(comp, {})[var] = v
+    for comp, body in by_comp.items():
+        f = folder / f"{comp}.yaml"
+        f.write_text(f"# best gains of {spec.file.name}, trial {best.number} "
+                     f"(cosim tune, {time.strftime('%Y-%m-%d')}, version {package_version()})\n"
+                     f"# use as: components.{comp}.parameters_file: {f.name}\n" +
+                     yaml.safe_dump(body, sort_keys=True))
+        result.files.append(f)
+    (result.out_dir / "best.json").write_text(json.dumps(
+        {**result.best, "validation": result.validation}, indent=2, default=str) + "\n")
