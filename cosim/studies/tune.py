@@ -298,8 +298,9 @@ def _tell(study, spec: TuneSpec, objective: Objective, cand: Candidate, sampler:
         study.tell(cand.trial, state=optuna.trial.TrialState.FAIL)
         return
     cand.trial.set_user_attr("constraints", list(score.violations))
-    if _HAS_SET_CONSTRAINT() and score.violations:
-        cand.trial.set_constraint(list(score.violations))
+    if _HAS_SET_CONSTRAINT():
+        for text, v in zip(spec.constraints, score.violations):
+            cand.trial.set_constraint(text, v)
     cand.trial.set_user_attr("objective", score.value)
     value = score.value
     if sampler == "cmaes" and not score.feasible:
