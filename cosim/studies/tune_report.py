@@ -55,14 +55,23 @@ def history_plot(study, path: Path) -> Path:
 
 
 def importance_plot(study, path: Path) -> tuple[Path | None, dict]:
+    import warnings
+
     import optuna
 
+    complete = study.get_trials(deepcopy=False, states=[optuna.trial.TrialState.COMPLETE])
+    if len(complete) < 4:
+        return None, {}
     try:
-        imp = optuna.importance.get_param_importances(study)
-    except Exception:  # too few complete trials, or one parameter only
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            imp = optuna.importance.get_param_importances(study)
+    except Exception:  # e.g. one parameter only, or every value the same
+        return None, {}
+    if not imp:
         return None, {}
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 0.5 + 0.4 * len(imp)))
+    fig, ax = plt.subplots(figsize=(6, 1.5 + 0.4 * len(imp)))
     names = list(imp)[::-1]
     ax.barh(names, [imp[n] for n in names])
     ax.set_xlabel("importance (fANOVA, normalised)")
