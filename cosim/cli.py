@@ -137,6 +137,10 @@ def _cmd_sweep(args) -> int:
     from .studies.errors import InputError
     from .studies.sweep import default_folder_name, sweep
 
+    if args.study:
+        return _sweep_campaign(args)
+    if not args.scenario:
+        raise InputError("sweep: give a scenario file (or --study FILE)")
     grid = samplers.parse_grid(args.grid)
     vary = samplers.parse_vary(args.vary)
     if not grid and not vary:
@@ -190,6 +194,41 @@ def _cmd_sweep(args) -> int:
     print(f"results: {out} (sweep.csv, runs.sqlite"
           + "".join(f", {p.name}" for p in res.plots) + ")")
     return 1 if res.failed else 0
+
+
+def _sweep_campaign(args) -> int:
+    from .studies import spec as study_spec
+    from .studies.errors import InputError
+    from .studies.sweep import campaign
+
+    if args.scenario or args.grid or args.vary:
+        raise InputError("sweep --study FILE: the file gives the scenario, grid and samples "
+                         "(no SCENARIO, --grid or --vary with it)")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 1")
+    sp = study_spec.load_campaign(args.study)
+    if args.out:
+        out = Path(args.out)
+    else:
+        import hashlib
+
+        from fmus.paths import project_root
+
+        tag = hashlib.sha256(Path(args.study).read_bytes()).hexdigest()[:10]
+        out = project_root() / "results" / f"{Path(args.study).stem}-campaign-{tag}"
+    try:
+        res, summary = campaign(sp, out, args.workers, args.scheduler, not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs kept in {out}; run the same command to go on",
+              file=sys.stderr)
+        raise
+    for g, s in summary.items():
+        pr = s["pass_rate"]
+        print(f"{g}: {s['runs']} runs, {s['ok']} ok, {s['stopped']} stopped, {s['failed']} "
+              "failed" + ("" if pr is None else f", pass rate {100 * pr:.1f} %"))
+    print(f"results: {out} (campaign.md, sweep.csv, runs.sqlite)"
+          + (f"; {res.skipped} runs found in the store" if res.skipped else ""))
+    return 0 if not any(s["failed"] for s in summary.values()) else 1
 
 
 def _cmd_tune(args) -> int:
@@ -322,7 +361,9 @@ def make_parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("sweep", help="run a grid or samples of parameter values on Dask "
                        "(local cores or a cluster); stored as they finish, resumable")
-    w.add_argument("scenario", help="scenario YAML file")
+    w.add_argument("scenario", nargs="?", help="scenario YAML file")
+    w.add_argument("--study", metavar="FILE", help="a campaign study file instead (scenario, "
+                   "grid, distributions, groups, pass; see cosim/studies/spec.py)")
     w.add_argument("--grid", action="append", default=[], metavar="COMP.VAR=V1,V2,...",
                    help="values of one parameter (repeatable: the grid is their product)")
     w.add_argument("--vary", action="append", default=[], metavar="COMP.VAR=DIST(...)",

@@ -143,3 +143,35 @@ def test_ctrl_c_cancels_the_queue_keeps_the_finished_runs_and_exits_130(built_fm
     assert len(rows) == 20 and 2 <= len(done) < 20
     assert {r["status"] for r in rows} <= {"ok", "not run"}
     assert rows_in(out / "runs.sqlite") == len(done)
+
+
+def test_a_campaign_runs_every_sample_once_per_group_with_pass_rates(built_fmus, tmp_path,
+                                                                     capsys):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    gains = tmp_path / "gains.yaml"
+    gains.write_text("kp: 250.0\nkd: 130.0\n")
+    study = tmp_path / "mc.yaml"
+    study.write_text(f"""\
+scenario: {EXAMPLE}
+variant: soft
+vary: {{plant.c: "uniform(1.0, 3.0)", ctrl.ki: "choice(100.0, 200.0)"}}
+samples: 5
+sampler: lhs
+seed: 1
+groups:
+  paper: {{}}
+  tuned: {{parameters_files: {{ctrl: gains.yaml}}}}
+pass: settle_time_s <= 1.5 and overshoot_m <= 0.105
+""")
+    out = tmp_path / "out"
+    assert main(["sweep", "--study", str(study), "--out", str(out), "--workers", "2",
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "paper: 5 runs, 5 ok" in printed and "tuned: 5 runs, 5 ok" in printed
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [r["group"] for r in rows] == ["paper"] * 5 + ["tuned"] * 5
+    # the same samples in both groups
+    assert [r["plant.c"] for r in rows[:5]] == [r["plant.c"] for r in rows[5:]]
+    md = (out / "campaign.md").read_text()
+    assert "| tuned | 5 | 5 | 0 | 0 | 5 | 100.0 % |" in md
+    assert (out / "campaign_histograms.png").exists()

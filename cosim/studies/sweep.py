@@ -65,13 +65,28 @@ def store_result(store: Store, result: dict, spec, position: int, study: str,
 def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = None,
           sets: list[str] | None = None, workers: int | None = None,
           scheduler: str | None = None, progress: bool = True, stop: str | None = None,
-          keep_recordings: bool = True, plot: bool = True) -> SweepResult:
-    """Run every point not yet in the store of ``out_dir``; export sweep.csv (and plots)."""
+          keep_recordings: bool = True, plot: bool = True,
+          groups: dict[str, list[str]] | None = None) -> SweepResult:
+    """Run every point not yet in the store of ``out_dir``; export sweep.csv (and plots).
+    ``groups`` (name -> extra --set values) runs every point once per group (labels
+    ``<group>/pointNNNN``, a ``group`` column)."""
     prep = prepare(scenario, variant, sets)
+    for extra in (groups or {}).values():
+        check_points(prep, points[:1] or [{}], extra_sets=extra)
     check_points(prep, points, stop=stop)
     param_names = list(dict.fromkeys(k for p in points for k in p))
-    specs = [prep.spec(f"point{i:04d}", p, stop=stop, keep_files=keep_recordings)
-             for i, p in enumerate(points)]
+    if groups:
+        param_names = ["group"] + param_names
+        specs = []
+        for g, extra in groups.items():
+            for i, p in enumerate(points):
+                s = prep.spec(f"{g}/point{i:04d}", p, extra_sets=extra, stop=stop,
+                              keep_files=keep_recordings)
+                s.params = {"group": g, **p}
+                specs.append(s)
+    else:
+        specs = [prep.spec(f"point{i:04d}", p, stop=stop, keep_files=keep_recordings)
+                 for i, p in enumerate(points)]
     first: dict[str, tuple[int, object]] = {}
     for i, s in enumerate(specs):  # a point drawn twice is run once
         first.setdefault(s.key, (i, s))
@@ -99,3 +114,64 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
             result.plots = sweep_plots(out_dir, param_names, result.rows)
         store.close()
     return result
+
+
+def campaign(spec, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
+             progress: bool = True) -> tuple[SweepResult, dict]:
+    """A campaign study file (``cosim sweep --study``): its samples once per group, then the
+    pass rate of each group (``pass``) and campaign.md with histograms per group."""
+    from . import samplers
+    from .expressions import Expression
+
+    vary = [(k, samplers.parse_distribution(v, f"vary.{k}")) for k, v in spec.vary]
+    points = samplers.points(spec.grid, vary, spec.samples, spec.sampler, spec.seed)
+    res = sweep(spec.scenario, points, out_dir, spec.variant, spec.sets,
+                workers or spec.workers, scheduler, progress, spec.stop, spec.keep_recordings,
+                plot=False, groups=spec.groups)
+    passes = Expression(spec.passes, "pass") if spec.passes else None
+    summary = {}
+    for g in spec.groups:
+        rows = [r for _, p, r in res.rows if p.get("group") == g]
+        ok = [r for r in rows if r is not None and r.status == "ok"]
+        n_pass = 0
+        if passes is not None:
+            for r in ok:
+                env = {n: (r.metrics or {}).get(n) for n in passes.names}
+                if all(isinstance(v, (int, float)) for v in env.values()) and \
+                        bool(passes.evaluate(env)):
+                    n_pass += 1
+        summary[g] = {"runs": len(rows), "ok": len(ok),
+                      "stopped": sum(1 for r in rows if r and r.status == "stopped"),
+                      "failed": sum(1 for r in rows if r is None or r.status == "failed"),
+                      "passed": n_pass if passes else None,
+                      "pass_rate": n_pass / len(rows) if passes and rows else None}
+    _campaign_md(spec, out_dir, res, summary)
+    return res, summary
+
+
+def _campaign_md(spec, out_dir: Path, res: SweepResult, summary: dict) -> None:
+    from .plots import histograms, scalar_metrics
+
+    metrics = scalar_metrics(res.rows)[:6]
+    groups = {g: [r for _, p, r in res.rows if r is not None and p.get("group") == g]
+              for g in spec.groups}
+    h = histograms(out_dir / "campaign_histograms.png", groups, metrics)
+    lines = [f"# Campaign: {Path(spec.file).name}", "",
+             f"Scenario `{Path(spec.scenario).name}`" + (f", variant `{spec.variant}`"
+                                                        if spec.variant else "") +
+             f": {spec.samples or 1} sample(s) ({spec.sampler}, seed {spec.seed}) of " +
+             (", ".join(f"`{k}` ~ {v}" for k, v in spec.vary) or "no distribution") +
+             (", grid " + ", ".join(f"`{k}`" for k, _ in spec.grid) if spec.grid else "") +
+             f", once per group ({', '.join(spec.groups)}).", "",
+             f"Pass: `{spec.passes}`." if spec.passes else "No pass condition given.", "",
+             "| group | runs | ok | stopped | failed | passed | pass rate |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for g, s in summary.items():
+        pr = s["pass_rate"]
+        lines.append(f"| {g} | {s['runs']} | {s['ok']} | {s['stopped']} | {s['failed']} | "
+                     f"{'-' if s['passed'] is None else s['passed']} | "
+                     f"{'-' if pr is None else f'{100 * pr:.1f} %'} |")
+    lines += ["", "Every run: `sweep.csv` (and `runs.sqlite`)."]
+    if h:
+        lines += ["", f"![metrics per group]({h.name})"]
+    (out_dir / "campaign.md").write_text("\n".join(lines) + "\n")
