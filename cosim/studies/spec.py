@@ -12,7 +12,8 @@ which all get the value), ``cases`` (name -> list of sets: each candidate runs e
 element i of every list; the validation seeds are never seen by the tuner), ``objective``,
 ``aggregate`` (mean | worst), ``constraints``, ``sampler`` (tpe | cmaes), ``trials``,
 ``seed``, ``pm_limit`` (deg; the loop pre-check), ``st_amplitude``, ``missing`` (metric ->
-value when null), ``baseline`` (sets of the reference gains, validated beside the best).
+value when null), ``baseline`` (sets of the reference gains, validated beside the best),
+``keep_best`` (a folder, relative to the file, that also receives the best gains' files).
 
 Campaign (``cosim sweep --study``): ``grid`` (variable -> values), ``vary`` (variable ->
 ``uniform(a,b)`` ...), ``samples``, ``sampler`` (random | lhs), ``seed``, ``groups`` (name ->
@@ -32,7 +33,7 @@ from .runs import format_value
 
 TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
              "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",
-             "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing"}
+             "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best"}
 CAMPAIGN_KEYS = {"scenario", "variant", "sets", "grid", "vary", "samples", "sampler", "seed",
                  "groups", "stop", "pass", "workers", "description", "keep_recordings"}
 
@@ -71,6 +72,7 @@ class TuneSpec:
     workers: int | None = None
     baseline: list[str] = field(default_factory=list)  # sets of the reference gains
     missing: dict = field(default_factory=dict)  # metric -> value when null
+    keep_best: Path | None = None  # also write the best gains' files here (e.g. best/)
 
 
 @dataclass
@@ -202,7 +204,8 @@ def load_tune(path) -> TuneSpec:
         stop=doc.get("stop"), passes=doc.get("pass"),
         workers=_number(doc, "workers", path, None, int, positive=True),
         baseline=_sets(doc.get("baseline"), f"{path}: baseline"),
-        missing=_missing(doc.get("missing"), path))
+        missing=_missing(doc.get("missing"), path),
+        keep_best=(path.parent / doc["keep_best"]).resolve() if doc.get("keep_best") else None)
 
 
 def _missing(value, path) -> dict:

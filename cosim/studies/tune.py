@@ -393,5 +393,10 @@ def _summarise(study, spec: TuneSpec, objective: Objective, result: TuneResult) 
                      f"# use as: components.{comp}.parameters_file: {f.name}\n" +
                      yaml.safe_dump(body, sort_keys=True))
         result.files.append(f)
+    if spec.keep_best is not None:  # e.g. scenarios/tuning/best/, which campaigns read
+        spec.keep_best.mkdir(parents=True, exist_ok=True)
+        for f in list(result.files):
+            (spec.keep_best / f.name).write_text(f.read_text())
+            result.files.append(spec.keep_best / f.name)
     (result.out_dir / "best.json").write_text(json.dumps(
         {**result.best, "validation": result.validation}, indent=2, default=str) + "\n")

@@ -1,0 +1,29 @@
+# The small version of montecarlo.yaml (4 draws x 3 flows per group, 24 runs), with the gains of
+# the small tuning (best_small/): `cosim sweep --study scenarios/tuning/montecarlo.small.yaml`.
+description: >
+  Model error of the controller +-30 % (masses, inertias, CoMs, hydrodynamics, buoyancy), F/T
+  noise 0.02-0.15 N per force axis, every pipe material, flow turbulence, flow and sensor seeds.
+scenario: ../paper/point_inspection.yaml
+variant: proposed_flow0.0
+grid: {flow.mean_speed: [0.0, 0.5, 1.0]}
+vary:
+  pos.mass_error_pct: uniform(-30, 30)
+  pos.inertia_error_pct: uniform(-30, 30)
+  pos.com_error_pct: uniform(-30, 30)
+  pos.hydro_error_pct: uniform(-30, 30)
+  pos.buoyancy_error_pct: uniform(-30, 30)
+  "plant.ft_noise_std[1]": uniform(0.02, 0.15)
+  "plant.ft_noise_std[2]": uniform(0.02, 0.15)
+  "plant.ft_noise_std[3]": uniform(0.02, 0.15)
+  plant.pipe_material: choice(1, 2, 3, 4, 5)
+  flow.turbulence_intensity: uniform(0.0, 0.05)
+  flow.seed: choice(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20)
+  plant.seed: choice(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20)
+samples: 4
+sampler: lhs
+seed: 2026
+groups:
+  paper: {}
+  tuned: {parameters_files: {adm: best_small/adm.yaml, pos: best_small/pos.yaml}}
+pass: settle_time_s <= 2.0 and peak_force_N <= 13.0 and contact_losses == 0
+stop: plant.contact_force_n > 50.0
