@@ -45,14 +45,16 @@ class VariableInfo:
 
 
 # Reuse between runs in one process (the sweep's workers turn it on with keep_loaded_fmus()):
-# model descriptions parsed once and FMUs extracted once, keyed by the file's path, size and
-# mtime (a rebuilt FMU is a new key). Extracted copies are pooled: an instance takes a copy
-# no other live instance uses, so two instances never share one loaded binary (an FMU's
-# globals stay per instance, as with a fresh extraction). Off by default: one-off runs stay
-# exactly as before.
+# model descriptions parsed once, FMUs extracted once and their binaries kept loaded (fmpy's
+# FMU2Slave with its bound functions), keyed by the file's path, size and mtime (a rebuilt
+# FMU is a new key). Each run still makes a fresh instance (fmi2Instantiate .. fmi2FreeInstance)
+# from a loaded copy that no other live instance uses, so two instances never share one
+# loaded binary (an FMU's globals stay per instance, as with a fresh extraction). Off by
+# default: one-off runs stay exactly as before.
 _REUSE = {"on": False}
 _MD_CACHE: dict[tuple, object] = {}
-_EXTRACTED: dict[tuple, list[str]] = {}  # key -> free extracted folders
+_INFO_CACHE: dict[tuple, "ModelInfo"] = {}
+_EXTRACTED: dict[tuple, list[tuple[str, object]]] = {}  # key -> free (folder, loaded slave)
 _POOL_LOCK = threading.Lock()
 _POOL_ROOT: list[str] = []
 
@@ -77,30 +79,31 @@ def _read_model_description(path: Path):
     return md
 
 
-def _take_extracted(path: Path) -> tuple[str, tuple | None]:
-    """A folder holding the extracted FMU, and the pool key to give it back under (None: a
-    private copy, removed on close)."""
+def _take_extracted(path: Path) -> tuple[str, tuple | None, object]:
+    """A folder holding the extracted FMU, the pool key to give it back under (None: a
+    private copy, removed on close) and its still loaded FMU2Slave, if any."""
     if not _REUSE["on"]:
         tmp = tempfile.mkdtemp(prefix="cosim-fmu-")
-        return fmpy.extract(str(path), unzipdir=tmp), None
+        return fmpy.extract(str(path), unzipdir=tmp), None, None
     key = _file_key(path)
     with _POOL_LOCK:
         free = _EXTRACTED.setdefault(key, [])
         if free:
-            return free.pop(), key
+            folder, slave = free.pop()
+            return folder, key, slave
         if not _POOL_ROOT:
             _POOL_ROOT.append(tempfile.mkdtemp(prefix="cosim-fmu-pool-"))
             atexit.register(shutil.rmtree, _POOL_ROOT[0], True)
     tmp = tempfile.mkdtemp(dir=_POOL_ROOT[0])
-    return fmpy.extract(str(path), unzipdir=tmp), key
+    return fmpy.extract(str(path), unzipdir=tmp), key, None
 
 
-def _give_back(folder: str, key: tuple | None) -> None:
+def _give_back(folder: str, key: tuple | None, slave=None) -> None:
     if key is None:
         shutil.rmtree(folder, ignore_errors=True)
     else:
         with _POOL_LOCK:
-            _EXTRACTED.setdefault(key, []).append(folder)
+            _EXTRACTED.setdefault(key, []).append((folder, slave))
 
 
 class ModelInfo:
@@ -110,6 +113,12 @@ class ModelInfo:
         self.path = Path(path)
         if not self.path.exists():
             raise FmuLoadError(f"{self.path}: FMU file not found")
+        if _REUSE["on"]:  # the same file read before in this process: share what was read
+            cached = _INFO_CACHE.get(_file_key(self.path))
+            if cached is not None:
+                self.__dict__.update(cached.__dict__)
+                self.path = Path(path)
+                return
         try:
             md = _read_model_description(self.path)
         except (zipfile.BadZipFile, KeyError, OSError) as e:
@@ -145,12 +154,21 @@ class ModelInfo:
                 self.dependencies[v.name] = [d.name for d in u.dependencies
                                              if d.causality == "input"]
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        if _REUSE["on"]:
+            _INFO_CACHE[_file_key(self.path)] = self
 
     def names(self, causality: str | None = None) -> list[str]:
         return [n for n, v in self.variables.items() if causality in (None, v.causality)]
 
     def vectors(self) -> dict[str, list[str]]:
-        """'q' -> ['q[1]', ..., 'q[n]'] for every Modelica-style vector in the FMU."""
+        """'q' -> ['q[1]', ..., 'q[n]'] for every Modelica-style vector in the FMU (computed
+        once: resolution asks for it per name)."""
+        cached = self.__dict__.get("_vectors")
+        if cached is None:
+            cached = self._vectors = self._find_vectors()
+        return cached
+
+    def _find_vectors(self) -> dict[str, list[str]]:
         out: dict[str, list[tuple[int, str]]] = {}
         for n in self.variables:
             if n.endswith("]") and "[" in n:
@@ -215,24 +233,29 @@ class FmuInstance:
         self.messages: list[str] = []  # warnings and errors the FMU logged
         self._tmp, self._pool_key = None, None
         try:
-            unzipdir, self._pool_key = _take_extracted(info.path)
+            unzipdir, self._pool_key, loaded = _take_extracted(info.path)
         except Exception as e:
             raise FmuLoadError(f"{info.path}: cannot extract the FMU: {e}") from None
         self._tmp = unzipdir
-        try:
-            self.slave = FMU2Slave(guid=info.md.guid, unzipDirectory=unzipdir,
-                                   modelIdentifier=info.model_identifier,
-                                   instanceName=instance_name)
-        except Exception as e:
-            self.close()
-            raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
-                               f"({fmpy.platform}): {str(e).splitlines()[0]}") from None
+        if loaded is not None:  # the binary is still loaded from an earlier run: reuse it
+            loaded.instanceName = instance_name
+            self.slave = loaded
+        else:
+            try:
+                self.slave = FMU2Slave(guid=info.md.guid, unzipDirectory=unzipdir,
+                                       modelIdentifier=info.model_identifier,
+                                       instanceName=instance_name)
+            except Exception as e:
+                self.close()
+                raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
+                                   f"({fmpy.platform}): {str(e).splitlines()[0]}") from None
         self.callbacks = make_callbacks(instance_name, self.messages)
         try:
             self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
         except Exception:
             msg = self.messages[-1] if self.messages else "fmi2Instantiate returned NULL"
             self.slave.freeLibrary()
+            self.slave = None
             self.close()
             raise FmuLoadError(f"{info.path}: instantiation failed: {msg}") from None
         self.component = c_void_p(self.slave.component)
@@ -249,20 +272,28 @@ class FmuInstance:
 
     def close(self) -> None:
         slave = getattr(self, "slave", None)
+        keep = None
         if slave is not None:
             try:
                 slave.terminate()
             except Exception:
                 pass
-            try:
-                slave.freeInstance()
-            except Exception:
-                pass
-            try:
-                slave.freeLibrary()
-            except Exception:
-                pass
+            if self._pool_key is not None:
+                try:  # fmi2FreeInstance alone: fmpy's freeInstance() also unloads the library
+                    slave.fmi2FreeInstance(slave.component)
+                except Exception:
+                    pass
+                keep = slave  # stays loaded for the next instance of this FMU in this process
+            else:
+                try:
+                    slave.freeInstance()
+                except Exception:
+                    pass
+                try:
+                    slave.freeLibrary()
+                except Exception:
+                    pass
             self.slave = None
         if self._tmp is not None:
-            _give_back(self._tmp, self._pool_key)
+            _give_back(self._tmp, self._pool_key, keep)
             self._tmp = None

@@ -128,3 +128,26 @@ def test_a_worker_killed_mid_sweep_loses_no_run(built_fmus, tmp_path, dask_clust
     with sqlite3.connect(out / "runs.sqlite") as c:
         workers = {w for (w,) in c.execute("SELECT worker FROM runs")}
     assert len(workers) == 2  # both ran some before one died; the survivor ran the rest
+
+
+def test_workers_reusing_loaded_fmus_give_the_fresh_run_bit_for_bit(built_fmus, tmp_path):
+    """A worker keeps extracted, loaded FMUs between runs (a fresh instance each run): the
+    same run after another one equals a one-off `cosim run` in a new process, bit for bit."""
+    for n in ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant",
+              "flow", "gauge"):
+        built_fmus[n]
+    scenario = ROOT / "scenarios/paper/point_inspection.yaml"
+    base = ["scenario.stop_time=6.0"]
+    points = [{"adm.Kv": 10.0}, {"adm.Kv": 20.0}, {"adm.Kv": 10}]  # 10 and 10.0: two runs
+    sweep(scenario, points, tmp_path / "sw", "proposed_flow0.5", base, workers=1,
+          progress=False, plot=False)
+    ref = tmp_path / "ref"
+    subprocess.run([sys.executable, "-m", "cosim", "run", str(scenario), "--variant",
+                    "proposed_flow0.5", "--set", base[0], "--set", "adm.Kv=10.0", "--out",
+                    str(ref), "--no-progress"], cwd=ROOT, check=True,
+                   env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True)
+    with np.load(ref / "proposed_flow0.5" / "recording.npz") as z:
+        fresh = {k: z[k].tobytes() for k in z.files}
+    recs = _recordings(tmp_path / "sw")
+    assert recs["point0000"] == fresh and recs["point0002"] == fresh
+    assert recs["point0001"] != fresh

@@ -127,6 +127,16 @@ class Executor:
             self._done.add(f)
         return f
 
+    def warm(self, spec: RunSpec, fmu_files: dict[str, Path]) -> None:
+        """Run ``spec`` once on every worker (imports, the C kernel, extracted FMUs), so that
+        a measurement that follows sees warm workers only."""
+        self.ship({sha: fmu_files[sha] for sha in set(spec.fmus.values())})
+        blobs = {sha: self._blobs[sha] for sha in set(spec.fmus.values())}
+        fs = [self.client.submit(execute, spec, blobs, pure=False, workers=[w],
+                                 allow_other_workers=False)
+              for w in self.client.scheduler_info(n_workers=-1)["workers"]]
+        self.client.gather(fs)
+
     def in_flight(self) -> int:
         return len(self._specs) if hasattr(self, "_specs") else 0
 

@@ -11,11 +11,11 @@ status and timings, and the bytes of the files to keep), never raising for a fai
 
 from __future__ import annotations
 
-import copy
 import io
 import json
 import math
 import os
+import pickle
 import platform
 import socket
 import time
@@ -109,7 +109,7 @@ def execute(spec: RunSpec, blobs: dict[str, bytes] | None = None, fmu_paths: dic
            "error": None, "ended_by": None, "real_time_factor": None, "loop_time_s": None,
            "worker": f"{socket.gethostname()}:{os.getpid()}", "files": {}}
     try:
-        sc = copy.deepcopy(spec.scenario)
+        sc = pickle.loads(pickle.dumps(spec.scenario))  # a private copy (faster than deepcopy)
         apply_sets(sc, spec.sets)
         for name, comp in sc.components.items():
             sha = spec.fmus[name]
