@@ -35,8 +35,8 @@ SCENARIO = ROOT / "scenarios/paper/point_inspection.yaml"
 VARIANT = "proposed_flow0.5"
 
 
-def specs(prep, n: int, offset: int):
-    return [prep.spec(f"run{i}", {"adm.Kv": 10.0 + 0.01 * (offset + i)}, keep_files=True)
+def specs(prep, n: int, offset: int, keep_files: bool = True):
+    return [prep.spec(f"run{i}", {"adm.Kv": 10.0 + 0.01 * (offset + i)}, keep_files=keep_files)
             for i in range(n)]
 
 
@@ -50,14 +50,14 @@ def plain(prep, n: int, offset: int) -> dict:
     return {"wall": wall, "results": res}
 
 
-def on_dask(prep, n: int, workers: int, offset: int) -> dict:
+def on_dask(prep, n: int, workers: int, offset: int, keep_files: bool = True) -> dict:
     t0 = time.perf_counter()
     with Executor(workers=workers) as ex:
         t_start = time.perf_counter() - t0
         ex.warm(specs(prep, 1, offset - 1000)[0], prep.fmu_files)
         res = []
         t1 = time.perf_counter()
-        ex.run(specs(prep, n, offset), prep.fmu_files, res.append)
+        ex.run(specs(prep, n, offset, keep_files), prep.fmu_files, res.append)
         wall = time.perf_counter() - t1
     return {"wall": wall, "startup": t_start, "results": res}
 
@@ -68,12 +68,17 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     prep = prepare(SCENARIO, VARIANT)
-    rows = {"plain": [], "dask1": [], "dask2": [], "startup": [], "overhead": [], "loop": []}
+    rows = {"plain": [], "dask1": [], "dask2": [], "startup": [], "overhead": [], "loop": [],
+            "dask1_nofiles": [], "worker_wall_plain": [], "worker_wall_dask": []}
     for rep in range(a.repeats):
         off = 100 * rep
         p = plain(prep, a.runs, off)
         d1 = on_dask(prep, a.runs, 1, off + 10_000)
         d2 = on_dask(prep, a.runs, 2, off + 20_000)
+        d1n = on_dask(prep, a.runs, 1, off + 30_000, keep_files=False)
+        rows["dask1_nofiles"].append(d1n["wall"] / a.runs)
+        rows["worker_wall_plain"] += [r["wall_time_s"] for r in p["results"]]
+        rows["worker_wall_dask"] += [r["wall_time_s"] for r in d1["results"]]
         rows["plain"].append(p["wall"] / a.runs)
         rows["dask1"].append(d1["wall"] / a.runs)
         rows["dask2"].append(d2["wall"] / a.runs)
@@ -92,8 +97,10 @@ def main() -> None:
           f"{1e3 * med['overhead']:.1f} ms = {100 * med['overhead'] / med['loop']:.1f} % of the "
           f"loop ({1e3 * med['loop']:.0f} ms)")
     print(f"  Dask per run against a plain loop: {1e3 * (med['dask1'] - med['plain']):.1f} ms "
-          f"({1e3 * med['dask1']:.0f} ms vs {1e3 * med['plain']:.0f} ms); embedded cluster "
-          f"start-up {med['startup']:.2f} s")
+          f"({1e3 * med['dask1']:.0f} ms vs {1e3 * med['plain']:.0f} ms; without returning "
+          f"the recording {1e3 * (med['dask1_nofiles'] - med['plain']):.1f} ms); the run itself "
+          f"on the worker {1e3 * med['worker_wall_dask']:.0f} ms vs {1e3 * med['worker_wall_plain']:.0f}"
+          f" ms in the plain loop; embedded cluster start-up {med['startup']:.2f} s")
 
 
 if __name__ == "__main__":

@@ -138,8 +138,11 @@ def write_report(result, study, spec, objective, note: str = "") -> Path:
                   f": training score {_fmt(b['score'])}.", "",
                   "| parameter | value |", "| --- | --- |"]
         lines += [f"| `{k}` | {_fmt(v, 6)} |" for k, v in b["values"].items()]
+        own = [f for f in result.files if f.parent == out / "best_parameters"]
+        kept = [f for f in result.files if f not in own]
         lines += ["", "Written as parameters files (`components.<name>.parameters_file`): " +
-                  ", ".join(f"`best_parameters/{f.name}`" for f in result.files) + ".", ""]
+                  ", ".join(f"`best_parameters/{f.name}`" for f in own) +
+                  (f"; copied to `{kept[0].parent}`" if kept else "") + ".", ""]
     if result.validation:
         lines += ["## Validation on held-out seeds", "",
                   "| gains | training score | validation score | pass rate | failed |",
