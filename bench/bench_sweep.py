@@ -7,7 +7,8 @@ Each run is the point inspection (``proposed_flow0.5``, 14 s simulated) with a d
 ``adm.Kv``, so that no two runs share a store key; nothing is written but the numbers.
 
 - plain loop: :func:`cosim.studies.runs.execute` called in this process, one run after the
-  other (the same function the workers run, with the same FMU reuse);
+  other (the same function the workers run, with the same FMU reuse); runs return metrics only
+  (``--no-recordings``), except one Dask series that also returns each recording's npz;
 - Dask, 1 and 2 workers: the embedded LocalCluster of ``cosim sweep`` (its start-up is timed
   apart; throughput counts from the first submission to the last result);
 - per-run overhead: a run's whole time on its worker minus its stepping loop (``loop_time_s``):
@@ -41,7 +42,7 @@ def specs(prep, n: int, offset: int, keep_files: bool = True):
 
 
 def plain(prep, n: int, offset: int) -> dict:
-    ss = specs(prep, n, offset)
+    ss = specs(prep, n, offset, keep_files=False)
     files = {sha: str(p) for sha, p in prep.fmu_files.items()}
     execute(ss[0], fmu_paths=files)  # warm: imports, the FMU pool, the C kernel
     t0 = time.perf_counter()
@@ -69,14 +70,14 @@ def main() -> None:
     a = ap.parse_args()
     prep = prepare(SCENARIO, VARIANT)
     rows = {"plain": [], "dask1": [], "dask2": [], "startup": [], "overhead": [], "loop": [],
-            "dask1_nofiles": [], "worker_wall_plain": [], "worker_wall_dask": []}
+            "dask1_files": [], "worker_wall_plain": [], "worker_wall_dask": []}
     for rep in range(a.repeats):
         off = 100 * rep
         p = plain(prep, a.runs, off)
-        d1 = on_dask(prep, a.runs, 1, off + 10_000)
-        d2 = on_dask(prep, a.runs, 2, off + 20_000)
-        d1n = on_dask(prep, a.runs, 1, off + 30_000, keep_files=False)
-        rows["dask1_nofiles"].append(d1n["wall"] / a.runs)
+        d1 = on_dask(prep, a.runs, 1, off + 10_000, keep_files=False)
+        d2 = on_dask(prep, a.runs, 2, off + 20_000, keep_files=False)
+        d1f = on_dask(prep, a.runs, 1, off + 30_000, keep_files=True)
+        rows["dask1_files"].append(d1f["wall"] / a.runs)
         rows["worker_wall_plain"] += [r["wall_time_s"] for r in p["results"]]
         rows["worker_wall_dask"] += [r["wall_time_s"] for r in d1["results"]]
         rows["plain"].append(p["wall"] / a.runs)
@@ -90,6 +91,10 @@ def main() -> None:
               f"{d1['wall'] / a.runs:.3f} s, 2 workers {d2['wall'] / a.runs:.3f} s "
               f"(cluster start-up {d2['startup']:.2f} s)", flush=True)
     med = {k: statistics.median(v) for k, v in rows.items()}
+    import os
+
+    print(f"\nload average during the bench: {os.getloadavg()[0]:.2f} (2 cores; other jobs "
+          "compete for them)")
     print(f"\nmedians over {a.repeats} repeats of {a.runs} runs ({VARIANT}, 14 s simulated):")
     print(f"  throughput: 1 worker {1 / med['dask1']:.2f} runs/s, 2 workers "
           f"{1 / med['dask2']:.2f} runs/s: {med['dask1'] / med['dask2']:.2f}x")
@@ -97,8 +102,8 @@ def main() -> None:
           f"{1e3 * med['overhead']:.1f} ms = {100 * med['overhead'] / med['loop']:.1f} % of the "
           f"loop ({1e3 * med['loop']:.0f} ms)")
     print(f"  Dask per run against a plain loop: {1e3 * (med['dask1'] - med['plain']):.1f} ms "
-          f"({1e3 * med['dask1']:.0f} ms vs {1e3 * med['plain']:.0f} ms; without returning "
-          f"the recording {1e3 * (med['dask1_nofiles'] - med['plain']):.1f} ms); the run itself "
+          f"({1e3 * med['dask1']:.0f} ms vs {1e3 * med['plain']:.0f} ms; returning each "
+          f"recording too: {1e3 * (med['dask1_files'] - med['plain']):.1f} ms); the run itself "
           f"on the worker {1e3 * med['worker_wall_dask']:.0f} ms vs {1e3 * med['worker_wall_plain']:.0f}"
           f" ms in the plain loop; embedded cluster start-up {med['startup']:.2f} s")
 
