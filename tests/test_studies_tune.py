@@ -60,7 +60,7 @@ def test_tune_resumes_validates_and_writes_usable_gains(built_fmus, tmp_path, ca
     assert best["feasible"] and best["validation"]["best"]["score"] is not None
     md = (out / "tune.md").read_text()
     for part in ("## Best gains", "## Validation on held-out seeds", "tune_history.png",
-                 "tune_importances.png", "tune_pareto.png"):
+                 "tune_importances.png", "tune_pareto.png", "tune_heatmap.png"):
         assert part in md
     assert (out / "tune_history.png").exists()
     # the best gains as a parameters file reproduce the tuned runs' metrics
@@ -78,6 +78,17 @@ def test_tune_resumes_validates_and_writes_usable_gains(built_fmus, tmp_path, ca
             "SELECT metrics FROM runs WHERE label = ?",
             (f"trial{best['number']:04d}/soft/r0",))]
     assert stored and stored[0]["overshoot_m"] == got["overshoot_m"]
+
+
+def test_cmaes_sampler_tunes_too(built_fmus, tmp_path, capsys):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    study = tmp_path / "msd.tune.yaml"
+    study.write_text(MSD_STUDY)
+    out = tmp_path / "out"
+    assert main(["tune", str(study), "--out", str(out), "--workers", "2", "--trials", "4",
+                 "--sampler", "cmaes", "--no-progress", "--no-validation"]) == 0
+    assert "4 trials: 4 complete" in capsys.readouterr().out
+    assert [s for _, s in _trials(out)] == ["COMPLETE"] * 4
 
 
 def test_a_killed_tuning_asks_its_running_trials_again(built_fmus, tmp_path):

@@ -298,7 +298,7 @@ def _tell(study, spec: TuneSpec, objective: Objective, cand: Candidate, sampler:
         study.tell(cand.trial, state=optuna.trial.TrialState.FAIL)
         return
     cand.trial.set_user_attr("constraints", list(score.violations))
-    if _HAS_SET_CONSTRAINT():
+    if _HAS_SET_CONSTRAINT() and sampler != "cmaes":  # CMA-ES gets a penalty instead
         for text, v in zip(spec.constraints, score.violations):
             cand.trial.set_constraint(text, v)
     cand.trial.set_user_attr("objective", score.value)

@@ -110,6 +110,34 @@ def pareto_plot(study, x: str, y: str, path: Path) -> tuple[Path | None, list]:
     return path, front
 
 
+def heatmap_plot(study, spec, path: Path) -> Path | None:
+    """For a study of exactly two numeric parameters: the objective over their plane (each
+    complete trial a point, coloured by its objective; log axes where the range is log)."""
+    import optuna
+
+    params = [p for p in spec.params if p.choices is None]
+    if len(params) != 2 or len(spec.params) != 2:
+        return None
+    done = study.get_trials(deepcopy=False, states=[optuna.trial.TrialState.COMPLETE])
+    if not done:
+        return None
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    x = [t.params[params[0].name] for t in done]
+    y = [t.params[params[1].name] for t in done]
+    z = [t.user_attrs.get("objective", t.value) for t in done]
+    sc = ax.scatter(x, y, c=z, cmap="viridis_r", s=40)
+    fig.colorbar(sc, ax=ax, label="objective")
+    ax.set_xscale("log" if params[0].log else "linear")
+    ax.set_yscale("log" if params[1].log else "linear")
+    ax.set_xlabel(params[0].name)
+    ax.set_ylabel(params[1].name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def write_report(result, study, spec, objective, note: str = "") -> Path:
     from .plots import histograms
     from .store import RunRow
@@ -172,6 +200,9 @@ def write_report(result, study, spec, objective, note: str = "") -> Path:
     names = [n for n in objective.expr.names]
     px, py = ("settle_time_s", "peak_force_N") if {"settle_time_s", "peak_force_N"} <= \
         set(names) | objective.metric_names else (names + names)[:2]
+    heat = heatmap_plot(study, spec, out / "tune_heatmap.png")
+    if heat:
+        figs.append(("Objective over the two parameters", heat))
     par_path, front = pareto_plot(study, px, py, out / "tune_pareto.png")
     if par_path:
         figs.append((f"Pareto front, {px} vs {py}", par_path))
