@@ -5,7 +5,9 @@
     cosim validate SCENARIO            check a scenario against its FMUs without running it
     cosim export SCENARIO --ssp F      write a scenario as an SSP 1.0 package
     cosim info FMU                     an FMU's variables (causality, units, dependencies, items)
-    cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
+    cosim sweep SCENARIO --grid ...    a grid or samples of parameter values, on Dask
+    cosim tune STUDY                   tune gains (Optuna on Dask), validate, write tune.md
+    cosim analyze SCENARIO             linearised loops: stability and margins before running
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
     cosim hil serve|netem              hardware-in-the-loop: DCP slave emulator, fault relay
@@ -169,30 +171,176 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .runner import default_out_dir
     from .scenario import load_scenario
-    from .sweep import parse_grid, sweep
+    from .studies import samplers
+    from .studies.errors import InputError
+    from .studies.sweep import default_folder_name, sweep
 
-    grid = parse_grid(args.grid)
-    if not grid:
-        raise CosimError("sweep: give at least one --grid component.variable=v1,v2,...")
+    if args.study:
+        return _sweep_campaign(args)
+    if not args.scenario:
+        raise InputError("sweep: give a scenario file (or --study FILE)")
+    grid = samplers.parse_grid(args.grid)
+    vary = samplers.parse_vary(args.vary)
+    if not grid and not vary:
+        raise InputError("sweep: give at least one --grid component.variable=v1,v2,... or "
+                         "--vary component.variable=DIST(...) with --samples N")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 1")
+    if vary and args.samples is None:
+        raise InputError("--vary needs --samples N (N >= 1)")
+    points = samplers.points(grid, vary, args.samples, args.sampler, args.seed)
     name = load_scenario(args.scenario, variant=args.variant).name
-    out = Path(args.out) if args.out else default_out_dir(f"{name}-sweep")
-    results = sweep(args.scenario, grid, out, variant=args.variant, sets=args.set,
-                    workers=args.workers, progress=not args.no_progress)
-    keys = [k for k, _ in grid]
-    names = sorted({m for r in results for m in r["metrics"]})
-    table = [[*keys, *names, "error"]]
-    for r in results:
-        table.append([*[_fmt(r["point"][k]) for k in keys],
-                      *[_fmt(r["metrics"].get(m)) for m in names], r["error"] or ""])
-    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
-    for j, row in enumerate(table):
-        print("  ".join(c.ljust(w) for c, w in zip(row, widths)))
-        if j == 0:
-            print("  ".join("-" * w for w in widths))
-    print(f"results: {out} (sweep.csv)")
-    return 1 if any(r["error"] for r in results) else 0
+    if args.out:
+        out = Path(args.out)
+    else:
+        from fmus.paths import project_root
+
+        tag = default_folder_name(args.scenario, args.variant, args.set, {
+            "grid": args.grid, "vary": args.vary, "samples": args.samples,
+            "sampler": args.sampler, "seed": args.seed, "stop": args.stop})
+        out = project_root() / "results" / f"{name}-sweep-{tag}"
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is a file; expected a folder")
+    try:
+        res = sweep(args.scenario, points, out, variant=args.variant, sets=args.set,
+                    workers=args.workers, scheduler=args.scheduler,
+                    progress=not args.no_progress, stop=args.stop,
+                    keep_recordings=not args.no_recordings)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs kept in {out} (runs.sqlite, sweep.csv); run the "
+              "same command to go on", file=sys.stderr)
+        raise
+    keys = res.param_names
+    names = [m for m in sorted({m for _, _, r in res.rows if r for m in (r.metrics or {})})]
+    table = [["point", *keys, *names, "status"]]
+    for label, pt, r in res.rows:
+        table.append([label, *[_fmt(pt.get(k)) for k in keys],
+                      *[_fmt((r.metrics or {}).get(m)) if r else "" for m in names],
+                      r.status if r else "not run"])
+    if len(table) <= 41:
+        widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+        for j, row in enumerate(table):
+            print("  ".join(c.ljust(w) for c, w in zip(row, widths)))
+            if j == 0:
+                print("  ".join("-" * w for w in widths))
+    ok = sum(1 for _, _, r in res.rows if r and r.status == "ok")
+    print(f"{len(res.rows)} runs: {ok} ok, {len(res.rows) - ok} failed or stopped"
+          + (f" ({res.skipped} found in the store, not run again)" if res.skipped else ""))
+    for label, _, r in res.rows:
+        if r and r.error:
+            print(f"error: {label}: {r.error}", file=sys.stderr)
+    print(f"results: {out} (sweep.csv, runs.sqlite"
+          + "".join(f", {p.name}" for p in res.plots) + ")")
+    return 1 if res.failed else 0
+
+
+def _sweep_campaign(args) -> int:
+    from .studies import spec as study_spec
+    from .studies.errors import InputError
+    from .studies.sweep import campaign
+
+    if args.scenario or args.grid or args.vary:
+        raise InputError("sweep --study FILE: the file gives the scenario, grid and samples "
+                         "(no SCENARIO, --grid or --vary with it)")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 1")
+    sp = study_spec.load_campaign(args.study)
+    if args.out:
+        out = Path(args.out)
+    else:
+        import hashlib
+
+        from fmus.paths import project_root
+
+        tag = hashlib.sha256(Path(args.study).read_bytes()).hexdigest()[:10]
+        out = project_root() / "results" / f"{Path(args.study).stem}-campaign-{tag}"
+    try:
+        res, summary = campaign(sp, out, args.workers, args.scheduler, not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs kept in {out}; run the same command to go on",
+              file=sys.stderr)
+        raise
+    for g, s in summary.items():
+        pr = s["pass_rate"]
+        print(f"{g}: {s['runs']} runs, {s['ok']} ok, {s['stopped']} stopped, {s['failed']} "
+              "failed" + ("" if pr is None else f", pass rate {100 * pr:.1f} %"))
+    print(f"results: {out} (campaign.md, sweep.csv, runs.sqlite)"
+          + (f"; {res.skipped} runs found in the store" if res.skipped else ""))
+    return 0 if not any(s["failed"] for s in summary.values()) else 1
+
+
+def _cmd_tune(args) -> int:
+    from .studies import spec as study_spec
+    from .studies.errors import InputError
+    from .studies.tune import default_folder, tune
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 1")
+    if args.trials is not None and args.trials < 1:
+        raise InputError(f"--trials {args.trials}: expected a whole number >= 1")
+    sp = study_spec.load_tune(args.study)
+    out = Path(args.out) if args.out else default_folder(sp)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is a file; expected a folder")
+    try:
+        res = tune(sp, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler,
+                   sampler=args.sampler, progress=not args.no_progress,
+                   validate=not args.no_validation)
+    except KeyboardInterrupt:
+        print(f"interrupted: the study and the finished runs are kept in {out}; run the same "
+              "command to go on", file=sys.stderr)
+        raise
+    print(f"{res.n_trials} trials: {res.n_complete} complete, {res.n_failed} failed, "
+          f"{res.n_rejected} rejected by the loop pre-check before simulating")
+    if res.best:
+        b = res.best
+        print(f"best: trial {b['number']}, training score {_fmt(b['score'])}"
+              + ("" if b["feasible"] else " (violates a constraint: no trial met all)"))
+        for k, v in b["values"].items():
+            print(f"  {k} = {_fmt(v)}")
+    for name, v in res.validation.items():
+        pr = v["pass_rate"]
+        print(f"validation ({name}): score {_fmt(v['score'])}"
+              + ("" if pr is None else f", pass rate {100 * pr:.0f} %")
+              + (f", failed: {v['failed']}" if v["failed"] else ""))
+    print(f"report: {res.report}" + (f"; best gains: {', '.join(str(f) for f in res.files)}"
+                                     if res.files else ""))
+    return 0 if res.best else 1
+
+
+def _cmd_analyze(args) -> int:
+    import json
+    import warnings
+
+    from controllers import analysis
+
+    from .scenario import load_scenario, resolve
+
+    if args.st_amplitude <= 0:
+        from .studies.errors import InputError
+
+        raise InputError(f"--st-amplitude {args.st_amplitude}: expected a positive number "
+                         "(rad/s)")
+    with warnings.catch_warnings():  # python-control's numerical notes are not the user's
+        warnings.simplefilter("ignore")
+        resolved = resolve(load_scenario(args.scenario, variant=args.variant, sets=args.set))
+        try:
+            res = analysis.analyze_resolved(resolved, st_amplitude=args.st_amplitude)
+        except analysis.AnalysisError as e:
+            raise CosimError(str(e)) from None
+        for line in analysis.summary_lines(res):
+            print(line)
+        ok, why = res.ok(args.pm_limit)
+        print(f"pre-check (phase margin >= {args.pm_limit:g} deg): "
+              f"{'PASS' if ok else 'REJECT'}: {why}")
+        if args.out:
+            out = Path(args.out)
+            files = analysis.plots(res, out)
+            (out / "analysis.json").write_text(json.dumps(analysis.as_dict(res), indent=2)
+                                               + "\n")
+            print(f"written: {', '.join(str(f) for f in files)}, {out / 'analysis.json'}")
+    return 0
 
 
 def _cmd_calibrate(args) -> int:
@@ -271,17 +419,66 @@ def make_parser() -> argparse.ArgumentParser:
                    help="override a parameter or input value (repeatable)")
     x.set_defaults(func=_cmd_export)
 
-    w = sub.add_parser("sweep", help="run a grid of parameter values on worker processes")
-    w.add_argument("scenario", help="scenario YAML file")
+    w = sub.add_parser("sweep", help="run a grid or samples of parameter values on Dask "
+                       "(local cores or a cluster); stored as they finish, resumable")
+    w.add_argument("scenario", nargs="?", help="scenario YAML file")
+    w.add_argument("--study", metavar="FILE", help="a campaign study file instead (scenario, "
+                   "grid, distributions, groups, pass; see cosim/studies/spec.py)")
     w.add_argument("--grid", action="append", default=[], metavar="COMP.VAR=V1,V2,...",
                    help="values of one parameter (repeatable: the grid is their product)")
+    w.add_argument("--vary", action="append", default=[], metavar="COMP.VAR=DIST(...)",
+                   help="a sampled parameter: uniform(lo,hi), loguniform(lo,hi), "
+                   "normal(mean,std), lognormal(mu,sigma), choice(a,b,...) (repeatable)")
+    w.add_argument("--samples", type=int, help="number of --vary samples")
+    w.add_argument("--sampler", choices=["random", "lhs"], default="random",
+                   help="random (Monte-Carlo) or lhs (Latin hypercube); default random")
+    w.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     w.add_argument("--variant", help="sweep this variant of the scenario")
     w.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a value in every point (repeatable)")
-    w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    w.add_argument("--out", help="output folder (default: results/<name>-sweep-<time>)")
+    w.add_argument("--stop", metavar="EXPR", help="stop condition over recorded signals, "
+                   "e.g. 'plant.contact_normal_force > 50': such runs are reported as stopped")
+    w.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the embedded cluster (default: all cores)")
+    w.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="run on this Dask cluster instead of an embedded one")
+    w.add_argument("--out", help="study folder (default: results/<name>-sweep-<hash of the "
+                   "command>, so that the same command resumes)")
+    w.add_argument("--no-recordings", action="store_true",
+                   help="keep only the store and sweep.csv, no recording per point")
     w.add_argument("--no-progress", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
+
+    t = sub.add_parser("tune", help="tune gains with Optuna (TPE or CMA-ES) on Dask: loop "
+                       "pre-check, objective over cases and seeds, validation, tune.md")
+    t.add_argument("study", help="study file (YAML: scenario, parameters, cases, seeds, "
+                   "objective, constraints; see cosim/studies/spec.py)")
+    t.add_argument("--trials", type=int, help="total trials of the study (default: the file's)")
+    t.add_argument("--sampler", choices=["tpe", "cmaes"], help="override the file's sampler")
+    t.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the embedded cluster (default: all cores)")
+    t.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="run on this Dask cluster instead of an embedded one")
+    t.add_argument("--out", help="study folder (default: results/<file>-tune-<hash>; the "
+                   "same folder resumes)")
+    t.add_argument("--no-validation", action="store_true",
+                   help="skip the held-out validation runs")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_tune)
+
+    a = sub.add_parser("analyze", help="linearised discrete loops of a scenario: stability, "
+                       "gain/phase/delay margins, Bode and step plots")
+    a.add_argument("scenario", help="scenario YAML file")
+    a.add_argument("--variant", help="analyse this variant")
+    a.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a value (repeatable)")
+    a.add_argument("--st-amplitude", type=float, default=1e-3, metavar="RAD_S",
+                   help="amplitude of S at which the super-twisting terms are linearised "
+                   "(default 1e-3 rad/s)")
+    a.add_argument("--pm-limit", type=float, default=30.0, metavar="DEG",
+                   help="phase margin the pre-check asks of the force loop (default 30)")
+    a.add_argument("--out", help="folder for bode.png, step.png and analysis.json")
+    a.set_defaults(func=_cmd_analyze)
 
     c = sub.add_parser("calibrate", help="identify the F/T tool parameters gamma (eqs. 7-12) "
                        "by holding the arm at static poses in co-simulation")

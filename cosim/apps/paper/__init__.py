@@ -7,7 +7,7 @@ One module per job, imported in this order (each only imports those above it):
 - :mod:`.formatting`: how numbers print in paper.md;
 - :mod:`.calibration`: the F/T calibration procedure in co-simulation and the paper's
   calibration files (making them, reading their metadata);
-- :mod:`.runs`: running the paper scenarios through :mod:`cosim.batch`;
+- :mod:`.runs`: running the paper scenarios through :mod:`cosim.studies.batch`;
 - :mod:`.checks`: the shape checks and the magnitude comparisons with the paper;
 - :mod:`.speed`: the speed benchmark run, repeated alone;
 - :mod:`.figures`: the PNG analogues of the paper's figures;

@@ -1,4 +1,4 @@
-"""Running the paper scenarios: every variant of every scenario as one :class:`cosim.batch.Job`.
+"""Running the paper scenarios: every variant of every scenario as one :class:`cosim.studies.batch.Job`.
 
 Writes ``OUT/runs/<scenario>/<variant>/`` (``recording.npz``, ``run.json``) and
 ``OUT/metrics.json`` (``{scenario: {variant: {metric: value}}}``). A scenario file that does not
@@ -102,7 +102,7 @@ def run_scenarios(paper_dir: Path, out_dir: Path, workers: int = 2, progress: bo
                   names=SCENARIOS) -> tuple[dict[str, ScenarioResult], list[str]]:
     """Run every variant of every existing paper scenario as one job each on ``workers``
     processes; write OUT/runs/<scenario>/<variant>/ and OUT/metrics.json."""
-    from cosim.batch import Job, run_jobs
+    from cosim.studies.batch import Job, run_jobs
 
     results, errors = _prepare(paper_dir, names, sets), []
     runs_dir = out_dir / "runs"
