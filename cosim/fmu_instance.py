@@ -9,6 +9,7 @@ arrays on every call (about 2 us each), which would dominate a 1 kHz co-simulati
 from __future__ import annotations
 
 import logging
+import os
 import shutil
 import tempfile
 import zipfile
@@ -63,7 +64,24 @@ def fmi_version(path: Path) -> str | None:
 
 
 class ModelInfo:
-    """What the master needs of a model description: variables by name, dependencies."""
+    """What the master needs of a model description: variables by name, dependencies.
+    ``ModelInfo.of(path)`` shares one read per FMU file (path, size, mtime) in a process: a
+    batch resolves the same scenario many times."""
+
+    _read: dict[tuple, "ModelInfo"] = {}
+
+    @classmethod
+    def of(cls, path: Path) -> "ModelInfo":
+        """The model description of the FMU at ``path``, read once per file version."""
+        try:
+            st = os.stat(path)
+        except OSError:
+            return cls(path)  # reports the missing file
+        key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+        info = cls._read.get(key)
+        if info is None:
+            info = cls._read[key] = cls(path)
+        return info
 
     def __init__(self, path: Path):
         self.path = Path(path)
@@ -111,19 +129,23 @@ class ModelInfo:
                 self.dependencies[v.name] = [d.name for d in u.dependencies
                                              if d.causality == "input"]
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self._vectors: dict[str, list[str]] | None = None
 
     def names(self, causality: str | None = None) -> list[str]:
         return [n for n, v in self.variables.items() if causality in (None, v.causality)]
 
     def vectors(self) -> dict[str, list[str]]:
-        """'q' -> ['q[1]', ..., 'q[n]'] for every Modelica-style vector in the FMU."""
-        out: dict[str, list[tuple[int, str]]] = {}
-        for n in self.variables:
-            if n.endswith("]") and "[" in n:
-                base, idx = n[:-1].rsplit("[", 1)
-                if idx.isdigit():
-                    out.setdefault(base, []).append((int(idx), n))
-        return {b: [n for _, n in sorted(items)] for b, items in out.items()}
+        """'q' -> ['q[1]', ..., 'q[n]'] for every Modelica-style vector in the FMU (computed
+        once: resolution asks for it for every variable it expands)."""
+        if self._vectors is None:
+            out: dict[str, list[tuple[int, str]]] = {}
+            for n in self.variables:
+                if n.endswith("]") and "[" in n:
+                    base, idx = n[:-1].rsplit("[", 1)
+                    if idx.isdigit():
+                        out.setdefault(base, []).append((int(idx), n))
+            self._vectors = {b: [n for _, n in sorted(items)] for b, items in out.items()}
+        return self._vectors
 
 
 # fmpy's logger proxy (a C function that formats the FMU's printf-style message, which ctypes

@@ -84,7 +84,7 @@ def _load_models(scenario: Scenario, build: bool, p: Problems) -> dict[str, Mode
     for name, spec in scenario.components.items():
         try:
             spec.fmu_path = resolve_fmu(spec, scenario.path, build)
-            models[name] = ModelInfo(spec.fmu_path)
+            models[name] = ModelInfo.of(spec.fmu_path)
         except ScenarioError as e:
             p.extend(e.problems)
         except FmuLoadError as e:
