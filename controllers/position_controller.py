@@ -1,4 +1,5 @@
-"""Inner-loop joint position controller (eqs. 2, 14-20): CTC, CTC-USDE, CTC-USDE-ST in one block.
+"""Inner-loop joint position controller (eqs. 2, 14-20): CTC, CTC-USDE, CTC-USDE-ST in one block,
+the last with the printed (explicit) super-twisting or its implicit discretisation.
 
 Arm dynamics with our contact sign (F_ext_B = environment's wrench on the tool, the paper's
 F_e = -F_ext_B):
@@ -8,15 +9,21 @@ F_e = -F_ext_B):
 where J^T F_ext_B is evaluated exactly as J_S^T F_ext_B, J_S the Jacobian of the sensor origin
 (F_ext_B's torque is about that point). With e = q_c - q, de = qd_c - qd and n = C qd + D qd + G:
 
-  ctc          tau = M (qdd_c + Kv_joint de + Kp_joint e) + n - J^T F_ext_B                (eq. 2)
-  ctc_usde     tau = M (qdd_c + Kv_joint de + Kp_joint e) + n - J^T F_ext_B - tau_dist_hat (eq. 2)
+  ctc          tau = M (qdd_c + Kv_joint de + Kp_joint e + Ki_joint e_int) + n - J^T F_ext_B   (eq. 2)
+  ctc_usde     tau = (the same) - tau_dist_hat                                          (eq. 2)
   ctc_usde_st  tau = T1 |S|^1/2 sign(S) + T2 z + M xi_dot + n - J^T F_ext_B - tau_dist_hat
                S = de + eta e, xi_dot = qdd_c + eta de, z = int sign(S) dt             (eqs. 17-20)
                (``st_scale_by_M`` = 1 multiplies the two ST terms by M, i.e. eq. 19 in eq. 2)
+  ctc_usde_st_implicit
+               the same law with S, sign(S) and z taken at the end of the sample by implicit
+               Euler (see :func:`implicit_super_twisting`): no numerical chattering
 
-``control_law`` (an FMI Enumeration, values 0, 1, 2 in the order above) selects the law. The PD
-gains of the joint error are ``Kp_joint`` (1/s2) and ``Kv_joint`` (1/s): accelerations per rad
-and per rad/s, named apart from the admittance's stiffness ``Kd`` (N/m) and force gains.
+``control_law`` (an FMI Enumeration, values 0..3 in the order above) selects the law. The PID
+gains of the joint error are ``Kp_joint`` (1/s2), ``Kv_joint`` (1/s) and ``Ki_joint`` (1/s3):
+accelerations per rad, per rad/s and per rad.s, named apart from the admittance's stiffness
+``Kd`` (N/m) and force gains. ``Ki_joint`` = 0 (the default) is the paper's PD form of eq. (2);
+e_int = int e dt is the integral a real joint servo has, with conditional integration (no
+integration while the torque saturates in the direction e pushes) and a clamp ``e_int_max``.
 
 USDE (eqs. 14-16): P = M qd, H = -Mdot qd + C qd + D qd + G,
     tau_dist_hat = (P - P_f)/k + H_f - tau_f - J^T F_ef
@@ -52,7 +59,46 @@ KV_JOINT = 16.0  # 1/s
 CONTROL_LAW = EnumerationType.of("JointControlLaw", [
     ("ctc", "computed-torque control, eq. (2)"),
     ("ctc_usde", "CTC with the USDE disturbance estimate, eqs. (2), (14-16)"),
-    ("ctc_usde_st", "CTC-USDE with super-twisting sliding mode, eqs. (14-20)")])
+    ("ctc_usde_st", "CTC-USDE with super-twisting sliding mode, eqs. (14-20)"),
+    ("ctc_usde_st_implicit", "CTC-USDE-ST with the super-twisting terms discretised by "
+                             "implicit Euler (chattering-free)")])
+E_INT_MAX = 0.1  # rad.s: clamp of the CTC integral (Ki_joint 512 1/s3 -> 51 rad/s2 at most)
+SIGN_EPS = 1e-12  # guards the division by h^2 T2 / m when T2 = 0
+
+
+def implicit_super_twisting(s, z, t1, t2, m, h):
+    """The super-twisting terms of eq. (20) at the end of the sample, by implicit Euler.
+
+    With the disturbance compensated (USDE), eq. (20) leaves the sliding dynamics
+    ``m S' = -(T1 |S|^1/2 sign(S) + T2 z)``, ``z' = sign(S)`` per joint, m the joint's effective
+    mass (M_ii for the printed torque-level gains, 1 when the ST terms are scaled by M). Implicit
+    Euler over one sample h with a set-valued sign v in [-1, 1]:
+
+        S+ = S - (h/m) (T1 |S+|^1/2 v + T2 z+),   z+ = z + h v,   v in sign(S+)
+
+    has one solution in closed form. With w = S - (h/m) T2 z (where S would go without this
+    sample's sign terms), c1 = h T1 / m and c2 = h^2 T2 / m:
+
+        |w| <= c2:  S+ = 0, v = w / c2           (the sliding surface is reached in this sample)
+        else:       v = sign(w), |S+|^1/2 = (-c1 + sqrt(c1^2 + 4 (|w| - c2))) / 2
+
+    This is the implicit discretisation of the super-twisting algorithm of Brogliato, Polyakov
+    and Efimov (IEEE TAC 65(8), 2020; tutorial: Brogliato and Polyakov, Int. J. Robust Nonlinear
+    Control 31(9), 2021), applied to the sliding variable of eq. (17). Near S = 0 the sign is a
+    fraction, so neither the torque nor the integral z flips sign every sample as the explicit
+    law does.
+
+    Returns (the ST terms T1 |S+|^1/2 v + T2 z+ (units of T1, T2), v, z+ before anti-windup).
+    """
+    c1 = h * t1 / m
+    c2 = h * h * t2 / m
+    w = s - h * t2 * z / m
+    inside = ca.fabs(w) <= c2
+    v = ca.if_else(inside, w / ca.fmax(c2, SIGN_EPS), ca.sign(w))
+    root = ca.sqrt(c1 * c1 + 4.0 * ca.fmax(ca.fabs(w) - c2, 0.0))
+    sqrt_abs_s = ca.if_else(inside, 0.0, 0.5 * (root - c1))
+    z_next = z + h * v
+    return t1 * sqrt_abs_s * v + t2 * z_next, v, z_next
 
 
 def controller_law(model: RobotModel, x: dict) -> dict:
@@ -65,8 +111,10 @@ def controller_law(model: RobotModel, x: dict) -> dict:
     poses = model.body_poses(q)
     e = x["q_c"] - q
     de = x["qd_c"] - qd
-    is_st = x["control_law"] == CONTROL_LAW.value_of("ctc_usde_st")
-    use_usde = x["control_law"] != CONTROL_LAW.value_of("ctc")
+    law = x["control_law"]
+    is_implicit = law == CONTROL_LAW.value_of("ctc_usde_st_implicit")
+    is_st = ca.logic_or(law == CONTROL_LAW.value_of("ctc_usde_st"), is_implicit)
+    use_usde = law != CONTROL_LAW.value_of("ctc")
 
     # one Newton-Euler pass gives M accel + C qd, P = M qd and (Mdot - C) qd (accel below);
     # n = D qd + G is added separately
@@ -86,13 +134,24 @@ def controller_law(model: RobotModel, x: dict) -> dict:
     tauf = ca.if_else(first, h - jtf, x["tau_f"])
     tau_dist = (p - pf) / k + hf - tauf - model.wrench_torque(q, fef, poses)
 
-    # position law: PD (ctc, ctc_usde) or xi_dot plus the super-twisting terms (ctc_usde_st)
+    # position law: PID (ctc, ctc_usde) or xi_dot plus the super-twisting terms (ctc_usde_st,
+    # explicit as printed or implicit)
     s = de + x["eta"] * e
     xi_dot = x["qdd_c"] + x["eta"] * de
-    st = x["T1"] * ca.sqrt(ca.fabs(s)) * ca.sign(s) + x["T2"] * x["z"]
-    pd = x["qdd_c"] + x["Kv_joint"] * de + x["Kp_joint"] * e
     scale_m = x["st_scale_by_M"] > 0.5
     zero = ca.SX.zeros(model.n)
+    ts = x["T_s"]
+    st_explicit = x["T1"] * ca.sqrt(ca.fabs(s)) * ca.sign(s) + x["T2"] * x["z"]
+    # the joint's effective mass for the implicit step: M_ii for torque-level gains
+    unit = ca.SX.eye(model.n)
+    m_diag = ca.vertcat(*[model.newton_euler(q, None, unit[:, i], poses)["tau"][i]
+                          for i in range(model.n)])
+    m_eff = ca.if_else(scale_m, ca.SX.ones(model.n), m_diag)
+    st_implicit, v_implicit, _ = implicit_super_twisting(
+        s, x["z"], x["T1"], x["T2"], m_eff, ts)
+    st = ca.if_else(is_implicit, st_implicit, st_explicit)
+    pd = (x["qdd_c"] + x["Kv_joint"] * de + x["Kp_joint"] * e
+          + x["Ki_joint"] * x["e_int"])
     accel_cmd = ca.if_else(is_st, xi_dot + ca.if_else(scale_m, st, zero), pd)
     torque_st = ca.if_else(ca.logic_and(is_st, ca.logic_not(scale_m)), st, zero)
     m_accel_cqd = ca.substitute(ne["tau"], accel, accel_cmd)
@@ -109,12 +168,21 @@ def controller_law(model: RobotModel, x: dict) -> dict:
     # ST integral (forward Euler) with anti-windup: no integration on a joint whose torque is
     # saturated in the direction sign(S) pushes it, and a clamp to +-z_max; held at 0 under
     # the other laws so that switching to ctc_usde_st starts clean
-    sg = ca.sign(s)
+    # (implicit: the set-valued sign v of the implicit step)
+    sg = ca.if_else(is_implicit, v_implicit, ca.sign(s))
     push_sat = ca.logic_or(ca.logic_and(tau_raw >= tau_max, sg > 0),
                            ca.logic_and(tau_raw <= -tau_max, sg < 0))
-    z_new = x["z"] + x["T_s"] * ca.if_else(push_sat, zero, sg)
+    z_new = x["z"] + ts * ca.if_else(push_sat, zero, sg)
     z_new = ca.fmin(ca.fmax(z_new, -x["z_max"]), x["z_max"])
     nxt["z"] = ca.if_else(is_st, z_new, zero)
+    # CTC integral of e (forward Euler), the same conditional integration and a clamp; held
+    # at 0 under the ST laws
+    se = ca.sign(e)
+    e_sat = ca.logic_or(ca.logic_and(tau_raw >= tau_max, se > 0),
+                        ca.logic_and(tau_raw <= -tau_max, se < 0))
+    e_int = x["e_int"] + ts * ca.if_else(e_sat, zero, e)
+    e_int = ca.fmin(ca.fmax(e_int, -x["e_int_max"]), x["e_int_max"])
+    nxt["e_int"] = ca.if_else(is_st, zero, e_int)
     return {"tau": tau, "tau_raw": tau_raw, "tau_dist_hat": tau_dist, "S": s, "e": e,
             "next": nxt}
 
@@ -133,8 +201,8 @@ ERROR_PARAMETERS = (("mass", "every body mass"), ("com", "every CoM offset from 
 def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
     b = BlockBuilder("position_controller",
                      "Inner-loop joint position controller of the paper: control_law ctc "
-                     "(eq. 2), ctc_usde (eqs. 2, 14-16) or ctc_usde_st (eqs. 14-20); tau "
-                     "saturated",
+                     "(eq. 2), ctc_usde (eqs. 2, 14-16), ctc_usde_st (eqs. 14-20) or "
+                     "ctc_usde_st_implicit; tau saturated",
                      sample_period)
     # the nominal model's errors are tunable parameters inside the graph
     errors = {key: b.parameter(f"{key}_error_pct", start=0.0,
@@ -152,14 +220,21 @@ def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
                            description="environment's wrench on the tool in {B} (N; N.m about "
                                        "the sensor origin), from the F/T estimator")
     x["control_law"] = b.enumeration("control_law", CONTROL_LAW, start="ctc_usde_st",
-                                     description="CTC (eq. 2), CTC-USDE (eqs. 2, 14-16) or "
-                                     "CTC-USDE-ST (eqs. 14-20)")
+                                     description="CTC (eq. 2), CTC-USDE (eqs. 2, 14-16), "
+                                     "CTC-USDE-ST (eqs. 14-20) or CTC-USDE-ST with implicit "
+                                     "super-twisting")
     x["Kp_joint"] = b.parameter("Kp_joint", n, start=KP_JOINT, unit="1/s2",
                                 description="PD gain on the joint position error e, an "
                                 "acceleration per rad (ctc, ctc_usde)")
     x["Kv_joint"] = b.parameter("Kv_joint", n, start=KV_JOINT, unit="1/s",
                                 description="PD gain on the joint velocity error de, an "
                                 "acceleration per rad/s (ctc, ctc_usde)")
+    # (1/s3 and rad.s are not among the project's declared units: stated in the descriptions)
+    x["Ki_joint"] = b.parameter("Ki_joint", n, start=0.0,
+                                description="integral gain on int e dt, 1/s3: an acceleration "
+                                "per rad.s (ctc, ctc_usde); 0: the PD of eq. (2)")
+    x["e_int_max"] = b.parameter("e_int_max", n, start=E_INT_MAX,
+                                 description="clamp of the integral of e, rad.s (ctc, ctc_usde)")
     x["eta"] = b.parameter("eta", n, start=PAPER_ETA, unit="1/s",
                            description="sliding-surface slope, eq. (17)")
     x["T1"] = b.parameter("T1", n, start=PAPER_T1,
@@ -184,6 +259,7 @@ def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
     x["tau_f"] = b.state("tau_f", n, unit="N.m", description="USDE filtered torque")
     x["F_ef"] = b.state("F_ef", 6, unit=WRENCH_UNITS, description="USDE filtered F_ext_B")
     x["z"] = b.state("z", n, unit="s", description="ST integral of sign(S)")
+    x["e_int"] = b.state("e_int", n, description="CTC integral of e = q_c - q, rad.s")
     x["started"] = b.state("started", description="0 before the first sample, then 1")
     out = controller_law(model, x)
     # share common subexpressions (rotations etc. built in several terms) across all results

@@ -80,7 +80,8 @@ EXERCISES: dict[str, Exercise] = {
 #: the laws an FMU selects with an Enumeration: each runs the whole contract
 LAWS = {"admittance": [{"law": "traditional"}, {"law": "variable"}],
         "position_controller": [{"control_law": law}
-                                for law in ("ctc", "ctc_usde", "ctc_usde_st")],
+                                for law in ("ctc", "ctc_usde", "ctc_usde_st",
+                                            "ctc_usde_st_implicit")],
         "task": [{"inspection": "point"}, {"inspection": "path"}]}
 
 CASES = [pytest.param((name, law), id=name + "".join(f"-{v}" for v in law.values()))

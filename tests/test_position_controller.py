@@ -19,7 +19,7 @@ from controllers.position_controller import KP_JOINT, KV_JOINT, PAPER_K, PAPER_T
 from fmus.plant import model as plant_model
 
 N = 6
-CTC, CTC_USDE, CTC_USDE_ST = 0, 1, 2  # the values of the control_law Enumeration
+CTC, CTC_USDE, CTC_USDE_ST, CTC_USDE_ST_IMPLICIT = 0, 1, 2, 3  # control_law's values
 ERROR_KEYS = ("mass", "com", "inertia", "hydro", "buoyancy")
 HOME = np.array([0.0, 0.7678, 1.4274, 0.0, 0.9463, 0.0])
 
@@ -40,26 +40,64 @@ def numpy_law(x: dict) -> dict:
     tau_dist = (p - pf) / x["k"] + hf - tauf - js.T @ fef                     # eq. (16)
     e, de = x["q_c"] - q, x["qd_c"] - qd
     s = de + x["eta"] * e                                                       # eq. (17)
-    st = x["T1"] * np.sqrt(np.abs(s)) * np.sign(s) + x["T2"] * x["z"]
+    sign = np.sign(s)
+    st = x["T1"] * np.sqrt(np.abs(s)) * sign + x["T2"] * x["z"]
+    is_st = x["control_law"] in (CTC_USDE_ST, CTC_USDE_ST_IMPLICIT)
+    if x["control_law"] == CTC_USDE_ST_IMPLICIT:
+        m_eff = np.ones(N) if x["st_scale_by_M"] else np.diag(mass)
+        st, sign = implicit_st_numpy(s, x["z"], x["T1"], x["T2"], m_eff, x["T_s"])
     common = n - js.T @ x["F_ext_B"]
-    if x["control_law"] == CTC_USDE_ST:
+    if is_st:
         xi_dot = x["qdd_c"] + x["eta"] * de
         if x["st_scale_by_M"]:
             tau_raw = mass @ (xi_dot + st) + common - tau_dist                 # eqs. (19), (2)
         else:
             tau_raw = st + mass @ xi_dot + common - tau_dist                   # eq. (20)
     else:
-        tau_raw = mass @ (x["qdd_c"] + x["Kv_joint"] * de + x["Kp_joint"] * e) + common    # eq. (2)
+        accel = x["qdd_c"] + x["Kv_joint"] * de + x["Kp_joint"] * e + x["Ki_joint"] * x["e_int"]
+        tau_raw = mass @ accel + common                                          # eq. (2)
         if x["control_law"] == CTC_USDE:
             tau_raw = tau_raw - tau_dist
     tau = np.clip(tau_raw, -x["tau_max"], x["tau_max"])
     a = np.exp(-x["T_s"] / x["k"])
-    z = x["z"] + x["T_s"] * np.sign(s) * ~(((tau_raw >= x["tau_max"]) & (s > 0))
-                                           | ((tau_raw <= -x["tau_max"]) & (s < 0)))
-    z = np.clip(z, -x["z_max"], x["z_max"]) if x["control_law"] == CTC_USDE_ST else np.zeros(N)
+
+    def pushes_saturated(direction):
+        return (((tau_raw >= x["tau_max"]) & (direction > 0))
+                | ((tau_raw <= -x["tau_max"]) & (direction < 0)))
+
+    z = x["z"] + x["T_s"] * sign * ~pushes_saturated(sign)
+    z = np.clip(z, -x["z_max"], x["z_max"]) if is_st else np.zeros(N)
+    e_int = x["e_int"] + x["T_s"] * e * ~pushes_saturated(e)
+    e_int = np.zeros(N) if is_st else np.clip(e_int, -x["e_int_max"], x["e_int_max"])
     nxt = {"P_f": a * pf + (1 - a) * p, "H_f": a * hf + (1 - a) * h,
-           "F_ef": a * fef + (1 - a) * x["F_ext_B"], "tau_f": a * tauf + (1 - a) * tau, "z": z}
+           "F_ef": a * fef + (1 - a) * x["F_ext_B"], "tau_f": a * tauf + (1 - a) * tau, "z": z,
+           "e_int": e_int}
     return {"tau": tau, "tau_dist_hat": tau_dist, "S": s, "e": e, "next": nxt}
+
+
+def implicit_st_numpy(s, z, t1, t2, m, h):
+    """Implicit Euler of m S' = -(T1 |S|^1/2 v + T2 z), z' = v, v in sign(S), per joint: the
+    inclusion solved numerically (bisection on |S+|), not by the block's closed form.
+    Returns (T1 |S+|^1/2 v + T2 (z + h v), v)."""
+    terms, signs = np.zeros(len(s)), np.zeros(len(s))
+    for i in range(len(s)):
+        def residual(sp, v):  # S+ - (S - h/m (T1 |S+|^1/2 v + T2 (z + h v)))
+            return sp - (s[i] - h / m[i] * (t1[i] * np.sqrt(abs(sp)) * v + t2[i] * (z[i] + h * v)))
+
+        w = s[i] - h * t2[i] * z[i] / m[i]  # S+ if v were 0
+        c2 = h * h * t2[i] / m[i]
+        if abs(w) <= c2:  # S+ = 0 with v = w / c2 in [-1, 1]
+            v, sp = w / c2, 0.0
+        else:  # S+ has the sign of w; |S+| in (0, |w|) where residual changes sign
+            v, lo, hi = float(np.sign(w)), 0.0, abs(w)
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if v * residual(v * mid, v) < 0 else (lo, mid)
+            sp = v * 0.5 * (lo + hi)
+        assert abs(residual(sp, v)) < 1e-12
+        terms[i] = t1[i] * np.sqrt(abs(sp)) * v + t2[i] * (z[i] + h * v)
+        signs[i] = v
+    return terms, signs
 
 
 def random_case(rng, law, scale_m=0, usde_init=0, started=1, tau_max=None):
@@ -82,6 +120,9 @@ def random_case(rng, law, scale_m=0, usde_init=0, started=1, tau_max=None):
     x["P_f"], x["H_f"], x["tau_f"] = rng.normal(0, 1, N), rng.normal(0, 5, N), rng.normal(0, 5, N)
     x["F_ef"] = rng.normal(0, 5, N)
     x["z"] = rng.uniform(-0.5, 0.5, N)
+    # drawn last, so that the draws above are those the cases were chosen with
+    x["Ki_joint"], x["e_int_max"] = rng.uniform(0, 300, N), rng.uniform(0.05, 0.2, N)
+    x["e_int"] = rng.uniform(-0.1, 0.1, N)
     return x
 
 
@@ -94,14 +135,14 @@ def run_case(path, x) -> tuple[dict, dict]:
     fmu.start()
     out = {k: fmu.get(k) for k in ("tau", "tau_dist_hat", "S", "e")}
     fmu.step(1e-3)
-    nxt = {k: fmu.get(k) for k in ("P_f", "H_f", "F_ef", "tau_f", "z")}
+    nxt = {k: fmu.get(k) for k in ("P_f", "H_f", "F_ef", "tau_f", "z", "e_int")}
     fmu.close()
     return out, nxt
 
 
 @pytest.mark.parametrize("law,scale_m,usde_init,started", [
     (0, 0, 0, 1), (1, 0, 0, 1), (2, 0, 0, 1), (2, 1, 0, 1), (1, 0, 1, 0), (2, 0, 1, 0),
-    (2, 0, 1, 1)])
+    (2, 0, 1, 1), (3, 0, 0, 1), (3, 1, 0, 1)])
 def test_law_equals_numpy(built_fmus, law, scale_m, usde_init, started):
     rng = np.random.default_rng(100 + 10 * law + 3 * scale_m + usde_init)
     for _ in range(3):
@@ -137,7 +178,9 @@ def test_defaults_are_the_papers(built_fmus):
     assert int(start["control_law"]) == CTC_USDE_ST and float(start["k"]) == PAPER_K == 0.05
     items = {v.name: v for v in md.modelVariables}["control_law"].declaredType.items
     assert [(i.name, int(i.value)) for i in items] == [
-        ("ctc", CTC), ("ctc_usde", CTC_USDE), ("ctc_usde_st", CTC_USDE_ST)]
+        ("ctc", CTC), ("ctc_usde", CTC_USDE), ("ctc_usde_st", CTC_USDE_ST),
+        ("ctc_usde_st_implicit", CTC_USDE_ST_IMPLICIT)]
+    assert [float(start[f"Ki_joint[{i}]"]) for i in range(1, 7)] == [0.0] * 6  # eq. (2): PD
     assert [float(start[f"eta[{i}]"]) for i in range(1, 7)] == [8.0] * 6
     assert [float(start[f"T1[{i}]"]) for i in range(1, 7)] == PAPER_T1
     assert [float(start[f"T2[{i}]"]) for i in range(1, 7)] == PAPER_T2
@@ -184,7 +227,7 @@ class RigidArm:
 TAU_D = np.array([4.0, -6.0, 3.0, 0.8, -0.8, 0.4])  # N.m, constant joint disturbance
 
 
-def closed_loop(path, law, t_end=1.5, tau_d=TAU_D):
+def closed_loop(path, law, t_end=1.5, tau_d=TAU_D, params=None, with_tau=False):
     """Hold HOME with the controller's model = the rigid MJCF (hydro and buoyancy errors of
     -100 % remove drag, added mass and buoyancy), under a constant disturbance from t = 0."""
     arm = RigidArm(HOME, tau_d)
@@ -192,22 +235,25 @@ def closed_loop(path, law, t_end=1.5, tau_d=TAU_D):
     fmu.set("control_law", law)
     fmu.set("hydro_error_pct", -100.0)
     fmu.set("buoyancy_error_pct", -100.0)
+    for name, value in (params or {}).items():
+        fmu.set(name, value)
     fmu.start()
     fmu.set("q_c", HOME)
     vr_in = [fmu.vr[f"{k}[{i + 1}]"] for k in ("q", "qd") for i in range(N)]
     vr_tau = [fmu.vr[f"tau[{i + 1}]"] for i in range(N)]
     vr_est = [fmu.vr[f"tau_dist_hat[{i + 1}]"] for i in range(N)]
     steps = int(round(t_end / 1e-3))
-    err, est = np.zeros((steps, N)), np.zeros((steps, N))
+    err, est, taus = np.zeros((steps, N)), np.zeros((steps, N)), np.zeros((steps, N))
     for k in range(steps):
         fmu.fmu.setReal(vr_in, list(arm.d.qpos) + list(arm.d.qvel))
         tau = np.array(fmu.fmu.getReal(vr_tau))
         est[k] = fmu.fmu.getReal(vr_est)
         err[k] = HOME - arm.d.qpos
+        taus[k] = tau
         fmu.step(1e-3)
         arm.step(tau)
     fmu.close()
-    return err, est
+    return (err, est, taus) if with_tau else (err, est)
 
 
 @pytest.fixture(scope="module")
@@ -277,3 +323,37 @@ def test_hold_in_water_with_the_plant_fmu(built_fmus):
     # 1.8 N) and the probe's drag in the current (1/2 rho Cd A v^2 = 3 N, not calibrated out:
     # eq. 6 is static) shows along the flow
     assert abs(f_mean[2][2]) < 2.0 and f_mean[2][1] < -2.0, f_mean[2]
+
+
+def test_implicit_super_twisting_does_not_chatter(built_fmus):
+    """With ST gains 30x the paper's, the explicit law (eq. 20 with forward-Euler sign) chatters:
+    the torque jumps by N.m every sample; the implicit discretisation of the same law holds the
+    same pose with torque steps an order of magnitude smaller and no larger error."""
+    gains = {"T1": list(30 * np.array(PAPER_T1)), "T2": list(30 * np.array(PAPER_T2))}
+    late = slice(1000, None)  # last 0.5 s
+    out = {}
+    for law in (CTC_USDE_ST, CTC_USDE_ST_IMPLICIT):
+        err, _, tau = closed_loop(built_fmus["position_controller"], law, params=gains,
+                                  with_tau=True)
+        out[law] = (np.sqrt(np.mean(err[late] ** 2, axis=0)),
+                    np.mean(np.abs(np.diff(tau[late], axis=0)), axis=0))
+    (rms_ex, dtau_ex), (rms_im, dtau_im) = out[CTC_USDE_ST], out[CTC_USDE_ST_IMPLICIT]
+    assert dtau_ex.min() > 1.0, dtau_ex  # N.m per sample: chatter
+    assert np.all(dtau_im < 0.1 * dtau_ex), (dtau_im, dtau_ex)
+    assert np.all(rms_im <= rms_ex), (rms_im, rms_ex)
+
+
+def test_implicit_step_lands_on_the_surface_near_zero(built_fmus):
+    """Close to S = 0 (|S - h T2 z / m| <= h^2 T2 / m) the implicit step reaches S+ = 0 with a
+    fractional sign: the integral z moves by less than T_s and the next S the nominal model
+    predicts is 0."""
+    rng = np.random.default_rng(7)
+    x = random_case(rng, CTC_USDE_ST_IMPLICIT, scale_m=1)
+    x["z"] = np.zeros(N)
+    x["q_c"], x["qd_c"] = x["q"].copy(), x["qd"] + np.linspace(-1, 1, N) * 0.5 * 1e-6 * x["T2"]
+    out, nxt = run_case(built_fmus["position_controller"], x)
+    # S = de here; h^2 T2 = 1e-6 T2 > |S|: every joint is inside
+    v = nxt["z"] / 1e-3
+    np.testing.assert_allclose(v, out["S"] / (1e-6 * x["T2"]), rtol=1e-9)
+    assert np.all(np.abs(v) < 1.0) and np.abs(v).max() > 0.3
+    np.testing.assert_allclose(nxt["z"], numpy_law(x)["next"]["z"], atol=1e-12)
