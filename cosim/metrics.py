@@ -14,6 +14,14 @@ first rose), sampled (``stat`` = min/max/mean/count of ``signal`` at the samples
 ``when`` > 0.5), rmse_axes (like rmse_vector, one RMS per axis: a list).
 Any metric given ``windows: [[t0, t1], ...]`` instead of from/to is a list, one value per
 window (e.g. per path segment).
+
+``sensor_rate_hz: R`` (optional ``sensor_cutoff_hz: C``, default R/4) computes the metric on
+what a sensor sampling at R Hz would report of ``signal`` (or ``signals``), not on the signal
+itself: a second-order Butterworth anti-aliasing low-pass at C Hz (bilinear transform with
+pre-warping at the recording's step, starting at rest at the first value), sampled every 1/R s
+and held between samples. ``contact``, ``when`` and references are used as recorded. The
+recording must resolve the sensor (its interval at most half the sensor period), else the
+metric is null. Name such a metric after the signal it uses (``peak_force_sensor200Hz_N``).
 """
 
 from __future__ import annotations
@@ -145,6 +153,66 @@ def _sampled(rec, body):
     return float({"min": np.min, "max": np.max, "mean": np.mean, "std": np.std}[stat](x))
 
 
+# ----------------------------------------------------------------- what a sensor would give
+
+
+def butterworth_lowpass(x: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
+    """Second-order Butterworth low-pass of ``x`` sampled every ``dt`` s, cutoff ``cutoff_hz``
+    (bilinear transform, pre-warped so that the -3 dB point is at the cutoff), starting in
+    steady state at x[0]."""
+    k = np.tan(np.pi * cutoff_hz * dt)  # pre-warped analogue cutoff times dt / 2
+    norm = 1.0 + np.sqrt(2.0) * k + k * k
+    b0 = k * k / norm
+    b1, b2 = 2.0 * b0, b0
+    a1 = 2.0 * (k * k - 1.0) / norm
+    a2 = (1.0 - np.sqrt(2.0) * k + k * k) / norm
+    y = np.empty_like(x, dtype=float)
+    x1 = x2 = y1 = y2 = float(x[0]) if x.size else 0.0
+    for i, xi in enumerate(x.tolist()):  # direct form I; a Python loop: 60 000 samples ~ 30 ms
+        yi = b0 * xi + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2
+        x2, x1, y2, y1 = x1, xi, y1, yi
+        y[i] = yi
+    return y
+
+
+def sensed(t: np.ndarray, x: np.ndarray, rate_hz: float, cutoff_hz: float) -> np.ndarray:
+    """What a sensor sampling ``x`` at ``rate_hz`` behind an anti-aliasing low-pass at
+    ``cutoff_hz`` reports at the recording times ``t``: its latest sample (zero-order hold).
+    Raises ValueError when the recording does not resolve the sensor period."""
+    if t.size < 2:
+        raise ValueError("too few samples")
+    dt = float(np.median(np.diff(t)))
+    if dt > 0.5 / rate_hz * (1 + 1e-9):
+        raise ValueError(f"a recording every {dt:g} s cannot show a {rate_hz:g} Hz sensor")
+    y = butterworth_lowpass(np.asarray(x, dtype=float), dt, cutoff_hz)
+    # sample j is taken at the first recording time >= j / rate
+    tick = np.floor((t - t[0]) * rate_hz + 1e-6)
+    new = np.concatenate(([True], np.diff(tick) > 0))
+    return y[np.maximum.accumulate(np.where(new, np.arange(t.size), 0))]
+
+
+class _SensedRecording:
+    """A recording whose ``names`` read as a sensor at ``rate_hz`` would report them."""
+
+    def __init__(self, rec, names, rate_hz: float, cutoff_hz: float):
+        self._rec, self.time = rec, rec.time
+        self._sensed = {n: sensed(rec.time, rec[n], rate_hz, cutoff_hz) for n in names}
+
+    def __getitem__(self, name):
+        return self._sensed[name] if name in self._sensed else self._rec[name]
+
+
+def _sensor_view(rec, body):
+    """``rec`` as the metric's sensor sees it (or ``rec`` itself without a sensor)."""
+    if "sensor_rate_hz" not in body:
+        return rec
+    rate = float(body["sensor_rate_hz"])
+    cutoff = float(body.get("sensor_cutoff_hz", rate / 4.0))
+    names = [body["signal"]] if isinstance(body.get("signal"), str) else []
+    names += [s for s in body.get("signals", []) if isinstance(s, str)]
+    return _SensedRecording(rec, names, rate, cutoff)
+
+
 #: type -> (function, required keys)
 METRICS = {
     "final": (_final, ("signal",)),
@@ -162,7 +230,8 @@ METRICS = {
     "falls": (_falls, ("signal",)),
     "sampled": (_sampled, ("signal", "when")),
 }
-OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat", "windows")
+OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat", "windows",
+            "sensor_rate_hz", "sensor_cutoff_hz")
 
 
 def signals_of(body: dict) -> list[str]:
@@ -191,6 +260,7 @@ def check_metric(body: dict, models: dict) -> list[str]:
         if not isinstance(body["signals"], list) or not isinstance(body["references"], list) \
                 or len(body["signals"]) != len(body["references"]):
             problems.append("signals and references must be lists of the same length")
+    problems += _sensor_problems(body)
     if body.get("stat", "mean") not in ("min", "max", "mean", "std", "count"):
         problems.append(f"stat {body['stat']!r} is not one of min, max, mean, std, count")
     for s in signals_of(body):
@@ -198,6 +268,29 @@ def check_metric(body: dict, models: dict) -> list[str]:
         if comp not in models or var not in models[comp].variables:
             problems.append(f"signal {s!r} is not a scalar variable of a component")
     return problems
+
+
+def _positive(value) -> float | None:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) and x > 0 else None
+
+
+def _sensor_problems(body: dict) -> list[str]:
+    if "sensor_rate_hz" not in body:
+        return (["sensor_cutoff_hz needs sensor_rate_hz (the sensor's sampling rate, Hz)"]
+                if "sensor_cutoff_hz" in body else [])
+    rate = _positive(body["sensor_rate_hz"])
+    if rate is None:
+        return [f"sensor_rate_hz {body['sensor_rate_hz']!r} must be a positive number (Hz)"]
+    if "sensor_cutoff_hz" in body:
+        cutoff = _positive(body["sensor_cutoff_hz"])
+        if cutoff is None or cutoff >= rate / 2:
+            return [f"sensor_cutoff_hz {body['sensor_cutoff_hz']!r} must be a positive number "
+                    f"(Hz) below half the sensor rate ({rate / 2:g} Hz)"]
+    return []
 
 
 def _one(fn, rec, body):
@@ -216,9 +309,14 @@ def compute(metrics: dict[str, dict], rec) -> dict[str, float | list | None]:
     out = {}
     for name, body in metrics.items():
         fn, _ = METRICS[body["type"]]
+        try:
+            view = _sensor_view(rec, body)
+        except ValueError:  # the recording does not resolve the sensor
+            out[name] = [None] * len(body["windows"]) if "windows" in body else None
+            continue
         if "windows" in body:
-            out[name] = [_one(fn, rec, {**body, "from": t0, "to": t1})
+            out[name] = [_one(fn, view, {**body, "from": t0, "to": t1})
                          for t0, t1 in body["windows"]]
         else:
-            out[name] = _one(fn, rec, body)
+            out[name] = _one(fn, view, body)
     return out

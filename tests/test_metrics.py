@@ -68,3 +68,58 @@ def test_windows_and_per_axis_metrics_are_lists():
     assert m["seg"] == [0.0, 2.0, 4.0]
     assert m["axes"] == pytest.approx([10 * np.sqrt(np.mean(np.array([0, 0, 4, 4, 16, 16]))),
                                        10.0])
+
+
+def test_sensor_option_filters_and_samples_like_a_sensor():
+    """sensor_rate_hz: the metric sees a 200 Hz sensor behind a 50 Hz anti-aliasing low-pass:
+    a 1 ms spike is mostly gone, a slow signal passes, values change only every 5 ms."""
+    t = np.arange(0, 2.0, 0.001)
+    spike = np.where(np.abs(t - 1.0) < 0.0005, 10.0, 0.0)  # one sample of 10 N
+    slow = 5.0 + np.sin(2 * np.pi * 1.0 * t)                # 1 Hz, far below the cutoff
+    rec = make(time=t, **{"p.spike": spike, "p.slow": slow})
+    sensor = {"sensor_rate_hz": 200.0}
+    m = compute({"spike_true": {"type": "max_abs", "signal": "p.spike"},
+                 "spike_sensed": {"type": "max_abs", "signal": "p.spike", **sensor},
+                 "slow_sensed": {"type": "max", "signal": "p.slow", "from": 0.5, **sensor},
+                 "first": {"type": "final", "signal": "p.slow", "to": 0.0, **sensor}}, rec)
+    assert m["spike_true"] == pytest.approx(10.0)
+    assert 0.0 < m["spike_sensed"] < 2.0  # 10 N x 1 ms through a 50 Hz filter
+    assert m["slow_sensed"] == pytest.approx(6.0, abs=0.02)
+    assert m["first"] == pytest.approx(5.0)  # starts at rest at the first value
+    from cosim.metrics import butterworth_lowpass, sensed
+
+    # the anti-aliasing filter: Butterworth of order 2, |H| = 1 / sqrt(1 + (f / fc)^4)
+    tf = np.arange(0, 1.0, 1e-4)
+    for f, gain in ((10.0, 1 / np.sqrt(1 + 0.2**4)), (50.0, 1 / np.sqrt(2)),
+                    (250.0, 1 / np.sqrt(1 + 5.0**4))):
+        y = butterworth_lowpass(np.sin(2 * np.pi * f * tf), 1e-4, 50.0)
+        assert np.max(np.abs(y[tf > 0.5])) == pytest.approx(gain, rel=0.02), f
+
+    held = sensed(t, slow, 200.0, 50.0)
+    changes = t[1:][np.diff(held) != 0]
+    assert np.allclose(np.diff(changes), 0.005)  # a new sample every 5 ms, held between
+
+
+def test_sensor_metrics_need_a_recording_that_resolves_the_sensor():
+    t = np.arange(0, 1.0, 0.005)
+    rec = make(time=t, **{"p.f": np.ones_like(t)})
+    m = compute({"coarse": {"type": "max", "signal": "p.f", "sensor_rate_hz": 500.0},
+                 "seg": {"type": "max", "signal": "p.f", "sensor_rate_hz": 500.0,
+                         "windows": [[0, 0.5], [0.5, 1.0]]},
+                 "ok": {"type": "max", "signal": "p.f", "sensor_rate_hz": 100.0}}, rec)
+    assert m["coarse"] is None and m["seg"] == [None, None]
+    assert m["ok"] == pytest.approx(1.0)
+
+
+def test_bad_sensor_options_are_named():
+    from cosim.metrics import check_metric
+
+    def problems(**extra):
+        return check_metric({"type": "max", "signal": "p.f", **extra}, {})
+
+    assert any("sensor_rate_hz -5 must be a positive number" in p
+               for p in problems(sensor_rate_hz=-5))
+    assert any("below half the sensor rate (100 Hz)" in p
+               for p in problems(sensor_rate_hz=200, sensor_cutoff_hz=150))
+    assert any("sensor_cutoff_hz needs sensor_rate_hz" in p for p in problems(sensor_cutoff_hz=50))
+    assert not any("sensor" in p for p in problems(sensor_rate_hz=200, sensor_cutoff_hz=50))
