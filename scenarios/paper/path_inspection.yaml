@@ -2,14 +2,15 @@ name: path_inspection
 description: >
   Paper Sec. V-D, Figs. 14-15: continuous path inspection on the 40 cm pipe (stainless steel,
   2.8 mm wall): contact on the top line as in point_inspection.yaml, hold 5 s at 10 N, then three
-  segments on the surface with two changes of direction (task defaults from the MJCF: 10 cm along
-  the pipe axis +y, 5 cm around the circumference, 15 cm back along -y; 5, 5 and 7.5 s) with the
-  proposed variable admittance on z of {B} (eq. 3 on the other axes) and the CTC-USDE-ST inner
-  loop, at current speeds of 0.0, 0.5 and 1.0 m/s along -y of {B} (turbulence as in
-  tracking.yaml). Admittance and inner-loop gains are those of point_inspection.yaml (their
-  deviations from the paper and why: docs/paper/contact.md). X_d lies on the surface (depth 0):
-  it is the reference of path_rmse_mm. Timeline: path from 10.5 s; segments 10.5-15.5,
-  15.5-20.5, 20.5-28.0 s.
+  segments on the surface with two changes of direction (10 cm along the pipe axis +y, 5 cm
+  around the circumference, 15 cm back along -y; 5, 5 and 7.5 s: segments 10.5-15.5, 15.5-20.5,
+  20.5-28.0 s) with the proposed variable admittance on z of {B} (eq. 3 on the other axes) and
+  the CTC-USDE-ST inner loop (explicit as printed; implicit in the *_implicit variants), at
+  0.0, 0.5 and 1.0 m/s along -y of {B}. Gains as point_inspection.yaml (paper_gains_*: the
+  printed ones in SI). X_d follows straight chords between waypoints on the surface; on the
+  circumferential segment the chord runs up to 1.6 mm inside the pipe, so X_d is not the tip's
+  path there (path_rmse_mm includes that chord error). Force errors are those of f_z of the pipe
+  on the probe, true and as a 200 Hz sensor reports it; contact losses are counted at 1 ms.
 stop_time: 29.0
 step: 0.001
 components:
@@ -34,6 +35,8 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
+    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
+    # once the plant FMU provides it; until then this is the ideal plant.
     parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
@@ -71,21 +74,43 @@ connections:
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
 record:
-  interval: 0.005
+  interval: 0.001
   variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,
               task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
               adm.delta_F, adm.retract, task.phase, task.segment, gauge.thickness_mm, gauge.new_reading,
               flow.v_current_B]
 metrics:
   # f_z of the pipe on the probe (the tracked component, Fig. 15) against 10 N, per segment
-  force_rms_error_N: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
-                      windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}  # [seg1, seg2, seg3]
-  peak_force_N: {type: max_abs, signal: plant.contact_normal_force}
+  # [seg1, seg2, seg3]: true, and as a 200 Hz F/T sensor (50 Hz anti-aliasing) reports it
+  force_rms_error_true_N: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
+                           windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  force_rms_error_sensor200Hz_N: {type: rms_error, signal: "plant.F_contact_B[3]",
+                                  reference: 10.0, sensor_rate_hz: 200.0,
+                                  windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force}
+  peak_force_sensor200Hz_N: {type: max_abs, signal: plant.contact_normal_force,
+                             sensor_rate_hz: 200.0}
   path_rmse_mm: {type: rmse_vector, signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"],
                  references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],
                  from: 10.5, to: 28.0, scale: 1000.0}
-  contact_losses: {type: falls, signal: plant.in_contact}
+  contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
 variants:
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
   proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
   proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
+                              pos.control_law: ctc_usde_st_implicit}
+  proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
+                              flow.turbulence_intensity: 0.05,
+                              pos.control_law: ctc_usde_st_implicit}
+  # the paper's printed gains in SI (as point_inspection.yaml's paper_gains_*)
+  paper_gains_proposed_flow0.0:
+    adm.law: variable
+    flow.mean_speed: 0.0
+    adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
+    adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
+    adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+    adm.beta: 40.0
+    pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+    pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+    pos.k: 0.05

@@ -3,12 +3,15 @@ description: >
   Paper Sec. V-C, Fig. 10, Table I: the tool tip tracks a minimum-jerk Cartesian trajectory in
   free space (pipe contact disabled) through five waypoints (a closed 3-D loop of 5-15 cm legs),
   under a current along -y of {B} of 0.0 / 0.5 / 1.0 m/s (5 % Gauss-Markov turbulence, 1 s
-  ramp), with the three position controllers CTC (eq. 2), CTC-USDE and CTC-USDE-ST (eq. 20).
-  Chain task -> ik -> pos -> plant (no admittance in free space: X_c = X_d). Every controller
-  uses the same deliberately wrong nominal model (10 % mass, 30 % hydrodynamic error) and the
-  same shared gains; deviations from the paper's gains are listed in
-  docs/paper/free_and_gauge.md. rmse_mm is the tool-tip position RMSE against X_d over the
-  motion.
+  ramp), with the position controllers CTC (eq. 2), CTC-USDE and CTC-USDE-ST (eq. 20, explicit
+  as printed, and its implicit discretisation: ctc_usde_st_implicit_*). Chain task -> ik -> pos
+  -> plant (no admittance in free space: X_c = X_d). Every controller uses the same deliberately
+  wrong nominal model (10 % mass, 30 % hydrodynamic error). CTC and CTC-USDE share one PID with
+  the integral action a joint servo has (Kp_joint 192, Kv_joint 24, Ki_joint 512: a triple pole
+  at -8 rad/s, the rate eta gives the sliding surface); CTC-USDE-ST uses eta 8, k 0.05 s (the
+  paper's) and T1, T2 at 3x the paper's; paper_gains_ctc_usde_st_* uses the printed T1, T2.
+  rmse_mm is the tool-tip position RMSE against X_d over the motion
+  (docs/paper/free_and_gauge.md).
 stop_time: 16.0
 step: 0.001
 components:
@@ -36,16 +39,18 @@ components:
     fmu: ik
   pos:
     fmu: position_controller
-    # Kp_joint, Kv_joint (CTC and CTC-USDE) and eta (CTC-USDE-ST) all put the error dynamics
-    # at 8 rad/s; k = 0.05 s and eta = 8 are the paper's; T1, T2 are 3x the paper's (see the notes).
+    # the PID (CTC and CTC-USDE) and eta (CTC-USDE-ST) both put the error dynamics at 8 rad/s;
+    # k = 0.05 s and eta = 8 are the paper's; T1, T2 are 3x the paper's (see the notes)
     parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0,
-                 Kp_joint: 64.0, Kv_joint: 16.0, eta: 8.0, k: 0.05,
+                 Kp_joint: 192.0, Kv_joint: 24.0, Ki_joint: 512.0, eta: 8.0, k: 0.05,
                  T1: [6.0, 6.0, 6.0, 3.0, 3.0, 3.0], T2: [18.0, 18.0, 18.0, 6.0, 6.0, 6.0]}
   est:
     fmu: ft_estimator
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
+    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
+    # once the plant FMU provides it; until then this is the ideal plant.
     parameters: {pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
@@ -88,12 +93,28 @@ metrics:
     to: 15.5
     scale: 1000.0
 variants:
+  # paper_gains_*: T1, T2 as printed (Sec. V-C)
   ctc_flow0.0: {pos.control_law: ctc, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
   ctc_usde_flow0.0: {pos.control_law: ctc_usde, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
   ctc_usde_st_flow0.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  ctc_usde_st_implicit_flow0.0: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 0.0, flow.turbulence_intensity: 0.0}
+  paper_gains_ctc_usde_st_flow0.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.0,
+                                 flow.turbulence_intensity: 0.0,
+                                 pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
+                                 pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]}
   ctc_flow0.5: {pos.control_law: ctc, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
   ctc_usde_flow0.5: {pos.control_law: ctc_usde, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
   ctc_usde_st_flow0.5: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_usde_st_implicit_flow0.5: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  paper_gains_ctc_usde_st_flow0.5: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.5,
+                                 flow.turbulence_intensity: 0.025,
+                                 pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
+                                 pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]}
   ctc_flow1.0: {pos.control_law: ctc, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
   ctc_usde_flow1.0: {pos.control_law: ctc_usde, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
   ctc_usde_st_flow1.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_usde_st_implicit_flow1.0: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  paper_gains_ctc_usde_st_flow1.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 1.0,
+                                 flow.turbulence_intensity: 0.05,
+                                 pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
+                                 pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]}
