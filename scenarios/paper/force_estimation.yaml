@@ -11,9 +11,11 @@ description: >
   the calibration of eqs. 7-12 repeated under the same flow, with poses that turn the sensor
   about the flow axis, so that the flow load on the tool becomes part of the identified offsets
   (gamma files calibration/gamma_<posture>_flow<V>.yaml, copied into the variants below). At
-  0.0 m/s both use calibration/gamma_flow0.0.yaml. Metrics are the force along the flow
+  0.0 m/s both use calibration/gamma_flow0.0.yaml. Every calibration is held out from this
+  evaluation: no calibration pose within 0.4 rad (per joint) of the evaluated posture, and flow
+  and sensor-noise seeds other than the ones below. Metrics are the force along the flow
   direction, -F_ext_B[2] (N; drag positive; = -f_z^S in minus_z, +f_x^S in plus_x), from 3 s to
-  the end. See docs/paper/free_and_gauge.md.
+  the end; est_peak_N is the paper's "within +-X N". See docs/paper/free_and_gauge.md.
 stop_time: 13.0
 step: 0.001
 components:
@@ -29,7 +31,9 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    parameters: {pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1,
+    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
+    # once the plant FMU provides it; until then this is the ideal plant.
+    parameters: {pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
                  q0: [0.0, 0.7678, 1.4274, 1.5707963, 1.5707963, 0.0]}
   flow:
     fmu: flow
@@ -55,6 +59,7 @@ metrics:
   est_min_N: {type: max, signal: "est.F_ext_B[2]", scale: -1.0, from: 3.0}
   est_max_N: {type: min, signal: "est.F_ext_B[2]", scale: -1.0, from: 3.0}
   est_range_N: {type: half_range, signal: "est.F_ext_B[2]", from: 3.0}
+  est_peak_N: {type: max_abs, signal: "est.F_ext_B[2]", from: 3.0}
 variants:
   minus_z_flow0.0:
     flow.mean_speed: 0.0
@@ -62,13 +67,13 @@ variants:
   minus_z_flow0.5:
     flow.mean_speed: 0.5
     flow.turbulence_intensity: 0.025
-    # est.gamma = calibration/gamma_minus_z_flow0.5.yaml (made under this flow)
-    est.gamma: [0.424271, 0.828883, -0.621243, 0.430488, 0.0571228, -0.0210366, 0.216474, 0.0286397, -0.0254532, 0.0104218]
+    # est.gamma = calibration/gamma_minus_z_flow0.5.yaml (made under this flow, held-out poses and seeds)
+    est.gamma: [0.424232, 0.834469, -0.621151, 0.5031, 0.0570479, -0.0210429, 0.216674, 0.028764, -0.024973, 0.0103789]
   minus_z_flow1.0:
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
-    # est.gamma = calibration/gamma_minus_z_flow1.0.yaml (made under this flow)
-    est.gamma: [0.42448, 0.828126, -0.619347, -2.91313, 0.0571167, -0.0210198, 0.216086, 0.0220207, -0.0390156, 0.010412]
+    # est.gamma = calibration/gamma_minus_z_flow1.0.yaml (made under this flow, held-out poses and seeds)
+    est.gamma: [0.424093, 0.835814, -0.619879, -2.66478, 0.056922, -0.0207966, 0.217073, 0.0223161, -0.0375154, 0.0102234]
   plus_x_flow0.0:
     flow.mean_speed: 0.0
     flow.turbulence_intensity: 0
@@ -79,12 +84,12 @@ variants:
     flow.turbulence_intensity: 0.025
     plant.q0: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     pos.q_c: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
-    # est.gamma = calibration/gamma_plus_x_flow0.5.yaml (made under this flow)
-    est.gamma: [0.42758, 1.61749, -0.618979, 1.54488, 0.0570385, -0.0210278, 0.217234, 0.0309065, 0.00735423, 0.00877492]
+    # est.gamma = calibration/gamma_plus_x_flow0.5.yaml (made under this flow, held-out poses and seeds)
+    est.gamma: [0.427102, 1.59281, -0.614777, 1.54894, 0.0565393, -0.0212654, 0.217133, 0.0308797, 0.00636367, 0.00885703]
   plus_x_flow1.0:
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
     plant.q0: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     pos.q_c: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
-    # est.gamma = calibration/gamma_plus_x_flow1.0.yaml (made under this flow)
-    est.gamma: [0.427806, 3.94414, -0.620688, 1.5451, 0.0578077, -0.0209959, 0.217259, 0.0309501, 0.0914671, 0.00404251]
+    # est.gamma = calibration/gamma_plus_x_flow1.0.yaml (made under this flow, held-out poses and seeds)
+    est.gamma: [0.426842, 3.80189, -0.623464, 1.55333, 0.0566072, -0.0219598, 0.217116, 0.031231, 0.0860709, 0.00442964]

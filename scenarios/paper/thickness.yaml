@@ -8,9 +8,10 @@ description: >
   +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. The gauge is
   set to each pipe's sound velocity (fmus/plant/README.md) and true wall (the paper's measured
   "actual thickness"); it has no calibration error or zero offset. The contact loop (adm, pos)
-  is the one of point_inspection.yaml (proposed controller). Readings are counted from 7.5125 s
-  to the end (point: 10.0 s, path: 54.0 s of 5 ms samples, so a regular 1 s / 3 s reading grid
-  gives exactly 10 / 18). See docs/paper/free_and_gauge.md.
+  is the one of point_inspection.yaml (proposed controller, X_d on the surface). Gauge and
+  recording run at 1 ms (contact losses counted at 1 ms). Readings are counted from 7.5125 s to
+  the end (point: 10.0 s, path: 54.0 s, so a regular 1 s / 3 s reading grid gives exactly
+  10 / 18). See docs/paper/free_and_gauge.md.
 stop_time: 17.51   # a whole number of the flow's 10 ms steps
 step: 0.001
 components:
@@ -24,7 +25,7 @@ components:
       T_contact: 3.0
       T_Fd: 1.0
       Fd_delay: -1.0
-      depth: 0.0005   # as point_inspection.yaml; the path variants use 0 as path_inspection.yaml
+      depth: 0.0      # X_d on the surface, as point_inspection.yaml and path_inspection.yaml
       T_dwell: 2.0
       n_wp: 7
       # path mode: surface points (0.6 + 0.2 sin th, y, -0.3 + 0.2 cos th) of the default pipe
@@ -56,6 +57,8 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
+    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
+    # once the plant FMU provides it; until then this is the ideal plant.
     parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
@@ -64,9 +67,8 @@ components:
                  turbulence_intensity: 0.025, turbulence_time_constant: 0.5, seed: 7}
   gauge:
     fmu: gauge
-    step: 0.005
-    parameters: {T_s: 0.005, sound_velocity: 5740.0, wall_thickness_mm: 2.84,
-                 measurement_interval: 1.0, seed: 3}
+    parameters: {sound_velocity: 5740.0, wall_thickness_mm: 2.84, measurement_interval: 1.0,
+                 seed: 3}
 connections:
   - task.p_d_B -> adm.p_d_B
   - task.R_d_B -> adm.R_d_B
@@ -95,7 +97,7 @@ connections:
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
 record:
-  interval: 0.005
+  interval: 0.001
   variables: [gauge.thickness_mm, gauge.new_reading, gauge.valid, gauge.settled, gauge.n_valid,
               plant.contact_normal_force, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
               task.p_d_B, task.phase, est.F_ext_B]
@@ -105,7 +107,7 @@ metrics:
   mean_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: mean, from: 7.5125}
   n_valid: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: count, from: 7.5125}
   true_mm: {type: final, signal: gauge.wall_thickness_mm}
-  contact_losses: {type: falls, signal: plant.in_contact}
+  contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
 variants:
   ss1.8_point:
     plant.pipe_material: steel_1_8mm
@@ -132,7 +134,6 @@ variants:
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 1.81
     task.inspection: path
-    task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   ss2.8_path:
@@ -140,7 +141,6 @@ variants:
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 2.84
     task.inspection: path
-    task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   ss3.8_path:
@@ -148,7 +148,6 @@ variants:
     gauge.sound_velocity: 5740.0
     gauge.wall_thickness_mm: 3.84
     task.inspection: path
-    task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   pvc6.0_path:
@@ -156,7 +155,6 @@ variants:
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 6.05
     task.inspection: path
-    task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   pvc9.0_path:
@@ -164,6 +162,5 @@ variants:
     gauge.sound_velocity: 2380.0
     gauge.wall_thickness_mm: 9.12
     task.inspection: path
-    task.depth: 0.0
     gauge.measurement_interval: 3.0
     stop_time: 61.51

@@ -13,11 +13,13 @@ scenario is kept next to the parameter file so that the calibration can be re-ru
 (Fig. 9), i.e. :func:`calibrate` repeated in the current of the experiment (mean speed V along
 -y of {B}, 5 % Gauss-Markov turbulence, 0.5 s correlation time), with 8 poses that turn the
 sensor about the flow axis y_B only (pitch joints j2, j3, j5 with j1 = 0), around the
-experiment's posture. The flow then has the same direction in {S} at every pose, so its mean load
+experiment's posture but held out from it (no pose within 0.4 rad of it per joint; seeds of the
+flow and of the sensor noise other than the evaluation's). The flow then has the same direction in {S} at every pose, so its mean load
 on the tool is a constant of {S} that the fit takes into f_off and mu_off. With the default
 poses (which also turn the sensor about other axes) it is not a constant of {S}: the fit leaves
 a 2.9 N residual and the bias (docs/paper/free_and_gauge.md). Run them with
-``python scenarios/paper/calibration/flow_calibrations.py [POSTURE SPEED]``.
+``python scenarios/paper/calibration/flow_calibrations.py [still | POSTURE SPEED]``;
+:func:`make_still_water_calibration` makes the 0 m/s file of every scenario the same way.
 
 :func:`read_calibration`, :func:`calibration_files`: what the report shows of the committed
 files, read from their sidecars.
@@ -153,56 +155,116 @@ def calibrate(out: Path, poses=None, hold: float = 3.0, settle: float = 2.0,
 HOME = np.array([0.0, 0.7678, 1.4274, 0.0, 0.9463, 0.0])
 MINUS_Z = np.array([0.0, 0.7678, 1.4274, np.pi / 2, np.pi / 2, 0.0])  # z_S = +y_B
 PLUS_X = HOME + np.array([0, 0, 0, 0, 0, -np.pi / 2])          # x_S = -y_B
-#: Poses of each posture: rotations about y_B, split over two pitch joints, rad.
+POSTURES = {"minus_z": MINUS_Z, "plus_x": PLUS_X}
+#: Held out: no calibration pose lies closer than this to the posture it is evaluated at (rad,
+#: the largest joint difference).
+HELD_OUT_MIN_RAD = 0.4
+#: Poses of each posture: rotations about y_B by d, split over two pitch joints, rad. The
+#: posture itself (d = 0) and its neighbourhood (|d| < 0.8 rad, 0.4 rad per joint) are held out.
 FAMILIES = {
     "minus_z": [MINUS_Z + np.array([0, d / 2, d / 2, 0, 0, 0])
-                for d in (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0)],
+                for d in (-2.0, -1.6, -1.2, -0.8, 0.8, 1.2, 1.6, 2.0)],
     "plus_x": [PLUS_X + np.array([0, 0, d / 2, 0, d / 2, 0])
-               for d in (-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)],
+               for d in (-2.0, -1.6, -1.2, -0.8, 0.8, 1.2, 1.6, 2.0)],
 }
 FLOW_SPEEDS = (0.5, 1.0)  # m/s; 0 m/s uses the default poses (gamma_flow0.0.yaml)
 TURBULENCE = 0.05  # sigma / mean speed
+#: The seeds force_estimation.yaml evaluates with (flow and sensor noise) ...
+EVALUATION_SEEDS = {"flow.seed": 11, "plant.seed": 1}
+#: ... and those of the calibrations, all different from them (held out).
+CALIBRATION_SEEDS = {("still", 0.0): {"flow.seed": 30, "plant.seed": 31},
+                     ("minus_z", 0.5): {"flow.seed": 32, "plant.seed": 33},
+                     ("minus_z", 1.0): {"flow.seed": 34, "plant.seed": 35},
+                     ("plus_x", 0.5): {"flow.seed": 36, "plant.seed": 37},
+                     ("plus_x", 1.0): {"flow.seed": 38, "plant.seed": 39}}
 
 
-def flow_overrides(speed: float) -> dict:
-    """The calibration co-simulation in the experiment's current. The hold servo is stiffer
-    (Kp_joint 256, Kv_joint 32) than the controller's default because :func:`calibrate`
-    refuses poses where the arm still moves (|qd| > 0.02 rad/s), which the turbulence at 1 m/s
-    causes with the default gains."""
+def flow_overrides(posture: str, speed: float) -> dict:
+    """The calibration co-simulation in the experiment's current, with its own seeds. The hold
+    servo is stiffer (Kp_joint 256, Kv_joint 32) than the controller's default because
+    :func:`calibrate` refuses poses where the arm still moves (|qd| > 0.02 rad/s), which the
+    turbulence at 1 m/s causes with the default gains."""
     return {"plant.pipe_enabled": 0, "flow.direction_B": [0.0, -1.0, 0.0],
             "flow.turbulence_intensity": TURBULENCE * speed,
-            "flow.turbulence_time_constant": 0.5, "flow.seed": 5, "flow.ramp_time": 1.0,
+            "flow.turbulence_time_constant": 0.5, "flow.ramp_time": 1.0,
+            **CALIBRATION_SEEDS[(posture, speed)],
             "hold.Kp_joint": 256.0, "hold.Kv_joint": 32.0}
+
+
+def held_out(poses, posture: str) -> dict:
+    """How far the calibration poses are from the evaluated posture, and the seeds, for the
+    sidecar. Raises when a pose or a seed is not held out."""
+    gap = float(np.min(np.max(np.abs(np.asarray(poses) - POSTURES[posture]), axis=1)))
+    if gap < HELD_OUT_MIN_RAD - 1e-9:
+        raise CosimError(f"calibration of {posture}: a pose is {gap:.3g} rad from the evaluated "
+                         f"posture; held-out poses keep at least {HELD_OUT_MIN_RAD} rad")
+    return {"evaluated_posture_rad": POSTURES[posture].tolist(),
+            "nearest_pose_rad": gap, "evaluation_seeds": EVALUATION_SEEDS}
+
+
+def _calibration_dir(out_dir: Path | None) -> Path:
+    if out_dir is not None:
+        return Path(out_dir)
+    from fmus.paths import project_root
+
+    return project_root() / "scenarios" / "paper" / "calibration"
+
+
+def _seed_sets(key) -> list[str]:
+    seeds = CALIBRATION_SEEDS[key]
+    same = [k for k, v in seeds.items() if EVALUATION_SEEDS.get(k) == v]
+    if same:
+        raise CosimError(f"calibration {key}: {', '.join(same)} equal the evaluation's")
+    return [f"{k}={v}" for k, v in seeds.items()]
+
+
+def make_still_water_calibration(out_dir: Path | None = None,
+                                 prog: str = "flow_calibrations.py") -> CalibrationRun:
+    """``gamma_flow0.0.yaml``: the paper's still-water calibration with the 12 default poses
+    (none near the evaluated postures) and seeds of its own."""
+    from controllers import calibration as cal
+
+    poses = cal.default_poses()
+    about = {"purpose": "still-water calibration (0 m/s) of every paper scenario",
+             "made_by": f"{prog} still",
+             "held_out": {p: held_out(poses, p) for p in POSTURES}}
+    return calibrate(_calibration_dir(out_dir) / "gamma_flow0.0.yaml", poses=poses, hold=3.0,
+                     settle=2.0, flow_speed=0.0, sets=_seed_sets(("still", 0.0)), about=about)
 
 
 def make_flow_calibration(posture: str, speed: float, out_dir: Path | None = None,
                           prog: str = "flow_calibrations.py") -> CalibrationRun:
     """``gamma_<posture>_flow<speed>.yaml`` (and sidecar, scenario) in ``out_dir`` (default:
     the project's ``scenarios/paper/calibration/``)."""
-    if out_dir is None:
-        from fmus.paths import project_root
-
-        out_dir = project_root() / "scenarios" / "paper" / "calibration"
     if posture not in FAMILIES:
         raise CosimError(f"flow calibration: unknown posture {posture!r}; expected one of "
                          f"{', '.join(FAMILIES)}")
-    out = Path(out_dir) / f"gamma_{posture}_flow{speed:.1f}.yaml"
-    sets = [f"{k}={v}" for k, v in flow_overrides(speed).items()]
+    if (posture, speed) not in CALIBRATION_SEEDS:
+        raise CosimError(f"flow calibration: no seeds for {posture} at {speed} m/s; expected "
+                         f"a speed of {', '.join(map(str, FLOW_SPEEDS))}")
+    out = _calibration_dir(out_dir) / f"gamma_{posture}_flow{speed:.1f}.yaml"
+    sets = [f"{k}={v}" for k, v in flow_overrides(posture, speed).items()]
+    _seed_sets((posture, speed))
     about = {"posture": posture,
              "purpose": f"under-flow calibration for force_estimation.yaml ({posture}): poses "
-                        "turn the sensor about the flow axis y_B",
-             "made_by": f"{prog} {posture} {speed}"}
+                        "turn the sensor about the flow axis y_B, the evaluated posture held out",
+             "made_by": f"{prog} {posture} {speed}",
+             "held_out": held_out(FAMILIES[posture], posture)}
     return calibrate(out, poses=FAMILIES[posture], hold=4.0, settle=2.0, flow_speed=speed,
                      sets=sets, about=about)
 
 
 def main(argv: list[str] | None = None, prog: str = "flow_calibrations.py") -> int:
-    """``PROG`` makes all four flow calibrations; ``PROG POSTURE SPEED`` one of them."""
+    """``PROG`` makes the still-water and all four flow calibrations; ``PROG still`` or
+    ``PROG POSTURE SPEED`` one of them."""
     argv = sys.argv[1:] if argv is None else argv
-    usage = f"usage: {prog} [POSTURE SPEED] (POSTURE: {' or '.join(FAMILIES)}; SPEED in m/s)"
+    usage = (f"usage: {prog} [still | POSTURE SPEED] (POSTURE: {' or '.join(FAMILIES)}; "
+             "SPEED in m/s)")
     try:
         if not argv:
-            jobs = [(p, v) for p in FAMILIES for v in FLOW_SPEEDS]
+            jobs = [("still", 0.0)] + [(p, v) for p in FAMILIES for v in FLOW_SPEEDS]
+        elif argv == ["still"]:
+            jobs = [("still", 0.0)]
         elif len(argv) == 2:
             try:
                 jobs = [(argv[0], float(argv[1]))]
@@ -212,7 +274,8 @@ def main(argv: list[str] | None = None, prog: str = "flow_calibrations.py") -> i
         else:
             raise CosimError(usage)
         for posture, speed in jobs:
-            run = make_flow_calibration(posture, speed, prog=prog)
+            run = (make_still_water_calibration(prog=prog) if posture == "still"
+                   else make_flow_calibration(posture, speed, prog=prog))
             print(f"{run.parameter_file.name}: gamma {np.round(run.gamma, 4).tolist()}, "
                   f"residual {run.residual_force_N:.3g} N / {run.residual_torque_Nm:.3g} N.m, "
                   f"condition {run.condition:.3g}")

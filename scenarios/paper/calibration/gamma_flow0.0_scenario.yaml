@@ -13,11 +13,13 @@ components:
       - 0.0
       - -1.5
       - 0.0
+      seed: 31
   flow:
     fmu: flow
     step: 0.01
     parameters:
       mean_speed: 0.0
+      seed: 30
   hold:
     fmu: position_controller
     parameters:
