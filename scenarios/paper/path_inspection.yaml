@@ -87,6 +87,12 @@ metrics:
   force_rms_error_sensor200Hz_N: {type: rms_error, signal: "plant.F_contact_B[3]",
                                   reference: 10.0, sensor_rate_hz: 200.0,
                                   windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  # the largest f_z per segment (the paper: about 20 N in segment 2, 22 N at the start of
+  # segment 3) and when f_z is back within 10 +- 1 N for good after segment 3 starts (s)
+  force_max_sensor200Hz_N: {type: max, signal: "plant.F_contact_B[3]", sensor_rate_hz: 200.0,
+                            windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  seg3_settle_sensor200Hz_s: {type: settle_time, signal: "plant.F_contact_B[3]", target: 10.0,
+                              band: 1.0, from: 20.5, to: 28.0, sensor_rate_hz: 200.0}
   peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force}
   peak_force_sensor200Hz_N: {type: max_abs, signal: plant.contact_normal_force,
                              sensor_rate_hz: 200.0}

@@ -31,7 +31,9 @@ FIGURES = ("fig8_9_force_estimation.png", "fig10_tracking.png", "fig12_point_for
 
 FLOW_COLOURS = {0.0: "tab:blue", 0.5: "tab:orange", 1.0: "tab:red"}
 CONTROLLER_STYLE = {"ctc": ("CTC", "tab:red"), "ctc_usde": ("CTC-USDE", "tab:orange"),
-                    "ctc_usde_st": ("CTC-USDE-ST", "tab:green")}
+                    "ctc_usde_st": ("CTC-USDE-ST", "tab:green"),
+                    "ctc_usde_st_implicit": ("CTC-USDE-ST, implicit", "tab:blue"),
+                    "paper_gains_ctc_usde_st": ("CTC-USDE-ST, printed T1, T2", "tab:purple")}
 DPI = 110
 
 
@@ -76,6 +78,13 @@ def _save(fig, path: Path, drew: bool = True) -> Path | None:
 
 def _ran(sr) -> bool:
     return sr is not None and sr.ran
+
+
+def _legend_outside(ax, **kw) -> None:
+    """The legend to the right of the axes, never over the data."""
+    if ax.lines or ax.collections or ax.patches:
+        ax.legend(fontsize=kw.pop("fontsize", 8), loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0, **kw)
 
 
 # ----------------------------------------------------------------- Figs. 8 and 9
@@ -125,8 +134,7 @@ def fig_force_estimation(sr, path: Path, notes: list[str]):
             ax.set_title(f"{fig_name}, {title}: {what}", fontsize=9)
             ax.set_ylabel(f"force along the flow (N)\n{label or '(not recorded)'}", fontsize=9)
             ax.grid(alpha=0.3)
-            if ax.lines:
-                ax.legend(fontsize=8, loc="best")
+            _legend_outside(ax)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     fig.suptitle("Figs. 8-9 analogue: force on the flow axis under flow, 0 m/s calibration vs "
@@ -210,8 +218,8 @@ def fig_tracking(sr, path: Path, notes: list[str]):
             ax.set_xlabel("time (s)")
         for ax in (ax_path, ax_norm, ax_y):
             ax.grid(alpha=0.3)
-            if ax.lines:
-                ax.legend(fontsize=8)
+            if col == len(flows) - 1:
+                _legend_outside(ax)
     fig.suptitle("Fig. 10 analogue: free-space tracking, CTC vs CTC-USDE vs CTC-USDE-ST")
     fig.tight_layout()
     return _save(fig, path, drew)
@@ -219,47 +227,82 @@ def fig_tracking(sr, path: Path, notes: list[str]):
 
 # ----------------------------------------------------------------- Figs. 12 and 13
 
-FORCE_LABEL = "contact force magnitude f_n (N), pressing > 0\n(paper's f_z = -f_n)"
+FORCE_SIGNAL = "plant.contact_normal_force"
+FORCE_LABEL = "normal component f_n of the pipe's force\non the probe (N), pressing > 0"
+
+
+def _force_curves(ax, rec, colour: str, label: str) -> bool:
+    """The true normal force (thin, light) and what a 200 Hz F/T sensor reports (the
+    metrics' sensor, thicker); False when the force is not recorded."""
+    from cosim.metrics import sensed
+
+    x = _sig(rec, FORCE_SIGNAL)
+    if x is None:
+        return False
+    ax.plot(rec.time, x, color=colour, lw=0.6, alpha=0.45, label=f"{label}: true (1 ms)")
+    try:
+        ax.plot(rec.time, sensed(rec.time, x, 200.0, 50.0), color=colour, lw=1.1,
+                label=f"{label}: 200 Hz sensor")
+    except ValueError:  # a recording too coarse for the sensor: the true force only
+        pass
+    return True
 
 
 def fig_point_force(sr, path: Path, notes: list[str]):
+    """(a) both laws at 0 m/s; (b) the proposed law, one panel per flow (printed and implicit
+    super-twisting), so that no flow hides another."""
     if not _ran(sr):
         notes.append("fig12: point_inspection not run")
         return None
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5), sharey=True)
+    flows = _by_flow(sr, "proposed_")
+    fig = plt.figure(figsize=(14, 2.6 * max(3, len(flows)) + 0.8))
+    grid = fig.add_gridspec(max(3, len(flows)), 2, width_ratios=(1.0, 1.0))
+    ax_a = fig.add_subplot(grid[:, 0])
     drew = False
-    panel_a = (("traditional_flow0.0", "traditional admittance (eq. 3)", "tab:red",
+    panel_a = (("traditional_flow0.0", "traditional (eq. 3)", "tab:red",
                 PAPER_POINT["traditional_peak_fz_N"]),
                ("proposed_flow0.0", "proposed (eqs. 21-24)", "tab:blue",
                 PAPER_POINT["proposed_peak_fz_N"]))
     for v, label, colour, paper_peak in panel_a:
         vr = sr.variants.get(v)
         rec = vr.recording() if vr else None
-        x = _sig(rec, "plant.contact_normal_force")
-        if x is None:
-            notes.append(f"fig12: {v} not run or plant.contact_normal_force not recorded")
+        if not _force_curves(ax_a, rec, colour, label):
+            notes.append(f"fig12: {v} not run or {FORCE_SIGNAL} not recorded")
             continue
-        ax_a.plot(rec.time, x, color=colour, lw=0.9, label=label)
         ax_a.axhline(abs(paper_peak), color=colour, ls=":", lw=1.0,
                      label=f"paper's peak, {label.split(' ')[0]}: {abs(paper_peak):.2f} N")
         drew = True
-    for f, vr in _by_flow(sr, "proposed_"):
-        rec = vr.recording()
-        x = _sig(rec, "plant.contact_normal_force")
-        if x is None:
-            notes.append(f"fig12: {vr.name} does not record plant.contact_normal_force")
-            continue
-        ax_b.plot(rec.time, x, color=_colour(f), lw=0.9, label=f"proposed, {f:.1f} m/s")
-        drew = True
-    for ax, title in ((ax_a, "(a) 0.0 m/s: traditional vs proposed"),
-                      (ax_b, "(b) proposed controller at three flows")):
+    ax_a.set_title("(a) 0.0 m/s, X_d on the surface: traditional vs proposed", fontsize=10)
+    axes_b = []
+    for row, (f, vr) in enumerate(flows):
+        ax = fig.add_subplot(grid[row, 1], sharex=ax_a)
+        axes_b.append(ax)
+        if not _force_curves(ax, vr.recording(), _colour(f), "printed ST"):
+            notes.append(f"fig12: {vr.name} does not record {FORCE_SIGNAL}")
+        else:
+            drew = True
+        imp = sr.variants.get(f"proposed_implicit_flow{f:.1f}")
+        if imp is not None and imp.recording() is not None:
+            x = _sig(imp.recording(), FORCE_SIGNAL)
+            if x is not None:
+                ax.plot(imp.recording().time, x, color="0.15", lw=0.8, ls="--",
+                        label="implicit ST: true (1 ms)")
+        ax.set_title(f"(b) proposed controller at {f:.1f} m/s", fontsize=10)
+        ax.set_ylabel("f_n (N)")
+    for ax in (ax_a, *axes_b):
         ax.axhspan(F_D_N - 1.0, F_D_N + 1.0, color="0.85", zorder=0, label="F_d = 10 N +- 1 N")
-        ax.set_title(title)
-        ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _legend_outside(ax, fontsize=7)
+    first = [_first_contact(vr.recording()) for _, vr in flows if vr.recording() is not None]
+    first = [t for t in first if t is not None]
+    if first:  # the approach before the touch is all zero force: start 1 s before it
+        ax_a.set_xlim(left=max(0.0, min(first) - 1.0))
     ax_a.set_ylabel(FORCE_LABEL)
-    fig.suptitle("Fig. 12 analogue: contact force during point inspection")
+    ax_a.set_xlabel("time (s)")
+    if axes_b:
+        axes_b[-1].set_xlabel("time (s)")
+    fig.suptitle("Fig. 12 analogue: contact force during point inspection "
+                 "(the paper plots f_z = -f_n, the force of the tool on the pipe)")
     fig.tight_layout()
     return _save(fig, path, drew)
 
@@ -282,7 +325,7 @@ def fig_velocity_adaptive(sr, path: Path, notes: list[str]):
     if vz is None and dF is None and lam is None:
         return None
     t_c = _first_contact(rec)
-    fig, (ax_v, ax_d) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    fig, (ax_v, ax_d) = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
     if vz is not None:
         ax_v.plot(rec.time, vz * 1000.0, color="tab:blue", lw=0.9, label="z velocity v_z")
     ax_v.set_ylabel("v_z of the tool tip in {B} (mm/s)")
@@ -305,9 +348,10 @@ def fig_velocity_adaptive(sr, path: Path, notes: list[str]):
         ax.grid(alpha=0.3)
     if t_c is not None:
         ax_v.plot([], [], color="0.4", ls=":", label=f"first contact, t = {t_c:.2f} s")
-    ax_v.legend(fontsize=8)
+    _legend_outside(ax_v)
     if lines:
-        ax_d.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="upper right")
+        ax_d.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="upper left",
+                    bbox_to_anchor=(1.08, 1.0), borderaxespad=0.0)
     fig.suptitle("Fig. 13 analogue: proposed controller, point inspection at 0.0 m/s")
     fig.tight_layout()
     return _save(fig, path)
@@ -316,17 +360,55 @@ def fig_velocity_adaptive(sr, path: Path, notes: list[str]):
 # ----------------------------------------------------------------- Figs. 14 and 15
 
 
+def _pipe_geometry():
+    """(a point on the axis, unit axis, radius) of the plant's default pipe, {B}, m."""
+    import mujoco
+
+    from fmus.plant import model as pm
+
+    m = pm.load_model()
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    body = m.body(pm.PIPE_BODY).id
+    return (d.xpos[body].copy(), d.xmat[body].reshape(3, 3)[:, 2].copy(),
+            float(m.geom(pm.PIPE_BODY).size[0]))
+
+
+def _below_surface(p: np.ndarray, pipe) -> np.ndarray:
+    """How far each point p (3 x n, m) lies inside the pipe's surface (m; < 0 outside)."""
+    c, a, r = pipe
+    rel = p - c[:, None]
+    radial = rel - a[:, None] * (a @ rel)
+    return r - np.linalg.norm(radial, axis=0)
+
+
 def fig_path(sr, path: Path, notes: list[str]):
+    """One row per flow (small multiples): the path seen from above with X_d, and, against
+    time, the tip's distance from X_d next to X_d's depth below the pipe surface (the straight
+    chord between two waypoints on the arc runs inside the pipe: the tip cannot follow it)."""
     if not _ran(sr):
         notes.append("fig14: path_inspection not run")
         return None
     runs = _by_flow(sr, "proposed_")
-    fig = plt.figure(figsize=(17, 5.5))
-    ax2 = fig.add_subplot(1, 3, 1)
-    ax3 = fig.add_subplot(1, 3, 2, projection="3d")
-    axe = fig.add_subplot(1, 3, 3)  # the flows differ by millimetres: show the deviation
-    drew, desired_drawn = False, False
+    if not runs:
+        notes.append("fig14: no proposed_flowX variant")
+        return None
+    try:
+        pipe = _pipe_geometry()
+    except Exception as e:  # the chord curve is an explanation, not the figure
+        pipe = None
+        notes.append(f"fig14: pipe geometry not available ({type(e).__name__}); no chord curve")
+    fig, axes = plt.subplots(len(runs), 2, figsize=(14, 3.3 * len(runs) + 0.8), squeeze=False,
+                             gridspec_kw={"width_ratios": (1.0, 1.4)})
+    # X_d is the task's, the same at every flow: a run that does not record it borrows it
+    desired = {}
     for f, vr in runs:
+        rec = vr.recording()
+        d = [_sig(rec, f"task.p_d_B[{i}]") for i in (1, 2, 3)]
+        if all(x is not None for x in d):
+            desired[f] = (rec.time, np.array(d))
+    drew = False
+    for (ax2, axe), (f, vr) in zip(axes, runs):
         rec = vr.recording()
         p = [_sig(rec, f"plant.p_ee_B[{i}]") for i in (1, 2, 3)]
         if any(x is None for x in p):
@@ -337,39 +419,35 @@ def fig_path(sr, path: Path, notes: list[str]):
         phase = _sig(rec, "task.phase")
         keep = phase >= 2 if phase is not None and np.any(phase >= 2) else slice(None)
         p = np.array(p)[:, keep]
-        d = [_sig(rec, f"task.p_d_B[{i}]") for i in (1, 2, 3)]
-        if not desired_drawn:
-            if any(x is None for x in d):
-                notes.append(f"fig14: {vr.name} does not record task.p_d_B; no desired path")
-            else:
-                d = np.array(d)[:, keep]
-                ax2.plot(d[1], d[0], "k--", lw=1.2, label="desired (task)")
-                ax3.plot(d[0], d[1], d[2], "k--", lw=1.0, label="desired (task)")
-                desired_drawn = True
-        ax2.plot(p[1], p[0], color=_colour(f), lw=0.9, label=f"{f:.1f} m/s")
-        ax3.plot(p[0], p[1], p[2], color=_colour(f), lw=0.9, label=f"{f:.1f} m/s")
-        d_own = [_sig(rec, f"task.p_d_B[{i}]") for i in (1, 2, 3)]
-        if all(x is not None for x in d_own):
-            err = np.linalg.norm(p - np.array(d_own)[:, keep], axis=0) * 1000.0
-            axe.plot(rec.time[keep], err, color=_colour(f), lw=0.8, label=f"{f:.1f} m/s")
+        t = rec.time[keep]
+        src = desired.get(f) or next(iter(desired.values()), None)
+        if src is None:
+            notes.append(f"fig14: {vr.name} does not record task.p_d_B; no desired path")
+            d = None
+        else:
+            d = np.array([np.interp(t, src[0], row) for row in src[1]])
+            ax2.plot(d[1], d[0], "k--", lw=1.1, label="X_d (task): straight chords")
+        ax2.plot(p[1], p[0], color=_colour(f), lw=1.0, label="tool tip")
         drew = True
-    ax2.set_xlabel("y_B, along the pipe (m)")
-    ax2.set_ylabel("x_B, across the pipe (m)")
-    ax2.set_title("tool-tip path seen from above (x-y plane of {B})")
-    ax2.grid(alpha=0.3)
-    ax3.set_xlabel("x_B (m)")
-    ax3.set_ylabel("y_B (m)")
-    ax3.set_zlabel("z_B (m)")
-    ax3.set_title("tool-tip path in 3-D")
-    axe.set_xlabel("time (s)")
-    axe.set_ylabel("|p_ee - p_d| (mm)")
-    axe.set_title("distance from the task's path (X_d)")
-    axe.grid(alpha=0.3)
-    for ax in (ax2, ax3, axe):
-        if ax.lines:
-            ax.legend(fontsize=8)
-    fig.suptitle("Fig. 14 analogue: continuous path inspection, proposed controller "
-                 "(from the hold at contact on, when task.phase is recorded)")
+        if d is not None:
+            axe.plot(t, np.linalg.norm(p - d, axis=0) * 1000.0, color=_colour(f), lw=0.9,
+                     label="|p_tip - X_d|")
+            if pipe is not None:
+                axe.plot(t, _below_surface(d, pipe) * 1000.0, color="k", lw=0.9, ls="--",
+                         label="X_d below the pipe surface\n(the chord)")
+                axe.plot(t, _below_surface(p, pipe) * 1000.0, color="0.5", lw=0.8, ls=":",
+                         label="tip below the undeformed\nsurface")
+        ax2.set_title(f"{f:.1f} m/s: seen from above (x-y plane of {{B}})", fontsize=10)
+        ax2.set_xlabel("y_B, along the pipe (m)")
+        ax2.set_ylabel("x_B, across (m)")
+        axe.set_title(f"{f:.1f} m/s: tip against X_d and the surface", fontsize=10)
+        axe.set_ylabel("mm")
+        axe.set_xlabel("time (s)")
+        for ax in (ax2, axe):
+            ax.grid(alpha=0.3)
+            _legend_outside(ax)
+    fig.suptitle("Fig. 14 analogue: continuous path inspection, proposed controller, one row "
+                 "per flow (from the hold at contact on, when task.phase is recorded)")
     fig.tight_layout()
     return _save(fig, path, drew)
 
@@ -390,7 +468,7 @@ def fig_path_force(sr, path: Path, notes: list[str]):
     if not runs:
         notes.append("fig15: no proposed_flowX variant")
         return None
-    fig, axes = plt.subplots(len(runs), 1, figsize=(11, 3.2 * len(runs) + 0.6), sharex=True,
+    fig, axes = plt.subplots(len(runs), 1, figsize=(13, 3.2 * len(runs) + 0.6), sharex=True,
                              sharey=True, squeeze=False)
     drew = False
     for ax, (f, vr) in zip(axes[:, 0], runs):
@@ -420,9 +498,10 @@ def fig_path_force(sr, path: Path, notes: list[str]):
                     va="bottom")
         ax.axhspan(F_D_N - 1.0, F_D_N + 1.0, color="0.85", zorder=0, label="F_d = 10 N +- 1 N")
         ax.set_title(f"{f:.1f} m/s", fontsize=10)
-        ax.set_ylabel("force on the probe in {B} (N)\nf_z > 0 pressing")
+        ax.set_ylabel("components of the pipe's force\non the probe in {B} (N), f_z > 0 "
+                      "pressing")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left", ncol=2)
+        _legend_outside(ax, fontsize=7)
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle("Fig. 15 analogue: contact forces along the path (pipe on probe, in {B}; "
                  "dotted: segment starts)")

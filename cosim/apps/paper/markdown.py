@@ -1,9 +1,10 @@
 """paper.md of ``cosim report paper``: our numbers next to the paper's, section by section.
 
-Every number of ours comes from the runs (:mod:`.runs`) and the checks (:mod:`.checks`,
-:mod:`.speed`) the report has just made; the paper's come from :mod:`.reference`, labelled as
-the paper's. Calibration numbers are read from the sidecars of the committed calibration files
-(:mod:`.calibration`).
+Every number of ours comes from the runs (:mod:`.runs`, :mod:`.sweeps`) and the checks
+(:mod:`.checks`, :mod:`.speed`) the report has just made; the paper's come from
+:mod:`.reference`, labelled as the paper's. Calibration numbers are read from the sidecars of
+the committed calibration files (:mod:`.calibration`). The text speaks to a reader of the
+report: what was run, how to read each number, and where it agrees with the paper or not.
 """
 
 from __future__ import annotations
@@ -17,10 +18,12 @@ from controllers.calibration import GAMMA_LAYOUT
 from .calibration import calibration_files, read_calibration
 from .checks import Check, improvement, magnitude_comparisons, thickness_variants
 from .formatting import fmt, fmt_metric
-from .reference import (CONTROLLERS, F_D_N, FLOWS, MAGNITUDE_FACTOR, PAPER_FORCE_EST_RANGE_N,
-                        PAPER_PATH, PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_I_IMPROVEMENT,
-                        PAPER_TABLE_II, PAPER_TABLE_II_COUNTS, REPORT_BUDGET_S, SCENARIOS,
-                        SETTLE_BAND_N, SPEED_RUN, SPEED_TARGET_X, flow_key)
+from .reference import (CONTROLLERS, F_D_N, FLOWS, KNOWN_FAILS, MAGNITUDE_FACTOR,
+                        PAPER_FORCE_EST_RANGE_N, PAPER_PATH, PAPER_POINT, PAPER_TABLE_I,
+                        PAPER_TABLE_I_IMPROVEMENT, PAPER_TABLE_II, PAPER_TABLE_II_COUNTS,
+                        PATH_METRICS, POINT_FAMILIES, POINT_METRICS, REPORT_BUDGET_S, SCENARIOS,
+                        SETTLE_BAND_N, SPEED_RUN, SPEED_TARGET_X, TRACKING_FAMILIES, flow_key,
+                        point_variant)
 from .runs import ScenarioResult, missing
 from .speed import speed_check
 
@@ -50,7 +53,7 @@ def _run_errors(sr: ScenarioResult) -> list[str]:
 
 
 def _section_generic(sr: ScenarioResult) -> list[str]:
-    """Every metric of every variant (used for the path inspection and as an appendix)."""
+    """Every metric of every variant (the appendix)."""
     names = sorted({k for vr in sr.variants.values() for k in vr.metrics})
     rows = [[f"`{v}`", *[fmt_metric(n, vr.metrics.get(n)) for n in names]]
             for v, vr in sr.variants.items()]
@@ -65,6 +68,10 @@ def spec_text(sr: ScenarioResult, metric: str) -> str:
         return "not declared"
     sig = b.get("signal") or ", ".join(map(str, b.get("signals", [])))
     parts = [f"{b.get('type')} of {sig}"]
+    if "sensor_rate_hz" in b:
+        rate = float(b["sensor_rate_hz"])
+        cut = float(b.get("sensor_cutoff_hz", rate / 4))
+        parts.append(f"as a {rate:g} Hz sensor with a {cut:g} Hz anti-aliasing filter reports it")
     if "reference" in b or "references" in b:
         parts.append(f"against {b.get('reference', None) or ', '.join(map(str, b['references']))}")
     if "target" in b:
@@ -76,26 +83,50 @@ def spec_text(sr: ScenarioResult, metric: str) -> str:
     for key, word in (("from", "from"), ("to", "to"), ("last", "last")):
         if key in b:
             parts.append(f"{word} {b[key]} s")
+    if "windows" in b:
+        parts.append("per window " + ", ".join(f"[{a}, {z}] s" for a, z in b["windows"]))
     if float(b.get("scale", 1.0)) != 1.0:
         parts.append(f"scale {float(b['scale']):g}")
     return ", ".join(parts)
 
 
-FORCE_COLUMNS = ("raw_bias_N", "est_bias_N", "est_range_N")
+def _declared(sr: ScenarioResult, names) -> list[str]:
+    return [f"- `{m}`: {spec_text(sr, m)}" for m in names if m in sr.metric_specs] + [""]
+
+
+def _introduction() -> list[str]:
+    return ["## How to read this report", "",
+            "Each section runs one of the paper's experiments as a co-simulation of FMUs "
+            "(controllers, arm and pipe, current, gauge) and sets our numbers beside the "
+            "paper's. Where the paper prints gains, the `paper_gains_*` variants use them as "
+            "printed, in SI units; the other variants use gains whose deviation from the paper is "
+            "argued in the notes linked at the end. Contact forces are recorded every 1 ms and "
+            "given twice: the true force (`*_true_*`) and the force a 200 Hz F/T sensor behind a "
+            "50 Hz anti-aliasing filter would report (`*_sensor200Hz_*`), which is what the "
+            "paper's plots show; contact losses are counted at 1 ms. The plant is the one the "
+            "scenarios select (see each scenario's `plant` parameters): what it idealises bounds "
+            "what these numbers say about the controllers. Shape checks state what the paper "
+            "shows and whether we see it; a failing check is a finding, and the known ones say "
+            "why.", ""]
+
+
+FORCE_COLUMNS = ("raw_bias_N", "est_bias_N", "est_range_N", "est_peak_N")
 
 
 def _section_force(sr: ScenarioResult | None) -> list[str]:
     out = ["## Force estimation under flow (Sec. V-B, Figs. 7-9)", ""]
     if missing(sr):
         return out + _not_run(sr, "force_estimation")
-    extra = sorted({k for vr in sr.variants.values() for k in vr.metrics} - set(FORCE_COLUMNS))
-    out += ["Per posture and flow, on the flow axis: `raw_bias_N`, the force with the 0 m/s "
-            "calibration (Fig. 8); `est_bias_N` and `est_range_N`, the estimated external force "
-            "(Fig. 9). The paper gives no number for the raw bias and reports the estimate "
-            f"within +-{PAPER_FORCE_EST_RANGE_N['minus_z']:.1f} N along -z and "
-            f"+-{PAPER_FORCE_EST_RANGE_N['plus_x']:.1f} N along +x at 1.0 m/s. As the scenario "
-            "declares them:", ""]
-    out += [f"- `{m}`: {spec_text(sr, m)}" for m in (*FORCE_COLUMNS, *extra)] + [""]
+    out += ["The arm holds still in the current. Per posture and flow, on the flow axis: the "
+            "force left by the 0 m/s calibration (Fig. 8, `raw_bias_N`) and by the calibration "
+            "repeated under the flow (Fig. 9: `est_bias_N`, `est_range_N` half the peak-to-peak, "
+            "`est_peak_N` the largest |f|). Every calibration is held out from this evaluation "
+            "(other poses, other seeds; see the calibration section). The paper gives no number "
+            "for the raw bias and reports the estimate within "
+            f"+-{PAPER_FORCE_EST_RANGE_N['minus_z']:.1f} N along -z and "
+            f"+-{PAPER_FORCE_EST_RANGE_N['plus_x']:.1f} N along +x at 1.0 m/s, which we compare "
+            "with `est_peak_N`. As the scenario declares them:", ""]
+    out += _declared(sr, FORCE_COLUMNS)
     rows = []
     for d, label in (("minus_z", "-z of {S}"), ("plus_x", "+x of {S}")):
         for f in FLOWS:
@@ -103,18 +134,18 @@ def _section_force(sr: ScenarioResult | None) -> list[str]:
             m = sr.variants[v].metrics if v in sr.variants else {}
             paper = f"+-{PAPER_FORCE_EST_RANGE_N[d]:.1f}" if f == 1.0 else "-"
             rows.append([label, flow_key(f), *[fmt_metric(k, m.get(k)) for k in FORCE_COLUMNS],
-                         paper, *[fmt_metric(k, m.get(k)) for k in extra]])
+                         paper])
     out += _table(["flow direction", "flow (m/s)", "raw bias (N)", "estimated bias (N)",
-                   "estimated range (N)", "paper: estimated within (N)",
-                   *[f"`{k}`" for k in extra]], rows)
+                   "estimated half range (N)", "estimated largest abs (N)",
+                   "paper: estimated within (N)"], rows)
     return out + [""] + _run_errors(sr)
 
 
 def _axis_rmse(sr: ScenarioResult, variant: str) -> str:
-    """The per-axis RMSE metrics (``rmse_axis_mm...``, any naming) of a tracking run."""
+    """The per-axis RMSE metric (``rmse_axis_mm``) of a tracking run."""
     m = sr.variants[variant].metrics if variant in sr.variants else {}
     keys = sorted(k for k in m if k.startswith("rmse") and k != "rmse_mm")
-    return ", ".join(f"{k} {fmt(m[k], 3)}" for k in keys) or "-"
+    return ", ".join(f"{fmt(m[k], 3)}" for k in keys) or "-"
 
 
 def _section_table_i(sr: ScenarioResult | None) -> list[str]:
@@ -126,21 +157,31 @@ def _section_table_i(sr: ScenarioResult | None) -> list[str]:
         return out + _not_run(sr, "tracking") + ["The paper's Table I, for reference:", ""] \
             + _table(["flow (m/s)", "controller", "paper RMSE (mm)", "paper improvement"],
                      rows) + [""]
-    out += ["Tool-tip position RMSE (mm) and improvement over CTC, ours next to the paper's. "
-            "The controllers' nominal model is deliberately mismatched (mass +10%, "
-            "hydrodynamics +30%), the same for all three.", ""]
+    out += ["Tool-tip position RMSE (mm) over the motion and improvement over CTC, ours next to "
+            "the paper's. The controllers' nominal model is deliberately wrong (mass +10%, "
+            "hydrodynamics +30%), the same for all. CTC and CTC-USDE share one PID with the "
+            "integral action a joint servo has (a triple pole at -8 rad/s, the rate the sliding "
+            "surface has with the paper's eta = 8): without it, CTC sags under the model error "
+            "and any estimator looks like a 95% improvement. The paper does not give its CTC "
+            "gains, so the size of the improvement depends on this choice (the notes show it "
+            "for other poles); the order of the controllers is what Table I shows. The last two "
+            "rows of each flow are the same CTC-USDE-ST with its super-twisting terms "
+            "discretised by implicit Euler, and with the paper's printed T1, T2.", ""]
     rows = []
+    rows_of = [(c, label, c) for c, label in CONTROLLERS]
+    rows_of += [(prefix, f"CTC-USDE-ST ({label})", None)
+                for prefix, label in TRACKING_FAMILIES.values()]
     for f in FLOWS:
         ctc = sr.metric(f"ctc_flow{flow_key(f)}", "rmse_mm")
-        for c, label in CONTROLLERS:
-            v = f"{c}_flow{flow_key(f)}"
+        for prefix, label, paper_key in rows_of:
+            v = f"{prefix}_flow{flow_key(f)}"
             r = sr.metric(v, "rmse_mm")
             imp = improvement(ctc, r)
             rows.append([flow_key(f), label, fmt(r, 3), _axis_rmse(sr, v),
-                         "0" if c == "ctc" else fmt(imp, 1) + "%",
-                         f"{PAPER_TABLE_I[f][c]:.4f}",
-                         f"{PAPER_TABLE_I_IMPROVEMENT[f][c]:.1f}%"])
-    out += _table(["flow (m/s)", "controller", "RMSE (mm)", "per-axis RMSE (mm)",
+                         "0" if prefix == "ctc" else fmt(imp, 1) + "%",
+                         f"{PAPER_TABLE_I[f][paper_key]:.4f}" if paper_key else "-",
+                         f"{PAPER_TABLE_I_IMPROVEMENT[f][paper_key]:.1f}%" if paper_key else "-"])
+    out += _table(["flow (m/s)", "controller", "RMSE (mm)", "x / y / z RMSE (mm)",
                    "improvement", "paper RMSE (mm)", "paper improvement"], rows)
     return out + [""] + _run_errors(sr)
 
@@ -149,39 +190,108 @@ def _section_point(sr: ScenarioResult | None) -> list[str]:
     out = ["## Point inspection (Sec. V-D, Figs. 12-13)", ""]
     if missing(sr):
         return out + _not_run(sr, "point_inspection")
-    out += [f"Desired force {F_D_N:g} N. Peak force is the largest contact force magnitude; "
-            f"settle time counts from the first contact until the force stays within "
-            f"+-{SETTLE_BAND_N:g} N of F_d; steady error is the RMS force error over the last 2 s. "
-            "A settle time of null means the force was not within the band at the end of the run. "
-            "The paper plots f_z, the force the tool applies (negative when pressing): "
-            f"traditional peak {PAPER_POINT['traditional_peak_fz_N']:.2f} N, proposed "
+    out += [f"Desired force {F_D_N:g} N, X_d on the pipe surface for both laws. Peak force is "
+            "the largest normal contact force; settle time counts from the first contact until "
+            f"the force stays within +-{SETTLE_BAND_N:g} N of F_d (null: it was not within the "
+            "band at the end of the run); steady error is the RMS force error over the last "
+            "2 s; each is given for the true force and the 200 Hz sensor's. The paper plots f_z, "
+            "the force the tool applies (negative when pressing): traditional peak "
+            f"{PAPER_POINT['traditional_peak_fz_N']:.2f} N, proposed "
             f"{PAPER_POINT['proposed_peak_fz_N']:.2f} N, converging within about "
             f"{PAPER_POINT['proposed_converge_s']:g} s (no numbers at 0.5 and 1.0 m/s: higher "
-            "flow increases overshoot and convergence time).", ""]
-    paper_peak = {"traditional_flow0.0": f"{abs(PAPER_POINT['traditional_peak_fz_N']):.2f}",
-                  "proposed_flow0.0": f"{abs(PAPER_POINT['proposed_peak_fz_N']):.2f}"}
+            "flow increases overshoot and convergence time). Families: the printed "
+            "super-twisting with the documented gains; the same with implicit super-twisting "
+            "(`*_implicit_*`); the paper's printed gains in SI (`paper_gains_*`).", ""]
+    paper_peak = {"traditional": f"{abs(PAPER_POINT['traditional_peak_fz_N']):.2f}",
+                  "proposed": f"{abs(PAPER_POINT['proposed_peak_fz_N']):.2f}"}
+    paper_of = {point_variant(law, fam, 0.0): law for fam in POINT_FAMILIES
+                for law in ("traditional", "proposed")}
     rows = []
     for v, vr in sr.variants.items():
         m = vr.metrics
-        rows.append([f"`{v}`", fmt(m.get("peak_force_N")), paper_peak.get(v, "-"),
-                     fmt(m.get("settle_time_s")),
-                     f"~{PAPER_POINT['proposed_converge_s']:g}" if v == "proposed_flow0.0" else "-",
-                     fmt(m.get("steady_error_N")), fmt(m.get("contact_losses"), 0)])
-    out += _table(["variant", "peak force (N)", "paper peak abs(f_z) (N)", "settle time (s)",
-                   "paper converge (s)", "steady error (N)", "contact losses"], rows)
+        law = paper_of.get(v)
+        rows.append([f"`{v}`", fmt_metric(POINT_METRICS["peak"], m.get(POINT_METRICS["peak"])),
+                     fmt(m.get("peak_force_true_N")), paper_peak.get(law, "-"),
+                     fmt(m.get(POINT_METRICS["settle"])), fmt(m.get("settle_time_true_s")),
+                     f"~{PAPER_POINT['proposed_converge_s']:g}" if law == "proposed" else "-",
+                     fmt(m.get(POINT_METRICS["steady"])), fmt(m.get("steady_error_true_N")),
+                     fmt_metric(POINT_METRICS["losses"], m.get(POINT_METRICS["losses"]))])
+    out += _table(["variant", "peak, sensor (N)", "peak, true (N)", "paper peak abs(f_z) (N)",
+                   "settle, sensor (s)", "settle, true (s)", "paper converge (s)",
+                   "steady error, sensor (N)", "steady error, true (N)",
+                   "contact losses (1 ms)"], rows)
     return out + [""] + _run_errors(sr)
+
+
+def _section_depth(sweep) -> list[str]:
+    out = ["## Surface-planning error: where X_d lies (Fig. 12a)", ""]
+    if sweep is None:
+        return out + ["**Not run**: needs `point_inspection.yaml` with its `traditional_flow0.0` "
+                      "and `proposed_flow0.0` variants.", ""]
+    out += ["The traditional law (eq. 3) regulates position with the stiffness Kd: its force "
+            "follows where X_d lies relative to the surface. The proposed law has no stiffness on "
+            "the force axis. Here X_d ends `depth` inside the pipe (a planning error of the "
+            "surface position; 0 = on the surface), 0 m/s, the documented gains. The paper does "
+            "not say where its X_d was; its ratio of peaks is "
+            f"{abs(PAPER_POINT['traditional_peak_fz_N']) / abs(PAPER_POINT['proposed_peak_fz_N']):.2f}"
+            ".", ""]
+    rows = []
+    for d in sweep.depths_mm:
+        def val(law, metric, digits=2):
+            return fmt(sweep.value(law, d, metric), digits)
+
+        rows.append([f"{d:g}", val("traditional", POINT_METRICS["peak"]),
+                     val("traditional", POINT_METRICS["steady"]),
+                     val("traditional", POINT_METRICS["losses"], 0),
+                     val("proposed", POINT_METRICS["peak"]),
+                     val("proposed", POINT_METRICS["steady"]),
+                     val("proposed", POINT_METRICS["losses"], 0), fmt(sweep.ratio(d))])
+    out += _table(["depth (mm)", "traditional peak (N)", "traditional steady error (N)",
+                   "traditional contact losses", "proposed peak (N)",
+                   "proposed steady error (N)", "proposed contact losses",
+                   "peak ratio traditional / proposed"], rows)
+    errs = [f"- **run error** at {law}, {d:g} mm: {e}" for (law, d), e in sweep.errors.items()]
+    return out + [""] + (errs + [""] if errs else []) + [
+        "(forces as the 200 Hz sensor reports them; contact losses at 1 ms)", ""]
 
 
 def _section_path(sr: ScenarioResult | None) -> list[str]:
     out = ["## Path inspection (Figs. 14-15)", ""]
     if missing(sr):
         return out + _not_run(sr, "path_inspection")
-    out += ["Three segments along the pipe with a change of direction, proposed controller. The "
-            f"paper reports f_z excursions of about {PAPER_PATH['segment2_fz_N']:g} N in the "
-            f"second segment and {PAPER_PATH['segment3_start_fz_N']:g} N at the start of the "
-            f"third, re-converging after roughly {PAPER_PATH['reconverge_s']:g} s (no RMS "
-            "numbers).", ""]
-    return out + _section_generic(sr) + _run_errors(sr)
+    out += ["After 5 s of pressing on the top of the pipe, the probe follows three segments on "
+            "the surface with two changes of direction: 10 cm along the pipe, 5 cm around it, "
+            "15 cm back, under the proposed law. The task's X_d runs along straight chords "
+            "between waypoints on the surface; on the segment around the pipe the chord cuts "
+            "up to 1.6 mm inside the arc, so there X_d is not a path the tip can follow: the "
+            "force law keeps the probe on the surface, and the distance from X_d "
+            "(`path_rmse_mm`) includes this chord error (Fig. 14 draws both). The paper "
+            f"reports f_z excursions of about {abs(PAPER_PATH['segment2_fz_N']):g} N in the "
+            f"second segment and {abs(PAPER_PATH['segment3_start_fz_N']):g} N at the start of the "
+            f"third, re-converging after roughly {PAPER_PATH['reconverge_s']:g} s; ours are the "
+            "largest f_z per segment and the time f_z needs after the start of segment 3 to stay "
+            "within 10 +- 1 N (both as the 200 Hz sensor reports it).", ""]
+    out += _declared(sr, ("force_rms_error_sensor200Hz_N", PATH_METRICS["segment_max"],
+                          PATH_METRICS["reconverge"], "path_rmse_mm"))
+    start = float((sr.metric_specs.get(PATH_METRICS["reconverge"]) or {}).get("from", 0.0))
+    rows = []
+    for v, vr in sr.variants.items():
+        m = vr.metrics
+        seg_max = m.get(PATH_METRICS["segment_max"]) or [None, None, None]
+        back = m.get(PATH_METRICS["reconverge"])
+        rows.append([f"`{v}`", fmt(m.get("force_rms_error_sensor200Hz_N")),
+                     fmt(seg_max[1] if len(seg_max) > 1 else None),
+                     f"{abs(PAPER_PATH['segment2_fz_N']):g}",
+                     fmt(seg_max[2] if len(seg_max) > 2 else None),
+                     f"{abs(PAPER_PATH['segment3_start_fz_N']):g}",
+                     fmt(None if back is None else back - start),
+                     f"~{PAPER_PATH['reconverge_s']:g}",
+                     fmt_metric("path_rmse_mm", m.get("path_rmse_mm")),
+                     fmt_metric("contact_losses", m.get("contact_losses"))])
+    out += _table(["variant", "RMS force error per segment (N)", "largest f_z, segment 2 (N)",
+                   "paper", "largest f_z, segment 3 (N)", "paper", "re-converged after (s)",
+                   "paper", "path RMSE incl. chord (mm)", "contact losses (1 ms)"], rows)
+    return out + [""] + _run_errors(sr)
 
 
 def _section_table_ii(sr: ScenarioResult | None) -> list[str]:
@@ -220,8 +330,11 @@ def _section_calibration(paper_dir: Path) -> list[str]:
     if not files:
         return out + ["**Not found**: no calibration file under `scenarios/paper/calibration/`.",
                       ""]
-    out += ["Committed inputs (made by `cosim calibrate`), not re-run by the report. gamma = "
-            f"{GAMMA_LAYOUT}.", ""]
+    out += ["Committed inputs (made by `cosim calibrate` and "
+            "`scenarios/paper/calibration/flow_calibrations.py`), not re-run by the report. "
+            f"gamma = {GAMMA_LAYOUT}. Held out: the smallest joint distance of a calibration "
+            "pose from the posture the force estimation is evaluated at, and the seeds of the "
+            "flow and the sensor noise against the evaluation's.", ""]
     texts = {n: (paper_dir / f"{n}.yaml").read_text() for n in SCENARIOS
              if (paper_dir / f"{n}.yaml").exists()}
     rows = []
@@ -230,18 +343,38 @@ def _section_calibration(paper_dir: Path) -> list[str]:
         users = [n for n, t in texts.items() if p.name in t]
         rows.append([f"`{p.name}`", "[" + ", ".join(f"{g:.4g}" for g in c["gamma"]) + "]",
                      fmt(c["residual_force_N"], 4), fmt(c["residual_torque_Nm"], 5),
-                     fmt(c["poses"], 0), fmt(c["condition"]), ", ".join(users) or "-",
-                     "; ".join(c["notes"]) or "-"])
+                     fmt(c["poses"], 0), fmt(c["condition"]), _held_out_text(c["metadata"]),
+                     ", ".join(users) or "-", "; ".join(c["notes"]) or "-"])
     out += _table(["file", "gamma", "fit residual force (N)", "fit residual torque (N.m)",
-                   "poses", "condition", "used by", "how"], rows)
+                   "poses", "condition", "held out", "used by", "how"], rows)
     return out + [""]
 
 
+def _held_out_text(meta: dict) -> str:
+    held = meta.get("held_out")
+    if not held:
+        return "not recorded"
+    blocks = held.values() if "nearest_pose_rad" not in held else [held]
+    gap = min(b.get("nearest_pose_rad", float("inf")) for b in blocks)
+    seeds = meta.get("seeds", {})
+    evaluation = next(iter(blocks)).get("evaluation_seeds", {})
+    return (f"nearest pose {gap:.2f} rad; seeds "
+            + ", ".join(f"{k} {v} (eval. {evaluation.get(k, '-')})" for k, v in seeds.items()))
+
+
+def _verdict_cell(c: Check) -> str:
+    if c.verdict in ("FAIL", "ERROR"):
+        return f"**{c.verdict}**" + (" (documented)" if c.key in KNOWN_FAILS else "")
+    if c.verdict == "PASS" and c.key in KNOWN_FAILS:
+        return "PASS (documented as failing: the notes are out of date)"
+    return c.verdict
+
+
 def _section_checks(checks: list[Check]) -> list[str]:
-    out = ["## Shape checks (issue 5, \"What the results must show\")", ""]
-    rows = [[f"**{c.verdict}**" if c.verdict in ("FAIL", "ERROR") else c.verdict,
-             c.requirement, c.detail] for c in checks]
-    return out + _table(["verdict", "requirement", "numbers"], rows) + [""]
+    out = ["## Shape checks: does the simulation show what the paper shows?", ""]
+    rows = [[_verdict_cell(c), c.requirement, c.detail,
+             KNOWN_FAILS.get(c.key, "-") if c.verdict != "PASS" else "-"] for c in checks]
+    return out + _table(["verdict", "requirement", "numbers", "why it fails"], rows) + [""]
 
 
 def _section_disagreements(results: dict[str, ScenarioResult], checks: list[Check],
@@ -250,7 +383,9 @@ def _section_disagreements(results: dict[str, ScenarioResult], checks: list[Chec
     fails = [c for c in checks if c.verdict in ("FAIL", "ERROR")]
     if fails:
         out += ["Shape checks that fail (ERROR: a run they need did not complete):", ""]
-        out += [f"- **{c.requirement}**: {c.detail}" for c in fails]
+        out += [f"- **{c.requirement}**: {c.detail}"
+                + (f". Why: {KNOWN_FAILS[c.key]}" if c.key in KNOWN_FAILS else
+                   ". Not documented yet.") for c in fails]
     else:
         out += ["No shape check fails" + (" (some were not run)." if any(
             c.verdict == "NOT RUN" for c in checks) else ".")]
@@ -260,8 +395,8 @@ def _section_disagreements(results: dict[str, ScenarioResult], checks: list[Chec
             "counterpart (the shape checks compare shapes, these are magnitudes):", ""]
     out += [f"- {q}: ours {fmt(o, 3)}, paper {p:g} ({o / p:.2f}x)" for q, o, p in far] or [
         "- none"]
-    out += ["", "The scenario authors' notes (each scenario's `description`; deviations from the "
-            "paper's values and why):", ""]
+    out += ["", "What each scenario runs and how its gains deviate from the paper's (each "
+            "scenario's `description`):", ""]
     for name in SCENARIOS:
         sr = results.get(name)
         if sr is None or sr.status != "run":
@@ -274,7 +409,7 @@ def _section_disagreements(results: dict[str, ScenarioResult], checks: list[Chec
         p = root / d
         rel = _relpath(p, out_dir)
         docs.append(f"- [{d}]({rel})" + ("" if p.exists() else " (not written yet)"))
-    return out + ["Longer notes:", ""] + docs + [""]
+    return out + ["The reasons in full, with the measurements behind them:", ""] + docs + [""]
 
 
 def _relpath(target: Path, start: Path) -> str:
@@ -340,26 +475,30 @@ def _section_figures(figures: dict[str, Path | None], notes: list[str]) -> list[
 
 def write_paper_md(out_dir: Path, paper_dir: Path, results: dict[str, ScenarioResult],
                    checks: list[Check], figures: dict, fig_notes: list[str], workers: int,
-                   wall: float, errors: list[str], speed: dict | None = None) -> Path:
+                   wall: float, errors: list[str], speed: dict | None = None,
+                   depth_sweep=None) -> Path:
     from fmus.paths import project_root
 
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     n_runs = sum(len(s.variants) for s in results.values())
+    n_sweep = len(depth_sweep.metrics) if depth_sweep is not None else 0
     lines = ["# Reproducing the paper: robust admittance control of an underwater manipulator",
              "", f"Generated by `cosim report paper` on {now}: {n_runs} runs of the scenarios in "
-             f"`{_relpath(paper_dir, out_dir)}` on {workers} worker processes. Every number "
-             "labelled ours comes from these runs (`metrics.json`, `runs/`); the paper's numbers "
-             "are labelled as the paper's.", ""]
+             f"`{_relpath(paper_dir, out_dir)}` and {n_sweep} of the surface-planning sweep, on "
+             f"{workers} worker processes. Every number labelled ours comes from these runs "
+             "(`metrics.json`, `runs/`); the paper's numbers are labelled as the paper's.", ""]
     status = [[f"`{n}`", results[n].status if n in results else "not run",
                str(len(results[n].variants)) if n in results else "0"] for n in SCENARIOS]
     lines += _table(["scenario", "status", "variants run"], status) + [""]
     if errors:
         lines += ["**Errors**:", ""] + [f"- {e}" for e in errors] + [""]
+    lines += _introduction()
     lines += _section_checks(checks)
     lines += _section_calibration(paper_dir)
     lines += _section_force(results.get("force_estimation"))
     lines += _section_table_i(results.get("tracking"))
     lines += _section_point(results.get("point_inspection"))
+    lines += _section_depth(depth_sweep)
     lines += _section_path(results.get("path_inspection"))
     lines += _section_table_ii(results.get("thickness"))
     lines += _section_disagreements(results, checks, project_root(), out_dir)

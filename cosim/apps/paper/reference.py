@@ -1,15 +1,15 @@
 """The paper's printed numbers and the thresholds we hold our runs to, each with its source.
 
 "The paper" is ``seed/paper-robust-admittance-underwater-manipulator.txt``; Sec. V (Experiments
-and results) holds every number below. Thresholds come from issue 5 ("What the results must
-show") unless a comment says otherwise. Forces in N, lengths in mm, times in s, flow in m/s.
+and results) holds every number below. Thresholds are the project's reading of the shapes the
+paper shows, each with its reason. Forces in N, lengths in mm, times in s, flow in m/s.
 """
 
 from __future__ import annotations
 
 # ----------------------------------------------------------------- the experiments
 
-#: The paper scenarios (files ``scenarios/paper/<name>.yaml``), in report order (issue 5).
+#: The paper scenarios (files ``scenarios/paper/<name>.yaml``), in report order.
 SCENARIOS = ("force_estimation", "tracking", "point_inspection", "path_inspection", "thickness")
 
 #: Flow speeds of Table I and Figs. 8-10, 12 (Sec. V-B to V-D), m/s.
@@ -60,10 +60,42 @@ PAPER_FORCE_EST_RANGE_N = {"minus_z": 1.0, "plus_x": 0.6}
 #: start of the third, and the time to converge after the change of direction.
 PAPER_PATH = {"segment2_fz_N": -20.0, "segment3_start_fz_N": -22.0, "reconverge_s": 6.0}
 
-# ----------------------------------------------------------------- our thresholds (issue 5)
+# ----------------------------------------------------------------- the variants and metrics judged
 
-#: Table I shape: CTC-USDE improves on CTC by at least this much at every flow (%).
-USDE_MIN_IMPROVEMENT_PCT = 50.0
+#: Point-inspection families of variants: "" the printed law with the documented gains,
+#: "implicit" its implicit super-twisting, "paper_gains" the printed gains in SI; label.
+POINT_FAMILIES = {"": "", "implicit": "implicit super-twisting",
+                  "paper_gains": "the paper's printed gains in SI"}
+
+
+def point_variant(law: str, family: str, flow: float) -> str:
+    """The point-inspection variant of a law (traditional, proposed), family and flow."""
+    if family == "paper_gains":
+        return f"paper_gains_{law}_flow{flow_key(flow)}"
+    return f"{law}{'_' + family if family else ''}_flow{flow_key(flow)}"
+
+
+#: Tracking: the other CTC-USDE-ST variants (prefix, label) compared with the same CTC and
+#: CTC-USDE runs.
+TRACKING_FAMILIES = {"implicit": ("ctc_usde_st_implicit", "implicit super-twisting"),
+                     "paper_gains": ("paper_gains_ctc_usde_st", "the paper's printed T1, T2")}
+#: Metrics the point-inspection checks use: the force as a 200 Hz F/T sensor reports it (the
+#: paper's numbers are sensor readings), contact losses counted at 1 ms.
+POINT_METRICS = {"peak": "peak_force_sensor200Hz_N", "settle": "settle_time_sensor200Hz_s",
+                 "steady": "steady_error_sensor200Hz_N", "losses": "contact_losses"}
+#: ... and the path inspection's: per-segment largest force, time to re-converge after the
+#: start of segment 3 (a settle_time metric from that start), peak, losses.
+PATH_METRICS = {"segment_max": "force_max_sensor200Hz_N",
+                "reconverge": "seg3_settle_sensor200Hz_s", "peak": "peak_force_sensor200Hz_N",
+                "losses": "contact_losses"}
+#: Surface-planning error swept in the report: X_d this far inside the pipe (mm), both laws.
+DEPTHS_MM = (0.0, 0.1, 0.3, 0.5, 1.0)
+
+# ----------------------------------------------------------------- our thresholds
+
+#: Table I shape: CTC-USDE improves on CTC by this much at every flow (%): the paper's ~70 %
+#: with a margin either side; 95-99 % would say the baseline is a strawman.
+USDE_IMPROVEMENT_PCT = (50.0, 85.0)
 #: Fig. 12 shape: traditional peak contact force over the proposed one, at least.
 PEAK_RATIO_MIN = 1.3
 #: Fig. 12 shape: the proposed controller settles within +-SETTLE_BAND_N of F_D_N ...
@@ -79,7 +111,7 @@ THICKNESS_POINT_TOL_MM = 0.1
 THICKNESS_PATH_TOL_MM = 0.25
 #: Speed: the benchmark run (scenario, variant) must run at least this many times real time.
 SPEED_RUN = ("point_inspection", "proposed_flow0.5")
-SPEED_TARGET_X = 25.0
+SPEED_TARGET_X = 40.0
 #: The whole report's wall-time budget (s).
 REPORT_BUDGET_S = 300.0
 #: Ours: a number of ours further than this factor from the paper's counterpart is listed as
@@ -90,3 +122,11 @@ MAGNITUDE_FACTOR = 2.0
 def flow_key(f: float) -> str:
     """A flow speed as variant names spell it (``proposed_flow0.5``)."""
     return f"{f:.1f}"
+
+
+# ----------------------------------------------------------------- documented disagreements
+
+#: Shape checks that fail on the plant as it is now (the ideal plant: an exact position source
+#: without delay, bandwidth or elasticity), by check key, with the cause and where it is
+#: documented. The report prints these next to the FAIL; the tests expect exactly these to fail.
+KNOWN_FAILS: dict[str, str] = {}

@@ -4,6 +4,7 @@ Output folder (``--out``, default ``reports/paper/``)::
 
     runs/<scenario>/<variant>/recording.npz, run.json   # one folder per variant run
     speed/<variant>/                                  # the benchmark run, repeated alone
+    runs/depth_sweep/<law>_depth<mm>mm/                # the surface-planning error swept
     metrics.json                                      # {scenario: {variant: {metric: value}}}
     paper.md                                          # tables, shape checks, disagreements, speed
     fig*.png                                          # analogues of the paper's figures
@@ -25,6 +26,7 @@ from .checks import Check, shape_checks
 from .markdown import write_paper_md
 from .runs import ScenarioResult, run_scenarios
 from .speed import run_speed_benchmark, speed_check
+from .sweeps import DepthSweep, run_depth_sweep
 
 
 @dataclass
@@ -37,6 +39,7 @@ class ReportOutcome:
     wall_time_s: float
     errors: list[str]
     speed: Check | None = None
+    depth_sweep: DepthSweep | None = None
 
     @property
     def exit_code(self) -> int:
@@ -56,6 +59,8 @@ def report_paper(out_dir: Path, paper_dir: Path | None = None, workers: int = 2,
     paper_dir = Path(paper_dir) if paper_dir else project_root() / "scenarios" / "paper"
     out_dir.mkdir(parents=True, exist_ok=True)
     results, errors = run_scenarios(paper_dir, out_dir, workers, progress, sets)
+    sweep, sweep_errors = run_depth_sweep(paper_dir, out_dir, workers, progress, sets)
+    errors += sweep_errors
     checks = shape_checks(results)
     speed = run_speed_benchmark(results, out_dir, sets)
     if speed is not None and speed["error"]:
@@ -63,6 +68,6 @@ def report_paper(out_dir: Path, paper_dir: Path | None = None, workers: int = 2,
     drawn, fig_notes = figures.draw_all(results, out_dir)
     wall = time.perf_counter() - t0
     paper_md = write_paper_md(out_dir, paper_dir, results, checks, drawn, fig_notes, workers,
-                              wall, errors, speed)
+                              wall, errors, speed, sweep)
     return ReportOutcome(out_dir, paper_md, results, checks, drawn, wall, errors,
-                         speed_check(results, speed))
+                         speed_check(results, speed), sweep)
