@@ -1,57 +1,56 @@
-"""The paper's point-inspection experiment (Sec. V-D, Fig. 12) as a scenario file (issue 5):
-the traditional admittance (eq. 3) against the proposed variable admittance (eqs. 21-24), both
-on the CTC-USDE-ST inner loop, in the full co-simulation. Two variants through
-``cosim.runner.run_one``; the shape asserted is the one the issue asks (docs/paper/contact.md)."""
+"""The paper's contact experiments (Sec. V-D, Figs. 12-15) as scenario files: every variant of
+the point and path inspections runs as in the report, each shape check holds or is a documented
+failure (tests/paper_shapes.py), and the surface-planning sweep shows what Fig. 12a depends on."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from paper_shapes import PAPER, assert_shape, run_scenario, shape_params
 
-from cosim.runner import run_one
-from fmus.paths import project_root
-
-SCENARIO = project_root() / "scenarios" / "paper" / "point_inspection.yaml"
-FMUS = ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant", "flow", "gauge")
+from cosim.apps.paper.reference import POINT_METRICS
+from cosim.apps.paper.sweeps import run_depth_sweep
 
 #: full co-simulations of the paper's scenarios: several seconds each on a shared machine
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def runs(built_fmus, tmp_path_factory):
-    for name in FMUS:
-        built_fmus[name]
-    root = tmp_path_factory.mktemp("paper_contact")
-    out = {}
-    for variant in ("traditional_flow0.0", "proposed_flow0.5"):
-        o = run_one(SCENARIO, variant, out_dir=root / variant)
-        assert o.stats.error is None, o.stats.error
-        assert (root / variant / "recording.npz").is_file()
-        out[variant] = o
-    return out
+def point(built_fmus, tmp_path_factory):
+    return run_scenario("point_inspection", built_fmus, tmp_path_factory.mktemp("point"))
 
 
-def test_point_inspection_has_the_shape_of_fig_12(runs):
-    trad = runs["traditional_flow0.0"].metrics
-    prop = runs["proposed_flow0.5"].metrics
-    # Fig. 12a: the traditional law's peak at least 1.3x the proposed one's
-    assert trad["peak_force_N"] >= 1.3 * prop["peak_force_N"]
-    # Fig. 12b: the proposed law settles within +-1 N of 10 N within 5 s of first contact,
-    # without leaving the surface, and stays there
-    assert prop["settle_time_s"] is not None and prop["settle_time_s"] <= 5.0
-    assert prop["contact_losses"] == 0
-    assert prop["steady_error_N"] < 1.0
-    # the traditional law presses too: its force follows the 0.5 mm surface-position error
-    # (k (Kd d + F_d) / (Kd + k) = 28 N on this pipe), far from F_d, but it does not bounce
-    assert trad["contact_losses"] == 0
-    assert trad["steady_error_N"] > 5.0
+@pytest.fixture(scope="module")
+def path(built_fmus, tmp_path_factory):
+    return run_scenario("path_inspection", built_fmus, tmp_path_factory.mktemp("path"))
 
 
-def test_point_inspection_records_what_the_figures_need(runs):
-    rec = runs["proposed_flow0.5"].recording
+@pytest.mark.parametrize("key", shape_params("point_inspection"))
+def test_point_inspection_shape(point, key):
+    assert_shape("point_inspection", point, key)
+
+
+@pytest.mark.parametrize("key", shape_params("path_inspection"))
+def test_path_inspection_shape(path, key):
+    assert_shape("path_inspection", path, key)
+
+
+def test_traditional_law_with_x_d_on_the_surface_barely_presses(point):
+    """Eq. (3) with the per-millimetre Kd = 1e6 N/m on a k = 5.8e4 N/m pipe regulates the
+    position: with X_d on the surface its steady force is k F_d / (Kd + k) = 0.55 N, not F_d."""
+    m = point.variants["traditional_flow0.0"].metrics
+    rec = point.variants["traditional_flow0.0"].recording()
+    late = rec.time > rec.time[-1] - 2.0
+    steady = float(np.mean(rec["plant.contact_normal_force"][late]))
+    assert 0.2 < steady < 1.0, steady
+    assert m[POINT_METRICS["steady"]] > 8.0
+
+
+def test_point_inspection_records_what_the_figures_need(point):
+    rec = point.variants["proposed_flow0.5"].recording()
     t = rec.time
     assert t[-1] == pytest.approx(14.0, abs=0.01)
+    assert np.median(np.diff(t)) == pytest.approx(0.001)  # the contact metrics' 1 ms recording
     f = rec["plant.contact_normal_force"]
     touched = np.nonzero(rec["plant.in_contact"] > 0.5)[0]
     assert touched.size and t[touched[0]] > 3.0  # no contact during the approach
@@ -64,3 +63,30 @@ def test_point_inspection_records_what_the_figures_need(runs):
     # the estimate the controller tracks agrees with the true contact force in steady contact
     late = t > t[-1] - 2.0
     assert np.mean(rec["est.F_ext_B[3]"][late]) == pytest.approx(np.mean(f[late]), abs=0.3)
+
+
+def test_the_sensor_force_is_the_true_force_seen_at_200_hz(point):
+    """The *_sensor200Hz_* metrics smooth the 1 ms force: a lower or equal peak and steady
+    error, the same settled mean."""
+    for v, vr in point.variants.items():
+        m = vr.metrics
+        if m["peak_force_true_N"] > 1.0:
+            assert m["peak_force_sensor200Hz_N"] <= m["peak_force_true_N"] * 1.02, v
+            assert m["steady_error_sensor200Hz_N"] <= m["steady_error_true_N"] + 1e-9, v
+
+
+def test_depth_sweep_moves_the_traditional_law_not_the_proposed_one(built_fmus, point,
+                                                                    tmp_path):
+    """X_d 0 and 0.5 mm inside the pipe: the traditional law's peak follows the depth (eq. 3
+    is a spring on X_d), the proposed law's hardly moves (no stiffness on the force axis)."""
+    sweep, errors = run_depth_sweep(PAPER, tmp_path, workers=2, depths_mm=(0.0, 0.5))
+    assert not errors and sweep is not None
+    peak = POINT_METRICS["peak"]
+    t0, t5 = (sweep.value("traditional", d, peak) for d in (0.0, 0.5))
+    p0, p5 = (sweep.value("proposed", d, peak) for d in (0.0, 0.5))
+    assert t5 > 5 * t0 and t5 > 20.0
+    assert abs(p5 - p0) < 0.25 * p0
+    assert sweep.ratio(0.5) > sweep.ratio(0.0)
+    # depth 0 is the scenario itself: the same run as the report's variant
+    assert t0 == pytest.approx(point.variants["traditional_flow0.0"].metrics[peak], rel=1e-9)
+    assert (tmp_path / "runs" / "depth_sweep" / "traditional_depth0.5mm" / "run.json").is_file()

@@ -357,3 +357,17 @@ def test_implicit_step_lands_on_the_surface_near_zero(built_fmus):
     np.testing.assert_allclose(v, out["S"] / (1e-6 * x["T2"]), rtol=1e-9)
     assert np.all(np.abs(v) < 1.0) and np.abs(v).max() > 0.3
     np.testing.assert_allclose(nxt["z"], numpy_law(x)["next"]["z"], atol=1e-12)
+
+
+def test_ctc_integral_removes_the_steady_error(built_fmus):
+    """CTC's PD leaves a constant offset (M Kp_joint)^-1 tau_d under a constant disturbance;
+    the integral term Ki_joint (a triple pole at -8 rad/s: 192, 24, 512) removes it."""
+    pid = {"Kp_joint": [192.0] * N, "Kv_joint": [24.0] * N, "Ki_joint": [512.0] * N}
+    pd = {**pid, "Ki_joint": [0.0] * N}
+    steady = slice(2500, None)  # last 0.5 s of 3 s
+    rms = {}
+    for name, params in (("pd", pd), ("pid", pid)):
+        err, _ = closed_loop(built_fmus["position_controller"], CTC, t_end=3.0, params=params)
+        rms[name] = np.sqrt(np.mean(err[steady] ** 2, axis=0))
+    assert rms["pd"].max() > 1e-3, rms["pd"]
+    assert np.all(rms["pid"] < 0.01 * rms["pd"]), (rms["pid"], rms["pd"])

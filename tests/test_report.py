@@ -11,9 +11,11 @@ import pytest
 
 from cosim.apps.paper import calibration, checks, markdown, report
 from cosim.apps.paper.formatting import fmt_metric
+from cosim.apps.paper.reference import POINT_METRICS
 from cosim.apps.paper.runs import ScenarioResult, VariantResult
 from cosim.cli import make_parser
 from cosim.recording import Recording
+from cosim.scenario import load_scenario
 from fmus.paths import project_root
 
 PAPER = project_root() / "scenarios" / "paper"
@@ -47,7 +49,9 @@ def test_runs_every_variant_and_writes_metrics_json(small_report):
     rep, out = small_report
     doc = json.loads((out / "metrics.json").read_text())
     assert list(doc) == ["point_inspection"]
-    variants = ["traditional_flow0.0", "proposed_flow0.0", "proposed_flow0.5", "proposed_flow1.0"]
+    variants = list(load_scenario(PAPER / "point_inspection.yaml").variants)
+    assert {"traditional_flow0.0", "proposed_flow0.0", "proposed_flow0.5",
+            "proposed_flow1.0"} <= set(variants)
     assert list(doc["point_inspection"]) == variants
     for v in variants:
         run = json.loads((out / "runs" / "point_inspection" / v / "run.json").read_text())
@@ -57,8 +61,9 @@ def test_runs_every_variant_and_writes_metrics_json(small_report):
         assert not (out / "runs" / "point_inspection" / v / "recording.csv").exists()
         assert rec.time[-1] == pytest.approx(8.0, abs=0.01)
         m = doc["point_inspection"][v]
-        assert set(m) >= {"peak_force_N", "settle_time_s", "steady_error_N", "contact_losses"}
-        assert m["peak_force_N"] == pytest.approx(np.max(np.abs(rec["plant.contact_normal_force"])))
+        assert set(m) >= set(POINT_METRICS.values()) | {"peak_force_true_N"}
+        assert m["peak_force_true_N"] == pytest.approx(
+            np.max(np.abs(rec["plant.contact_normal_force"])))
 
 
 @pytest.mark.slow  # the small report: 4 co-simulations
@@ -69,7 +74,8 @@ def test_paper_md_numbers_are_those_of_metrics_json(small_report):
     for v, m in doc["point_inspection"].items():
         assert _row(v, m) in text.splitlines(), v
         point_row = next(line for line in text.splitlines() if line.startswith(f"| `{v}` |"))
-        assert f"| {fmt_metric('peak_force_N', m['peak_force_N'])} |" in point_row
+        peak = POINT_METRICS["peak"]
+        assert f"| {fmt_metric(peak, m[peak])} |" in point_row
         assert f"| {fmt_metric('contact_losses', m['contact_losses'])} |" in point_row
     # the paper's numbers, labelled as the paper's
     assert "34.73" in text and "23.92" in text and "4.7612" in text
@@ -154,11 +160,12 @@ def test_thickness_checks_use_the_true_wall():
 
 
 def test_point_checks_and_calibration_metadata():
+    peak, settle, losses = (POINT_METRICS[k] for k in ("peak", "settle", "losses"))
     sr = _synthetic("point_inspection", {
-        "traditional_flow0.0": {"peak_force_N": 30.0, "settle_time_s": None, "contact_losses": 2.0},
-        "proposed_flow0.0": {"peak_force_N": 20.0, "settle_time_s": 3.5, "contact_losses": 0.0},
-        "proposed_flow0.5": {"peak_force_N": 21.0, "settle_time_s": 4.5, "contact_losses": 0.0},
-        "proposed_flow1.0": {"peak_force_N": 22.0, "settle_time_s": None, "contact_losses": 1.0}})
+        "traditional_flow0.0": {peak: 30.0, settle: None, losses: 2.0},
+        "proposed_flow0.0": {peak: 20.0, settle: 3.5, losses: 0.0},
+        "proposed_flow0.5": {peak: 21.0, settle: 4.5, losses: 0.0},
+        "proposed_flow1.0": {peak: 22.0, settle: None, losses: 1.0}})
     peak, settle, loss = checks.check_point(sr)
     assert peak.verdict == "PASS" and "ratio 1.50" in peak.detail
     assert settle.verdict == "FAIL" and "1.0 m/s: null s" in settle.detail

@@ -129,4 +129,39 @@ def flow_key(f: float) -> str:
 #: Shape checks that fail on the plant as it is now (the ideal plant: an exact position source
 #: without delay, bandwidth or elasticity), by check key, with the cause and where it is
 #: documented. The report prints these next to the FAIL; the tests expect exactly these to fail.
-KNOWN_FAILS: dict[str, str] = {}
+KNOWN_FAILS: dict[str, str] = {
+    "table_i_flow_growth":
+        "CTC-USDE-ST's RMSE at 0.5 m/s equals that at 0 m/s to 0.1 um: with exact joint "
+        "angles and rates and no delay, USDE plus ST remove the 0.5 m/s load entirely "
+        "(docs/paper/free_and_gauge.md, Trajectory tracking)",
+    "fig12_peak_ratio":
+        "with X_d on the surface the traditional law (stiffness Kd = 1e6 N/m read per "
+        "millimetre, 17x the pipe) presses with k F_d / (Kd + k) = 0.55 N; it reaches the "
+        "paper's ratio only with X_d 0.3 mm or more inside the pipe (the depth table; "
+        "docs/paper/contact.md, The traditional law)",
+    "fig12_peak_ratio_implicit":
+        "as for the printed law: with X_d on the surface the traditional law barely presses "
+        "(docs/paper/contact.md, The traditional law)",
+    "fig12_no_loss":
+        "the probe bounces for 1-2 ms at the first touch (5.1 s) at 0.0 and 0.5 m/s, seen now "
+        "that contact is counted at 1 ms; none afterwards (docs/paper/contact.md, Results)",
+    "fig15_no_loss_proposed":
+        "the same 1-2 ms bounce at the first touch as in the point inspection; none along the "
+        "path (docs/paper/contact.md, Results)",
+    "fig12_peak_ratio_paper_gains":
+        "with the paper's gains in SI the proposed law is unstable against this pipe (peaks "
+        "over 100 N, the probe leaves the pipe over 100 times): its force loop crosses over "
+        "near k Kv / Md = 6e4 rad/s (docs/paper/contact.md, The paper's gains)",
+    "fig12_settle_paper_gains":
+        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
+    "fig12_no_loss_paper_gains":
+        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
+    "fig15_no_loss_paper_gains_proposed":
+        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
+    "fig15_peak_paper_gains_proposed":
+        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
+    "fig9_peak":
+        "the estimate's bias is gone (0.15 N, 0.03 N) but the 5 % turbulence (an assumption, "
+        "not fitted) swings the drag by +-1.6 N (-z) and +-1.1 N (+x) at 1 m/s "
+        "(docs/paper/free_and_gauge.md, Force estimation)",
+}
