@@ -49,7 +49,7 @@ def test_the_round_trip_runs_bit_for_bit(point_ssp, tmp_path):
     assert from_yaml.stats.error is None and from_ssp.stats.error is None
     a = Recording.read_npz(tmp_path / "yaml" / "recording.npz")
     b = Recording.read_npz(tmp_path / "ssp" / "recording.npz")
-    assert a.names == b.names and a.rows == b.rows == 2801
+    assert a.names == b.names and a.rows == b.rows == 14001  # 14 s recorded every 1 ms
     assert np.array_equal(a.data, b.data)  # bit for bit, NaN-free
     assert (tmp_path / "yaml" / "recording.csv").read_bytes() == \
         (tmp_path / "ssp" / "recording.csv").read_bytes()
