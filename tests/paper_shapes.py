@@ -46,7 +46,7 @@ def shape_params(name: str) -> list:
 
 
 def run_scenario(name: str, built_fmus, out_dir: Path) -> runs.ScenarioResult:
-    """Every variant of a paper scenario, through the report's runner (cosim.batch)."""
+    """Every variant of a paper scenario, through the report's runner (cosim.studies.batch)."""
     for fmu in FMUS:
         built_fmus[fmu]
     results, errors = runs.run_scenarios(PAPER, out_dir, workers=2, progress=False,

@@ -125,7 +125,7 @@ variant: proposed_flow0.0
 sets: ["adm.Bd=[400, 400, 400, 40, 40, 40]", adm.beta=40.0]
 parameters:
   Md_z: {{low: 5, high: 20, log: true, targets: ["adm.Md[3]"]}}
-objective: settle_time_s
+objective: settle_time_sensor200Hz_s
 trials: 4
 """)
     out = tmp_path / "out"

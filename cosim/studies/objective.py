@@ -1,9 +1,9 @@
 """A tuning objective and its constraints, written over a run's metrics, and their values
 over the several runs (cases x seeds) of one candidate.
 
-- ``objective: settle_time_s + 0.05 * peak_force_N`` is evaluated on each run's metrics;
+- ``objective: settle_time_sensor200Hz_s + 0.05 * peak_force_true_N`` is evaluated on each run's metrics;
   ``aggregate: mean`` averages it over the runs, ``worst`` takes the largest (minimised).
-- ``constraints: [contact_losses == 0, peak_force_N <= 13]`` must hold on every run; their
+- ``constraints: [contact_losses == 0, peak_force_true_N <= 13]`` must hold on every run; their
   violation (0 when met, see :meth:`.Expression.violation`) is the largest over the runs.
 - A run that failed, was stopped by the stop condition, or has a metric the expressions need
   as null makes the candidate fail (it cannot be scored, and such gains are not wanted),

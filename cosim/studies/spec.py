@@ -33,7 +33,8 @@ from .runs import format_value
 
 TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
              "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",
-             "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best"}
+             "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best",
+             "pareto"}
 CAMPAIGN_KEYS = {"scenario", "variant", "sets", "grid", "vary", "samples", "sampler", "seed",
                  "groups", "stop", "pass", "workers", "description", "keep_recordings"}
 
@@ -73,6 +74,7 @@ class TuneSpec:
     baseline: list[str] = field(default_factory=list)  # sets of the reference gains
     missing: dict = field(default_factory=dict)  # metric -> value when null
     keep_best: Path | None = None  # also write the best gains' files here (e.g. best/)
+    pareto: list[str] = field(default_factory=list)  # the two metrics of tune.md's Pareto plot
 
 
 @dataclass
@@ -186,6 +188,10 @@ def load_tune(path) -> TuneSpec:
     sampler = str(doc.get("sampler", "tpe"))
     if sampler not in ("tpe", "cmaes"):
         raise InputError(f"{path}: sampler: expected tpe or cmaes, got {sampler!r}")
+    pareto = doc.get("pareto") or []
+    if not (isinstance(pareto, list) and len(pareto) in (0, 2) and
+            all(isinstance(m, str) for m in pareto)):
+        raise InputError(f"{path}: pareto: expected two metric names [x, y]")
     constraints = doc.get("constraints") or []
     if isinstance(constraints, str):
         constraints = [constraints]
@@ -205,7 +211,8 @@ def load_tune(path) -> TuneSpec:
         workers=_number(doc, "workers", path, None, int, positive=True),
         baseline=_sets(doc.get("baseline"), f"{path}: baseline"),
         missing=_missing(doc.get("missing"), path),
-        keep_best=(path.parent / doc["keep_best"]).resolve() if doc.get("keep_best") else None)
+        keep_best=(path.parent / doc["keep_best"]).resolve() if doc.get("keep_best") else None,
+        pareto=[str(m) for m in pareto])
 
 
 def _missing(value, path) -> dict:

@@ -198,8 +198,7 @@ def write_report(result, study, spec, objective, note: str = "") -> Path:
     if imp_path:
         figs.append(("Parameter importances", imp_path))
     names = [n for n in objective.expr.names]
-    px, py = ("settle_time_s", "peak_force_N") if {"settle_time_s", "peak_force_N"} <= \
-        set(names) | objective.metric_names else (names + names)[:2]
+    px, py = spec.pareto or (names + sorted(objective.metric_names))[:2]
     heat = heatmap_plot(study, spec, out / "tune_heatmap.png")
     if heat:
         figs.append(("Objective over the two parameters", heat))

@@ -28,5 +28,5 @@ seed: 2026
 groups:
   paper: {}
   tuned: {parameters_files: {adm: best/adm.yaml, pos: best/pos.yaml}}
-pass: settle_time_s <= 2.0 and peak_force_N <= 13.0 and contact_losses == 0
+pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
 stop: plant.contact_normal_force > 50.0

@@ -21,11 +21,12 @@ cases:
   flow1.0: [flow.mean_speed=1.0, flow.turbulence_intensity=0.05]
 seeds: {flow.seed: [7, 8], plant.seed: [1, 2]}
 validation_seeds: {flow.seed: [101, 102, 103], plant.seed: [11, 12, 13]}
-objective: settle_time_s + 0.05 * peak_force_N + steady_error_N
+objective: settle_time_sensor200Hz_s + 0.05 * peak_force_true_N + steady_error_sensor200Hz_N
 aggregate: worst
-constraints: [contact_losses == 0, peak_force_N <= 13.0]
-missing: {settle_time_s: 14.0}
-pass: settle_time_s <= 2.0 and peak_force_N <= 13.0 and contact_losses == 0
+constraints: [contact_losses == 0, peak_force_true_N <= 13.0]
+missing: {settle_time_sensor200Hz_s: 14.0}
+pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
+pareto: [settle_time_sensor200Hz_s, peak_force_true_N]
 stop: plant.contact_normal_force > 50.0
 sampler: tpe
 trials: 60

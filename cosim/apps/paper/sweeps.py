@@ -4,7 +4,7 @@ placed ``depth`` inside the pipe, for the traditional and the proposed law.
 The traditional law (eq. 3) regulates position: its force follows where X_d lies relative to
 the surface. The proposed law (eqs. 21-24) has no stiffness on the force axis and should not
 care. The paper's Fig. 12a does not say where its X_d was; this table shows what the
-comparison depends on. Runs go through :mod:`cosim.batch` like the scenarios, into
+comparison depends on. Runs go through :mod:`cosim.studies.batch` like the scenarios, into
 ``OUT/runs/depth_sweep/<law>_depth<mm>mm/``.
 """
 
@@ -45,7 +45,7 @@ def run_depth_sweep(paper_dir: Path, out_dir: Path, workers: int = 2, progress: 
                     depths_mm=DEPTHS_MM) -> tuple[DepthSweep | None, list[str]]:
     """Run the sweep; None (and no error) when point_inspection.yaml does not exist or lacks
     the swept variants."""
-    from cosim.batch import Job, run_jobs
+    from cosim.studies.batch import Job, run_jobs
     from cosim.scenario import load_scenario
 
     path = Path(paper_dir) / "point_inspection.yaml"
