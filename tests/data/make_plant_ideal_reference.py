@@ -1,0 +1,111 @@
+"""Make tests/data/plant_ideal_reference.npz: what the plant did before it had realism terms.
+
+Run once, on the plant of commit 0df8eea (before issue 10), and committed; the `ideal` preset
+must reproduce it bit for bit (tests/test_plant_ideal_reference.py). Re-running it on a later
+plant would only record that plant, so do not, unless the reference is meant to move.
+
+1. The paper's point inspection (variant proposed_flow0.5, the first 8 s: approach, impact at
+   5.05 s, 3 s of force control) runs closed loop; the torques pos.tau and the current
+   flow.v_current_B fed to the plant are recorded at every 1 ms step.
+2. Those inputs, rounded to float32 to keep the file small (192 kB instead of 384 kB), are
+   replayed into the plant alone with the scenario's plant parameters, and every output of every
+   step is hashed (SHA-256 of the float64 bytes); q and contact_force_n every 10 ms are kept as
+   numbers too, so that a failing test can say where the plant departs.
+
+    PYTHONPATH=. python3 tests/data/make_plant_ideal_reference.py
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+OUT = HERE / "plant_ideal_reference.npz"
+STOP = 8.0  # s
+H = 0.001  # communication step of the plant in the scenario (s)
+#: the scenario's plant parameters (scenarios/paper/point_inspection.yaml)
+PLANT_INTS = {"pipe_material": 2, "n_substeps": 1}
+PLANT_REALS = {"physics_dt": 0.001}
+#: every plant output before issue 10, in this order (the hash covers them all)
+OUTPUTS = ["q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B",
+           "contact_force_n", "probe_tilt", "in_contact"]
+
+
+def closed_loop_inputs() -> tuple[np.ndarray, np.ndarray]:
+    from cosim.master import Master
+    from cosim.scenario import load_scenario, resolve
+
+    sc = load_scenario(ROOT / "scenarios/paper/point_inspection.yaml", variant="proposed_flow0.5")
+    sc.stop_time = STOP
+    sc.record_interval = None
+    sc.record_variables = [("pos.tau", None), ("flow.v_current_B", None)]
+    rec, stats = Master(resolve(sc)).run()
+    assert stats.error is None, stats.error
+    tau = np.stack([rec[f"pos.tau[{i}]"] for i in range(1, 7)], 1)[:-1]
+    current = np.stack([rec[f"flow.v_current_B[{i}]"] for i in range(1, 4)], 1)[:-1]
+    return tau, current
+
+
+def replay(fmu_path, tau, current, ints=None, reals=None):
+    """Outputs (n + 1 rows: initial, then after each step) of the plant fed tau, current."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_path)),
+                    modelIdentifier="plant", instanceName="reference")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for name, value in {**PLANT_INTS, **(ints or {})}.items():
+        fmu.setInteger([vr[name]], [int(value)])
+    for name, value in {**PLANT_REALS, **(reals or {})}.items():
+        fmu.setReal([vr[name]], [float(value)])
+    fmu.exitInitializationMode()
+    outs = [vr[n] for n in vr if n.split("[")[0] in OUTPUTS]
+    names = [n for n in vr if n.split("[")[0] in OUTPUTS]
+    order = sorted(range(len(names)), key=lambda i: (OUTPUTS.index(names[i].split("[")[0]), i))
+    outs = [outs[i] for i in order]
+    vr_tau = [vr[f"tau[{i}]"] for i in range(1, 7)]
+    vr_cur = [vr[f"v_current_B[{i}]"] for i in range(1, 4)]
+    rows = [fmu.getReal(outs)]
+    for k in range(len(tau)):
+        fmu.setReal(vr_tau, [float(x) for x in tau[k]])
+        fmu.setReal(vr_cur, [float(x) for x in current[k]])
+        fmu.doStep(k * H, H)
+        rows.append(fmu.getReal(outs))
+    fmu.terminate()
+    fmu.freeInstance()
+    return np.array(rows, dtype=np.float64), [names[i] for i in order]
+
+
+def digest(rows: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(rows, dtype="<f8").tobytes()).hexdigest()
+
+
+def main() -> None:
+    import mujoco
+
+    from cosim import registry
+
+    tau, current = closed_loop_inputs()
+    tau32, cur32 = tau.astype(np.float32), current.astype(np.float32)
+    path, _ = registry.build("plant")
+    rows, names = replay(path, tau32, cur32)
+    every = int(round(0.01 / H))
+    np.savez_compressed(
+        OUT, tau=tau32, v_current_B=cur32[::every], current_every=every,
+        sha256=digest(rows), names=np.array(names), mujoco=mujoco.__version__,
+        q=rows[::every, [names.index(f"q[{i}]") for i in range(1, 7)]],
+        contact_force_n=rows[::every, names.index("contact_force_n")])
+    print(f"{OUT}: {len(tau)} steps, sha256 {digest(rows)}, peak contact force "
+          f"{rows[:, names.index('contact_force_n')].max():.3f} N")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,40 @@
+"""The `ideal` plant is today's plant, bit for bit (issue 10).
+
+tests/data/plant_ideal_reference.npz holds the inputs the plant received in the first 8 s of the
+paper's point inspection (proposed law, 0.5 m/s; approach, impact, 3 s of force control) and the
+SHA-256 of every output of every step of the plant before it had any realism term
+(tests/data/make_plant_ideal_reference.py says how it was made). Replaying the inputs into the
+plant with the `ideal` preset must give the same bytes.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from data.make_plant_ideal_reference import digest, replay
+
+from fmus.plant.build import PRESETS
+
+REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
+                    "plant_ideal_reference.npz")
+
+
+def test_ideal_preset_replays_the_reference_bit_for_bit(built_fmus):
+    if str(REFERENCE["mujoco"]) != mujoco.__version__:
+        pytest.skip(f"reference made with mujoco {REFERENCE['mujoco']}, this is "
+                    f"{mujoco.__version__}: bit-identical results need the same library")
+    every = int(REFERENCE["current_every"])
+    current = np.repeat(REFERENCE["v_current_B"], every, axis=0)
+    rows, names = replay(built_fmus["plant"], REFERENCE["tau"], current,
+                         ints={"preset": PRESETS["ideal"]})
+    assert names == list(REFERENCE["names"])
+    if digest(rows) != str(REFERENCE["sha256"]):
+        q = rows[::every, [names.index(f"q[{i}]") for i in range(1, 7)]]
+        bad = np.flatnonzero(np.any(q != REFERENCE["q"], axis=1))
+        where = f"q first differs at t = {bad[0] * every * 1e-3:.3f} s" if bad.size else \
+            "q equal every 10 ms; another output differs"
+        pytest.fail(f"the ideal plant is not today's plant: {where}")
+    # the reference covers the contact: the force control ran against the pipe
+    assert REFERENCE["contact_force_n"].max() > 10.0
