@@ -45,6 +45,7 @@ UNITS: dict[str, dict[str, int]] = {
     "1/s2": {"s": -2},
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
     "N.m.s": {"kg": 1, "m": 2, "s": -1},
+    "K": {"K": 1},
 }
 UNIT_FACTORS = {"mm": 1e-3}
 

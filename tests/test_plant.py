@@ -100,11 +100,15 @@ def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
     outs = [v.name for v in md.modelVariables if v.causality == "output"]
     base = sorted({re.sub(r"\[\d+\]$", "", n) for n in outs})
     assert base == sorted(["q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B",
-                           "contact_force_n", "probe_tilt", "in_contact"])
-    assert len(outs) == 6 + 6 + 6 + 3 + 9 + 6 + 6 + 3
+                           "contact_force_n", "probe_tilt", "in_contact", "tau_motor",
+                           "echo_time", "echo_amplitude"])
+    assert len(outs) == 6 + 6 + 6 + 3 + 9 + 6 + 6 + 3 + 6 + 2
     assert all(not u.dependencies for u in md.outputs)
     ins = sorted(v.name for v in md.modelVariables if v.causality == "input")
-    assert ins == sorted([f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in (1, 2, 3)])
+    assert ins == sorted([f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in (1, 2, 3)]
+                         + [f"v_turbulence_B[{i}]" for i in (1, 2, 3)]
+                         + ["brake", "turbulence_std", "turbulence_time_constant",
+                            "turbulence_length_scale"])
 
 
 def test_material_table_follows_the_documented_formulas():

@@ -191,9 +191,44 @@ static fmi2Status fmu_free_snapshot(fmi2FMUstate *state, void (*release)(void *)
     return fmi2OK;
 }
 
+/* fmi2Get/SetBoolean of a slave with Boolean variables: values b[] (0/1) checked against its
+ * kinds (FMU_KIND_*); a Boolean parameter cannot change after initialisation. */
+static fmi2Status fmu_get_bools(const FmuLogger *lg, size_t n, const int *b,
+                                const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= n) return fmu_unknown_vr(lg, "Boolean", vr[k]);
+        value[k] = b[vr[k]] ? fmi2True : fmi2False;
+    }
+    return fmi2OK;
+}
+
+static fmi2Status fmu_set_bools(const FmuLogger *lg, size_t n, const char *const *names,
+                                const int *kind, const char *locked_format, FmuPhase phase,
+                                int *b, const fmi2ValueReference vr[], size_t nvr,
+                                const fmi2Boolean value[]) {
+    for (size_t k = 0; k < nvr; k++) {
+        fmi2ValueReference i = vr[k];
+        if (i >= n) return fmu_unknown_vr(lg, "Boolean", i);
+        if (kind[i] == FMU_KIND_OUTPUT) {
+            fmu_log(lg, fmi2Error, "logStatusError", "%s cannot be set (it is an output)",
+                    names[i]);
+            return fmi2Error;
+        }
+        if (kind[i] == FMU_KIND_PARAMETER && fmu_parameters_locked(phase)) {
+            fmu_log(lg, fmi2Error, "logStatusError", locked_format, names[i]);
+            return fmi2Error;
+        }
+        b[i] = value[k] ? 1 : 0;
+    }
+    return fmi2OK;
+}
+
 /* The FMI functions whose body is the same in every slave. T is the instance type: a struct
- * with `FmuLogger log` and a state `s` holding `FmuPhase phase` and `double time`. */
-#define FMU_COMMON_FUNCTIONS(T)                                                                \
+ * with `FmuLogger log` and a state `s` holding `FmuPhase phase` and `double time`.
+ * FMU_COMMON_FUNCTIONS is these and the Boolean functions of a slave without Booleans. */
+#define FMU_COMMON_FUNCTIONS(T) FMU_LIFECYCLE_FUNCTIONS(T) FMU_NO_BOOLEAN_FUNCTIONS
+
+#define FMU_LIFECYCLE_FUNCTIONS(T)                                                             \
     FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,     \
                                                const fmi2String cats[]) {                     \
         (void)n; (void)cats;                                                                   \
@@ -209,7 +244,10 @@ static fmi2Status fmu_free_snapshot(fmi2FMUstate *state, void (*release)(void *)
                                              fmi2Real *v) {                                    \
         if (k != fmi2LastSuccessfulTime) return fmi2Discard;                                   \
         *v = ((T *)c)->s.time;                                                                 \
-        return fmi2OK; }                                                                       \
+        return fmi2OK; }
+
+/* For a slave without Boolean variables. */
+#define FMU_NO_BOOLEAN_FUNCTIONS                                                               \
     FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],     \
                                           size_t nvr, fmi2Boolean value[]) {                   \
         (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK; }                     \

@@ -149,6 +149,21 @@
     <numeric name="pipe_material:3" data="0.0038 193e9 0.29 1.395e5 185.1 0.25 5740"/>
     <numeric name="pipe_material:4" data="0.0060 3.0e9 0.38 9.005e3 94.05 0.35 2380"/>
     <numeric name="pipe_material:5" data="0.0090 3.0e9 0.38 2.995e4 171.5 0.35 2380"/>
+    <!-- acoustics and damping of each pipe material (fmus/plant/README.md, "Ultrasonic echo"):
+         [longitudinal sound velocity at 20 C (m/s), its temperature slope (m/s/K),
+          density (kg/m3), material loss factor] -->
+    <numeric name="pipe_physics:1" data="5740 -1.04 7900 0.001"/>
+    <numeric name="pipe_physics:2" data="5740 -1.04 7900 0.001"/>
+    <numeric name="pipe_physics:3" data="5740 -1.04 7900 0.001"/>
+    <numeric name="pipe_physics:4" data="2380 -3.0 1400 0.02"/>
+    <numeric name="pipe_physics:5" data="2380 -3.0 1400 0.02"/>
+    <!-- the thickness probe's transducer: [centre frequency (Hz), element diameter (m),
+         acoustic impedance of its wear face (kg/(m2 s)), fractional -6 dB bandwidth,
+         force that seats its face (N)] -->
+    <numeric name="ultrasonic_probe" data="5e6 0.010 3.2e6 0.5 2.0"/>
+    <!-- vortex shedding from the probe cylinder (geom probe_body): [Strouhal number,
+         RMS lift coefficient, relative half-width of the shedding line] -->
+    <numeric name="shedding:probe" data="0.2 0.45 0.1"/>
     <text name="pipe_material_names" data="1 stainless steel 1.8 mm; 2 stainless steel 2.8 mm; 3 stainless steel 3.8 mm; 4 PVC 6 mm; 5 PVC 9 mm"/>
   </custom>
 </mujoco>

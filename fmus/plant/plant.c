@@ -12,6 +12,12 @@
  * about the origin of {S}.  MuJoCo's force/torque sensor reports the opposite (the wrench the
  * parent exerts on the subtree), hence the minus sign in sensor_true().
  *
+ * Realism (issue 10, README "The realistic preset"): with preset = realistic, each realism_*
+ * term that is true adds a part of a real electric arm (realism/: drives, harmonic-drive
+ * elasticity, Stribeck friction, joint sensors, the F/T sensor chain, flow coherence and vortex
+ * shedding, the shell contact); with every term off (preset = ideal) the arithmetic is that of
+ * the plant before, bit for bit. The ultrasonic echo and the brake work in both presets.
+ *
  * Evaluation order (keeps every output a function of the FMU state only):
  *   doStep: for each physics step k: hydro(x_k) -> acceleration stage (sensors, contacts at x_k)
  *           -> sensor filter update -> Euler -> kinematics of x_{k+1}.
@@ -27,6 +33,14 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include "plant_config.h"
+#include "realism/contact_stiffness.h"
+#include "realism/drive.h"
+#include "realism/elastic_joint.h"
+#include "realism/flow_fluctuations.h"
+#include "realism/friction.h"
+#include "realism/ft_sensor.h"
+#include "realism/joint_sensing.h"
+#include "realism/ultrasound.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -36,6 +50,8 @@
 #define MAXB 16
 #define HYDRO_N 22
 #define N_MATERIAL 5
+#define N_PIPE_PHYSICS 4
+#define MAX_COMMAND_DELAY 0.005  /* s */
 #define CONTACT_IMPEDANCE 0.9
 
 /* ------------------------------------------------------------------ MuJoCo error guard */
@@ -58,7 +74,24 @@ typedef struct {            /* everything Get/SetFMUstate must restore besides m
     double vprev[MAXB][6];  /* angular, linear velocity of each hydro body at its CoB, {B} */
     double acc[MAXB][6];    /* one-step-lagged acceleration estimate, {B} */
     int kin_valid;          /* position/velocity stages of mjData are current */
+    int b[N_BOOL];          /* Boolean variables (0/1) */
+    /* realism (only what the active terms use changes) */
+    DriveState drive;
+    ElasticState elastic;
+    JointSensing js;
+    FtSensor ft;
+    FmuRng rng_flow, rng_ft; /* own streams: the ideal noise sequence is untouched */
+    double xi[MAXB][3];      /* per-body unit turbulence */
+    double shed_phase;       /* vortex-shedding phase (rad) */
+    double tau_motor[NJ];
+    int braked;
+    double q_brake[NJ], tau_brake[NJ];
 } PlantState;
+
+typedef struct {            /* which realism terms act (preset = realistic and the switch on) */
+    int encoder, sampling, delay, torque_loop, elastic, friction, ft_sampling, ft_temperature,
+        shell, coherence, shedding;
+} Realism;
 
 typedef struct {
     PlantState s;
@@ -73,6 +106,20 @@ typedef struct {
     int site_ft, site_tip, body_probe, body_pipe, geom_pipe, pair;
     int adr_force, adr_torque;
     double material[N_MATERIAL][7];
+    double pipe_physics[N_MATERIAL][N_PIPE_PHYSICS];
+    double armature0[NJ], damping0[NJ], frictionloss0[NJ];  /* the MJCF's joint data */
+    Realism on;
+    DriveCoef dc;
+    ElasticCoef ec;
+    JointSensingCoef jc;
+    FtSensorCoef fc;
+    UltrasonicProbe probe;
+    Shedding shed;
+    int hk_probe;           /* index of the probe among the hydro bodies */
+    int geom_probe_body;
+    double pipe_radius, pipe_half_length;
+    double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
+    mjData *ds;             /* scratch: kinematics of the sensed joints */
 } Plant;
 
 typedef struct { PlantState s; mjData *d; } Snapshot;
@@ -103,8 +150,10 @@ static void centre_of_buoyancy(const Plant *p, int k, double cb[3]) {
     for (int i = 0; i < 3; i++) cb[i] += d->xpos[3 * b + i];
 }
 
-/* Loads of the water on every hydro body for the current state, into xfrc_applied. */
-static void apply_hydro(Plant *p, const double v_current[3]) {
+/* Loads of the water on every hydro body for the current state, into xfrc_applied. The current
+ * is v_current[3] for every body, or, with per_body, v_current[3 k] for hydro body k; `advance`
+ * steps the vortex-shedding phase (a physics step, not the initial state). */
+static void apply_hydro(Plant *p, const double *v_current, int per_body, int advance) {
     const mjModel *m = p->m;
     mjData *d = p->d;
     const double g = -m->opt.gravity[2], rho = p->rho;
@@ -112,10 +161,11 @@ static void apply_hydro(Plant *p, const double v_current[3]) {
     for (int k = 0; k < p->nh; k++) {
         int b = p->hbody[k];
         const double *h = p->hydro[k], *Rb = d->xmat + 9 * b;
+        const double *vc = per_body ? v_current + 3 * k : v_current;
         double cb[3], vel[6], vrel[3], vb[3], wb[3], fb[3], tb[3], ab[3], alb[3], f[3], t[3];
         centre_of_buoyancy(p, k, cb);
         body_point_velocity(m, d, b, cb, vel);
-        for (int i = 0; i < 3; i++) vrel[i] = vel[3 + i] - v_current[i];
+        for (int i = 0; i < 3; i++) vrel[i] = vel[3 + i] - vc[i];
         mju_mulMatTVec3(vb, Rb, vrel);       /* relative velocity of the CoB, body frame */
         mju_mulMatTVec3(wb, Rb, vel);        /* angular velocity, body frame */
         mju_mulMatTVec3(ab, Rb, p->s.acc[k] + 3);
@@ -128,6 +178,12 @@ static void apply_hydro(Plant *p, const double v_current[3]) {
         mju_mulMatVec3(f, Rb, fb);
         mju_mulMatVec3(t, Rb, tb);
         f[2] += rho * h[0] * g;              /* buoyancy, at the CoB */
+        if (p->on.shedding && k == p->hk_probe && rho > 0.0 && advance) {
+            double axis[3] = {Rb[2], Rb[5], Rb[8]}, lift[3];
+            shedding_lift(&p->shed, rho, axis, vrel, p->dt, fmu_rng_normal(&p->s.rng_flow),
+                          &p->s.shed_phase, lift);
+            for (int i = 0; i < 3; i++) f[i] += lift[i];
+        }
         double arm[3] = {cb[0] - d->xipos[3 * b], cb[1] - d->xipos[3 * b + 1],
                          cb[2] - d->xipos[3 * b + 2]}, axf[3];
         mju_cross(axf, arm, f);               /* xfrc_applied acts at the body's CoM */
@@ -159,10 +215,31 @@ static void sensor_true(const Plant *p, double w[6]) {
     }
 }
 
+/* The zero offset of the reading at time t: bias, drift, and the temperature's drift. */
+static double ft_offset(const Plant *p, int i, double t) {
+    double off = R[VR_FT_BIAS_S + i] + R[VR_FT_DRIFT_RATE + i] * t;
+    if (p->on.ft_temperature) off += R[VR_FT_TEMP_DRIFT_STD + i] * p->s.ft.temp;
+    return off;
+}
+
+/* Once per physics step, after the acceleration stage: the sensor's low-pass; with
+ * realism_ft_sampling the anti-aliasing filter and, when a sample is due, the reading held. */
 static void filter_update(Plant *p) {
     double w[6];
     sensor_true(p, w);
-    for (int i = 0; i < 6; i++) p->s.lp[i] += p->alpha_lp * (w[i] - p->s.lp[i]);
+    if (!p->on.ft_sampling) {
+        for (int i = 0; i < 6; i++) p->s.lp[i] += p->alpha_lp * (w[i] - p->s.lp[i]);
+        return;
+    }
+    for (int i = 0; i < 6; i++) p->s.lp[i] = ft_filter(&p->s.ft, &p->fc, i, w[i]);
+    if (++p->s.ft.count < p->fc.every) return;
+    p->s.ft.count = 0;
+    for (int i = 0; i < 6; i++) {
+        double sd = R[VR_FT_NOISE_STD + i];
+        double noise = sd > 0 ? sd * fmu_rng_normal(&p->s.rng) : 0.0;
+        p->s.ft.held[i] = ft_round(p->s.lp[i] + ft_offset(p, i, p->d->time) + noise,
+                                   R[VR_FT_RESOLUTION + i]);
+    }
 }
 
 /* outward unit normal of the pipe surface at the point of the pipe closest to pt */
@@ -208,24 +285,78 @@ static void contact_outputs(Plant *p) {
     R[VR_IN_CONTACT] = (touching && fn > 0.0) ? 1.0 : 0.0;
 }
 
+/* Pose outputs from the sensed joints, as the arm's controller computes them (forward
+ * kinematics of the encoder readings), on the scratch mjData. */
+static void sensed_pose(Plant *p) {
+    const mjModel *m = p->m;
+    mjData *ds = p->ds;
+    for (int i = 0; i < NJ; i++) ds->qpos[i] = R[VR_Q + i];
+    mj_kinematics(m, ds);
+    mj_comPos(m, ds);
+    const double *tip = ds->site_xpos + 3 * p->site_tip, *Rt = ds->site_xmat + 9 * p->site_tip;
+    for (int i = 0; i < 3; i++) R[VR_P_EE_B + i] = tip[i];
+    for (int i = 0; i < 9; i++) R[VR_R_EE_B + i] = Rt[i];
+    double jp[3 * NJ], jr[3 * NJ];
+    mj_jacSite(m, ds, jp, jr, p->site_tip);
+    for (int i = 0; i < 3; i++) {
+        double v = 0.0, w = 0.0;
+        for (int j = 0; j < NJ; j++) { v += jp[NJ * i + j] * R[VR_QD + j]; w += jr[NJ * i + j] * R[VR_QD + j]; }
+        R[VR_V_EE_B + i] = v;
+        R[VR_V_EE_B + 3 + i] = w;
+    }
+}
+
+/* What the thickness probe sees: echo time and amplitude (realism/ultrasound.h), from the true
+ * geometry: the tilt, the water gap when lifted, the contact force when pressing. */
+static void echo_outputs(Plant *p) {
+    const double *tip = p->d->site_xpos + 3 * p->site_tip;
+    const double *c = p->d->xpos + 3 * p->body_pipe, *Rp = p->d->xmat + 9 * p->body_pipe;
+    double r[3] = {tip[0] - c[0], tip[1] - c[1], tip[2] - c[2]}, a[3] = {Rp[2], Rp[5], Rp[8]};
+    double along = mju_dot3(r, a), radial[3];
+    for (int i = 0; i < 3; i++) radial[i] = r[i] - along * a[i];
+    double gap = mju_norm3(radial) - p->pipe_radius, force = R[VR_CONTACT_FORCE_N];
+    int touching = R[VR_IN_CONTACT] > 0.5;
+    R[VR_ECHO_TIME] = R[VR_ECHO_AMPLITUDE] = 0.0;
+    if (!p->s.iv[VI_PIPE_ENABLED] || fabs(along) > p->pipe_half_length) return;
+    ultrasonic_echo(&p->probe, p->wall, p->c_wall, p->rho_wall, R[VR_WATER_TEMPERATURE],
+                    R[VR_PROBE_TILT], touching ? 0.0 : (gap > 0.0 ? gap : 0.0),
+                    touching ? force : 0.0, &R[VR_ECHO_TIME], &R[VR_ECHO_AMPLITUDE]);
+}
+
 static void compute_outputs(Plant *p, int with_noise) {
     const mjModel *m = p->m;
     const mjData *d = p->d;
-    for (int i = 0; i < NJ; i++) { R[VR_Q + i] = d->qpos[i]; R[VR_QD + i] = d->qvel[i]; }
+    if (p->on.sampling) {
+        for (int i = 0; i < NJ; i++) { R[VR_Q + i] = p->s.js.q_pub[i]; R[VR_QD + i] = p->s.js.qd_pub[i]; }
+    } else if (p->on.encoder) {
+        for (int i = 0; i < NJ; i++) { R[VR_Q + i] = js_quantise(d->qpos[i], p->jc.quantum[i]); R[VR_QD + i] = d->qvel[i]; }
+    } else {
+        for (int i = 0; i < NJ; i++) { R[VR_Q + i] = d->qpos[i]; R[VR_QD + i] = d->qvel[i]; }
+    }
     for (int i = 0; i < 6; i++) {
+        if (p->on.ft_sampling) { R[VR_FT_RAW_S + i] = p->s.ft.held[i]; continue; }
         double noise = with_noise && R[VR_FT_NOISE_STD + i] > 0 ? R[VR_FT_NOISE_STD + i] * fmu_rng_normal(&p->s.rng) : 0.0;
-        R[VR_FT_RAW_S + i] = p->s.lp[i] + R[VR_FT_BIAS_S + i] + R[VR_FT_DRIFT_RATE + i] * p->s.time + noise;
+        if (p->on.ft_temperature)
+            R[VR_FT_RAW_S + i] = p->s.lp[i] + ft_offset(p, i, p->s.time) + noise;
+        else
+            R[VR_FT_RAW_S + i] = p->s.lp[i] + R[VR_FT_BIAS_S + i] + R[VR_FT_DRIFT_RATE + i] * p->s.time + noise;
     }
     const double *tip = d->site_xpos + 3 * p->site_tip, *Rt = d->site_xmat + 9 * p->site_tip;
-    for (int i = 0; i < 3; i++) R[VR_P_EE_B + i] = tip[i];
-    for (int i = 0; i < 9; i++) R[VR_R_EE_B + i] = Rt[i];
-    double v6[6];
-    mj_objectVelocity(m, d, mjOBJ_SITE, p->site_tip, v6, 0);
-    for (int i = 0; i < 3; i++) { R[VR_V_EE_B + i] = v6[3 + i]; R[VR_V_EE_B + 3 + i] = v6[i]; }
+    if (p->on.sampling || p->on.encoder) {
+        sensed_pose(p);
+    } else {
+        for (int i = 0; i < 3; i++) R[VR_P_EE_B + i] = tip[i];
+        for (int i = 0; i < 9; i++) R[VR_R_EE_B + i] = Rt[i];
+        double v6[6];
+        mj_objectVelocity(m, d, mjOBJ_SITE, p->site_tip, v6, 0);
+        for (int i = 0; i < 3; i++) { R[VR_V_EE_B + i] = v6[3 + i]; R[VR_V_EE_B + 3 + i] = v6[i]; }
+    }
     double n[3], zt[3] = {Rt[2], Rt[5], Rt[8]};
     pipe_normal(p, tip, n);
     double cosang = -mju_dot3(zt, n);
     R[VR_PROBE_TILT] = acos(cosang > 1.0 ? 1.0 : (cosang < -1.0 ? -1.0 : cosang));
+    for (int i = 0; i < NJ; i++) R[VR_TAU_MOTOR + i] = p->s.tau_motor[i];
+    echo_outputs(p);
 }
 
 /* ------------------------------------------------------------------ parameters -> model */
@@ -241,6 +372,110 @@ static void rpy_to_quat(const double rpy[3], double q[4]) {
 
 static int check_nonneg(Plant *p, int vr) {
     if (R[vr] < 0.0) { LOGE("%s = %g must be >= 0", REAL_NAMES[vr], R[vr]); return 0; }
+    return 1;
+}
+
+/* n physics steps of dt make `period` exactly (to 1e-9 of dt), n >= 1 */
+static int whole_physics_steps(Plant *p, int vr, double dt, long *n) {
+    if (fmu_whole_steps(R[vr], dt, n)) return 1;
+    LOGE("%s = %g s must be a whole multiple of physics_dt = %g s", REAL_NAMES[vr], R[vr], dt);
+    return 0;
+}
+
+/* The realism terms: which act, their constants, and what they change in the model. Every
+ * change is undone first, so that the ideal preset after a realistic run is the MJCF's plant. */
+static int apply_realism(Plant *p) {
+    mjModel *m = p->m;
+    const double dt = p->dt;
+    int real = p->s.iv[VI_PRESET] == 1, *b = p->s.b;
+    Realism on = {real && b[VB_REALISM_ENCODER], real && b[VB_REALISM_JOINT_SAMPLING],
+                  real && b[VB_REALISM_COMMAND_DELAY], real && b[VB_REALISM_TORQUE_LOOP],
+                  real && b[VB_REALISM_ELASTICITY], real && b[VB_REALISM_FRICTION],
+                  real && b[VB_REALISM_FT_SAMPLING], real && b[VB_REALISM_FT_TEMPERATURE],
+                  real && b[VB_REALISM_SHELL_CONTACT], real && b[VB_REALISM_FLOW_COHERENCE],
+                  real && b[VB_REALISM_VORTEX_SHEDDING]};
+    p->on = on;
+    for (int i = 0; i < NJ; i++) {
+        m->dof_armature[i] = p->armature0[i];
+        m->dof_damping[i] = p->damping0[i];
+        m->dof_frictionloss[i] = p->frictionloss0[i];
+    }
+    int checks[] = {VR_JOINT_SAMPLE_PERIOD, VR_VELOCITY_FILTER_CUTOFF, VR_COMMAND_DELAY,
+                    VR_TORQUE_LOOP_DAMPING, VR_FT_SAMPLE_PERIOD, VR_FT_TEMP_TIME_CONSTANT,
+                    VR_PIPE_WALL_THICKNESS, VR_PROBE_HOLDER_STIFFNESS, VR_PROBE_HOLDER_LOSS_FACTOR,
+                    VR_WATER_TEMPERATURE};
+    for (unsigned i = 0; i < sizeof checks / sizeof checks[0]; i++) if (!check_nonneg(p, checks[i])) return 0;
+    for (int i = 0; i < 6; i++) {
+        int six[] = {VR_TORQUE_BANDWIDTH, VR_MOTOR_INERTIA, VR_JOINT_STIFFNESS, VR_TRANSMISSION_DAMPING,
+                     VR_FRICTION_COULOMB, VR_FRICTION_BREAKAWAY, VR_FRICTION_STRIBECK_VELOCITY,
+                     VR_FRICTION_VISCOUS, VR_FT_RESOLUTION, VR_FT_TEMP_DRIFT_STD};
+        for (unsigned j = 0; j < sizeof six / sizeof six[0]; j++) if (!check_nonneg(p, six[j] + i)) return 0;
+    }
+    /* drives: delay, limits, torque loop */
+    long nd = 0;
+    if (R[VR_COMMAND_DELAY] > MAX_COMMAND_DELAY + 1e-12) { LOGE("command_delay = %g s must be in [0, %g] s", R[VR_COMMAND_DELAY], MAX_COMMAND_DELAY); return 0; }
+    if (on.delay && R[VR_COMMAND_DELAY] > 0.0 && !whole_physics_steps(p, VR_COMMAND_DELAY, dt, &nd)) return 0;
+    if (nd > DRIVE_DELAY_MAX) { LOGE("command_delay = %g s is more than %d physics steps of %g s", R[VR_COMMAND_DELAY], DRIVE_DELAY_MAX, dt); return 0; }
+    p->dc.delay = (int)nd;
+    for (int i = 0; i < NJ; i++) {
+        p->dc.lo[i] = m->actuator_ctrlrange[2 * i];
+        p->dc.hi[i] = m->actuator_ctrlrange[2 * i + 1];
+        drive_setup(&p->dc, i, on.torque_loop ? R[VR_TORQUE_BANDWIDTH + i] : 0.0,
+                    p->s.iv[VI_TORQUE_LOOP_ORDER], R[VR_TORQUE_LOOP_DAMPING], dt);
+    }
+    /* elasticity: the motor inertia moves from the MJCF's armature to the motor side */
+    for (int i = 0; i < NJ && on.elastic; i++) {
+        if (!(R[VR_JOINT_STIFFNESS + i] > 0.0 && R[VR_MOTOR_INERTIA + i] > 0.0)) {
+            LOGE("joint_stiffness[%d] and motor_inertia[%d] must be > 0 with realism_elasticity", i + 1, i + 1);
+            return 0;
+        }
+        elastic_setup(&p->ec, i, R[VR_JOINT_STIFFNESS + i], R[VR_TRANSMISSION_DAMPING + i],
+                      R[VR_MOTOR_INERTIA + i], dt);
+        m->dof_armature[i] = p->ec.armature[i];
+    }
+    /* friction: Stribeck level at rest now, then per physics step from the velocity */
+    for (int i = 0; i < NJ && on.friction; i++) {
+        if (!(R[VR_FRICTION_BREAKAWAY + i] >= R[VR_FRICTION_COULOMB + i] && R[VR_FRICTION_STRIBECK_VELOCITY + i] > 0.0)) {
+            LOGE("friction_breakaway[%d] must be >= friction_coulomb[%d] and friction_stribeck_velocity[%d] > 0", i + 1, i + 1, i + 1);
+            return 0;
+        }
+        m->dof_damping[i] = R[VR_FRICTION_VISCOUS + i];
+        m->dof_frictionloss[i] = R[VR_FRICTION_BREAKAWAY + i];
+    }
+    /* joint sensors */
+    long nj = 1;
+    if (on.sampling && !whole_physics_steps(p, VR_JOINT_SAMPLE_PERIOD, dt, &nj)) return 0;
+    p->jc.sampling = on.sampling;
+    p->jc.every = nj;
+    p->jc.period = nj * dt;
+    double fv = R[VR_VELOCITY_FILTER_CUTOFF];
+    p->jc.alpha = fv > 0.0 ? 1.0 - exp(-2.0 * M_PI * fv * p->jc.period) : 1.0;
+    for (int i = 0; i < NJ; i++) {
+        int counts = p->s.iv[VI_ENCODER_COUNTS + i];
+        p->jc.quantum[i] = on.encoder && counts > 0 ? 2.0 * M_PI / counts : 0.0;
+    }
+    /* F/T sensor */
+    long nf = 1;
+    if (on.ft_sampling && !whole_physics_steps(p, VR_FT_SAMPLE_PERIOD, dt, &nf)) return 0;
+    if (on.ft_temperature && !(R[VR_FT_TEMP_TIME_CONSTANT] > 0.0)) { LOGE("ft_temp_time_constant must be > 0"); return 0; }
+    ft_setup(&p->fc, R[VR_FT_CUTOFF], dt, R[VR_FT_TEMP_TIME_CONSTANT] > 0.0 ? R[VR_FT_TEMP_TIME_CONSTANT] : 1.0);
+    p->fc.every = nf;
+    /* the specimen: its wall, the material's acoustics; the realistic contact */
+    int mat = p->s.iv[VI_PIPE_MATERIAL];
+    const double *mt = p->material[mat - 1], *ph = p->pipe_physics[mat - 1];
+    p->wall = R[VR_PIPE_WALL_THICKNESS] > 0.0 ? R[VR_PIPE_WALL_THICKNESS] : mt[0];
+    p->c_wall = ph[0] + ph[1] * (R[VR_WATER_TEMPERATURE] - 293.15);
+    p->rho_wall = ph[2];
+    if (on.shell) {
+        if (!(R[VR_PROBE_HOLDER_STIFFNESS] > 0.0)) { LOGE("probe_holder_stiffness must be > 0 with realism_shell_contact"); return 0; }
+        double k, c, invw = m->body_invweight0[2 * p->body_probe], dimp = CONTACT_IMPEDANCE;
+        realistic_contact(mt[1], mt[2], p->wall, ph[3], p->pipe_radius, 2.0 * p->pipe_half_length,
+                          R[VR_PROBE_HOLDER_STIFFNESS], R[VR_PROBE_HOLDER_LOSS_FACTOR], 1.0 / invw, &k, &c);
+        m->pair_solref[mjNREF * p->pair] = -k * (1.0 - dimp) * invw;
+        m->pair_solref[mjNREF * p->pair + 1] = -c * (1.0 - dimp) * invw;
+    }
+    fmu_rng_seed(&p->s.rng_flow, p->s.iv[VI_SEED], 1);
+    fmu_rng_seed(&p->s.rng_ft, p->s.iv[VI_SEED], 2);
     return 1;
 }
 
@@ -291,7 +526,7 @@ static int apply_parameters(Plant *p) {
     else m->opt.disableflags |= mjDSBL_CONTACT;
     /* noise generator */
     fmu_rng_seed(&p->s.rng, p->s.iv[VI_SEED], 0);
-    return 1;
+    return apply_realism(p);
 }
 
 /* ------------------------------------------------------------------ stepping */
@@ -329,10 +564,73 @@ static void kinematics(Plant *p) {
     p->s.kin_valid = 1;
 }
 
+/* The current each hydro body sees (realism_flow_coherence, realism/flow_fluctuations.h). */
+static void body_currents(Plant *p, double vb[MAXB][3]) {
+    double cp[3], sigma = R[VR_TURBULENCE_STD], L = R[VR_TURBULENCE_LENGTH_SCALE];
+    const double *vc = R + VR_V_CURRENT_B, *vt = R + VR_V_TURBULENCE_B;
+    centre_of_buoyancy(p, p->hk_probe, cp);
+    for (int k = 0; k < p->nh; k++) {
+        double cb[3];
+        centre_of_buoyancy(p, k, cb);
+        double dx[3] = {cb[0] - cp[0], cb[1] - cp[1], cb[2] - cp[2]};
+        double rho = coherence(mju_norm3(dx), L), rest = sqrt(fmax(0.0, 1.0 - rho * rho));
+        for (int i = 0; i < 3; i++) vb[k][i] = vc[i] + (rho - 1.0) * vt[i] + rest * sigma * p->s.xi[k][i];
+    }
+}
+
+/* After a physics step: each body's unit turbulence moves on (exact Gauss-Markov step). */
+static void advance_turbulence(Plant *p) {
+    double a = exp(-p->dt / R[VR_TURBULENCE_TIME_CONSTANT]), bq = sqrt(1.0 - a * a);
+    for (int k = 0; k < p->nh; k++)
+        for (int i = 0; i < 3; i++) p->s.xi[k][i] = a * p->s.xi[k][i] + bq * fmu_rng_normal(&p->s.rng_flow);
+}
+
 static void accel_stage(Plant *p) {
     if (!p->s.kin_valid) kinematics(p);
-    apply_hydro(p, R + VR_V_CURRENT_B);
+    if (p->on.coherence) {
+        double vb[MAXB][3];
+        body_currents(p, vb);
+        apply_hydro(p, &vb[0][0], 1, 1);
+    } else {
+        apply_hydro(p, R + VR_V_CURRENT_B, 0, 1);
+    }
     mj_forwardSkip(p->m, p->d, mjSTAGE_VEL, 0);
+}
+
+/* Joint torques that hold the arm still at its state: gravity minus the water's loads (qvel = 0,
+ * after the position and velocity stages and apply_hydro). */
+static void holding_torque(Plant *p, double tau[NJ]) {
+    const mjModel *m = p->m;
+    mjData *d = p->d;
+    double qf[NJ] = {0};
+    for (int k = 0; k < p->nh; k++) {
+        int b = p->hbody[k];
+        mj_applyFT(m, d, d->xfrc_applied + 6 * b, d->xfrc_applied + 6 * b + 3, d->xipos + 3 * b, b, qf);
+    }
+    for (int i = 0; i < NJ; i++) tau[i] = d->qfrc_bias[i] - qf[i];
+}
+
+/* The realism terms' state of an arm that has been held still at q0 by its drives. */
+static void realism_start(Plant *p) {
+    mjData *d = p->d;
+    double hold[NJ];
+    holding_torque(p, hold);
+    for (int i = 0; i < NJ; i++) {
+        double lo = p->dc.lo[i], hi = p->dc.hi[i];
+        hold[i] = hold[i] < lo ? lo : (hold[i] > hi ? hi : hold[i]);
+        p->s.tau_motor[i] = p->on.delay || p->on.torque_loop || p->on.elastic ? hold[i] : d->ctrl[i];
+        if (p->on.elastic) elastic_hold(&p->s.elastic, &p->ec, i, d->qpos[i], hold[i]);
+    }
+    drive_prefill(&p->s.drive, hold);
+    js_start(&p->s.js, &p->jc, d->qpos);
+    ft_settle(&p->s.ft, &p->fc, p->s.lp);
+    p->s.ft.count = 0;
+    p->s.ft.temp = p->on.ft_temperature ? fmu_rng_normal(&p->s.rng_ft) : 0.0;
+    for (int i = 0; i < 6; i++) p->s.ft.held[i] = ft_round(p->s.lp[i] + ft_offset(p, i, p->s.time), R[VR_FT_RESOLUTION + i]);
+    for (int k = 0; k < p->nh; k++)
+        for (int i = 0; i < 3; i++) p->s.xi[k][i] = p->on.coherence ? fmu_rng_normal(&p->s.rng_flow) : 0.0;
+    p->s.shed_phase = p->on.shedding ? 2.0 * M_PI * fmu_rng_uniform(&p->s.rng_flow) : 0.0;
+    p->s.braked = 0;
 }
 
 /* Initial outputs: the arm held still (qacc = 0) in still water, independent of the inputs. */
@@ -345,12 +643,14 @@ static void initial_state(Plant *p) {
     kinematics(p);
     update_acceleration(p, 1);
     double still[3] = {0, 0, 0};
-    apply_hydro(p, still);
+    apply_hydro(p, still, 0, 0);
     mju_zero(d->qacc, p->m->nv);
     mj_inverse(p->m, d);
     sensor_true(p, p->s.lp);
     contact_outputs(p);
     p->s.kin_valid = 1;  /* mj_inverse ran the position and velocity stages */
+    for (int i = 0; i < NJ; i++) p->s.tau_motor[i] = d->ctrl[i];
+    realism_start(p);
     compute_outputs(p, 0);
 }
 
@@ -359,6 +659,7 @@ static void plant_defaults(Plant *p) {
     memset(&p->s, 0, sizeof p->s);
     for (int i = 0; i < N_REAL; i++) R[i] = REAL_START[i];
     for (int i = 0; i < N_INT; i++) p->s.iv[i] = INT_START[i];
+    for (int i = 0; i < N_BOOL; i++) p->s.b[i] = BOOL_START[i];
     p->s.phase = FMU_INSTANTIATED;
 }
 
@@ -406,8 +707,32 @@ static int plant_load(Plant *p, const char *resources) {
         const double *mt = numeric(m, name, 7);
         if (!mt) { LOGE("manipulator.xml lacks numeric %s (7 values)", name); return 0; }
         memcpy(p->material[k], mt, sizeof(double) * 7);
+        snprintf(name, sizeof name, "pipe_physics:%d", k + 1);
+        const double *ph = numeric(m, name, N_PIPE_PHYSICS);
+        if (!ph) { LOGE("manipulator.xml lacks numeric %s (%d values)", name, N_PIPE_PHYSICS); return 0; }
+        memcpy(p->pipe_physics[k], ph, sizeof(double) * N_PIPE_PHYSICS);
     }
-    return 1;
+    const double *us = numeric(m, "ultrasonic_probe", 5), *sh = numeric(m, "shedding:probe", 3);
+    p->geom_probe_body = mj_name2id(m, mjOBJ_GEOM, "probe_body");
+    p->hk_probe = -1;
+    for (int k = 0; k < p->nh; k++) if (p->hbody[k] == p->body_probe) p->hk_probe = k;
+    if (!us || !sh || p->geom_probe_body < 0 || p->hk_probe < 0) {
+        LOGE("manipulator.xml lacks numeric ultrasonic_probe (5 values), shedding:probe (3 values), "
+             "geom probe_body or numeric hydro:probe");
+        return 0;
+    }
+    p->probe = (UltrasonicProbe){us[0], us[1], us[2], us[3], us[4]};
+    p->shed = (Shedding){sh[0], sh[1], sh[2], 2.0 * m->geom_size[3 * p->geom_probe_body],
+                         2.0 * m->geom_size[3 * p->geom_probe_body + 1]};
+    p->pipe_radius = m->geom_size[3 * p->geom_pipe];
+    p->pipe_half_length = m->geom_size[3 * p->geom_pipe + 1];
+    for (int i = 0; i < NJ; i++) {
+        p->armature0[i] = m->dof_armature[i];
+        p->damping0[i] = m->dof_damping[i];
+        p->frictionloss0[i] = m->dof_frictionloss[i];
+    }
+    p->ds = mj_makeData(m);
+    return p->ds != NULL;
 }
 
 FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
@@ -431,6 +756,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     mju_user_error = prev_handler;
     g_jmp = prev_jmp;
     if (!ok) {
+        if (p->ds) mj_deleteData(p->ds);
         if (p->d) mj_deleteData(p->d);
         if (p->m) mj_deleteModel(p->m);
         free(p->log.name);
@@ -444,6 +770,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
 FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     Plant *p = (Plant *)c;
     if (!p) return;
+    mj_deleteData(p->ds);
     mj_deleteData(p->d);
     mj_deleteModel(p->m);
     free(p->log.name);
@@ -495,25 +822,86 @@ static const FmuVariables VARS = {
     N_REAL, N_INT, REAL_NAMES, REAL_KIND, INT_NAMES, INT_MIN_V, INT_MAX_V,
     "%s cannot be set after initialization"};
 
+/* One physics step with the brakes on: the joints stay where they were, at rest; the sensors,
+ * the contact and the water loads are those of the held arm (inverse dynamics with qacc = 0),
+ * and the brakes take whatever torque holding it needs. */
+static void braked_step(Plant *p, const double tau_m[NJ]) {
+    mjData *d = p->d;
+    if (!p->s.braked) {
+        p->s.braked = 1;
+        for (int i = 0; i < NJ; i++) p->s.q_brake[i] = d->qpos[i];
+    }
+    for (int i = 0; i < NJ; i++) { d->qpos[i] = p->s.q_brake[i]; d->qvel[i] = 0.0; d->ctrl[i] = 0.0; d->qfrc_applied[i] = 0.0; }
+    kinematics(p);
+    if (p->on.coherence) {
+        double vb[MAXB][3];
+        body_currents(p, vb);
+        apply_hydro(p, &vb[0][0], 1, 1);
+    } else {
+        apply_hydro(p, R + VR_V_CURRENT_B, 0, 1);
+    }
+    double hold[NJ];
+    holding_torque(p, hold);
+    mju_zero(d->qacc, p->m->nv);
+    mj_inverse(p->m, d);
+    filter_update(p);
+    contact_outputs(p);
+    for (int i = 0; i < NJ; i++) {
+        p->s.tau_brake[i] = hold[i] - tau_m[i];  /* the brake's share; the drives keep theirs */
+        if (p->on.elastic) elastic_hold(&p->s.elastic, &p->ec, i, d->qpos[i], tau_m[i]);
+    }
+    d->time += p->dt;
+    p->s.kin_valid = 1;  /* mj_inverse ran the position and velocity stages */
+    update_acceleration(p, 1);
+}
+
 static fmi2Status plant_steps(Plant *p, long n) {
     const char *what = NULL;
-    int w0 = warnings_total(p->d);
+    mjData *d = p->d;
+    int w0 = warnings_total(d);
+    double tau_m[NJ], v0[NJ];
     for (long k = 0; k < n; k++) {
-        accel_stage(p);     /* sensors and contact forces at x_k with the held inputs */
-        filter_update(p);
-        contact_outputs(p);
-        if (!state_finite(p, &what) || warnings_total(p->d) != w0) {
-            LOGE("simulation unstable at t = %.9g s (%s)", p->d->time,
-                 what ? what : "MuJoCo warning: bad qacc/qpos/qvel or too many contacts");
-            return fmi2Error;
+        drive_step(&p->s.drive, &p->dc, R + VR_TAU, tau_m);
+        for (int i = 0; i < NJ; i++) p->s.tau_motor[i] = tau_m[i];
+        if (p->s.b[VB_BRAKE]) {
+            braked_step(p, tau_m);
+        } else {
+            p->s.braked = 0;
+            for (int i = 0; i < NJ; i++) {
+                if (p->on.elastic) {
+                    d->ctrl[i] = 0.0;
+                    d->qfrc_applied[i] = elastic_link_torque(&p->s.elastic, &p->ec, i, d->qpos[i], d->qvel[i], tau_m[i]);
+                } else {
+                    d->ctrl[i] = tau_m[i];
+                }
+                v0[i] = d->qvel[i];
+            }
+            accel_stage(p);     /* sensors and contact forces at x_k with the held inputs */
+            filter_update(p);
+            contact_outputs(p);
+            if (!state_finite(p, &what) || warnings_total(d) != w0) {
+                LOGE("simulation unstable at t = %.9g s (%s)", d->time,
+                     what ? what : "MuJoCo warning: bad qacc/qpos/qvel or too many contacts");
+                return fmi2Error;
+            }
+            mj_Euler(p->m, d);
+            for (int i = 0; i < NJ && p->on.friction; i++)
+                p->m->dof_frictionloss[i] = stribeck_level(d->qvel[i], R[VR_FRICTION_COULOMB + i],
+                                                           R[VR_FRICTION_BREAKAWAY + i],
+                                                           R[VR_FRICTION_STRIBECK_VELOCITY + i]);
+            kinematics(p);      /* x_{k+1}: poses and velocities for the outputs and the next step */
+            update_acceleration(p, 0);
+            for (int i = 0; i < NJ && p->on.elastic; i++)
+                elastic_advance(&p->s.elastic, &p->ec, i, tau_m[i], (d->qvel[i] - v0[i]) / p->dt);
+            if (!state_finite(p, &what)) {
+                LOGE("simulation unstable at t = %.9g s (%s not finite)", d->time, what);
+                return fmi2Error;
+            }
         }
-        mj_Euler(p->m, p->d);
-        kinematics(p);      /* x_{k+1}: poses and velocities for the outputs and the next step */
-        update_acceleration(p, 0);
-        if (!state_finite(p, &what)) {
-            LOGE("simulation unstable at t = %.9g s (%s not finite)", p->d->time, what);
-            return fmi2Error;
-        }
+        if (p->on.sampling) js_step(&p->s.js, &p->jc, d->qpos);
+        if (p->on.coherence) advance_turbulence(p);
+        if (p->on.ft_temperature)
+            p->s.ft.temp = p->fc.temp_a * p->s.ft.temp + p->fc.temp_b * fmu_rng_normal(&p->s.rng_ft);
     }
     return fmi2OK;
 }
@@ -531,7 +919,10 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     }
     for (int i = 0; i < NJ; i++)
         if (!isfinite(R[VR_TAU + i])) { LOGE("%s is not finite", REAL_NAMES[VR_TAU + i]); return fmi2Error; }
-    set_ctrl(p);
+    if (p->on.coherence && !(R[VR_TURBULENCE_TIME_CONSTANT] > 0.0)) {
+        LOGE("turbulence_time_constant = %g s must be > 0", R[VR_TURBULENCE_TIME_CONSTANT]);
+        return fmi2Error;
+    }
     volatile fmi2Status status_ = fmi2OK;
     GUARDED(p, status_ = plant_steps(p, n), "during fmi2DoStep");
     if (status_ != fmi2OK) { p->s.phase = FMU_TERMINATED; return fmi2Error; }
@@ -572,7 +963,20 @@ FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     return fmu_free_snapshot(state, snapshot_release);
 }
 
-FMU_COMMON_FUNCTIONS(Plant)
+FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Boolean value[]) {
+    Plant *p = (Plant *)c;
+    return fmu_get_bools(&p->log, N_BOOL, p->s.b, vr, nvr, value);
+}
+
+FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Boolean value[]) {
+    Plant *p = (Plant *)c;
+    return fmu_set_bools(&p->log, N_BOOL, BOOL_NAMES, BOOL_KIND, VARS.locked_format, p->s.phase,
+                         p->s.b, vr, nvr, value);
+}
+
+FMU_LIFECYCLE_FUNCTIONS(Plant)
 FMU_TABLE_FUNCTIONS(Plant, VARS, iv)
 FMU_NO_STRING_FUNCTIONS
 FMU_UNSUPPORTED_FUNCTIONS

@@ -1,0 +1,90 @@
+"""The realistic plant's parameter values, each with where it comes from (fmus/plant/README.md,
+"The realistic preset", says the same in prose).
+
+Joint order j1..j6; every value at the joint (output) side, SI: N.m, rad, s. These are the
+defaults of the FMU parameters that the realistic preset uses; the ideal preset ignores them.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import contact_model
+
+#: motor torque limits of manipulator.xml (ctrlrange), N.m
+TORQUE_LIMIT = (100.0, 150.0, 80.0, 30.0, 30.0, 15.0)
+#: rotor + wave-generator inertia reflected to the joint (the MJCF armature), kg.m2
+MOTOR_INERTIA = (0.30, 0.30, 0.30, 0.05, 0.05, 0.05)
+
+# ---- reference drive: an identified harmonic-drive joint -------------------------------------
+# Compliant Joint Toolbox (Malzahn, Roozing; IIT; github.com/geez0x1/CompliantJointToolbox),
+# parameter set B11 of the WALK-MAN joint: brushless motor, harmonic drive N = 100, peak current
+# 80 A x k_t 0.0445 N.m/A x N = 356 N.m at the output, "partially obtained from experimental
+# identification". Its gearbox stiffness 31e3 N.m/rad, Coulomb friction 3.39 / 3.56 N.m (+/-),
+# stiction 1.8 N.m with a Stribeck velocity of 0.01 rad/s, viscous friction 12.20 / 12.07
+# N.m.s/rad. Harmonic-drive stiffness and friction grow with the gear size, which is chosen by
+# torque, so each of our joints gets the reference values scaled by its torque limit / 356 N.m
+# (an assumption, stated in the README). The stiction value is below the Coulomb value, so it is
+# read as the excess of the breakaway torque over the Coulomb torque.
+REFERENCE_PEAK_TORQUE = 80.0 * 0.0445 * 100.0  # N.m
+REFERENCE_STIFFNESS = 31e3  # N.m/rad
+REFERENCE_COULOMB = 0.5 * (3.3897 + 3.5562)  # N.m
+REFERENCE_STICTION_EXCESS = 1.8  # N.m
+REFERENCE_STRIBECK_VELOCITY = 0.01  # rad/s
+REFERENCE_VISCOUS = 0.5 * (12.1997 + 12.0650)  # N.m.s/rad
+#: damping ratio of the motor against the transmission spring (link held): harmonic-drive
+#: catalogs give hysteresis loss, not damping; a loss of the order of 20 % of the stored energy
+#: per cycle is a damping ratio of about 0.1 (assumed; CJT's unidentified internal damping of
+#: the reference joint, 252 N.m.s/rad, would be 5-20x more)
+TRANSMISSION_DAMPING_RATIO = 0.1
+
+
+def _scaled(value: float) -> tuple[float, ...]:
+    return tuple(value * t / REFERENCE_PEAK_TORQUE for t in TORQUE_LIMIT)
+
+
+JOINT_STIFFNESS = _scaled(REFERENCE_STIFFNESS)
+FRICTION_COULOMB = _scaled(REFERENCE_COULOMB)
+FRICTION_BREAKAWAY = _scaled(REFERENCE_COULOMB + REFERENCE_STICTION_EXCESS)
+FRICTION_VISCOUS = _scaled(REFERENCE_VISCOUS)
+FRICTION_STRIBECK_VELOCITY = (REFERENCE_STRIBECK_VELOCITY,) * 6
+TRANSMISSION_DAMPING = tuple(2.0 * TRANSMISSION_DAMPING_RATIO * math.sqrt(k * j)
+                             for k, j in zip(JOINT_STIFFNESS, MOTOR_INERTIA))
+
+# ---- joint sensing ---------------------------------------------------------------------------
+#: output-side absolute encoders of 19 bits per revolution: the resolution that a repeatability
+#: of +-0.05 mm at the 1.08 m reach (the paper's arm, Sec. V-A) needs (2 pi / 2^19 = 1.2e-5 rad,
+#: 13 um at the tip); off-axis absolute encoders of this class (e.g. RLS AksIM-2) come in 17-20 bits
+ENCODER_COUNTS = 2**19
+JOINT_SAMPLE_PERIOD = 0.001  # s: the joint loop of the paper's 1 kHz control
+VELOCITY_FILTER_CUTOFF = 100.0  # Hz, first-order low-pass on the encoder difference (assumed)
+
+# ---- actuation -------------------------------------------------------------------------------
+#: the drive's current loop: second order, 1 kHz, damping 0.7 (assumed: the bandwidth class of
+#: PWM servo drives; the motor's own L/R is 1.6 ms for the reference joint's 0.0885 ohm, 140 uH)
+TORQUE_LOOP_ORDER = 2
+TORQUE_BANDWIDTH = (1000.0,) * 6  # Hz
+TORQUE_LOOP_DAMPING = 0.7
+#: command transport delay: the torque computed at t is applied from t + 2 ms (two 1 kHz
+#: samples: the ROS 2 controller to the drives through the tether bus; assumed, within the
+#: 1-4 ms the issue's loop analysis considers)
+COMMAND_DELAY = 0.002  # s
+
+# ---- F/T sensor ------------------------------------------------------------------------------
+#: the M3714BP's datasheet is not at hand: resolution of a strain-gauge sensor of its class and
+#: size (ATI Gamma SI-130-10: 1/40 N for fx, fy, 1/20 N for fz, 1/800 N.m for the torques)
+FT_RESOLUTION = (1 / 40, 1 / 40, 1 / 20, 1 / 800, 1 / 800, 1 / 800)
+FT_SAMPLE_PERIOD = 0.001  # s, 1 kHz acquisition (assumed; the control rate)
+#: temperature drift of the zero: 0.05 % of full scale per 10 K (a strain-gauge load cell's
+#: "temperature effect on zero", e.g. the FRB force ring data sheet) with full scales 400 N and
+#: 12 N.m, driven by a sensor temperature that wanders with a standard deviation of 0.5 K and a
+#: correlation time of 300 s (assumed: a sensor in water, its electronics warming)
+FT_TEMP_STD = 0.5  # K
+FT_TEMP_DRIFT_STD = tuple(0.0005 / 10.0 * fs * FT_TEMP_STD for fs in (400.0,) * 3 + (12.0,) * 3)
+FT_TEMP_TIME_CONSTANT = 300.0  # s
+
+# ---- contact ---------------------------------------------------------------------------------
+PROBE_HOLDER_STIFFNESS = contact_model.holder_stiffness()  # N/m, NBR 70 ring (contact_model.py)
+PROBE_HOLDER_LOSS_FACTOR = contact_model.HOLDER_LOSS_FACTOR
+
+WATER_TEMPERATURE = 293.15  # K (20 C), the temperature of the handbook sound velocities

@@ -1,0 +1,146 @@
+"""The plant's variables added for issue 10: the preset, the switch of every realism term, their
+parameters (defaults from realism.py, sources there and in README.md), the brake, the flow's
+turbulence statistics, and the outputs the gauge and the tests read.
+
+Appended after the variables of ``build.plant_interface`` so that the older value references do
+not move.
+"""
+
+from __future__ import annotations
+
+from ..model_description import ScalarVariable, vector
+from . import realism as r
+
+#: preset items (an FMI Enumeration once the model description supports them; until then an
+#: Integer with these values)
+PRESETS = {"ideal": 0, "realistic": 1}
+
+#: realism terms: switch name -> what it adds (each is on only with preset = realistic)
+TERMS = {
+    "realism_encoder": "output-side encoder quantisation of q (encoder_counts)",
+    "realism_joint_sampling": "q sampled every joint_sample_period with one sample of delay, qd "
+                              "by filtered differentiation of the sampled q, pose outputs "
+                              "computed from them",
+    "realism_command_delay": "tau applied command_delay later",
+    "realism_torque_loop": "the drive's torque loop (torque_bandwidth, torque_loop_order)",
+    "realism_elasticity": "harmonic-drive spring and damper between motor and link",
+    "realism_friction": "Stribeck friction (friction_*) instead of the MJCF's Coulomb "
+                        "frictionloss and damping",
+    "realism_ft_sampling": "F/T second-order anti-aliasing at ft_cutoff, sampled every "
+                           "ft_sample_period, rounded to ft_resolution",
+    "realism_ft_temperature": "F/T zero drift from the sensor temperature",
+    "realism_shell_contact": "contact stiffness of the pipe wall (thin shell), the Hertz tip "
+                             "and the probe holder in series, instead of the ring table",
+    "realism_flow_coherence": "turbulence partially coherent along the arm",
+    "realism_vortex_shedding": "vortex-shedding lift on the probe",
+}
+
+
+def _six(name, unit, values, desc, causality="parameter", type_="Real", **kw):
+    return vector(name, 6, causality, list(values), unit=unit, description=desc, type=type_, **kw)
+
+
+def _force_torque(name, values, desc):
+    """A parameter 6-vector (fx fy fz in N, mx my mz in N.m)."""
+    return [ScalarVariable(f"{name}[{i + 1}]", "parameter", start=values[i],
+                           unit="N" if i < 3 else "N.m",
+                           description=f"{desc} ({('fx', 'fy', 'fz', 'mx', 'my', 'mz')[i]})")
+            for i in range(6)]
+
+
+def realism_variables() -> list[ScalarVariable]:
+    P = "parameter"
+    v: list[ScalarVariable] = []
+    # ---- inputs
+    v.append(ScalarVariable("brake", "input", type="Boolean", start=False,
+                            description="true: the brakes hold every joint where it is (joint "
+                                        "velocities zero, gravity, buoyancy and drag taken by "
+                                        "the brake torque); false: the drives move the arm"))
+    v += vector("v_turbulence_B", 3, "input", 0.0, unit="m/s",
+                description="turbulent part of v_current_B at the probe (the flow's reference "
+                            "point), in {B}; used by realism_flow_coherence")
+    v.append(ScalarVariable("turbulence_std", "input", start=0.0, unit="m/s",
+                            description="standard deviation of the turbulence per axis (the "
+                                        "flow's); used by realism_flow_coherence"))
+    v.append(ScalarVariable("turbulence_time_constant", "input", start=1.0, unit="s",
+                            description="correlation time of the turbulence (the flow's), > 0"))
+    v.append(ScalarVariable("turbulence_length_scale", "input", start=0.0, unit="m",
+                            description="integral length scale L of the turbulence (the "
+                                        "flow's): body b sees the probe's turbulence with "
+                                        "correlation exp(-distance / L); 0: fully coherent"))
+    # ---- outputs
+    v += vector("tau_motor", 6, "output", unit="N.m",
+                description="torque the drives apply at the joints (after delay, limit and "
+                            "torque loop; ideal: the clamped tau)")
+    v.append(ScalarVariable("echo_time", "output", unit="s",
+                            description="round-trip time of the back-wall echo through the pipe "
+                                        "wall along the probe's beam, plus the water gap when "
+                                        "the probe is lifted (0 = no echo: no wall under the "
+                                        "beam or beyond the critical angle)"))
+    v.append(ScalarVariable("echo_amplitude", "output", unit="1",
+                            description="back-wall echo amplitude relative to a square, seated "
+                                        "probe (1): coupling, tilt and water gap losses"))
+    # ---- preset and switches
+    v.append(ScalarVariable("preset", P, type="Integer", start=PRESETS["ideal"], min=0, max=1,
+                            description="0 = ideal (the plant before issue 10, bit for bit), "
+                                        "1 = realistic (every realism_* term that is true)"))
+    for name, desc in TERMS.items():
+        v.append(ScalarVariable(name, P, type="Boolean", start=True,
+                                description=f"with preset = realistic: {desc}"))
+    # ---- joint sensing
+    v += _six("encoder_counts", None, [r.ENCODER_COUNTS] * 6, "encoder counts per revolution "
+              "of the joint (output side); 0 = not quantised", type_="Integer", min=0,
+              max=2**30)
+    v.append(ScalarVariable("joint_sample_period", P, start=r.JOINT_SAMPLE_PERIOD, unit="s",
+                            description="joint sensor sample period, a whole multiple of "
+                                        "physics_dt"))
+    v.append(ScalarVariable("velocity_filter_cutoff", P, start=r.VELOCITY_FILTER_CUTOFF,
+                            unit="Hz", description="first-order low-pass of the differentiated "
+                                                   "encoder position (0 = none)"))
+    # ---- actuation
+    v.append(ScalarVariable("command_delay", P, start=r.COMMAND_DELAY, unit="s",
+                            description="transport delay of tau, a whole number of physics "
+                                        "steps in [0, 0.005] s (0 = none)"))
+    v.append(ScalarVariable("torque_loop_order", P, type="Integer", start=r.TORQUE_LOOP_ORDER,
+                            min=1, max=2, description="1: first-order, 2: second-order torque "
+                                                      "loop"))
+    v += _six("torque_bandwidth", "Hz", r.TORQUE_BANDWIDTH, "torque-loop bandwidth (first "
+              "order: cut-off; second order: natural frequency); 0 = instantaneous")
+    v.append(ScalarVariable("torque_loop_damping", P, start=r.TORQUE_LOOP_DAMPING, unit="1",
+                            description="damping ratio of the second-order torque loop"))
+    v += _six("motor_inertia", "kg.m2", r.MOTOR_INERTIA, "rotor inertia reflected to the joint "
+              "(motor side of the transmission spring)")
+    v += _six("joint_stiffness", "N.m/rad", r.JOINT_STIFFNESS, "harmonic-drive torsional "
+              "stiffness between motor and link")
+    v += _six("transmission_damping", "N.m.s/rad", r.TRANSMISSION_DAMPING, "damping in "
+              "parallel with the transmission spring")
+    # ---- friction
+    v += _six("friction_coulomb", "N.m", r.FRICTION_COULOMB, "Coulomb friction torque")
+    v += _six("friction_breakaway", "N.m", r.FRICTION_BREAKAWAY, "breakaway (static) friction "
+              "torque, >= friction_coulomb")
+    v += _six("friction_stribeck_velocity", "rad/s", r.FRICTION_STRIBECK_VELOCITY,
+              "Stribeck velocity of the friction curve (> 0)")
+    v += _six("friction_viscous", "N.m.s/rad", r.FRICTION_VISCOUS, "viscous friction")
+    # ---- F/T sensor
+    v.append(ScalarVariable("ft_sample_period", P, start=r.FT_SAMPLE_PERIOD, unit="s",
+                            description="F/T sample period, a whole multiple of physics_dt"))
+    v += _force_torque("ft_resolution", r.FT_RESOLUTION, "F/T resolution: readings are rounded "
+                       "to it (0 = not rounded)")
+    v += _force_torque("ft_temp_drift_std", r.FT_TEMP_DRIFT_STD, "standard deviation of the "
+                       "zero drift the sensor temperature causes")
+    v.append(ScalarVariable("ft_temp_time_constant", P, start=r.FT_TEMP_TIME_CONSTANT, unit="s",
+                            description="correlation time of the sensor temperature (> 0)"))
+    # ---- the pipe specimen, the probe holder, the water
+    v.append(ScalarVariable("pipe_wall_thickness", P, start=0.0, unit="m",
+                            description="wall thickness of this specimen (the one source of "
+                                        "truth for the echo and the shell stiffness); 0 = the "
+                                        "material's nominal thickness"))
+    v.append(ScalarVariable("probe_holder_stiffness", P, start=r.PROBE_HOLDER_STIFFNESS,
+                            unit="N/m", description="axial stiffness of the probe's elastomer "
+                                                    "mount (realism_shell_contact)"))
+    v.append(ScalarVariable("probe_holder_loss_factor", P, start=r.PROBE_HOLDER_LOSS_FACTOR,
+                            unit="1", description="loss factor of the probe's elastomer mount"))
+    v.append(ScalarVariable("water_temperature", P, start=r.WATER_TEMPERATURE, unit="K",
+                            description="temperature of the water and the immersed pipe (sound "
+                                        "velocities)"))
+    return v
