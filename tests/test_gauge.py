@@ -1,5 +1,8 @@
 """The ultrasonic thickness gauge FMU (build/fmus/gauge.fmu), driven with fmpy directly and fed
-synthetic contact inputs (the plant's contact_force_n, probe_tilt, in_contact).
+synthetic contact inputs (the plant's contact_force_n, probe_tilt, in_contact) and the echo a
+square, seated probe gets from a wall of thickness d and sound velocity v: echo_time = 2 d / v,
+echo_amplitude = 1 (the gauge's own arithmetic; the plant's echo physics and the readings it
+leads to are in test_gauge_physics.py).
 
 Checks: readings of the paper's five pipes within 0.05 mm when pressing steadily; no reading
 when tilted, barely touching, out of contact, unsettled or shaking; one reading per measurement
@@ -23,7 +26,7 @@ from fmpy.validation import validate_fmu
 
 from fmu_driver import LoggedSlave, fmpy_only_python
 
-INPUTS = ["contact_force_n", "probe_tilt", "in_contact"]
+INPUTS = ["contact_force_n", "probe_tilt", "in_contact", "echo_time", "echo_amplitude"]
 OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
 #: the paper's pipes (Sec. V-A): material velocity (m/s) and nominal wall (mm)
 PIPES = [(5740.0, 1.8), (5740.0, 2.8), (5740.0, 3.8), (2395.0, 6.0), (2395.0, 9.0)]
@@ -39,11 +42,14 @@ def gauge(built_fmus, tmp_path_factory):
 
 
 class Gauge(LoggedSlave):
-    """One gauge instance; ``messages`` collects its log."""
+    """One gauge instance; ``messages`` collects its log. ``wall`` (mm) is the wall whose echo
+    it gets, through a wall velocity equal to the gauge's ``sound_velocity``."""
 
-    def __init__(self, gauge, **params):
+    def __init__(self, gauge, wall=2.8, **params):
         _, md, unzipped = gauge
         self.k = 0
+        velocity = params.get("sound_velocity", 5740.0) or 5740.0  # (0: a refused setting)
+        self.echo = 2.0 * wall * 1e-3 / velocity
         super().__init__(md, unzipped, "gauge", **params)
 
     def run(self, force, tilt, contact) -> dict[str, np.ndarray]:
@@ -52,13 +58,13 @@ class Gauge(LoggedSlave):
         force, tilt, contact = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
                                                      for a in (force, tilt, contact)))
         f, c = self.fmu, self.fmu.component
-        vin = (fmi2ValueReference * 3)(*[self.vr[n] for n in INPUTS])
+        vin = (fmi2ValueReference * 5)(*[self.vr[n] for n in INPUTS])
         vout = (fmi2ValueReference * len(OUTPUTS))(*[self.vr[n] for n in OUTPUTS])
-        uin, buf = (c_double * 3)(), (c_double * len(OUTPUTS))()
+        uin, buf = (c_double * 5)(), (c_double * len(OUTPUTS))()
         out = np.empty((len(force), len(OUTPUTS)))
         for j in range(len(force)):
-            uin[:] = [force[j], tilt[j], contact[j]]
-            f.fmi2SetReal(c, vin, 3, uin)
+            uin[:] = [force[j], tilt[j], contact[j], self.echo, 1.0]
+            f.fmi2SetReal(c, vin, 5, uin)
             assert f.fmi2DoStep(c, self.k * H, H, fmi2True) == 0
             f.fmi2GetReal(c, vout, len(OUTPUTS), buf)
             out[j] = buf
@@ -96,14 +102,15 @@ def test_validates_and_declares_no_direct_feedthrough(gauge):
     assert {u.variable.name for u in md.outputs} == set(OUTPUTS)
     # outputs change only in doStep from the inputs held over the step: no feedthrough
     assert all(not u.dependencies for u in md.outputs)
-    assert by_name["thickness_mm"].unit == "mm" and by_name["wall_thickness_mm"].unit == "mm"
+    assert by_name["thickness_mm"].unit == "mm" and by_name["echo_time"].unit == "s"
+    assert "wall_thickness_mm" not in by_name  # the wall is the plant's
     assert by_name["contact_force_n"].unit == "N" and by_name["probe_tilt"].unit == "rad"
     assert by_name["sound_velocity"].unit == "m/s"
 
 
 def test_outputs_do_not_change_on_set_real_alone(gauge):
     g = Gauge(gauge, settling_time=0.0).start()
-    g.fmu.setReal([g.vr[n] for n in INPUTS], [10.0, 0.0, 1.0])
+    g.fmu.setReal([g.vr[n] for n in INPUTS], [10.0, 0.0, 1.0, g.echo, 1.0])
     assert g.fmu.getReal([g.vr["n_valid"], g.vr["settled"]]) == [0.0, 0.0]
     g.run(10.0, 0.0, 1.0)
     assert g.fmu.getReal([g.vr["n_valid"]]) == [1.0]
@@ -114,7 +121,7 @@ def test_outputs_do_not_change_on_set_real_alone(gauge):
 
 @pytest.mark.parametrize("velocity, wall", PIPES)
 def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
-    g = Gauge(gauge, sound_velocity=velocity, wall_thickness_mm=wall, measurement_interval=0.25,
+    g = Gauge(gauge, sound_velocity=velocity, wall=wall, measurement_interval=0.25,
               seed=int(wall * 10)).start()
     out = g.run(*concat(released(1.0), steady_press(10.0, seed=int(wall))))
     r = readings(out)
@@ -129,7 +136,7 @@ def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
 
 
 def test_calibration_error_and_zero_offset_bias_the_reading(gauge):
-    g = Gauge(gauge, wall_thickness_mm=6.0, sound_velocity=2395.0, noise_std_mm=0.0,
+    g = Gauge(gauge, wall=6.0, sound_velocity=2395.0, noise_std_mm=0.0,
               noise_tilt_mm=0.0, noise_force_mm=0.0, velocity_calibration_error=0.01,
               zero_offset_mm=0.02, settling_time=0.1).start()
     r = readings(g.run(*steady_press(1.0)))
@@ -188,12 +195,12 @@ def test_valid_holds_while_in_contact_and_the_reading_is_kept(gauge):
 
 
 def test_readings_are_quantised(gauge):
-    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8).start()
+    g = Gauge(gauge, measurement_interval=0.0, wall=3.8).start()
     r = readings(g.run(*steady_press(2.0)))
     assert len(r) > 100 and len(np.unique(r)) > 2
     assert np.max(np.abs(r * 100 - np.round(r * 100))) < 1e-9
     g.close()
-    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8, resolution_mm=0.1).start()
+    g = Gauge(gauge, measurement_interval=0.0, wall=3.8, resolution_mm=0.1).start()
     r = readings(g.run(*steady_press(2.0)))
     assert np.max(np.abs(r * 10 - np.round(r * 10))) < 1e-9
     g.close()
@@ -202,7 +209,7 @@ def test_readings_are_quantised(gauge):
 def test_noise_grows_with_tilt_and_force_fluctuation(gauge):
     """sigma = noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) / force_std_max."""
     def spread(**press):
-        g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=9.0, sound_velocity=2395.0,
+        g = Gauge(gauge, measurement_interval=0.0, wall=9.0, sound_velocity=2395.0,
                   seed=4).start()
         out = g.run(*steady_press(6.0, **press))
         g.close()
@@ -281,7 +288,7 @@ def test_non_finite_parameter_refused_naming_it(gauge):
     g.fmu.freeInstance()
 
 
-@pytest.mark.parametrize("name, value", [("tilt_max", 0.0), ("wall_thickness_mm", -1.0),
+@pytest.mark.parametrize("name, value", [("tilt_max", 0.0), ("amplitude_min", -1.0),
                                          ("sound_velocity", 0.0), ("resolution_mm", 0.0),
                                          ("force_std_max", 0.0), ("T_s", -0.001)])
 def test_invalid_parameters_refused_at_initialization(gauge, name, value):
@@ -311,11 +318,13 @@ def test_runs_in_plain_fmpy_without_project_casadi_or_mujoco(gauge, tmp_path):
     cmd[-1] += textwrap.dedent(f"""
         import numpy as np
         import fmpy
-        u = np.array([(0.0, 10.0, 0.01, 1.0), (10.0, 10.0, 0.01, 1.0)],
+        echo = 2 * 6.0e-3 / 2395.0  # a 6 mm PVC wall
+        u = np.array([(0.0, 10.0, 0.01, 1.0, echo, 1.0), (10.0, 10.0, 0.01, 1.0, echo, 1.0)],
                      dtype=[("time", float), ("contact_force_n", float), ("probe_tilt", float),
-                            ("in_contact", float)])
+                            ("in_contact", float), ("echo_time", float),
+                            ("echo_amplitude", float)])
         r = fmpy.simulate_fmu({str(path)!r}, stop_time=10.0, step_size=0.01, input=u,
-                              start_values={{"wall_thickness_mm": 6.0, "sound_velocity": 2395.0}})
+                              start_values={{"sound_velocity": 2395.0}})
         print(r["n_valid"][-1], r["thickness_mm"][-1])
         """)
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)

@@ -107,7 +107,7 @@ def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
     ins = sorted(v.name for v in md.modelVariables if v.causality == "input")
     assert ins == sorted([f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in (1, 2, 3)]
                          + [f"v_turbulence_B[{i}]" for i in (1, 2, 3)]
-                         + ["brake", "turbulence_std", "turbulence_time_constant",
+                         + ["brake", "turbulence_std", "turbulence_correlation_time",
                             "turbulence_length_scale"])
 
 

@@ -49,6 +49,11 @@ def flow_interface() -> ModelInterface:
                                    "axis of {B} (0: none)"),
         ScalarVariable("turbulence_time_constant", P, start=1.0, unit="s",
                        description="correlation time of the Gauss-Markov turbulence (> 0)"),
+        ScalarVariable("integral_length_scale", P, start=0.0, unit="m",
+                       description="integral length scale L of the turbulence: over a distance "
+                                   "r its correlation falls as exp(-r / L); reported to the "
+                                   "plant, which decorrelates its bodies from the probe with it "
+                                   "(0: the whole arm sees one turbulence)"),
         ScalarVariable("seed", P, type="Integer", start=1,
                        description="seed of the turbulence; equal seeds give equal runs"),
         ScalarVariable("series_file", P, type="String", start="",
@@ -59,6 +64,18 @@ def flow_interface() -> ModelInterface:
                                    "folder; empty: no series"),
         *vector("v_current_B", 3, "output", unit="m/s",
                 description="water current velocity in the base frame {B}"),
+        *vector("v_turbulence_B", 3, "output", unit="m/s",
+                description="the turbulent part of v_current_B (the ramped Gauss-Markov "
+                            "process), in {B}"),
+        ScalarVariable("turbulence_std", "output", unit="m/s",
+                       description="standard deviation of the turbulence per axis now (the "
+                                   "ramp times turbulence_intensity)"),
+        ScalarVariable("turbulence_correlation_time", "output", unit="s",
+                       description="correlation time of the turbulence "
+                                   "(turbulence_time_constant)"),
+        ScalarVariable("turbulence_length_scale", "output", unit="m",
+                       description="integral length scale of the turbulence "
+                                   "(integral_length_scale)"),
     ]
     return ModelInterface("flow", "Water-current disturbance: mean flow, ramp, step, gusts, "
                           "Gauss-Markov turbulence or a measured series",

@@ -14,6 +14,9 @@
  *         standard deviation (sigma) and correlation time (tau) do not depend on T_s; x_0 is
  *         drawn from the stationary distribution (no start-up transient).
  *
+ * Also output: the turbulent part r(t) x_k alone, its standard deviation r(t) sigma, its
+ * correlation time and integral length scale, which the plant uses to make the turbulence of
+ * each arm body partially coherent with the probe's (fmus/plant/README.md).
  * The output depends on time and state only (no inputs). Outputs are meaningful after
  * fmi2ExitInitializationMode, where parameters are checked and the series file is read.
  */
@@ -280,8 +283,14 @@ static void flow_output(FlowState *s) {
         double u = stepped ? r[R_step_speed] : r[R_mean_speed];
         for (int k = 0; k < 3; k++) base[k] = u * s->dir[k];
     }
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 3; k++) {
         s->r[R_v_current_B_1 + k] = ramp * (base[k] + gust * s->dir[k] + s->x[k]);
+        s->r[R_v_turbulence_B_1 + k] = ramp * s->x[k];
+    }
+    /* the statistics the plant needs to decorrelate its bodies from the probe */
+    s->r[R_turbulence_std] = ramp * r[R_turbulence_intensity];
+    s->r[R_turbulence_correlation_time] = r[R_turbulence_time_constant];
+    s->r[R_turbulence_length_scale] = r[R_integral_length_scale];
 }
 
 static fmi2Status flow_check_parameters(Flow *f) {
@@ -293,7 +302,9 @@ static fmi2Status flow_check_parameters(Flow *f) {
              sv_require(lg, r[R_turbulence_intensity] >= 0.0, "turbulence_intensity",
                         r[R_turbulence_intensity], ">= 0") &&
              sv_require(lg, r[R_turbulence_time_constant] > 0.0, "turbulence_time_constant",
-                        r[R_turbulence_time_constant], "> 0");
+                        r[R_turbulence_time_constant], "> 0") &&
+             sv_require(lg, r[R_integral_length_scale] >= 0.0, "integral_length_scale",
+                        r[R_integral_length_scale], ">= 0");
     if (!ok) return fmi2Error;
     double n = sqrt(r[R_direction_B_1] * r[R_direction_B_1] + r[R_direction_B_2] * r[R_direction_B_2] +
                     r[R_direction_B_3] * r[R_direction_B_3]);

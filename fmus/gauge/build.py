@@ -22,14 +22,15 @@ def gauge_interface() -> ModelInterface:
                        description="sample period; every communication step must be a whole "
                                    "multiple of it"),
         ScalarVariable("sound_velocity", P, start=SOUND_VELOCITY["stainless_steel"], unit="m/s",
-                       description="true longitudinal sound velocity of the wall material "
-                                   "(stainless steel 347: 5740, PVC hard: 2395)"),
+                       description="sound velocity the operator sets on the gauge for the "
+                                   "material (handbook: stainless steel 347 5740, PVC hard "
+                                   "2395); the wall's real velocity may differ"),
         ScalarVariable("velocity_calibration_error", P, start=0.0, unit="1",
-                       description="relative error of the velocity set on the gauge: v_cal = "
-                                   "sound_velocity * (1 + this)"),
-        ScalarVariable("wall_thickness_mm", P, start=2.8, unit="mm",
-                       description="true wall thickness in mm (paper: stainless 1.8/2.8/3.8, "
-                                   "PVC 6/9)"),
+                       description="relative error of the velocity setting: the gauge converts "
+                                   "with v_cal = sound_velocity * (1 + this)"),
+        ScalarVariable("amplitude_min", P, start=0.25, unit="1",
+                       description="least back-wall echo amplitude (relative to a square, "
+                                   "seated probe) the gauge accepts as an echo (0.25: -12 dB)"),
         ScalarVariable("zero_offset_mm", P, start=0.0, unit="mm",
                        description="probe zero error added to every reading, mm"),
         ScalarVariable("force_min", P, start=5.0, unit="N",
@@ -64,14 +65,22 @@ def gauge_interface() -> ModelInterface:
                        description="angle between probe axis and surface normal (plant output)"),
         ScalarVariable("in_contact", "input", start=0.0, unit="1",
                        description="1 when the probe touches the surface, else 0 (plant output)"),
+        ScalarVariable("echo_time", "input", start=0.0, unit="s",
+                       description="round-trip time of the back-wall echo from the probe face "
+                                   "(plant output; 0 = no echo)"),
+        ScalarVariable("echo_amplitude", "input", start=0.0, unit="1",
+                       description="back-wall echo amplitude relative to a square, seated probe "
+                                   "(plant output)"),
         ScalarVariable("thickness_mm", "output", unit="mm",
                        description="last reading, mm (0 before the first)"),
         ScalarVariable("time_of_flight", "output", unit="s",
-                       description="round-trip echo time of the last reading, 2 d / v"),
+                       description="round-trip echo time of the last reading (the echo_time "
+                                   "it converted)"),
         ScalarVariable("valid", "output", unit="1",
                        description="1 from the sample a reading is taken for as long as the "
                                    "contact stays acceptable (in contact, force >= force_min, "
-                                   "|tilt| <= tilt_max, steady); else 0"),
+                                   "|tilt| <= tilt_max, an echo of amplitude >= amplitude_min, "
+                                   "steady); else 0"),
         ScalarVariable("new_reading", "output", unit="1",
                        description="1 when the last communication step took a reading, else 0"),
         ScalarVariable("n_valid", "output", unit="1",
@@ -83,7 +92,8 @@ def gauge_interface() -> ModelInterface:
     # Outputs change only in fmi2DoStep, from the inputs held during that step: no output
     # depends directly on an input, so ``dependencies`` stays empty.
     return ModelInterface("gauge", "Pulse-echo ultrasonic thickness gauge: reads the wall "
-                          "thickness when the probe presses steadily, squarely and hard enough",
+                          "thickness from the plant's back-wall echo when the probe presses steadily, "
+                          "squarely and hard enough",
                           discrete_outputs(variables), default_step=0.001)
 
 

@@ -1,14 +1,20 @@
 /* Pulse-echo ultrasonic thickness gauge, FMI 2.0 Co-Simulation slave.
  *
+ * The plant says what the transducer sees: the back-wall echo's round-trip time from the probe
+ * face and its amplitude (fmus/plant/README.md, "Ultrasonic echo"). The gauge converts the time
+ * with the velocity it is set to, as a real one does, and decides when to read.
+ *
  * Every sample period T_s, with the inputs held over the communication step:
  *   acceptable  = in_contact >= 0.5 and contact_force_n >= force_min and |probe_tilt| <= tilt_max
+ *                 and echo_time > 0 and echo_amplitude >= amplitude_min
  *   the force's exponentially weighted mean and variance (time constant settling_time / 3) are
  *   tracked from the first acceptable sample on; steady = their std dev <= force_std_max;
  *   settled     = acceptable for at least settling_time and steady;
  *   a reading is taken when settled and (first reading, or measurement_interval since the last):
- *       t_of_flight = 2 d / v                           (d true wall thickness, v true velocity)
- *       reading     = v_cal t_of_flight / 2 + zero_offset + sigma N(0, 1), rounded to resolution
- *       sigma       = noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) / force_std_max
+ *       reading     = v_cal echo_time / 2 + zero_offset + sigma N(0, 1), rounded to resolution
+ *       v_cal       = sound_velocity (1 + velocity_calibration_error)
+ *       sigma       = (noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) /
+ *                      force_std_max) / echo_amplitude        (timing jitter grows as 1 / SNR)
  *   leaving the acceptable region restarts settling and clears `valid`.
  * Outputs change only inside fmi2DoStep, so none depends directly on an input.
  */
@@ -50,12 +56,10 @@ static int elapsed(long count, double ts, double duration) {
 
 static void take_reading(GaugeState *s, double tilt, double force_std) {
     double *r = s->r;
-    double d = r[R_wall_thickness_mm] * 1e-3;                   /* m */
-    double v = r[R_sound_velocity];
-    double v_cal = v * (1.0 + r[R_velocity_calibration_error]);
-    double tof = 2.0 * d / v;
-    double sigma = r[R_noise_std_mm] + r[R_noise_tilt_mm] * fabs(tilt) / r[R_tilt_max] +
-                   r[R_noise_force_mm] * force_std / r[R_force_std_max];
+    double v_cal = r[R_sound_velocity] * (1.0 + r[R_velocity_calibration_error]);
+    double tof = r[R_echo_time];
+    double sigma = (r[R_noise_std_mm] + r[R_noise_tilt_mm] * fabs(tilt) / r[R_tilt_max] +
+                    r[R_noise_force_mm] * force_std / r[R_force_std_max]) / r[R_echo_amplitude];
     double mm = v_cal * tof / 2.0 * 1e3 + r[R_zero_offset_mm] + sigma * fmu_rng_normal(&s->rng);
     double res = r[R_resolution_mm];
     r[R_thickness_mm] = fmax(0.0, round(mm / res) * res);
@@ -70,7 +74,8 @@ static void gauge_sample(GaugeState *s) {
     double *r = s->r;
     double force = r[R_contact_force_n], tilt = r[R_probe_tilt];
     int acceptable = r[R_in_contact] >= 0.5 && force >= r[R_force_min] &&
-                     fabs(tilt) <= r[R_tilt_max];
+                     fabs(tilt) <= r[R_tilt_max] && r[R_echo_time] > 0.0 &&
+                     r[R_echo_amplitude] >= r[R_amplitude_min] && r[R_echo_amplitude] > 0.0;
     s->since_reading++;
     if (!acceptable) {
         s->settle_count = 0;
@@ -105,8 +110,7 @@ static fmi2Status gauge_check_parameters(Gauge *g) {
         sv_require(lg, r[R_sound_velocity] > 0.0, "sound_velocity", r[R_sound_velocity], "> 0") &&
         sv_require(lg, r[R_velocity_calibration_error] > -1.0, "velocity_calibration_error",
                    r[R_velocity_calibration_error], "> -1") &&
-        sv_require(lg, r[R_wall_thickness_mm] > 0.0, "wall_thickness_mm",
-                   r[R_wall_thickness_mm], "> 0") &&
+        sv_require(lg, r[R_amplitude_min] >= 0.0, "amplitude_min", r[R_amplitude_min], ">= 0") &&
         sv_require(lg, r[R_force_min] >= 0.0, "force_min", r[R_force_min], ">= 0") &&
         sv_require(lg, r[R_force_std_max] > 0.0, "force_std_max", r[R_force_std_max], "> 0") &&
         sv_require(lg, r[R_settling_time] >= 0.0, "settling_time", r[R_settling_time], ">= 0") &&

@@ -573,16 +573,16 @@ static void body_currents(Plant *p, double vb[MAXB][3]) {
         double cb[3];
         centre_of_buoyancy(p, k, cb);
         double dx[3] = {cb[0] - cp[0], cb[1] - cp[1], cb[2] - cp[2]};
-        double rho = coherence(mju_norm3(dx), L), rest = sqrt(fmax(0.0, 1.0 - rho * rho));
-        for (int i = 0; i < 3; i++) vb[k][i] = vc[i] + (rho - 1.0) * vt[i] + rest * sigma * p->s.xi[k][i];
+        body_current(vc, vt, coherence(mju_norm3(dx), L), sigma, p->s.xi[k], vb[k]);
     }
 }
 
 /* After a physics step: each body's unit turbulence moves on (exact Gauss-Markov step). */
 static void advance_turbulence(Plant *p) {
-    double a = exp(-p->dt / R[VR_TURBULENCE_TIME_CONSTANT]), bq = sqrt(1.0 - a * a);
+    double a = exp(-p->dt / R[VR_TURBULENCE_CORRELATION_TIME]);
     for (int k = 0; k < p->nh; k++)
-        for (int i = 0; i < 3; i++) p->s.xi[k][i] = a * p->s.xi[k][i] + bq * fmu_rng_normal(&p->s.rng_flow);
+        for (int i = 0; i < 3; i++)
+            p->s.xi[k][i] = gauss_markov_step(p->s.xi[k][i], a, fmu_rng_normal(&p->s.rng_flow));
 }
 
 static void accel_stage(Plant *p) {
@@ -919,8 +919,8 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     }
     for (int i = 0; i < NJ; i++)
         if (!isfinite(R[VR_TAU + i])) { LOGE("%s is not finite", REAL_NAMES[VR_TAU + i]); return fmi2Error; }
-    if (p->on.coherence && !(R[VR_TURBULENCE_TIME_CONSTANT] > 0.0)) {
-        LOGE("turbulence_time_constant = %g s must be > 0", R[VR_TURBULENCE_TIME_CONSTANT]);
+    if (p->on.coherence && !(R[VR_TURBULENCE_CORRELATION_TIME] > 0.0)) {
+        LOGE("turbulence_correlation_time = %g s must be > 0", R[VR_TURBULENCE_CORRELATION_TIME]);
         return fmi2Error;
     }
     volatile fmi2Status status_ = fmi2OK;

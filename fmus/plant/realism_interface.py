@@ -62,7 +62,7 @@ def realism_variables() -> list[ScalarVariable]:
     v.append(ScalarVariable("turbulence_std", "input", start=0.0, unit="m/s",
                             description="standard deviation of the turbulence per axis (the "
                                         "flow's); used by realism_flow_coherence"))
-    v.append(ScalarVariable("turbulence_time_constant", "input", start=1.0, unit="s",
+    v.append(ScalarVariable("turbulence_correlation_time", "input", start=1.0, unit="s",
                             description="correlation time of the turbulence (the flow's), > 0"))
     v.append(ScalarVariable("turbulence_length_scale", "input", start=0.0, unit="m",
                             description="integral length scale L of the turbulence (the "

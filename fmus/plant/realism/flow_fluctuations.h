@@ -35,6 +35,20 @@ static double coherence(double distance, double length_scale) {
     return length_scale > 0.0 ? exp(-distance / length_scale) : 1.0;
 }
 
+/* The current a body sees: vc the current at the probe, vt its turbulent part, rho the body's
+ * correlation with the probe, sigma the turbulence's standard deviation, xi the body's own
+ * unit turbulence. */
+static void body_current(const double vc[3], const double vt[3], double rho, double sigma,
+                         const double xi[3], double out[3]) {
+    double rest = sqrt(fmax(0.0, 1.0 - rho * rho));
+    for (int i = 0; i < 3; i++) out[i] = vc[i] + (rho - 1.0) * vt[i] + rest * sigma * xi[i];
+}
+
+/* One exact step of a unit first-order Gauss-Markov process: a = exp(-dt / tau), w ~ N(0, 1). */
+static double gauss_markov_step(double x, double a, double w) {
+    return a * x + sqrt(1.0 - a * a) * w;
+}
+
 /* Lift (N, {B}) on a cylinder of axis `axis` (unit) in relative flow v_rel (body velocity minus
  * water); advances the phase over dt with the unit normal draw w. */
 static void shedding_lift(const Shedding *sh, double rho, const double axis[3],
