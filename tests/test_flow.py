@@ -87,7 +87,8 @@ def test_validates_and_has_no_inputs(flow):
     assert validate_fmu(str(path)) == []
     assert not [v for v in md.modelVariables if v.causality == "input"]
     outs = {u.variable.name: u for u in md.outputs}
-    assert set(outs) == set(V)
+    assert set(outs) == set(V) | {f"v_turbulence_B[{i}]" for i in (1, 2, 3)} | {
+        "turbulence_std", "turbulence_correlation_time", "turbulence_length_scale"}
     assert all(not u.dependencies for u in outs.values())
     assert all(md.modelVariables[[v.name for v in md.modelVariables].index(n)].unit == "m/s"
                for n in V)
