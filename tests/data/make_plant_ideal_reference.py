@@ -50,7 +50,7 @@ def closed_loop_inputs() -> tuple[np.ndarray, np.ndarray]:
     return tau, current
 
 
-def replay(fmu_path, tau, current, ints=None, reals=None):
+def replay(fmu_path, tau, current, ints=None, reals=None, bools=None):
     """Outputs (n + 1 rows: initial, then after each step) of the plant fed tau, current."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -66,6 +66,8 @@ def replay(fmu_path, tau, current, ints=None, reals=None):
         fmu.setInteger([vr[name]], [int(value)])
     for name, value in {**PLANT_REALS, **(reals or {})}.items():
         fmu.setReal([vr[name]], [float(value)])
+    for name, value in (bools or {}).items():
+        fmu.setBoolean([vr[name]], [bool(value)])
     fmu.exitInitializationMode()
     outs = [vr[n] for n in vr if n.split("[")[0] in OUTPUTS]
     names = [n for n in vr if n.split("[")[0] in OUTPUTS]

@@ -1,0 +1,396 @@
+"""plant.fmu's realistic preset (issue 10): each realism term, alone, changes what it should and
+nothing else; with every term off the realistic preset is the ideal plant. Expectations are
+computed independently: from the ideal plant's own trajectory (what a sensor, a delay or an
+encoder does to it), from MuJoCo (inertias, forward kinematics), from closed forms (filters,
+resonance, friction levels) and from fmus/plant/contact_model.py."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy import optimize, signal
+
+from data.make_plant_ideal_reference import digest, replay
+from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only
+
+from fmus.plant import contact_model as cm
+from fmus.plant import model as pm
+from fmus.plant import realism as rl
+from fmus.plant.realism_interface import PRESETS
+
+REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
+                    "plant_ideal_reference.npz")
+FREE = {"pipe_enabled": 0, **NOISE_OFF}
+IN_AIR = {"water_density": 0.0}
+
+
+@pytest.fixture(scope="module")
+def fmu(built_fmus):
+    return built_fmus["plant"]
+
+
+@pytest.fixture(scope="module")
+def mj():
+    m = pm.load_model()
+    return m, mujoco.MjData(m)
+
+
+def hold_torque(q, rho=pm.RHO_WATER, current=(0.0, 0.0, 0.0)):
+    return pm.static_hold_torque(q, current, rho=rho)
+
+
+def run(fmu, params, torques, outputs=("q", "qd"), h=0.001, **inputs):
+    """Outputs after each step of a torque sequence (rows)."""
+    p = Plant(fmu, **params)
+    rows = {name: [] for name in outputs}
+    for tau in torques:
+        p.step(h, tau=tau, **inputs)
+        for name in outputs:
+            rows[name].append(p.get(name))
+    p.close()
+    return {name: np.array(v) for name, v in rows.items()}
+
+
+SWING = [np.array([4.0, 25.0 + 10 * math.sin(0.02 * k), 9.0, 0.5, -0.6, 0.3]) for k in range(300)]
+
+
+# ---- the presets ---------------------------------------------------------------------------------
+def test_realistic_with_every_term_off_is_the_ideal_plant_bit_for_bit(fmu):
+    if str(REFERENCE["mujoco"]) != mujoco.__version__:
+        pytest.skip("the reference needs the MuJoCo it was made with")
+    current = np.repeat(REFERENCE["v_current_B"], int(REFERENCE["current_every"]), axis=0)
+    rows, _ = replay(fmu, REFERENCE["tau"], current, ints={"preset": PRESETS["realistic"]},
+                     bools=ALL_TERMS_OFF)
+    assert digest(rows) == str(REFERENCE["sha256"])
+
+
+def test_the_default_preset_is_ideal_and_realistic_changes_the_arm(fmu):
+    ideal = run(fmu, FREE, SWING)
+    realistic = run(fmu, {**FREE, "preset": PRESETS["realistic"]}, SWING)
+    assert np.array_equal(ideal["q"], run(fmu, {**FREE, "preset": PRESETS["ideal"]}, SWING)["q"])
+    assert np.abs(realistic["q"] - ideal["q"]).max() > 1e-3
+
+
+# ---- joint sensing -------------------------------------------------------------------------------
+def test_encoder_quantises_q_and_leaves_the_dynamics_alone(fmu, mj):
+    counts = 4096  # coarse, so that the steps are plain to see
+    quantum = 2 * math.pi / counts
+    ideal = run(fmu, FREE, SWING, outputs=("q", "qd", "p_ee_B"))
+    enc = run(fmu, {**FREE, **only("realism_encoder"), "encoder_counts": counts}, SWING,
+              outputs=("q", "qd", "p_ee_B"))
+    np.testing.assert_array_equal(enc["q"], np.round(ideal["q"] / quantum) * quantum)
+    assert np.abs(enc["q"] / quantum - np.round(enc["q"] / quantum)).max() < 1e-9
+    assert len(np.unique(enc["q"][:, 1])) < len(np.unique(ideal["q"][:, 1]))  # steps in q
+    np.testing.assert_array_equal(enc["qd"], ideal["qd"])  # velocity from elsewhere here
+    m, d = mj  # the pose outputs are the forward kinematics of the encoder readings
+    d.qpos[:] = enc["q"][-1]
+    mujoco.mj_kinematics(m, d)
+    np.testing.assert_allclose(enc["p_ee_B"][-1], d.site_xpos[m.site(pm.TOOL_SITE).id], atol=1e-12)
+    assert np.abs(enc["p_ee_B"][-1] - ideal["p_ee_B"][-1]).max() > 0.0
+
+
+def test_joint_sampling_delays_q_one_sample_and_differentiates_it(fmu):
+    ideal = run(fmu, FREE, SWING)
+    period, cutoff = 0.002, 100.0
+    js = run(fmu, {**FREE, **only("realism_joint_sampling"), "joint_sample_period": period,
+                   "velocity_filter_cutoff": cutoff}, SWING)
+    # samples every 2 ms (every second 1 ms output); each published one sample late
+    q_true = np.vstack([pm.home_q0(), ideal["q"]])  # q at t = 0, 1, 2, ... ms
+    samples = q_true[0::2]                            # acquired at 0, 2, 4, ... ms
+    alpha = 1 - math.exp(-2 * math.pi * cutoff * period)
+    vel = np.zeros_like(samples)
+    for j in range(1, len(samples)):
+        vel[j] = vel[j - 1] + alpha * ((samples[j] - samples[j - 1]) / period - vel[j - 1])
+    for k in range(1, len(SWING) + 1):  # output after step k (t = k ms)
+        j = k // 2                      # last sample instant at or before t
+        expect_q = samples[j - 1] if j >= 1 else samples[0]
+        expect_qd = vel[j - 1] if j >= 1 else vel[0]
+        np.testing.assert_allclose(js["q"][k - 1], expect_q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(js["qd"][k - 1], expect_qd, rtol=1e-9, atol=1e-9)
+    assert np.abs(js["qd"][-1] - ideal["qd"][-1]).max() > 1e-3  # not the true velocity
+
+
+# ---- actuation -----------------------------------------------------------------------------------
+def test_command_delay_is_a_time_shift_of_the_torque(fmu):
+    delayed_params = {**FREE, **only("realism_command_delay"), "command_delay": 0.002}
+    p = Plant(fmu, **delayed_params)
+    hold = p.get("tau_motor")  # the drives held the arm before the start
+    p.close()
+    delayed = run(fmu, delayed_params, SWING, outputs=("q", "tau_motor"))
+    shifted = run(fmu, FREE, [hold, hold] + SWING[:-2], outputs=("q", "tau_motor"))
+    np.testing.assert_array_equal(delayed["q"], shifted["q"])
+    np.testing.assert_array_equal(delayed["tau_motor"], shifted["tau_motor"])
+    assert np.abs(delayed["q"] - run(fmu, FREE, SWING)["q"]).max() > 1e-4
+
+
+def test_torque_loop_bandwidth_and_torque_limit(fmu):
+    f, zeta = 150.0, 0.5
+    params = {**FREE, **only("realism_torque_loop"), "torque_bandwidth": f,
+              "torque_loop_order": 2, "torque_loop_damping": zeta, "brake": True}
+    p = Plant(fmu, **params)
+    tau0 = p.get("tau_motor")
+    cmd = tau0 + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 2.0])
+    out = []
+    for _ in range(30):
+        p.step(0.001, tau=cmd)
+        out.append(p.get("tau_motor")[5] - tau0[5])
+    p.close()
+    w = 2 * math.pi * f
+    t = 0.001 * np.arange(31)
+    _, y = signal.step(([w * w], [1, 2 * zeta * w, w * w]), T=t)
+    np.testing.assert_allclose(out, 2.0 * y[1:], rtol=1e-6, atol=1e-9)
+    # a command beyond the motor limit gives the limit
+    p = Plant(fmu, **{**params, "torque_bandwidth": 0.0})
+    p.step(0.001, tau=[0, 0, 0, 0, 0, 1e3])
+    assert p.get("tau_motor")[5] == pm.load_model().actuator_ctrlrange[5, 1]
+    p.close()
+
+
+def test_elasticity_is_a_resonance_at_the_two_mass_frequency(fmu, mj):
+    """j1 turns about the vertical: a torque pulse sets link and motor swinging against the
+    harmonic drive at w^2 = K (1 / J_m + 1 / J_link), J_link from MuJoCo without the armature."""
+    m, d = mj
+    q0 = pm.home_q0()
+    d.qpos[:] = q0
+    arm = m.dof_armature.copy()
+    m.dof_armature[:] = 0.0
+    mujoco.mj_forward(m, d)
+    M = np.zeros((6, 6))
+    mujoco.mj_fullM(m, d, M)
+    m.dof_armature[:] = arm
+    j_link = M[0, 0]
+    k, jm = rl.JOINT_STIFFNESS[0], rl.MOTOR_INERTIA[0]
+    f_expected = math.sqrt(k * (1 / jm + 1 / j_link)) / (2 * math.pi)
+    hold = hold_torque(q0, rho=0.0)
+    params = {**FREE, **IN_AIR, **only("realism_elasticity"), "physics_dt": 1e-4,
+              "n_substeps": 10}
+    pulse = [hold + np.array([40.0, 0, 0, 0, 0, 0])] * 30 + [hold] * 400
+    out = run(fmu, params, pulse)["qd"][30:, 0]
+    t = 0.001 * np.arange(len(out))
+    model = lambda t, a, zeta_w, w, ph, c0, c1: a * np.exp(-zeta_w * t) * np.sin(w * t + ph) + c0 + c1 * t  # noqa: E731
+    freq = np.fft.rfftfreq(len(out), 0.001)
+    spectrum = np.abs(np.fft.rfft(out - np.polyval(np.polyfit(t, out, 2), t)))
+    peak = freq[np.argmax(np.where(freq > 5.0, spectrum, 0.0))]  # above the slow drift
+    popt, _ = optimize.curve_fit(model, t, out, p0=[0.1, 5.0, 2 * math.pi * peak, 0.0, out.mean(), 0.0],
+                                 maxfev=20000)
+    assert abs(popt[2]) / (2 * math.pi) == pytest.approx(f_expected, rel=0.03)
+    assert abs(popt[0]) > 1e-3  # a real oscillation
+    rigid = run(fmu, {**FREE, **IN_AIR, "physics_dt": 1e-4, "n_substeps": 10}, pulse)["qd"][30:, 0]
+    band = np.abs(freq - f_expected) < 0.2 * f_expected
+
+    def at_resonance(x):
+        return np.abs(np.fft.rfft(x - np.polyval(np.polyfit(t, x, 2), t)))[band].max()
+
+    assert at_resonance(rigid) < 0.2 * at_resonance(out)  # the rigid arm has no such mode
+
+
+def test_stribeck_friction_breaks_away_above_coulomb(fmu):
+    """j1 (vertical axis, no gravity torque) held by its friction: 3 % below the breakaway
+    torque it stays (MuJoCo's dry-friction constraint creeps by micro-radians), 3 % above it
+    slides away; a torque between the Coulomb and the breakaway level cannot start it from
+    rest, but keeps it sliding once it moves (the Stribeck fall of the friction)."""
+    q0 = pm.home_q0()
+    hold = hold_torque(q0, rho=0.0)
+    fs, fc = rl.FRICTION_BREAKAWAY[0], rl.FRICTION_COULOMB[0]
+    params = {**FREE, **IN_AIR, **only("realism_friction")}
+    torque = lambda t1: [hold + np.array([t1, 0, 0, 0, 0, 0])]  # noqa: E731
+    below = run(fmu, params, torque(0.97 * fs) * 1500)
+    above = run(fmu, params, torque(1.03 * fs) * 1500)
+    assert abs(below["q"][-1, 0] - q0[0]) < 1e-4
+    assert above["q"][-1, 0] - q0[0] > 1e-2
+    middle = 0.5 * (fs + fc)
+    from_rest = run(fmu, params, torque(middle) * 1000)
+    assert abs(from_rest["q"][-1, 0] - q0[0]) < 1e-4
+    kicked = run(fmu, params, torque(3 * fs) * 100 + torque(middle) * 1000)
+    assert kicked["qd"][-1, 0] > 0.5 * kicked["qd"][100, 0] > 0.0  # still sliding
+    # the cause is the Stribeck fall: with breakaway = Coulomb the middle torque starts it
+    flat = run(fmu, {**params, "friction_breakaway": list(rl.FRICTION_COULOMB)}, torque(middle) * 1000)
+    assert flat["q"][-1, 0] - q0[0] > 1e-2
+
+
+# ---- F/T sensor ----------------------------------------------------------------------------------
+def test_ft_sensor_antialiasing_sampling_and_resolution(fmu, mj):
+    """A held arm in a current that starts at t = 20 ms: the drag reading follows a
+    second-order Butterworth of the step, sampled every 2 ms, rounded to the resolution."""
+    m, d = mj
+    q = pm.home_q0()
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    R_S = d.site_xmat[m.site(pm.SENSOR_SITE).id].reshape(3, 3)
+    current = R_S @ np.array([0.0, 0.0, -1.0])
+    dt, fc, period = 5e-4, 100.0, 0.002
+    base = {**FREE, "brake": True}
+    true = run(fmu, {**base, "ft_cutoff": 0.0}, [np.zeros(6)] * 60, outputs=("ft_raw_S",),
+               v_current_B=current)  # the reading without any filter: the true wrench
+    # the current is set from the first step on: the true wrench steps at t = 0
+    p = Plant(fmu, **{**base, "ft_cutoff": 0.0})
+    w0 = p.get("ft_raw_S")
+    p.close()
+    w1 = true["ft_raw_S"][-1]
+    sampled = run(fmu, {**base, **only("realism_ft_sampling"), "brake": True, "ft_cutoff": fc,
+                        "ft_sample_period": period}, [np.zeros(6)] * 60, outputs=("ft_raw_S",),
+                  v_current_B=current)["ft_raw_S"]
+    res = np.array(rl.FT_RESOLUTION)
+    assert np.abs(sampled / res - np.round(sampled / res)).max() < 1e-6
+    b, a = signal.butter(2, fc, fs=1 / dt)
+    n = 60 * 2
+    x = np.vstack([np.repeat(w1[None, :], n, axis=0)])
+    y = np.array([signal.lfilter(b, a, x[:, i], zi=signal.lfilter_zi(b, a) * w0[i])[0]
+                  for i in range(6)]).T
+    every = int(round(period / dt))
+    for k in range(60):          # output after step k + 1 (physics step 2 (k + 1))
+        last = (2 * (k + 1) // every) * every  # physics steps up to the last sample
+        expect = np.round((y[last - 1] if last else w0) / res) * res
+        np.testing.assert_allclose(sampled[k], expect, rtol=0, atol=1.0001 * res.max())
+        assert np.all(np.abs(sampled[k] - expect) <= 1.0001 * res)
+    assert np.abs(sampled[0] - w0).max() < np.abs(w1 - w0).max() * 0.5  # band-limited
+
+
+def test_ft_temperature_drift_is_correlated_across_axes_and_has_its_statistics(fmu):
+    params = {**FREE, **only("realism_ft_temperature"), "brake": True, "ft_temp_time_constant": 0.5}
+    ref = Plant(fmu, **FREE, brake=True)
+    w = ref.get("ft_raw_S")
+    ref.close()
+    out = run(fmu, params, [np.zeros(6)] * 3000, outputs=("ft_raw_S",), h=0.02)["ft_raw_S"]
+    drift = out - w
+    std = np.array(rl.FT_TEMP_DRIFT_STD)
+    np.testing.assert_allclose(drift.std(axis=0), std, rtol=0.3)
+    u = drift / std  # one temperature drives every axis
+    np.testing.assert_allclose(u, np.repeat(u[:, :1], 6, axis=1), atol=1e-6)
+
+
+# ---- contact ---------------------------------------------------------------------------------------
+def press_controller(m, d, x_ref, f_press):
+    """Joint torques: static hold + J^T (stiff lateral/orientation hold, force -f_press along
+    z_B, damping), as tests/test_plant.py presses."""
+    t = m.site(pm.TOOL_SITE).id
+    jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
+
+    def tau(q, qd):
+        hold = pm.static_hold_torque(q, model=m, data=d)
+        d.qpos[:], d.qvel[:] = q, qd
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_jacSite(m, d, jp, jr, t)
+        x, Rt = d.site_xpos[t], d.site_xmat[t].reshape(3, 3)
+        v, w = jp @ qd, jr @ qd
+        f = np.array([2000.0 * (x_ref[0] - x[0]) - 80.0 * v[0],
+                      2000.0 * (x_ref[1] - x[1]) - 80.0 * v[1], -f_press - 80.0 * v[2]])
+        torque = 40.0 * (np.cross(Rt[:, 2], [0, 0, -1.0]) + 0.5 * np.cross(Rt[:, 0], [-1.0, 0, 0])) - 2.0 * w
+        return hold + jp.T @ f + jr.T @ torque
+
+    return tau
+
+
+def press(fmu, mj, material, extra=None, f_press=10.0):
+    """Pressing square on the pipe's apex; (normal force, wall penetration) at the end."""
+    m, d = mj
+    q0 = pm.home_q0()
+    d.qpos[:] = q0
+    mujoco.mj_kinematics(m, d)
+    tip0 = d.site_xpos[m.site(pm.TOOL_SITE).id].copy()
+    top = tip0[2] - 0.002
+    p = Plant(fmu, **{**NOISE_OFF, "pipe_material": material, "pipe_pos_B": [tip0[0], 0.0, top - pm.PIPE_RADIUS],
+                      **(extra or {})})
+    ctrl = press_controller(m, d, tip0, f_press)
+    q, qd = q0, np.zeros(6)
+    for _ in range(1500):
+        p.step(0.001, tau=ctrl(q, qd))
+        q, qd = p.get("q"), p.get("qd")
+    fn, tip, inc = p.get("contact_force_n"), p.get("p_ee_B"), p.get("in_contact")
+    p.close()
+    assert inc == 1.0
+    return fn, top - tip[2]
+
+
+@pytest.mark.parametrize("material", [2, 4])
+def test_shell_contact_stiffness_measured_by_a_press(fmu, mj, material):
+    mat = pm.pipe_materials()[material]
+    phys = pm._numeric(pm.load_model(), f"pipe_physics:{material}")
+    k_expected, _ = cm.realistic_contact(mat.youngs_modulus, mat.poisson, mat.thickness, phys[3],
+                                         rl.PROBE_HOLDER_STIFFNESS, rl.PROBE_HOLDER_LOSS_FACTOR,
+                                         pm.M_REF)
+    fn, depth = press(fmu, mj, material, only("realism_shell_contact"))
+    assert fn == pytest.approx(10.0, rel=0.25)
+    assert fn / depth == pytest.approx(k_expected, rel=0.05)
+    assert k_expected > 5 * mat.stiffness  # stiffer than the ideal preset's ring table
+    # the specimen's own wall sets it: a thinner wall is softer, by the shell formula
+    thin = 0.8 * mat.thickness
+    k_thin, _ = cm.realistic_contact(mat.youngs_modulus, mat.poisson, thin, phys[3],
+                                     rl.PROBE_HOLDER_STIFFNESS, rl.PROBE_HOLDER_LOSS_FACTOR, pm.M_REF)
+    fn2, depth2 = press(fmu, mj, material, {**only("realism_shell_contact"), "pipe_wall_thickness": thin})
+    assert fn2 / depth2 == pytest.approx(k_thin, rel=0.05)
+
+
+# ---- flow ------------------------------------------------------------------------------------------
+def test_flow_coherence_leaves_the_probe_and_decorrelates_the_arm(fmu):
+    """The probe is the flow's reference point: its reading is untouched; the arm's links see a
+    turbulence of their own, so the arm moves differently."""
+    rng = np.random.default_rng(4)
+    gusts = 0.05 * rng.standard_normal((400, 3))
+    inputs = lambda k: {"v_current_B": np.array([0.0, -0.5, 0.0]) + gusts[k // 10],  # noqa: E731
+                        "v_turbulence_B": gusts[k // 10], "turbulence_std": 0.05,
+                        "turbulence_correlation_time": 0.5, "turbulence_length_scale": 0.3}
+
+    def go(params, brake):
+        p = Plant(fmu, **{**FREE, **params, "brake": brake})
+        hold = hold_torque(pm.home_q0(), current=(0.0, -0.5, 0.0))
+        rows = []
+        for k in range(400):
+            p.step(0.001, tau=hold, **inputs(k))
+            rows.append(np.r_[p.get("ft_raw_S"), p.get("q")])
+        p.close()
+        return np.array(rows)
+
+    coherent, partial = go({}, True), go(only("realism_flow_coherence"), True)
+    np.testing.assert_array_equal(coherent[:, :6], partial[:, :6])
+    free_c, free_p = go({}, False), go(only("realism_flow_coherence"), False)
+    assert np.abs(free_c[:, 6:] - free_p[:, 6:]).max() > 1e-6
+
+
+def test_vortex_shedding_lift_on_the_held_probe(fmu, mj):
+    """Flow across the probe (along -y_B, the probe pointing down): the sensor feels a lift
+    along z_probe x flow at f = St U / D with the RMS C_L q D l."""
+    m, d = mj
+    d.qpos[:] = pm.home_q0()
+    mujoco.mj_kinematics(m, d)
+    R_S = d.site_xmat[m.site(pm.SENSOR_SITE).id].reshape(3, 3)
+    speed = 0.5
+    flow = np.array([0.0, -speed, 0.0])
+    lift_dir_S = R_S.T @ np.cross(R_S[:, 2], flow / speed)
+    n = 16000
+    out = run(fmu, {**FREE, **only("realism_vortex_shedding"), "brake": True},
+              [np.zeros(6)] * n, outputs=("ft_raw_S",), v_current_B=flow)["ft_raw_S"]
+    lift = out[:, :3] @ lift_dir_S
+    st, cl, _ = pm._numeric(m, "shedding:probe")
+    dia, span = 0.03, 0.115
+    assert np.std(lift) == pytest.approx(cl * 0.5 * 1000 * speed**2 * dia * span, rel=0.15)
+    f, pxx = signal.welch(lift - lift.mean(), fs=1000.0, nperseg=8192)
+    assert f[np.argmax(pxx)] == pytest.approx(st * speed / dia, rel=0.08)
+    plain = run(fmu, {**FREE, "brake": True}, [np.zeros(6)] * 200, outputs=("ft_raw_S",),
+                v_current_B=flow)["ft_raw_S"]
+    assert np.std(plain[:, :3] @ lift_dir_S) < 1e-9
+
+
+# ---- brake -----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("preset", ["ideal", "realistic"])
+def test_brake_holds_the_arm_and_releases_it(fmu, preset):
+    q0 = pm.home_q0()
+    p = Plant(fmu, **{**FREE, "preset": PRESETS[preset], "brake": True})
+    ft0 = p.get("ft_raw_S")
+    for _ in range(300):
+        p.step(0.001, tau=np.zeros(6), v_current_B=[0.0, -0.5, 0.0])
+    if preset == "ideal":
+        np.testing.assert_array_equal(p.get("q"), q0)
+        np.testing.assert_array_equal(p.get("qd"), np.zeros(6))
+    else:  # the encoders read the held joints
+        assert np.abs(p.get("q") - q0).max() < 2 * math.pi / rl.ENCODER_COUNTS
+        assert np.abs(p.get("qd")).max() < 1e-9
+    assert np.abs(p.get("ft_raw_S") - ft0).max() > 1e-3  # the drag of the current is felt
+    p.set(brake=False)
+    for _ in range(100):
+        p.step(0.001, tau=np.zeros(6))  # released with no torque: it sinks
+    assert np.abs(p.get("q") - q0).max() > 1e-3
+    p.close()
