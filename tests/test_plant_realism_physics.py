@@ -200,7 +200,7 @@ def test_a_lifted_probe_times_the_water_gap_too_and_a_light_press_a_film(lib):
     seated, _ = echo(lib, force=1e3)
     lifted, a = echo(lib, gap=1e-3, force=0.0)
     film = 5e-5  # the film under a face that just touches
-    assert lifted - seated == pytest.approx(2 * (1e-3 + film) / c0, rel=1e-6)
+    assert lifted - seated == pytest.approx(2 * 1e-3 / c0, rel=1e-6)
     assert 0.0 < a < 1.0
     light, a2 = echo(lib, force=2.0)
     assert light - seated == pytest.approx(2 * film * math.exp(-2.0 / PROBE[4]) / c0, rel=1e-6)

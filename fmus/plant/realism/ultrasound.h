@@ -3,8 +3,8 @@
  * The probe is a pulse-echo contact transducer (frequency f, element diameter D, wear face of
  * acoustic impedance Z_p) on the pipe wall (thickness d, longitudinal velocity c_w(T) =
  * c_20 + slope (T - 293.15 K), impedance Z_w = rho c_w), coupled by a water layer of thickness
- * h (the water gap when lifted, plus the film under the face, h_0 exp(-F / F_seat), that a
- * firmer press squeezes out; water velocity c_0(T) by Marczak's fit). Tilt theta_i between the
+ * h: the water gap when lifted, or, touching, the film under the face, h_0 exp(-F / F_seat),
+ * that a firmer press squeezes out (water velocity c_0(T) by Marczak's fit). Tilt theta_i between the
  * beam (the probe axis) and the wall normal refracts the beam in the wall by Snell's law,
  * sin theta_t = (c_w / c_0) sin theta_i. The gauge times the back-wall echo from the face:
  *
@@ -62,7 +62,9 @@ static void ultrasonic_echo(const UltrasonicProbe *pr, double wall, double c_wal
     double s = c_wall / c0 * sin(tilt);
     if (!(tilt >= 0.0 && tilt < 0.5 * M_PI) || s >= 1.0 || wall <= 0.0) return;
     double cos_t = sqrt(1.0 - s * s), cos_i = cos(tilt);
-    double h = gap + WATER_FILM_MAX * exp(-(force > 0.0 ? force : 0.0) / pr->seat_force);
+    /* a lifted probe looks through the water gap; a touching one through the film its press
+     * leaves */
+    double h = gap > 0.0 ? gap : WATER_FILM_MAX * exp(-(force > 0.0 ? force : 0.0) / pr->seat_force);
     double zw = rho_wall * c_wall;
     *time = 2.0 * h / (c0 * cos_i) + 2.0 * wall / (c_wall * cos_t);
     double a6 = asin(fmin(1.0, 0.514 * c0 / (pr->frequency * pr->diameter)));
