@@ -1,10 +1,12 @@
-"""Wall time of plant.fmu per simulated second at a 1 ms communication step.
+"""Wall time of plant.fmu per simulated second at a 1 ms communication step, for the ideal and
+the realistic preset (every realism term on).
 
 Calls the FMU through fmpy's raw ctypes functions (fmi2SetReal / fmi2DoStep / fmi2GetReal),
 i.e. the cost a lean master pays, and prints medians over repeats.  Target (issue 3):
 <= 25 ms per simulated second (>= 40x real time).
 
-    python bench/bench_plant.py [--seconds 2] [--repeats 5] [--fmu build/fmus/plant.fmu]
+    python bench/bench_plant.py [--seconds 2] [--repeats 5] [--preset ideal realistic]
+                                [--fmu build/fmus/plant.fmu]
 """
 
 from __future__ import annotations
@@ -21,7 +23,11 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 
-def open_plant(path: Path, pipe_enabled: int = 1, physics_dt: float | None = None):
+PRESETS = {"ideal": 0, "realistic": 1}
+
+
+def open_plant(path: Path, pipe_enabled: int = 1, physics_dt: float | None = None,
+               preset: str = "ideal"):
     md = read_model_description(str(path))
     unzip = extract(str(path))
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
@@ -31,6 +37,7 @@ def open_plant(path: Path, pipe_enabled: int = 1, physics_dt: float | None = Non
     fmu.enterInitializationMode()
     vr = {v.name: v.valueReference for v in md.modelVariables}
     fmu.setInteger([vr["pipe_enabled"]], [pipe_enabled])
+    fmu.setInteger([vr["preset"]], [PRESETS[preset]])
     if physics_dt:
         fmu.setReal([vr["physics_dt"]], [physics_dt])
     fmu.exitInitializationMode()
@@ -42,11 +49,11 @@ HOLD_TAU = (0.0,) * 6  # replaced in main() by the torque holding the home pose 
 
 
 def run(path: Path, seconds: float, h: float = 0.001, pipe_enabled: int = 1,
-        physics_dt: float | None = None) -> tuple[float, float]:
+        physics_dt: float | None = None, preset: str = "ideal") -> tuple[float, float]:
     """Wall seconds per simulated second: each step sets tau[1..6], v_current_B[1..3], steps,
     and reads all 46 Real outputs (what a co-simulation master does).  The arm holds its home
     pose against gravity, buoyancy and a 0.5 m/s current (constant torques)."""
-    fmu, vr, unzip = open_plant(path, pipe_enabled, physics_dt)
+    fmu, vr, unzip = open_plant(path, pipe_enabled, physics_dt, preset)
     ins = [vr[f"tau[{i}]"] for i in range(1, 7)] + [vr[f"v_current_B[{i}]"] for i in range(1, 4)]
     outs = [v for n, v in vr.items() if n.split("[")[0] in (
         "q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B", "contact_force_n",
@@ -82,6 +89,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--physics-dt", type=float, nargs="+", default=[0.0005, 0.001],
                     help="physics steps to measure (s); 0.0005 is the FMU default")
+    ap.add_argument("--preset", nargs="+", default=list(PRESETS), choices=list(PRESETS))
     args = ap.parse_args()
     path = args.fmu
     global HOLD_TAU
@@ -93,16 +101,18 @@ def main() -> None:
 
         path, _ = registry.build("plant")
     print(f"(machine load average: {os.getloadavg()[0]:.2f})")
-    for dt in args.physics_dt:
-        for label, pipe in (("pipe contact on", 1), ("pipe disabled", 0)):
-            samples = [run(path, args.seconds, pipe_enabled=pipe, physics_dt=dt)
-                       for _ in range(args.repeats)]
-            wall = statistics.median(s[0] for s in samples) * 1e3
-            cpu = statistics.median(s[1] for s in samples) * 1e3
-            print(f"plant.fmu, 1 ms communication step, physics_dt {dt * 1e3:g} ms, {label}: "
-                  f"median wall {wall:.2f} ms per simulated second ({1e3 / wall:.0f}x real time), "
-                  f"CPU {cpu:.2f} ms; {args.repeats} repeats of {args.seconds:g} s, wall min "
-                  f"{min(s[0] for s in samples) * 1e3:.2f} max {max(s[0] for s in samples) * 1e3:.2f}")
+    cases = [(preset, dt, label, pipe) for preset in args.preset for dt in args.physics_dt
+             for label, pipe in (("pipe contact on", 1), ("pipe disabled", 0))]
+    for preset, dt, label, pipe in cases:
+        samples = [run(path, args.seconds, pipe_enabled=pipe, physics_dt=dt, preset=preset)
+                   for _ in range(args.repeats)]
+        wall = statistics.median(s[0] for s in samples) * 1e3
+        cpu = statistics.median(s[1] for s in samples) * 1e3
+        print(f"plant.fmu {preset}, 1 ms communication step, physics_dt {dt * 1e3:g} ms, {label}: "
+              f"median wall {wall:.2f} ms per simulated second ({1e3 / wall:.0f}x real time), "
+              f"CPU {cpu:.2f} ms; {args.repeats} repeats of {args.seconds:g} s, wall min "
+              f"{min(s[0] for s in samples) * 1e3:.2f} max {max(s[0] for s in samples) * 1e3:.2f}")
+
 
 if __name__ == "__main__":
     main()
