@@ -7,6 +7,7 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from cosim.fmu_instance import make_callbacks
 from fmus.plant.realism_interface import PRESETS, TERMS
 
 NOISE_OFF = {"ft_noise_std": [0.0] * 6, "ft_bias_S": [0.0] * 6, "ft_drift_rate": [0.0] * 6}
@@ -21,7 +22,8 @@ def only(*terms: str) -> dict:
 class Plant:
     _unzipped: dict = {}
 
-    def __init__(self, path, **params):
+    def __init__(self, path, messages: list | None = None, **params):
+        """``messages``: a list that collects the FMU's log (the instance logs everything)."""
         path = str(path)
         self.md = read_model_description(path)
         if path not in Plant._unzipped:
@@ -29,7 +31,11 @@ class Plant:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=Plant._unzipped[path],
                              modelIdentifier="plant", instanceName="plant")
-        self.fmu.instantiate()
+        if messages is None:
+            self.fmu.instantiate()
+        else:
+            self._callbacks = make_callbacks("plant", messages, min_status=0)
+            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         self.set(**params)

@@ -394,3 +394,63 @@ def test_brake_holds_the_arm_and_releases_it(fmu, preset):
         p.step(0.001, tau=np.zeros(6))  # released with no torque: it sinks
     assert np.abs(p.get("q") - q0).max() > 1e-3
     p.close()
+
+
+# ---- FMI behaviour of the realistic preset -------------------------------------------------------
+def test_realistic_run_is_deterministic_and_replays_from_a_saved_state(fmu):
+    params = {"preset": PRESETS["realistic"], "seed": 5}
+    current = {"v_current_B": [0.0, -0.5, 0.0], "v_turbulence_B": [0.0, 0.02, 0.0],
+               "turbulence_std": 0.025, "turbulence_correlation_time": 0.5,
+               "turbulence_length_scale": 0.25}
+
+    def outputs(p):
+        names = [v.name for v in p.md.modelVariables if v.causality == "output"]
+        return np.array(p.fmu.getReal([p.vars[n].valueReference for n in names]))
+
+    def go(save_at=None):
+        p = Plant(fmu, **params)
+        rows, state = [], None
+        for k in range(400):
+            if k == save_at:
+                state = p.fmu.getFMUstate()
+            p.step(0.001, tau=SWING[k % len(SWING)], **current)
+            rows.append(outputs(p))
+        return p, np.array(rows), state
+
+    p1, a, state = go(save_at=150)
+    p2, b, _ = go()
+    np.testing.assert_array_equal(a, b)
+    p1.fmu.setFMUstate(state)
+    p1.t = 0.150
+    again = []
+    for k in range(150, 400):
+        p1.step(0.001, tau=SWING[k % len(SWING)], **current)
+        again.append(outputs(p1))
+    np.testing.assert_array_equal(np.array(again), a[150:])
+    p1.fmu.freeFMUstate(state)
+    p1.close()
+    p2.close()
+
+
+@pytest.mark.parametrize("params, named", [
+    ({"command_delay": 0.0007}, "command_delay"),          # not whole physics steps of 0.5 ms
+    ({"command_delay": 0.01}, "command_delay"),            # beyond 5 ms
+    ({"friction_breakaway": 0.1}, "friction_breakaway"),   # below Coulomb
+    ({"joint_sample_period": 0.0003}, "joint_sample_period"),
+    ({"joint_stiffness": 0.0}, "joint_stiffness"),
+    ({"ft_sample_period": 0.0}, "ft_sample_period"),
+])
+def test_bad_realism_parameters_are_refused_naming_them(fmu, params, named):
+    from fmpy.fmi1 import FMICallException
+
+    messages = []
+    with pytest.raises(FMICallException):
+        Plant(fmu, messages=messages, preset=PRESETS["realistic"], **params)
+    assert any(named in m for m in messages), messages
+
+
+def test_preset_outside_its_items_is_refused(fmu):
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException):
+        Plant(fmu, preset=2)

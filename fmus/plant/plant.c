@@ -950,6 +950,11 @@ FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     Snapshot *s = (Snapshot *)state;
     p->s = s->s;
     mj_copyData(p->d, p->m, s->d);
+    /* the Stribeck level lives in the model: it is that of the restored velocity */
+    for (int i = 0; i < NJ && p->on.friction; i++)
+        p->m->dof_frictionloss[i] = stribeck_level(p->d->qvel[i], R[VR_FRICTION_COULOMB + i],
+                                                   R[VR_FRICTION_BREAKAWAY + i],
+                                                   R[VR_FRICTION_STRIBECK_VELOCITY + i]);
     return fmi2OK;
 }
 
