@@ -47,7 +47,9 @@ record:
               plant.echo_amplitude, plant.contact_force_n, plant.probe_tilt, plant.in_contact]
 """
 M = pm.load_model()
-PHYSICS = {k: pm._numeric(M, f"pipe_physics:{k}") for k in range(1, 6)}
+#: [sound velocity at 20 C, its temperature slope, density, loss factor] of each pipe material
+PHYSICS = {k: np.r_[mat.sound_velocity, pm._numeric(M, f"pipe_physics:{k}")]
+           for k, mat in pm.pipe_materials(M).items()}
 WALL = {k: mat.thickness for k, mat in pm.pipe_materials(M).items()}
 K_TABLE = {k: mat.stiffness for k, mat in pm.pipe_materials(M).items()}
 

@@ -308,8 +308,8 @@ def press(fmu, mj, material, extra=None, f_press=10.0):
 @pytest.mark.parametrize("material", [2, 4])
 def test_shell_contact_stiffness_measured_by_a_press(fmu, mj, material):
     mat = pm.pipe_materials()[material]
-    phys = pm._numeric(pm.load_model(), f"pipe_physics:{material}")
-    k_expected, _ = cm.realistic_contact(mat.youngs_modulus, mat.poisson, mat.thickness, phys[3],
+    loss = pm._numeric(pm.load_model(), f"pipe_physics:{material}")[2]
+    k_expected, _ = cm.realistic_contact(mat.youngs_modulus, mat.poisson, mat.thickness, loss,
                                          rl.PROBE_HOLDER_STIFFNESS, rl.PROBE_HOLDER_LOSS_FACTOR,
                                          pm.M_REF)
     fn, depth = press(fmu, mj, material, only("realism_shell_contact"))
@@ -318,7 +318,7 @@ def test_shell_contact_stiffness_measured_by_a_press(fmu, mj, material):
     assert k_expected > 5 * mat.stiffness  # stiffer than the ideal preset's ring table
     # the specimen's own wall sets it: a thinner wall is softer, by the shell formula
     thin = 0.8 * mat.thickness
-    k_thin, _ = cm.realistic_contact(mat.youngs_modulus, mat.poisson, thin, phys[3],
+    k_thin, _ = cm.realistic_contact(mat.youngs_modulus, mat.poisson, thin, loss,
                                      rl.PROBE_HOLDER_STIFFNESS, rl.PROBE_HOLDER_LOSS_FACTOR, pm.M_REF)
     fn2, depth2 = press(fmu, mj, material, {**only("realism_shell_contact"), "pipe_wall_thickness": thin})
     assert fn2 / depth2 == pytest.approx(k_thin, rel=0.05)

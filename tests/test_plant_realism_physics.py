@@ -187,7 +187,7 @@ def test_echo_amplitude_falls_to_half_at_the_beam_half_angle(lib):
 def test_echo_time_follows_the_sound_velocity_of_the_wall_and_its_temperature(lib):
     """A wall at 30 C instead of 20 C: its velocity is lower by the material's slope, and the
     echo takes longer by exactly the velocity ratio (seated probe: no water path)."""
-    slope = pm._numeric(pm.load_model(), "pipe_physics:2")[1]
+    slope = pm._numeric(pm.load_model(), "pipe_physics:2")[0]
     c20, c30 = 5740.0, 5740.0 + 10.0 * slope
     t20, _ = echo(lib, c_wall=c20, force=1e3)
     t30, _ = echo(lib, c_wall=c30, kelvin=303.15, force=1e3)

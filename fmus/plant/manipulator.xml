@@ -21,7 +21,9 @@
        [19:22] I_a      added inertia per axis (kg.m2)
      Pipe materials: numerics pipe_material:K (K = 1..5), layout
        [wall thickness (m), Young's modulus (Pa), Poisson ratio, contact stiffness k (N/m),
-        contact damping c (N.s/m), sliding friction mu, sound velocity (m/s)]
+        contact damping c (N.s/m), sliding friction mu, sound velocity at 20 C (m/s)]
+     and pipe_physics:K, ultrasonic_probe, shedding:probe for the realistic preset and the echo
+     (layouts next to them below).
 -->
 <mujoco model="underwater_manipulator">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
@@ -149,14 +151,14 @@
     <numeric name="pipe_material:3" data="0.0038 193e9 0.29 1.395e5 185.1 0.25 5740"/>
     <numeric name="pipe_material:4" data="0.0060 3.0e9 0.38 9.005e3 94.05 0.35 2380"/>
     <numeric name="pipe_material:5" data="0.0090 3.0e9 0.38 2.995e4 171.5 0.35 2380"/>
-    <!-- acoustics and damping of each pipe material (fmus/plant/README.md, "Ultrasonic echo"):
-         [longitudinal sound velocity at 20 C (m/s), its temperature slope (m/s/K),
-          density (kg/m3), material loss factor] -->
-    <numeric name="pipe_physics:1" data="5740 -1.04 7900 0.001"/>
-    <numeric name="pipe_physics:2" data="5740 -1.04 7900 0.001"/>
-    <numeric name="pipe_physics:3" data="5740 -1.04 7900 0.001"/>
-    <numeric name="pipe_physics:4" data="2380 -3.0 1400 0.02"/>
-    <numeric name="pipe_physics:5" data="2380 -3.0 1400 0.02"/>
+    <!-- more of each pipe material (fmus/plant/README.md, "Ultrasonic echo", "Contact"):
+         [temperature slope of the sound velocity of pipe_material:K (m/s/K; that velocity is at
+          20 C), density (kg/m3), material loss factor] -->
+    <numeric name="pipe_physics:1" data="-1.04 7900 0.001"/>
+    <numeric name="pipe_physics:2" data="-1.04 7900 0.001"/>
+    <numeric name="pipe_physics:3" data="-1.04 7900 0.001"/>
+    <numeric name="pipe_physics:4" data="-3.0 1400 0.02"/>
+    <numeric name="pipe_physics:5" data="-3.0 1400 0.02"/>
     <!-- the thickness probe's transducer: [centre frequency (Hz), element diameter (m),
          acoustic impedance of its wear face (kg/(m2 s)), fractional -6 dB bandwidth,
          force that seats its face (N)] -->

@@ -50,7 +50,7 @@
 #define MAXB 16
 #define HYDRO_N 22
 #define N_MATERIAL 5
-#define N_PIPE_PHYSICS 4
+#define N_PIPE_PHYSICS 3
 #define MAX_COMMAND_DELAY 0.005  /* s */
 #define CONTACT_IMPEDANCE 0.9
 
@@ -464,12 +464,12 @@ static int apply_realism(Plant *p) {
     int mat = p->s.iv[VI_PIPE_MATERIAL];
     const double *mt = p->material[mat - 1], *ph = p->pipe_physics[mat - 1];
     p->wall = R[VR_PIPE_WALL_THICKNESS] > 0.0 ? R[VR_PIPE_WALL_THICKNESS] : mt[0];
-    p->c_wall = ph[0] + ph[1] * (R[VR_WATER_TEMPERATURE] - 293.15);
-    p->rho_wall = ph[2];
+    p->c_wall = mt[6] + ph[0] * (R[VR_WATER_TEMPERATURE] - 293.15);  /* mt[6]: at 20 C */
+    p->rho_wall = ph[1];
     if (on.shell) {
         if (!(R[VR_PROBE_HOLDER_STIFFNESS] > 0.0)) { LOGE("probe_holder_stiffness must be > 0 with realism_shell_contact"); return 0; }
         double k, c, invw = m->body_invweight0[2 * p->body_probe], dimp = CONTACT_IMPEDANCE;
-        realistic_contact(mt[1], mt[2], p->wall, ph[3], p->pipe_radius, 2.0 * p->pipe_half_length,
+        realistic_contact(mt[1], mt[2], p->wall, ph[2], p->pipe_radius, 2.0 * p->pipe_half_length,
                           R[VR_PROBE_HOLDER_STIFFNESS], R[VR_PROBE_HOLDER_LOSS_FACTOR], 1.0 / invw, &k, &c);
         m->pair_solref[mjNREF * p->pair] = -k * (1.0 - dimp) * invw;
         m->pair_solref[mjNREF * p->pair + 1] = -c * (1.0 - dimp) * invw;
