@@ -170,12 +170,15 @@ def test_elasticity_is_a_resonance_at_the_two_mass_frequency(fmu, mj):
     pulse = [hold + np.array([40.0, 0, 0, 0, 0, 0])] * 30 + [hold] * 400
     out = run(fmu, params, pulse)["qd"][30:, 0]
     t = 0.001 * np.arange(len(out))
-    model = lambda t, a, zeta_w, w, ph, c0, c1: a * np.exp(-zeta_w * t) * np.sin(w * t + ph) + c0 + c1 * t  # noqa: E731
+
+    def model(t, a, decay, w, phase, c0, c1):  # a damped oscillation on a linear drift
+        return a * np.exp(-decay * t) * np.sin(w * t + phase) + c0 + c1 * t
+
     freq = np.fft.rfftfreq(len(out), 0.001)
     spectrum = np.abs(np.fft.rfft(out - np.polyval(np.polyfit(t, out, 2), t)))
     peak = freq[np.argmax(np.where(freq > 5.0, spectrum, 0.0))]  # above the slow drift
-    popt, _ = optimize.curve_fit(model, t, out, p0=[0.1, 5.0, 2 * math.pi * peak, 0.0, out.mean(), 0.0],
-                                 maxfev=20000)
+    popt, _ = optimize.curve_fit(model, t, out, maxfev=20000,
+                                 p0=[0.1, 5.0, 2 * math.pi * peak, 0.0, out.mean(), 0.0])
     assert abs(popt[2]) / (2 * math.pi) == pytest.approx(f_expected, rel=0.03)
     assert abs(popt[0]) > 1e-3  # a real oscillation
     rigid = run(fmu, {**FREE, **IN_AIR, "physics_dt": 1e-4, "n_substeps": 10}, pulse)["qd"][30:, 0]
@@ -278,7 +281,8 @@ def press_controller(m, d, x_ref, f_press):
         v, w = jp @ qd, jr @ qd
         f = np.array([2000.0 * (x_ref[0] - x[0]) - 80.0 * v[0],
                       2000.0 * (x_ref[1] - x[1]) - 80.0 * v[1], -f_press - 80.0 * v[2]])
-        torque = 40.0 * (np.cross(Rt[:, 2], [0, 0, -1.0]) + 0.5 * np.cross(Rt[:, 0], [-1.0, 0, 0])) - 2.0 * w
+        turn = np.cross(Rt[:, 2], [0, 0, -1.0]) + 0.5 * np.cross(Rt[:, 0], [-1.0, 0, 0])
+        torque = 40.0 * turn - 2.0 * w
         return hold + jp.T @ f + jr.T @ torque
 
     return tau
@@ -292,8 +296,8 @@ def press(fmu, mj, material, extra=None, f_press=10.0):
     mujoco.mj_kinematics(m, d)
     tip0 = d.site_xpos[m.site(pm.TOOL_SITE).id].copy()
     top = tip0[2] - 0.002
-    p = Plant(fmu, **{**NOISE_OFF, "pipe_material": material, "pipe_pos_B": [tip0[0], 0.0, top - pm.PIPE_RADIUS],
-                      **(extra or {})})
+    pipe = [tip0[0], 0.0, top - pm.PIPE_RADIUS]
+    p = Plant(fmu, **{**NOISE_OFF, "pipe_material": material, "pipe_pos_B": pipe, **(extra or {})})
     ctrl = press_controller(m, d, tip0, f_press)
     q, qd = q0, np.zeros(6)
     for _ in range(1500):
