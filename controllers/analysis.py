@@ -113,6 +113,13 @@ class AnalysisError(Exception):
     """A scenario the loop models cannot describe (the workbench reports it in one line)."""
 
 
+def _number(v) -> float:
+    """A value as a float; Boolean start values come as the text 'true' / 'false'."""
+    if isinstance(v, str) and v.lower() in ("true", "false"):
+        return 1.0 if v.lower() == "true" else 0.0
+    return float(v)
+
+
 class _Values:
     """A component's parameter values: the scenario's, else the FMU's start values."""
 
@@ -130,10 +137,10 @@ class _Values:
             return default
         if name in self.model.variables:
             v = self.values.get(name, self.model.variables[name].start)
-            return default if v is None else float(v)
+            return default if v is None else _number(v)
         vec = self.model.vectors().get(name)
         if vec:
-            return [float(self.values.get(n, self.model.variables[n].start)) for n in vec]
+            return [_number(self.values.get(n, self.model.variables[n].start)) for n in vec]
         return default
 
     def first(self, names, default=0.0):
@@ -224,6 +231,10 @@ def scenario_parameters(resolved) -> dict:
     m_tool = tool.mass + plant.get("hydro_added_mass_scale", 1.0) * float(probe.m_added[2])
     f_d = abs(task.get("F_d", 10.0)) if task.model else 10.0
     mode_adm = int(adm.get("law", 1)) if adm.model else None
+    realistic = plant.model is not None and int(plant.get("preset", 0)) == 1
+
+    def on(term: str) -> bool:
+        return realistic and bool(plant.get(term, 1.0))
     gate = adm.get("F_gate", 0.5) if adm.model else 0.0
     ax = axis - 1
     p = {
@@ -232,9 +243,12 @@ def scenario_parameters(resolved) -> dict:
         "pipe_material": material, "pipe_name": mat.name,
         "k_contact": mat.stiffness, "c_contact": mat.damping,
         "ft_cutoff_hz": plant.get("ft_cutoff", 0.0),
-        "torque_delay_s": plant.first(("tau_delay", "command_delay"), 0.0),
-        "sensor_delay_s": plant.first(("sensor_delay", "ft_delay"), 0.0),
-        "torque_bandwidth_hz": plant.first(("torque_bandwidth",), 0.0),
+        # the plant's realism terms count only with its realistic preset and their switch on
+        "torque_delay_s": plant.get("command_delay", 0.0) if on("realism_command_delay") else 0.0,
+        "sensor_delay_s": plant.get("ft_sample_period", 0.0) if on("realism_ft_sampling")
+        else 0.0,
+        "torque_bandwidth_hz": plant.get("torque_bandwidth", [0.0] * 6)
+        if on("realism_torque_loop") else [0.0] * 6,
         "m_tip": float(m_tip), "m_tool": float(m_tool), "weights": [float(w) for w in weights],
         "inertias": [float(x) for x in inertias],
         "pos_mode": int(pos.get("control_law", 2)), "mass_error_pct": pos.get("mass_error_pct", 0.0),
@@ -319,15 +333,22 @@ def _semi_implicit(acc_x: np.ndarray, acc_u: np.ndarray, p: dict):
     return a, b
 
 
-def _actuator(p: dict, name: str):
-    """Commanded -> applied acceleration: torque delay (samples) and torque bandwidth."""
+def _actuator(p: dict, name: str, joint: int | None = None):
+    """Commanded -> applied acceleration: torque delay (samples) and torque bandwidth (of
+    ``joint``; for the tip, of the slowest joint that moves it along the force axis)."""
     ct = _ct()
     T_s = p["T_s"]
     blocks = []
     n = int(round(p["torque_delay_s"] / T_s))
     if n > 0:
         blocks.append(ct.ss(_delay(n, T_s)))
-    wb = 2 * math.pi * p["torque_bandwidth_hz"]
+    bandwidths = p["torque_bandwidth_hz"]
+    if joint is not None:
+        fb = bandwidths[joint]
+    else:
+        moving = [b for b, w in zip(bandwidths, p["weights"]) if abs(w) > 0.05 and b > 0]
+        fb = min(moving) if moving else 0.0
+    wb = 2 * math.pi * fb
     if wb > 0:
         blocks.append(ct.c2d(ct.ss(ct.tf([wb], [1.0, wb])), T_s, "zoh"))
     sys = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], T_s)
@@ -351,7 +372,7 @@ def joint_loop(p: dict, j: int, amplitude: float = DEFAULT_ST_AMPLITUDE) -> Join
     plant = ct.ss(ad, bd, np.eye(2), np.zeros((2, 1)), T_s, inputs=["a_act"],
                   outputs=["q", "qd"], name="joint")
     terms = _joint_terms(p, j, amplitude)
-    blocks = [plant, _actuator(p, "act"), _controller(terms, T_s, "ctrl"),
+    blocks = [plant, _actuator(p, "act", j), _controller(terms, T_s, "ctrl"),
               _ik_difference(T_s, "q_c", "qd_c", "ik"),
               ct.summing_junction(["q_c", "-q"], "e", name="se", dt=T_s),
               ct.summing_junction(["qd_c", "-qd"], "de", name="sde", dt=T_s)]

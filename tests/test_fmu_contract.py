@@ -57,10 +57,12 @@ def _plant_inputs(t):
 
 
 def _pressing(t):
-    """A probe pressing a pipe with about 10 N, slightly tilted, the force fluctuating."""
+    """A probe pressing a pipe with about 10 N, slightly tilted, the force fluctuating, with the
+    echo of a 2.8 mm steel wall (2 d / v at the gauge's default 5740 m/s)."""
     force = 10.0 + 0.3 * np.sin(2 * np.pi * 7.0 * t) + 0.2 * np.sin(2 * np.pi * 13.0 * t)
     return {"contact_normal_force": force, "probe_tilt": np.full_like(t, 0.05),
-            "in_contact": np.ones_like(t)}
+            "in_contact": np.ones_like(t), "echo_time": np.full_like(t, 2 * 2.8e-3 / 5740.0),
+            "echo_amplitude": np.ones_like(t)}
 
 
 def _contact_wrench(t):

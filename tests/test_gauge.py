@@ -1,5 +1,8 @@
 """The ultrasonic thickness gauge FMU (build/fmus/gauge.fmu), driven with fmpy directly and fed
-synthetic contact inputs (the plant's contact_normal_force, probe_tilt, in_contact).
+synthetic contact inputs (the plant's contact_normal_force, probe_tilt, in_contact) and the echo
+a square, seated probe gets from a wall of thickness d and sound velocity v: echo_time = 2 d / v,
+echo_amplitude = 1 (the gauge's own arithmetic; the plant's echo physics and the readings it
+leads to are in test_gauge_physics.py).
 
 Checks: readings of the paper's five pipes within 0.05 mm when pressing steadily; no reading
 when tilted, barely touching, out of contact, unsettled or shaking; one reading per measurement
@@ -17,7 +20,7 @@ from fmpy.fmi1 import FMICallException
 
 from fmu_driver import FmuDriver
 
-INPUTS = ["contact_normal_force", "probe_tilt", "in_contact"]
+INPUTS = ["contact_normal_force", "probe_tilt", "in_contact", "echo_time", "echo_amplitude"]
 OUTPUTS = ["thickness_mm", "valid", "new_reading", "n_valid", "settled", "time_of_flight"]
 #: the paper's pipes (Sec. V-A): material velocity (m/s) and nominal wall (mm)
 PIPES = [(5740.0, 1.8), (5740.0, 2.8), (5740.0, 3.8), (2395.0, 6.0), (2395.0, 9.0)]
@@ -30,16 +33,21 @@ def gauge(built_fmus):
 
 
 class Gauge(FmuDriver):
-    """One gauge instance stepped by H with the contact inputs of each step."""
+    """One gauge instance stepped by H with the contact inputs of each step. ``wall`` (mm) is
+    the wall whose echo it gets, through a wall velocity equal to the gauge's
+    ``sound_velocity``."""
 
-    def __init__(self, path, **params):
+    def __init__(self, path, wall=2.8, **params):
+        velocity = params.get("sound_velocity", 5740.0) or 5740.0  # (0: a refused setting)
+        self.echo = 2.0 * wall * 1e-3 / velocity
         super().__init__(path, params, step=H)
 
     def press(self, force, tilt, contact) -> dict[str, np.ndarray]:
         """One communication step of H per element of the (broadcast) input arrays; returns
         each output after each step."""
         u = np.column_stack(np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
-                                                  for a in (force, tilt, contact))))
+                                                  for a in (force, tilt, contact, self.echo,
+                                                            1.0))))
         out = self.run(len(u), OUTPUTS, INPUTS, u)
         return {n: out[:, i] for i, n in enumerate(OUTPUTS)}
 
@@ -73,14 +81,15 @@ def test_interface_and_no_direct_feedthrough(gauge):
     assert {u.variable.name for u in md.outputs} == set(OUTPUTS)
     # outputs change only in doStep from the inputs held over the step: no feedthrough
     assert all(not u.dependencies for u in md.outputs)
-    assert by_name["thickness_mm"].unit == "mm" and by_name["wall_thickness_mm"].unit == "mm"
+    assert by_name["thickness_mm"].unit == "mm" and by_name["echo_time"].unit == "s"
+    assert "wall_thickness_mm" not in by_name  # the wall is the plant's
     assert by_name["contact_normal_force"].unit == "N" and by_name["probe_tilt"].unit == "rad"
     assert by_name["sound_velocity"].unit == "m/s"
 
 
 def test_a_reading_after_one_step_with_no_settling(gauge):
     g = Gauge(gauge, settling_time=0.0)
-    g.set_many(dict(zip(INPUTS, [10.0, 0.0, 1.0])))
+    g.set_many(dict(zip(INPUTS, [10.0, 0.0, 1.0, g.echo, 1.0])))
     assert g.get("n_valid") == 0.0 and g.get("settled") == 0.0  # nothing before a step
     g.press(10.0, 0.0, 1.0)
     assert g.get("n_valid") == 1.0
@@ -91,7 +100,7 @@ def test_a_reading_after_one_step_with_no_settling(gauge):
 
 @pytest.mark.parametrize("velocity, wall", PIPES)
 def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
-    g = Gauge(gauge, sound_velocity=velocity, wall_thickness_mm=wall, measurement_interval=0.25,
+    g = Gauge(gauge, sound_velocity=velocity, wall=wall, measurement_interval=0.25,
               seed=int(wall * 10))
     out = g.press(*concat(released(1.0), steady_press(10.0, seed=int(wall))))
     r = readings(out)
@@ -106,7 +115,7 @@ def test_reads_each_pipe_within_0_05_mm(gauge, velocity, wall):
 
 
 def test_calibration_error_and_zero_offset_bias_the_reading(gauge):
-    g = Gauge(gauge, wall_thickness_mm=6.0, sound_velocity=2395.0, noise_std_mm=0.0,
+    g = Gauge(gauge, wall=6.0, sound_velocity=2395.0, noise_std_mm=0.0,
               noise_tilt_mm=0.0, noise_force_mm=0.0, velocity_calibration_error=0.01,
               zero_offset_mm=0.02, settling_time=0.1)
     r = readings(g.press(*steady_press(1.0)))
@@ -165,12 +174,12 @@ def test_valid_holds_while_in_contact_and_the_reading_is_kept(gauge):
 
 
 def test_readings_are_quantised(gauge):
-    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8)
+    g = Gauge(gauge, measurement_interval=0.0, wall=3.8)
     r = readings(g.press(*steady_press(2.0)))
     assert len(r) > 100 and len(np.unique(r)) > 2
     assert np.max(np.abs(r * 100 - np.round(r * 100))) < 1e-9
     g.close()
-    g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=3.8, resolution_mm=0.1)
+    g = Gauge(gauge, measurement_interval=0.0, wall=3.8, resolution_mm=0.1)
     r = readings(g.press(*steady_press(2.0)))
     assert np.max(np.abs(r * 10 - np.round(r * 10))) < 1e-9
     g.close()
@@ -179,7 +188,7 @@ def test_readings_are_quantised(gauge):
 def test_noise_grows_with_tilt_and_force_fluctuation(gauge):
     """sigma = noise_std + noise_tilt |tilt| / tilt_max + noise_force std(F) / force_std_max."""
     def spread(**press):
-        g = Gauge(gauge, measurement_interval=0.0, wall_thickness_mm=9.0, sound_velocity=2395.0,
+        g = Gauge(gauge, measurement_interval=0.0, wall=9.0, sound_velocity=2395.0,
                   seed=4)
         out = g.press(*steady_press(6.0, **press))
         g.close()
@@ -201,7 +210,7 @@ def test_noise_grows_with_tilt_and_force_fluctuation(gauge):
 
 # ---- refusals ----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("tilt_max", 0.0), ("wall_thickness_mm", -1.0),
+@pytest.mark.parametrize("name, value", [("tilt_max", 0.0), ("amplitude_min", -1.0),
                                          ("sound_velocity", 0.0), ("resolution_mm", 0.0),
                                          ("force_std_max", 0.0), ("T_s", -0.001)])
 def test_invalid_parameters_refused_at_initialization(gauge, name, value):

@@ -56,7 +56,12 @@ def test_closed_loop_matches_python_control(built_fmus, tmp_path):
 
 
 def _inputs_at_start(info: ModelInfo) -> dict:
-    return {n: v.start for n, v in info.variables.items() if v.causality == "input"}
+    """Every input's start value, of its type (fmpy gives start values as text)."""
+    def typed(v):
+        if v.type == "Boolean":
+            return str(v.start).lower() in ("true", "1")
+        return int(v.start) if v.type == "Integer" else float(v.start)
+    return {n: typed(v) for n, v in info.variables.items() if v.causality == "input"}
 
 
 @pytest.mark.parametrize("name", registry.available())
@@ -68,14 +73,14 @@ def test_each_fmu_alone_matches_fmpy_simulate(built_fmus, tmp_path, name):
     inputs = _inputs_at_start(info)
     doc = {"name": "alone", "stop_time": 40 * float(step), "step": float(step),
            "components": {"c": {"fmu": str(path),
-                                "parameters": {n: float(v) for n, v in inputs.items()}}},
+                                "parameters": dict(inputs)}},
            "record": {"variables": ["c.*"]}}
     text = yaml.safe_dump(doc)
     rec, stats = run_text(tmp_path, text)
     assert stats.error is None, stats.error
     outputs = [n for n in info.names("output") if info.variables[n].type == "Real"]
     ref = fmpy.simulate_fmu(str(path), stop_time=40 * float(step), output_interval=float(step),
-                            start_values={n: float(v) for n, v in inputs.items()},
+                            start_values=dict(inputs),
                             output=outputs)
     assert len(ref) == rec.rows
     for n in outputs:

@@ -33,7 +33,7 @@ components:
     fmu: plant
     # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
     # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
+    parameters: {brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
                  q0: [0.0, 0.7678, 1.4274, 1.5707963, 1.5707963, 0.0]}
   flow:
     fmu: flow
@@ -46,6 +46,10 @@ connections:
   - est.F_ext_B -> pos.F_ext_B
   - pos.tau -> plant.tau
   - flow.v_current_B -> plant.v_current_B
+  - flow.v_turbulence_B -> plant.v_turbulence_B
+  - flow.turbulence_std -> plant.turbulence_std
+  - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+  - flow.turbulence_length_scale -> plant.turbulence_length_scale
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
   - plant.ft_raw_S -> est0.ft_raw_S

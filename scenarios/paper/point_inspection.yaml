@@ -41,7 +41,7 @@ components:
     fmu: plant
     # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
     # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
+    parameters: {brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
@@ -49,7 +49,7 @@ components:
                  turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 7}
   gauge:
     fmu: gauge
-    parameters: {sound_velocity: 5740.0, wall_thickness_mm: 2.84, measurement_interval: 1.0}
+    parameters: {sound_velocity: 5740.0, measurement_interval: 1.0}
 connections:
   - task.p_d_B -> adm.p_d_B
   - task.R_d_B -> adm.R_d_B
@@ -72,11 +72,17 @@ connections:
   - est.F_ext_B -> pos.F_ext_B
   - pos.tau -> plant.tau
   - flow.v_current_B -> plant.v_current_B
+  - flow.v_turbulence_B -> plant.v_turbulence_B
+  - flow.turbulence_std -> plant.turbulence_std
+  - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+  - flow.turbulence_length_scale -> plant.turbulence_length_scale
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
   - plant.contact_normal_force -> gauge.contact_normal_force
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
+  - plant.echo_time -> gauge.echo_time
+  - plant.echo_amplitude -> gauge.echo_amplitude
 record:
   interval: 0.001
   variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,

@@ -5,9 +5,11 @@ description: >
   current along -y of {B} (5 % turbulence). Point mode: approach, press with F_d = 10 N on the top of the pipe and
   take a reading every 1 s, 10 readings. Path mode: after the same approach and contact, move
   along a 54 s six-segment path on the pipe surface (along the axis and around it, within
-  +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. The gauge is
-  set to each pipe's sound velocity (fmus/plant/README.md) and true wall (the paper's measured
-  "actual thickness"); it has no calibration error or zero offset. The contact loop (adm, pos)
+  +-0.12 rad of the top) under force control, a reading every 3 s, 18 readings. Each pipe
+  specimen's wall is the paper's measured "actual thickness", a property of the plant's pipe
+  (plant.pipe_wall_thickness); the gauge reads it from the echo time the plant computes, with the
+  sound velocity it is set to (the material's, fmus/plant/README.md), no calibration error or
+  zero offset. The contact loop (adm, pos)
   is the one of point_inspection.yaml (proposed controller, X_d on the surface). Gauge and
   recording run at 1 ms (contact losses counted at 1 ms). Readings are counted from 7.5125 s to
   the end (point: 10.0 s, path: 54.0 s, so a regular 1 s / 3 s reading grid gives exactly
@@ -59,7 +61,7 @@ components:
     fmu: plant
     # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
     # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {pipe_material: steel_2_8mm, physics_dt: 0.001, n_substeps: 1}
+    parameters: {brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
@@ -67,7 +69,7 @@ components:
                  turbulence_intensity: 0.025, turbulence_time_constant: 0.5, seed: 7}
   gauge:
     fmu: gauge
-    parameters: {sound_velocity: 5740.0, wall_thickness_mm: 2.84, measurement_interval: 1.0,
+    parameters: {sound_velocity: 5740.0, measurement_interval: 1.0,
                  seed: 3}
 connections:
   - task.p_d_B -> adm.p_d_B
@@ -91,76 +93,82 @@ connections:
   - est.F_ext_B -> pos.F_ext_B
   - pos.tau -> plant.tau
   - flow.v_current_B -> plant.v_current_B
+  - flow.v_turbulence_B -> plant.v_turbulence_B
+  - flow.turbulence_std -> plant.turbulence_std
+  - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+  - flow.turbulence_length_scale -> plant.turbulence_length_scale
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
   - plant.contact_normal_force -> gauge.contact_normal_force
   - plant.probe_tilt -> gauge.probe_tilt
   - plant.in_contact -> gauge.in_contact
+  - plant.echo_time -> gauge.echo_time
+  - plant.echo_amplitude -> gauge.echo_amplitude
 record:
   interval: 0.001
   variables: [gauge.thickness_mm, gauge.new_reading, gauge.valid, gauge.settled, gauge.n_valid,
               plant.contact_normal_force, plant.in_contact, plant.probe_tilt, plant.p_ee_B,
-              task.p_d_B, task.phase, est.F_ext_B]
+              task.p_d_B, task.phase, est.F_ext_B, plant.pipe_wall_thickness]
 metrics:
   min_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: min, from: 7.5125}
   max_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: max, from: 7.5125}
   mean_mm: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: mean, from: 7.5125}
   n_valid: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: count, from: 7.5125}
-  true_mm: {type: final, signal: gauge.wall_thickness_mm}
+  true_mm: {type: final, signal: plant.pipe_wall_thickness, scale: 1000.0}
   contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
 variants:
   ss1.8_point:
     plant.pipe_material: steel_1_8mm
     gauge.sound_velocity: 5740.0
-    gauge.wall_thickness_mm: 1.81
+    plant.pipe_wall_thickness: 0.00181
   ss2.8_point:
     plant.pipe_material: steel_2_8mm
     gauge.sound_velocity: 5740.0
-    gauge.wall_thickness_mm: 2.84
+    plant.pipe_wall_thickness: 0.00284
   ss3.8_point:
     plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0
-    gauge.wall_thickness_mm: 3.84
+    plant.pipe_wall_thickness: 0.00384
   pvc6.0_point:
     plant.pipe_material: pvc_6mm
     gauge.sound_velocity: 2380.0
-    gauge.wall_thickness_mm: 6.05
+    plant.pipe_wall_thickness: 0.00605
   pvc9.0_point:
     plant.pipe_material: pvc_9mm
     gauge.sound_velocity: 2380.0
-    gauge.wall_thickness_mm: 9.12
+    plant.pipe_wall_thickness: 0.00912
   ss1.8_path:
     plant.pipe_material: steel_1_8mm
     gauge.sound_velocity: 5740.0
-    gauge.wall_thickness_mm: 1.81
+    plant.pipe_wall_thickness: 0.00181
     task.inspection: path
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   ss2.8_path:
     plant.pipe_material: steel_2_8mm
     gauge.sound_velocity: 5740.0
-    gauge.wall_thickness_mm: 2.84
+    plant.pipe_wall_thickness: 0.00284
     task.inspection: path
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   ss3.8_path:
     plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0
-    gauge.wall_thickness_mm: 3.84
+    plant.pipe_wall_thickness: 0.00384
     task.inspection: path
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   pvc6.0_path:
     plant.pipe_material: pvc_6mm
     gauge.sound_velocity: 2380.0
-    gauge.wall_thickness_mm: 6.05
+    plant.pipe_wall_thickness: 0.00605
     task.inspection: path
     gauge.measurement_interval: 3.0
     stop_time: 61.51
   pvc9.0_path:
     plant.pipe_material: pvc_9mm
     gauge.sound_velocity: 2380.0
-    gauge.wall_thickness_mm: 9.12
+    plant.pipe_wall_thickness: 0.00912
     task.inspection: path
     gauge.measurement_interval: 3.0
     stop_time: 61.51

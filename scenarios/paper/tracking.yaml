@@ -51,7 +51,7 @@ components:
     fmu: plant
     # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
     # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1}
+    parameters: {brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
@@ -71,6 +71,10 @@ connections:
   - est.F_ext_B -> pos.F_ext_B
   - pos.tau -> plant.tau
   - flow.v_current_B -> plant.v_current_B
+  - flow.v_turbulence_B -> plant.v_turbulence_B
+  - flow.turbulence_std -> plant.turbulence_std
+  - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+  - flow.turbulence_length_scale -> plant.turbulence_length_scale
   - plant.ft_raw_S -> est.ft_raw_S
   - plant.q -> est.q
 record:

@@ -6,6 +6,7 @@ components:
   plant:
     fmu: plant
     parameters:
+      brake: false
       q0:
       - 0.0
       - -0.23219999999999996
@@ -49,6 +50,10 @@ connections:
 - plant.qd -> hold.qd
 - hold.tau -> plant.tau
 - flow.v_current_B -> plant.v_current_B
+- flow.v_turbulence_B -> plant.v_turbulence_B
+- flow.turbulence_std -> plant.turbulence_std
+- flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+- flow.turbulence_length_scale -> plant.turbulence_length_scale
 events:
 - at: 4.0
   set:
