@@ -376,6 +376,9 @@ def _cmd_report(args) -> int:
         print(f"{c.verdict:8s} {c.requirement}: {c.detail}")
     for e in rep.errors:
         print(f"error: {e}", file=sys.stderr)
+    if rep.interrupted:
+        print(f"interrupted: partial report of the runs that finished: {rep.paper_md}",
+              file=sys.stderr)
     print(f"report: {rep.paper_md} ({rep.wall_time_s:.1f} s)")
     return rep.exit_code
 

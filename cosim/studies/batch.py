@@ -28,6 +28,16 @@ class Job:
     csv: bool = False  # also write recording.csv (the report does not need it)
 
 
+class BatchInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_jobs`: queued runs were cancelled; ``results`` holds one summary
+    per job in order, the unfinished ones with status ``interrupted``. A KeyboardInterrupt, so
+    a caller that does not look at the results still stops."""
+
+    def __init__(self, results: list[dict]):
+        super().__init__("interrupted")
+        self.results = results
+
+
 def _summary(job: Job, result: dict) -> dict:
     return {"label": job.label, "metrics": result.get("metrics") or {},
             "error": result.get("error"), "real_time_factor": result.get("real_time_factor"),
@@ -68,6 +78,11 @@ def run_jobs(jobs: list[Job], workers: int | None = None, progress: bool = True,
 
     if specs:
         n = max(1, min(workers or os.cpu_count() or 1, len(specs)))
-        with Executor(scheduler, n) as ex:
-            ex.run(specs, fmu_files, done, progress=progress)
+        try:
+            with Executor(scheduler, n) as ex:
+                ex.run(specs, fmu_files, done, progress=progress)
+        except KeyboardInterrupt:  # the executor cancelled the queue; finished runs are written
+            raise BatchInterrupted([results.get(j.label) or {
+                "label": j.label, "metrics": {}, "error": "not run: interrupted (Ctrl-C)",
+                "real_time_factor": None, "status": "interrupted"} for j in jobs]) from None
     return [results[j.label] for j in jobs]

@@ -476,7 +476,7 @@ def _section_figures(figures: dict[str, Path | None], notes: list[str]) -> list[
 def write_paper_md(out_dir: Path, paper_dir: Path, results: dict[str, ScenarioResult],
                    checks: list[Check], figures: dict, fig_notes: list[str], workers: int,
                    wall: float, errors: list[str], speed: dict | None = None,
-                   depth_sweep=None) -> Path:
+                   depth_sweep=None, partial: bool = False) -> Path:
     from fmus.paths import project_root
 
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
@@ -487,6 +487,11 @@ def write_paper_md(out_dir: Path, paper_dir: Path, results: dict[str, ScenarioRe
              f"`{_relpath(paper_dir, out_dir)}` and {n_sweep} of the surface-planning sweep, on "
              f"{workers} worker processes. Every number labelled ours comes from these runs "
              "(`metrics.json`, `runs/`); the paper's numbers are labelled as the paper's.", ""]
+    if partial:
+        lines += ["**PARTIAL REPORT: interrupted by Ctrl-C.** Runs that had not finished are "
+                  "\"not run: interrupted\"; the surface-planning sweep and the speed benchmark "
+                  "may be missing, and shape checks over missing runs say so. Run the command "
+                  "again for the whole report.", ""]
     status = [[f"`{n}`", results[n].status if n in results else "not run",
                str(len(results[n].variants)) if n in results else "0"] for n in SCENARIOS]
     lines += _table(["scenario", "status", "variants run"], status) + [""]

@@ -102,7 +102,7 @@ def run_scenarios(paper_dir: Path, out_dir: Path, workers: int = 2, progress: bo
                   names=SCENARIOS) -> tuple[dict[str, ScenarioResult], list[str]]:
     """Run every variant of every existing paper scenario as one job each on ``workers``
     processes; write OUT/runs/<scenario>/<variant>/ and OUT/metrics.json."""
-    from cosim.studies.batch import Job, run_jobs
+    from cosim.studies.batch import BatchInterrupted, Job, run_jobs
 
     results, errors = _prepare(paper_dir, names, sets), []
     runs_dir = out_dir / "runs"
@@ -120,8 +120,11 @@ def run_scenarios(paper_dir: Path, out_dir: Path, workers: int = 2, progress: bo
             length[label] = sr.stop_times.get(v, 0.0)
     # longest runs first, so that the workers finish together
     jobs.sort(key=lambda j: -length[j.label])
+    interrupted = False
     try:
         done = run_jobs(jobs, workers=workers, progress=progress) if jobs else []
+    except BatchInterrupted as e:  # Ctrl-C: keep what finished, then say so
+        done, interrupted = e.results, True
     except Exception as e:  # a worker died (e.g. a crash inside an FMU): report, do not lose it
         errors.append(f"the worker pool failed: {type(e).__name__}: {e}")
         done = [{"label": j.label, "metrics": {}, "error": "not finished: the worker pool failed",
@@ -145,4 +148,15 @@ def run_scenarios(paper_dir: Path, out_dir: Path, workers: int = 2, progress: bo
            if sr.variants}
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+    if interrupted:
+        raise RunsInterrupted(results, errors)
     return results, errors
+
+
+class RunsInterrupted(KeyboardInterrupt):
+    """Ctrl-C while the paper scenarios ran: ``results`` and ``errors`` of what finished (the
+    unfinished runs say "not run: interrupted"); metrics.json is written."""
+
+    def __init__(self, results: dict, errors: list[str]):
+        super().__init__("interrupted")
+        self.results, self.errors = results, errors
