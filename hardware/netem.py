@@ -274,11 +274,20 @@ class Relay:
             self._send_due()
         sel.close()
 
+    def pending(self) -> dict[str, int]:
+        """Datagrams per direction still held back (delayed) and never sent."""
+        out = {"up": 0, "down": 0}
+        for *_, name in self.schedule:
+            out[name] += 1
+        return out
+
     def summary(self) -> dict:
+        pending = self.pending()
         return {"listen": list(self.listen_addr), "slave_side": list(self.slave_side_addr),
                 "slave": list(self.slave), "master": list(self.master) if self.master else None,
                 "faults_on": self.faults_on, "foreign": self.foreign,
-                "up": self.dirs["up"].summary(), "down": self.dirs["down"].summary()}
+                "up": {**self.dirs["up"].summary(), "pending": pending["up"]},
+                "down": {**self.dirs["down"].summary(), "pending": pending["down"]}}
 
     def close(self):
         self.a.close()

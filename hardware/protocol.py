@@ -140,7 +140,8 @@ class SlaveCounters(Structure):
 
 LINK_STATS = ["rx", "rx_foreign", "rx_invalid", "requests", "retransmits", "timeouts", "nacks",
               "stale_responses", "notifications", "data_sent", "data_rx", "data_lost",
-              "data_duplicate", "data_out_of_order", "data_bad"]
+              "data_duplicate", "data_out_of_order", "data_bad", "probes", "probes_answered",
+              "probes_lost"]
 
 
 class LinkStats(Structure):

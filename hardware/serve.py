@@ -3,6 +3,7 @@
     python3 -m hardware.serve FMU [--port P] [--bind ADDR] [--master HOST[:PORT]]
         [--mode SRT|NRT|both] [--watchdog-ms 50] [--hold NAME=VALUE ...] [--step S]
         [--dcpx FILE] [--log FILE] [--timing FILE] [--summary FILE] [--workdir DIR]
+        [--rt-priority N] [--cpu N] [--no-mlock]
 
 Python does the checking and the preparation (extract the FMU with fmpy, write its .dcpx and
 the emulator's configuration); hardware/emulator/dcp_slave.c does the serving. The emulator
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
+import os
 import shutil
 import signal
 import subprocess
@@ -42,6 +44,9 @@ class ServeOptions:
     hold: dict[str, float] = field(default_factory=dict)
     step: float | None = None
     spin_us: int = 80
+    rt_priority: int = 0               # SCHED_FIFO priority when permitted; 0: the normal scheduler
+    cpu: int | None = None             # pin to this CPU
+    mlock: bool = True                 # mlockall and a pre-faulted stack
     dcpx: Path | None = None
     log: Path | None = None
     timing: Path | None = None
@@ -82,6 +87,10 @@ def prepare(opts: ServeOptions, workdir: Path) -> tuple[Path, dcpx.SlaveDescript
         raise ServeError(f"--port {opts.port} must be 0..65535")
     if opts.watchdog_ms < 0:
         raise ServeError("--watchdog-ms must be >= 0 (0 switches the watchdog off)")
+    if not 0 <= opts.rt_priority <= 99:
+        raise ServeError(f"--rt-priority {opts.rt_priority} must be 0..99 (0: no SCHED_FIFO)")
+    if opts.cpu is not None and not 0 <= opts.cpu < (os.cpu_count() or 1):
+        raise ServeError(f"--cpu {opts.cpu}: this machine has CPUs 0..{(os.cpu_count() or 1) - 1}")
     try:
         md = read_model_description(str(fmu), validate=False)
     except Exception as e:  # fmpy raises many kinds for a broken zip or XML
@@ -110,7 +119,8 @@ def prepare(opts: ServeOptions, workdir: Path) -> tuple[Path, dcpx.SlaveDescript
              f"resolution {desc.resolution[0]} {desc.resolution[1]}",
              f"bind {opts.bind}", f"port {opts.port}", f"master {master[0]} {master[1]}",
              f"modes {','.join(opts.modes)}", f"watchdog_ms {opts.watchdog_ms}",
-             f"spin_us {opts.spin_us}"]
+             f"spin_us {opts.spin_us}", f"rt_priority {opts.rt_priority}",
+             f"cpu {-1 if opts.cpu is None else opts.cpu}", f"mlock {int(opts.mlock)}"]
     for key in ("log", "timing", "summary"):
         path = getattr(opts, key)
         if path:
@@ -157,6 +167,10 @@ def parser() -> argparse.ArgumentParser:
                    help="input value applied in safe hold (repeatable), e.g. brake=1")
     p.add_argument("--step", type=float, help="communication step, s (default: the FMU's)")
     p.add_argument("--spin-us", type=int, default=80, help="SRT: busy-wait before each tick, us")
+    p.add_argument("--rt-priority", type=int, default=0,
+                   help="SCHED_FIFO priority 1..99 when permitted (default 0: normal scheduling)")
+    p.add_argument("--cpu", type=int, help="pin the emulator to this CPU")
+    p.add_argument("--no-mlock", action="store_true", help="do not lock the emulator's memory")
     p.add_argument("--dcpx", type=Path, help="write the slave description here")
     p.add_argument("--log", type=Path, help="event log (states, watchdog, safe hold)")
     p.add_argument("--timing", type=Path, help="SRT tick timing CSV")
@@ -169,7 +183,8 @@ def options_from(args: argparse.Namespace) -> ServeOptions:
     modes = ("SRT", "NRT") if args.mode == "both" else (args.mode,)
     return ServeOptions(fmu=args.fmu, port=args.port, bind=args.bind, master=args.master,
                         modes=modes, watchdog_ms=args.watchdog_ms, hold=_parse_hold(args.hold),
-                        step=args.step, spin_us=args.spin_us, dcpx=args.dcpx, log=args.log,
+                        step=args.step, spin_us=args.spin_us, rt_priority=args.rt_priority,
+                        cpu=args.cpu, mlock=not args.no_mlock, dcpx=args.dcpx, log=args.log,
                         timing=args.timing, summary=args.summary)
 
 

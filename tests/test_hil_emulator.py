@@ -137,11 +137,10 @@ def _in_process(fmu: Path, parameters: dict, inputs, steps: int, h: float,
     set_values({n: inputs(0)[n] for n in input_names})
     slave.exitInitializationMode()
     rows = [get_values()]
-    t = 0.0
     for k in range(1, steps + 1):
         set_values({n: inputs(k)[n] for n in input_names})
-        slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-        t += h
+        # t_k = k h, as the co-simulation master and the emulator keep the time
+        slave.doStep(currentCommunicationPoint=(k - 1) * h, communicationStepSize=h)
         rows.append(get_values())
     slave.terminate()
     slave.freeInstance()

@@ -17,7 +17,7 @@ typedef struct {
     uint16_t data_id, last_seq;
     uint32_t len;          /* expected payload length; 0 = any */
     uint32_t latest_len;
-    uint64_t count;
+    uint64_t count, position;
     int64_t rx_ns;
     uint8_t latest[DCP_MAX_PDU];
 } rx_stream;
@@ -41,6 +41,10 @@ struct dcp_link {
     uint16_t attempt_seq[MAX_ATTEMPT_SEQS];
     int have_resp;
     dcp_pdu resp;
+    /* the round-trip probe (INF_state) in flight, and the newest answer */
+    int probe_pending;
+    uint16_t probe_seq;
+    int64_t probe_sent_ns, probe_rtt_ns;
     rx_stream rx[LINK_STREAMS];
     tx_stream tx[LINK_STREAMS];
     dcp_link_stats st;
@@ -71,6 +75,7 @@ dcp_link *dcp_link_new(const char *local_ip, uint16_t local_port, const char *sl
     l->slave = slave;
     l->slave_id = slave_id;
     l->state = DCP_ALIVE;
+    l->probe_rtt_ns = -1;
     dcp_udp_local(fd, &l->local);
     return l;
 }
@@ -109,11 +114,24 @@ static void take_data(dcp_link *l, const dcp_pdu *p)
     l->st.data_lost += (uint64_t)(ahead - 1);
     memcpy(r->latest, p->payload, p->payload_len);
     r->latest_len = p->payload_len;
+    r->position = r->have_seq ? r->position + (uint64_t)ahead : p->seq;
     r->have_seq = 1;
     r->last_seq = p->seq;
     r->count++;
     r->rx_ns = dcp_now_ns();
     l->st.data_rx++;
+}
+
+static int is_error_state(uint8_t s) { return s == DCP_ERRORHANDLING || s == DCP_ERRORRESOLVED; }
+
+/* Continue with the sequence id the slave expects; a probe sent with an id given up is lost. */
+static void resync(dcp_link *l, uint16_t expected)
+{
+    l->next_seq = expected;
+    if (l->probe_pending) {
+        l->probe_pending = 0;
+        l->st.probes_lost++;
+    }
 }
 
 static int is_attempt_seq(const dcp_link *l, uint16_t seq)
@@ -154,6 +172,18 @@ int dcp_link_poll(dcp_link *l, long timeout_us)
             l->resp.payload = NULL; /* points into this stack frame */
             l->resp.payload_len = 0;
             l->have_resp = 1;
+        } else if (l->probe_pending && p.seq == l->probe_seq) {
+            l->probe_pending = 0;
+            l->probe_rtt_ns = dcp_now_ns() - l->probe_sent_ns;
+            l->st.probes_answered++;
+            if (p.type_id == DCP_RSP_STATE_ACK && is_error_state(p.state_id) &&
+                l->state != p.state_id) {
+                l->state = p.state_id;
+                l->state_changes++;
+            }
+            /* a nack (INVALID_SEQUENCE_ID after a lost request) still times the round trip */
+            if (p.type_id == DCP_RSP_NACK && p.error_code == DCP_E_INVALID_SEQUENCE_ID)
+                resync(l, p.exp_seq_id);
         } else {
             l->st.stale_responses++;
         }
@@ -163,7 +193,7 @@ int dcp_link_poll(dcp_link *l, long timeout_us)
     return 1;
 }
 
-int dcp_link_request(dcp_link *l, dcp_pdu *req, long timeout_us, int attempts, dcp_pdu *resp)
+static int request_once(dcp_link *l, dcp_pdu *req, long timeout_us, int attempts, dcp_pdu *resp)
 {
     if (!req || attempts < 1) return DCP_LINK_BAD_ARG;
     if (attempts > MAX_ATTEMPT_SEQS) attempts = MAX_ATTEMPT_SEQS;
@@ -198,13 +228,20 @@ int dcp_link_request(dcp_link *l, dcp_pdu *req, long timeout_us, int attempts, d
         l->st.nacks++;
         l->last_nack = l->resp.error_code;
         /* resynchronise the sequence ids on the slave's expectation */
-        if (l->resp.error_code == DCP_E_INVALID_SEQUENCE_ID) l->next_seq = l->resp.exp_seq_id;
+        if (l->resp.error_code == DCP_E_INVALID_SEQUENCE_ID) resync(l, l->resp.exp_seq_id);
         return l->resp.error_code ? l->resp.error_code : DCP_E_PROTOCOL_ERROR_GENERIC;
     }
     return DCP_LINK_OK;
 }
 
-static int is_error_state(uint8_t s) { return s == DCP_ERRORHANDLING || s == DCP_ERRORRESOLVED; }
+int dcp_link_request(dcp_link *l, dcp_pdu *req, long timeout_us, int attempts, dcp_pdu *resp)
+{
+    int rc = request_once(l, req, timeout_us, attempts, resp);
+    /* the slave refused the sequence id without acting on the request (one of ours, e.g. a
+     * probe, was lost on the way): resynchronised on its expectation, it goes once more */
+    if (rc == DCP_E_INVALID_SEQUENCE_ID) rc = request_once(l, req, timeout_us, attempts, resp);
+    return rc;
+}
 
 static int wait_state_after(dcp_link *l, uint8_t state, uint64_t changes_before, long timeout_us)
 {
@@ -391,4 +428,47 @@ int dcp_link_wait_data(dcp_link *l, uint16_t data_id, uint64_t after_count, long
         if (dcp_link_poll(l, left_us) < 0) return DCP_LINK_IO;
     }
     return DCP_LINK_OK;
+}
+
+int dcp_link_data_info(const dcp_link *l, uint16_t data_id, dcp_link_rx_info *out)
+{
+    const rx_stream *r = NULL;
+    for (int i = 0; i < LINK_STREAMS && !r; i++)
+        if (l->rx[i].used && l->rx[i].data_id == data_id) r = &l->rx[i];
+    if (!r || !out) return DCP_LINK_BAD_ARG;
+    out->count = r->count;
+    out->position = r->position;
+    out->rx_ns = r->rx_ns;
+    out->len = r->count ? r->latest_len : 0;
+    return DCP_LINK_OK;
+}
+
+int dcp_link_probe(dcp_link *l)
+{
+    if (l->probe_pending) l->st.probes_lost++;
+    dcp_pdu p;
+    memset(&p, 0, sizeof p);
+    p.type_id = DCP_INF_STATE;
+    p.seq = l->next_seq++;
+    p.node = l->slave_id;
+    uint8_t buf[16];
+    int n = dcp_encode(&p, buf, sizeof buf);
+    if (n < 0) return DCP_LINK_BAD_ARG;
+    l->probe_pending = 1;
+    l->probe_seq = p.seq;
+    l->probe_sent_ns = dcp_now_ns();
+    l->st.probes++;
+    return dcp_udp_send(l->fd, buf, (size_t)n, l->slave) == 0 ? DCP_LINK_OK : DCP_LINK_IO;
+}
+
+int dcp_link_probe_pending(const dcp_link *l, int64_t *sent_ns)
+{
+    if (sent_ns) *sent_ns = l->probe_sent_ns;
+    return l->probe_pending;
+}
+
+uint64_t dcp_link_probe_rtt(const dcp_link *l, int64_t *rtt_ns)
+{
+    if (rtt_ns) *rtt_ns = l->probe_rtt_ns;
+    return l->st.probes_answered;
 }

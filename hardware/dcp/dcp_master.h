@@ -32,7 +32,20 @@ typedef struct dcp_link_stats {
     uint64_t data_duplicate;
     uint64_t data_out_of_order; /* older than the newest taken: dropped */
     uint64_t data_bad;          /* unknown data_id or wrong length: dropped */
+    uint64_t probes;            /* INF_state round-trip probes sent (dcp_link_probe) */
+    uint64_t probes_answered;
+    uint64_t probes_lost;       /* replaced by a new probe before an answer came */
 } dcp_link_stats;
+
+/* The newest payload of a data_id in detail. `position` is its sequence id unwrapped to 64
+ * bits (the first payload taken keeps its sequence id; each later one adds its distance), so
+ * that a sender publishing once per tick numbers its ticks. */
+typedef struct dcp_link_rx_info {
+    uint64_t count;             /* payloads taken so far */
+    uint64_t position;
+    int64_t rx_ns;              /* when the newest was taken (monotonic ns) */
+    uint32_t len;               /* its length; 0 before the first */
+} dcp_link_rx_info;
 
 /* How a master wires one slave: inputs it sends, outputs it receives (section 3.4.5.1). */
 typedef struct dcp_link_io {
@@ -92,8 +105,19 @@ int dcp_link_send_data(dcp_link *l, uint16_t data_id, const uint8_t *payload, ui
  * and when the newest arrived (monotonic ns) go to *count / *rx_ns if not NULL. */
 int dcp_link_data(const dcp_link *l, uint16_t data_id, uint8_t *buf, uint32_t cap,
                   uint64_t *count, int64_t *rx_ns);
+int dcp_link_data_info(const dcp_link *l, uint16_t data_id, dcp_link_rx_info *out);
 /* Wait until more than `after_count` payloads of data_id were taken. */
 int dcp_link_wait_data(dcp_link *l, uint16_t data_id, uint64_t after_count, long timeout_us);
 void dcp_link_get_stats(const dcp_link *l, dcp_link_stats *out);
+
+/* Round-trip probe without waiting: sends INF_state (answered by RSP_state_ack in every state,
+ * Table 63); dcp_link_poll takes the answer. A probe still unanswered is given up (counted
+ * lost). The answer's state is taken when it is an error state (a lost NTF_state_changed
+ * cannot hide the slave's Error superstate). DCP_LINK_OK or DCP_LINK_IO. */
+int dcp_link_probe(dcp_link *l);
+/* 1 while a probe is unanswered (*sent_ns: when it went out), else 0. */
+int dcp_link_probe_pending(const dcp_link *l, int64_t *sent_ns);
+/* How many probes were answered and the newest round trip (ns; -1 before the first). */
+uint64_t dcp_link_probe_rtt(const dcp_link *l, int64_t *rtt_ns);
 
 #endif

@@ -5,20 +5,33 @@
  * is the host around it: the FMU (dlopen), the sockets, the pacing and the safe hold.
  *
  * NRT: one fmi2DoStep per STC_do_step. SRT: the FMU is stepped at its communication step on
- * an absolute time grid: clock_nanosleep(TIMER_ABSTIME) to `spin_us` before the tick, then a
- * busy wait to the tick (a sleeping thread wakes with the kernel's timer slack and scheduling
- * latency, tens of microseconds; the short spin absorbs that). Each tick takes the newest
- * inputs, steps, and sends the outputs as DAT_input_output.
+ * an absolute time grid: until `spin_us` before the tick the emulator waits in ppoll() on its
+ * sockets (so requests such as INF_state are answered at once, not at the next tick), then it
+ * busy-waits to the tick (a sleeping thread wakes with the kernel's timer slack and scheduling
+ * latency, tens of microseconds on a loaded machine; the short spin absorbs that). Each tick
+ * takes the newest inputs, steps, and sends the outputs as DAT_input_output. The model's time
+ * is steps x resolution, t_k = k h, as the co-simulation master keeps it (bit-identical runs).
+ *
+ * Real time (what the bench measured to matter, hardware/README.md): timer slack 1 ns,
+ * mlockall and a pre-faulted stack (no page fault in a tick), SCHED_FIFO at `rt_priority`
+ * when permitted (a woken emulator then preempts the machine's ordinary processes at once),
+ * optionally one CPU (`cpu`). Each is logged as it succeeds or fails.
  *
  * Configuration lines (one item each): library PATH | instance NAME | guid GUID | resources URI
  * | uuid HEX32 | resolution NUM DEN | bind IP | port N | master IP PORT | modes SRT,NRT |
- * watchdog_ms N | spin_us N | log PATH | timing PATH | summary PATH |
- * var DCP_VR i|o|p DCP_TYPE R|I|B FMI_VR START NAME | hold DCP_VR VALUE
+ * watchdog_ms N | spin_us N | rt_priority N | cpu N | mlock 0|1 | log PATH | timing PATH |
+ * summary PATH | var DCP_VR i|o|p DCP_TYPE R|I|B FMI_VR START NAME | hold DCP_VR VALUE
  */
+#define _GNU_SOURCE /* ppoll, sched_setaffinity, prctl */
 #include <dlfcn.h>
 #include <errno.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <unistd.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -57,12 +70,14 @@ typedef struct {
     uint16_t port, master_port;
     uint8_t modes;
     long watchdog_ms, spin_us;
+    int rt_priority, cpu, mlock;
     var vars[MAX_VARS];
     int n_vars;
     /* runtime */
     void *dl;
     fmi2Component fmu;
     int in_init_mode, terminated;
+    uint64_t ticks;          /* resolution steps done: the model's time is ticks x resolution */
     double t;                /* simulation time, s */
     dcp_slave *slave;
     int fds[MAX_FDS];
@@ -130,6 +145,7 @@ static void read_config(emulator *e, const char *path)
     strcpy(e->master_ip, "127.0.0.1");
     e->watchdog_ms = 50;
     e->spin_us = 80;
+    e->cpu = -1;
     e->modes = (1 << DCP_OPMODE_SRT) | (1 << DCP_OPMODE_NRT);
     while (fgets(line, sizeof line, f)) {
         lineno++;
@@ -152,6 +168,9 @@ static void read_config(emulator *e, const char *path)
         else if (!strcmp(key, "resolution")) ok = sscanf(rest, "%u %u", &e->res_num, &e->res_den) == 2 && e->res_num && e->res_den;
         else if (!strcmp(key, "watchdog_ms")) ok = sscanf(rest, "%ld", &e->watchdog_ms) == 1 && e->watchdog_ms >= 0;
         else if (!strcmp(key, "spin_us")) ok = sscanf(rest, "%ld", &e->spin_us) == 1 && e->spin_us >= 0;
+        else if (!strcmp(key, "rt_priority")) ok = sscanf(rest, "%d", &e->rt_priority) == 1 && e->rt_priority >= 0 && e->rt_priority <= 99;
+        else if (!strcmp(key, "cpu")) ok = sscanf(rest, "%d", &e->cpu) == 1 && e->cpu >= -1;
+        else if (!strcmp(key, "mlock")) ok = sscanf(rest, "%d", &e->mlock) == 1;
         else if (!strcmp(key, "modes")) {
             e->modes = 0;
             if (strstr(rest, "SRT")) e->modes |= 1 << DCP_OPMODE_SRT;
@@ -290,8 +309,14 @@ static int leave_init_mode(emulator *e)
     return pull_outputs(e);
 }
 
-static int fmu_step(emulator *e, double h)
+/* One fmi2DoStep over `steps` x resolution. Time is counted in resolution steps, t_k = k h,
+ * as the co-simulation master keeps it: a sum of steps would drift from k h in the last bits
+ * and a time-dependent model (sensor drift) would not be bit-identical to the in-process run. */
+static int fmu_step(emulator *e, uint32_t steps)
 {
+    uint32_t num, den;
+    dcp_slave_resolution(e->slave, &num, &den);
+    double res = (double)num / den, h = (double)steps * num / den;
     if (push(e, 'i', 0) != 0) return -1;
     fmi2Status s = e->do_step(e->fmu, e->t, h, fmi2True);
     if (s > fmi2Warning) {
@@ -299,8 +324,8 @@ static int fmu_step(emulator *e, double h)
         return -1;
     }
     e->steps_done++;
-    /* t as the sum of steps, as an FMI importer keeps it */
-    e->t += h;
+    e->ticks += steps;
+    e->t = (double)e->ticks * res;
     return pull_outputs(e);
 }
 
@@ -407,6 +432,7 @@ static int op_configure(void *ctx)
     if (!e->fmu) { fprintf(stderr, "dcp_slave: fmi2Instantiate failed\n"); return -1; }
     e->terminated = 0;
     e->t = 0.0;
+    e->ticks = 0;
     if (e->setup_experiment(e->fmu, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) return -1;
     if (push(e, 'p', 0) != 0) return -1;
     if (e->enter_init(e->fmu) > fmi2Warning) return -1;
@@ -440,13 +466,7 @@ static int op_run(void *ctx, int64_t start_time, uint8_t state)
     return 0;
 }
 
-static int op_do_step(void *ctx, uint32_t steps)
-{
-    emulator *e = ctx;
-    uint32_t num, den;
-    dcp_slave_resolution(e->slave, &num, &den);
-    return fmu_step(e, (double)steps * num / den);
-}
+static int op_do_step(void *ctx, uint32_t steps) { return fmu_step(ctx, steps); }
 
 static int op_stop(void *ctx)
 {
@@ -488,6 +508,50 @@ static int op_error(void *ctx, uint16_t code)
         if (e->vars[i].hold) log_event(e, "hold_applied name=%s value=%.17g", e->vars[i].name, e->vars[i].hold_value);
     log_event(e, "safe_hold t=%.9f", e->t);
     return rc;
+}
+
+/* ---- real time ---- */
+
+/* Touch a stack region once so that a tick never faults a stack page in. */
+static void prefault_stack(void)
+{
+    volatile unsigned char buf[256 * 1024];
+    for (size_t i = 0; i < sizeof buf; i += 4096) buf[i] = 0;
+}
+
+static void realtime_setup(emulator *e)
+{
+    char what[256] = "";
+    size_t n = 0;
+    /* the default 50 us slack would be added to every timed wait */
+    int slack = prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0) == 0;
+    n += (size_t)snprintf(what + n, sizeof what - n, " timerslack=%s", slack ? "1ns" : strerror(errno));
+    if (e->mlock) {
+        /* MCL_FUTURE only where locking cannot make a later allocation fail */
+        struct rlimit rl;
+        int unlimited = getrlimit(RLIMIT_MEMLOCK, &rl) == 0 && rl.rlim_cur == RLIM_INFINITY;
+        int flags = MCL_CURRENT | (unlimited || geteuid() == 0 ? MCL_FUTURE : 0);
+        int ok = mlockall(flags) == 0;
+        n += (size_t)snprintf(what + n, sizeof what - n, " mlock=%s", ok ? (flags & MCL_FUTURE ? "all" : "current") : strerror(errno));
+        prefault_stack();
+    }
+    if (e->cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(e->cpu, &set);
+        int ok = sched_setaffinity(0, sizeof set, &set) == 0;
+        n += (size_t)snprintf(what + n, sizeof what - n, " cpu=%d:%s", e->cpu, ok ? "ok" : strerror(errno));
+    }
+    if (e->rt_priority > 0) {
+        struct sched_param sp = {e->rt_priority};
+        int ok = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+        n += (size_t)snprintf(what + n, sizeof what - n, " sched=%s", ok ? "FIFO" : strerror(errno));
+        if (ok) n += (size_t)snprintf(what + n, sizeof what - n, ":%d", e->rt_priority);
+    } else {
+        n += (size_t)snprintf(what + n, sizeof what - n, " sched=OTHER");
+    }
+    printf("dcp_slave: real time:%s\n", what);
+    log_event(e, "realtime%s", what);
 }
 
 /* ---- main loop ---- */
@@ -546,25 +610,24 @@ static void wait_events(emulator *e, int timeout_ms)
     poll(p, (nfds_t)e->n_fds, timeout_ms);
 }
 
-static void sleep_until(int64_t t_ns)
+/* Until t_ns: sleep in ppoll() on the sockets and handle every datagram as it comes. */
+static void serve_until(emulator *e, int64_t t_ns)
 {
-    struct timespec ts = {(time_t)(t_ns / 1000000000LL), (long)(t_ns % 1000000000LL)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !stop_requested) {}
-}
-
-/* The communication step in seconds: resolution x steps, computed as NRT's STC_do_step is. */
-static double step_size(emulator *e)
-{
-    uint32_t num, den;
-    dcp_slave_resolution(e->slave, &num, &den);
-    return (double)dcp_slave_output_steps(e->slave) * num / den;
+    struct pollfd p[MAX_FDS];
+    for (;;) {
+        int64_t left = t_ns - dcp_now_ns();
+        if (left <= 0 || stop_requested) return;
+        for (int i = 0; i < e->n_fds; i++) { p[i].fd = e->fds[i]; p[i].events = POLLIN; p[i].revents = 0; }
+        struct timespec ts = {(time_t)(left / 1000000000LL), (long)(left % 1000000000LL)};
+        if (ppoll(p, (nfds_t)e->n_fds, &ts, NULL) > 0) drain(e);
+    }
 }
 
 static void srt_tick(emulator *e)
 {
     int64_t scheduled = e->grid0_ns + (int64_t)e->tick * e->period_ns;
     int64_t wake_target = scheduled - e->spin_us * 1000;
-    if (dcp_now_ns() < wake_target) sleep_until(wake_target);
+    if (dcp_now_ns() < wake_target) serve_until(e, wake_target);
     int64_t now;
     while ((now = dcp_now_ns()) < scheduled) {} /* the final spin */
     int64_t late = now - scheduled;
@@ -584,7 +647,7 @@ static void srt_tick(emulator *e)
     if (st == DCP_RUNNING || st == DCP_SYNCHRONIZING || st == DCP_SYNCHRONIZED) {
         dcp_slave_apply_inputs(e->slave);
         if (st == DCP_RUNNING) {
-            if (fmu_step(e, step_size(e)) != 0) {
+            if (fmu_step(e, dcp_slave_output_steps(e->slave)) != 0) {
                 dcp_slave_fail(e->slave, DCP_E_PROTOCOL_ERROR_GENERIC);
                 flush_outbox(e);
                 return;
@@ -595,7 +658,7 @@ static void srt_tick(emulator *e)
         flush_outbox(e);
     } else if (st == DCP_ERRORRESOLVED && e->fmu && !e->in_init_mode && !e->terminated) {
         /* safe hold: the model keeps its real-time step with the hold inputs */
-        if (fmu_step(e, step_size(e)) == 0) stepped = 1;
+        if (fmu_step(e, dcp_slave_output_steps(e->slave)) == 0) stepped = 1;
     }
     if (e->timing)
         fprintf(e->timing, "%llu,%lld,%lld,%lld,%d\n", (unsigned long long)e->tick,
@@ -640,6 +703,8 @@ int main(int argc, char **argv)
     if (e.log_path[0] && !(e.log = fopen(e.log_path, "w"))) die("cannot write %s", e.log_path);
     if (e.timing_path[0]) {
         if (!(e.timing = fopen(e.timing_path, "w"))) die("cannot write %s", e.timing_path);
+        /* a write(2) every ~20000 ticks instead of every ~100 */
+        setvbuf(e.timing, NULL, _IOFBF, 1 << 20);
         fprintf(e.timing, "tick,scheduled_ns,wake_ns,step_ns,stepped\n");
     }
     load_fmu(&e);
@@ -687,6 +752,7 @@ int main(int argc, char **argv)
            e.instance, e.bind_ip, e.port,
            loopback ? "loopback only; --bind ADDR to listen elsewhere" : "LISTENING ON A NETWORK",
            e.master_ip, e.master_port ? ":" : "", e.master_port ? "" : " (any port)");
+    realtime_setup(&e);
     printf("ready port=%u\n", e.port);
     fflush(stdout);
     log_event(&e, "ready port=%u", e.port);
