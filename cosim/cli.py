@@ -7,6 +7,7 @@
     cosim sweep SCENARIO --grid ...    run a grid of parameter values on worker processes
     cosim calibrate                    identify the F/T tool parameters gamma in co-simulation
     cosim report paper                 run the paper's experiments and write the report
+    cosim hil run SCENARIO             run a HIL scenario against the emulator or a DCP slave
 
 Errors are one line each on stderr with a non-zero exit code and no traceback
 (``COSIM_DEBUG=1`` shows tracebacks for developers).
@@ -27,6 +28,22 @@ def _cmd_build(args) -> int:
     from . import registry
 
     names = args.names or registry.available()
+    if names == ["hil"] and args.dcpx:  # a HIL FMU for any DCP slave
+        from hardware import dcpx
+        from hardware.hil.build import build_for
+        from hardware.hil.interface import HilInterfaceError
+
+        try:
+            path, rebuilt = build_for(Path(args.dcpx), args.name, force=args.force)
+        except (dcpx.DcpxError, HilInterfaceError) as e:
+            raise CosimError(str(e)) from None
+        print(f"{'built ' if rebuilt else 'cached'} {path}")
+        return 0
+    if args.dcpx or args.name:
+        raise CosimError("--dcpx and --name build a HIL FMU: cosim build hil --dcpx FILE "
+                         "[--name NAME] (the plant's is cosim build hil_plant)")
+    if names == ["hil"]:
+        names = ["hil_plant"]
     for n in names:
         if n not in registry.PROJECT_FMUS:
             from .scenario import suggest
@@ -189,6 +206,45 @@ def _cmd_report(args) -> int:
     return rep.exit_code
 
 
+def _cmd_hil_run(args) -> int:
+    from .apps.hil.bench import DEFAULT_RT_PRIORITY, BenchOptions, run_bench
+
+    if args.faults and (args.faults_up or args.faults_down):
+        raise CosimError("--faults is both ways; with --faults-up/--faults-down give each way")
+    opts = BenchOptions(
+        Path(args.scenario), variant=args.variant, sets=args.set,
+        out=Path(args.out) if args.out else None,
+        faults_up=args.faults or args.faults_up, faults_down=args.faults or args.faults_down,
+        seed=args.seed, endpoint=args.endpoint, serve=args.serve, port=args.port,
+        mode=args.mode, hold=args.hold,
+        rt_priority=DEFAULT_RT_PRIORITY if args.rt_priority is None else args.rt_priority,
+        master_rt_priority=args.master_rt_priority, spin_us=args.spin_us,
+        progress=not args.no_progress)
+    outcomes = run_bench(opts)
+    rows = [("variant", "RTT p99", "jitter p99", "lateness p99", "misses", "lost up/down",
+             "metrics")]
+    us = (lambda s: "-" if not s else f"{s['p99'] * 1e6:.0f} us")
+    for o in outcomes:
+        r = o.report
+        lost = "/".join(str(r["losses"].get(d, {}).get("lost", "-")) for d in ("up", "down"))
+        mets = o.run.metrics if o.run is not None else {}
+        rows.append((o.variant or "-", us(r["rtt_s"]), us(r["jitter_s"]), us(r["lateness_s"]),
+                     str(r["deadline_misses"]["steps"]), lost,
+                     ", ".join(f"{k} {_fmt(v)}" for k, v in sorted(mets.items()))))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    for j, r in enumerate(rows):
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+        if j == 0:
+            print("  ".join("-" * w for w in widths))
+    out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
+        else outcomes[0].out_dir.parent
+    print(f"results: {out} (hil.json, hil.png)")
+    failed = [o for o in outcomes if o.error]
+    for o in failed:
+        print(f"error: {o.error} (results so far in {o.out_dir})", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
                                 "underwater manipulator under robust admittance control")
@@ -198,6 +254,9 @@ def make_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("build", help="build the project's FMUs into build/fmus (cached)")
     b.add_argument("names", nargs="*", help="FMUs to build (default: all)")
     b.add_argument("--force", action="store_true", help="rebuild even if unchanged")
+    b.add_argument("--dcpx", help="with the name hil: build a HIL FMU for the DCP slave this "
+                   ".dcpx describes")
+    b.add_argument("--name", help="with --dcpx: the HIL FMU's name (default hil_<slave name>)")
     b.set_defaults(func=_cmd_build)
 
     r = sub.add_parser("run", help="run a scenario (all variants, or one)")
@@ -254,9 +313,39 @@ def make_parser() -> argparse.ArgumentParser:
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
 
-    # hil: the hardware-in-the-loop tools of hardware/; each parses its own options there
-    hil = sub.add_parser("hil", help="hardware-in-the-loop: DCP slave emulator, fault relay")
+    # hil: the bench (cosim/apps/hil) and the hardware-in-the-loop tools of hardware/
+    hil = sub.add_parser("hil", help="hardware in the loop: bench run, DCP slave emulator, "
+                         "fault relay")
     hil_sub = hil.add_subparsers(dest="hil_command", required=True)
+    hr = hil_sub.add_parser("run", help="run a scenario with a HIL FMU against the emulator or "
+                            "a real DCP slave, with a timing report (hil.json, hil.png)")
+    hr.add_argument("scenario", help="scenario YAML file with one HIL component (e.g. "
+                    "scenarios/hil/point_inspection.yaml)")
+    hr.add_argument("--variant", help="run only this variant")
+    hr.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                    help="override a parameter or input value (repeatable)")
+    hr.add_argument("--out", help="output folder (default: results/<name>-<time>)")
+    hr.add_argument("--faults", help="faults of the relay both ways, e.g. loss=0.1,spike=5ms@0.01"
+                    " (python3 -m hardware.netem --help lists them)")
+    hr.add_argument("--faults-up", help="faults master -> slave only (instead of --faults)")
+    hr.add_argument("--faults-down", help="faults slave -> master only (instead of --faults)")
+    hr.add_argument("--seed", type=int, default=0, help="the relay's random seed")
+    hr.add_argument("--endpoint", metavar="HOST:PORT", help="a real DCP slave (no emulator)")
+    hr.add_argument("--serve", metavar="FMU", help="the FMU the emulator serves (default: the "
+                    "one the HIL FMU's slave is named after, plant for hil_plant)")
+    hr.add_argument("--port", type=int, default=0, help="the emulator's UDP port (0: a free one)")
+    hr.add_argument("--mode", choices=["SRT", "NRT"], help="DCP operating mode (default: the "
+                    "scenario's dcp_mode, SRT)")
+    hr.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
+                    help="emulator safe-hold input (default: brake=1 if the FMU has brake)")
+    hr.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                    help="the emulator's SCHED_FIFO priority when permitted (0: normal)")
+    hr.add_argument("--master-rt-priority", type=int, default=0, metavar="N",
+                    help="SCHED_FIFO for this process during an SRT run (0: normal)")
+    hr.add_argument("--spin-us", type=int, default=80, help="the emulator's busy wait before "
+                    "each tick, us")
+    hr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    hr.set_defaults(func=_cmd_hil_run)
     for name, module, text in (
             ("serve", "hardware.serve", "serve an FMI 2.0 CS FMU as a DCP 1.0 slave over UDP"),
             ("netem", "hardware.netem", "UDP fault relay between a DCP master and its slave")):

@@ -41,8 +41,8 @@ class ValueSetter:
         for type_, (vrs, vals) in by_type.items():
             fn = {"Real": slave.setReal, "Integer": slave.setInteger,
                   "Boolean": slave.setBoolean, "String": slave.setString}[type_]
-            if type_ == "String":
-                vals = [str(v).encode() for v in vals]
+            if type_ == "String":  # fmpy's setString encodes them
+                vals = [str(v) for v in vals]
             try:
                 fn(vrs, vals)
             except Exception as e:  # fmpy raises on a status above fmi2Warning

@@ -77,6 +77,9 @@ PROJECT_FMUS: dict[str, FmuEntry] = {
     "admittance": _block("controllers.admittance", "outer loop: traditional / variable admittance"),
     "ik": _block("controllers.ik", "damped least-squares differential IK of the tool tip"),
     "task": _block("controllers.task", "point / path inspection trajectories, desired force"),
+    # hardware in the loop: the plant's interface, served by a DCP slave over UDP
+    "hil_plant": _c("hardware.hil.build",
+                    "the plant over DCP 1.0: master of one slave (a robot or the emulator)"),
 }
 
 
@@ -103,11 +106,11 @@ def fmu_path(name: str) -> Path:
 @functools.lru_cache(maxsize=None)
 def _project_inputs_key() -> str:
     """A hash of everything an FMU's generated sources can depend on: the builders' files
-    (fmus/ incl. its C and the MJCF, controllers/, this table), the versions of the libraries that
+    (fmus/ incl. its C and the MJCF, controllers/, hardware/, this table), the versions of the libraries that
     generate or ship code, and the compiler. Unchanged, a built FMU needs no regeneration to be
     checked."""
     h = hashlib.sha256()
-    for folder in (PACKAGE_DIR, PACKAGE_DIR.parent / "controllers"):
+    for folder in (PACKAGE_DIR, PACKAGE_DIR.parent / "controllers", PACKAGE_DIR.parent / "hardware"):
         for f in sorted(folder.rglob("*")):
             if f.suffix in _SOURCE_SUFFIXES and "__pycache__" not in f.parts and f.is_file():
                 h.update(str(f.relative_to(folder)).encode())

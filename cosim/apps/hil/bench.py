@@ -1,0 +1,287 @@
+"""``cosim hil run``: a scenario with a HIL FMU run end to end against the emulator (started
+here) or a real DCP slave (``--endpoint``), through the fault relay when faults are asked for,
+with a timing report next to the usual results.
+
+Per run (each variant, or the scenario as written): the emulator serves the FMU the HIL FMU was
+built for (hil_plant: plant.fmu) on a free loopback port, after checking that its ``.dcpx`` is
+the one inside the HIL FMU; the relay, when there are faults, sits between them; the HIL
+component gets their addresses as ``--set`` values; the scenario runs through the master
+(``cosim.runner``); the children are stopped (relay first, so that its counts are final) and
+``hil.json`` and ``hil.png`` are written. Whatever fails or interrupts, the children are
+stopped (``children.py``) and what was recorded is kept.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import json
+import os
+import re
+import socket
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hardware import build as hw_build
+from hardware import dcpx, serve
+from hardware.netem import Faults, NetemError
+
+from ...errors import CosimError
+from ...runner import RunOutcome, default_out_dir, run_one
+from ...scenario import load_scenario, resolve
+from .children import Children
+from .plot import plot_timing
+from .report import BenchFiles, timing_report, write_report
+from .target import MODES, HilComponent, hil_component, mismatch, served_fmu
+
+#: SCHED_FIFO priority of the emulator (when permitted): hardware/README.md says why
+DEFAULT_RT_PRIORITY = 50
+
+
+@dataclass
+class BenchOptions:
+    scenario: Path
+    variant: str | None = None
+    sets: list[str] = field(default_factory=list)
+    out: Path | None = None
+    faults_up: str | None = None      # netem fault specs (hardware/netem.py), per direction
+    faults_down: str | None = None
+    seed: int = 0
+    endpoint: str | None = None       # HOST:PORT of a real slave: no emulator
+    serve: str | None = None          # FMU the emulator serves (default: the HIL FMU's slave)
+    port: int = 0                     # the emulator's port (0: a free one)
+    mode: str | None = None           # SRT or NRT (default: the scenario's dcp_mode)
+    hold: list[str] = field(default_factory=list)  # emulator safe-hold inputs NAME=VALUE
+    rt_priority: int = DEFAULT_RT_PRIORITY  # the emulator's; 0: normal scheduling
+    master_rt_priority: int = 0       # this process's during an SRT run; 0: unchanged
+    spin_us: int = 80
+    progress: bool = False
+
+
+@dataclass
+class BenchOutcome:
+    variant: str | None
+    out_dir: Path
+    run: RunOutcome | None
+    report: dict
+
+    @property
+    def error(self) -> str | None:
+        return self.report.get("error")
+
+
+def _hostport(text: str, what: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    try:
+        host = str(ipaddress.IPv4Address(host))
+    except ValueError:
+        sep = ""
+    if not sep or not (port.isdigit() and 0 < int(port) < 65536):
+        raise CosimError(f"{what} {text!r}: expected an IPv4 address and a port, a.b.c.d:PORT")
+    return host, int(port)
+
+
+def _local_address_towards(host: str) -> str:
+    """This machine's address on the route to host (a relay must be reachable from there)."""
+    if host.startswith("127."):
+        return "127.0.0.1"
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.connect((host, 9))
+        except OSError as e:
+            raise CosimError(f"--endpoint {host}: no route from this machine ({e.strerror})") \
+                from None
+        return s.getsockname()[0]
+
+
+def check_options(opts: BenchOptions) -> None:
+    """Bad options as one line each, before anything starts."""
+    for spec, what in ((opts.faults_up, "up"), (opts.faults_down, "down")):
+        try:
+            Faults.parse(spec)
+        except NetemError as e:
+            raise CosimError(f"faults ({what}): {e}") from None
+    if opts.endpoint:
+        _hostport(opts.endpoint, "--endpoint")
+    if opts.mode and opts.mode not in MODES:
+        raise CosimError(f"--mode {opts.mode!r}: expected SRT or NRT")
+    if not 0 <= opts.port < 65536:
+        raise CosimError(f"--port {opts.port}: expected 0..65535 (0: a free port)")
+    for item in opts.hold:
+        name, sep, value = item.partition("=")
+        try:
+            float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name:
+            raise CosimError(f"--hold {item!r}: expected NAME=VALUE with a number, e.g. brake=1")
+
+
+def _mode(hil: HilComponent, opts: BenchOptions) -> str:
+    if opts.mode:
+        return opts.mode
+    value = hil.value("dcp_mode", MODES["SRT"])
+    return next((m for m, v in MODES.items() if v == value or m == value), "SRT")
+
+
+def _holds(opts: BenchOptions, served: dcpx.SlaveDescription) -> dict[str, float]:
+    """--hold values, else brake=1 when the served FMU has an input named brake."""
+    if opts.hold:
+        return {n: float(v) for n, _, v in (h.partition("=") for h in opts.hold)}
+    inputs = {v.name for v in served.by_causality("input")}
+    return {"brake": 1.0} if "brake" in inputs else {}
+
+
+class _MasterPriority:
+    """SCHED_FIFO for this process while an SRT run steps (its thread then wakes on the slave's
+    datagrams ahead of the machine's ordinary processes); restored afterwards."""
+
+    def __init__(self, priority: int):
+        self.priority = priority
+        self.previous = None
+        self.applied = None
+
+    def __enter__(self):
+        if self.priority > 0 and hasattr(os, "sched_setscheduler"):
+            try:
+                self.previous = (os.sched_getscheduler(0), os.sched_getparam(0))
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+                self.applied = f"FIFO:{self.priority}"
+            except OSError as e:
+                self.applied = f"refused ({e.strerror})"
+        return self
+
+    def __exit__(self, *exc):
+        if self.previous is not None:
+            try:
+                os.sched_setscheduler(0, self.previous[0], self.previous[1])
+            except OSError:
+                pass
+
+
+def _start_emulator(kids: Children, hil: HilComponent, opts: BenchOptions, files: BenchFiles,
+                    workdir: Path) -> int:
+    """The emulator serving the HIL FMU's slave; its port. CosimError if it does not match."""
+    fmu = served_fmu(hil.slave, opts.serve)
+    watchdog_ms = int(round(float(hil.value("dcp_watchdog", 0.05)) * 1000))
+    so = serve.ServeOptions(fmu=fmu, port=opts.port, modes=("SRT", "NRT"),
+                            watchdog_ms=watchdog_ms, spin_us=opts.spin_us,
+                            rt_priority=opts.rt_priority, log=files.emulator_log,
+                            timing=files.emulator_timing, summary=files.emulator,
+                            dcpx=files.out_dir / "slave.dcpx")
+    try:
+        desc = dcpx.from_fmu(fmu, port=opts.port)
+        so.hold = _holds(opts, desc)
+        config, desc = serve.prepare(so, workdir)
+        exe = hw_build.emulator()
+    except (serve.ServeError, dcpx.DcpxError, hw_build.BuildError) as e:
+        raise CosimError(f"emulator: {e}") from None
+    why = mismatch(hil.slave, desc)
+    if why:
+        raise CosimError(f"{hil.fmu_path} was built for another slave than the emulator serves "
+                         f"({fmu}): {why}; rebuild it (cosim build {hil.fmu_path.stem} or cosim "
+                         "build hil --dcpx FILE)")
+    emu = kids.start("emulator", [str(exe), str(config)], files.out_dir / "emulator.stderr")
+    line = emu.wait_ready()
+    return int(re.search(r"port=(\d+)", line).group(1))
+
+
+def _start_relay(kids: Children, slave: tuple[str, int], opts: BenchOptions,
+                 files: BenchFiles) -> tuple[str, int, int]:
+    """The fault relay in front of the slave: (its host, listen port, slave-side port)."""
+    host = _local_address_towards(slave[0])
+    argv = [sys.executable, "-m", "hardware.netem", "--slave", f"{slave[0]}:{slave[1]}",
+            "--bind", host, "--master", host, "--seed", str(opts.seed),
+            "--summary", str(files.relay)]
+    for flag, spec in (("--up", opts.faults_up), ("--down", opts.faults_down)):
+        if spec:
+            argv += [flag, spec]
+    relay = kids.start("relay", argv, files.out_dir / "relay.stderr")
+    m = re.search(r"listen=(\d+) slave_side=(\d+)", relay.wait_ready())
+    return host, int(m.group(1)), int(m.group(2))
+
+
+def _quoted(value) -> str:
+    return json.dumps(str(value))  # a YAML string, whatever the path holds
+
+
+def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOutcome:
+    resolved = resolve(load_scenario(opts.scenario, variant=variant, sets=opts.sets))
+    hil = hil_component(resolved)
+    mode = _mode(hil, opts)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = BenchFiles(out_dir)
+    for stale in (files.steps, files.link, files.emulator, files.emulator_log,
+                  files.emulator_timing, files.relay):
+        stale.unlink(missing_ok=True)
+    context = {"scenario": resolved.scenario.name, "variant": variant, "component": hil.name,
+               "hil_fmu": str(hil.fmu_path), "slave": hil.slave.name, "mode": mode,
+               "endpoint": opts.endpoint, "faults": {"up": opts.faults_up,
+                                                     "down": opts.faults_down},
+               "seed": opts.seed, "load_average": list(os.getloadavg()), "error": None,
+               "interrupted": False}
+    run = None
+    interrupted = False
+    try:
+        with Children() as kids, tempfile.TemporaryDirectory(prefix="hil-bench-") as tmp:
+            try:
+                if opts.endpoint:
+                    slave = _hostport(opts.endpoint, "--endpoint")
+                    data_port = slave[1]
+                else:
+                    port = _start_emulator(kids, hil, opts, files, Path(tmp))
+                    slave, data_port = ("127.0.0.1", port), port
+                host, port, reply_port = slave[0], slave[1], 0
+                if opts.faults_up or opts.faults_down:
+                    host, port, reply_port = _start_relay(kids, slave, opts, files)
+                c = hil.name
+                sets = [*opts.sets, f"{c}.dcp_host={_quoted(host)}", f"{c}.dcp_port={port}",
+                        f"{c}.dcp_data_port={data_port}", f"{c}.dcp_mode={MODES[mode]}",
+                        f"{c}.dcp_log={_quoted(files.hil_prefix)}"]
+                if reply_port:
+                    sets += [f"{c}.dcp_reply_host={_quoted(host)}",
+                             f"{c}.dcp_reply_port={reply_port}"]
+                with _MasterPriority(opts.master_rt_priority if mode == "SRT" else 0) as prio:
+                    context["master_realtime"] = prio.applied
+                    run = run_one(opts.scenario, variant, sets, out_dir, opts.progress)
+                if kids.interrupted.is_set():
+                    raise KeyboardInterrupt
+                context["error"] = run.stats.error
+            except KeyboardInterrupt as e:
+                interrupted = True
+                run = getattr(e, "outcome", run)  # the runner's partial outcome, when it has one
+                context["error"] = "interrupted"
+            except CosimError as e:
+                context["error"] = str(e)
+            finally:
+                kids.stop_all()  # relay first (started last): its counts are then final
+    finally:
+        context["interrupted"] = interrupted
+        report = timing_report(files, context)
+        write_report(files, report)
+        try:
+            plot_timing(files, report)
+        except Exception as e:  # a figure must not hide the run's results
+            report["plot_error"] = str(e)
+            write_report(files, report)
+    if interrupted:
+        raise KeyboardInterrupt
+    return BenchOutcome(variant, out_dir, run, report)
+
+
+def run_bench(opts: BenchOptions) -> list[BenchOutcome]:
+    """Every variant (or the scenario as written), each with its own emulator and relay."""
+    check_options(opts)
+    scenario = load_scenario(opts.scenario, variant=opts.variant, sets=opts.sets)
+    names = [opts.variant] if opts.variant else list(scenario.variants) or [None]
+    out = Path(opts.out) if opts.out else default_out_dir(scenario.name)
+    outcomes, metrics = [], {}
+    for v in names:
+        o = _run_one(opts, v, out / v if v else out)  # variants in sub-folders, as cosim run
+        outcomes.append(o)
+        metrics[v] = o.run.metrics if o.run is not None else {}
+        out.mkdir(parents=True, exist_ok=True)
+        doc = metrics if names != [None] else metrics[None]
+        (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+    return outcomes
