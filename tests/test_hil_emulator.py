@@ -5,13 +5,7 @@ second master is refused, foreign hosts are dropped, and the relay's counts add 
 
 from __future__ import annotations
 
-import contextlib
-import dataclasses
-import json
 import math
-import re
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -19,6 +13,7 @@ import pytest
 
 from hardware import dcpx, sample
 from hardware.master import DcpMaster, DcpMasterError
+from hil_helpers import relaying, run_in_process, serving
 
 pytestmark = pytest.mark.hil
 
@@ -34,59 +29,6 @@ def msd_plant_fmu(built_fmus) -> Path:
     return built_fmus["msd_plant"]
 
 
-def _read_ready(proc, what: str) -> str:
-    lines = []
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        lines.append(line)
-        if line.startswith("ready"):
-            return "".join(lines)
-    proc.kill()
-    raise AssertionError(f"{what} did not start: {''.join(lines)} {proc.stderr.read()}")
-
-
-@contextlib.contextmanager
-def serving(fmu: Path, tmp: Path, *args: str):
-    """The emulator on a free loopback port: (port, description, files)."""
-    files = {k: tmp / f"emulator.{k}" for k in ("log", "summary", "dcpx", "timing")}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "hardware.serve", str(fmu), "--port", "0",
-         "--log", str(files["log"]), "--summary", str(files["summary"]),
-         "--dcpx", str(files["dcpx"]), "--timing", str(files["timing"]), *args],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        banner = _read_ready(proc, "the emulator")
-        assert "loopback only" in banner
-        port = int(re.search(r"ready port=(\d+)", banner).group(1))
-        desc = dataclasses.replace(dcpx.read(files["dcpx"]), port=port)
-        yield port, desc, files
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
-    files["summary_json"] = json.loads(files["summary"].read_text())
-
-
-@contextlib.contextmanager
-def relaying(slave_port: int, tmp: Path, *args: str):
-    summary = tmp / "relay.json"
-    proc = subprocess.Popen([sys.executable, "-m", "hardware.netem", "--slave",
-                             f"127.0.0.1:{slave_port}", "--summary", str(summary), *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    result = {}
-    try:
-        banner = _read_ready(proc, "the relay")
-        m = re.search(r"ready listen=(\d+) slave_side=(\d+)", banner)
-        result["listen"], result["slave_side"] = int(m.group(1)), int(m.group(2))
-        yield result
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
-    result.update(json.loads(summary.read_text()))
-
-
 def _log_events(path: Path) -> list[tuple[int, str, dict]]:
     events = []
     for line in path.read_text().splitlines():
@@ -97,54 +39,6 @@ def _log_events(path: Path) -> list[tuple[int, str, dict]]:
 
 def _inputs(k: int) -> dict:
     return {"F": 3.0 * math.sin(0.01 * k), "brake": 1 if 300 <= k < 350 else 0}
-
-
-def _in_process(fmu: Path, parameters: dict, inputs, steps: int, h: float,
-                input_names, output_names):
-    """The FMU stepped by fmpy in this process as the emulator steps it."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(fmu))
-    vars_ = {v.name: v for v in md.modelVariables}
-    unzipped = extract(str(fmu))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ref")
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0)
-
-    def set_values(values: dict):
-        for name, value in values.items():
-            v = vars_[name]
-            if v.type == "Real":
-                slave.setReal([v.valueReference], [float(value)])
-            elif v.type == "Boolean":
-                slave.setBoolean([v.valueReference], [bool(value)])
-            else:
-                slave.setInteger([v.valueReference], [int(value)])
-
-    def get_values() -> dict:
-        out = {}
-        for name in output_names:
-            v = vars_[name]
-            get = {"Real": slave.getReal, "Boolean": slave.getBoolean}.get(v.type, slave.getInteger)
-            x = get([v.valueReference])[0]
-            out[name] = int(x) if v.type == "Boolean" else x
-        return out
-
-    set_values(parameters)
-    slave.enterInitializationMode()
-    set_values({n: inputs(0)[n] for n in input_names})
-    slave.exitInitializationMode()
-    rows = [get_values()]
-    for k in range(1, steps + 1):
-        set_values({n: inputs(k)[n] for n in input_names})
-        # t_k = k h, as the co-simulation master and the emulator keep the time
-        slave.doStep(currentCommunicationPoint=(k - 1) * h, communicationStepSize=h)
-        rows.append(get_values())
-    slave.terminate()
-    slave.freeInstance()
-    return rows
 
 
 def _over_the_wire(master: DcpMaster, parameters, inputs, steps, input_names):
@@ -164,7 +58,7 @@ def test_nrt_over_the_wire_equals_in_process_bit_for_bit(sample_fmu, tmp_path):
         with DcpMaster(desc, ("127.0.0.1", port)) as m:
             wire = _over_the_wire(m, params, _inputs, 500, ["F", "brake"])
             stats = m.stats()
-    ref = _in_process(sample_fmu, params, _inputs, 500, desc.step, ["F", "brake"],
+    ref = run_in_process(sample_fmu, params, _inputs, 500, desc.step, ["F", "brake"],
                       ["x", "v", "n"])
     assert len(wire) == len(ref) == 501
     for k, (a, b) in enumerate(zip(wire, ref)):
@@ -176,7 +70,7 @@ def test_nrt_over_the_wire_equals_in_process_bit_for_bit(sample_fmu, tmp_path):
     assert s["state"] == "ALIVE"
 
 
-def test_project_msd_plant_nrt_over_the_wire_equals_in_process(msd_plant_fmu, tmp_path):
+def test_project_msd_plant_nrt_over_the_wire_equalsrun_in_process(msd_plant_fmu, tmp_path):
     desc = dcpx.from_fmu(msd_plant_fmu)
     inputs = [v.name for v in desc.by_causality("input")]
     outputs = [v.name for v in desc.by_causality("output")]
@@ -188,7 +82,7 @@ def test_project_msd_plant_nrt_over_the_wire_equals_in_process(msd_plant_fmu, tm
     with serving(msd_plant_fmu, tmp_path, "--mode", "NRT", "--watchdog-ms", "0") as (port, d, _):
         with DcpMaster(d, ("127.0.0.1", port)) as m:
             wire = _over_the_wire(m, {}, stimulus, 300, inputs)
-    ref = _in_process(msd_plant_fmu, {}, stimulus, 300, d.step, inputs, outputs)
+    ref = run_in_process(msd_plant_fmu, {}, stimulus, 300, d.step, inputs, outputs)
     assert wire == ref
 
 

@@ -88,6 +88,7 @@ typedef struct {
     int64_t grid0_ns, period_ns;
     uint64_t tick;
     uint64_t rejected_hosts, deadline_misses, steps_done;
+    uint64_t stale_input_ticks, inputs_seen; /* SRT steps with no new input since the last */
     int64_t max_late_ns;
     /* FMI functions */
     fmi2InstantiateTYPE *instantiate;
@@ -647,6 +648,11 @@ static void srt_tick(emulator *e)
     if (st == DCP_RUNNING || st == DCP_SYNCHRONIZING || st == DCP_SYNCHRONIZED) {
         dcp_slave_apply_inputs(e->slave);
         if (st == DCP_RUNNING) {
+            /* an input that came after this tick waits for the next one: count such steps */
+            dcp_slave_counters c;
+            dcp_slave_get_counters(e->slave, &c);
+            if (c.data_accepted == e->inputs_seen) e->stale_input_ticks++;
+            e->inputs_seen = c.data_accepted;
             if (fmu_step(e, dcp_slave_output_steps(e->slave)) != 0) {
                 dcp_slave_fail(e->slave, DCP_E_PROTOCOL_ERROR_GENERIC);
                 flush_outbox(e);
@@ -676,11 +682,11 @@ static void write_summary(emulator *e)
     dcp_slave_get_counters(e->slave, &c);
     fprintf(f, "{\"state\": \"%s\", \"error\": \"%s\", \"steps\": %llu, \"t\": %.17g, "
                "\"rejected_hosts\": %llu, \"deadline_misses\": %llu, \"max_late_ns\": %lld, "
-               "\"watchdog_fired_ns\": %lld,\n \"counters\": {",
+               "\"stale_input_ticks\": %llu, \"watchdog_fired_ns\": %lld,\n \"counters\": {",
             dcp_state_name(dcp_slave_state(e->slave)), dcp_error_name(dcp_slave_error_code(e->slave)),
             (unsigned long long)e->steps_done, e->t, (unsigned long long)e->rejected_hosts,
             (unsigned long long)e->deadline_misses, (long long)e->max_late_ns,
-            (long long)dcp_slave_watchdog_fired_ns(e->slave));
+            (unsigned long long)e->stale_input_ticks, (long long)dcp_slave_watchdog_fired_ns(e->slave));
     const uint64_t *vals = (const uint64_t *)&c;
     static const char *const names[] = {"rx", "dropped_short", "dropped_oversize", "dropped_type",
         "dropped_not_for_slave", "dropped_receiver", "dropped_foreign", "refused_master", "acks",

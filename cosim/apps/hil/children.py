@@ -56,12 +56,11 @@ class Child:
             self.banner.append(line.rstrip("\n"))
             if line.startswith("ready"):
                 return line.strip()
-        self.stop()
+        self.stop()  # the child's stderr is complete once it has exited
         raise CosimError(f"{self.name}: {self.reason() or 'did not start'}")
 
     def reason(self) -> str:
         """The last line the child wrote on stderr (its one-line error), without its prefix."""
-        self._stderr.flush()
         lines = [ln for ln in self.stderr_path.read_text().splitlines() if ln.strip()]
         if not lines:
             return ""

@@ -14,6 +14,8 @@ all of them, so that they can be compared (loopback; with a real slave only the 
   one period late;
 - losses per direction: datagrams sent that never arrived, sent - (received - duplicates),
   counted by the two ends (the relay's own counts are beside them);
+- stale input ticks: SRT steps of the emulator with no new input since its previous tick (the
+  master's came after the tick: the slave stepped with the previous one, a step of delay);
 - longest gap: the longest time without an output PDU from the slave.
 """
 
@@ -189,6 +191,8 @@ def timing_report(files: BenchFiles, context: dict) -> dict:
             "emulator_ticks": (emulator or {}).get("deadline_misses"),
             "emulator_ticks_total": int(ticks.shape[0])},
         "late_outputs": (link or {}).get("late"),
+        # SRT ticks that stepped with the previous input (this step's came after the tick)
+        "stale_input_ticks": (emulator or {}).get("stale_input_ticks"),
         "losses": _losses(link, emulator),
         "longest_gap_s": (link or {}).get("longest_gap_s"),
         "link_error": (link or {}).get("error"),
