@@ -207,7 +207,8 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_hil_run(args) -> int:
-    from .apps.hil.bench import DEFAULT_RT_PRIORITY, BenchOptions, run_bench
+    from .apps.hil.bench import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY, BenchOptions,
+                                 run_bench)
 
     if args.faults and (args.faults_up or args.faults_down):
         raise CosimError("--faults is both ways; with --faults-up/--faults-down give each way")
@@ -218,8 +219,9 @@ def _cmd_hil_run(args) -> int:
         seed=args.seed, endpoint=args.endpoint, serve=args.serve, port=args.port,
         mode=args.mode, hold=args.hold,
         rt_priority=DEFAULT_RT_PRIORITY if args.rt_priority is None else args.rt_priority,
-        master_rt_priority=args.master_rt_priority, spin_us=args.spin_us,
-        progress=not args.no_progress)
+        master_rt_priority=DEFAULT_MASTER_RT_PRIORITY if args.master_rt_priority is None
+        else args.master_rt_priority, spin_us=args.spin_us,
+        mlock=not args.no_mlock, cpu=args.cpu, progress=not args.no_progress)
     outcomes = run_bench(opts)
     rows = [("variant", "RTT p99", "jitter p99", "lateness p99", "misses", "lost up/down",
              "metrics")]
@@ -340,10 +342,13 @@ def make_parser() -> argparse.ArgumentParser:
                     help="emulator safe-hold input (default: brake=1 if the FMU has brake)")
     hr.add_argument("--rt-priority", type=int, default=None, metavar="N",
                     help="the emulator's SCHED_FIFO priority when permitted (0: normal)")
-    hr.add_argument("--master-rt-priority", type=int, default=0, metavar="N",
-                    help="SCHED_FIFO for this process during an SRT run (0: normal)")
+    hr.add_argument("--master-rt-priority", type=int, default=None, metavar="N",
+                    help="SCHED_FIFO priority of this process during an SRT run, when permitted "
+                    "(0: normal)")
     hr.add_argument("--spin-us", type=int, default=80, help="the emulator's busy wait before "
                     "each tick, us")
+    hr.add_argument("--cpu", type=int, help="pin the emulator to this CPU")
+    hr.add_argument("--no-mlock", action="store_true", help="the emulator does not lock its memory")
     hr.add_argument("--no-progress", action="store_true", help="no progress bar")
     hr.set_defaults(func=_cmd_hil_run)
     for name, module, text in (

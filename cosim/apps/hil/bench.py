@@ -35,8 +35,11 @@ from .plot import plot_timing
 from .report import BenchFiles, timing_report, write_report
 from .target import MODES, HilComponent, hil_component, mismatch, served_fmu
 
-#: SCHED_FIFO priority of the emulator (when permitted): hardware/README.md says why
+#: SCHED_FIFO priorities of the emulator and of this process in SRT runs, when permitted:
+#: on the shared 2-core machine they take the tick jitter p99 from ~2 ms to ~10-80 us and the
+#: round trip p99 from ~3 ms to ~0.1 ms under load (bench/bench_hil.py, hardware/README.md)
 DEFAULT_RT_PRIORITY = 50
+DEFAULT_MASTER_RT_PRIORITY = 40
 
 
 @dataclass
@@ -54,8 +57,10 @@ class BenchOptions:
     mode: str | None = None           # SRT or NRT (default: the scenario's dcp_mode)
     hold: list[str] = field(default_factory=list)  # emulator safe-hold inputs NAME=VALUE
     rt_priority: int = DEFAULT_RT_PRIORITY  # the emulator's; 0: normal scheduling
-    master_rt_priority: int = 0       # this process's during an SRT run; 0: unchanged
+    master_rt_priority: int = DEFAULT_MASTER_RT_PRIORITY  # this process's in SRT; 0: none
     spin_us: int = 80
+    mlock: bool = True                # the emulator locks its memory
+    cpu: int | None = None            # the emulator's CPU
     progress: bool = False
 
 
@@ -167,7 +172,8 @@ def _start_emulator(kids: Children, hil: HilComponent, opts: BenchOptions, files
     watchdog_ms = int(round(float(hil.value("dcp_watchdog", 0.05)) * 1000))
     so = serve.ServeOptions(fmu=fmu, port=opts.port, modes=("SRT", "NRT"),
                             watchdog_ms=watchdog_ms, spin_us=opts.spin_us,
-                            rt_priority=opts.rt_priority, log=files.emulator_log,
+                            rt_priority=opts.rt_priority, mlock=opts.mlock, cpu=opts.cpu,
+                            log=files.emulator_log,
                             timing=files.emulator_timing, summary=files.emulator,
                             dcpx=files.out_dir / "slave.dcpx")
     try:
