@@ -177,9 +177,10 @@ def _start_emulator(kids: Children, hil: HilComponent, opts: BenchOptions, files
                             timing=files.emulator_timing, summary=files.emulator,
                             dcpx=files.out_dir / "slave.dcpx")
     try:
-        desc = dcpx.from_fmu(fmu, port=opts.port)
+        config, desc = serve.prepare(so, workdir)   # checks the FMU and the options
         so.hold = _holds(opts, desc)
-        config, desc = serve.prepare(so, workdir)
+        if so.hold:
+            config, desc = serve.prepare(so, workdir)
         exe = hw_build.emulator()
     except (serve.ServeError, dcpx.DcpxError, hw_build.BuildError) as e:
         raise CosimError(f"emulator: {e}") from None
