@@ -52,28 +52,32 @@ def _steal_jiffies() -> int:
 
 
 def one_run(config: str, seconds: float, out: Path) -> dict:
+    """One run's numbers; a run the link watchdog stopped keeps its numbers and its error."""
     steal0 = _steal_jiffies()
     load = Path("/proc/loadavg").read_text().split()[0]
     proc = subprocess.run([sys.executable, "-m", "cosim", "hil", "run", str(SCENARIO),
                            "--variant", VARIANT, "--set", f"scenario.stop_time={seconds}",
                            "--out", str(out), "--no-progress", *CONFIGS[config]],
                           capture_output=True, text=True, cwd=ROOT)
-    if proc.returncode != 0:
+    report = out / VARIANT / "hil.json"
+    if not report.exists():
         raise SystemExit(f"{config}: cosim hil run failed: {proc.stderr.strip()}")
-    r = json.loads((out / VARIANT / "hil.json").read_text())
-    us = lambda s, k: s[k] * 1e6  # noqa: E731
+    r = json.loads(report.read_text())
+    us = lambda s, k: s[k] * 1e6 if s else float("nan")  # noqa: E731
     return {
         "jitter_p50_us": us(r["jitter_s"], "p50"), "jitter_p99_us": us(r["jitter_s"], "p99"),
         "jitter_max_us": us(r["jitter_s"], "max"),
         "rtt_p50_us": us(r["rtt_s"], "p50"), "rtt_p99_us": us(r["rtt_s"], "p99"),
         "rtt_max_us": us(r["rtt_s"], "max"),
         "lateness_p99_us": us(r["lateness_s"], "p99"),
-        "miss_pct": 100.0 * r["deadline_misses"]["fraction"],
-        "emulator_late_ticks": r["deadline_misses"]["emulator_ticks"],
+        "miss_pct": 100.0 * (r["deadline_misses"]["fraction"] or 0.0),
+        "emulator_late_ticks": r["deadline_misses"]["emulator_ticks"] or 0,
         "stale_input_pct": 100.0 * (r["stale_input_ticks"] or 0) / max(1, r["steps"]),
         "steal_ms": (_steal_jiffies() - steal0) * 10.0,
         "load_1min": float(load),
+        "stopped": 0 if proc.returncode == 0 else 1,  # by the link watchdog: the slave starved
         "realtime": r["machine"]["emulator_realtime"], "master": r.get("master_realtime"),
+        "error": r.get("error"),
     }
 
 
@@ -111,9 +115,14 @@ def main() -> None:
     print("  " + "config".ljust(9) + "".join(h.rjust(w) for h, w in zip(heads, widths)))
     for c in configs:
         med = {k: statistics.median(r[k] for r in runs[c]) for k in keys}
+        med["stopped"] = sum(r["stopped"] for r in runs[c])  # runs, not a median
         print("  " + c.ljust(9) + "".join(f"{med[k]:{w}.1f}" for k, w in zip(keys, widths)))
     print(f"  (emulator: {runs[configs[-1]][0]['realtime']}; master: "
-          f"{runs[configs[-1]][0]['master']})")
+          f"{runs[configs[-1]][0]['master']}; stopped: runs the link watchdog ended)")
+    for c in configs:
+        for r in runs[c]:
+            if r["error"]:
+                print(f"  {c}: {r['error']}")
     if args.json:
         args.json.write_text(json.dumps(runs, indent=1) + "\n")
 

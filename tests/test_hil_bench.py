@@ -147,6 +147,15 @@ def test_a_link_cut_stops_the_run_naming_the_component_and_time(built, tmp_path)
         assert hold["held_inputs"] == {"brake": 1.0}
 
 
+def test_consecutive_misses_beyond_the_limit_lose_the_link(built, tmp_path):
+    proc, run_dir, report = bench(tmp_path / "misses", 2.0, "--faults-down", "cut=0.5s",
+                                  "--set", "plant.dcp_max_missed=5")
+    assert proc.returncode == 1
+    assert "6 steps in a row without the slave's outputs (dcp_max_missed = 5)" in report["error"]
+    assert report["deadline_misses"]["max_consecutive"] == 6
+    assert 0.45 <= np.load(run_dir / "recording.npz")["time"][-1] <= 0.6
+
+
 def test_bad_setups_are_one_line_each_and_keep_what_there_is(built, tmp_path):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
         busy.bind(("127.0.0.1", 0))

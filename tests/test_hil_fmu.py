@@ -46,9 +46,11 @@ def hil_sample(sample_fmu, tmp_path_factory) -> Path:
 
 def _interface(fmu: Path) -> dict:
     md = read_model_description(str(fmu))
-    return {v.name: (v.causality, v.type, v.unit or (v.declaredType.unit if v.declaredType else None),
-                     v.start if v.causality != "output" else None)
-            for v in md.modelVariables}
+    unit = (lambda v: v.unit or (v.declaredType.unit if v.declaredType else None))  # noqa: E731
+    items = (lambda v: [(i.name, i.value) for i in v.declaredType.items]  # noqa: E731
+             if v.type == "Enumeration" else None)
+    return {v.name: (v.causality, v.type, unit(v), v.start if v.causality != "output" else None,
+                     items(v)) for v in md.modelVariables}
 
 
 def test_hil_plant_has_exactly_the_plants_variables(built_fmus, hil_plant):
@@ -222,3 +224,48 @@ def test_cosim_build_hil_from_a_dcpx(sample_fmu, tmp_path):
     assert bad.returncode == 1 and bad.stderr.count("\n") == 1 and "bad.dcpx" in bad.stderr
     wrong = run("plant", "--dcpx", str(path))
     assert wrong.returncode == 1 and "cosim build hil --dcpx FILE" in wrong.stderr
+
+
+ENUM_MD = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="arm" guid="{0c2a6bb6-3b59-4c52-9d0e-5d1f6b3b1a01}">
+  <CoSimulation modelIdentifier="arm"/>
+  <TypeDefinitions>
+    <SimpleType name="Material"><Enumeration>
+      <Item name="steel" value="1"/><Item name="pvc" value="2"/></Enumeration></SimpleType>
+  </TypeDefinitions>
+  <DefaultExperiment stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="tau" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="q" valueReference="1" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="material" valueReference="0" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Material" start="2"/></ScalarVariable>
+    <ScalarVariable name="gear" valueReference="1" causality="parameter" variability="fixed">
+      <Integer start="3" min="1" max="5"/></ScalarVariable>
+    <ScalarVariable name="brake" valueReference="0" causality="input">
+      <Boolean start="false"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="2" dependencies=""/></Outputs></ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def test_a_served_fmus_enumerations_booleans_and_ranges_carry_over(tmp_path):
+    from hardware.hil.build import sources_for
+    from hardware.hil.interface import fmi_details
+
+    xml = tmp_path / "modelDescription.xml"
+    xml.write_text(ENUM_MD)
+    sources, _ = sources_for(dcpx.from_fmu(xml), "hil_arm", tmp_path / "src", "arm",
+                             fmi_details(xml))
+    out = tmp_path / "hil" / "modelDescription.xml"
+    out.parent.mkdir()
+    out.write_text(sources.interface.to_xml())
+    md = read_model_description(str(out), validate=True)
+    v = {x.name: x for x in md.modelVariables}
+    assert v["material"].type == "Enumeration" and int(v["material"].start) == 2
+    assert [(i.name, int(i.value)) for i in v["material"].declaredType.items] == [
+        ("steel", 1), ("pvc", 2)]
+    assert v["brake"].type == "Boolean" and v["dcp_mode"].type == "Enumeration"
+    header = (tmp_path / "src" / "hil_config.h").read_text()
+    assert '"gear"' in header and "INT_MIN_V[] = {1, 1, 1," in header  # material 1..2, gear 1..5
+    assert "INT_MAX_V[] = {2, 5, 65535," in header

@@ -24,7 +24,8 @@ from fmus.paths import C_DIR, build_dir
 from .. import dcpx
 from ..build import DCP_DIR
 from ..protocol import DATA_TYPES
-from .interface import HilInterfaceError, SlaveVariable, hil_interface
+from .interface import (FmiDetail, HilInterfaceError, SlaveVariable, fmi_details,
+                        hil_interface)
 
 HERE = Path(__file__).resolve().parent
 DCP_SOURCES = ["dcp_codec.c", "dcp_types.c", "dcp_udp.c", "dcp_master.c"]
@@ -70,11 +71,12 @@ def write_config(iface, svars: list[SlaveVariable], desc: dcpx.SlaveDescription,
                                 [_c_string(str(v.start or "")) for v in vs]))
         else:
             lines.append(_array("int", f"{key}_START", [str(int(v.start or 0)) for v in vs]))
-        if fmi == "Integer":
-            lines.append(_array("int", "INT_MIN_V", [str(int(v.min)) if v.min is not None
-                                                     else "INT_MIN" for v in vs]))
-            lines.append(_array("int", "INT_MAX_V", [str(int(v.max)) if v.max is not None
-                                                     else "INT_MAX" for v in vs]))
+        if fmi == "Integer":  # ranges: declared, an Enumeration's items, else none
+            ranges = [iface.enumeration_range(v.name) or (v.min, v.max) for v in vs]
+            lines.append(_array("int", "INT_MIN_V", [str(int(lo)) if lo is not None
+                                                     else "INT_MIN" for lo, _ in ranges]))
+            lines.append(_array("int", "INT_MAX_V", [str(int(hi)) if hi is not None
+                                                     else "INT_MAX" for _, hi in ranges]))
         own = [v for v in vs if v.name.startswith(("dcp_", "link_"))]
         prefix = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}[fmi]
         if own:
@@ -90,15 +92,17 @@ def write_config(iface, svars: list[SlaveVariable], desc: dcpx.SlaveDescription,
     path.write_text("\n".join(lines) + "\n")
 
 
-def sources_for(desc: dcpx.SlaveDescription, name: str, workdir: Path,
-                where: str) -> tuple[FmuSources, tuple[str, ...]]:
-    """Sources of the HIL FMU `name` for the slave `desc` (HilInterfaceError on a bad one)."""
+def sources_for(desc: dcpx.SlaveDescription, name: str, workdir: Path, where: str,
+                details: dict[str, FmiDetail] | None = None
+                ) -> tuple[FmuSources, tuple[str, ...]]:
+    """Sources of the HIL FMU `name` for the slave `desc` (HilInterfaceError on a bad one);
+    `details`: the served FMU's Enumerations and ranges, when the slave is one."""
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise HilInterfaceError(f"FMU name {name!r}: expected letters, digits and _ "
                                 "(it is the model identifier)")
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    iface, svars = hil_interface(desc, name, where)
+    iface, svars = hil_interface(desc, name, where, details)
     iface.guid = model_guid(iface)
     write_config(iface, svars, desc, workdir / "hil_config.h")
     slave_dcpx = dcpx.write(desc, workdir / "slave.dcpx")
@@ -108,21 +112,23 @@ def sources_for(desc: dcpx.SlaveDescription, name: str, workdir: Path,
     return sources, ("hil",)
 
 
-def plant_description(workdir: Path) -> dcpx.SlaveDescription:
-    """The .dcpx of plant.fmu, from the model description the plant's build writes into it."""
+def plant_model_description(workdir: Path) -> Path:
+    """plant.fmu's modelDescription.xml as the plant's build writes it into the FMU."""
     from fmus.plant.build import fmu_sources as plant_sources
 
     workdir = Path(workdir)
     plant, _ = plant_sources(workdir / "plant")
     xml = workdir / "plant" / "modelDescription.xml"
     xml.write_text(plant.interface.to_xml())
-    return dcpx.from_fmu(xml)
+    return xml
 
 
 def fmu_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
-    """Registry entry: hil_plant.fmu, with plant.fmu's inputs, outputs and parameters."""
-    desc = plant_description(workdir)
-    return sources_for(desc, "hil_plant", workdir, f"the {DEFAULT_SLAVE} FMU's .dcpx")
+    """Registry entry: hil_plant.fmu, with plant.fmu's inputs, outputs and parameters (its
+    .dcpx as the emulator makes it, with the plant's Enumerations and ranges)."""
+    xml = plant_model_description(workdir)
+    return sources_for(dcpx.from_fmu(xml), "hil_plant", workdir,
+                       f"the {DEFAULT_SLAVE} FMU's .dcpx", fmi_details(xml))
 
 
 def build_for(dcpx_path: Path, name: str | None = None, out_dir: Path | None = None,

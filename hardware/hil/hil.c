@@ -813,8 +813,9 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
             return fmi2Error;
         }
         if (!settable(h, REAL_KIND[i], REAL_NAMES[i])) return fmi2Error;
-        if ((i == R_DCP_STEP_TIMEOUT || i == R_DCP_WATCHDOG) && value[k] < 0.0) {
-            LOGE(h, "%s = %g refused: it must be >= 0", REAL_NAMES[i], value[k]);
+        if ((i == R_DCP_STEP_TIMEOUT && value[k] < 0.0) || (i == R_DCP_WATCHDOG && value[k] <= 0.0)) {
+            LOGE(h, "%s = %g refused: it must be %s", REAL_NAMES[i], value[k],
+                 i == R_DCP_WATCHDOG ? "> 0 (the link is always watched)" : ">= 0");
             return fmi2Error;
         }
         h->r[i] = value[k];

@@ -6,6 +6,11 @@ scenario swaps one for the other by changing one line. DCP data types map to FMI
 emulator maps them the other way: Float64/Float32 -> Real, Uint8 -> Boolean, other integers ->
 Integer (Uint32, Int64 and Uint64, which an fmi2Integer cannot hold, -> Real, exact to 2^53).
 
+A ``.dcpx`` knows no FMI Enumerations, Booleans or ranges; when the slave is an FMU served by
+the emulator (hil_plant's plant), its model description gives them back (``fmi_details``), so
+that an Enumeration parameter of the plant is one of the HIL FMU too (a scenario then gives
+its item names to either).
+
 Then come the FMU's own variables: the link's parameters (``dcp_*``) and health outputs
 (``link_*``). Every output depends on no input: a value crosses the link only in fmi2DoStep,
 so an output never moves on an fmi2Set* (a slave's direct feedthrough becomes one step of
@@ -15,6 +20,8 @@ delay).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 from fmus.model_description import UNITS, ModelInterface, ScalarVariable
 
@@ -44,9 +51,37 @@ def fmi_type(data_type: str) -> str:
     raise KeyError(data_type)
 
 
+@dataclass(frozen=True)
+class FmiDetail:
+    """What an FMU's model description says of a variable beyond its .dcpx."""
+
+    type: str                                  # Real, Integer, Boolean, Enumeration
+    enumeration: tuple | None = None           # (type name, ((item, value, description), ...))
+    min: float | None = None
+    max: float | None = None
+
+
+def fmi_details(model_description: Path | str) -> dict[str, FmiDetail]:
+    """Per variable name: FMI type, Enumeration items, range (fmpy reads the FMU or its XML)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(model_description), validate=False)
+    out = {}
+    for v in md.modelVariables:
+        enum = None
+        if v.type == "Enumeration" and v.declaredType is not None:
+            enum = (v.declaredType.name, tuple((i.name, int(i.value), i.description or "")
+                                               for i in v.declaredType.items))
+        num = (lambda x: None if x in (None, "") else float(x))
+        out[v.name] = FmiDetail(v.type, enum, num(getattr(v, "min", None)),
+                                num(getattr(v, "max", None)))
+    return out
+
+
 @dataclass
 class HilInterface(ModelInterface):
-    """A ModelInterface whose ``dcp_mode`` is an FMI Enumeration (written to TypeDefinitions)."""
+    """A ModelInterface whose Integer variables named in ``enumerations`` are FMI Enumerations
+    (their types written to TypeDefinitions): ``dcp_mode``, and a served FMU's own."""
 
     enumerations: dict[str, tuple[str, tuple]] = field(default_factory=dict)  # var -> type, items
 
@@ -54,23 +89,33 @@ class HilInterface(ModelInterface):
         extra = [f"{v}:{t}:{items!r}" for v, (t, items) in sorted(self.enumerations.items())]
         return "\n".join([super().fingerprint(), *extra])
 
+    def enumeration_range(self, name: str) -> tuple[int, int] | None:
+        if name not in self.enumerations:
+            return None
+        values = [v for _, v, _ in self.enumerations[name][1]]
+        return min(values), max(values)
+
     def to_xml(self) -> str:
         lines = super().to_xml().splitlines()
-        types = []
+        types: dict[str, tuple] = {}
         for var, (type_name, items) in self.enumerations.items():
-            types.append(f'    <SimpleType name="{type_name}">')
-            types.append("      <Enumeration>")
-            types += [f'        <Item name="{n}" value="{v}" description="{d}"/>'
-                      for n, v, d in items]
-            types += ["      </Enumeration>", "    </SimpleType>"]
+            types.setdefault(type_name, items)
             for i, line in enumerate(lines):
                 if f'name="{var}"' in line and "<ScalarVariable" in line:
                     lines[i] = line.replace("<Integer", f'<Enumeration declaredType="{type_name}"')
-        if types:
-            # TypeDefinitions follow UnitDefinitions (or CoSimulation) in the schema's order
-            at = next((i for i, ln in enumerate(lines) if ln.strip() == "</UnitDefinitions>"),
-                      next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("<CoSimulation")))
-            lines[at + 1:at + 1] = ["  <TypeDefinitions>", *types, "  </TypeDefinitions>"]
+        if not types:
+            return "\n".join(lines) + "\n"
+        xml = ["  <TypeDefinitions>"]
+        for type_name, items in types.items():
+            xml += [f"    <SimpleType name={quoteattr(type_name)}>", "      <Enumeration>"]
+            xml += [f"        <Item name={quoteattr(n)} value=\"{v}\"" +
+                    (f" description={quoteattr(d)}" if d else "") + "/>" for n, v, d in items]
+            xml += ["      </Enumeration>", "    </SimpleType>"]
+        xml.append("  </TypeDefinitions>")
+        # TypeDefinitions follow UnitDefinitions (or CoSimulation) in the schema's order
+        at = next((i for i, ln in enumerate(lines) if ln.strip() == "</UnitDefinitions>"),
+                  next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("<CoSimulation")))
+        lines[at + 1:at + 1] = xml
         return "\n".join(lines) + "\n"
 
 
@@ -156,9 +201,13 @@ def slave_variables(desc: SlaveDescription, where: str) -> list[SlaveVariable]:
     return out
 
 
-def hil_interface(desc: SlaveDescription, name: str, where: str) -> tuple[HilInterface,
-                                                                          list[SlaveVariable]]:
-    """The FMU's interface and the slave variables in the order the C tables list them."""
+def hil_interface(desc: SlaveDescription, name: str, where: str,
+                  details: dict[str, FmiDetail] | None = None) -> tuple[HilInterface,
+                                                                        list[SlaveVariable]]:
+    """The FMU's interface and the slave variables in the order the C tables list them;
+    `details` (``fmi_details`` of the served FMU) restore its Enumerations and ranges."""
+    details = details or {}
+    enumerations = {"dcp_mode": (MODE_TYPE, MODE_ITEMS)}
     own = _own_variables(desc)
     own_names = {v.name for v in own}
     svars = slave_variables(desc, where)
@@ -176,6 +225,12 @@ def hil_interface(desc: SlaveDescription, name: str, where: str) -> tuple[HilInt
         if sv.causality != "output":
             start = dv.start if dv.start is not None else 0
             kw["start"] = bool(start) if sv.fmi_type == "Boolean" else start
+        detail = details.get(sv.name)
+        if detail is not None and sv.fmi_type == "Integer":
+            if detail.enumeration:
+                enumerations[sv.name] = detail.enumeration
+            else:
+                kw.update(min=detail.min, max=detail.max)
         variables.append(ScalarVariable(sv.name, sv.causality, type=sv.fmi_type, unit=unit,
                                         description=desc_text, **kw))
     ordered = ([v for v in variables if v.causality == "input"] +
@@ -186,6 +241,6 @@ def hil_interface(desc: SlaveDescription, name: str, where: str) -> tuple[HilInt
               f"({', '.join(desc.op_modes)})", ordered, dependencies={},
         can_get_and_set_state=False, can_handle_variable_step=True,
         default_step=desc.step, generation_tool="underwater-cosim hardware.hil",
-        enumerations={"dcp_mode": (MODE_TYPE, MODE_ITEMS)})
+        enumerations=enumerations)
     order = {"input": 0, "output": 1, "parameter": 2}
     return iface, sorted(svars, key=lambda s: order[s.causality])
