@@ -37,6 +37,7 @@ class FmuEntry:
     module: str
     kind: str      # "block" (CasADi: module.NAME() -> Block) or "c" (module.fmu_sources(workdir))
     summary: str   # one line: what the FMU is
+    standalone: bool = True  # False: it runs only with its hardware (a HIL FMU needs a slave)
 
     def sources(self, name: str, workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
         """Generate the FMU's sources into ``workdir``; (sources, extra build-cache keys)."""
@@ -59,6 +60,11 @@ def _c(module: str, summary: str) -> FmuEntry:
     return FmuEntry(module, "c", summary)
 
 
+def _hil(module: str, summary: str) -> FmuEntry:
+    """A hand-written C FMU that is the DCP master of a slave: it runs against the slave."""
+    return FmuEntry(module, "c", summary, standalone=False)
+
+
 PROJECT_FMUS: dict[str, FmuEntry] = {
     # small CasADi blocks for the toolchain, the master's tests, benchmarks and examples
     "msd_plant": _block("controllers.examples", "mass-spring-damper, exact zero-order hold"),
@@ -78,8 +84,8 @@ PROJECT_FMUS: dict[str, FmuEntry] = {
     "ik": _block("controllers.ik", "damped least-squares differential IK of the tool tip"),
     "task": _block("controllers.task", "point / path inspection trajectories, desired force"),
     # hardware in the loop: the plant's interface, served by a DCP slave over UDP
-    "hil_plant": _c("hardware.hil.build",
-                    "the plant over DCP 1.0: master of one slave (a robot or the emulator)"),
+    "hil_plant": _hil("hardware.hil.build",
+                      "the plant over DCP 1.0: master of one slave (a robot or the emulator)"),
 }
 
 
@@ -97,6 +103,11 @@ def available() -> list[str]:
             return False
 
     return [n for n, e in PROJECT_FMUS.items() if exists(e.module)]
+
+
+def standalone() -> list[str]:
+    """Available names that run on their own (not a HIL FMU, which needs its slave)."""
+    return [n for n in available() if PROJECT_FMUS[n].standalone]
 
 
 def fmu_path(name: str) -> Path:

@@ -59,7 +59,7 @@ def _inputs_at_start(info: ModelInfo) -> dict:
     return {n: v.start for n, v in info.variables.items() if v.causality == "input"}
 
 
-@pytest.mark.parametrize("name", registry.available())
+@pytest.mark.parametrize("name", registry.standalone())  # a HIL FMU: tests/test_hil_*.py
 def test_each_fmu_alone_matches_fmpy_simulate(built_fmus, tmp_path, name):
     path = built_fmus[name]
     info = ModelInfo(path)
