@@ -190,6 +190,16 @@ def test_a_slave_that_refuses_is_one_line_naming_it(built, built_fmus, tmp_path)
            "PROTOCOL_ERROR_PDU_NOT_ALLOWED_IN_THIS_STATE" in report["error"]
 
 
+def test_a_real_endpoint_runs_without_an_emulator(built, built_fmus, tmp_path):
+    with serving(built_fmus["plant"], tmp_path, "--mode", "both") as (port, _, files):
+        proc, run_dir, report = bench(tmp_path / "ep", 1.0, "--endpoint", f"127.0.0.1:{port}")
+    assert proc.returncode == 0, proc.stderr
+    assert report["endpoint"] == f"127.0.0.1:{port}" and report["steps"] == 1000
+    assert report["emulator"] is None and report["jitter_s"] is None  # not ours to measure
+    assert report["losses"] == {"down": {"sequence_gaps": 0}}
+    assert files["summary_json"]["state"] == "ALIVE"  # stopped and deregistered
+
+
 def _start_and_wait_running(out: Path, *args) -> tuple[subprocess.Popen, list[int]]:
     proc = subprocess.Popen([sys.executable, "-m", "cosim", "hil", "run", str(HIL), "--variant",
                              VARIANT, "--set", "scenario.stop_time=30", "--out", str(out),

@@ -541,6 +541,7 @@ static fmi2Status step_srt(Hil *h, double t, long n)
     if (!h->have_target) {
         /* the first step takes the slave's first output of RUNNING as its first tick */
         for (;;) {
+            while (dcp_link_poll(h->link, 0) > 0) {} /* what came since STC_run, first */
             dcp_link_data_info(h->link, OUT_DATA_ID, &info);
             if (info.count > h->run_count) break;
             if (in_error_state(h)) return slave_error_state(h);
