@@ -268,6 +268,23 @@ static int open_steps_log(Hil *h)
     return 0;
 }
 
+static int param_set(const Hil *h, const HilSlaveVar *v)
+{
+    return v->fmi == 'R' ? h->r_set[v->vr] : v->fmi == 'I' ? h->i_set[v->vr] : h->b_set[v->vr];
+}
+
+static const char *slave_var_name(const HilSlaveVar *v)
+{
+    return v->fmi == 'R' ? REAL_NAMES[v->vr] : v->fmi == 'I' ? INT_NAMES[v->vr] : BOOL_NAMES[v->vr];
+}
+
+/* A state change of the slave during which it may do model work; a failure loses the link. */
+static fmi2Status transition(Hil *h, uint8_t type, uint8_t state, const char *what)
+{
+    int rc = dcp_link_transition(h->link, type, 0, 0, state, WORK_TIMEOUT_US);
+    return rc ? request_failed(h, what, rc, WORK_TIMEOUT_US) : fmi2OK;
+}
+
 /* Register and configure the slave and take its initial outputs (the slave ends CONFIGURED). */
 static fmi2Status slave_up(Hil *h)
 {
@@ -292,8 +309,14 @@ static fmi2Status slave_up(Hil *h)
 
     uint64_t in_vr[N_SLAVE_IN + 1], out_vr[N_SLAVE_OUT + 1];
     uint8_t in_type[N_SLAVE_IN + 1], out_type[N_SLAVE_OUT + 1];
-    for (int k = 0; k < N_SLAVE_IN; k++) { in_vr[k] = SLAVE_IN[k].dcp_vr; in_type[k] = SLAVE_IN[k].dcp_type; }
-    for (int k = 0; k < N_SLAVE_OUT; k++) { out_vr[k] = SLAVE_OUT[k].dcp_vr; out_type[k] = SLAVE_OUT[k].dcp_type; }
+    for (int k = 0; k < N_SLAVE_IN; k++) {
+        in_vr[k] = SLAVE_IN[k].dcp_vr;
+        in_type[k] = SLAVE_IN[k].dcp_type;
+    }
+    for (int k = 0; k < N_SLAVE_OUT; k++) {
+        out_vr[k] = SLAVE_OUT[k].dcp_vr;
+        out_type[k] = SLAVE_OUT[k].dcp_type;
+    }
     dcp_link_io io;
     memset(&io, 0, sizeof io);
     io.in_data_id = IN_DATA_ID;
@@ -324,8 +347,7 @@ static fmi2Status slave_up(Hil *h)
                                   SETUP_TIMEOUT_US * 3);
     for (int k = 0; k < N_SLAVE_PARAM; k++) {
         const HilSlaveVar *v = &SLAVE_PARAM[k];
-        int set = v->fmi == 'R' ? h->r_set[v->vr] : v->fmi == 'I' ? h->i_set[v->vr] : h->b_set[v->vr];
-        if (!set) continue; /* the slave keeps its own start value */
+        if (!param_set(h, v)) continue; /* the slave keeps its own start value */
         union { uint8_t u8; uint16_t u16; uint32_t u32; uint64_t u64; int8_t i8; int16_t i16;
                 int32_t i32; int64_t i64; float f32; double f64; } native;
         uint8_t wire[8];
@@ -333,29 +355,28 @@ static fmi2Status slave_up(Hil *h)
         dcp_value_from_wire(v->dcp_type, wire, &native);
         rc = dcp_link_set_parameter(h->link, v->dcp_vr, v->dcp_type, &native, SETUP_TIMEOUT_US);
         if (rc) {
-            const char *name = v->fmi == 'R' ? REAL_NAMES[v->vr] : v->fmi == 'I' ? INT_NAMES[v->vr] : BOOL_NAMES[v->vr];
             char what[200];
-            snprintf(what, sizeof what, "CFG_parameter %s", name);
+            snprintf(what, sizeof what, "CFG_parameter %s", slave_var_name(v));
             return request_failed(h, what, rc, SETUP_TIMEOUT_US * 3);
         }
     }
-    if ((rc = dcp_link_transition(h->link, DCP_STC_PREPARE, 0, 0, DCP_PREPARED, WORK_TIMEOUT_US)))
-        return request_failed(h, "STC_prepare", rc, WORK_TIMEOUT_US);
-    if ((rc = dcp_link_transition(h->link, DCP_STC_CONFIGURE, 0, 0, DCP_CONFIGURED, WORK_TIMEOUT_US)))
-        return request_failed(h, "STC_configure", rc, WORK_TIMEOUT_US);
+    if (transition(h, DCP_STC_PREPARE, DCP_PREPARED, "STC_prepare") != fmi2OK ||
+        transition(h, DCP_STC_CONFIGURE, DCP_CONFIGURED, "STC_configure") != fmi2OK)
+        return fmi2Error;
     for (int attempt = 1;; attempt++) {
         if (send_inputs(h) != DCP_LINK_OK) return link_failed(h, "cannot send DAT_input_output");
-        if ((rc = dcp_link_transition(h->link, DCP_STC_INITIALIZE, 0, 0, DCP_INITIALIZED, WORK_TIMEOUT_US)))
-            return request_failed(h, "STC_initialize", rc, WORK_TIMEOUT_US);
+        if (transition(h, DCP_STC_INITIALIZE, DCP_INITIALIZED, "STC_initialize") != fmi2OK)
+            return fmi2Error;
         dcp_link_rx_info info;
         dcp_link_data_info(h->link, OUT_DATA_ID, &info);
-        if ((rc = dcp_link_transition(h->link, DCP_STC_SEND_OUTPUTS, 0, 0, DCP_CONFIGURED, WORK_TIMEOUT_US)))
-            return request_failed(h, "STC_send_outputs", rc, WORK_TIMEOUT_US);
+        if (transition(h, DCP_STC_SEND_OUTPUTS, DCP_CONFIGURED, "STC_send_outputs") != fmi2OK)
+            return fmi2Error;
         rc = dcp_link_wait_data(h->link, OUT_DATA_ID, info.count, SETUP_TIMEOUT_US);
         if (rc == DCP_LINK_OK) break;
         /* the initial outputs were lost: initialize again (CONFIGURED -> INITIALIZING) */
         if (rc != DCP_LINK_TIMEOUT || attempt == INIT_ATTEMPTS)
-            return request_failed(h, "the initial outputs (DAT_input_output)", rc, SETUP_TIMEOUT_US);
+            return request_failed(h, "the initial outputs (DAT_input_output)", rc,
+                                  SETUP_TIMEOUT_US);
     }
     take_outputs(h);
     h->up = 1;
@@ -366,11 +387,9 @@ static fmi2Status slave_run(Hil *h)
 {
     if (slave_up(h) != fmi2OK) return fmi2Error;
     if (send_inputs(h) != DCP_LINK_OK) return link_failed(h, "cannot send DAT_input_output");
-    int rc;
-    if ((rc = dcp_link_transition(h->link, DCP_STC_RUN, 0, 0, DCP_SYNCHRONIZED, WORK_TIMEOUT_US)))
-        return request_failed(h, "STC_run (to SYNCHRONIZED)", rc, WORK_TIMEOUT_US);
-    if ((rc = dcp_link_transition(h->link, DCP_STC_RUN, 0, 0, DCP_RUNNING, WORK_TIMEOUT_US)))
-        return request_failed(h, "STC_run (to RUNNING)", rc, WORK_TIMEOUT_US);
+    if (transition(h, DCP_STC_RUN, DCP_SYNCHRONIZED, "STC_run (to SYNCHRONIZED)") != fmi2OK ||
+        transition(h, DCP_STC_RUN, DCP_RUNNING, "STC_run (to RUNNING)") != fmi2OK)
+        return fmi2Error;
     dcp_link_rx_info info;
     dcp_link_data_info(h->link, OUT_DATA_ID, &info);
     h->run_count = h->seen_count = info.count;
@@ -389,7 +408,8 @@ static void slave_down(Hil *h)
     if (h->up && !h->failed) {
         int rc = dcp_link_transition(h->link, DCP_STC_STOP, 0, 0, DCP_STOPPED, WORK_TIMEOUT_US);
         if (rc == DCP_LINK_OK)
-            rc = dcp_link_transition(h->link, DCP_STC_DEREGISTER, 0, 0, DCP_ALIVE, SETUP_TIMEOUT_US);
+            rc = dcp_link_transition(h->link, DCP_STC_DEREGISTER, 0, 0, DCP_ALIVE,
+                                     SETUP_TIMEOUT_US);
         if (rc != DCP_LINK_OK)
             fmu_log(&h->log, fmi2Warning, "logStatusWarning", "%s: could not stop and "
                     "deregister the slave (code %d)", h->where, rc);
@@ -411,8 +431,9 @@ static void write_link_summary(Hil *h)
     dcp_link_get_stats(h->link, &st);
     fprintf(f, "{\"slave\": \"%s\", \"where\": \"%s\", \"mode\": \"%s\", \"period_s\": %.17g,\n",
             HIL_SLAVE_NAME, h->where, h->mode == MODE_SRT ? "SRT" : "NRT", h->period_ns * 1e-9);
-    fprintf(f, " \"steps\": %llu, \"missed\": %llu, \"late\": %llu, \"max_consecutive_missed\": %llu,"
-               " \"longest_gap_s\": %.9g, \"rtt_samples\": %llu, \"slave_state\": \"%s\",\n",
+    fprintf(f, " \"steps\": %llu, \"missed\": %llu, \"late\": %llu, "
+               "\"max_consecutive_missed\": %llu, \"longest_gap_s\": %.9g, "
+               "\"rtt_samples\": %llu, \"slave_state\": \"%s\",\n",
             (unsigned long long)h->steps, (unsigned long long)h->missed,
             (unsigned long long)h->late, (unsigned long long)h->max_consec_missed,
             h->longest_gap_ns * 1e-9, (unsigned long long)h->rtt_samples,
@@ -429,9 +450,10 @@ static void write_link_summary(Hil *h)
         fprintf(f, "null");
     }
     const uint64_t *vals = (const uint64_t *)&st;
-    static const char *const names[] = {"rx", "rx_foreign", "rx_invalid", "requests", "retransmits",
-        "timeouts", "nacks", "stale_responses", "notifications", "data_sent", "data_rx", "data_lost",
-        "data_duplicate", "data_out_of_order", "data_bad", "probes", "probes_answered", "probes_lost"};
+    static const char *const names[] = {"rx", "rx_foreign", "rx_invalid", "requests",
+        "retransmits", "timeouts", "nacks", "stale_responses", "notifications", "data_sent",
+        "data_rx", "data_lost", "data_duplicate", "data_out_of_order", "data_bad", "probes",
+        "probes_answered", "probes_lost"};
     fprintf(f, ",\n \"link\": {");
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         fprintf(f, "%s\"%s\": %llu", i ? ", " : "", names[i], (unsigned long long)vals[i]);
@@ -489,7 +511,8 @@ static int in_error_state(const Hil *h)
 static fmi2Status step_nrt(Hil *h, double t, long n)
 {
     int64_t sent = now_ns();
-    if (send_inputs(h) != DCP_LINK_OK) return link_failed(h, "socket error sending DAT_input_output");
+    if (send_inputs(h) != DCP_LINK_OK)
+        return link_failed(h, "socket error sending DAT_input_output");
     long wait_us = (long)(h->r[R_DCP_WATCHDOG] * 1e6);
     int rc = dcp_link_transition(h->link, DCP_STC_DO_STEP, (uint32_t)n, 0, DCP_COMPUTED, wait_us);
     if (rc) return request_failed(h, "STC_do_step", rc, wait_us);
@@ -532,7 +555,8 @@ static void account_new_data(Hil *h)
 static fmi2Status step_srt(Hil *h, double t, long n)
 {
     int64_t sent = now_ns();
-    if (send_inputs(h) != DCP_LINK_OK) return link_failed(h, "socket error sending DAT_input_output");
+    if (send_inputs(h) != DCP_LINK_OK)
+        return link_failed(h, "socket error sending DAT_input_output");
     int64_t probe_sent;
     int64_t watchdog_ns = (int64_t)(h->r[R_DCP_WATCHDOG] * 1e9);
     if (!dcp_link_probe_pending(h->link, &probe_sent) || sent - probe_sent > watchdog_ns)
@@ -814,7 +838,8 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
             return fmi2Error;
         }
         if (!settable(h, REAL_KIND[i], REAL_NAMES[i])) return fmi2Error;
-        if ((i == R_DCP_STEP_TIMEOUT && value[k] < 0.0) || (i == R_DCP_WATCHDOG && value[k] <= 0.0)) {
+        if ((i == R_DCP_STEP_TIMEOUT && value[k] < 0.0) ||
+            (i == R_DCP_WATCHDOG && value[k] <= 0.0)) {
             LOGE(h, "%s = %g refused: it must be %s", REAL_NAMES[i], value[k],
                  i == R_DCP_WATCHDOG ? "> 0 (the link is always watched)" : ">= 0");
             return fmi2Error;
@@ -833,9 +858,10 @@ FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference 
         fmi2ValueReference i = vr[k];
         if (i >= N_INT) return unknown(h, "Integer", i);
         if (!settable(h, INT_KIND[i], INT_NAMES[i])) return fmi2Error;
-        int lo = i == I_DCP_MODE ? MODE_SRT : INT_MIN_V[i], hi = i == I_DCP_MODE ? MODE_NRT : INT_MAX_V[i];
-        if (value[k] < lo || value[k] > hi) {
-            LOGE(h, "%s = %d is outside [%d, %d]", INT_NAMES[i], value[k], lo, hi);
+        /* declared ranges, and an Enumeration's items (dcp_mode: SRT, NRT) */
+        if (value[k] < INT_MIN_V[i] || value[k] > INT_MAX_V[i]) {
+            LOGE(h, "%s = %d is outside [%d, %d]", INT_NAMES[i], value[k], INT_MIN_V[i],
+                 INT_MAX_V[i]);
             return fmi2Error;
         }
         h->iv[i] = value[k];
