@@ -9,8 +9,18 @@ import numpy as np
 from .report import BenchFiles, read_steps
 
 
-def _fmt_us(s: dict | None, key: str) -> str:
-    return "-" if not s else f"{s[key] * 1e6:.0f} us"
+def summary_line(report: dict) -> str:
+    """RTT, jitter, misses, losses and the longest gap in one line (the figure's footer)."""
+    def three(s):
+        return "-" if not s else "/".join(f"{s[k] * 1e6:.0f}" for k in ("p50", "p99", "max"))
+
+    m = report["deadline_misses"]
+    lost = ", ".join(f"{d} {v.get('lost', v.get('sequence_gaps'))}"
+                     for d, v in report["losses"].items()) or "-"
+    gap = report.get("longest_gap_s")
+    return (f"RTT p50/p99/max {three(report['rtt_s'])} us   jitter {three(report['jitter_s'])} us"
+            f"   misses {m['steps']} of {report['steps']}   lost {lost}   longest gap "
+            f"{'-' if gap is None else f'{gap * 1e3:.1f} ms'}")
 
 
 def plot_timing(files: BenchFiles, report: dict) -> Path | None:
@@ -33,10 +43,8 @@ def plot_timing(files: BenchFiles, report: dict) -> Path | None:
         ax1.legend()
     ax1.set_xlabel("cycle time between fmi2DoStep returns (us)")
     ax1.set_ylabel("steps")
-    misses = report["deadline_misses"]
-    ax1.set_title(f"{report.get('scenario')} {report.get('variant') or ''} ({report.get('mode')}): "
-                  f"RTT p99 {_fmt_us(report['rtt_s'], 'p99')}, tick jitter p99 "
-                  f"{_fmt_us(report['jitter_s'], 'p99')}, misses {misses['steps']}", fontsize=9)
+    ax1.set_title(f"{report.get('scenario')} {report.get('variant') or ''} ({report.get('mode')})\n"
+                  f"{summary_line(report)}", fontsize=8)
     held = steps["held"] > 0
     if report.get("lateness_s"):
         late_ms = (steps["returned_ns"] - steps["due_ns"]) * 1e-6
