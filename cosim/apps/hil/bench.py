@@ -17,9 +17,9 @@ import ipaddress
 import json
 import os
 import re
+import shutil
 import socket
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -177,6 +177,7 @@ def _start_emulator(kids: Children, hil: HilComponent, opts: BenchOptions, files
                             timing=files.emulator_timing, summary=files.emulator,
                             dcpx=files.out_dir / "slave.dcpx")
     try:
+        workdir.mkdir(parents=True, exist_ok=True)
         config, desc = serve.prepare(so, workdir)   # checks the FMU and the options
         so.hold = _holds(opts, desc)
         if so.hold:
@@ -231,13 +232,16 @@ def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOut
     run = None
     interrupted = False
     try:
-        with Children() as kids, tempfile.TemporaryDirectory(prefix="hil-bench-") as tmp:
+        # the FMU the emulator serves is extracted into the run's folder, removed afterwards (a
+        # killed command leaves it there, where it belongs, not in /tmp)
+        workdir = out_dir / "emulator-fmu"
+        with Children() as kids:
             try:
                 if opts.endpoint:
                     slave = _hostport(opts.endpoint, "--endpoint")
                     data_port = slave[1]
                 else:
-                    port = _start_emulator(kids, hil, opts, files, Path(tmp))
+                    port = _start_emulator(kids, hil, opts, files, workdir)
                     slave, data_port = ("127.0.0.1", port), port
                 host, port, reply_port = slave[0], slave[1], 0
                 if opts.faults_up or opts.faults_down:
@@ -263,6 +267,7 @@ def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOut
                 context["error"] = str(e)
             finally:
                 kids.stop_all()  # relay first (started last): its counts are then final
+                shutil.rmtree(workdir, ignore_errors=True)
     finally:
         context["interrupted"] = interrupted
         report = timing_report(files, context)
