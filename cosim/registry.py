@@ -37,6 +37,7 @@ class FmuEntry:
     module: str
     kind: str      # "block" (CasADi: module.NAME() -> Block) or "c" (module.fmu_sources(workdir))
     summary: str   # one line: what the FMU is
+    standalone: bool = True  # False: it runs only with its hardware (a HIL FMU needs a slave)
 
     def sources(self, name: str, workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
         """Generate the FMU's sources into ``workdir``; (sources, extra build-cache keys)."""
@@ -59,6 +60,11 @@ def _c(module: str, summary: str) -> FmuEntry:
     return FmuEntry(module, "c", summary)
 
 
+def _hil(module: str, summary: str) -> FmuEntry:
+    """A hand-written C FMU that is the DCP master of a slave: it runs against the slave."""
+    return FmuEntry(module, "c", summary, standalone=False)
+
+
 PROJECT_FMUS: dict[str, FmuEntry] = {
     # small CasADi blocks for the toolchain, the master's tests, benchmarks and examples
     "msd_plant": _block("controllers.examples", "mass-spring-damper, exact zero-order hold"),
@@ -77,6 +83,9 @@ PROJECT_FMUS: dict[str, FmuEntry] = {
     "admittance": _block("controllers.admittance", "outer loop: traditional / variable admittance"),
     "ik": _block("controllers.ik", "damped least-squares differential IK of the tool tip"),
     "task": _block("controllers.task", "point / path inspection trajectories, desired force"),
+    # hardware in the loop: the plant's interface, served by a DCP slave over UDP
+    "hil_plant": _hil("hardware.hil.build",
+                      "the plant over DCP 1.0: master of one slave (a robot or the emulator)"),
 }
 
 
@@ -96,6 +105,11 @@ def available() -> list[str]:
     return [n for n, e in PROJECT_FMUS.items() if exists(e.module)]
 
 
+def standalone() -> list[str]:
+    """Available names that run on their own (not a HIL FMU, which needs its slave)."""
+    return [n for n in available() if PROJECT_FMUS[n].standalone]
+
+
 def fmu_path(name: str) -> Path:
     return build_dir() / f"{name}.fmu"
 
@@ -103,11 +117,11 @@ def fmu_path(name: str) -> Path:
 @functools.lru_cache(maxsize=None)
 def _project_inputs_key() -> str:
     """A hash of everything an FMU's generated sources can depend on: the builders' files
-    (fmus/ incl. its C and the MJCF, controllers/, this table), the versions of the libraries that
+    (fmus/ incl. its C and the MJCF, controllers/, hardware/, this table), the versions of the libraries that
     generate or ship code, and the compiler. Unchanged, a built FMU needs no regeneration to be
     checked."""
     h = hashlib.sha256()
-    for folder in (PACKAGE_DIR, PACKAGE_DIR.parent / "controllers"):
+    for folder in (PACKAGE_DIR, PACKAGE_DIR.parent / "controllers", PACKAGE_DIR.parent / "hardware"):
         for f in sorted(folder.rglob("*")):
             if f.suffix in _SOURCE_SUFFIXES and "__pycache__" not in f.parts and f.is_file():
                 h.update(str(f.relative_to(folder)).encode())

@@ -86,9 +86,11 @@ LAWS = {"admittance": [{"law": "traditional"}, {"law": "variable"}],
                                             "ctc_usde_st_implicit")],
         "task": [{"inspection": "point"}, {"inspection": "path"}]}
 
+#: every clause that runs the FMU: the FMUs that run on their own (a HIL FMU needs its slave:
+#: tests/test_hil_fmu.py runs the clauses that apply to it against the emulator)
 CASES = [pytest.param((name, law), id=name + "".join(f"-{v}" for v in law.values()))
-         for name in registry.names() for law in LAWS.get(name, [{}])]
-FMUS = registry.names()
+         for name in registry.standalone() for law in LAWS.get(name, [{}])]
+FMUS = registry.names()  # validation: every FMU
 
 
 # ----------------------------------------------------------------------------- helpers
