@@ -31,15 +31,15 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
-    # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
                  q0: [0.0, 0.7678, 1.4274, 1.5707963, 1.5707963, 0.0]}
   flow:
     fmu: flow
     step: 0.01
     parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
-                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 11}
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.0, seed: 11}
 connections:
   - plant.q -> pos.q
   - plant.qd -> pos.qd
@@ -71,11 +71,13 @@ variants:
   minus_z_flow0.5:
     flow.mean_speed: 0.5
     flow.turbulence_intensity: 0.025
+    flow.integral_length_scale: 0.25
     # est.gamma = calibration/gamma_minus_z_flow0.5.yaml (made under this flow, held-out poses and seeds)
     est.gamma: [0.424232, 0.834469, -0.621151, 0.5031, 0.0570479, -0.0210429, 0.216674, 0.028764, -0.024973, 0.0103789]
   minus_z_flow1.0:
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
+    flow.integral_length_scale: 0.5
     # est.gamma = calibration/gamma_minus_z_flow1.0.yaml (made under this flow, held-out poses and seeds)
     est.gamma: [0.424093, 0.835814, -0.619879, -2.66478, 0.056922, -0.0207966, 0.217073, 0.0223161, -0.0375154, 0.0102234]
   plus_x_flow0.0:
@@ -86,6 +88,7 @@ variants:
   plus_x_flow0.5:
     flow.mean_speed: 0.5
     flow.turbulence_intensity: 0.025
+    flow.integral_length_scale: 0.25
     plant.q0: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     pos.q_c: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     # est.gamma = calibration/gamma_plus_x_flow0.5.yaml (made under this flow, held-out poses and seeds)
@@ -93,6 +96,7 @@ variants:
   plus_x_flow1.0:
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
+    flow.integral_length_scale: 0.5
     plant.q0: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     pos.q_c: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     # est.gamma = calibration/gamma_plus_x_flow1.0.yaml (made under this flow, held-out poses and seeds)

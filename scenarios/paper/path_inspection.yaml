@@ -35,14 +35,14 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
-    # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
     parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
-                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 7}
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.0, seed: 7}
   gauge:
     fmu: gauge
     parameters: {sound_velocity: 5740.0, measurement_interval: 3.0}
@@ -108,12 +108,12 @@ metrics:
   contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
 variants:
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
-  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
   proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
                               pos.control_law: ctc_usde_st_implicit}
   proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
-                              flow.turbulence_intensity: 0.05,
+                              flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
                               pos.control_law: ctc_usde_st_implicit}
   # the paper's printed gains in SI (as point_inspection.yaml's paper_gains_*)
   paper_gains_proposed_flow0.0:

@@ -59,14 +59,14 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
-    # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
     parameters: {mean_speed: 0.5, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
-                 turbulence_intensity: 0.025, turbulence_time_constant: 0.5, seed: 7}
+                 turbulence_intensity: 0.025, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.25, seed: 7}
   gauge:
     fmu: gauge
     parameters: {sound_velocity: 5740.0, measurement_interval: 1.0,

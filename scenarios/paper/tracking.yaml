@@ -49,14 +49,14 @@ components:
     parameters_file: calibration/gamma_flow0.0.yaml
   plant:
     fmu: plant
-    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
-    # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1}
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
     parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
-                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 7}
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.0, seed: 7}
 connections:
   - task.p_d_B -> ik.p_c_B
   - task.R_d_B -> ik.R_c_B
@@ -106,19 +106,19 @@ variants:
                                  flow.turbulence_intensity: 0.0,
                                  pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
                                  pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]}
-  ctc_flow0.5: {pos.control_law: ctc, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  ctc_usde_flow0.5: {pos.control_law: ctc_usde, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  ctc_usde_st_flow0.5: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  ctc_usde_st_implicit_flow0.5: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
+  ctc_flow0.5: {pos.control_law: ctc, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  ctc_usde_flow0.5: {pos.control_law: ctc_usde, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  ctc_usde_st_flow0.5: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  ctc_usde_st_implicit_flow0.5: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
   paper_gains_ctc_usde_st_flow0.5: {pos.control_law: ctc_usde_st, flow.mean_speed: 0.5,
-                                 flow.turbulence_intensity: 0.025,
+                                 flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25,
                                  pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
                                  pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]}
-  ctc_flow1.0: {pos.control_law: ctc, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
-  ctc_usde_flow1.0: {pos.control_law: ctc_usde, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
-  ctc_usde_st_flow1.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
-  ctc_usde_st_implicit_flow1.0: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  ctc_flow1.0: {pos.control_law: ctc, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
+  ctc_usde_flow1.0: {pos.control_law: ctc_usde, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
+  ctc_usde_st_flow1.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
+  ctc_usde_st_implicit_flow1.0: {pos.control_law: ctc_usde_st_implicit, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
   paper_gains_ctc_usde_st_flow1.0: {pos.control_law: ctc_usde_st, flow.mean_speed: 1.0,
-                                 flow.turbulence_intensity: 0.05,
+                                 flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
                                  pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
                                  pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]}
