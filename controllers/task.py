@@ -19,7 +19,17 @@ path = 1) selects the kind. Every motion is a rest-to-rest minimum-jerk (quintic
 segment s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, so position, velocity and acceleration are
 continuous and velocity and acceleration are zero at every waypoint. The force ramp
 F(t) = F_d s((t - t_F) / T_Fd) starts Fd_delay after the end of the contact move.
-Orientation is held at R_d (the home orientation, probe pointing down); angular rates are zero.
+Orientation: R_d (the home orientation, probe pointing down) until the path starts.
+
+``follow_pipe`` (1, the default) makes the path follow the pipe (axis ``pipe_axis_B`` through
+``pipe_centre_B``): each path segment is interpolated in cylindrical coordinates about that axis
+(angle phi, axial position, radius, each by the same quintic s), so X_d stays on the surface
+between waypoints on it, and the orientation turns with the circumferential angle,
+R_d(t) = Rot(axis, phi(t) - phi_1) R_d, angular rate phi' axis and acceleration phi'' axis, so
+the probe stays normal to the wall (an ultrasonic echo is lost beyond about 1 degree of tilt).
+phi is measured about the axis from the radial direction of the first waypoint; each segment
+turns by the shorter way. ``follow_pipe`` = 0: straight chords between the waypoints and R_d
+held (free-space paths, e.g. the tracking experiment).
 
 Defaults come from the plant's MJCF: p_home and R_d from the tool tip at the home pose q0, the
 contact point on top of the pipe, a three-segment path on the pipe surface (along the axis,
@@ -76,7 +86,8 @@ def plant_defaults() -> dict:
     up = np.array([0.0, 0.0, 1.0])
     side = centre + along * axis + radius * (np.sin(arc) * across + np.cos(arc) * up)
     wps = [top, top + 0.10 * axis, side + 0.10 * axis, side - 0.05 * axis]
-    return {"p_home": p_home, "R_home": r_home, "waypoints": wps, "T_wp": [5.0, 5.0, 7.5]}
+    return {"p_home": p_home, "R_home": r_home, "waypoints": wps, "T_wp": [5.0, 5.0, 7.5],
+            "pipe_axis": axis, "pipe_centre": centre}
 
 
 def task(defaults: dict | None = None) -> Block:
@@ -121,6 +132,13 @@ def task(defaults: dict | None = None) -> Block:
     fd_delay = b.parameter("Fd_delay", start=0.0, unit="s",
                            description="start of the F_d ramp after the end of the contact move")
     t_ramp = b.parameter("T_Fd", start=1.0, unit="s", description="duration of the F_d ramp")
+    follow = b.parameter("follow_pipe", type="Integer", start=1, min=0, max=1,
+                         description="1: path segments follow the pipe about its axis (X_d on "
+                         "the surface, probe kept normal); 0: straight chords, R_d held")
+    axis_in = b.parameter("pipe_axis_B", 3, start=list(dflt["pipe_axis"]), unit="1",
+                          description="direction of the pipe axis in {B} (normalised here)")
+    centre = b.parameter("pipe_centre_B", 3, start=list(dflt["pipe_centre"]), unit="m",
+                         description="a point of the pipe axis in {B}")
     t = b.t
 
     path_on = inspection == INSPECTION.value_of("path")
@@ -138,17 +156,57 @@ def task(defaults: dict | None = None) -> Block:
         t0 = t0 + on * t_seg[j]
     t_end = t0
 
+    # cylindrical coordinates (phi, axial, radius) of every waypoint about the pipe axis
+    axis = axis_in / ca.fmax(ca.norm_2(axis_in), 1e-12)
+
+    def radial(pt):
+        d = pt - centre
+        return d - ca.dot(d, axis) * axis
+
+    r1 = radial(p_wp[0:3])
+    e1 = r1 / ca.fmax(ca.norm_2(r1), 1e-12)
+    e2 = ca.cross(axis, e1)
+
+    def cylinder(pt):
+        rv = radial(pt)
+        return (ca.atan2(ca.dot(rv, e2), ca.dot(rv, e1)), ca.dot(pt - centre, axis),
+                ca.norm_2(rv))
+
+    chord = 1 - follow
     p, v, a = p_home, ca.SX.zeros(3), ca.SX.zeros(3)
+    cyl = [ca.SX.zeros(3) for _ in range(3)]  # (phi, axial, radius) offsets and their rates
     segment = 0
     for j, (ts0, dur, delta, on) in enumerate(segments):
         dur = ca.fmax(dur, 1e-9)
         tau = ca.fmin(ca.fmax((t - ts0) / dur, 0.0), 1.0)
         s, ds, dds = min_jerk(tau)
-        p = p + on * delta * s
-        v = v + on * delta * ds / dur
-        a = a + on * delta * dds / dur**2
+        weight = on if j < 2 else on * chord
+        p = p + weight * delta * s
+        v = v + weight * delta * ds / dur
+        a = a + weight * delta * dds / dur**2
         if j >= 2:
             segment = segment + on * (t >= ts0) * (t < ts0 + dur) * (j - 1)
+            k = j - 2
+            (f0, x0, q0), (f1, x1, q1) = (cylinder(p_wp[3 * k:3 * k + 3]),
+                                          cylinder(p_wp[3 * k + 3:3 * k + 6]))
+            dphi = ca.atan2(ca.sin(f1 - f0), ca.cos(f1 - f0))  # the shorter way round
+            d_cyl = on * follow * ca.vertcat(dphi, x1 - x0, q1 - q0)
+            cyl = [cyl[0] + d_cyl * s, cyl[1] + d_cyl * ds / dur, cyl[2] + d_cyl * dds / dur**2]
+    # along the pipe: the path's point relative to where it starts (c, depth included)
+    (phi, ax, rad), (phid, axd, radd), (phidd, axdd, raddd) = (
+        [c_[i] for i in range(3)] for c_ in cyl)
+    r0 = ca.norm_2(radial(c))
+    rad = r0 + rad
+    u = ca.cos(phi) * e1 + ca.sin(phi) * e2       # outward radial at phi
+    w = -ca.sin(phi) * e1 + ca.cos(phi) * e2      # d u / d phi
+    p = p + (rad * u + ax * axis - r0 * e1) * follow
+    v = v + (axd * axis + radd * u + rad * phid * w) * follow
+    a = a + (axdd * axis + raddd * u + (2 * radd * phid + rad * phidd) * w
+             - rad * phid**2 * u) * follow
+    # the probe turns with the wall's normal: Rot(axis, phi) R_d (Rodrigues)
+    k_x = ca.skew(axis)
+    rot = ca.SX.eye(3) + ca.sin(phi) * k_x + (1 - ca.cos(phi)) * (k_x @ k_x)
+    r_d = rot @ ca.reshape(r_hold, 3, 3).T   # r_hold is row-major; reshape fills by columns
 
     tau_f = ca.fmin(ca.fmax((t - t_h0 - fd_delay) / ca.fmax(t_ramp, 1e-9), 0.0), 1.0)
     force = -f_mag * min_jerk(tau_f)[0] * n_surf
@@ -157,10 +215,11 @@ def task(defaults: dict | None = None) -> Block:
         ca.logic_not(path_on) + (t < t_p0), 2, ca.if_else(t < t_end, 3, 4))))
 
     b.output("p_d_B", p, unit="m", description="desired tool-tip position in {B}")
-    b.output("R_d_B", r_hold, description="desired tool orientation R_T_B, row-major")
-    b.output("v_d_B", ca.vertcat(v, ca.SX.zeros(3)), unit=TWIST_UNITS,
+    b.output("R_d_B", ca.reshape(r_d.T, 9, 1),
+             description="desired tool orientation R_T_B, row-major")
+    b.output("v_d_B", ca.vertcat(v, phid * axis), unit=TWIST_UNITS,
              description="desired tool twist in {B} (1..3 m/s, 4..6 rad/s)")
-    b.output("a_d_B", ca.vertcat(a, ca.SX.zeros(3)), unit=TWIST_RATE_UNITS,
+    b.output("a_d_B", ca.vertcat(a, phidd * axis), unit=TWIST_RATE_UNITS,
              description="desired tool acceleration in {B} (1..3 m/s2, 4..6 rad/s2)")
     b.output("F_d_B", ca.vertcat(force, ca.SX.zeros(3)), unit=WRENCH_UNITS,
              description="desired wrench of the tool ON the environment in {B} "

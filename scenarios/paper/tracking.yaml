@@ -19,6 +19,7 @@ components:
     fmu: task
     parameters:
       inspection: path
+      follow_pipe: 0   # free space: straight legs, orientation held
       F_d: 0.0
       t_start: 0.5
       T_approach: 2.0
