@@ -204,7 +204,23 @@ def _arm_at_contact(plant: _Values):
     mm = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, mm)
     lam = jac @ np.linalg.solve(mm, jac.T)
-    return weights, np.diag(mm).copy(), 1.0 / lam[2, 2]
+    return weights, np.diag(mm).copy(), 1.0 / lam[2, 2], jac, mm, m.dof_armature.copy()
+
+
+def _along_z(jac: np.ndarray, joint_matrix: np.ndarray) -> float:
+    """A joint-space inertia, stiffness or damping seen at the tip along z of {B}:
+    1 / (J X^-1 J^T)_zz (the operational-space reflection, the other five directions free)."""
+    return 1.0 / float((jac @ np.linalg.solve(joint_matrix, jac.T))[2, 2])
+
+
+def _elastic_tip(jac, mm, armature, motor_inertia, stiffness, damping) -> dict:
+    """The two-mass tip along z: motor side m_m (the rotors behind the harmonic drives), link
+    side m_l (the links with the tool, no rotor), coupled by k_s and d_s (the drives' springs
+    and dampers reflected to the tip)."""
+    m_link = mm - np.diag(armature)
+    return {"m_link": _along_z(jac, m_link), "m_motor": _along_z(jac, np.diag(motor_inertia)),
+            "k_drive": _along_z(jac, np.diag(stiffness)),
+            "d_drive": _along_z(jac, np.diag(damping))}
 
 
 def scenario_parameters(resolved) -> dict:
@@ -224,7 +240,7 @@ def scenario_parameters(resolved) -> dict:
     axis = int(adm.get("force_axis", 3)) if adm.model else 3
     material = int(plant.get("pipe_material", 1))
     mat = pm.pipe_materials()[material]
-    weights, inertias, m_tip = _arm_at_contact(plant)
+    weights, inertias, m_tip, jac, mm, armature = _arm_at_contact(plant)
     tool = pm.tool_params()
     probe = pm.hydro_params()[pm.TOOL_BODY]
     # the probe's mass and its added mass along its axis (the probe is along z of {B} here)
@@ -237,12 +253,22 @@ def scenario_parameters(resolved) -> dict:
         return realistic and bool(plant.get(term, 1.0))
     gate = adm.get("F_gate", 0.5) if adm.model else 0.0
     ax = axis - 1
+    k_contact, c_contact, contact_parts = mat.stiffness, mat.damping, {}
+    if on("realism_shell_contact"):
+        k_contact, c_contact, contact_parts = _shell_contact(plant, material, mat)
     p = {
         "T_s": T_s, "physics_dt": plant.get("physics_dt", T_s),
         "n_substeps": T_s / plant.get("physics_dt", T_s),
         "pipe_material": material, "pipe_name": mat.name,
-        "k_contact": mat.stiffness, "c_contact": mat.damping,
+        "k_contact": k_contact, "c_contact": c_contact, **contact_parts,
         "ft_cutoff_hz": plant.get("ft_cutoff", 0.0),
+        "ft_order": 2 if on("realism_ft_sampling") else 1,
+        "joint_sample_delay_s": plant.get("joint_sample_period", 0.0)
+        if on("realism_joint_sampling") else 0.0,
+        "velocity_filter_hz": plant.get("velocity_filter_cutoff", 0.0)
+        if on("realism_joint_sampling") else 0.0,
+        "torque_loop_order": int(plant.get("torque_loop_order", 1)),
+        "torque_loop_damping": plant.get("torque_loop_damping", 0.7),
         # the plant's realism terms count only with its realistic preset and their switch on
         "torque_delay_s": plant.get("command_delay", 0.0) if on("realism_command_delay") else 0.0,
         "sensor_delay_s": plant.get("ft_sample_period", 0.0) if on("realism_ft_sampling")
@@ -257,6 +283,22 @@ def scenario_parameters(resolved) -> dict:
         "adm_mode": (1 if mode_adm == 1 and f_d > gate else 0) if adm.model else None,
         "F_d": f_d,
     }
+    p["elastic"] = on("realism_elasticity")
+    if p["elastic"]:
+        jm, ks, ds = (np.asarray(plant.get(n), float) for n in
+                      ("motor_inertia", "joint_stiffness", "transmission_damping"))
+        # the joints' viscous friction acts on the links: Stribeck's viscous term, or the
+        # MJCF's joint damping
+        import mujoco  # noqa: F401  (the model is loaded by fmus.plant.model)
+        from fmus.plant import model as pm
+
+        visc = np.asarray(plant.get("friction_viscous"), float) if on("realism_friction") \
+            else pm.load_model().dof_damping.copy()
+        p.update(motor_inertia=jm.tolist(), joint_stiffness=ks.tolist(),
+                 transmission_damping=ds.tolist(), link_damping=visc.tolist(),
+                 link_inertias=[float(x) for x in np.diag(mm) - armature],
+                 d_link=_along_z(jac, np.diag(visc)),
+                 **_elastic_tip(jac, mm, armature, jm, ks, ds))
     ik = _Values(resolved, _component(resolved, "ik"))
     p["K_ik"] = ik.get("K_ik")[ax] if ik.model else 1.0 / T_s
     if adm.model:
@@ -265,6 +307,36 @@ def scenario_parameters(resolved) -> dict:
                  tau_f=max(adm.get("tau_f"), 1e-6), force_axis=axis)
     p["scenario_name"] = sc.name
     return p
+
+
+def _shell_contact(plant: _Values, material: int, mat) -> tuple[float, float, dict]:
+    """The realistic preset's contact (fmus/plant/contact_model.py, as plant.c computes it):
+    the specimen's wall (thin shell), the Hertz tip and the probe holder in series."""
+    from fmus.plant import contact_model as cm
+    from fmus.plant import model as pm
+
+    wall = plant.get("pipe_wall_thickness", 0.0) or mat.thickness
+    k_holder = plant.get("probe_holder_stiffness", cm.holder_stiffness())
+    loss_holder = plant.get("probe_holder_loss_factor", cm.HOLDER_LOSS_FACTOR)
+    wall_loss = float(pm._numeric(pm.load_model(), f"pipe_physics:{material}")[2])
+    k, c = cm.realistic_contact(mat.youngs_modulus, mat.poisson, wall, wall_loss, k_holder,
+                                loss_holder, pm.M_REF)
+    parts = {"k_wall": _shell_stiffness(mat.youngs_modulus, mat.poisson, wall),
+             "k_hertz": pm.hertz_stiffness(mat.youngs_modulus, mat.poisson),
+             "k_holder": k_holder, "wall_thickness": wall}
+    return k, c, parts
+
+
+_SHELL_CACHE: dict = {}
+
+
+def _shell_stiffness(e: float, nu: float, t: float) -> float:
+    from fmus.plant import contact_model as cm
+
+    key = (e, nu, t)
+    if key not in _SHELL_CACHE:
+        _SHELL_CACHE[key] = cm.shell_point_stiffness(e, nu, t)
+    return _SHELL_CACHE[key]
 
 
 # ----------------------------------------------------------------------------- loop models
@@ -350,7 +422,12 @@ def _actuator(p: dict, name: str, joint: int | None = None):
         fb = min(moving) if moving else 0.0
     wb = 2 * math.pi * fb
     if wb > 0:
-        blocks.append(ct.c2d(ct.ss(ct.tf([wb], [1.0, wb])), T_s, "zoh"))
+        if p.get("torque_loop_order", 1) == 2:
+            z = p.get("torque_loop_damping", 0.7)
+            lag = ct.tf([wb * wb], [1.0, 2 * z * wb, wb * wb])
+        else:
+            lag = ct.tf([wb], [1.0, wb])
+        blocks.append(ct.c2d(ct.ss(lag), T_s, "zoh"))
     sys = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], T_s)
     for b in blocks:
         sys = b * sys
@@ -364,20 +441,94 @@ def _ik_difference(T_s: float, inp: str, out: str, name: str):
                  outputs=[out], name=name)
 
 
+def _zoh(a: np.ndarray, b: np.ndarray, T_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of x' = a x + b u with u held over T_s."""
+    from scipy.linalg import expm
+
+    n, m = b.shape
+    big = np.zeros((n + m, n + m))
+    big[:n, :n], big[:n, n:] = a, b
+    e = expm(big * T_s)
+    return e[:n, :n], e[:n, n:]
+
+
+def _two_mass(m_motor: float, m_link: float, k_s: float, d_s: float, k_env: float,
+              c_env: float, force_gain: float, T_s: float, n_inputs: int = 1,
+              d_link: float = 0.0):
+    """Motor side and link side coupled by a spring k_s and damper d_s, the link against an
+    environment (k_env, c_env), driven on the motor side by force_gain * u[0] - u[1] (the
+    second input, if any, is the fed-forward force estimate): states [x_m, x_l, v_m, v_l],
+    ZOH at T_s (the plant's elastic joint is implicit in the spring, so exact here); returns
+    (A, B, acc_l) with acc_l the row that gives the link's acceleration from the states.
+    d_link: the joint's viscous friction, on the link (as the plant applies it)."""
+    a = np.zeros((4, 4))
+    a[0, 2] = a[1, 3] = 1.0
+    a[2] = np.array([-k_s, k_s, -d_s, d_s]) / m_motor
+    a[3] = np.array([k_s, -k_s - k_env, d_s, -d_s - c_env - d_link]) / m_link
+    b = np.zeros((4, n_inputs))
+    b[2, 0] = force_gain / m_motor
+    if n_inputs > 1:
+        b[2, 1] = -1.0 / m_motor
+    ad, bd = _zoh(a, b, T_s)
+    return ad, bd, a[3:4, :]
+
+
+def _joint_sensor(p: dict):
+    """What the arm's joint sensors report (realistic ``realism_joint_sampling``): the
+    position sampled and published one sample later (and any further whole samples of
+    delay), the velocity a first-order low-pass (``velocity_filter_hz``) of the backward
+    difference of the samples, published with it. Inputs x_link, v_link; outputs x, v
+    (ideal: the true values)."""
+    ct = _ct()
+    T_s = p["T_s"]
+    n = int(round(p.get("joint_sample_delay_s", 0.0) / T_s))
+    if n <= 0:
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.eye(2), T_s,
+                     inputs=["x_link", "v_link"], outputs=["x", "v"], name="jsense")
+    fc = p.get("velocity_filter_hz", 0.0)
+    alpha = 1.0 - math.exp(-2 * math.pi * fc * T_s) if fc > 0 else 1.0
+    # states [x[k-1], y[k-1]]: y[k] = (1 - alpha) y[k-1] + alpha (x[k] - x[k-1]) / T_s
+    A = np.array([[0.0, 0.0], [-alpha / T_s, 1.0 - alpha]])
+    B = np.array([[1.0, 0.0], [alpha / T_s, 0.0]])
+    sys = ct.ss(A, B, np.eye(2), np.zeros((2, 2)), T_s)
+    if n > 1:
+        sys = ct.append(ct.ss(_delay(n - 1, T_s)), ct.ss(_delay(n - 1, T_s))) * sys
+    return ct.ss(sys, inputs=["x_link", "v_link"], outputs=["x", "v"], name="jsense")
+
+
+def _joint_plant(p: dict, j: int):
+    """Joint j under computed torque, a_act -> (q, qd) of the link: a double integrator, or
+    with ``elastic`` the motor/link two-mass of the harmonic drive (the torque M_jj a_act on
+    the rotor, the encoder on the link)."""
+    ct = _ct()
+    T_s = p["T_s"]
+    if not p.get("elastic"):
+        ad, bd = _semi_implicit(np.zeros((1, 2)), np.ones((1, 1)), p)
+        return ct.ss(ad, bd, np.eye(2), np.zeros((2, 1)), T_s, inputs=["a_act"],
+                     outputs=["x_link", "v_link"], name="joint")
+    ad, bd, _ = _two_mass(p["motor_inertia"][j], p["link_inertias"][j],
+                          p["joint_stiffness"][j], p["transmission_damping"][j], 0.0, 0.0,
+                          p["inertias"][j], T_s, d_link=p["link_damping"][j])
+    c = np.zeros((2, 4))
+    c[0, 1] = c[1, 3] = 1.0
+    return ct.ss(ad, bd, c, np.zeros((2, 1)), T_s, inputs=["a_act"],
+                 outputs=["x_link", "v_link"], name="joint")
+
+
 def joint_loop(p: dict, j: int, amplitude: float = DEFAULT_ST_AMPLITUDE) -> JointLoop:
     """Inner loop of joint j (0-based): L broken at the plant input; closed q_c -> q."""
     ct = _ct()
     T_s = p["T_s"]
-    ad, bd = _semi_implicit(np.zeros((1, 2)), np.ones((1, 1)), p)
-    plant = ct.ss(ad, bd, np.eye(2), np.zeros((2, 1)), T_s, inputs=["a_act"],
-                  outputs=["q", "qd"], name="joint")
+    plant = _joint_plant(p, j)
+    sense = _joint_sensor(p)
+    sense = ct.ss(sense, inputs=["x_link", "v_link"], outputs=["q", "qd"], name="jsense")
     terms = _joint_terms(p, j, amplitude)
     blocks = [plant, _actuator(p, "act", j), _controller(terms, T_s, "ctrl"),
               _ik_difference(T_s, "q_c", "qd_c", "ik"),
               ct.summing_junction(["q_c", "-q"], "e", name="se", dt=T_s),
-              ct.summing_junction(["qd_c", "-qd"], "de", name="sde", dt=T_s)]
+              ct.summing_junction(["qd_c", "-qd"], "de", name="sde", dt=T_s), sense]
     # open loop at the plant input (reference 0): a_cmd -> -(a of the controller)
-    opened = ct.interconnect(blocks[:2] + [blocks[2]] + [
+    opened = ct.interconnect(blocks[:2] + [blocks[2], sense] + [
         ct.summing_junction(["-q"], "e", name="se", dt=T_s),
         ct.summing_junction(["-qd"], "de", name="sde", dt=T_s)],
         inplist=["act.a_cmd"], outlist=["ctrl.a"], dt=T_s, check_unused=False)
@@ -459,22 +610,9 @@ def force_loop(p: dict, amplitude: float = DEFAULT_ST_AMPLITUDE):
     """(L, closed) of the force loop: L broken at X_c, closed F_d -> f_e (both discrete)."""
     ct = _ct()
     T_s = p["T_s"]
-    k, c, m_t = p["k_contact"], p["c_contact"], p["m_tip"]
-    # tip along z: m_t x'' + c x' + k x = m_t a_act - F_est (the estimate fed forward, held);
-    # outputs x, v and F_true = -k x - c v (the pipe on the probe, +z up)
-    acc_x, acc_u = np.array([[-k / m_t, -c / m_t]]), np.array([[1.0, -1.0 / m_t]])
-    ad, bd = _semi_implicit(acc_x, acc_u, p)
-    # the F/T sensor sits between the arm and the tool: besides the contact it measures the
-    # tool's own inertial force, -m_tool a, with the acceleration of the same step (the
-    # plant's sensors are evaluated in its acceleration stage); the estimator does not remove
-    # it (it compensates the static weight and buoyancy only)
-    m_tool = p["m_tool"]
-    c_meas = np.array([[-k, -c]]) - m_tool * acc_x
-    d_meas = -m_tool * acc_u
-    tip = ct.ss(ad, bd, np.vstack([np.eye(2), [[-k, -c]], c_meas]),
-                np.vstack([np.zeros((3, 2)), d_meas]), T_s, inputs=["a_act", "F_est"],
-                outputs=["x", "v", "F_true", "F_meas"], name="tip")
-    blocks = [tip, _sensor(p), _actuator(p, "act"), _tip_controller(p, amplitude), _ik(p),
+    tip = _tip(p)
+    blocks = [tip, _joint_sensor(p), _sensor(p), _actuator(p, "act"),
+              _tip_controller(p, amplitude), _ik(p),
               ct.summing_junction(["q_c", "-x"], "e", name="se", dt=T_s),
               ct.summing_junction(["qd_c", "-v"], "de", name="sde", dt=T_s),
               ct.summing_junction(["a", "qdd_c"], "a_cmd", name="sa", dt=T_s), _admittance(p)]
@@ -486,6 +624,38 @@ def force_loop(p: dict, amplitude: float = DEFAULT_ST_AMPLITUDE):
         blocks + [ct.summing_junction(["x_c_out"], "x_c", name="close", dt=T_s)],
         inplist=["F_d"], outlist=["f_e"], dt=T_s, check_unused=False)
     return loop, closed
+
+
+def _tip(p: dict):
+    """The tip along z of {B} in contact: inputs a_act (commanded acceleration) and F_est
+    (the estimate, fed forward as -J^T F_est); outputs x_link, v_link, F_true = -k x - c v
+    (the pipe on the probe, +z up) and F_meas (what the F/T sensor sees)."""
+    ct = _ct()
+    T_s = p["T_s"]
+    k, c, m_t = p["k_contact"], p["c_contact"], p["m_tip"]
+    # the F/T sensor sits between the arm and the tool: besides the contact it measures the
+    # tool's own inertial force, -m_tool a; the estimator does not remove it (it compensates
+    # the static weight and buoyancy only)
+    m_tool = p["m_tool"]
+    if p.get("elastic"):
+        # the drives' springs between the rotors (driven) and the links (on the pipe)
+        ad, bd, acc_l = _two_mass(p["m_motor"], p["m_link"], p["k_drive"], p["d_drive"], k, c,
+                                  m_t, T_s, n_inputs=2, d_link=p["d_link"])
+        true = np.array([[0.0, -k, 0.0, -c]])
+        cc = np.vstack([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], true,
+                        true - m_tool * acc_l])
+        return ct.ss(ad, bd, cc, np.zeros((4, 2)), T_s, inputs=["a_act", "F_est"],
+                     outputs=["x_link", "v_link", "F_true", "F_meas"], name="tip")
+    # rigid: m_t x'' + c x' + k x = m_t a_act - F_est (the estimate fed forward, held); the
+    # sensor's inertial term with the acceleration of the same step (the plant's sensors are
+    # evaluated in its acceleration stage)
+    acc_x, acc_u = np.array([[-k / m_t, -c / m_t]]), np.array([[1.0, -1.0 / m_t]])
+    ad, bd = _semi_implicit(acc_x, acc_u, p)
+    c_meas = np.array([[-k, -c]]) - m_tool * acc_x
+    d_meas = -m_tool * acc_u
+    return ct.ss(ad, bd, np.vstack([np.eye(2), [[-k, -c]], c_meas]),
+                 np.vstack([np.zeros((3, 2)), d_meas]), T_s, inputs=["a_act", "F_est"],
+                 outputs=["x_link", "v_link", "F_true", "F_meas"], name="tip")
 
 
 def _ik(p: dict):
@@ -509,7 +679,19 @@ def _sensor(p: dict):
     step's start) and any sensor delay: F_meas -> F_est."""
     ct = _ct()
     T_s, dt, fc = p["T_s"], p["physics_dt"], p["ft_cutoff_hz"]
-    if fc > 0:
+    if fc > 0 and p.get("ft_order", 1) == 2:
+        # the realistic sensor: a second-order Butterworth (bilinear, pre-warped) every
+        # physics step, read every sample
+        wc = 2 * math.pi * fc
+        butter = ct.ss(ct.tf([wc * wc], [1.0, math.sqrt(2.0) * wc, wc * wc]))
+        step = ct.c2d(butter, dt, "tustin", prewarp_frequency=wc)
+        n_sub = max(1, int(round(T_s / dt)))
+        a_, b_ = np.asarray(step.A), np.asarray(step.B)
+        a_n, b_n = np.eye(a_.shape[0]), np.zeros_like(b_)
+        for _ in range(n_sub):  # the input held over the sample
+            a_n, b_n = a_ @ a_n, a_ @ b_n + b_
+        sys = ct.ss(a_n, b_n, step.C, step.D, T_s)
+    elif fc > 0:
         alpha = 1.0 - math.exp(-2 * math.pi * fc * dt)
         if abs(dt - T_s) < 1e-12:
             sys = ct.ss([[1.0 - alpha]], [[alpha]], [[1.0]], [[0.0]], T_s)

@@ -37,12 +37,31 @@ def _params(sets):
 
 
 def test_parameters_come_from_the_scenario(built_fmus):
-    p3 = _params(["plant.pipe_material=3", "plant.ft_cutoff=50.0", "adm.Kv=7.0"])
-    p4 = _params(["plant.pipe_material=4"])
+    p3 = _params(["plant.pipe_material=3", "plant.ft_cutoff=50.0", "adm.Kv=7.0",
+                  "plant.pipe_wall_thickness=0.0"])
+    p4 = _params(["plant.pipe_material=4", "plant.pipe_wall_thickness=0.0"])
+    ideal = _params(["plant.preset=ideal", "plant.pipe_material=4"])
+    from fmus.plant import contact_model as cm
     from fmus.plant import model as pm
+    from fmus.plant import realism as rl
 
     mats = pm.pipe_materials()
-    assert p3["k_contact"] == mats[3].stiffness and p4["k_contact"] == mats[4].stiffness
+    # the realistic contact: wall (thin shell), Hertz tip and probe holder in series
+    for p, k in ((p3, 3), (p4, 4)):
+        loss = pm._numeric(pm.load_model(), f"pipe_physics:{k}")[2]
+        want = cm.realistic_contact(mats[k].youngs_modulus, mats[k].poisson, mats[k].thickness,
+                                    loss, rl.PROBE_HOLDER_STIFFNESS,
+                                    rl.PROBE_HOLDER_LOSS_FACTOR, pm.M_REF)[0]
+        assert p["k_contact"] == pytest.approx(want, rel=1e-9)
+        assert p["k_contact"] == pytest.approx(cm.series(p["k_wall"], p["k_hertz"],
+                                                         p["k_holder"]), rel=1e-9)
+    assert ideal["k_contact"] == mats[4].stiffness and not ideal["elastic"]
+    assert ideal["torque_delay_s"] == 0.0 and ideal["joint_sample_delay_s"] == 0.0
+    # the realistic drive and sensing terms, as the plant's defaults give them
+    assert p3["elastic"] and p3["joint_stiffness"] == pytest.approx(list(rl.JOINT_STIFFNESS))
+    assert p3["torque_delay_s"] == rl.COMMAND_DELAY and p3["ft_order"] == 2
+    assert p3["joint_sample_delay_s"] == rl.JOINT_SAMPLE_PERIOD
+    assert 0.0 < p3["k_drive"] < p3["k_contact"]  # the drives' springs are the softer part
     assert p3["ft_cutoff_hz"] == 50.0 and p4["ft_cutoff_hz"] == 200.0
     assert p3["Kv"] == 7.0 and p3["Md"] == 10000.0 and p3["pos_mode"] == 2
     assert abs(sum(p3["weights"]) - 1.0) < 1e-9  # the joints' shares of the tip's z motion
@@ -54,7 +73,7 @@ def test_pd_inner_loop_poles_are_the_sampled_double_pole(built_fmus):
     import numpy as np
     import control as ct
 
-    p = _params(["pos.control_law=ctc_usde", "pos.mass_error_pct=0.0"])
+    p = _params(["plant.preset=ideal", "pos.control_law=ctc_usde", "pos.mass_error_pct=0.0"])
     jl = an.joint_loop(p, 1)
     poles = ct.poles(ct.feedback(jl.loop, 1.0))
     rates = np.sort(-np.log(np.abs(poles)) / p["T_s"])
@@ -64,9 +83,10 @@ def test_pd_inner_loop_poles_are_the_sampled_double_pole(built_fmus):
 
 
 def test_predicted_and_simulated_kd_limits_agree(built_fmus, tmp_path):
+    """On the ideal plant (no dry friction, the loop model is then the plant's)."""
     from cosim.studies.sweep import sweep
 
-    base = ["pos.control_law=ctc_usde", "pos.Kp_joint=64.0"]
+    base = ["plant.preset=ideal", "pos.control_law=ctc_usde", "pos.Kp_joint=64.0"]
     p = _params(base)
 
     def stable(kd):
@@ -93,17 +113,47 @@ def test_predicted_and_simulated_kd_limits_agree(built_fmus, tmp_path):
     assert abs(simulated - predicted) / predicted <= TOLERANCE, (predicted, simulated)
 
 
+def test_realistic_kd_limit_is_predicted_on_the_safe_side(built_fmus, tmp_path):
+    """On the realistic plant the linear model (drive springs, delays, joint sampling, torque
+    loop; no dry friction) predicts the Kv_joint limit from the slowest joint's two-mass
+    mode. The simulated arm is stable a little above it: dry friction (Stribeck breakaway)
+    holds an oscillation that is still small, so a linear prediction errs on the safe side.
+    Measured: predicted 43 (joint 1), simulated boundary between 64 and 68."""
+    from cosim.studies.sweep import sweep
+
+    base = ["pos.control_law=ctc_usde", "pos.Kp_joint=64.0"]
+    p = _params(base)
+
+    def limit(j):
+        lo, hi = 1.0, 1e4
+        for _ in range(40):
+            mid = (lo * hi) ** 0.5
+            lo, hi = (mid, hi) if an.joint_loop(dict(p, Kv_joint=[mid] * 6), j).stable \
+                else (lo, mid)
+        return hi
+
+    predicted = min(limit(j) for j in range(6))
+    assert 30.0 < predicted < 60.0, predicted
+    kds = [0.9 * predicted, 2.0 * predicted]
+    res = sweep(POINT, [{"pos.Kv_joint": float(k)} for k in kds], tmp_path, "proposed_flow0.0",
+                base, workers=2, progress=False, keep_recordings=False, plot=False,
+                stop="time < 1.0 and (" + " or ".join(f"abs(pos.e[{j}]) > 0.01"
+                                                    for j in range(1, 7)) + ")")
+    assert [r.status for _, _, r in res.rows] == ["ok", "stopped"], (kds, res.rows)
+
+
 def test_cli_analyze_prints_margins_and_writes_plots(built_fmus, tmp_path, capsys):
     assert main(["analyze", str(POINT), "--variant", "proposed_flow0.0", "--out",
-                 str(tmp_path)]) == 0
+                 str(tmp_path), "--set", "plant.preset=ideal"]) == 0
     out = capsys.readouterr().out
     assert "force loop" in out and "phase margin" in out and "pre-check" in out
     doc = json.loads((tmp_path / "analysis.json").read_text())
     assert doc["force_loop"]["stable"] is True and len(doc["joints"]) == 6
     assert (tmp_path / "bode.png").stat().st_size > 10_000
     assert (tmp_path / "step.png").stat().st_size > 10_000
-    # the paper's SI admittance (Md = 10 kg) is unstable against this pipe, as the docs say
-    assert main(["analyze", str(POINT), "--variant", "proposed_flow0.0", "--set",
-                 "adm.Md=[10,10,10,1,1,1]", "--set", "adm.Bd=[400,400,400,40,40,40]",
-                 "--set", "adm.beta=40.0"]) == 0
-    assert "REJECT" in capsys.readouterr().out
+    # the paper's SI admittance (Md = 10 kg) is unstable against this pipe, as the docs say,
+    # on both plants
+    for preset in ("ideal", "realistic"):
+        assert main(["analyze", str(POINT), "--variant", "paper_gains_proposed_flow0.0",
+                     "--set", f"plant.preset={preset}"]) == 0
+        assert "REJECT" in capsys.readouterr().out

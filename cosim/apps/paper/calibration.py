@@ -173,6 +173,8 @@ FAMILIES = {
 }
 FLOW_SPEEDS = (0.5, 1.0)  # m/s; 0 m/s uses the default poses (gamma_flow0.0.yaml)
 TURBULENCE = 0.05  # sigma / mean speed
+#: the calibrations are made on the plant the paper scenarios run on (every realism term on)
+REALISTIC_PLANT = ("plant.preset=realistic",)
 #: The seeds force_estimation.yaml evaluates with (flow and sensor noise) ...
 EVALUATION_SEEDS = {"flow.seed": 11, "plant.seed": 1}
 #: ... and those of the calibrations, all different from them (held out).
@@ -192,7 +194,10 @@ def flow_overrides(posture: str, speed: float) -> dict:
             "flow.turbulence_intensity": TURBULENCE * speed,
             "flow.turbulence_time_constant": 0.5, "flow.ramp_time": 1.0,
             **CALIBRATION_SEEDS[(posture, speed)],
-            "hold.Kp_joint": 256.0, "hold.Kv_joint": 32.0}
+            "hold.Kp_joint": 256.0, "hold.Kv_joint": 32.0,
+            # the paper scenarios' plant and flow: L = U tau (fmus/plant/README.md, "Flow")
+            "flow.integral_length_scale": 0.5 * speed,
+            **{k: v for k, v in (item.split("=") for item in REALISTIC_PLANT)}}
 
 
 def held_out(poses, posture: str) -> dict:
@@ -233,7 +238,8 @@ def make_still_water_calibration(out_dir: Path | None = None,
              "made_by": f"{prog} still",
              "held_out": {p: held_out(poses, p) for p in POSTURES}}
     return calibrate(_calibration_dir(out_dir) / "gamma_flow0.0.yaml", poses=poses, hold=3.0,
-                     settle=2.0, flow_speed=0.0, sets=_seed_sets(("still", 0.0)), about=about)
+                     settle=2.0, flow_speed=0.0,
+                     sets=_seed_sets(("still", 0.0)) + list(REALISTIC_PLANT), about=about)
 
 
 def make_flow_calibration(posture: str, speed: float, out_dir: Path | None = None,

@@ -15,6 +15,7 @@ components:
       - -1.5
       - 0.0
       seed: 31
+      preset: realistic
   flow:
     fmu: flow
     step: 0.01
