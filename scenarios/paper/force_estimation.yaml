@@ -73,13 +73,13 @@ variants:
     flow.turbulence_intensity: 0.025
     flow.integral_length_scale: 0.25
     # est.gamma = calibration/gamma_minus_z_flow0.5.yaml (made under this flow, held-out poses and seeds)
-    est.gamma: [0.424232, 0.834469, -0.621151, 0.5031, 0.0570479, -0.0210429, 0.216674, 0.028764, -0.024973, 0.0103789]
+    est.gamma: [0.424202, 0.835865, -0.62002, 0.504987, 0.0570552, -0.0209989, 0.216609, 0.0288189, -0.024948, 0.0104092]
   minus_z_flow1.0:
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
     flow.integral_length_scale: 0.5
     # est.gamma = calibration/gamma_minus_z_flow1.0.yaml (made under this flow, held-out poses and seeds)
-    est.gamma: [0.424093, 0.835814, -0.619879, -2.66478, 0.056922, -0.0207966, 0.217073, 0.0223161, -0.0375154, 0.0102234]
+    est.gamma: [0.424034, 0.836917, -0.618065, -2.66274, 0.0569947, -0.0207727, 0.216992, 0.0223803, -0.0374878, 0.0102618]
   plus_x_flow0.0:
     flow.mean_speed: 0.0
     flow.turbulence_intensity: 0
@@ -92,7 +92,7 @@ variants:
     plant.q0: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     pos.q_c: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     # est.gamma = calibration/gamma_plus_x_flow0.5.yaml (made under this flow, held-out poses and seeds)
-    est.gamma: [0.427102, 1.59281, -0.614777, 1.54894, 0.0565393, -0.0212654, 0.217133, 0.0308797, 0.00636367, 0.00885703]
+    est.gamma: [0.427499, 1.59688, -0.608719, 1.55269, 0.0565078, -0.0216541, 0.217344, 0.0310068, 0.00647876, 0.00895966]
   plus_x_flow1.0:
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
@@ -100,4 +100,4 @@ variants:
     plant.q0: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     pos.q_c: [0.0, 0.7678, 1.4274, 0.0, 0.9463, -1.5707963]
     # est.gamma = calibration/gamma_plus_x_flow1.0.yaml (made under this flow, held-out poses and seeds)
-    est.gamma: [0.426842, 3.80189, -0.623464, 1.55333, 0.0566072, -0.0219598, 0.217116, 0.031231, 0.0860709, 0.00442964]
+    est.gamma: [0.426373, 3.8252, -0.571386, 1.57719, 0.0565589, -0.0209754, 0.217036, 0.0307134, 0.0867631, 0.00499712]

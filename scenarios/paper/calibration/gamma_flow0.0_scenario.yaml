@@ -1,6 +1,6 @@
 name: ft_calibration
 description: static poses for the F/T tool-parameter calibration (paper Sec. III)
-stop_time: 36.0
+stop_time: 60.0
 step: 0.001
 components:
   plant:
@@ -36,6 +36,8 @@ components:
       qd_c: 0.0
       qdd_c: 0.0
       F_ext_B: 0.0
+      Kp_joint: 256.0
+      Kv_joint: 32.0
 connections:
 - plant.q -> hold.q
 - plant.qd -> hold.qd
@@ -46,7 +48,7 @@ connections:
 - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
 - flow.turbulence_length_scale -> plant.turbulence_length_scale
 events:
-- at: 3.0
+- at: 5.0
   set:
     hold.q_c:
     - 0.0
@@ -55,7 +57,7 @@ events:
     - 0.0
     - -1.5
     - 1.5708
-- at: 6.0
+- at: 10.0
   set:
     hold.q_c:
     - 0.0
@@ -64,24 +66,6 @@ events:
     - 0.0
     - -1.5
     - -1.5708
-- at: 9.0
-  set:
-    hold.q_c:
-    - 0.0
-    - 0.3
-    - 0.4
-    - 0.0
-    - -0.5
-    - 0.0
-- at: 12.0
-  set:
-    hold.q_c:
-    - 0.0
-    - 0.3
-    - 0.4
-    - 0.0
-    - -0.5
-    - 1.5708
 - at: 15.0
   set:
     hold.q_c:
@@ -90,43 +74,25 @@ events:
     - 0.4
     - 0.0
     - -0.5
-    - -1.5708
-- at: 18.0
+    - 0.0
+- at: 20.0
   set:
     hold.q_c:
     - 0.0
     - 0.3
     - 0.4
     - 0.0
-    - 0.5
-    - 0.0
-- at: 21.0
-  set:
-    hold.q_c:
-    - 0.0
-    - 0.3
-    - 0.4
-    - 0.0
-    - 0.5
+    - -0.5
     - 1.5708
-- at: 24.0
+- at: 25.0
   set:
     hold.q_c:
     - 0.0
     - 0.3
     - 0.4
     - 0.0
-    - 0.5
+    - -0.5
     - -1.5708
-- at: 27.0
-  set:
-    hold.q_c:
-    - 0.0
-    - 0.3
-    - 0.4
-    - 0.0
-    - 1.5
-    - 0.0
 - at: 30.0
   set:
     hold.q_c:
@@ -134,9 +100,45 @@ events:
     - 0.3
     - 0.4
     - 0.0
+    - 0.5
+    - 0.0
+- at: 35.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 0.5
+    - 1.5708
+- at: 40.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 0.5
+    - -1.5708
+- at: 45.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
+    - 1.5
+    - 0.0
+- at: 50.0
+  set:
+    hold.q_c:
+    - 0.0
+    - 0.3
+    - 0.4
+    - 0.0
     - 1.5
     - 1.5708
-- at: 33.0
+- at: 55.0
   set:
     hold.q_c:
     - 0.0

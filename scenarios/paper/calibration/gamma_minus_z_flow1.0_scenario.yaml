@@ -16,6 +16,7 @@ components:
       - 0.0
       pipe_enabled: 0
       seed: 35
+      preset: realistic
   flow:
     fmu: flow
     step: 0.01
@@ -29,6 +30,7 @@ components:
       turbulence_time_constant: 0.5
       ramp_time: 1.0
       seed: 34
+      integral_length_scale: 0.5
   hold:
     fmu: position_controller
     parameters:
