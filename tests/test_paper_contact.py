@@ -21,33 +21,48 @@ def point(built_fmus, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def point_ideal(built_fmus, tmp_path_factory):
+    """The point inspection on the ideal plant: the control laws' own behaviour against the
+    pipe, without the drives' springs that break the contact on the realistic plant (the
+    comparison docs/paper/contact.md draws)."""
+    return run_scenario("point_inspection", built_fmus, tmp_path_factory.mktemp("point_ideal"),
+                        sets=["plant.preset=ideal"])
+
+
+@pytest.fixture(scope="module")
 def path(built_fmus, tmp_path_factory):
     return run_scenario("path_inspection", built_fmus, tmp_path_factory.mktemp("path"))
 
 
-@pytest.mark.parametrize("key", shape_params("point_inspection"))
-def test_point_inspection_shape(point, key):
-    assert_shape("point_inspection", point, key)
+@pytest.mark.parametrize("key,expected", shape_params("point_inspection"))
+def test_point_inspection_shape(point, key, expected):
+    assert_shape("point_inspection", point, key, expected)
 
 
-@pytest.mark.parametrize("key", shape_params("path_inspection"))
-def test_path_inspection_shape(path, key):
-    assert_shape("path_inspection", path, key)
+@pytest.mark.parametrize("key,expected", shape_params("path_inspection"))
+def test_path_inspection_shape(path, key, expected):
+    assert_shape("path_inspection", path, key, expected)
 
 
-def test_traditional_law_with_x_d_on_the_surface_barely_presses(point):
-    """Eq. (3) with the per-millimetre Kd = 1e6 N/m on a k = 5.8e4 N/m pipe regulates the
-    position: with X_d on the surface its steady force is k F_d / (Kd + k) = 0.55 N, not F_d."""
-    m = point.variants["traditional_flow0.0"].metrics
-    rec = point.variants["traditional_flow0.0"].recording()
+def test_traditional_law_with_x_d_on_the_surface_barely_presses(point_ideal):
+    """Eq. (3) with the per-millimetre Kd = 1e6 N/m on a k = 5.8e4 N/m pipe (ideal plant)
+    regulates the position: with X_d on the surface its steady force is k F_d / (Kd + k) =
+    0.55 N, not F_d."""
+    m = point_ideal.variants["traditional_flow0.0"].metrics
+    rec = point_ideal.variants["traditional_flow0.0"].recording()
     late = rec.time > rec.time[-1] - 2.0
     steady = float(np.mean(rec["plant.contact_normal_force"][late]))
     assert 0.2 < steady < 1.0, steady
     assert m[POINT_METRICS["steady"]] > 8.0
 
 
-def test_point_inspection_records_what_the_figures_need(point):
+def test_point_inspection_records_what_the_figures_need(point, point_ideal):
     rec = point.variants["proposed_flow0.5"].recording()
+    t = rec.time
+    assert t[-1] == pytest.approx(14.0, abs=0.01)
+    assert np.median(np.diff(t)) == pytest.approx(0.001)  # the contact metrics' 1 ms recording
+    # Fig. 13's signals, where the contact holds (the ideal plant)
+    rec = point_ideal.variants["proposed_flow0.5"].recording()
     t = rec.time
     assert t[-1] == pytest.approx(14.0, abs=0.01)
     assert np.median(np.diff(t)) == pytest.approx(0.001)  # the contact metrics' 1 ms recording
@@ -75,11 +90,13 @@ def test_the_sensor_force_is_the_true_force_seen_at_200_hz(point):
             assert m["steady_error_sensor200Hz_N"] <= m["steady_error_true_N"] + 1e-9, v
 
 
-def test_depth_sweep_moves_the_traditional_law_not_the_proposed_one(built_fmus, point,
+def test_depth_sweep_moves_the_traditional_law_not_the_proposed_one(built_fmus, point_ideal,
                                                                     tmp_path):
-    """X_d 0 and 0.5 mm inside the pipe: the traditional law's peak follows the depth (eq. 3
-    is a spring on X_d), the proposed law's hardly moves (no stiffness on the force axis)."""
-    sweep, errors = run_depth_sweep(PAPER, tmp_path, workers=2, depths_mm=(0.0, 0.5))
+    """X_d 0 and 0.5 mm inside the pipe, on the ideal plant: the traditional law's peak
+    follows the depth (eq. 3 is a spring on X_d), the proposed law's hardly moves (no
+    stiffness on the force axis)."""
+    sweep, errors = run_depth_sweep(PAPER, tmp_path, workers=2, depths_mm=(0.0, 0.5),
+                                    sets=["plant.preset=ideal"])
     assert not errors and sweep is not None
     peak = POINT_METRICS["peak"]
     t0, t5 = (sweep.value("traditional", d, peak) for d in (0.0, 0.5))
@@ -88,5 +105,6 @@ def test_depth_sweep_moves_the_traditional_law_not_the_proposed_one(built_fmus, 
     assert abs(p5 - p0) < 0.25 * p0
     assert sweep.ratio(0.5) > sweep.ratio(0.0)
     # depth 0 is the scenario itself: the same run as the report's variant
-    assert t0 == pytest.approx(point.variants["traditional_flow0.0"].metrics[peak], rel=1e-9)
+    assert t0 == pytest.approx(point_ideal.variants["traditional_flow0.0"].metrics[peak],
+                               rel=1e-9)
     assert (tmp_path / "runs" / "depth_sweep" / "traditional_depth0.5mm" / "run.json").is_file()

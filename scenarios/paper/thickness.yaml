@@ -151,6 +151,16 @@ variants:
     task.inspection: path
     gauge.measurement_interval: 3.0
     stop_time: 61.51
+  # the same path on the ideal plant, where the contact holds: the comparison that shows the
+  # path's readings valid once the probe is kept normal (docs/paper/free_and_gauge.md)
+  ss2.8_path_ideal_plant:
+    plant.pipe_material: steel_2_8mm
+    gauge.sound_velocity: 5740.0
+    plant.pipe_wall_thickness: 0.00284
+    task.inspection: path
+    gauge.measurement_interval: 3.0
+    stop_time: 61.51
+    plant.preset: ideal
   ss3.8_path:
     plant.pipe_material: steel_3_8mm
     gauge.sound_velocity: 5740.0

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 from .formatting import fmt
 from .reference import (CONTROLLERS, F_D_N, FLOWS, FORCE_EST_BIAS_MAX_N, PAPER_FORCE_EST_RANGE_N,
-                        PAPER_PATH, PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_II, PATH_METRICS,
+                        PAPER_PATH, PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_II,
+                        PAPER_TABLE_II_COUNTS, PATH_METRICS,
                         PEAK_RATIO_MIN, POINT_FAMILIES, POINT_METRICS, SETTLE_BAND_N,
                         SETTLE_WITHIN_S, THICKNESS_PATH_TOL_MM, THICKNESS_POINT_TOL_MM,
                         TRACKING_FAMILIES, USDE_IMPROVEMENT_PCT, flow_key, point_variant)
@@ -263,7 +264,8 @@ def check_thickness(sr: ScenarioResult | None) -> list[Check]:
     names = {mode: [f"{pipe}_{mode}" for pipe in PAPER_TABLE_II] for mode in ("point", "path")}
     if missing(sr):
         return _not_run(sr, "thickness", [("table_ii_point", req_point, names["point"]),
-                                          ("table_ii_path", req_path, names["path"])])
+                                          ("table_ii_path", req_path, names["path"])]) + \
+            [_check_path_ideal_plant(None)]
     tv = thickness_variants(sr)
     checks = []
     for mode, req, tol in (("point", req_point, THICKNESS_POINT_TOL_MM),
@@ -287,7 +289,29 @@ def check_thickness(sr: ScenarioResult | None) -> list[Check]:
         checks.append(Check(req, verdict(ok) if judged else "NOT RUN",
                             "; ".join(parts) or f"no {mode}-mode variant", f"table_ii_{mode}",
                             tuple(judged), "thickness"))
+    checks.append(_check_path_ideal_plant(sr))
     return checks
+
+
+#: the path on the ideal plant (contact without the drives' springs): the task's geometry alone
+PATH_IDEAL_VARIANT = "ss2.8_path_ideal_plant"
+
+
+def _check_path_ideal_plant(sr: ScenarioResult) -> Check:
+    """Where the contact holds (the ideal plant), the path gives its 18 readings within the
+    path tolerance: the probe is kept normal to the wall, so the echo is not lost to tilt."""
+    req = (f"Table II, path mode on the ideal plant (contact held): "
+           f"{PAPER_TABLE_II_COUNTS['path']} valid readings within {THICKNESS_PATH_TOL_MM:g} mm")
+    v = PATH_IDEAL_VARIANT
+    if sr is None or v not in (sr.variants or {}):
+        return Check(req, "NOT RUN", f"no variant {v}", "table_ii_path_ideal_plant", (v,),
+                     "thickness")
+    m = sr.variants[v].metrics
+    lo, hi, true, n = (m.get(k) for k in ("min_mm", "max_mm", "true_mm", "n_valid"))
+    ok = None not in (lo, hi, true, n) and n == PAPER_TABLE_II_COUNTS["path"] and \
+        max(abs(lo - true), abs(hi - true)) <= THICKNESS_PATH_TOL_MM + 1e-9
+    return Check(req, verdict(ok), f"{fmt(lo, 3)}..{fmt(hi, 3)} vs {fmt(true, 3)} mm, "
+                 f"n {fmt(n, 0)}", "table_ii_path_ideal_plant", (v,), "thickness")
 
 
 # ----------------------------------------------------------------- all

@@ -126,42 +126,52 @@ def flow_key(f: float) -> str:
 
 # ----------------------------------------------------------------- documented disagreements
 
-#: Shape checks that fail on the plant as it is now (the ideal plant: an exact position source
-#: without delay, bandwidth or elasticity), by check key, with the cause and where it is
-#: documented. The report prints these next to the FAIL; the tests expect exactly these to fail.
+#: Why the contact does not hold on the realistic plant (docs/paper/contact.md, "Loop analysis"):
+#: the drives' springs (reflected to the tip 2.7e4 N/m) are 28x softer than the pipe under the
+#: probe (7.6e5 N/m: wall, tip and holder in series), so the links are pinned on the pipe while
+#: the rotors wind the springs up; an output-side encoder count (13 um at the tip) is 10 N of
+#: contact force, so the position loop cannot see the force it makes; the first touch winds
+#: the force up to 40-130 N within 70 ms at a fixed X_c, the 50 N retraction lifts the probe
+#: and it bounces. With elasticity alone switched off the same run keeps contact (5 losses).
+_CONTACT = ("on the realistic plant the contact does not hold: the drives' springs (2.7e4 N/m "
+            "at the tip) pin the links on a pipe 28x stiffer, one encoder count is 10 N of "
+            "contact force, and the first touch winds the force up at a fixed X_c "
+            "(docs/paper/contact.md, Loop analysis)")
+
+#: Shape checks that fail on the realistic plant (every realism term on), by check key, with
+#: the cause and where it is documented. The report prints these next to the FAIL; the tests
+#: assert exactly these verdicts (FAIL here, PASS for every other check).
 KNOWN_FAILS: dict[str, str] = {
     "table_i_flow_growth":
-        "CTC-USDE-ST's RMSE at 0.5 m/s equals that at 0 m/s to 0.1 um: with exact joint "
-        "angles and rates and no delay, USDE plus ST remove the 0.5 m/s load entirely "
-        "(docs/paper/free_and_gauge.md, Trajectory tracking)",
-    "fig12_peak_ratio":
-        "with X_d on the surface the traditional law (stiffness Kd = 1e6 N/m read per "
-        "millimetre, 17x the pipe) presses with k F_d / (Kd + k) = 0.55 N; it reaches the "
-        "paper's ratio only with X_d 0.3 mm or more inside the pipe (the depth table; "
-        "docs/paper/contact.md, The traditional law)",
-    "fig12_peak_ratio_implicit":
-        "as for the printed law: with X_d on the surface the traditional law barely presses "
-        "(docs/paper/contact.md, The traditional law)",
-    "fig12_no_loss":
-        "the probe bounces for 1-2 ms at the first touch (5.1 s) at 0.0 and 0.5 m/s, seen now "
-        "that contact is counted at 1 ms; none afterwards (docs/paper/contact.md, Results)",
-    "fig15_no_loss_proposed":
-        "the same 1-2 ms bounce at the first touch as in the point inspection; none along the "
-        "path (docs/paper/contact.md, Results)",
+        "CTC-USDE-ST's RMSE at 0.5 m/s (0.280 mm) is below that at 0 m/s (0.289 mm): the "
+        "differences the flow makes (10-20 um) are below the run-to-run spread of the "
+        "joints' stick-slip against the Stribeck breakaway (docs/paper/free_and_gauge.md)",
+    "table_i_order_paper_gains":
+        "the printed T1 = 2 N.m (proximal joints) is below the realistic breakaway friction "
+        "(1.5-2.2 N.m): those joints stick and slip, and CTC-USDE-ST (1.0-1.3 mm) is worse "
+        "than CTC-USDE (0.6-0.9 mm) (docs/paper/free_and_gauge.md)",
+    "fig12_settle": _CONTACT,
+    "fig12_no_loss": _CONTACT,
+    "fig12_peak_ratio_implicit": "both laws bounce on the pipe, the proposed one higher; " + _CONTACT,
+    "fig12_settle_implicit": _CONTACT,
+    "fig12_no_loss_implicit": _CONTACT,
     "fig12_peak_ratio_paper_gains":
-        "with the paper's gains in SI the proposed law is unstable against this pipe (peaks "
-        "over 100 N, the probe leaves the pipe over 100 times): its force loop crosses over "
-        "near k Kv / Md = 6e4 rad/s (docs/paper/contact.md, The paper's gains)",
-    "fig12_settle_paper_gains":
-        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
-    "fig12_no_loss_paper_gains":
-        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
-    "fig15_no_loss_paper_gains_proposed":
-        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
-    "fig15_peak_paper_gains_proposed":
-        "unstable with the paper's gains in SI (docs/paper/contact.md, The paper's gains)",
+        "with the paper's gains in SI both laws are unstable against the pipe (force-loop "
+        "analysis: largest closed-loop pole 1.53 for the proposed law, 1.04 for the "
+        "traditional one); " + _CONTACT,
+    "fig12_settle_paper_gains": "unstable with the paper's gains in SI; " + _CONTACT,
+    "fig12_no_loss_paper_gains": "unstable with the paper's gains in SI; " + _CONTACT,
+    "fig15_no_loss_proposed": _CONTACT,
+    "fig15_peak_proposed": _CONTACT,
+    "fig15_no_loss_proposed_implicit": _CONTACT,
+    "fig15_peak_proposed_implicit": _CONTACT,
+    "fig15_no_loss_paper_gains_proposed": "unstable with the paper's gains in SI; " + _CONTACT,
+    "fig15_peak_paper_gains_proposed": "unstable with the paper's gains in SI; " + _CONTACT,
     "fig9_peak":
-        "the estimate's bias is gone (0.15 N, 0.03 N) but the 5 % turbulence (an assumption, "
-        "not fitted) swings the drag by +-1.6 N (-z) and +-1.1 N (+x) at 1 m/s "
-        "(docs/paper/free_and_gauge.md, Force estimation)",
+        "the estimate's bias is gone (0.13 N, 0.02 N) but the 5 % turbulence (an assumption, "
+        "not fitted) and the probe's vortex shedding swing the drag by +-1.5 N (-z) and "
+        "+-1.1 N (+x) at 1 m/s (docs/paper/free_and_gauge.md, Force estimation)",
+    "table_ii_point": "the gauge takes no reading: the probe bounces and is never settled for "
+                      "the gauge; " + _CONTACT,
+    "table_ii_path": "the gauge takes no reading: the probe bounces along the path; " + _CONTACT,
 }
