@@ -151,7 +151,8 @@ def test_thickness_checks_use_the_true_wall():
     sr = _synthetic("thickness", {"ss1.8_point": t(1.78, 1.88, 1.81),
                                   "pvc9.0_point": t(9.10, 9.25, 9.12),
                                   "pvc9.0_path": t(9.00, 9.30, 9.12)})
-    point, path = checks.check_thickness(sr)
+    point, path, path_ideal = checks.check_thickness(sr)
+    assert path_ideal.key == "table_ii_path_ideal_plant" and path_ideal.verdict == "NOT RUN"
     assert point.verdict == "FAIL" and "pvc9.0: 9.100..9.250 vs 9.120 mm (dev 0.130" in point.detail
     assert path.verdict == "PASS"
     text = "\n".join(markdown._section_table_ii(sr))
