@@ -127,8 +127,18 @@ def calibrate(out: Path, poses=None, hold: float = 3.0, settle: float = 2.0,
     q_mean, w_mean = [], []
     for i in range(len(poses)):
         win = (t >= i * hold + settle - 1e-9) & (t < (i + 1) * hold - 1e-9)
-        speed = np.max(np.abs(np.column_stack([rec[c][win] for c in qd_cols])))
-        if speed > 0.02:
+        # the arm's mean rate over 0.1 s: a sensed qd (differentiated encoder counts) steps by
+        # a count per sample, which is noise, not motion
+        qd_w = np.column_stack([rec[c][win] for c in qd_cols])
+        n_avg = max(1, int(round(0.1 / max(float(np.median(np.diff(t))), 1e-9))))
+        kernel = np.ones(n_avg) / n_avg
+        smooth = np.column_stack([np.convolve(col, kernel, "valid") for col in qd_w.T]) \
+            if len(qd_w) >= n_avg else qd_w
+        speed = float(np.max(np.abs(smooth)))
+        # 0.03 rad/s: on the realistic plant the hold servo hunts a little at some poses
+        # (stick-slip against the drives' springs); the tool's inertial force of such a motion
+        # is ~0.1 N, below the sensor's noise
+        if speed > 0.03:
             raise CosimError(f"calibrate: the arm is still moving at pose {i + 1} "
                              f"(|qd| up to {speed:.3g} rad/s); use a longer --hold/--settle")
         q_mean.append([float(np.mean(rec[c][win])) for c in q_cols])
@@ -173,6 +183,8 @@ FAMILIES = {
 }
 FLOW_SPEEDS = (0.5, 1.0)  # m/s; 0 m/s uses the default poses (gamma_flow0.0.yaml)
 TURBULENCE = 0.05  # sigma / mean speed
+#: the calibrations are made on the plant the paper scenarios run on (every realism term on)
+REALISTIC_PLANT = ("plant.preset=realistic",)
 #: The seeds force_estimation.yaml evaluates with (flow and sensor noise) ...
 EVALUATION_SEEDS = {"flow.seed": 11, "plant.seed": 1}
 #: ... and those of the calibrations, all different from them (held out).
@@ -192,7 +204,10 @@ def flow_overrides(posture: str, speed: float) -> dict:
             "flow.turbulence_intensity": TURBULENCE * speed,
             "flow.turbulence_time_constant": 0.5, "flow.ramp_time": 1.0,
             **CALIBRATION_SEEDS[(posture, speed)],
-            "hold.Kp_joint": 256.0, "hold.Kv_joint": 32.0}
+            "hold.Kp_joint": 256.0, "hold.Kv_joint": 32.0,
+            # the paper scenarios' plant and flow: L = U tau (fmus/plant/README.md, "Flow")
+            "flow.integral_length_scale": 0.5 * speed,
+            **{k: v for k, v in (item.split("=") for item in REALISTIC_PLANT)}}
 
 
 def held_out(poses, posture: str) -> dict:
@@ -232,8 +247,10 @@ def make_still_water_calibration(out_dir: Path | None = None,
     about = {"purpose": "still-water calibration (0 m/s) of every paper scenario",
              "made_by": f"{prog} still",
              "held_out": {p: held_out(poses, p) for p in POSTURES}}
-    return calibrate(_calibration_dir(out_dir) / "gamma_flow0.0.yaml", poses=poses, hold=3.0,
-                     settle=2.0, flow_speed=0.0, sets=_seed_sets(("still", 0.0)), about=about)
+    return calibrate(_calibration_dir(out_dir) / "gamma_flow0.0.yaml", poses=poses, hold=5.0,
+                     settle=3.0, flow_speed=0.0,
+                     sets=_seed_sets(("still", 0.0)) + list(REALISTIC_PLANT)
+                     + ["hold.Kp_joint=256.0", "hold.Kv_joint=32.0"], about=about)
 
 
 def make_flow_calibration(posture: str, speed: float, out_dir: Path | None = None,
