@@ -4,7 +4,7 @@ description: >
   the plant behind a DCP 1.0 link, hil_plant in place of plant (the one line that differs, with
   the calibration file's path); run it with `cosim hil run scenarios/hil/point_inspection.yaml`,
   which serves plant.fmu with the emulator (or --endpoint HOST:PORT for a real slave).
-  Everything else is scenarios/paper/point_inspection.yaml (tests/test_hil_bench.py checks it).
+  Everything else is scenarios/paper/point_inspection.yaml (written by scenarios/hil/derive.py).
 stop_time: 14.0
 step: 0.001
 components:
@@ -29,14 +29,14 @@ components:
     parameters_file: ../paper/calibration/gamma_flow0.0.yaml
   plant:
     fmu: hil_plant
-    # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
-    # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
     parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
-                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5, seed: 7}
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.0, seed: 7}
   gauge:
     fmu: gauge
     parameters: {sound_velocity: 5740.0, measurement_interval: 1.0}
@@ -98,18 +98,18 @@ metrics:
 variants:
   traditional_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0}
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
-  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025}
-  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05}
+  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
   # the same gains, super-twisting discretised by implicit Euler
   traditional_implicit_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0,
                                  pos.control_law: ctc_usde_st_implicit}
   proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
                               pos.control_law: ctc_usde_st_implicit}
   proposed_implicit_flow0.5: {adm.law: variable, flow.mean_speed: 0.5,
-                              flow.turbulence_intensity: 0.025,
+                              flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25,
                               pos.control_law: ctc_usde_st_implicit}
   proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
-                              flow.turbulence_intensity: 0.05,
+                              flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
                               pos.control_law: ctc_usde_st_implicit}
   # the paper's printed gains, in SI: Md, Bd, Kd, Kp, Kv of Sec. V-D, beta = 40 s/m (the
   # admittance's default: lambda = Bd_z at 10 N; the paper gives none), T1, T2, k of Sec. V-C
@@ -137,6 +137,7 @@ variants:
     adm.law: variable
     flow.mean_speed: 0.5
     flow.turbulence_intensity: 0.025
+    flow.integral_length_scale: 0.25
     adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
     adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
     adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
@@ -148,6 +149,7 @@ variants:
     adm.law: variable
     flow.mean_speed: 1.0
     flow.turbulence_intensity: 0.05
+    flow.integral_length_scale: 0.5
     adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
     adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
     adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
