@@ -53,9 +53,9 @@ def built(built_fmus):
         built_fmus[name]
 
 
-def in_process(tmp_path: Path, stop: float) -> tuple[dict, dict]:
+def in_process(tmp_path: Path, stop: float, *args) -> tuple[dict, dict]:
     proc = cosim("run", PAPER, "--variant", VARIANT, "--set", f"scenario.stop_time={stop}",
-                 "--out", tmp_path / "ref", "--no-progress")
+                 "--out", tmp_path / "ref", "--no-progress", *args)
     assert proc.returncode == 0, proc.stderr
     rec = np.load(tmp_path / "ref" / VARIANT / "recording.npz")
     return {k: rec[k] for k in rec.files}, json.loads((tmp_path / "ref" / "metrics.json")
@@ -92,9 +92,12 @@ def test_srt_without_faults_is_within_tolerance_of_the_in_process_run(built, tmp
     delays the master past a tick (counted as stale_input_ticks); the probe's contact is made
     at about 2.5 s. Stated bounds: peak force within 1.5 N, steady-state force error within
     0.5 N, settling time within 0.25 s, contact losses within one of the in-process run's (the
-    first touch bounces for 1-2 ms, and one late input can split that bounce in two)."""
-    _, ref = in_process(tmp_path, 6.0)
-    proc, run_dir, report = bench(tmp_path / "srt", 6.0)
+    first touch bounces for 1-2 ms, and one late input can split that bounce in two). On the
+    ideal plant: the realistic plant's contact bounces (docs/paper/contact.md), so any two runs
+    of it that differ by one late input part by far more than the link's own effect."""
+    ideal = ("--set", "plant.preset=ideal")
+    _, ref = in_process(tmp_path, 6.0, *ideal)
+    proc, run_dir, report = bench(tmp_path / "srt", 6.0, *ideal)
     assert proc.returncode == 0, proc.stderr
     got = json.loads((tmp_path / "srt" / "metrics.json").read_text())[VARIANT]
     assert abs(got["peak_force_true_N"] - ref["peak_force_true_N"]) <= 1.5

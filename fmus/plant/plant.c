@@ -919,7 +919,9 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     }
     for (int i = 0; i < NJ; i++)
         if (!isfinite(R[VR_TAU + i])) { LOGE("%s is not finite", REAL_NAMES[VR_TAU + i]); return fmi2Error; }
-    if (p->on.coherence && !(R[VR_TURBULENCE_CORRELATION_TIME] > 0.0)) {
+    /* the correlation time matters only for turbulence there is (a master may hold zero
+     * inputs before the flow's first outputs arrive: a HIL link's first tick) */
+    if (p->on.coherence && R[VR_TURBULENCE_STD] > 0.0 && !(R[VR_TURBULENCE_CORRELATION_TIME] > 0.0)) {
         LOGE("turbulence_correlation_time = %g s must be > 0", R[VR_TURBULENCE_CORRELATION_TIME]);
         return fmi2Error;
     }
