@@ -1,0 +1,83 @@
+"""Make tests/data/speed_equivalence/reference.json: what the point inspection did before the
+speed work of issue 13.
+
+Run once, on the code of commit c81a17c (before any of issue 13's optimisations), and committed;
+tests/test_speed_equivalence.py runs the same cases on today's code and compares. Re-running it
+on later code would only record that code, so do not, unless the reference is meant to move.
+
+Each case is a variant of the frozen scenario copy ``speed_equivalence/point_inspection.yaml``
+(the paper's point inspection; the copy keeps the paper engineer's later edits out), on the
+ideal or the realistic plant, run through the C stepping loop. Kept per case: every metric of
+the scenario, and the SHA-256 of every recorded column (float64 values at every 1 ms step; -0.0
+is hashed as +0.0, so that a zero's sign, which no metric or signal can see, does not count).
+
+    PYTHONPATH=. python3 tests/data/make_speed_equivalence_reference.py
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+SCENARIO = HERE / "speed_equivalence" / "point_inspection.yaml"
+OUT = HERE / "speed_equivalence" / "reference.json"
+
+#: case name -> (variant, --set overrides): both laws, explicit and implicit super-twisting,
+#: the paper's printed gains, still water and current, ideal and realistic plant
+CASES = {
+    "ideal_proposed_flow0.5": ("proposed_flow0.5", []),
+    "ideal_traditional_flow0.0": ("traditional_flow0.0", []),
+    "ideal_proposed_implicit_flow1.0": ("proposed_implicit_flow1.0", []),
+    "ideal_paper_gains_proposed_flow0.0": ("paper_gains_proposed_flow0.0", []),
+    "realistic_proposed_flow0.5": ("proposed_flow0.5", ["plant.preset=realistic"]),
+    "realistic_traditional_implicit_flow0.0": ("traditional_implicit_flow0.0",
+                                               ["plant.preset=realistic"]),
+}
+
+
+def column_digest(values: np.ndarray) -> str:
+    """SHA-256 of a column's float64 values, -0.0 taken as +0.0."""
+    v = np.ascontiguousarray(np.asarray(values, dtype=np.float64) + 0.0)
+    return hashlib.sha256(v.tobytes()).hexdigest()
+
+
+def run_case(name: str, sets_extra: list[str] | None = None) -> dict:
+    """Run one case; its metrics and the digest of every recorded column."""
+    from cosim import metrics as metrics_mod
+    from cosim.master import Master
+    from cosim.scenario import load_scenario, resolve
+
+    variant, sets = CASES[name]
+    scenario = load_scenario(SCENARIO, variant=variant, sets=sets + list(sets_extra or []))
+    rec, stats = Master(resolve(scenario)).run()
+    if stats.error is not None:
+        raise RuntimeError(f"{name}: {stats.error}")
+    if stats.loop != "C":
+        raise RuntimeError(f"{name}: ran the {stats.loop} loop, not the C one")
+    columns = {"time": column_digest(rec.time)}
+    columns.update({n: column_digest(rec[n]) for n in rec.names})
+    return {"metrics": metrics_mod.compute(scenario.metrics, rec), "columns": columns,
+            "rows": int(rec.rows)}
+
+
+def main() -> None:
+    import mujoco
+
+    revision = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, cwd=ROOT).stdout.strip()
+    doc = {"made_by": "tests/data/make_speed_equivalence_reference.py",
+           "git_revision": revision, "mujoco": mujoco.__version__,
+           "cases": {name: run_case(name) for name in CASES}}
+    OUT.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    for name, case in doc["cases"].items():
+        print(name, {k: v for k, v in case["metrics"].items()})
+
+
+if __name__ == "__main__":
+    main()
