@@ -71,7 +71,8 @@ typedef struct {            /* everything Get/SetFMUstate must restore besides m
     FmuPhase phase;
     FmuRng rng;             /* sensor noise */
     double lp[6];           /* low-pass filtered true wrench (sign contract), {S} */
-    double vprev[MAXB][6];  /* angular, linear velocity of each hydro body at its CoB, {B} */
+    double cob[MAXB][3];    /* centre of buoyancy of each hydro body at the current state, {B} */
+    double vcob[MAXB][6];   /* its velocity (angular, linear), {B} */
     double acc[MAXB][6];    /* one-step-lagged acceleration estimate, {B} */
     int kin_valid;          /* position/velocity stages of mjData are current */
     int b[N_BOOL];          /* Boolean variables (0/1) */
@@ -134,25 +135,65 @@ static const double *numeric(const mjModel *m, const char *name, int n) {
 }
 
 /* ------------------------------------------------------------------ hydrodynamics */
-/* velocity (angular, linear at point pt) of body b in {B}; needs mj_fwdVelocity (cvel) */
-static void body_point_velocity(const mjModel *m, const mjData *d, int b, const double pt[3],
-                                double out[6]) {
-    const double *cv = d->cvel + 6 * b, *com = d->subtree_com + 3 * m->body_rootid[b];
-    double r[3] = {pt[0] - com[0], pt[1] - com[1], pt[2] - com[2]}, wxr[3];
-    mju_cross(wxr, cv, r);
-    for (int i = 0; i < 3; i++) { out[i] = cv[i]; out[3 + i] = cv[3 + i] + wxr[i]; }
+/* 3-vector maths written out (the same products and sums, in the same order, as MuJoCo's
+ * mju_mulMatVec3, mju_mulMatTVec3 and mju_cross: the same bits), so that the compiler can keep
+ * the per-body work in registers instead of calling into libmujoco a dozen times per body. */
+static inline void mat_vec3(double res[3], const double mat[9], const double v[3]) {
+    double r0 = mat[0] * v[0] + mat[1] * v[1] + mat[2] * v[2];
+    double r1 = mat[3] * v[0] + mat[4] * v[1] + mat[5] * v[2];
+    double r2 = mat[6] * v[0] + mat[7] * v[1] + mat[8] * v[2];
+    res[0] = r0; res[1] = r1; res[2] = r2;
 }
 
-static void centre_of_buoyancy(const Plant *p, int k, double cb[3]) {
+static inline void mat_t_vec3(double res[3], const double mat[9], const double v[3]) {
+    double r0 = mat[0] * v[0] + mat[3] * v[1] + mat[6] * v[2];
+    double r1 = mat[1] * v[0] + mat[4] * v[1] + mat[7] * v[2];
+    double r2 = mat[2] * v[0] + mat[5] * v[1] + mat[8] * v[2];
+    res[0] = r0; res[1] = r1; res[2] = r2;
+}
+
+static inline void cross3(double res[3], const double a[3], const double b[3]) {
+    double r0 = a[1] * b[2] - a[2] * b[1];
+    double r1 = a[2] * b[0] - a[0] * b[2];
+    double r2 = a[0] * b[1] - a[1] * b[0];
+    res[0] = r0; res[1] = r1; res[2] = r2;
+}
+
+/* Centre of buoyancy (in {B}) of hydro body k and its velocity (angular, linear, {B}), from the
+ * position and velocity stages of mjData (xpos, xmat, cvel, subtree_com). */
+static void cob_kinematics(const Plant *p, int k, double cb[3], double vel[6]) {
+    const mjModel *m = p->m;
     const mjData *d = p->d;
     int b = p->hbody[k];
-    mju_mulMatVec3(cb, d->xmat + 9 * b, p->hydro[k] + 1);
+    mat_vec3(cb, d->xmat + 9 * b, p->hydro[k] + 1);
     for (int i = 0; i < 3; i++) cb[i] += d->xpos[3 * b + i];
+    const double *cv = d->cvel + 6 * b, *com = d->subtree_com + 3 * m->body_rootid[b];
+    double r[3] = {cb[0] - com[0], cb[1] - com[1], cb[2] - com[2]}, wxr[3];
+    cross3(wxr, cv, r);
+    for (int i = 0; i < 3; i++) { vel[i] = cv[i]; vel[3 + i] = cv[3 + i] + wxr[i]; }
 }
+
+/* After the position and velocity stages of a new state: every hydro body's CoB and its
+ * velocity into the state, where apply_hydro() and the flow coherence read them (computed
+ * once per physics step). With `lagged`, also the one-step-lagged acceleration
+ * (v_{k+1} - v_k) / dt of each CoB; with `reset` that acceleration is zero. */
+static void update_cob(Plant *p, int lagged, int reset) {
+    for (int k = 0; k < p->nh; k++) {
+        double vel[6];
+        cob_kinematics(p, k, p->s.cob[k], vel);
+        for (int i = 0; i < 6; i++) {
+            if (lagged) p->s.acc[k][i] = reset ? 0.0 : (vel[i] - p->s.vcob[k][i]) / p->dt;
+            p->s.vcob[k][i] = vel[i];
+        }
+    }
+}
+
+static void update_acceleration(Plant *p, int reset) { update_cob(p, 1, reset); }
 
 /* Loads of the water on every hydro body for the current state, into xfrc_applied. The current
  * is v_current[3] for every body, or, with per_body, v_current[3 k] for hydro body k; `advance`
- * steps the vortex-shedding phase (a physics step, not the initial state). */
+ * steps the vortex-shedding phase (a physics step, not the initial state). Reads the CoBs and
+ * their velocities from the state (update_cob() of this state). */
 static void apply_hydro(Plant *p, const double *v_current, int per_body, int advance) {
     const mjModel *m = p->m;
     mjData *d = p->d;
@@ -162,21 +203,20 @@ static void apply_hydro(Plant *p, const double *v_current, int per_body, int adv
         int b = p->hbody[k];
         const double *h = p->hydro[k], *Rb = d->xmat + 9 * b;
         const double *vc = per_body ? v_current + 3 * k : v_current;
-        double cb[3], vel[6], vrel[3], vb[3], wb[3], fb[3], tb[3], ab[3], alb[3], f[3], t[3];
-        centre_of_buoyancy(p, k, cb);
-        body_point_velocity(m, d, b, cb, vel);
+        const double *cb = p->s.cob[k], *vel = p->s.vcob[k];
+        double vrel[3], vb[3], wb[3], fb[3], tb[3], ab[3], alb[3], f[3], t[3];
         for (int i = 0; i < 3; i++) vrel[i] = vel[3 + i] - vc[i];
-        mju_mulMatTVec3(vb, Rb, vrel);       /* relative velocity of the CoB, body frame */
-        mju_mulMatTVec3(wb, Rb, vel);        /* angular velocity, body frame */
-        mju_mulMatTVec3(ab, Rb, p->s.acc[k] + 3);
-        mju_mulMatTVec3(alb, Rb, p->s.acc[k]);
+        mat_t_vec3(vb, Rb, vrel);       /* relative velocity of the CoB, body frame */
+        mat_t_vec3(wb, Rb, vel);        /* angular velocity, body frame */
+        mat_t_vec3(ab, Rb, p->s.acc[k] + 3);
+        mat_t_vec3(alb, Rb, p->s.acc[k]);
         for (int i = 0; i < 3; i++) {
             fb[i] = -(0.5 * rho * h[4 + i] * h[7 + i] * fabs(vb[i]) * vb[i] + h[10 + i] * vb[i])
                     - h[16 + i] * ab[i];
             tb[i] = -h[13 + i] * fabs(wb[i]) * wb[i] - h[19 + i] * alb[i];
         }
-        mju_mulMatVec3(f, Rb, fb);
-        mju_mulMatVec3(t, Rb, tb);
+        mat_vec3(f, Rb, fb);
+        mat_vec3(t, Rb, tb);
         f[2] += rho * h[0] * g;              /* buoyancy, at the CoB */
         if (p->on.shedding && k == p->hk_probe && rho > 0.0 && advance) {
             double axis[3] = {Rb[2], Rb[5], Rb[8]}, lift[3];
@@ -186,23 +226,10 @@ static void apply_hydro(Plant *p, const double *v_current, int per_body, int adv
         }
         double arm[3] = {cb[0] - d->xipos[3 * b], cb[1] - d->xipos[3 * b + 1],
                          cb[2] - d->xipos[3 * b + 2]}, axf[3];
-        mju_cross(axf, arm, f);               /* xfrc_applied acts at the body's CoM */
+        cross3(axf, arm, f);                  /* xfrc_applied acts at the body's CoM */
         for (int i = 0; i < 3; i++) {
             d->xfrc_applied[6 * b + i] = f[i];
             d->xfrc_applied[6 * b + 3 + i] = t[i] + axf[i];
-        }
-    }
-}
-
-/* After a physics step: lagged acceleration = (v_{k+1} - v_k) / dt of each hydro body's CoB. */
-static void update_acceleration(Plant *p, int reset) {
-    for (int k = 0; k < p->nh; k++) {
-        double cb[3], vel[6];
-        centre_of_buoyancy(p, k, cb);
-        body_point_velocity(p->m, p->d, p->hbody[k], cb, vel);
-        for (int i = 0; i < 6; i++) {
-            p->s.acc[k][i] = reset ? 0.0 : (vel[i] - p->s.vprev[k][i]) / p->dt;
-            p->s.vprev[k][i] = vel[i];
         }
     }
 }
@@ -524,6 +551,9 @@ static int apply_parameters(Plant *p) {
     m->geom_friction[3 * p->geom_pipe] = mt[5];
     if (p->s.iv[VI_PIPE_ENABLED]) m->opt.disableflags &= ~mjDSBL_CONTACT;
     else m->opt.disableflags |= mjDSBL_CONTACT;
+    /* the arm is one kinematic tree: one constraint island, so discovering islands every step
+     * only costs time (the solver's result is the same bits) */
+    m->opt.disableflags |= mjDSBL_ISLAND;
     /* noise generator */
     fmu_rng_seed(&p->s.rng, p->s.iv[VI_SEED], 0);
     return apply_realism(p);
@@ -568,10 +598,9 @@ static void kinematics(Plant *p) {
 static void body_currents(Plant *p, double vb[MAXB][3]) {
     double cp[3], sigma = R[VR_TURBULENCE_STD], L = R[VR_TURBULENCE_LENGTH_SCALE];
     const double *vc = R + VR_V_CURRENT_B, *vt = R + VR_V_TURBULENCE_B;
-    centre_of_buoyancy(p, p->hk_probe, cp);
+    for (int i = 0; i < 3; i++) cp[i] = p->s.cob[p->hk_probe][i];
     for (int k = 0; k < p->nh; k++) {
-        double cb[3];
-        centre_of_buoyancy(p, k, cb);
+        const double *cb = p->s.cob[k];
         double dx[3] = {cb[0] - cp[0], cb[1] - cp[1], cb[2] - cp[2]};
         body_current(vc, vt, coherence(mju_norm3(dx), L), sigma, p->s.xi[k], vb[k]);
     }
@@ -586,7 +615,7 @@ static void advance_turbulence(Plant *p) {
 }
 
 static void accel_stage(Plant *p) {
-    if (!p->s.kin_valid) kinematics(p);
+    if (!p->s.kin_valid) { kinematics(p); update_cob(p, 0, 0); }
     if (p->on.coherence) {
         double vb[MAXB][3];
         body_currents(p, vb);
@@ -833,6 +862,7 @@ static void braked_step(Plant *p, const double tau_m[NJ]) {
     }
     for (int i = 0; i < NJ; i++) { d->qpos[i] = p->s.q_brake[i]; d->qvel[i] = 0.0; d->ctrl[i] = 0.0; d->qfrc_applied[i] = 0.0; }
     kinematics(p);
+    update_cob(p, 0, 0);  /* the held state's CoBs; the lagged accelerations stay */
     if (p->on.coherence) {
         double vb[MAXB][3];
         body_currents(p, vb);
