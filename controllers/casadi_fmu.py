@@ -310,15 +310,16 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     interface, lay = block_interface(block)
-    f = _dense(block.function)
     cname = f"{block.name}_block"
-    f = ca.Function(cname, f.sx_in() if f.is_a("SXFunction") else f.mx_in(),
-                    f.call(f.sx_in() if f.is_a("SXFunction") else f.mx_in()),
-                    f.name_in(), f.name_out())
+    f, pre = split_parametric(block, cname)
     cg = ca.CodeGenerator("block_gen.c", {"with_header": True, "casadi_real": "double",
                                           "casadi_int": "long long int"})
     cg.add(f)
+    if pre is not None:
+        cg.add(pre)
     cg.generate(str(workdir) + "/")
+    n_in = f.n_in() - (pre is not None)  # the arguments in r[]; then the cache, if any
+    sizes = [g for g in (f, pre) if g is not None]
     ports = {p.name: p for p in block.ports}
     reals = [v for v in interface.variables if v.type == "Real"]
     ints = [v for v in interface.variables if v.type in ("Integer", "Enumeration")]  # fmi2Integer
@@ -331,8 +332,11 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
         return (min(vrs), max(vrs) + 1) if vrs else (0, 0)
 
     arg_slots, res_slots, res_is_state = [], [], []
-    for i in range(f.n_in()):
+    for i in range(n_in):
         arg_slots.append(str(lay.slot_of_arg[f.name_in(i)]))
+    params = [v.value_reference for v in reals if v.causality == "parameter"]
+    if params != list(range(len(params))):
+        raise ValueError(f"{block.name}: the Real parameters must have the first value references")
     state_begin = vr_range("state")[0]
     for j in range(f.n_out()):
         p = ports[f.name_out(j)]
@@ -351,12 +355,14 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
         f'#define BLOCK_NAME "{block.name}"',
         f'#define BLOCK_GUID "{_guid(interface)}"',
         f"#define BLOCK_EVAL {cname}",
-        f"#define BLOCK_N_IN {f.n_in()}",
+        f"#define BLOCK_N_IN {n_in}",
         f"#define BLOCK_N_OUT {f.n_out()}",
-        f"#define BLOCK_SZ_ARG {f.sz_arg()}",
-        f"#define BLOCK_SZ_RES {f.sz_res()}",
-        f"#define BLOCK_SZ_IW {f.sz_iw()}",
-        f"#define BLOCK_SZ_W {f.sz_w()}",
+        f"#define BLOCK_SZ_ARG {max(g.sz_arg() for g in sizes)}",
+        f"#define BLOCK_SZ_RES {max(g.sz_res() for g in sizes)}",
+        f"#define BLOCK_SZ_IW {max(g.sz_iw() for g in sizes)}",
+        f"#define BLOCK_SZ_W {max(g.sz_w() for g in sizes)}",
+        f"#define N_PARAM_REAL {len(params)}",
+        f"#define N_PRE {pre.nnz_out(0) if pre is not None else 0}",
         f"#define N_REAL {len(reals)}",
         f"#define TIME_SLOT {lay.slot_of_arg['t']}",
         f"#define N_SLOTS {len(reals) + 1 + len(ints)}",
@@ -384,6 +390,8 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
     ]
     if ints:  # integer start values live in their hidden slots
         lines.insert(-1, "#define INT_STARTS_IN_SLOTS 1")
+    if pre is not None:
+        lines.insert(-1, f"#define BLOCK_PRE {pre.name()}")
     (workdir / "block_config.h").write_text("\n".join(lines))
     interface.guid = _guid(interface)
     template = workdir / "casadi_block.c"
@@ -392,6 +400,32 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
                          include_dirs=[workdir, C_DIR],
                          defines={"CASADI_SYMBOL_EXPORT": ""})
     return sources, (f"casadi {ca.__version__}",)
+
+
+def split_parametric(block: Block, name: str) -> tuple[ca.Function, ca.Function | None]:
+    """The block function as (f, pre): ``pre`` evaluates every subexpression of the block that
+    depends on parameters only (CasADi's extract_parametric: the sample period, the real,
+    integer and enumeration parameters), ``f`` is the block function with those values as one
+    more, last argument. The FMU evaluates ``pre`` only after a parameter changed, ``f`` every
+    sample. Each value is computed by the same operations as in the whole function, so the
+    results are the same bits. ``pre`` is None when nothing depends on parameters alone."""
+    f = _dense(block.function)
+    sym = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+    outs = f.call(sym)
+    roles = {p.name: p.role for p in block.ports}
+    par = [s for i, s in enumerate(sym) if roles[f.name_in(i)] in ("parameter", "sample_period")]
+    whole = ca.Function(name, sym, outs, f.name_in(), f.name_out())
+    if not par or not f.is_a("SXFunction"):
+        return whole, None
+    outs_ret, symbols, parametric = ca.extract_parametric(outs, ca.vertcat(*par))
+    if not symbols:
+        return whole, None
+    cache = ca.vertcat(*symbols)
+    pre = ca.Function(f"{name}_pre", sym, [ca.densify(ca.vertcat(*parametric))], f.name_in(),
+                      ["parametric"])
+    main = ca.Function(name, sym + [cache], outs_ret, f.name_in() + ["parametric"],
+                       f.name_out())
+    return main, pre
 
 
 def _template_with_int_starts(ints, lay) -> str:

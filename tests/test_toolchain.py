@@ -11,7 +11,10 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 import fmpy
-from controllers.casadi_fmu import BlockBuilder, dependencies
+import casadi as ca
+import numpy as np
+
+from controllers.casadi_fmu import BlockBuilder, dependencies, split_parametric
 from cosim.fmu_instance import ModelInfo
 from cosim import registry
 from fmu_driver import FmuDriver
@@ -153,3 +156,62 @@ def test_enumeration_types_are_checked_where_they_are_made():
     b = BlockBuilder("e", "")
     with pytest.raises(KeyError):
         b.enumeration("shape", SHAPE, start="round")
+
+
+def _lagged_gain() -> "BlockBuilder":
+    """x+ = y, y = exp(-T_s / tau) x + sqrt(k) u: exp(-T_s / tau) and sqrt(k) depend on
+    parameters only."""
+    b = BlockBuilder("lagged_gain", "y = exp(-T_s / tau) x + sqrt(k) u")
+    u = b.input("u")
+    k = b.parameter("k", start=4.0)
+    tau = b.parameter("tau", start=0.01, unit="s")
+    x = b.state("x")
+    y = ca.exp(-b.T_s / tau) * x + ca.sqrt(k) * u
+    b.next("x", y)
+    b.output("y", y)
+    return b
+
+
+def test_parameter_only_subexpressions_are_split_out_with_the_same_values():
+    block = _lagged_gain().build()
+    main, pre = split_parametric(block, "lagged_gain_block")
+    assert pre is not None and pre.numel_out(0) == 2  # exp(-T_s / tau), sqrt(k)
+    assert main.n_in() == block.function.n_in() + 1
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        args = [rng.uniform(0.001, 3.0, block.function.size_in(i))
+                for i in range(block.function.n_in())]
+        whole = block.function(*args)
+        split = main(*args, pre(*args))
+        assert all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(whole, split))
+
+
+@pytest.fixture(scope="module")
+def lagged_gain(tmp_path_factory):
+    from controllers.casadi_fmu import block_sources
+
+    tmp = tmp_path_factory.mktemp("lagged_gain")
+    sources, extra = block_sources(_lagged_gain().build(), tmp / "src")
+    return build_cached(sources, tmp / "lagged_gain.fmu", extra)[0]
+
+
+def test_a_parameter_set_after_initialisation_reaches_the_outputs(lagged_gain):
+    """The FMU evaluates the parameter-only part once, and again after any parameter is set;
+    a restored FMU state brings back the values of its own parameters."""
+    d = FmuDriver(lagged_gain, {"u": 1.0})
+    assert d.get("y") == 2.0                       # x = 0, sqrt(4)
+    d.set("k", 9.0)
+    assert d.get("y") == 3.0
+    d.step(0.001)                                  # x = 3
+    assert d.get("y") == np.exp(-0.1) * 3.0 + 3.0
+    saved = d.save_state()
+    d.set("tau", 0.002)
+    assert d.get("y") == np.exp(-0.5) * 3.0 + 3.0
+    d.set("k", 16.0)
+    assert d.get("y") == np.exp(-0.5) * 3.0 + 4.0
+    d.restore_state(saved)
+    assert d.get("y") == np.exp(-0.1) * 3.0 + 3.0
+    d.free_state(saved)
+    d.reset()
+    assert d.get("y") == 2.0
+    d.close()

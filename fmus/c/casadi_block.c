@@ -14,6 +14,11 @@
  *   - non-finite values are refused on fmi2SetReal with fmi2Error naming the variable.
  * One evaluation of f gives both y[k] and x[k+1]; a doStep right after the outputs were read
  * with unchanged inputs reuses it, so a 1 kHz block costs one evaluation per step.
+ *
+ * With BLOCK_PRE (controllers/casadi_fmu.py: split_parametric) the subexpressions of f that
+ * depend on parameters only are a function of their own, evaluated into pre[] at the first
+ * evaluation after initialisation and after any parameter was set (fmi2SetReal of a parameter,
+ * fmi2SetInteger), and f reads them from there.
  */
 #include "fmi2Functions.h"
 #include "fmi2_common.h"
@@ -23,7 +28,9 @@
 typedef struct {
     double r[N_SLOTS];
     double xnext[N_STATE + 1];
+    double pre[N_PRE + 1];  /* the parameter-only subexpressions (BLOCK_PRE) */
     int dirty;          /* outputs must be recomputed before they are read */
+    int pre_dirty;      /* a parameter changed since pre[] was evaluated */
     double time;
     FmuPhase phase;
 } BlockState;
@@ -42,10 +49,19 @@ static void block_defaults(Block *b) {
     for (int i = 0; i < N_REAL; i++) b->s.r[i] = START[i];
     b->s.dirty = 1;
     b->s.phase = FMU_INSTANTIATED;
+    b->s.pre_dirty = 1;
 }
 
 static int block_eval(Block *b) {
     for (int i = 0; i < BLOCK_N_IN; i++) b->arg[i] = b->s.r + ARG_SLOT[i];
+#ifdef BLOCK_PRE
+    if (b->s.pre_dirty) {
+        b->res[0] = b->s.pre;
+        if (BLOCK_PRE(b->arg, b->res, b->iw, b->w, 0)) return 1;
+        b->s.pre_dirty = 0;
+    }
+    b->arg[BLOCK_N_IN] = b->s.pre;
+#endif
     for (int j = 0; j < BLOCK_N_OUT; j++)
         b->res[j] = RES_IS_STATE[j] ? b->s.xnext + RES_SLOT[j] : b->s.r + RES_SLOT[j];
     return BLOCK_EVAL(b->arg, b->res, b->iw, b->w, 0);
@@ -133,6 +149,7 @@ static fmi2Status block_set(Block *b, fmi2ValueReference vr, double v) {
     (void)is_input;
     b->s.r[vr] = v;
     b->s.dirty = 1;
+    if (vr < N_PARAM_REAL) b->s.pre_dirty = 1;
     return fmi2OK;
 }
 
@@ -168,6 +185,7 @@ FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference 
         }
         b->s.r[INT_SLOT[k]] = (double)value[i];
         b->s.dirty = 1;
+        b->s.pre_dirty = 1;  /* every Integer is a parameter */
     }
     return fmi2OK;
 }
