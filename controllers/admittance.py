@@ -22,7 +22,8 @@ Frames and signs (see docs/controllers_outer.md for the derivation and the 1-D w
 
 Discretisation (one call = one sample period T_s, inputs held over it)
 - Each axis of the linear part (Md, Bd, K = Kd or 0) is discretised exactly (zero-order hold on
-  its forcing u), so any positive Md, Bd, Kd is stable on its own.
+  its forcing u), so any positive Md, Bd, Kd is stable on its own. Both cases are discretised
+  (they depend on parameters only) and the sample selects the one that applies.
 - dE_f comes from a first-order filter: dE_f = (E_f - z) / tau_f with z' = (E_f - z) / tau_f,
   z updated exactly (exp(-T_s/tau_f)); on the first sample z = E_f (no derivative kick).
 - Bounds: |E_X[k+1] - E_X[k]| <= dE_max T_s, |dE_X| <= dE_max, |E_X| <= E_max (where E_X is
@@ -185,11 +186,16 @@ def admittance() -> Block:
     u = ca.if_else(tracked, u_prop, -e_f)
     k_eff = (1 - tracked) * kd
 
+    # each axis' stiffness is Kd, or 0 where the force law runs: both discretisations depend on
+    # parameters only (computed when a parameter changes, not every sample), the sample picks one
+    def zoh_step(i, stiffness):
+        a = ca.vertcat(ca.horzcat(0, 1), ca.horzcat(-stiffness / md[i], -bd[i] / md[i]))
+        ad, bz = expm_zoh(a, ca.vertcat(0, 1 / md[i]), ts, order=14, squarings=10)
+        return ca.mtimes(ad, ca.vertcat(e[i], de[i])) + bz * u[i]
+
     e_new, de_new = [], []
     for i in range(6):
-        a = ca.vertcat(ca.horzcat(0, 1), ca.horzcat(-k_eff[i] / md[i], -bd[i] / md[i]))
-        ad, bz = expm_zoh(a, ca.vertcat(0, 1 / md[i]), ts, order=14, squarings=10)
-        x = ca.mtimes(ad, ca.vertcat(e[i], de[i])) + bz * u[i]
+        x = ca.if_else(tracked[i], zoh_step(i, 0.0), zoh_step(i, kd[i]))
         e_new.append(x[0])
         de_new.append(x[1])
     e_new, de_new = ca.vertcat(*e_new), ca.vertcat(*de_new)

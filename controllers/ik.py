@@ -141,6 +141,9 @@ def ik(robot: RobotModel | None = None, q0=None) -> Block:
     acc = a_c + k_ik * (v_c - ca.mtimes(jac, qd_c)) - jdot_qd
     qdd_c = scale * free * dls(jac_m, acc, mu2)
 
+    # one node for each repeated subexpression (the Jacobian, its derivative and the kinematics
+    # rebuild the same sines, cosines and products): same values, a third fewer instructions
+    q_next, qd_c, qdd_c, err, w, locked = ca.cse([q_next, qd_c, qdd_c, err, w, locked])
     b.next("q_ik", q_next)
     b.next("started", 1.0)
     b.output("q_c", q_next, unit="rad", description="joint position reference")
