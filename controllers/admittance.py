@@ -115,7 +115,7 @@ def admittance() -> Block:
 
     law = b.enumeration("law", ADMITTANCE_LAW, start="traditional",
                         description="traditional admittance (eq. 3) or variable damping with "
-                        "adaptive feedback (eqs. 21-24) on force_axis")
+                        "adaptive feedback (eqs. 21-24) on force_axis", specialise=True)
     axis = b.parameter("force_axis", type="Integer", start=3, min=1, max=6,
                        description="force-tracked axis of {B} under law variable (1..3 = x,y,z "
                        "force, 4..6 = torques)")

@@ -219,10 +219,12 @@ def position_controller(mjcf_path=None, sample_period: float = 1e-3) -> Block:
     x["F_ext_B"] = b.input("F_ext_B", 6, unit=WRENCH_UNITS,
                            description="environment's wrench on the tool in {B} (N; N.m about "
                                        "the sensor origin), from the F/T estimator")
+    # specialised: the FMU holds each law compiled alone (the implicit step's M_ii alone is six
+    # Newton-Euler passes, a third of the whole, which the other laws would compute and drop)
     x["control_law"] = b.enumeration("control_law", CONTROL_LAW, start="ctc_usde_st",
                                      description="CTC (eq. 2), CTC-USDE (eqs. 2, 14-16), "
                                      "CTC-USDE-ST (eqs. 14-20) or CTC-USDE-ST with implicit "
-                                     "super-twisting")
+                                     "super-twisting", specialise=True)
     x["Kp_joint"] = b.parameter("Kp_joint", n, start=KP_JOINT, unit="1/s2",
                                 description="PD gain on the joint position error e, an "
                                 "acceleration per rad (ctc, ctc_usde)")

@@ -14,7 +14,7 @@ import fmpy
 import casadi as ca
 import numpy as np
 
-from controllers.casadi_fmu import BlockBuilder, dependencies, split_parametric
+from controllers.casadi_fmu import BlockBuilder, block_functions, dependencies
 from cosim.fmu_instance import ModelInfo
 from cosim import registry
 from fmu_driver import FmuDriver
@@ -118,6 +118,58 @@ def shaper(tmp_path_factory):
     return build_cached(sources, tmp / "shaper.fmu", extra)[0]
 
 
+def _shaper(specialise: bool):
+    b = BlockBuilder("shaper", "y = u, 2 u or u^2")
+    u = b.input("u")
+    shape = b.enumeration("shape", SHAPE, start="double", description="which law",
+                          specialise=specialise)
+    gain = b.parameter("gain", start=1.0)
+    b.output("y", gain * ca.if_else(shape == 3, u * u, ca.if_else(shape == 2, 2 * u, u)))
+    return b.build()
+
+
+def test_a_specialised_enumeration_compiles_one_function_per_item():
+    """Each item's function keeps only its own branch and gives the whole function's values."""
+    whole, spec = _shaper(False), block_functions(_shaper(True), "shaper_block")
+    assert spec.selectors == [("shape", 1, 3)] and len(spec.mains) == 3
+    plain = block_functions(whole, "shaper_block")
+    assert all(m.n_instructions() < plain.mains[0].n_instructions() for m in spec.mains)
+    for k, shape in enumerate((1, 2, 3)):
+        for u in (-1.5, 0.25, 3.0):
+            args = [1e-3, 1.7, shape, u]  # T_s, gain, shape, u (the block's argument order)
+            names = [whole.function.name_in(i) for i in range(whole.function.n_in())]
+            args = [dict(zip(["T_s", "gain", "shape", "u"], args))[n] for n in names]
+            expect = whole.function(*args)
+            got = spec.mains[k](*args, spec.pres[k](*args))
+            assert float(got) == float(expect)
+
+
+@pytest.fixture(scope="module")
+def specialised_shaper(tmp_path_factory):
+    from controllers.casadi_fmu import block_sources
+
+    tmp = tmp_path_factory.mktemp("specialised_shaper")
+    sources, extra = block_sources(_shaper(True), tmp / "src")
+    return build_cached(sources, tmp / "shaper.fmu", extra)[0]
+
+
+def test_a_specialised_fmu_runs_the_selected_item(specialised_shaper):
+    d = FmuDriver(specialised_shaper, {"u": 3.0, "gain": 2.0})
+    assert d.get("y") == 12.0  # the start item, double
+    for item, y in (("flat", 6.0), ("square", 18.0), (2, 12.0)):
+        d.set("shape", item)
+        assert d.get("y") == y
+    saved = d.save_state()
+    d.set("shape", "square")
+    d.step(0.001)
+    assert d.get("y") == 18.0
+    d.restore_state(saved)
+    assert d.get("y") == 12.0
+    d.reset({"u": 3.0})
+    assert d.get("y") == 6.0  # gain back to its start value 1, shape to its start item
+    d.close()
+
+
 def test_an_enumeration_is_a_declared_type_with_items(shaper):
     assert validate_fmu(str(shaper)) == []
     info = ModelInfo(shaper)
@@ -174,8 +226,9 @@ def _lagged_gain() -> "BlockBuilder":
 
 def test_parameter_only_subexpressions_are_split_out_with_the_same_values():
     block = _lagged_gain().build()
-    main, pre = split_parametric(block, "lagged_gain_block")
-    assert pre is not None and pre.numel_out(0) == 2  # exp(-T_s / tau), sqrt(k)
+    fns = block_functions(block, "lagged_gain_block")
+    (main,), (pre,) = fns.mains, fns.pres
+    assert fns.selectors == [] and pre.numel_out(0) == 2  # exp(-T_s / tau), sqrt(k)
     assert main.n_in() == block.function.n_in() + 1
     rng = np.random.default_rng(1)
     for _ in range(20):

@@ -15,10 +15,12 @@
  * One evaluation of f gives both y[k] and x[k+1]; a doStep right after the outputs were read
  * with unchanged inputs reuses it, so a 1 kHz block costs one evaluation per step.
  *
- * With BLOCK_PRE (controllers/casadi_fmu.py: split_parametric) the subexpressions of f that
- * depend on parameters only are a function of their own, evaluated into pre[] at the first
- * evaluation after initialisation and after any parameter was set (fmi2SetReal of a parameter,
- * fmi2SetInteger), and f reads them from there.
+ * The subexpressions of f that depend on parameters only are a function of their own
+ * (controllers/casadi_fmu.py: split_parametric), evaluated into pre[] at the first evaluation
+ * after initialisation and after any parameter was set (fmi2SetReal of a parameter,
+ * fmi2SetInteger); f reads them from there. A block specialised on an enumeration (a choice of
+ * law) has one f and one pre per item, BLOCK_EVALS[v] and BLOCK_PRES[v]: block_variant() picks
+ * v from the enumeration values whenever pre[] is evaluated.
  */
 #include "fmi2Functions.h"
 #include "fmi2_common.h"
@@ -31,6 +33,7 @@ typedef struct {
     double pre[N_PRE + 1];  /* the parameter-only subexpressions (BLOCK_PRE) */
     int dirty;          /* outputs must be recomputed before they are read */
     int pre_dirty;      /* a parameter changed since pre[] was evaluated */
+    int variant;        /* which f the enumeration values select (valid with pre[]) */
     double time;
     FmuPhase phase;
 } BlockState;
@@ -54,17 +57,16 @@ static void block_defaults(Block *b) {
 
 static int block_eval(Block *b) {
     for (int i = 0; i < BLOCK_N_IN; i++) b->arg[i] = b->s.r + ARG_SLOT[i];
-#ifdef BLOCK_PRE
     if (b->s.pre_dirty) {
+        b->s.variant = block_variant(b->s.r);
         b->res[0] = b->s.pre;
-        if (BLOCK_PRE(b->arg, b->res, b->iw, b->w, 0)) return 1;
+        if (BLOCK_PRES[b->s.variant](b->arg, b->res, b->iw, b->w, 0)) return 1;
         b->s.pre_dirty = 0;
     }
     b->arg[BLOCK_N_IN] = b->s.pre;
-#endif
     for (int j = 0; j < BLOCK_N_OUT; j++)
         b->res[j] = RES_IS_STATE[j] ? b->s.xnext + RES_SLOT[j] : b->s.r + RES_SLOT[j];
-    return BLOCK_EVAL(b->arg, b->res, b->iw, b->w, 0);
+    return BLOCK_EVALS[b->s.variant](b->arg, b->res, b->iw, b->w, 0);
 }
 
 static fmi2Status block_refresh(Block *b) {
