@@ -26,17 +26,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: what is counted: label -> (shared object, function) whose inclusive count it is
+#: what is counted: label -> (shared object, function) whose inclusive count it is; a block's
+#: function is BLOCK_block, or BLOCK_block_K for item K of a specialised enumeration
 PARTS = {
     "plant": ("plant.so", "fmi2DoStep"),
     "  of which outputs": ("plant.so", "compute_outputs"),
     "flow": ("flow.so", "fmi2DoStep"),
     "gauge": ("gauge.so", "fmi2DoStep"),
-    "position_controller": ("position_controller.so", "position_controller_block"),
-    "admittance": ("admittance.so", "admittance_block"),
-    "ik": ("ik.so", "ik_block"),
-    "task": ("task.so", "task_block"),
-    "ft_estimator": ("ft_estimator.so", "ft_estimator_block"),
+    "position_controller": ("position_controller.so", r"position_controller_block(_\d+)?"),
+    "admittance": ("admittance.so", r"admittance_block(_\d+)?"),
+    "ik": ("ik.so", r"ik_block(_\d+)?"),
+    "task": ("task.so", r"task_block(_\d+)?"),
+    "ft_estimator": ("ft_estimator.so", r"ft_estimator_block(_\d+)?"),
 }
 
 
@@ -52,12 +53,12 @@ def count(root: Path, scenario: str, variant: str, sets: list[str]) -> dict[str,
         env = {**os.environ, "PYTHONPATH": str(root)}
         subprocess.run(cmd, check=True, capture_output=True, cwd=root, env=env)
         steps = _steps(Path(tmp) / "r")
-        found = inclusive_counts(out, set(PARTS.values()))
-    return {label: found.get(fn, 0) / steps for label, fn in PARTS.items()}
+        found = inclusive_counts(out, list(PARTS.values()))
+    return {label: found.get(part, 0) / steps for label, part in PARTS.items()}
 
 
-def inclusive_counts(path: Path, wanted: set) -> dict:
-    """Inclusive instruction counts of (shared object name, function) pairs, read from the raw
+def inclusive_counts(path: Path, wanted: list) -> dict:
+    """Inclusive instruction counts of (shared object name, function name pattern), read from the raw
     callgrind file (callgrind_annotate merges functions of the same name in different objects,
     and every FMU exports fmi2DoStep): a function's own cost lines plus the cost of its calls."""
     names: dict[str, dict[str, str]] = {"ob": {}, "fn": {}}
@@ -72,18 +73,21 @@ def inclusive_counts(path: Path, wanted: set) -> dict:
 
     totals: dict = {}
     ob = fn = ""
+    part = None  # the wanted pair that (ob, fn) matches
     with open(path) as f:
         for line in f:
-            if line.startswith("ob="):
-                ob = Path(name("ob", line[3:].strip())).name
-            elif line.startswith("fn="):
-                fn = name("fn", line[3:].strip())
+            if line.startswith(("ob=", "fn=")):
+                if line.startswith("ob="):
+                    ob = Path(name("ob", line[3:].strip())).name
+                else:
+                    fn = name("fn", line[3:].strip())
+                part = next((w for w in wanted if w[0] == ob and re.fullmatch(w[1], fn)), None)
             elif line.startswith(("cob=", "cfn=")):
                 name("ob" if line[1] == "o" else "fn", line[4:].strip())
             elif line[:1].isdigit() or line[:1] in "+-*":
                 parts = line.split()
-                if len(parts) >= 2 and (ob, fn) in wanted:
-                    totals[(ob, fn)] = totals.get((ob, fn), 0) + int(parts[1])
+                if len(parts) >= 2 and part is not None:
+                    totals[part] = totals.get(part, 0) + int(parts[1])
     return totals
 
 

@@ -30,7 +30,7 @@
 typedef struct {
     double r[N_SLOTS];
     double xnext[N_STATE + 1];
-    double pre[N_PRE + 1];  /* the parameter-only subexpressions (BLOCK_PRE) */
+    double pre[N_PRE + 1];  /* the parameter-only subexpressions (BLOCK_PRES) */
     int dirty;          /* outputs must be recomputed before they are read */
     int pre_dirty;      /* a parameter changed since pre[] was evaluated */
     int variant;        /* which f the enumeration values select (valid with pre[]) */
@@ -41,11 +41,22 @@ typedef struct {
 typedef struct {
     BlockState s;
     FmuLogger log;
+    /* CasADi's argument and result pointers, into s (whose address never changes): set once
+     * (block_pointers), as the generated SX code does not write them */
     const casadi_real *arg[BLOCK_SZ_ARG + 1];
     casadi_real *res[BLOCK_SZ_RES + 1];
+    casadi_real *res_pre[BLOCK_SZ_RES + 1];
     casadi_int iw[BLOCK_SZ_IW + 1];
     casadi_real w[BLOCK_SZ_W + 1];
 } Block;
+
+static void block_pointers(Block *b) {
+    for (int i = 0; i < BLOCK_N_IN; i++) b->arg[i] = b->s.r + ARG_SLOT[i];
+    b->arg[BLOCK_N_IN] = b->s.pre;
+    for (int j = 0; j < BLOCK_N_OUT; j++)
+        b->res[j] = RES_IS_STATE[j] ? b->s.xnext + RES_SLOT[j] : b->s.r + RES_SLOT[j];
+    b->res_pre[0] = b->s.pre;
+}
 
 static void block_defaults(Block *b) {
     memset(&b->s, 0, sizeof b->s);
@@ -56,16 +67,11 @@ static void block_defaults(Block *b) {
 }
 
 static int block_eval(Block *b) {
-    for (int i = 0; i < BLOCK_N_IN; i++) b->arg[i] = b->s.r + ARG_SLOT[i];
     if (b->s.pre_dirty) {
         b->s.variant = block_variant(b->s.r);
-        b->res[0] = b->s.pre;
-        if (BLOCK_PRES[b->s.variant](b->arg, b->res, b->iw, b->w, 0)) return 1;
+        if (BLOCK_PRES[b->s.variant](b->arg, b->res_pre, b->iw, b->w, 0)) return 1;
         b->s.pre_dirty = 0;
     }
-    b->arg[BLOCK_N_IN] = b->s.pre;
-    for (int j = 0; j < BLOCK_N_OUT; j++)
-        b->res[j] = RES_IS_STATE[j] ? b->s.xnext + RES_SLOT[j] : b->s.r + RES_SLOT[j];
     return BLOCK_EVALS[b->s.variant](b->arg, b->res, b->iw, b->w, 0);
 }
 
@@ -90,6 +96,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     if (!b) return NULL;
     fmu_logger_init(&b->log, cb, instanceName, loggingOn);
     block_defaults(b);
+    block_pointers(b);
     return b;
 }
 
@@ -158,8 +165,16 @@ static fmi2Status block_set(Block *b, fmi2ValueReference vr, double v) {
 FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    const fmi2Real value[]) {
     Block *b = (Block *)c;
-    for (size_t i = 0; i < nvr; i++)
-        if (block_set(b, vr[i], value[i]) != fmi2OK) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++) {
+        /* the master's every-step call: a finite value for an input (anything else is checked
+         * and refused with its reason by block_set) */
+        if (vr[i] >= INPUT_BEGIN && vr[i] < INPUT_END && isfinite(value[i])) {
+            b->s.r[vr[i]] = value[i];
+            b->s.dirty = 1;
+        } else if (block_set(b, vr[i], value[i]) != fmi2OK) {
+            return fmi2Error;
+        }
+    }
     return fmi2OK;
 }
 
