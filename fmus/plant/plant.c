@@ -115,6 +115,7 @@ typedef struct {
     JointSensingCoef jc;
     FtSensorCoef fc;
     UltrasonicProbe probe;
+    EchoMedia echo;         /* of the specimen and the water (echo_media at initialisation) */
     Shedding shed;
     int hk_probe;           /* index of the probe among the hydro bodies */
     int geom_probe_body;
@@ -345,9 +346,9 @@ static void echo_outputs(Plant *p) {
     int touching = R[VR_IN_CONTACT] > 0.5;
     R[VR_ECHO_TIME] = R[VR_ECHO_AMPLITUDE] = 0.0;
     if (!p->s.iv[VI_PIPE_ENABLED] || fabs(along) > p->pipe_half_length) return;
-    ultrasonic_echo(&p->probe, p->wall, p->c_wall, p->rho_wall, R[VR_WATER_TEMPERATURE],
-                    R[VR_PROBE_TILT], touching ? 0.0 : (gap > 0.0 ? gap : 0.0),
-                    touching ? force : 0.0, &R[VR_ECHO_TIME], &R[VR_ECHO_AMPLITUDE]);
+    echo_in(&p->probe, &p->echo, p->wall, p->c_wall, R[VR_PROBE_TILT],
+            touching ? 0.0 : (gap > 0.0 ? gap : 0.0), touching ? force : 0.0,
+            &R[VR_ECHO_TIME], &R[VR_ECHO_AMPLITUDE]);
 }
 
 static void compute_outputs(Plant *p, int with_noise) {
@@ -493,6 +494,7 @@ static int apply_realism(Plant *p) {
     p->wall = R[VR_PIPE_WALL_THICKNESS] > 0.0 ? R[VR_PIPE_WALL_THICKNESS] : mt[0];
     p->c_wall = mt[6] + ph[0] * (R[VR_WATER_TEMPERATURE] - 293.15);  /* mt[6]: at 20 C */
     p->rho_wall = ph[1];
+    echo_media(&p->probe, p->c_wall, p->rho_wall, R[VR_WATER_TEMPERATURE], &p->echo);
     if (on.shell) {
         if (!(R[VR_PROBE_HOLDER_STIFFNESS] > 0.0)) { LOGE("probe_holder_stiffness must be > 0 with realism_shell_contact"); return 0; }
         double k, c, invw = m->body_invweight0[2 * p->body_probe], dimp = CONTACT_IMPEDANCE;

@@ -52,26 +52,47 @@ static double band_transmission(const UltrasonicProbe *pr, double h, double c0, 
     return sum / n;
 }
 
+/* What the echo depends on besides the geometry and the press: the water's and the wall's sound
+ * velocities and impedance, the transmission through no water layer, the beam's half-angle and
+ * near-field length. Fixed for a run (parameters), so the plant computes them once. */
+typedef struct {
+    double c0, zw, t_ref, a6, near;
+} EchoMedia;
+
+static void echo_media(const UltrasonicProbe *pr, double c_wall, double rho_wall, double kelvin,
+                       EchoMedia *e) {
+    e->c0 = water_sound_speed(kelvin);
+    e->zw = rho_wall * c_wall;
+    e->t_ref = band_transmission(pr, 0.0, e->c0, e->zw);
+    e->a6 = asin(fmin(1.0, 0.514 * e->c0 / (pr->frequency * pr->diameter)));
+    e->near = pr->diameter * pr->diameter * pr->frequency / (4.0 * e->c0);
+}
+
 /* gap: water between tip and wall along the normal (0 in contact); force: normal force */
-static void ultrasonic_echo(const UltrasonicProbe *pr, double wall, double c_wall,
-                            double rho_wall, double kelvin, double tilt, double gap,
-                            double force, double *time, double *amplitude) {
+static void echo_in(const UltrasonicProbe *pr, const EchoMedia *e, double wall, double c_wall,
+                    double tilt, double gap, double force, double *time, double *amplitude) {
     *time = 0.0;
     *amplitude = 0.0;
-    double c0 = water_sound_speed(kelvin);
+    double c0 = e->c0;
     double s = c_wall / c0 * sin(tilt);
     if (!(tilt >= 0.0 && tilt < 0.5 * M_PI) || s >= 1.0 || wall <= 0.0) return;
     double cos_t = sqrt(1.0 - s * s), cos_i = cos(tilt);
     /* a lifted probe looks through the water gap; a touching one through the film its press
      * leaves */
     double h = gap > 0.0 ? gap : WATER_FILM_MAX * exp(-(force > 0.0 ? force : 0.0) / pr->seat_force);
-    double zw = rho_wall * c_wall;
     *time = 2.0 * h / (c0 * cos_i) + 2.0 * wall / (c_wall * cos_t);
-    double a6 = asin(fmin(1.0, 0.514 * c0 / (pr->frequency * pr->diameter)));
-    double near = pr->diameter * pr->diameter * pr->frequency / (4.0 * c0);
-    double r = tilt / a6;
-    *amplitude = band_transmission(pr, h, c0, zw) / band_transmission(pr, 0.0, c0, zw) *
-                 exp(-M_LN2 * r * r) / sqrt(1.0 + (gap / near) * (gap / near));
+    double r = tilt / e->a6;
+    *amplitude = band_transmission(pr, h, c0, e->zw) / e->t_ref *
+                 exp(-M_LN2 * r * r) / sqrt(1.0 + (gap / e->near) * (gap / e->near));
+}
+
+/* echo_in() with the media computed for this call */
+static void ultrasonic_echo(const UltrasonicProbe *pr, double wall, double c_wall,
+                            double rho_wall, double kelvin, double tilt, double gap,
+                            double force, double *time, double *amplitude) {
+    EchoMedia e;
+    echo_media(pr, c_wall, rho_wall, kelvin, &e);
+    echo_in(pr, &e, wall, c_wall, tilt, gap, force, time, amplitude);
 }
 
 #endif
