@@ -322,6 +322,7 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
     for g in fns.mains + fns.pres:
         cg.add(g)
     cg.generate(str(workdir) + "/")
+    _inline_min_max(workdir / "block_gen.c")
     f = fns.mains[0]
     n_in = f.n_in() - 1  # the arguments in r[]; then the parameter-only values
     sizes = fns.mains + fns.pres
@@ -464,6 +465,23 @@ def block_functions(block: Block, name: str) -> BlockFunctions:
         pres.append(pre)
     selectors = [(names_in[i], min(v), len(v)) for i, v in zip(spec, items)]
     return BlockFunctions(mains, pres, selectors)
+
+
+#: CasADi's fmin/fmax wrappers call libm; written out with the results of glibc's x86-64 fmin and
+#: fmax for every input (the smaller or larger number, the second one of two equal ones such as
+#: -0 and +0, the other one when one is a NaN), so that the compiler emits minsd/maxsd in place
+#: and keeps the values around them in registers instead of spilling them across a call
+_MIN_MAX = {
+    "return fmin(x, y);": "return isnan(x) ? (isnan(y) ? x + y : y) : isnan(y) ? x : (x < y ? x : y);",
+    "return fmax(x, y);": "return isnan(x) ? (isnan(y) ? x + y : y) : isnan(y) ? x : (x > y ? x : y);",
+}
+
+
+def _inline_min_max(path: Path) -> None:
+    text = path.read_text()
+    for call, inline in _MIN_MAX.items():
+        text = text.replace(call, inline)
+    path.write_text(text)
 
 
 def _variant_table(fns: BlockFunctions, lay: _Layout) -> list[str]:
