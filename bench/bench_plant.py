@@ -6,7 +6,10 @@ i.e. the cost a lean master pays, and prints medians over repeats.  Target (issu
 <= 25 ms per simulated second (>= 40x real time).
 
     python bench/bench_plant.py [--seconds 2] [--repeats 5] [--preset ideal realistic]
-                                [--fmu build/fmus/plant.fmu]
+                                [--fmu build/fmus/plant.fmu [/tmp/before/plant.fmu ...]]
+
+With several ``--fmu`` files (e.g. before and after a change), each repeat runs them in turn, so
+that they see the same load on this shared machine.
 """
 
 from __future__ import annotations
@@ -84,34 +87,40 @@ def run(path: Path, seconds: float, h: float = 0.001, pipe_enabled: int = 1,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fmu", type=Path, default=None)
+    ap.add_argument("--fmu", type=Path, nargs="+", default=None)
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--physics-dt", type=float, nargs="+", default=[0.0005, 0.001],
                     help="physics steps to measure (s); 0.0005 is the FMU default")
     ap.add_argument("--preset", nargs="+", default=list(PRESETS), choices=list(PRESETS))
     args = ap.parse_args()
-    path = args.fmu
+    paths = args.fmu
     global HOLD_TAU
     from fmus.plant.model import home_q0, static_hold_torque
 
     HOLD_TAU = tuple(static_hold_torque(home_q0(), CURRENT))
-    if path is None:
+    if paths is None:
         from cosim import registry
 
-        path, _ = registry.build("plant")
+        paths = [registry.build("plant")[0]]
     print(f"(machine load average: {os.getloadavg()[0]:.2f})")
     cases = [(preset, dt, label, pipe) for preset in args.preset for dt in args.physics_dt
              for label, pipe in (("pipe contact on", 1), ("pipe disabled", 0))]
     for preset, dt, label, pipe in cases:
-        samples = [run(path, args.seconds, pipe_enabled=pipe, physics_dt=dt, preset=preset)
-                   for _ in range(args.repeats)]
-        wall = statistics.median(s[0] for s in samples) * 1e3
-        cpu = statistics.median(s[1] for s in samples) * 1e3
-        print(f"plant.fmu {preset}, 1 ms communication step, physics_dt {dt * 1e3:g} ms, {label}: "
-              f"median wall {wall:.2f} ms per simulated second ({1e3 / wall:.0f}x real time), "
-              f"CPU {cpu:.2f} ms; {args.repeats} repeats of {args.seconds:g} s, wall min "
-              f"{min(s[0] for s in samples) * 1e3:.2f} max {max(s[0] for s in samples) * 1e3:.2f}")
+        samples = {path: [] for path in paths}
+        for _ in range(args.repeats):
+            for path in paths:
+                samples[path].append(run(path, args.seconds, pipe_enabled=pipe, physics_dt=dt,
+                                         preset=preset))
+        for path, got in samples.items():
+            wall = statistics.median(s[0] for s in got) * 1e3
+            cpu = statistics.median(s[1] for s in got) * 1e3
+            name = f" [{path}]" if len(paths) > 1 else ""
+            print(f"plant.fmu {preset}, 1 ms communication step, physics_dt {dt * 1e3:g} ms, "
+                  f"{label}: median wall {wall:.2f} ms per simulated second ({1e3 / wall:.0f}x "
+                  f"real time), CPU {cpu:.2f} ms; {args.repeats} repeats of {args.seconds:g} s, "
+                  f"wall min {min(s[0] for s in got) * 1e3:.2f} max "
+                  f"{max(s[0] for s in got) * 1e3:.2f}{name}")
 
 
 if __name__ == "__main__":
