@@ -13,6 +13,7 @@ A B A B ..., so that a before/after comparison sees the same load on this shared
 
 Run:  python bench/bench_point_inspection.py [--repeats 7] [--root . /tmp/before]
                                              [--variant proposed_flow0.5] [--set K=V ...]
+                                             [--cpu 1]
 """
 
 from __future__ import annotations
@@ -30,14 +31,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_once(root: Path, scenario: str, variant: str, sets: list[str], out: Path) -> dict:
+def run_once(root: Path, scenario: str, variant: str, sets: list[str], out: Path,
+             cpu: int | None = None) -> dict:
     cmd = [sys.executable, "-m", "cosim.cli", "run", scenario, "--variant", variant,
            "--out", str(out), "--no-progress"]
     for s in sets:
         cmd += ["--set", s]
     t0 = time.perf_counter()
+    pin = (lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None else None
     subprocess.run(cmd, check=True, capture_output=True, cwd=root,
-                   env={**os.environ, "PYTHONPATH": str(root)})
+                   env={**os.environ, "PYTHONPATH": str(root)}, preexec_fn=pin)
     wall = time.perf_counter() - t0
     run = json.loads((out / variant / "run.json").read_text())
     steps = run["steps"]
@@ -57,6 +60,8 @@ def main() -> None:
                     help="scenario file, relative to each root")
     ap.add_argument("--root", nargs="+", type=Path, default=[ROOT])
     ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--cpu", type=int, default=None,
+                    help="run every simulation on this one core (default: where the OS puts it)")
     args = ap.parse_args()
     roots = [r.resolve() for r in args.root]
     runs: dict[Path, list[dict]] = {r: [] for r in roots}
@@ -64,7 +69,7 @@ def main() -> None:
         for i in range(args.repeats + 1):  # the first round may build FMUs: not counted
             for j, root in enumerate(roots):
                 r = run_once(root, args.scenario, args.variant, args.sets,
-                             Path(tmp) / f"r{i}_{j}")
+                             Path(tmp) / f"r{i}_{j}", args.cpu)
                 if i:
                     runs[root].append(r)
     med = statistics.median

@@ -115,7 +115,8 @@ def main() -> None:
     for label in PARTS:
         print(f"  {label:24s}" + "".join(f"{res[label]:14,.0f}" for res in results.values()))
     total = [sum(v for k, v in res.items() if not k.startswith(" ")) for res in results.values()]
-    print(f"  {'sum':24s}" + "".join(f"{t:14,.0f}" for t in total))
+    print(f"  {'sum of these parts':24s}" + "".join(f"{t:14,.0f}" for t in total))
+    print("  (not counted: the blocks' FMI wrappers and the master's loop, a few thousand more)")
 
 
 if __name__ == "__main__":
