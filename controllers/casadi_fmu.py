@@ -322,7 +322,7 @@ def block_sources(block: Block, workdir: Path) -> tuple[FmuSources, tuple[str, .
     for g in fns.mains + fns.pres:
         cg.add(g)
     cg.generate(str(workdir) + "/")
-    _inline_min_max(workdir / "block_gen.c")
+    _post_process(workdir / "block_gen.c")
     f = fns.mains[0]
     n_in = f.n_in() - 1  # the arguments in r[]; then the parameter-only values
     sizes = fns.mains + fns.pres
@@ -477,10 +477,21 @@ _MIN_MAX = {
 }
 
 
-def _inline_min_max(path: Path) -> None:
+#: CasADi's generated code tests every argument and result pointer for NULL at every element
+#: (an optional argument reads as 0, an unwanted result is not written); the template passes
+#: every one (block_pointers in casadi_block.c), so the tests are dropped: a branch less per
+#: element, the same values
+_OPTIONAL_ARG = re.compile(r"arg\[(\d+)\]\? (arg\[\1\]\[\d+\]) : 0;")
+_OPTIONAL_RES = re.compile(r"if \(res\[(\d+)\]!=0\) (res\[\1\]\[\d+\]=)")
+
+
+def _post_process(path: Path) -> None:
+    """The generated C as the FMU runs it: inline fmin/fmax, no NULL tests of its pointers."""
     text = path.read_text()
     for call, inline in _MIN_MAX.items():
         text = text.replace(call, inline)
+    text = _OPTIONAL_ARG.sub(r"\2;", text)
+    text = _OPTIONAL_RES.sub(r"\2", text)
     path.write_text(text)
 
 
