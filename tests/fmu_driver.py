@@ -58,7 +58,8 @@ class FmuDriver:
 
     def __init__(self, path, params: dict | None = None, *, name: str | None = None,
                  initialize: bool = True, start_time: float = 0.0, step: float | None = None,
-                 logging_on: bool = False, min_status: int | None = None):
+                 logging_on: bool = False, min_status: int | None = None,
+                 messages: list | None = None):
         self.path = Path(path)
         self.md, self.unzipdir = extracted(path)
         ident = self.md.coSimulation.modelIdentifier
@@ -69,7 +70,7 @@ class FmuDriver:
         default = self.md.defaultExperiment
         self.h = step or (float(default.stepSize) if default and default.stepSize else 1e-3)
         self.params = dict(params or {})
-        self.messages: list[str] = []
+        self.messages: list[str] = [] if messages is None else messages  # the FMU's log
         levels = {} if min_status is None else {"min_status": min_status}
         # routed through cosim's one logger dispatcher (fmpy's proxy has a single target)
         self._callbacks = make_callbacks(self.name, self.messages, **levels)

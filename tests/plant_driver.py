@@ -1,13 +1,14 @@
-"""A plant.fmu instance driven through fmpy for the realism tests: parameters and inputs by name
-(vectors by base name, Booleans and Integers by their type)."""
+"""plant.fmu for the plant's tests: the project's one FMU driver (fmu_driver.FmuDriver) with
+keyword values, inputs given to each step, and a test controller that presses the probe on the
+pipe through J^T."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 
-from cosim.fmu_instance import make_callbacks
+from fmu_driver import FmuDriver
+from fmus.plant import model as pm
 from fmus.plant.realism_interface import PRESETS, TERMS
 
 NOISE_OFF = {"ft_noise_std": [0.0] * 6, "ft_bias_S": [0.0] * 6, "ft_drift_rate": [0.0] * 6}
@@ -19,60 +20,43 @@ def only(*terms: str) -> dict:
     return {"preset": PRESETS["realistic"], **ALL_TERMS_OFF, **{t: True for t in terms}}
 
 
-class Plant:
-    _unzipped: dict = {}
+class Plant(FmuDriver):
+    """An initialised plant instance; ``messages``: a list that collects its whole log."""
 
     def __init__(self, path, messages: list | None = None, **params):
-        """``messages``: a list that collects the FMU's log (the instance logs everything)."""
-        path = str(path)
-        self.md = read_model_description(path)
-        if path not in Plant._unzipped:
-            Plant._unzipped[path] = extract(path)
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=Plant._unzipped[path],
-                             modelIdentifier="plant", instanceName="plant")
-        if messages is None:
-            self.fmu.instantiate()
-        else:
-            self._callbacks = make_callbacks("plant", messages, min_status=0)
-            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.set(**params)
-        self.fmu.exitInitializationMode()
-        self.t = 0.0
+        super().__init__(path, params, name="plant", logging_on=messages is not None,
+                         min_status=0 if messages is not None else None, messages=messages)
 
-    def _names(self, name):
-        if name in self.vars:
-            return [name]
-        n = sum(1 for v in self.vars if v.startswith(name + "["))
-        return [f"{name}[{i + 1}]" for i in range(n)]
+    def set(self, name: str | None = None, value=None, **values) -> None:
+        """``set(name, value)`` as FmuDriver, or ``set(brake=False, tau=...)``."""
+        if name is not None:
+            super().set(name, value)
+        self.set_many(values)
 
-    def set(self, **values):
-        for name, value in values.items():
-            names = self._names(name)
-            vals = np.atleast_1d(value)
-            if len(vals) == 1 and len(names) > 1:
-                vals = np.repeat(vals, len(names))
-            kind = self.vars[names[0]].type
-            vrs = [self.vars[n].valueReference for n in names]
-            if kind == "Boolean":
-                self.fmu.setBoolean(vrs, [bool(v) for v in vals])
-            elif kind in ("Integer", "Enumeration"):
-                self.fmu.setInteger(vrs, [int(v) for v in vals])
-            else:
-                self.fmu.setReal(vrs, [float(v) for v in vals])
+    def step(self, h: float = 0.001, **inputs) -> None:
+        self.set_many(inputs)
+        super().step(h)
 
-    def get(self, name):
-        names = self._names(name)
-        out = np.array(self.fmu.getReal([self.vars[n].valueReference for n in names]))
-        return out if len(names) > 1 else float(out[0])
 
-    def step(self, h=0.001, **inputs):
-        self.set(**inputs)
-        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
-        self.t += h
+def press_controller(m, d, x_ref, f_press):
+    """Joint torques: static hold + J^T (stiff lateral/orientation hold, force -f_press along
+    z_B, damping) at the state (q, qd)."""
+    t = m.site(pm.TOOL_SITE).id
+    jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
 
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+    def tau(q, qd):
+        hold = pm.static_hold_torque(q, model=m, data=d)
+        d.qpos[:], d.qvel[:] = q, qd
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_jacSite(m, d, jp, jr, t)
+        x, Rt = d.site_xpos[t], d.site_xmat[t].reshape(3, 3)
+        v, w = jp @ qd, jr @ qd
+        f = np.array([2000.0 * (x_ref[0] - x[0]) - 80.0 * v[0],
+                      2000.0 * (x_ref[1] - x[1]) - 80.0 * v[1],
+                      -f_press - 80.0 * v[2]])
+        z_err = np.cross(Rt[:, 2], [0.0, 0.0, -1.0])  # turn z_T towards -z_B
+        x_err = np.cross(Rt[:, 0], [-1.0, 0.0, 0.0]) * 0.5
+        torque = 40.0 * (z_err + x_err) - 2.0 * w
+        return hold + jp.T @ f + jr.T @ torque
+
+    return tau

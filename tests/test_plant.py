@@ -17,6 +17,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from fmu_driver import FmuDriver
+from plant_driver import press_controller
 
 from fmus.plant import model as pm
 
@@ -353,30 +354,6 @@ def test_neutrally_buoyant_arm_floats_still(neutral_plant_fmu, plant_fmu):
 
 
 # --------------------------------------------------------------------------- contact with the pipe
-def press_controller(m, d, x_ref, f_press):
-    """Joint torques: static hold + J^T (stiff lateral/orientation hold, force -f_press along
-    z_B, damping) at the state (q, qd)."""
-    t = m.site(pm.TOOL_SITE).id
-    jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
-
-    def tau(q, qd):
-        hold = pm.static_hold_torque(q, model=m, data=d)
-        d.qpos[:], d.qvel[:] = q, qd
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_jacSite(m, d, jp, jr, t)
-        x, Rt = d.site_xpos[t], d.site_xmat[t].reshape(3, 3)
-        v, w = jp @ qd, jr @ qd
-        f = np.array([2000.0 * (x_ref[0] - x[0]) - 80.0 * v[0],
-                      2000.0 * (x_ref[1] - x[1]) - 80.0 * v[1],
-                      -f_press - 80.0 * v[2]])
-        z_err = np.cross(Rt[:, 2], [0.0, 0.0, -1.0])  # turn z_T towards -z_B
-        x_err = np.cross(Rt[:, 0], [-1.0, 0.0, 0.0]) * 0.5
-        torque = 40.0 * (z_err + x_err) - 2.0 * w
-        return hold + jp.T @ f + jr.T @ torque
-
-    return tau
-
-
 @pytest.mark.parametrize("material", [1, 2, 3, 4, 5])
 def test_pressing_on_each_pipe_gives_a_consistent_force_balance(plant_fmu, mj, material):
     m, d = mj

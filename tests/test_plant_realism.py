@@ -14,7 +14,7 @@ import pytest
 from scipy import optimize, signal
 
 from data.make_plant_ideal_reference import digest, replay
-from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only
+from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only, press_controller
 
 from fmus.plant import contact_model as cm
 from fmus.plant import model as pm
@@ -266,28 +266,6 @@ def test_ft_temperature_drift_is_correlated_across_axes_and_has_its_statistics(f
 
 
 # ---- contact ---------------------------------------------------------------------------------------
-def press_controller(m, d, x_ref, f_press):
-    """Joint torques: static hold + J^T (stiff lateral/orientation hold, force -f_press along
-    z_B, damping), as tests/test_plant.py presses."""
-    t = m.site(pm.TOOL_SITE).id
-    jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
-
-    def tau(q, qd):
-        hold = pm.static_hold_torque(q, model=m, data=d)
-        d.qpos[:], d.qvel[:] = q, qd
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_jacSite(m, d, jp, jr, t)
-        x, Rt = d.site_xpos[t], d.site_xmat[t].reshape(3, 3)
-        v, w = jp @ qd, jr @ qd
-        f = np.array([2000.0 * (x_ref[0] - x[0]) - 80.0 * v[0],
-                      2000.0 * (x_ref[1] - x[1]) - 80.0 * v[1], -f_press - 80.0 * v[2]])
-        turn = np.cross(Rt[:, 2], [0, 0, -1.0]) + 0.5 * np.cross(Rt[:, 0], [-1.0, 0, 0])
-        torque = 40.0 * turn - 2.0 * w
-        return hold + jp.T @ f + jr.T @ torque
-
-    return tau
-
-
 def press(fmu, mj, material, extra=None, f_press=10.0):
     """Pressing square on the pipe's apex; (normal force, wall penetration) at the end."""
     m, d = mj
@@ -416,7 +394,7 @@ def test_realistic_run_is_deterministic_and_replays_from_a_saved_state(fmu):
         rows, state = [], None
         for k in range(400):
             if k == save_at:
-                state = p.fmu.getFMUstate()
+                state = p.save_state()
             p.step(0.001, tau=SWING[k % len(SWING)], **current)
             rows.append(outputs(p))
         return p, np.array(rows), state
@@ -424,14 +402,13 @@ def test_realistic_run_is_deterministic_and_replays_from_a_saved_state(fmu):
     p1, a, state = go(save_at=150)
     p2, b, _ = go()
     np.testing.assert_array_equal(a, b)
-    p1.fmu.setFMUstate(state)
-    p1.t = 0.150
+    p1.restore_state(state)  # the FMU state and the driver's clock at t = 0.150 s
     again = []
     for k in range(150, 400):
         p1.step(0.001, tau=SWING[k % len(SWING)], **current)
         again.append(outputs(p1))
     np.testing.assert_array_equal(np.array(again), a[150:])
-    p1.fmu.freeFMUstate(state)
+    p1.free_state(state)
     p1.close()
     p2.close()
 
