@@ -113,6 +113,77 @@ def test_joint_sampling_delays_q_one_sample_and_differentiates_it(fmu):
     assert np.abs(js["qd"][-1] - ideal["qd"][-1]).max() > 1e-3  # not the true velocity
 
 
+# ---- motor-side joint sensing ----------------------------------------------------------------------
+def test_the_ideal_plant_s_motor_encoders_read_the_links(fmu):
+    out = run(fmu, FREE, SWING, outputs=("q", "qd", "q_motor", "qd_motor"))
+    np.testing.assert_array_equal(out["q_motor"], out["q"])
+    np.testing.assert_array_equal(out["qd_motor"], out["qd"])
+
+
+def test_motor_minus_link_angle_is_the_spring_deflection_at_rest_under_load(fmu):
+    """The arm held still in water by the torque that holds it (MuJoCo's, model.py): each drive's
+    spring carries that torque, so the rotor leads the link by tau_s / K."""
+    q0 = pm.home_q0()
+    hold = hold_torque(q0)
+    assert np.abs(hold).max() > 10.0  # a real load on the shoulder and elbow springs
+    out = run(fmu, {**FREE, **only("realism_elasticity")}, [hold] * 1500,
+              outputs=("q", "qd", "q_motor", "qd_motor", "tau_motor"))
+    np.testing.assert_allclose(out["tau_motor"][-1], hold, rtol=0, atol=1e-9)
+    deflection = out["q_motor"][-1] - out["q"][-1]
+    np.testing.assert_allclose(deflection, hold / np.array(rl.JOINT_STIFFNESS), rtol=1e-3,
+                               atol=1e-9)
+    assert np.abs(out["q"][-1] - q0).max() < 1e-4  # at rest where it started
+    assert np.abs(out["qd_motor"][-1]).max() < 1e-6
+    # a torque the link's friction takes winds the spring too: 80 % of the breakaway torque
+    # on j1 (vertical axis, no gravity load) leaves the link still and the rotor tau / K_1 on
+    extra = hold + np.array([0.8 * rl.FRICTION_BREAKAWAY[0], 0, 0, 0, 0, 0])
+    loaded = run(fmu, {**FREE, **only("realism_elasticity", "realism_friction")},
+                 [extra] * 1500, outputs=("q", "q_motor"))
+    assert abs(loaded["q"][-1, 0] - q0[0]) < 1e-4  # the friction holds the link
+    assert loaded["q_motor"][-1, 0] - loaded["q"][-1, 0] == pytest.approx(
+        extra[0] / rl.JOINT_STIFFNESS[0], rel=1e-3)
+
+
+def test_motor_encoder_quantises_by_its_own_counts(fmu):
+    coarse, fine = 4096, 40960
+    ideal = run(fmu, FREE, SWING, outputs=("q", "qd"))
+    enc = run(fmu, {**FREE, **only("realism_encoder"), "encoder_counts": coarse,
+                    "motor_encoder_counts": fine}, SWING,
+              outputs=("q", "q_motor", "qd_motor"))
+    quantum = 2 * math.pi / fine
+    np.testing.assert_array_equal(enc["q_motor"], np.round(ideal["q"] / quantum) * quantum)
+    np.testing.assert_array_equal(enc["qd_motor"], ideal["qd"])
+    assert len(np.unique(enc["q_motor"][:, 1])) > len(np.unique(enc["q"][:, 1]))  # finer
+
+
+def test_motor_sensing_is_sampled_and_delayed_as_q_is(fmu):
+    """With the springs, the rotors move apart from the links; their encoders are read with the
+    same sampling, delay and velocity filter as the links' (expected from the unsampled rotor
+    angle of the same run, as for q)."""
+    period, cutoff = 0.002, 100.0
+    elastic = {**FREE, **only("realism_elasticity")}
+    p = Plant(fmu, **elastic)
+    theta0 = p.get("q_motor")  # the wound springs of the start
+    p.close()
+    true = run(fmu, elastic, SWING, outputs=("q", "q_motor"))
+    sensed = run(fmu, {**FREE, **only("realism_elasticity", "realism_joint_sampling"),
+                       "joint_sample_period": period, "velocity_filter_cutoff": cutoff}, SWING,
+                 outputs=("q", "q_motor", "qd_motor"))
+    assert np.abs(true["q_motor"] - true["q"]).max() > 1e-4  # the rotor is not the link
+    theta = np.vstack([theta0, true["q_motor"]])  # rotor angle at t = 0, 1, 2, ... ms
+    samples = theta[0::2]
+    alpha = 1 - math.exp(-2 * math.pi * cutoff * period)
+    vel = np.zeros_like(samples)
+    for j in range(1, len(samples)):
+        vel[j] = vel[j - 1] + alpha * ((samples[j] - samples[j - 1]) / period - vel[j - 1])
+    for k in range(1, len(SWING) + 1):
+        j = k // 2
+        np.testing.assert_allclose(sensed["q_motor"][k - 1], samples[max(j - 1, 0)], rtol=0,
+                                   atol=1e-12)
+        np.testing.assert_allclose(sensed["qd_motor"][k - 1], vel[max(j - 1, 0)], rtol=1e-9,
+                                   atol=1e-9)
+
+
 # ---- actuation -----------------------------------------------------------------------------------
 def test_command_delay_is_a_time_shift_of_the_torque(fmu):
     delayed_params = {**FREE, **only("realism_command_delay"), "command_delay": 0.002}

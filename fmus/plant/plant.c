@@ -79,7 +79,8 @@ typedef struct {            /* everything Get/SetFMUstate must restore besides m
     /* realism (only what the active terms use changes) */
     DriveState drive;
     ElasticState elastic;
-    JointSensing js;
+    JointSensing js;        /* output-side encoders: the links */
+    JointSensing jsm;       /* motor-side encoders: the rotors, referred to the joints */
     FtSensor ft;
     FmuRng rng_flow, rng_ft; /* own streams: the ideal noise sequence is untouched */
     double xi[MAXB][3];      /* per-body unit turbulence */
@@ -112,7 +113,7 @@ typedef struct {
     Realism on;
     DriveCoef dc;
     ElasticCoef ec;
-    JointSensingCoef jc;
+    JointSensingCoef jc, jcm;  /* output side; motor side (the same sampling, its own quantum) */
     FtSensorCoef fc;
     UltrasonicProbe probe;
     EchoMedia echo;         /* of the specimen and the water (echo_media at initialisation) */
@@ -351,6 +352,31 @@ static void echo_outputs(Plant *p) {
             &R[VR_ECHO_TIME], &R[VR_ECHO_AMPLITUDE]);
 }
 
+/* The rotor's angle and speed referred to the joint (rad, rad/s): the motor side of the
+ * harmonic drive's spring with realism_elasticity, else the link itself (a rigid joint). */
+static const double *motor_angle(const Plant *p) {
+    return p->on.elastic ? p->s.elastic.theta : p->d->qpos;
+}
+
+static const double *motor_speed(const Plant *p) {
+    return p->on.elastic ? p->s.elastic.omega : p->d->qvel;
+}
+
+/* q_motor, qd_motor: what the motor-side encoders report, sensed as q is (same sampling and
+ * delay, velocity by the same filtered difference), quantised by their own counts. */
+static void motor_outputs(Plant *p) {
+    const double *th = motor_angle(p), *om = motor_speed(p);
+    for (int i = 0; i < NJ; i++) {
+        if (p->on.sampling) {
+            R[VR_Q_MOTOR + i] = p->s.jsm.q_pub[i];
+            R[VR_QD_MOTOR + i] = p->s.jsm.qd_pub[i];
+        } else {
+            R[VR_Q_MOTOR + i] = p->on.encoder ? js_quantise(th[i], p->jcm.quantum[i]) : th[i];
+            R[VR_QD_MOTOR + i] = om[i];
+        }
+    }
+}
+
 static void compute_outputs(Plant *p, int with_noise) {
     const mjModel *m = p->m;
     const mjData *d = p->d;
@@ -361,6 +387,7 @@ static void compute_outputs(Plant *p, int with_noise) {
     } else {
         for (int i = 0; i < NJ; i++) { R[VR_Q + i] = d->qpos[i]; R[VR_QD + i] = d->qvel[i]; }
     }
+    motor_outputs(p);
     for (int i = 0; i < 6; i++) {
         if (p->on.ft_sampling) { R[VR_FT_RAW_S + i] = p->s.ft.held[i]; continue; }
         double noise = with_noise && R[VR_FT_NOISE_STD + i] > 0 ? R[VR_FT_NOISE_STD + i] * fmu_rng_normal(&p->s.rng) : 0.0;
@@ -481,6 +508,11 @@ static int apply_realism(Plant *p) {
     for (int i = 0; i < NJ; i++) {
         int counts = p->s.iv[VI_ENCODER_COUNTS + i];
         p->jc.quantum[i] = on.encoder && counts > 0 ? 2.0 * M_PI / counts : 0.0;
+    }
+    p->jcm = p->jc;
+    for (int i = 0; i < NJ; i++) {
+        int counts = p->s.iv[VI_MOTOR_ENCODER_COUNTS + i];
+        p->jcm.quantum[i] = on.encoder && counts > 0 ? 2.0 * M_PI / counts : 0.0;
     }
     /* F/T sensor */
     long nf = 1;
@@ -654,6 +686,7 @@ static void realism_start(Plant *p) {
     }
     drive_prefill(&p->s.drive, hold);
     js_start(&p->s.js, &p->jc, d->qpos);
+    js_start(&p->s.jsm, &p->jcm, motor_angle(p));  /* after elastic_hold: the wound springs */
     ft_settle(&p->s.ft, &p->fc, p->s.lp);
     p->s.ft.count = 0;
     p->s.ft.temp = p->on.ft_temperature ? fmu_rng_normal(&p->s.rng_ft) : 0.0;
@@ -930,7 +963,10 @@ static fmi2Status plant_steps(Plant *p, long n) {
                 return fmi2Error;
             }
         }
-        if (p->on.sampling) js_step(&p->s.js, &p->jc, d->qpos);
+        if (p->on.sampling) {
+            js_step(&p->s.js, &p->jc, d->qpos);
+            js_step(&p->s.jsm, &p->jcm, motor_angle(p));
+        }
         if (p->on.coherence) advance_turbulence(p);
         if (p->on.ft_temperature)
             p->s.ft.temp = p->fc.temp_a * p->s.ft.temp + p->fc.temp_b * fmu_rng_normal(&p->s.rng_ft);

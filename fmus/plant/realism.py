@@ -56,6 +56,16 @@ TRANSMISSION_DAMPING = tuple(2.0 * TRANSMISSION_DAMPING_RATIO * math.sqrt(k * j)
 #: of +-0.05 mm at the 1.08 m reach (the paper's arm, Sec. V-A) needs (2 pi / 2^19 = 1.2e-5 rad,
 #: 13 um at the tip); off-axis absolute encoders of this class (e.g. RLS AksIM-2) come in 17-20 bits
 ENCODER_COUNTS = 2**19
+#: motor-side encoders (q_motor): harmonic-drive servo actuators carry the encoder on the motor
+#: shaft, behind the gear, so that a count at the joint is the encoder's count / gear ratio.
+#: Harmonic Drive LLC, FHA-C mini series manual (FHA-8C/11C/14C), ch. 1 "Encoder resolution":
+#: a 17-bit absolute motor encoder (131,072 pulses per motor revolution) and reduction ratios
+#: 30, 50 and 100, i.e. 3,932,160 / 6,553,600 / 13,107,200 pulses per output revolution. Our
+#: reference joint (WALK-MAN, below) has N = 100, so 2^17 x 100 (4.8e-7 rad, 0.5 um at the
+#: 1.08 m reach: 25x finer than the output side's 19 bits)
+MOTOR_ENCODER_BITS = 17
+GEAR_RATIO = 100
+MOTOR_ENCODER_COUNTS = 2**MOTOR_ENCODER_BITS * GEAR_RATIO
 JOINT_SAMPLE_PERIOD = 0.001  # s: the joint loop of the paper's 1 kHz control
 VELOCITY_FILTER_CUTOFF = 100.0  # Hz, first-order low-pass on the encoder difference (assumed)
 

@@ -1,6 +1,7 @@
 """The plant's variables added for issue 10: the preset, the switch of every realism term, their
 parameters (defaults from realism.py, sources there and in README.md), the brake, the flow's
-turbulence statistics, and the outputs the gauge and the tests read.
+turbulence statistics, and the outputs the gauge and the tests read; then the motor-side joint
+sensing (q_motor, qd_motor, motor_encoder_counts) for a servo closed on the motor encoders.
 
 Appended after the variables of ``build.plant_interface`` so that the older value references do
 not move.
@@ -19,10 +20,11 @@ PRESETS = {i.name: i.value for i in PRESET.items}
 
 #: realism terms: switch name -> what it adds (each is on only with preset = realistic)
 TERMS = {
-    "realism_encoder": "output-side encoder quantisation of q (encoder_counts)",
-    "realism_joint_sampling": "q sampled every joint_sample_period with one sample of delay, qd "
-                              "by filtered differentiation of the sampled q, pose outputs "
-                              "computed from them",
+    "realism_encoder": "encoder quantisation: q by the output-side encoders (encoder_counts), "
+                       "q_motor by the motor-side ones (motor_encoder_counts)",
+    "realism_joint_sampling": "q and q_motor sampled every joint_sample_period with one sample "
+                              "of delay, qd and qd_motor by filtered differentiation of the "
+                              "samples, pose outputs computed from q and qd",
     "realism_command_delay": "tau applied command_delay later",
     "realism_torque_loop": "the drive's torque loop (torque_bandwidth, torque_loop_order)",
     "realism_elasticity": "harmonic-drive spring and damper between motor and link",
@@ -146,4 +148,19 @@ def realism_variables() -> list[ScalarVariable]:
     v.append(ScalarVariable("water_temperature", P, start=r.WATER_TEMPERATURE, unit="K",
                             description="temperature of the water and the immersed pipe (sound "
                                         "velocities)"))
+    # ---- motor-side joint sensing (appended last: the value references above keep theirs)
+    v += vector("q_motor", 6, "output", unit="rad",
+                description="motor-side encoder reading: the rotor angle referred to the joint "
+                            "(motor angle / gear ratio), sensed as q is (realism_encoder: "
+                            "motor_encoder_counts; realism_joint_sampling: the same sampling "
+                            "and delay); without realism_elasticity the rotor turns with the "
+                            "link (rigid joint)")
+    v += vector("qd_motor", 6, "output", unit="rad/s",
+                description="motor-side velocity: the rotor speed referred to the joint, sensed "
+                            "as qd is (filtered difference of the samples with "
+                            "realism_joint_sampling)")
+    v += _six("motor_encoder_counts", None, [r.MOTOR_ENCODER_COUNTS] * 6, "motor-side encoder "
+              "counts per revolution of the joint: the motor encoder's counts per motor "
+              "revolution times the gear ratio; 0 = not quantised", type_="Integer", min=0,
+              max=2**30)
     return v

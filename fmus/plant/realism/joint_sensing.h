@@ -1,4 +1,6 @@
-/* Joint sensors (rad, rad/s): output-side absolute encoders read every `every` physics steps.
+/* Joint sensors (rad, rad/s) read every `every` physics steps: the output-side absolute
+ * encoders (q, of the links) and the motor-side encoders (q_motor, of the rotors referred to the
+ * joints: a motor encoder's counts times the gear ratio per joint revolution), one instance each.
  *
  * At each sample instant the sensor publishes what it acquired at the previous one (one sample
  * of delay: the reading travels to the controller during a sample), then acquires the
