@@ -284,6 +284,7 @@ def scenario_parameters(resolved) -> dict:
         "F_d": f_d,
     }
     p["elastic"] = on("realism_elasticity")
+    p["servo_sensing"] = _servo_sensing(resolved, ts_comp, _component(resolved, "plant"))
     if p["elastic"]:
         jm, ks, ds = (np.asarray(plant.get(n), float) for n in
                       ("motor_inertia", "joint_stiffness", "transmission_damping"))
@@ -307,6 +308,21 @@ def scenario_parameters(resolved) -> dict:
                  tau_f=max(adm.get("tau_f"), 1e-6), force_axis=axis)
     p["scenario_name"] = sc.name
     return p
+
+
+def _servo_sensing(resolved, pos_comp: str, plant_comp: str | None) -> str:
+    """Which encoders the joint servo reads: "link" (plant.q, qd: the output side) or "motor"
+    (plant.q_motor, qd_motor: collocated with the drive's torque, the spring outside the loop)."""
+    side = {}
+    for c in resolved.connections:
+        base = c.dst_var.split("[")[0]
+        if c.dst == pos_comp and base in ("q", "qd") and c.src == plant_comp:
+            side[base] = "motor" if c.src_var.split("[")[0].endswith("_motor") else "link"
+    if len(set(side.values())) > 1:
+        raise AnalysisError(f"{resolved.scenario.path}: {pos_comp}.q reads the {side['q']} "
+                            f"encoders and {pos_comp}.qd the {side['qd']} ones; the loop "
+                            "models need both from one side (q, qd or q_motor, qd_motor)")
+    return next(iter(side.values()), "link")
 
 
 def _shell_contact(plant: _Values, material: int, mat) -> tuple[float, float, dict]:
@@ -473,18 +489,20 @@ def _two_mass(m_motor: float, m_link: float, k_s: float, d_s: float, k_env: floa
     return ad, bd, a[3:4, :]
 
 
-def _joint_sensor(p: dict):
+def _joint_sensor(p: dict, side: str = "link", outputs=("x", "v"), name: str = "jsense"):
     """What the arm's joint sensors report (realistic ``realism_joint_sampling``): the
     position sampled and published one sample later (and any further whole samples of
     delay), the velocity a first-order low-pass (``velocity_filter_hz``) of the backward
-    difference of the samples, published with it. Inputs x_link, v_link; outputs x, v
-    (ideal: the true values)."""
+    difference of the samples, published with it. Inputs x_SIDE, v_SIDE (side "link": the
+    output-side encoders, "motor": the motor-side ones, sampled alike); outputs x, v (ideal:
+    the true values)."""
     ct = _ct()
     T_s = p["T_s"]
+    inputs, outputs = [f"x_{side}", f"v_{side}"], list(outputs)
     n = int(round(p.get("joint_sample_delay_s", 0.0) / T_s))
     if n <= 0:
         return ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.eye(2), T_s,
-                     inputs=["x_link", "v_link"], outputs=["x", "v"], name="jsense")
+                     inputs=inputs, outputs=outputs, name=name)
     fc = p.get("velocity_filter_hz", 0.0)
     alpha = 1.0 - math.exp(-2 * math.pi * fc * T_s) if fc > 0 else 1.0
     # states [x[k-1], y[k-1]]: y[k] = (1 - alpha) y[k-1] + alpha (x[k] - x[k-1]) / T_s
@@ -493,13 +511,14 @@ def _joint_sensor(p: dict):
     sys = ct.ss(A, B, np.eye(2), np.zeros((2, 2)), T_s)
     if n > 1:
         sys = ct.append(ct.ss(_delay(n - 1, T_s)), ct.ss(_delay(n - 1, T_s))) * sys
-    return ct.ss(sys, inputs=["x_link", "v_link"], outputs=["x", "v"], name="jsense")
+    return ct.ss(sys, inputs=inputs, outputs=outputs, name=name)
 
 
 def _joint_plant(p: dict, j: int):
-    """Joint j under computed torque, a_act -> (q, qd) of the link: a double integrator, or
-    with ``elastic`` the motor/link two-mass of the harmonic drive (the torque M_jj a_act on
-    the rotor, the encoder on the link)."""
+    """Joint j under computed torque, a_act -> (q, qd) of the encoder the servo reads: a
+    double integrator, or with ``elastic`` the motor/link two-mass of the harmonic drive (the
+    torque M_jj a_act on the rotor, the encoder on the link, or on the rotor with
+    ``servo_sensing`` = "motor"). Outputs x_link, v_link: the servo's encoder either way."""
     ct = _ct()
     T_s = p["T_s"]
     if not p.get("elastic"):
@@ -510,7 +529,10 @@ def _joint_plant(p: dict, j: int):
                           p["joint_stiffness"][j], p["transmission_damping"][j], 0.0, 0.0,
                           p["inertias"][j], T_s, d_link=p["link_damping"][j])
     c = np.zeros((2, 4))
-    c[0, 1] = c[1, 3] = 1.0
+    if p.get("servo_sensing", "link") == "motor":
+        c[0, 0] = c[1, 2] = 1.0  # the rotor: collocated with the torque
+    else:
+        c[0, 1] = c[1, 3] = 1.0
     return ct.ss(ad, bd, c, np.zeros((2, 1)), T_s, inputs=["a_act"],
                  outputs=["x_link", "v_link"], name="joint")
 
@@ -546,21 +568,29 @@ def joint_loop(p: dict, j: int, amplitude: float = DEFAULT_ST_AMPLITUDE) -> Join
 
 def _smallest_stable_amplitude(p: dict, j: int) -> float | None:
     """Smallest amplitude A of S (log bisection over 1e-9 .. 1e2 rad/s) at which the
-    describing-function loop of joint j is stable: the ST terms chatter below it."""
+    describing-function loop of joint j is stable: the ST terms chatter below it. The loop is
+    joint_loop's (the joint's plant, drive and encoders as the scenario has them), closed
+    with the describing-function law at each A."""
     ct = _ct()
+    T_s = p["T_s"]
+    sense = ct.ss(_joint_sensor(p), inputs=["x_link", "v_link"], outputs=["q", "qd"],
+                  name="jsense")
+    chain = ct.interconnect([_joint_plant(p, j), _actuator(p, "act", j), sense],
+                            inplist=["act.a_cmd"], outlist=["jsense.q", "jsense.qd"], dt=T_s,
+                            check_unused=False)
+    a0, b0, c0 = (np.asarray(m, float) for m in (chain.A, chain.B, chain.C))
+    n = a0.shape[0]
+    q = dict(p, pos_mode=2)
 
     def stable(a):
-        q = dict(p, pos_mode=2)
-        ad, bd = _semi_implicit(np.zeros((1, 2)), np.ones((1, 1)), p)
         pe, pde, ie, ide = _joint_terms(q, j, a)
-        # closed loop a = -(pe q + pde qd) + xi, xi+ = xi - T_s (ie q + ide qd)
-        A = np.zeros((3, 3))
-        k = np.array([[pe, pde]])
-        A[:2, :2] = ad - bd @ k
-        A[:2, 2:] = bd
-        A[2, :2] = -p["T_s"] * np.array([ie, ide])
-        A[2, 2] = 1.0
-        return bool(np.all(np.abs(np.linalg.eigvals(A)) < 1.0))
+        # closed loop: a_cmd = -(pe q + pde qd) + xi, xi+ = xi - T_s (ie q + ide qd)
+        big = np.zeros((n + 1, n + 1))
+        big[:n, :n] = a0 - b0 @ (np.array([[pe, pde]]) @ c0)
+        big[:n, n:] = b0
+        big[n, :n] = -T_s * (np.array([ie, ide]) @ c0)
+        big[n, n] = 1.0
+        return bool(np.all(np.abs(np.linalg.eigvals(big)) < 1.0))
 
     grid = np.logspace(-9, 2, 67)  # 6 per decade: the first stable one, then bisection
     flags = [stable(a) for a in grid]
@@ -611,11 +641,17 @@ def force_loop(p: dict, amplitude: float = DEFAULT_ST_AMPLITUDE):
     ct = _ct()
     T_s = p["T_s"]
     tip = _tip(p)
-    blocks = [tip, _joint_sensor(p), _sensor(p), _actuator(p, "act"),
+    # the servo's encoders (x, v: the links', or the rotors' when collocated); the
+    # admittance reads the tool's velocity from the links' encoders (plant.v_ee_B) either way
+    side = p.get("servo_sensing", "link")
+    servo = _joint_sensor(p, side)
+    tool = [] if side == "link" else [_joint_sensor(p, "link", ("x_tool", "v_tool"), "tsense")]
+    blocks = [tip, servo, *tool, _sensor(p), _actuator(p, "act"),
               _tip_controller(p, amplitude), _ik(p),
               ct.summing_junction(["q_c", "-x"], "e", name="se", dt=T_s),
               ct.summing_junction(["qd_c", "-v"], "de", name="sde", dt=T_s),
-              ct.summing_junction(["a", "qdd_c"], "a_cmd", name="sa", dt=T_s), _admittance(p)]
+              ct.summing_junction(["a", "qdd_c"], "a_cmd", name="sa", dt=T_s),
+              _admittance(p, "v" if side == "link" else "v_tool")]
     # x_c in -> ... -> admittance -> x_c_out; the loop closes x_c = x_c_out: 1 + L = 0, L = -H
     h = ct.interconnect(blocks, inplist=["x_c", "F_d"], outlist=["x_c_out"], dt=T_s,
                         check_unused=False)
@@ -637,15 +673,16 @@ def _tip(p: dict):
     # tool's own inertial force, -m_tool a; the estimator does not remove it (it compensates
     # the static weight and buoyancy only)
     m_tool = p["m_tool"]
+    outputs = ["x_link", "v_link", "x_motor", "v_motor", "F_true", "F_meas"]
     if p.get("elastic"):
         # the drives' springs between the rotors (driven) and the links (on the pipe)
         ad, bd, acc_l = _two_mass(p["m_motor"], p["m_link"], p["k_drive"], p["d_drive"], k, c,
                                   m_t, T_s, n_inputs=2, d_link=p["d_link"])
         true = np.array([[0.0, -k, 0.0, -c]])
-        cc = np.vstack([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], true,
-                        true - m_tool * acc_l])
-        return ct.ss(ad, bd, cc, np.zeros((4, 2)), T_s, inputs=["a_act", "F_est"],
-                     outputs=["x_link", "v_link", "F_true", "F_meas"], name="tip")
+        cc = np.vstack([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0],
+                        [0.0, 0.0, 1.0, 0.0], true, true - m_tool * acc_l])
+        return ct.ss(ad, bd, cc, np.zeros((6, 2)), T_s, inputs=["a_act", "F_est"],
+                     outputs=outputs, name="tip")
     # rigid: m_t x'' + c x' + k x = m_t a_act - F_est (the estimate fed forward, held); the
     # sensor's inertial term with the acceleration of the same step (the plant's sensors are
     # evaluated in its acceleration stage)
@@ -653,9 +690,10 @@ def _tip(p: dict):
     ad, bd = _semi_implicit(acc_x, acc_u, p)
     c_meas = np.array([[-k, -c]]) - m_tool * acc_x
     d_meas = -m_tool * acc_u
-    return ct.ss(ad, bd, np.vstack([np.eye(2), [[-k, -c]], c_meas]),
-                 np.vstack([np.zeros((3, 2)), d_meas]), T_s, inputs=["a_act", "F_est"],
-                 outputs=["x_link", "v_link", "F_true", "F_meas"], name="tip")
+    # a rigid joint: the rotor is the link
+    return ct.ss(ad, bd, np.vstack([np.eye(2), np.eye(2), [[-k, -c]], c_meas]),
+                 np.vstack([np.zeros((5, 2)), d_meas]), T_s, inputs=["a_act", "F_est"],
+                 outputs=outputs, name="tip")
 
 
 def _ik(p: dict):
@@ -706,9 +744,9 @@ def _sensor(p: dict):
     return ct.ss(sys, inputs=["F_meas"], outputs=["F_est"], name="sensor")
 
 
-def _admittance(p: dict):
+def _admittance(p: dict, v_input: str = "v"):
     """The admittance's force axis (perturbation model): inputs F_est (environment on tool,
-    +z up), v (measured tool velocity), F_d (desired, tool on environment); output
+    +z up), v (measured tool velocity; named ``v_input``), F_d (desired, tool on environment); output
     x_c_out = -E[k+1], v_c = -dE[k+1] (the compliant frame's rate, which the IK gets) and
     f_e = -F_est (tool on environment)."""
     ct = _ct()
@@ -748,7 +786,7 @@ def _admittance(p: dict):
         B = bz @ du
         C = np.vstack([-A[0:2, :], np.zeros((1, 2))])
         D = np.vstack([-B[0:2, :], [[-1.0, 0.0, 0.0]]])
-    return ct.ss(A, B, C, D, T_s, inputs=["F_est", "v", "F_d"],
+    return ct.ss(A, B, C, D, T_s, inputs=["F_est", v_input, "F_d"],
                  outputs=["x_c_out", "v_c", "f_e"], name="adm")
 
 

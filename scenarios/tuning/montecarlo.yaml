@@ -1,13 +1,19 @@
-# Monte-Carlo robustness campaign of the point inspection: the tuned gains (best/, written by
-# `cosim tune scenarios/tuning/point_gains.tune.yaml`) against the paper's (the scenario's own),
-# each over the same 70 draws x 3 flows = 210 runs per group (420 in all):
+# Monte-Carlo robustness campaign of the point inspection on the realistic plant: the tuned gains
+# (best/, written by `cosim tune scenarios/tuning/point_gains.tune.yaml`), the scenario's own
+# (the per-millimetre admittance and T1 = 40) and the paper's printed ones, each over the same
+# 70 draws x 3 flows = 210 runs per group (630 in all):
 #   cosim sweep --study scenarios/tuning/montecarlo.yaml
-# campaign.md gives each group's pass rate. montecarlo.small.yaml is the same campaign, small.
+# campaign.md gives each group's pass rate; the results kept for the record are in README.md
+# here. montecarlo.small.yaml is the same campaign, small; montecarlo_collocated.yaml the same
+# on the collocated servo.
 description: >
   Model error of the controller +-30 % (masses, inertias, CoMs, hydrodynamics, buoyancy), F/T
-  noise 0.02-0.15 N per force axis, every pipe material, flow turbulence, flow and sensor seeds.
+  noise 0.02-0.15 N per force axis, every pipe material (its nominal wall), flow turbulence and
+  its length scale, flow and sensor seeds; on the realistic plant.
 scenario: ../paper/point_inspection.yaml
 variant: proposed_flow0.0
+# each material at its nominal wall (the scenario's is the 2.8 mm specimen's 2.84 mm)
+sets: [plant.pipe_wall_thickness=0.0]
 grid: {flow.mean_speed: [0.0, 0.5, 1.0]}
 vary:
   pos.mass_error_pct: uniform(-30, 30)
@@ -20,13 +26,19 @@ vary:
   "plant.ft_noise_std[3]": uniform(0.02, 0.15)
   plant.pipe_material: choice(1, 2, 3, 4, 5)
   flow.turbulence_intensity: uniform(0.0, 0.05)
+  flow.integral_length_scale: uniform(0.0, 0.5)
   flow.seed: choice(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20)
   plant.seed: choice(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20)
 samples: 70
 sampler: lhs
 seed: 2026
 groups:
-  paper: {}
+  scenario: {}
+  # the paper's printed gains in SI (the scenario's paper_gains_proposed_* variants)
+  paper_printed:
+    sets: ["adm.Md=[10.0, 10.0, 10.0, 1.0, 1.0, 1.0]", "adm.Bd=[400.0, 400.0, 400.0, 40.0, 40.0, 40.0]",
+           "adm.Kd=[1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]", adm.beta=40.0,
+           "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05]
   tuned: {parameters_files: {adm: best/adm.yaml, pos: best/pos.yaml}}
 pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
 stop: plant.contact_normal_force > 50.0

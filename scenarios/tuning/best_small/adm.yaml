@@ -1,7 +1,7 @@
-# best gains of point_gains.small.tune.yaml, trial 3 (cosim tune, 2026-12-15, version 0.1.0)
+# best gains of point_gains.small.tune.yaml, trial 2 (cosim tune, 2026-12-15, version 0.1.0)
 # use as: components.adm.parameters_file: adm.yaml
-Bd[3]: 156835.55526581712
-Kp: 21.46686328976765
-Kv: 0.9552047456995568
-Md[3]: 2907.854678330314
-beta: 55314.360382964274
+Bd[3]: 595219.8736087829
+Kp: 31.67756742582621
+Kv: 0.8724141110215591
+Md[3]: 5423.107677993377
+beta: 25273.49187488286

@@ -1,0 +1,123 @@
+name: path_inspection_collocated
+description: >
+  The paper's path_inspection (scenarios/paper/path_inspection.yaml, written from it by
+  scenarios/paper/collocated/derive.py) with the joint servo closed on the motor-side
+  encoders (plant.q_motor, plant.qd_motor: collocated with the drives' torque, the
+  harmonic drives' springs outside the position loop); the IK, the F/T estimator and
+  the admittance keep the output-side encoders. Everything else is the paper file's.
+  What it does and why: docs/paper/contact.md, "Collocated servo".
+stop_time: 29.0
+step: 0.001
+components:
+  task:
+    fmu: task
+    parameters: {inspection: path, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
+                 Fd_delay: -1.0, depth: 0.0, T_dwell: 5.0}
+  adm:
+    fmu: admittance
+    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+                 Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
+                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
+  ik:
+    fmu: ik
+  pos:
+    fmu: position_controller
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
+  est:
+    fmu: ft_estimator
+    parameters_file: ../calibration/gamma_flow0.0.yaml
+  plant:
+    fmu: plant
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.0, seed: 7}
+  gauge:
+    fmu: gauge
+    parameters: {sound_velocity: 5740.0, measurement_interval: 3.0}
+connections:
+  - task.p_d_B -> adm.p_d_B
+  - task.R_d_B -> adm.R_d_B
+  - task.v_d_B -> adm.v_d_B
+  - task.a_d_B -> adm.a_d_B
+  - task.F_d_B -> adm.F_d_B
+  - est.F_ext_B -> adm.F_ext_B
+  - plant.p_ee_B -> adm.p_ee_B
+  - plant.v_ee_B -> adm.v_ee_B
+  - adm.p_c_B -> ik.p_c_B
+  - adm.R_c_B -> ik.R_c_B
+  - adm.v_c_B -> ik.v_c_B
+  - adm.a_c_B -> ik.a_c_B
+  - plant.q -> ik.q
+  - ik.q_c -> pos.q_c
+  - ik.qd_c -> pos.qd_c
+  - ik.qdd_c -> pos.qdd_c
+  - plant.q_motor -> pos.q
+  - plant.qd_motor -> pos.qd
+  - est.F_ext_B -> pos.F_ext_B
+  - pos.tau -> plant.tau
+  - flow.v_current_B -> plant.v_current_B
+  - flow.v_turbulence_B -> plant.v_turbulence_B
+  - flow.turbulence_std -> plant.turbulence_std
+  - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+  - flow.turbulence_length_scale -> plant.turbulence_length_scale
+  - plant.ft_raw_S -> est.ft_raw_S
+  - plant.q -> est.q
+  - plant.contact_normal_force -> gauge.contact_normal_force
+  - plant.probe_tilt -> gauge.probe_tilt
+  - plant.in_contact -> gauge.in_contact
+  - plant.echo_time -> gauge.echo_time
+  - plant.echo_amplitude -> gauge.echo_amplitude
+record:
+  interval: 0.001
+  variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,
+              task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
+              adm.delta_F, adm.retract, task.phase, task.segment, gauge.thickness_mm, gauge.new_reading,
+              flow.v_current_B]
+metrics:
+  # f_z of the pipe on the probe (the tracked component, Fig. 15) against 10 N, per segment
+  # [seg1, seg2, seg3]: true, and as a 200 Hz F/T sensor (50 Hz anti-aliasing) reports it
+  force_rms_error_true_N: {type: rms_error, signal: "plant.F_contact_B[3]", reference: 10.0,
+                           windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  force_rms_error_sensor200Hz_N: {type: rms_error, signal: "plant.F_contact_B[3]",
+                                  reference: 10.0, sensor_rate_hz: 200.0,
+                                  windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  # the largest f_z per segment (the paper: about 20 N in segment 2, 22 N at the start of
+  # segment 3) and when f_z is back within 10 +- 1 N for good after segment 3 starts (s)
+  force_max_sensor200Hz_N: {type: max, signal: "plant.F_contact_B[3]", sensor_rate_hz: 200.0,
+                            windows: [[10.5, 15.5], [15.5, 20.5], [20.5, 28.0]]}
+  seg3_settle_sensor200Hz_s: {type: settle_time, signal: "plant.F_contact_B[3]", target: 10.0,
+                              band: 1.0, from: 20.5, to: 28.0, sensor_rate_hz: 200.0}
+  peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force}
+  peak_force_sensor200Hz_N: {type: max_abs, signal: plant.contact_normal_force,
+                             sensor_rate_hz: 200.0}
+  path_rmse_mm: {type: rmse_vector, signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"],
+                 references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],
+                 from: 10.5, to: 28.0, scale: 1000.0}
+  contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+variants:
+  proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
+  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
+  proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
+                              pos.control_law: ctc_usde_st_implicit}
+  proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
+                              flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
+                              pos.control_law: ctc_usde_st_implicit}
+  # the paper's printed gains in SI (as point_inspection.yaml's paper_gains_*)
+  paper_gains_proposed_flow0.0:
+    adm.law: variable
+    flow.mean_speed: 0.0
+    adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
+    adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
+    adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+    adm.beta: 40.0
+    pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+    pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+    pos.k: 0.05

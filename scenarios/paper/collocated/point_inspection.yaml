@@ -1,0 +1,160 @@
+name: point_inspection_collocated
+description: >
+  The paper's point_inspection (scenarios/paper/point_inspection.yaml, written from it by
+  scenarios/paper/collocated/derive.py) with the joint servo closed on the motor-side
+  encoders (plant.q_motor, plant.qd_motor: collocated with the drives' torque, the
+  harmonic drives' springs outside the position loop); the IK, the F/T estimator and
+  the admittance keep the output-side encoders. Everything else is the paper file's.
+  What it does and why: docs/paper/contact.md, "Collocated servo".
+stop_time: 14.0
+step: 0.001
+components:
+  task:
+    fmu: task
+    parameters: {inspection: point, F_d: 10.0, t_start: 0.5, T_approach: 2.0, T_contact: 3.0, T_Fd: 1.0,
+                 Fd_delay: -1.0, depth: 0.0}
+  adm:
+    fmu: admittance
+    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+                 Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
+                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
+  ik:
+    fmu: ik
+  pos:
+    fmu: position_controller
+    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
+                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
+  est:
+    fmu: ft_estimator
+    parameters_file: ../calibration/gamma_flow0.0.yaml
+  plant:
+    fmu: plant
+    # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
+    parameters: {preset: realistic, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+  flow:
+    fmu: flow
+    step: 0.01
+    parameters: {mean_speed: 0.0, direction_B: [0.0, -1.0, 0.0], ramp_time: 1.0,
+                 turbulence_intensity: 0.0, turbulence_time_constant: 0.5,
+                 integral_length_scale: 0.0, seed: 7}
+  gauge:
+    fmu: gauge
+    parameters: {sound_velocity: 5740.0, measurement_interval: 1.0}
+connections:
+  - task.p_d_B -> adm.p_d_B
+  - task.R_d_B -> adm.R_d_B
+  - task.v_d_B -> adm.v_d_B
+  - task.a_d_B -> adm.a_d_B
+  - task.F_d_B -> adm.F_d_B
+  - est.F_ext_B -> adm.F_ext_B
+  - plant.p_ee_B -> adm.p_ee_B
+  - plant.v_ee_B -> adm.v_ee_B
+  - adm.p_c_B -> ik.p_c_B
+  - adm.R_c_B -> ik.R_c_B
+  - adm.v_c_B -> ik.v_c_B
+  - adm.a_c_B -> ik.a_c_B
+  - plant.q -> ik.q
+  - ik.q_c -> pos.q_c
+  - ik.qd_c -> pos.qd_c
+  - ik.qdd_c -> pos.qdd_c
+  - plant.q_motor -> pos.q
+  - plant.qd_motor -> pos.qd
+  - est.F_ext_B -> pos.F_ext_B
+  - pos.tau -> plant.tau
+  - flow.v_current_B -> plant.v_current_B
+  - flow.v_turbulence_B -> plant.v_turbulence_B
+  - flow.turbulence_std -> plant.turbulence_std
+  - flow.turbulence_correlation_time -> plant.turbulence_correlation_time
+  - flow.turbulence_length_scale -> plant.turbulence_length_scale
+  - plant.ft_raw_S -> est.ft_raw_S
+  - plant.q -> est.q
+  - plant.contact_normal_force -> gauge.contact_normal_force
+  - plant.probe_tilt -> gauge.probe_tilt
+  - plant.in_contact -> gauge.in_contact
+  - plant.echo_time -> gauge.echo_time
+  - plant.echo_amplitude -> gauge.echo_amplitude
+record:
+  interval: 0.001
+  variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,
+              task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
+              adm.delta_F, adm.retract, task.phase, gauge.thickness_mm, gauge.new_reading,
+              flow.v_current_B]
+metrics:
+  # the normal force of the pipe on the probe, as it is (true) and as a 200 Hz F/T sensor
+  # behind a 50 Hz anti-aliasing low-pass reports it
+  peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force}
+  peak_force_sensor200Hz_N: {type: max_abs, signal: plant.contact_normal_force,
+                             sensor_rate_hz: 200.0}
+  settle_time_true_s: {type: contact_settle_time, signal: plant.contact_normal_force,
+                       contact: plant.in_contact, target: 10.0, band: 1.0}
+  settle_time_sensor200Hz_s: {type: contact_settle_time, signal: plant.contact_normal_force,
+                              contact: plant.in_contact, target: 10.0, band: 1.0,
+                              sensor_rate_hz: 200.0}
+  steady_error_true_N: {type: rms_error, signal: plant.contact_normal_force, reference: 10.0,
+                        last: 2.0}
+  steady_error_sensor200Hz_N: {type: rms_error, signal: plant.contact_normal_force,
+                               reference: 10.0, last: 2.0, sensor_rate_hz: 200.0}
+  contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+variants:
+  traditional_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0}
+  proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
+  proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
+  proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
+  # the same gains, super-twisting discretised by implicit Euler
+  traditional_implicit_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0,
+                                 pos.control_law: ctc_usde_st_implicit}
+  proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
+                              pos.control_law: ctc_usde_st_implicit}
+  proposed_implicit_flow0.5: {adm.law: variable, flow.mean_speed: 0.5,
+                              flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25,
+                              pos.control_law: ctc_usde_st_implicit}
+  proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
+                              flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
+                              pos.control_law: ctc_usde_st_implicit}
+  # the paper's printed gains, in SI: Md, Bd, Kd, Kp, Kv of Sec. V-D, beta = 40 s/m (the
+  # admittance's default: lambda = Bd_z at 10 N; the paper gives none), T1, T2, k of Sec. V-C
+  paper_gains_traditional_flow0.0:
+    adm.law: traditional
+    flow.mean_speed: 0.0
+    adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
+    adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
+    adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+    adm.beta: 40.0
+    pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+    pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+    pos.k: 0.05
+  paper_gains_proposed_flow0.0:
+    adm.law: variable
+    flow.mean_speed: 0.0
+    adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
+    adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
+    adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+    adm.beta: 40.0
+    pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+    pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+    pos.k: 0.05
+  paper_gains_proposed_flow0.5:
+    adm.law: variable
+    flow.mean_speed: 0.5
+    flow.turbulence_intensity: 0.025
+    flow.integral_length_scale: 0.25
+    adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
+    adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
+    adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+    adm.beta: 40.0
+    pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+    pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+    pos.k: 0.05
+  paper_gains_proposed_flow1.0:
+    adm.law: variable
+    flow.mean_speed: 1.0
+    flow.turbulence_intensity: 0.05
+    flow.integral_length_scale: 0.5
+    adm.Md: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]
+    adm.Bd: [400.0, 400.0, 400.0, 40.0, 40.0, 40.0]
+    adm.Kd: [1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]
+    adm.beta: 40.0
+    pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
+    pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
+    pos.k: 0.05
