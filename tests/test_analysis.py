@@ -157,3 +157,91 @@ def test_cli_analyze_prints_margins_and_writes_plots(built_fmus, tmp_path, capsy
         assert main(["analyze", str(POINT), "--variant", "paper_gains_proposed_flow0.0",
                      "--set", f"plant.preset={preset}"]) == 0
         assert "REJECT" in capsys.readouterr().out
+
+
+# ---- the servo on the motor-side encoders (collocated) ---------------------------------------
+COLLOCATED = ROOT / "scenarios/paper/collocated/point_inspection.yaml"
+
+
+def test_servo_sensing_follows_the_scenario_s_wiring(built_fmus, tmp_path):
+    link = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_flow0.0")))
+    motor = an.scenario_parameters(resolve(load_scenario(COLLOCATED, "proposed_flow0.0")))
+    assert link["servo_sensing"] == "link" and motor["servo_sensing"] == "motor"
+    # q from the rotors and qd from the links: no one loop model; one line says so
+    mixed = tmp_path / "mixed.yaml"
+    mixed.write_text(COLLOCATED.read_text()
+                     .replace("plant.qd_motor -> pos.qd", "plant.qd -> pos.qd")
+                     .replace("../calibration/", str(ROOT / "scenarios/paper/calibration") + "/"))
+    with pytest.raises(an.AnalysisError, match="q_motor, qd_motor"):
+        an.scenario_parameters(resolve(load_scenario(mixed, "proposed_flow0.0")))
+
+
+def test_collocated_joint_answers_with_the_rotor_above_the_antiresonance(built_fmus):
+    """Joint 2 under computed torque (torque M_jj a on the rotor), against the rigid joint: the
+    rotor's encoder sees the whole joint at low frequency and, above the link's antiresonance
+    sqrt(K / J_link) (13 Hz), the rotor alone (gain M_jj / J_m = 7.2); the link's encoder sees
+    the spring's low-pass. Expected from the continuous two-mass transfer functions."""
+    import math
+
+    import control as ct
+    import numpy as np
+
+    motor = an.scenario_parameters(resolve(load_scenario(COLLOCATED, "proposed_flow0.0")))
+    link = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_flow0.0")))
+    rigid = dict(link, elastic=False)
+    j = 1
+    jm, jl, k, d, m, dl = (motor[n][j] for n in ("motor_inertia", "link_inertias",
+                                                  "joint_stiffness", "transmission_damping",
+                                                  "inertias", "link_damping"))
+    assert m / jm > 5.0
+
+    def response(p, w):
+        return ct.frequency_response(an._joint_plant(p, j)[0, 0], [w]).frdata[0, 0, 0]
+
+    for f_hz, rel in ((1.0, 1e-3), (100.0, 0.08)):
+        w = 2 * math.pi * f_hz
+        s = 1j * w
+        den = (jm * s**2 + d * s + k) * (jl * s**2 + (d + dl) * s + k) - (d * s + k) ** 2
+        rotor, tip = m * (jl * s**2 + (d + dl) * s + k) / den, m * (d * s + k) / den
+        ratio_motor = abs(response(motor, w) / response(rigid, w))
+        ratio_link = abs(response(link, w) / response(rigid, w))
+        assert ratio_motor == pytest.approx(abs(rotor * s**2), rel=rel)
+        assert ratio_link == pytest.approx(abs(tip * s**2), rel=rel)
+    assert ratio_motor > 0.7 * m / jm and ratio_link < 0.25  # at 100 Hz
+
+
+def test_collocated_chatter_is_faster_in_prediction_and_in_simulation(built_fmus):
+    """The scenario's super-twisting gains (T1 = 40 N.m on the proximal joints) chatter on either
+    servo: predicted, the describing-function limit cycle of joint 2 (the tip's z motion) at
+    its amplitude; simulated, the dominant frequency of pos.tau[2] while the arm waits in free
+    space (2-4.8 s). Closed on the rotors (a 7x lighter inertia than the controller's model)
+    the cycle is faster than on the links; measured 49 / 30 Hz predicted, 62 / 23 Hz simulated:
+    the analysis places it within a factor 1.4."""
+    import math
+
+    import control as ct
+    import numpy as np
+
+    from cosim.master import Master
+
+    found = {}
+    for side, path in (("motor", COLLOCATED), ("link", POINT)):
+        sc = load_scenario(path, "proposed_flow0.0")
+        p = an.scenario_parameters(resolve(sc))
+        a_star = an._smallest_stable_amplitude(p, 1)
+        jl = an.joint_loop(p, 1, 0.98 * a_star)
+        z = max(ct.poles(ct.feedback(jl.loop, 1.0)), key=abs)
+        predicted = abs(np.angle(z)) / (2 * math.pi * p["T_s"])
+        sc.stop_time = 4.8
+        sc.record_interval = None
+        sc.record_variables = [("pos.tau", None)]
+        rec, stats = Master(resolve(sc)).run()
+        assert stats.error is None
+        t, tau = rec.time, rec["pos.tau[2]"]
+        x = tau[t >= 2.0] - tau[t >= 2.0].mean()
+        freq = np.fft.rfftfreq(len(x), 0.001)
+        simulated = freq[np.argmax(np.abs(np.fft.rfft(x * np.hanning(len(x)))) * (freq > 5.0))]
+        found[side] = (predicted, simulated)
+        assert 1 / 1.4 < predicted / simulated < 1.4, (side, predicted, simulated)
+    assert found["motor"][0] > 1.3 * found["link"][0]
+    assert found["motor"][1] > 1.3 * found["link"][1]

@@ -35,7 +35,9 @@ seeds: {flow.seed: [7], plant.seed: [1]}
 validation_seeds: {flow.seed: [101], plant.seed: [11]}
 objective: settle_time_sensor200Hz_s + 0.05 * peak_force_true_N + steady_error_sensor200Hz_N
 aggregate: worst
-constraints: [contact_losses == 0, peak_force_true_N <= 13.0]
+# the probe must press: gains that never reach half of F_d (they stop above the pipe) lose no
+# contact and overshoot nothing, and would otherwise be the best
+constraints: [contact_losses == 0, peak_force_true_N <= 13.0, peak_force_true_N >= 5.0]
 missing: {settle_time_sensor200Hz_s: 14.0}
 pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
 pareto: [settle_time_sensor200Hz_s, peak_force_true_N]

@@ -32,13 +32,15 @@ seeds: {flow.seed: [7, 8], plant.seed: [1, 2]}
 validation_seeds: {flow.seed: [101, 102, 103], plant.seed: [11, 12, 13]}
 objective: settle_time_sensor200Hz_s + 0.05 * peak_force_true_N + steady_error_sensor200Hz_N
 aggregate: worst
-constraints: [contact_losses == 0, peak_force_true_N <= 13.0]
+# the probe must press: gains that never reach half of F_d (they stop above the pipe) lose no
+# contact and overshoot nothing, and would otherwise be the best
+constraints: [contact_losses == 0, peak_force_true_N <= 13.0, peak_force_true_N >= 5.0]
 missing: {settle_time_sensor200Hz_s: 14.0}
 pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
 pareto: [settle_time_sensor200Hz_s, peak_force_true_N]
 stop: plant.contact_normal_force > 50.0
 sampler: tpe
-trials: 80
+trials: 160
 seed: 12
 pm_limit: null  # no loop pre-check: see the note at the top
 keep_best: best_collocated/

@@ -1,0 +1,80 @@
+"""The collocated copies of the paper's contact scenarios (scenarios/paper/collocated/) and the
+tuning studies (scenarios/tuning/) stay in step with the paper scenarios they are made from:
+the copies differ from them in the servo's wiring only, and each study's parameters, flow cases
+and metrics are those of the scenario it tunes."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+from cosim.scenario import load_scenario, resolve
+from cosim.studies.spec import load_campaign, load_tune
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper"
+COLLOCATED = PAPER / "collocated"
+TUNING = ROOT / "scenarios" / "tuning"
+
+
+def _derive():
+    spec = importlib.util.spec_from_file_location("collocated_derive", COLLOCATED / "derive.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("name", _derive().NAMES)
+def test_collocated_copies_are_the_paper_files_with_the_motor_encoders(name):
+    derive = _derive()
+    paper = (PAPER / f"{name}.yaml").read_text()
+    copy = (COLLOCATED / f"{name}.yaml").read_text()
+    assert copy == derive.derive(name, paper), \
+        f"run python scenarios/paper/collocated/derive.py ({name}.yaml is out of date)"
+    p, c = load_scenario(PAPER / f"{name}.yaml"), load_scenario(COLLOCATED / f"{name}.yaml")
+    wiring = lambda s: {(x.src, x.src_var, x.dst, x.dst_var) for x in s.connections}  # noqa: E731
+    assert wiring(p) - wiring(c) == {("plant", "q", "pos", "q"), ("plant", "qd", "pos", "qd")}
+    assert wiring(c) - wiring(p) == {("plant", "q_motor", "pos", "q"),
+                                     ("plant", "qd_motor", "pos", "qd")}
+    assert c.variants == p.variants and c.metrics == p.metrics and c.stop_time == p.stop_time
+
+
+def _metric_names(*expressions):
+    words = {w for e in expressions if e for w in re.findall(r"[A-Za-z_][A-Za-z_0-9]*", e)}
+    return words - {"and", "or", "not", "abs", "min", "max"}
+
+
+@pytest.mark.parametrize("study", sorted(p.name for p in TUNING.glob("*.tune.yaml")))
+def test_tuning_studies_match_their_scenario(study, built_fmus):
+    spec = load_tune(TUNING / study)
+    variants = load_scenario(spec.scenario).variants
+    metrics = load_scenario(spec.scenario).metrics
+    assert _metric_names(spec.objective, spec.passes, *spec.constraints) <= set(metrics)
+    # every tuned variable exists (resolving refuses an unknown one) and takes its range
+    lows = [f"{t}={p.low}" for p in spec.params if p.choices is None for t in p.targets]
+    resolve(load_scenario(spec.scenario, spec.variant, sets=lows), build=False)
+    # each case is the flow of the paper variant of its name
+    for case, sets in spec.cases.items():
+        paper_variant = f"proposed_{case}"
+        assert paper_variant in variants, (study, case)
+        tuned = resolve(load_scenario(spec.scenario, spec.variant, sets=sets), build=False)
+        paper = resolve(load_scenario(spec.scenario, paper_variant), build=False)
+        assert tuned.values["flow"] == paper.values["flow"], (study, case)
+
+
+@pytest.mark.parametrize("study", sorted(p.name for p in TUNING.glob("montecarlo*.yaml")))
+def test_campaigns_match_their_scenario(study, built_fmus):
+    spec = load_campaign(TUNING / study)
+    metrics = load_scenario(spec.scenario).metrics
+    assert _metric_names(spec.passes) <= set(metrics)
+    for group, sets in spec.groups.items():
+        resolve(load_scenario(spec.scenario, spec.variant, sets=spec.sets + sets), build=False)
+    # the paper's printed gains are those of the scenario's paper_gains variant
+    printed = resolve(load_scenario(spec.scenario, spec.variant,
+                                    sets=spec.groups["paper_printed"]), build=False)
+    paper = resolve(load_scenario(spec.scenario, "paper_gains_proposed_flow0.0"), build=False)
+    for comp in ("adm", "pos"):
+        assert printed.values[comp] == paper.values[comp], (study, comp)
