@@ -133,10 +133,14 @@ def flow_key(f: float) -> str:
 #: contact force, so the position loop cannot see the force it makes; the first touch winds
 #: the force up to 40-130 N within 70 ms at a fixed X_c, the 50 N retraction lifts the probe
 #: and it bounces. With elasticity alone switched off the same run keeps contact (5 losses).
+#: A servo closed on the motor encoders instead (scenarios/paper/collocated/) bounces more with
+#: these gains and still at the first touch with tuned ones (docs/paper/contact.md, "Collocated
+#: servo"), so the scenarios keep the output-side wiring and these verdicts.
 _CONTACT = ("on the realistic plant the contact does not hold: the drives' springs (2.7e4 N/m "
             "at the tip) pin the links on a pipe 28x stiffer, one encoder count is 10 N of "
             "contact force, and the first touch winds the force up at a fixed X_c "
-            "(docs/paper/contact.md, Loop analysis)")
+            "(docs/paper/contact.md, Loop analysis); a servo on the motor encoders does not "
+            "hold it either (ibid., Collocated servo)")
 
 #: Shape checks that fail on the realistic plant (every realism term on), by check key, with
 #: the cause and where it is documented. The report prints these next to the FAIL; the tests
