@@ -192,17 +192,24 @@ def sensed(t: np.ndarray, x: np.ndarray, rate_hz: float, cutoff_hz: float) -> np
 
 
 class _SensedRecording:
-    """A recording whose ``names`` read as a sensor at ``rate_hz`` would report them."""
+    """A recording whose ``names`` read as a sensor at ``rate_hz`` would report them.
+    ``cache`` shares each sensed signal between the metrics of one recording (filtering is
+    most of a sensor metric's cost)."""
 
-    def __init__(self, rec, names, rate_hz: float, cutoff_hz: float):
+    def __init__(self, rec, names, rate_hz: float, cutoff_hz: float, cache: dict):
         self._rec, self.time = rec, rec.time
-        self._sensed = {n: sensed(rec.time, rec[n], rate_hz, cutoff_hz) for n in names}
+        self._sensed = {}
+        for n in names:
+            key = (n, rate_hz, cutoff_hz)
+            if key not in cache:
+                cache[key] = sensed(rec.time, rec[n], rate_hz, cutoff_hz)
+            self._sensed[n] = cache[key]
 
     def __getitem__(self, name):
         return self._sensed[name] if name in self._sensed else self._rec[name]
 
 
-def _sensor_view(rec, body):
+def _sensor_view(rec, body, cache: dict):
     """``rec`` as the metric's sensor sees it (or ``rec`` itself without a sensor)."""
     if "sensor_rate_hz" not in body:
         return rec
@@ -210,7 +217,7 @@ def _sensor_view(rec, body):
     cutoff = float(body.get("sensor_cutoff_hz", rate / 4.0))
     names = [body["signal"]] if isinstance(body.get("signal"), str) else []
     names += [s for s in body.get("signals", []) if isinstance(s, str)]
-    return _SensedRecording(rec, names, rate, cutoff)
+    return _SensedRecording(rec, names, rate, cutoff, cache)
 
 
 #: type -> (function, required keys)
@@ -306,11 +313,11 @@ def _one(fn, rec, body):
 
 
 def compute(metrics: dict[str, dict], rec) -> dict[str, float | list | None]:
-    out = {}
+    out, sensed_signals = {}, {}
     for name, body in metrics.items():
         fn, _ = METRICS[body["type"]]
         try:
-            view = _sensor_view(rec, body)
+            view = _sensor_view(rec, body, sensed_signals)
         except ValueError:  # the recording does not resolve the sensor
             out[name] = [None] * len(body["windows"]) if "windows" in body else None
             continue
