@@ -648,8 +648,9 @@ static void advance_turbulence(Plant *p) {
             p->s.xi[k][i] = gauss_markov_step(p->s.xi[k][i], a, fmu_rng_normal(&p->s.rng_flow));
 }
 
-static void accel_stage(Plant *p) {
-    if (!p->s.kin_valid) { kinematics(p); update_cob(p, 0, 0); }
+/* The water's loads for the current state: one current for every body, or each body's own
+ * (realism_flow_coherence). */
+static void apply_water(Plant *p) {
     if (p->on.coherence) {
         double vb[MAXB][3];
         body_currents(p, vb);
@@ -657,6 +658,11 @@ static void accel_stage(Plant *p) {
     } else {
         apply_hydro(p, R + VR_V_CURRENT_B, 0, 1);
     }
+}
+
+static void accel_stage(Plant *p) {
+    if (!p->s.kin_valid) { kinematics(p); update_cob(p, 0, 0); }
+    apply_water(p);
     mj_forwardSkip(p->m, p->d, mjSTAGE_VEL, 0);
 }
 
@@ -898,13 +904,7 @@ static void braked_step(Plant *p, const double tau_m[NJ]) {
     for (int i = 0; i < NJ; i++) { d->qpos[i] = p->s.q_brake[i]; d->qvel[i] = 0.0; d->ctrl[i] = 0.0; d->qfrc_applied[i] = 0.0; }
     kinematics(p);
     update_cob(p, 0, 0);  /* the held state's CoBs; the lagged accelerations stay */
-    if (p->on.coherence) {
-        double vb[MAXB][3];
-        body_currents(p, vb);
-        apply_hydro(p, &vb[0][0], 1, 1);
-    } else {
-        apply_hydro(p, R + VR_V_CURRENT_B, 0, 1);
-    }
+    apply_water(p);
     double hold[NJ];
     holding_torque(p, hold);
     mju_zero(d->qacc, p->m->nv);
