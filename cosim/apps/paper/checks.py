@@ -133,7 +133,8 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
     trad, prop0 = point_variant("traditional", family, 0.0), point_variant("proposed", family, 0.0)
     props = [point_variant("proposed", family, f) for f in FLOWS]
     items = [(f"fig12_peak_ratio{tag}", f"Fig. 12a: traditional peak contact force >= "
-              f"{PEAK_RATIO_MIN:g}x the proposed one, X_d on the surface, 0 m/s{suffix}",
+              f"{PEAK_RATIO_MIN:g}x the proposed one, X_d on the surface, 0 m/s, the proposed law "
+              f"keeping contact{suffix}",
               [trad, prop0]),
              (f"fig12_settle{tag}", f"Fig. 12b: proposed settles within +-{SETTLE_BAND_N:g} N "
               f"of {F_D_N:g} N within {SETTLE_WITHIN_S:g} s of first contact at every flow "
@@ -144,10 +145,16 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
         return _not_run(sr, "point_inspection", items)
     t, p = sr.metric(trad, peak_m), sr.metric(prop0, peak_m)
     ratio = t / p if t is not None and p else None
+    # the paper compares a law that regulates the force with one that does not: a ratio of two
+    # bouncing runs is not that comparison
+    held = sr.metric(prop0, loss_m) == 0
     p_trad, p_prop = (abs(PAPER_POINT[k]) for k in ("traditional_peak_fz_N", "proposed_peak_fz_N"))
-    checks = [Check(items[0][1], verdict(ratio is not None and ratio >= PEAK_RATIO_MIN),
+    checks = [Check(items[0][1], verdict(ratio is not None and ratio >= PEAK_RATIO_MIN and held),
                     f"traditional {fmt(t)} N, proposed {fmt(p)} N, ratio {fmt(ratio)} "
-                    f"(paper: {p_trad:.2f} / {p_prop:.2f} N = {p_trad / p_prop:.2f})",
+                    f"(paper: {p_trad:.2f} / {p_prop:.2f} N = {p_trad / p_prop:.2f})"
+                    + ("" if held else f"; the proposed law loses contact "
+                       f"{fmt(sr.metric(prop0, loss_m), 0)} times, so the ratio compares two "
+                       "failures"),
                     items[0][0], tuple(items[0][2]), "point_inspection")]
     for (key, req, vs), metric, test in (
             (items[1], settle_m, lambda x: x is not None and x <= SETTLE_WITHIN_S),

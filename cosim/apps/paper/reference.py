@@ -156,6 +156,8 @@ KNOWN_FAILS: dict[str, str] = {
         "than CTC-USDE (0.6-0.9 mm) (docs/paper/free_and_gauge.md)",
     "fig12_settle": _CONTACT,
     "fig12_no_loss": _CONTACT,
+    "fig12_peak_ratio": "both laws bounce on the pipe (traditional 88 N, proposed 66 N: a ratio of "
+                        "two failures, not the paper's comparison); " + _CONTACT,
     "fig12_peak_ratio_implicit": "both laws bounce on the pipe, the proposed one higher; " + _CONTACT,
     "fig12_settle_implicit": _CONTACT,
     "fig12_no_loss_implicit": _CONTACT,
