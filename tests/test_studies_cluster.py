@@ -104,30 +104,46 @@ def test_external_cluster_gives_the_embedded_results_bit_for_bit(built_fmus, tmp
     assert all(w and w.split(":")[0] == socket.gethostname() for w in workers)
 
 
+def _workers_in(db: Path) -> list[str]:
+    """The worker of each stored run, in the order they were stored."""
+    if rows_in(db) == 0:
+        return []
+    with sqlite3.connect(db, timeout=5) as c:
+        return [w for (w,) in c.execute("SELECT worker FROM runs ORDER BY rowid")]
+
+
 def test_a_worker_killed_mid_sweep_loses_no_run(built_fmus, tmp_path, dask_cluster):
     built_fmus["msd_plant"], built_fmus["pid"]
     scenario = slow_msd(tmp_path, 200.0)
     points = [{"ctrl.kp": 100.0 + 20 * i} for i in range(10)]
-    out = tmp_path / "study"
-    killed = threading.Event()
+    db = tmp_path / "study" / "runs.sqlite"
+    victim = dask_cluster.workers[0].pid  # --no-nanny: the runs execute in this process
+    at_kill: list[list[str]] = []
 
     def killer():
+        # kill worker 0 once it has finished a run (so it held work when it died)
         deadline = time.monotonic() + 120
-        while rows_in(out / "runs.sqlite") < 2 and time.monotonic() < deadline:
+        while time.monotonic() < deadline:
+            done = _workers_in(db)
+            if any(w.endswith(f":{victim}") for w in done) or len(done) >= 8:
+                break
             time.sleep(0.02)
         dask_cluster.kill_worker(0)
-        killed.set()
+        at_kill.append(done)
 
     t = threading.Thread(target=killer, daemon=True)
     t.start()
-    res = sweep(scenario, points, out, scheduler=dask_cluster.address, progress=False,
+    res = sweep(scenario, points, db.parent, scheduler=dask_cluster.address, progress=False,
                 keep_recordings=False, plot=False)
     t.join(timeout=5)
-    assert killed.is_set() and dask_cluster.workers[0].poll() is not None
+    assert at_kill and dask_cluster.workers[0].poll() is not None
+    assert len(at_kill[0]) < 10, "the sweep ended before the kill: nothing was tested"
     assert [r.status if r else None for _, _, r in res.rows] == ["ok"] * 10
-    with sqlite3.connect(out / "runs.sqlite") as c:
-        workers = {w for (w,) in c.execute("SELECT worker FROM runs")}
-    assert len(workers) == 2  # both ran some before one died; the survivor ran the rest
+    after = _workers_in(db)[len(at_kill[0]):]
+    # the survivor ran what was left, the run in flight on the dead worker included (a result
+    # the victim sent in the instant before it died may still be stored after the poll)
+    by_victim = [w.endswith(f":{victim}") for w in after]
+    assert sum(by_victim) <= 1 and not all(by_victim)
 
 
 def test_workers_reusing_loaded_fmus_give_the_fresh_run_bit_for_bit(built_fmus, tmp_path):
