@@ -440,6 +440,14 @@ def _cmd_hil_run(args) -> int:
     return 1 if failed else 0
 
 
+def _add_cluster_arguments(p: argparse.ArgumentParser) -> None:
+    """Where a study's runs execute (cosim/studies/executor.py): the same for sweep and tune."""
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the embedded cluster (default: all cores)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="run on this Dask cluster instead of an embedded one")
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
                                 "underwater manipulator under robust admittance control")
@@ -501,10 +509,7 @@ def make_parser() -> argparse.ArgumentParser:
                    help="override a value in every point (repeatable)")
     w.add_argument("--stop", metavar="EXPR", help="stop condition over recorded signals, "
                    "e.g. 'plant.contact_normal_force > 50': such runs are reported as stopped")
-    w.add_argument("--workers", type=int, default=None,
-                   help="worker processes of the embedded cluster (default: all cores)")
-    w.add_argument("--scheduler", metavar="tcp://HOST:8786",
-                   help="run on this Dask cluster instead of an embedded one")
+    _add_cluster_arguments(w)
     w.add_argument("--out", help="study folder (default: results/<name>-sweep-<hash of the "
                    "command>, so that the same command resumes)")
     w.add_argument("--no-recordings", action="store_true",
@@ -518,10 +523,7 @@ def make_parser() -> argparse.ArgumentParser:
                    "objective, constraints; see cosim/studies/spec.py)")
     t.add_argument("--trials", type=int, help="total trials of the study (default: the file's)")
     t.add_argument("--sampler", choices=["tpe", "cmaes"], help="override the file's sampler")
-    t.add_argument("--workers", type=int, default=None,
-                   help="worker processes of the embedded cluster (default: all cores)")
-    t.add_argument("--scheduler", metavar="tcp://HOST:8786",
-                   help="run on this Dask cluster instead of an embedded one")
+    _add_cluster_arguments(t)
     t.add_argument("--out", help="study folder (default: results/<file>-tune-<hash>; the "
                    "same folder resumes)")
     t.add_argument("--no-validation", action="store_true",
