@@ -84,6 +84,9 @@ def _print_summary(outcomes) -> None:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
         if j == 0:
             print("  ".join("-" * w for w in widths))
+    if any(c == "null" for r in table[1:] for c in r):
+        print("null: no value (a settle time never reached, an empty metric window, or a run "
+              "that did not finish)")
 
 
 def _cmd_run(args) -> int:
@@ -431,6 +434,9 @@ def _cmd_hil_run(args) -> int:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
         if j == 0:
             print("  ".join("-" * w for w in widths))
+    if any(c == "null" for r in table[1:] for c in r):
+        print("null: no value (a settle time never reached, an empty metric window, or a run "
+              "that did not finish)")
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out} (hil.json, hil.png)")
