@@ -302,7 +302,6 @@ def scenario_parameters(resolved) -> dict:
                       ("motor_inertia", "joint_stiffness", "transmission_damping"))
         # the joints' viscous friction acts on the links: Stribeck's viscous term, or the
         # MJCF's joint damping
-        import mujoco  # noqa: F401  (the model is loaded by fmus.plant.model)
         from fmus.plant import model as pm
 
         visc = np.asarray(plant.get("friction_viscous"), float) if on("realism_friction") \

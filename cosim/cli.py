@@ -69,6 +69,19 @@ def _fmt(x) -> str:
     return str(x)
 
 
+def _print_table(rows) -> None:
+    """Columns padded to their widest cell, a rule under the header row, and what a null means
+    when one is shown."""
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    for j, r in enumerate(rows):
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+        if j == 0:
+            print("  ".join("-" * w for w in widths))
+    if any("null" in c for r in rows[1:] for c in r):
+        print("null: no value (a settle time never reached, an empty metric window, or a run "
+              "that did not finish)")
+
+
 def _print_summary(outcomes) -> None:
     rows = []
     for o in outcomes:
@@ -79,14 +92,7 @@ def _print_summary(outcomes) -> None:
     header = ["variant", *names, "x real time"]
     table = [header] + [[label, *[_fmt(m.get(k)) for k in names], _fmt(rt)]
                         for label, m, rt, _ in rows]
-    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
-    for j, r in enumerate(table):
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
-        if j == 0:
-            print("  ".join("-" * w for w in widths))
-    if any(c == "null" for r in table[1:] for c in r):
-        print("null: no value (a settle time never reached, an empty metric window, or a run "
-              "that did not finish)")
+    _print_table(table)
 
 
 def _cmd_run(args) -> int:
@@ -429,14 +435,7 @@ def _cmd_hil_run(args) -> int:
         rows.append((o.variant or "-", us(r["rtt_s"]), us(r["jitter_s"]), us(r["lateness_s"]),
                      str(r["deadline_misses"]["steps"]), lost,
                      ", ".join(f"{k} {_fmt(v)}" for k, v in sorted(mets.items()))))
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    for j, r in enumerate(rows):
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
-        if j == 0:
-            print("  ".join("-" * w for w in widths))
-    if any(c == "null" for r in table[1:] for c in r):
-        print("null: no value (a settle time never reached, an empty metric window, or a run "
-              "that did not finish)")
+    _print_table(rows)
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out} (hil.json, hil.png)")

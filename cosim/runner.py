@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics as metrics_mod
-from .errors import CosimError, ScenarioError
+from .errors import ScenarioError
 from .master import Master, RunStats
 from .outputs import check_not_another_scenarios, check_out_dir
 from .provenance import provenance

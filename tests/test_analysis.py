@@ -184,7 +184,6 @@ def test_collocated_joint_answers_with_the_rotor_above_the_antiresonance(built_f
     import math
 
     import control as ct
-    import numpy as np
 
     motor = an.scenario_parameters(resolve(load_scenario(COLLOCATED, "proposed_flow0.0")))
     link = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_flow0.0")))

@@ -218,7 +218,7 @@ def test_ctrl_c_writes_the_interrupted_run(built_fmus, tmp_path):
     stderr = seen + stderr
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
-    assert f"interrupted at t = " in stderr and f"written to {out / 'base'}" in stderr
+    assert "interrupted at t = " in stderr and f"written to {out / 'base'}" in stderr
     info = json.loads((out / "base" / "run.json").read_text())
     assert info["interrupted"] is True and info["error"] is None
     rec = Recording.read_npz(out / "base" / "recording.npz")

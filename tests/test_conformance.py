@@ -110,7 +110,7 @@ def test_integer_boolean_and_enumeration_connections(test_fmus, tmp_path, use_ke
 
 def test_typed_connections_c_and_python_loops_are_bit_identical(test_fmus, tmp_path):
     path = typed_chain(tmp_path, test_fmus)
-    (rc, sc, mc), (rp, sp, mp) = run(path, True), run(path, False)
+    (rc, _, mc), (rp, _, mp) = run(path, True), run(path, False)
     assert mc.used_kernel and not mp.used_kernel
     assert rc.names == rp.names and rc.rows == rp.rows == 51
     np.testing.assert_array_equal(rc.data[:rc.rows], rp.data[:rp.rows])

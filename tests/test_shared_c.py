@@ -4,7 +4,6 @@ generator, compiled into a small driver program with the project's compiler and 
 from __future__ import annotations
 
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest

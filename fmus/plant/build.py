@@ -15,7 +15,7 @@ from ..model_description import C_TYPE, EnumerationType, ModelInterface, ScalarV
 from ..packing import FmuSources
 from ..paths import C_DIR, mujoco_dirs
 from .model import MATERIAL_ITEMS, MATERIAL_NAMES, MJCF_PATH
-from .realism_interface import PRESETS, realism_variables  # noqa: F401 (PRESETS: for importers)
+from .realism_interface import realism_variables
 
 HERE = Path(__file__).resolve().parent
 
