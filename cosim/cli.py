@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -77,7 +78,7 @@ def _print_table(rows) -> None:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
         if j == 0:
             print("  ".join("-" * w for w in widths))
-    if any("null" in c for r in rows[1:] for c in r):
+    if any(re.search(r"\bnull\b", c) for r in rows[1:] for c in r):
         print("null: no value (a settle time never reached, an empty metric window, or a run "
               "that did not finish)")
 

@@ -175,6 +175,11 @@ def test_point_checks_and_calibration_metadata():
     by_req = {c.requirement: c for c in checks.shape_checks({"point_inspection": sr})}
     assert by_req[settle.requirement].verdict == "ERROR"  # not a finding: the run broke
     assert by_req[peak.requirement].verdict == "PASS"
+    # the same ratio with the proposed law bouncing too compares two failures
+    sr.variants["proposed_flow0.0"].metrics[losses] = 4.0
+    peak = checks.check_point(sr)[0]
+    assert peak.verdict == "FAIL" and "ratio 1.50" in peak.detail
+    assert "loses contact 4 times" in peak.detail
     cal = calibration.read_calibration(PAPER / "calibration" / "gamma_flow0.0.yaml")
     assert len(cal["gamma"]) == 10 and 0 < cal["residual_force_N"] < 0.5
     assert cal["poses"] == 12

@@ -147,13 +147,14 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
     ratio = t / p if t is not None and p else None
     # the paper compares a law that regulates the force with one that does not: a ratio of two
     # bouncing runs is not that comparison
-    held = sr.metric(prop0, loss_m) == 0
+    prop0_losses = sr.metric(prop0, loss_m)
+    held = prop0_losses == 0
     p_trad, p_prop = (abs(PAPER_POINT[k]) for k in ("traditional_peak_fz_N", "proposed_peak_fz_N"))
     checks = [Check(items[0][1], verdict(ratio is not None and ratio >= PEAK_RATIO_MIN and held),
                     f"traditional {fmt(t)} N, proposed {fmt(p)} N, ratio {fmt(ratio)} "
                     f"(paper: {p_trad:.2f} / {p_prop:.2f} N = {p_trad / p_prop:.2f})"
                     + ("" if held else f"; the proposed law loses contact "
-                       f"{fmt(sr.metric(prop0, loss_m), 0)} times, so the ratio compares two "
+                       f"{fmt(prop0_losses, 0)} times, so the ratio compares two "
                        "failures"),
                     items[0][0], tuple(items[0][2]), "point_inspection")]
     for (key, req, vs), metric, test in (
