@@ -152,12 +152,15 @@ def test_a_link_cut_stops_the_run_naming_the_component_and_time(built, tmp_path)
 
 
 def test_consecutive_misses_beyond_the_limit_lose_the_link(built, tmp_path):
+    # the limit (40 steps, the watchdog above it) is far beyond the few ms a shared machine may
+    # stall the bench for, so it is the cut that ends the run (5 missed in a row once did)
     proc, run_dir, report = bench(tmp_path / "misses", 2.0, "--faults-down", "cut=0.5s",
-                                  "--set", "plant.dcp_max_missed=5")
+                                  "--set", "plant.dcp_max_missed=40",
+                                  "--set", "plant.dcp_watchdog=0.2")
     assert proc.returncode == 1
-    assert "6 steps in a row without the slave's outputs (dcp_max_missed = 5)" in report["error"]
-    assert report["deadline_misses"]["max_consecutive"] == 6
-    assert 0.45 <= np.load(run_dir / "recording.npz")["time"][-1] <= 0.6
+    assert "41 steps in a row without the slave's outputs (dcp_max_missed = 40)" in report["error"]
+    assert report["deadline_misses"]["max_consecutive"] == 41
+    assert 0.5 <= np.load(run_dir / "recording.npz")["time"][-1] <= 0.6
 
 
 def test_bad_setups_are_one_line_each_and_keep_what_there_is(built, tmp_path):
