@@ -55,6 +55,11 @@ def closed_loop_inputs() -> tuple[np.ndarray, np.ndarray]:
 
 def replay(fmu_path, tau, current, ints=None, reals=None, bools=None):
     """Outputs (n + 1 rows: initial, then after each step) of the plant fed tau, current."""
+    return replay_outputs(fmu_path, tau, current, OUTPUTS, ints, reals, bools)
+
+
+def replay_outputs(fmu_path, tau, current, outputs, ints=None, reals=None, bools=None):
+    """The plant's ``outputs`` (base names, in this order) fed tau, current: n + 1 rows."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -72,9 +77,9 @@ def replay(fmu_path, tau, current, ints=None, reals=None, bools=None):
     for name, value in (bools or {}).items():
         fmu.setBoolean([vr[name]], [bool(value)])
     fmu.exitInitializationMode()
-    outs = [vr[n] for n in vr if n.split("[")[0] in OUTPUTS]
-    names = [n for n in vr if n.split("[")[0] in OUTPUTS]
-    order = sorted(range(len(names)), key=lambda i: (OUTPUTS.index(names[i].split("[")[0]), i))
+    outs = [vr[n] for n in vr if n.split("[")[0] in outputs]
+    names = [n for n in vr if n.split("[")[0] in outputs]
+    order = sorted(range(len(names)), key=lambda i: (outputs.index(names[i].split("[")[0]), i))
     outs = [outs[i] for i in order]
     vr_tau = [vr[f"tau[{i}]"] for i in range(1, 7)]
     vr_cur = [vr[f"v_current_B[{i}]"] for i in range(1, 4)]
