@@ -38,3 +38,29 @@ def test_ideal_preset_replays_the_reference_bit_for_bit(built_fmus):
         pytest.fail(f"the ideal plant is not today's plant: {where}")
     # the reference covers the contact: the force control ran against the pipe
     assert REFERENCE["contact_force_n"].max() > 10.0
+
+
+TORQUE_SOURCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
+                        "plant_torque_source_reference.npz")
+
+
+def test_torque_source_preset_is_the_realistic_plant_before_the_servo_drives(built_fmus):
+    """preset torque_source replays the realistic plant of commit b5f6368 (drives as torque
+    sources, issue 17) bit for bit: tests/data/make_plant_torque_source_reference.py."""
+    from data.make_plant_torque_source_reference import OUTPUTS
+    from data.make_plant_ideal_reference import replay_outputs
+
+    if str(TORQUE_SOURCE["mujoco"]) != mujoco.__version__:
+        pytest.skip(f"reference made with mujoco {TORQUE_SOURCE['mujoco']}")
+    every = int(REFERENCE["current_every"])
+    current = np.repeat(REFERENCE["v_current_B"], every, axis=0)
+    rows, names = replay_outputs(built_fmus["plant"], REFERENCE["tau"], current, OUTPUTS,
+                                 ints={"preset": PRESETS["torque_source"]})
+    assert names == list(TORQUE_SOURCE["names"])
+    if digest(rows) != str(TORQUE_SOURCE["sha256"]):
+        q = rows[::every, [names.index(f"q[{i}]") for i in range(1, 7)]]
+        bad = np.flatnonzero(np.any(q != TORQUE_SOURCE["q"], axis=1))
+        where = f"q first differs at t = {bad[0] * every * 1e-3:.3f} s" if bad.size else \
+            "q equal every 10 ms; another output differs"
+        pytest.fail(f"preset torque_source is not the plant before the servo drives: {where}")
+    assert TORQUE_SOURCE["contact_normal_force"].max() > 10.0

@@ -40,6 +40,7 @@
 #include "realism/friction.h"
 #include "realism/ft_sensor.h"
 #include "realism/joint_sensing.h"
+#include "realism/servo_drive.h"
 #include "realism/ultrasound.h"
 
 #ifndef M_PI
@@ -86,13 +87,18 @@ typedef struct {            /* everything Get/SetFMUstate must restore besides m
     double xi[MAXB][3];      /* per-body unit turbulence */
     double shed_phase;       /* vortex-shedding phase (rad) */
     double tau_motor[NJ];
+    double tau_joint[NJ];    /* torque of the transmission on the link */
+    ServoState servo;        /* preset realistic: the servo drives, rotors and gears */
+    int servo_stale;         /* the prediction of the coming step predates a new command */
     int braked;
     double q_brake[NJ], tau_brake[NJ];
 } PlantState;
 
-typedef struct {            /* which realism terms act (preset = realistic and the switch on) */
+typedef struct {            /* which realism terms act (a realistic preset and the switch on) */
     int encoder, sampling, delay, torque_loop, elastic, friction, ft_sampling, ft_temperature,
         shell, coherence, shedding;
+    int servo;              /* preset realistic: servo drives (else torque_source's drives) */
+    int motor_friction, hysteresis;  /* of the servo drives */
 } Realism;
 
 typedef struct {
@@ -113,6 +119,8 @@ typedef struct {
     Realism on;
     DriveCoef dc;
     ElasticCoef ec;
+    ServoCoef sc;
+    double frictionloss_extra[NJ];  /* servo drives on rigid joints: the motor side's friction */
     JointSensingCoef jc, jcm;  /* output side; motor side (the same sampling, its own quantum) */
     FtSensorCoef fc;
     UltrasonicProbe probe;
@@ -353,19 +361,27 @@ static void echo_outputs(Plant *p) {
 }
 
 /* The rotor's angle and speed referred to the joint (rad, rad/s): the motor side of the
- * harmonic drive's spring with realism_elasticity, else the link itself (a rigid joint). */
-static const double *motor_angle(const Plant *p) {
-    return p->on.elastic ? p->s.elastic.theta : p->d->qpos;
-}
-
-static const double *motor_speed(const Plant *p) {
-    return p->on.elastic ? p->s.elastic.omega : p->d->qvel;
+ * harmonic drive's compliance with realism_elasticity, else the link itself (a rigid joint). */
+static void motor_side(const Plant *p, double th[NJ], double om[NJ]) {
+    for (int i = 0; i < NJ; i++) {
+        if (p->on.elastic && p->on.servo) {
+            th[i] = p->s.servo.j[i].theta;
+            om[i] = p->s.servo.j[i].omega;
+        } else if (p->on.elastic) {
+            th[i] = p->s.elastic.theta[i];
+            om[i] = p->s.elastic.omega[i];
+        } else {
+            th[i] = p->d->qpos[i];
+            om[i] = p->d->qvel[i];
+        }
+    }
 }
 
 /* q_motor, qd_motor: what the motor-side encoders report, sensed as q is (same sampling and
  * delay, velocity by the same filtered difference), quantised by their own counts. */
 static void motor_outputs(Plant *p) {
-    const double *th = motor_angle(p), *om = motor_speed(p);
+    double th[NJ], om[NJ];
+    motor_side(p, th, om);
     for (int i = 0; i < NJ; i++) {
         if (p->on.sampling) {
             R[VR_Q_MOTOR + i] = p->s.jsm.q_pub[i];
@@ -410,7 +426,11 @@ static void compute_outputs(Plant *p, int with_noise) {
     pipe_normal(p, tip, n);
     double cosang = -mju_dot3(zt, n);
     R[VR_PROBE_TILT] = acos(cosang > 1.0 ? 1.0 : (cosang < -1.0 ? -1.0 : cosang));
-    for (int i = 0; i < NJ; i++) R[VR_TAU_MOTOR + i] = p->s.tau_motor[i];
+    for (int i = 0; i < NJ; i++) {
+        R[VR_TAU_MOTOR + i] = p->s.tau_motor[i];
+        R[VR_TAU_JOINT + i] = p->s.tau_joint[i];
+    }
+    for (int i = 0; i < 3; i++) R[VR_P_EE_TRUE_B + i] = tip[i];
     echo_outputs(p);
 }
 
@@ -437,18 +457,84 @@ static int whole_physics_steps(Plant *p, int vr, double dt, long *n) {
     return 0;
 }
 
+/* The servo drives of preset realistic (realism/servo_drive.h): mode, rates, and per joint the
+ * gear, the rotor and the loops; after the joint sensors (the motor encoder's quantum). With
+ * realism_elasticity the link's armature is the drive's coupling (servo_predict), else the
+ * MJCF's (the rotor turns with the link, the loops run once per physics step on it). */
+static int servo_setup(Plant *p, long delay_steps) {
+    mjModel *m = p->m;
+    ServoCoef *c = &p->sc;
+    const Realism *on = &p->on;
+    const double dt = p->dt;
+    long n = 1;
+    if (on->elastic && !fmu_whole_steps(dt, R[VR_DRIVE_PERIOD], &n)) {
+        LOGE("physics_dt = %g s must be a whole multiple of drive_period = %g s", dt, R[VR_DRIVE_PERIOD]);
+        return 0;
+    }
+    c->mode = p->s.iv[VI_DRIVE_MODE];
+    c->n = (int)n;
+    c->h = dt;
+    c->dt = dt / (double)n;
+    c->inv_dt = 1.0 / c->dt;
+    c->inv_n = 1.0 / (double)n;
+    c->delay = on->delay ? (int)delay_steps : 0;
+    if (c->delay > SERVO_FIFO_MAX) { LOGE("command_delay = %g s is more than %d physics steps of %g s", R[VR_COMMAND_DELAY], SERVO_FIFO_MAX, dt); return 0; }
+    double fv = R[VR_DRIVE_VELOCITY_FILTER_CUTOFF];
+    if (fv < 0.0) { LOGE("drive_velocity_filter_cutoff = %g Hz must be >= 0", fv); return 0; }
+    for (int i = 0; i < NJ; i++) {
+        ServoJoint *j = &c->j[i];
+        double k1 = R[VR_GEAR_K1 + i], k2 = R[VR_GEAR_K2 + i], k3 = R[VR_GEAR_K3 + i];
+        double t1 = R[VR_GEAR_T1 + i], t2 = R[VR_GEAR_T2 + i];
+        if (on->elastic && !(k1 > 0.0 && k2 > 0.0 && k3 > 0.0 && t1 >= 0.0 && t2 >= t1 &&
+                             R[VR_MOTOR_INERTIA + i] > 0.0)) {
+            LOGE("gear_K1..K3[%d] and motor_inertia[%d] must be > 0 and 0 <= gear_T1[%d] <= gear_T2[%d]",
+                 i + 1, i + 1, i + 1, i + 1);
+            return 0;
+        }
+        int six[] = {VR_GEAR_HYSTERESIS_LOSS, VR_GEAR_DAMPING, VR_MOTOR_FRICTION_COULOMB,
+                     VR_MOTOR_FRICTION_VISCOUS, VR_DRIVE_VELOCITY_GAIN,
+                     VR_DRIVE_VELOCITY_INTEGRAL_TIME, VR_DRIVE_POSITION_GAIN};
+        for (unsigned q = 0; q < sizeof six / sizeof six[0]; q++) if (!check_nonneg(p, six[q] + i)) return 0;
+        /* hysteresis: the elastoplastic element's stiffness is K1 (assumed), its slip torque
+         * K1 B / 2 makes the loop's width at zero torque B */
+        double th = on->hysteresis ? 0.5 * k1 * R[VR_GEAR_HYSTERESIS_LOSS + i] : 0.0;
+        if (on->elastic) gear_setup(&j->gear, k1, k2, k3, t1, t2, k1, th);
+        j->d = R[VR_GEAR_DAMPING + i];
+        j->jm = R[VR_MOTOR_INERTIA + i];
+        j->tc = on->motor_friction ? R[VR_MOTOR_FRICTION_COULOMB + i] : 0.0;
+        j->bm = on->motor_friction ? R[VR_MOTOR_FRICTION_VISCOUS + i] : 0.0;
+        j->kv = R[VR_DRIVE_VELOCITY_GAIN + i];
+        double tn = R[VR_DRIVE_VELOCITY_INTEGRAL_TIME + i];
+        j->ki_dt = tn > 0.0 ? j->kv / tn * c->dt : 0.0;
+        j->kp = R[VR_DRIVE_POSITION_GAIN + i];
+        j->quantum = p->jcm.quantum[i];
+        j->inv_quantum = j->quantum > 0.0 ? 1.0 / j->quantum : 0.0;
+        j->dt_jm = j->jm > 0.0 ? c->dt / j->jm : 0.0;
+        j->slip = j->tc * j->dt_jm;
+        j->alpha = fv > 0.0 ? 1.0 - exp(-2.0 * M_PI * fv * c->dt) : 1.0;
+        servo_current_loop(j, on->torque_loop ? R[VR_TORQUE_BANDWIDTH + i] : 0.0,
+                           p->s.iv[VI_TORQUE_LOOP_ORDER], R[VR_TORQUE_LOOP_DAMPING], c->dt, drive_expm2);
+        j->lo = m->actuator_ctrlrange[2 * i];
+        j->hi = m->actuator_ctrlrange[2 * i + 1];
+        if (on->elastic) m->dof_armature[i] = 0.0;  /* until servo_predict() */
+    }
+    return 1;
+}
+
 /* The realism terms: which act, their constants, and what they change in the model. Every
  * change is undone first, so that the ideal preset after a realistic run is the MJCF's plant. */
 static int apply_realism(Plant *p) {
     mjModel *m = p->m;
     const double dt = p->dt;
-    int real = p->s.iv[VI_PRESET] == 1, *b = p->s.b;
+    int preset = p->s.iv[VI_PRESET], real = preset >= 1, *b = p->s.b;
     Realism on = {real && b[VB_REALISM_ENCODER], real && b[VB_REALISM_JOINT_SAMPLING],
                   real && b[VB_REALISM_COMMAND_DELAY], real && b[VB_REALISM_TORQUE_LOOP],
                   real && b[VB_REALISM_ELASTICITY], real && b[VB_REALISM_FRICTION],
                   real && b[VB_REALISM_FT_SAMPLING], real && b[VB_REALISM_FT_TEMPERATURE],
                   real && b[VB_REALISM_SHELL_CONTACT], real && b[VB_REALISM_FLOW_COHERENCE],
-                  real && b[VB_REALISM_VORTEX_SHEDDING]};
+                  real && b[VB_REALISM_VORTEX_SHEDDING], preset == 1, 0, 0};
+    on.motor_friction = on.servo && b[VB_REALISM_MOTOR_FRICTION];
+    on.hysteresis = on.servo && on.elastic && b[VB_REALISM_GEAR_HYSTERESIS];
     p->on = on;
     for (int i = 0; i < NJ; i++) {
         m->dof_armature[i] = p->armature0[i];
@@ -478,8 +564,9 @@ static int apply_realism(Plant *p) {
         drive_setup(&p->dc, i, on.torque_loop ? R[VR_TORQUE_BANDWIDTH + i] : 0.0,
                     p->s.iv[VI_TORQUE_LOOP_ORDER], R[VR_TORQUE_LOOP_DAMPING], dt);
     }
-    /* elasticity: the motor inertia moves from the MJCF's armature to the motor side */
-    for (int i = 0; i < NJ && on.elastic; i++) {
+    /* elasticity (torque_source): the motor inertia moves from the MJCF's armature to the
+     * motor side; the servo drives' is set up with them below */
+    for (int i = 0; i < NJ && on.elastic && !on.servo; i++) {
         if (!(R[VR_JOINT_STIFFNESS + i] > 0.0 && R[VR_MOTOR_INERTIA + i] > 0.0)) {
             LOGE("joint_stiffness[%d] and motor_inertia[%d] must be > 0 with realism_elasticity", i + 1, i + 1);
             return 0;
@@ -488,14 +575,24 @@ static int apply_realism(Plant *p) {
                       R[VR_MOTOR_INERTIA + i], dt);
         m->dof_armature[i] = p->ec.armature[i];
     }
+    /* servo drives on rigid joints: the motor side's friction joins the joint's */
+    for (int i = 0; i < NJ; i++) {
+        int rigid_motor = on.servo && !on.elastic && on.motor_friction;
+        p->frictionloss_extra[i] = rigid_motor ? R[VR_MOTOR_FRICTION_COULOMB + i] : 0.0;
+        if (rigid_motor) {
+            m->dof_frictionloss[i] += p->frictionloss_extra[i];
+            m->dof_damping[i] += R[VR_MOTOR_FRICTION_VISCOUS + i];
+        }
+    }
     /* friction: Stribeck level at rest now, then per physics step from the velocity */
     for (int i = 0; i < NJ && on.friction; i++) {
         if (!(R[VR_FRICTION_BREAKAWAY + i] >= R[VR_FRICTION_COULOMB + i] && R[VR_FRICTION_STRIBECK_VELOCITY + i] > 0.0)) {
             LOGE("friction_breakaway[%d] must be >= friction_coulomb[%d] and friction_stribeck_velocity[%d] > 0", i + 1, i + 1, i + 1);
             return 0;
         }
-        m->dof_damping[i] = R[VR_FRICTION_VISCOUS + i];
-        m->dof_frictionloss[i] = R[VR_FRICTION_BREAKAWAY + i];
+        m->dof_damping[i] = R[VR_FRICTION_VISCOUS + i] +
+                            (on.servo && !on.elastic && on.motor_friction ? R[VR_MOTOR_FRICTION_VISCOUS + i] : 0.0);
+        m->dof_frictionloss[i] = R[VR_FRICTION_BREAKAWAY + i] + p->frictionloss_extra[i];
     }
     /* joint sensors */
     long nj = 1;
@@ -514,6 +611,7 @@ static int apply_realism(Plant *p) {
         int counts = p->s.iv[VI_MOTOR_ENCODER_COUNTS + i];
         p->jcm.quantum[i] = on.encoder && counts > 0 ? 2.0 * M_PI / counts : 0.0;
     }
+    if (on.servo && !servo_setup(p, nd)) return 0;
     /* F/T sensor */
     long nf = 1;
     if (on.ft_sampling && !whole_physics_steps(p, VR_FT_SAMPLE_PERIOD, dt, &nf)) return 0;
@@ -666,6 +764,74 @@ static void accel_stage(Plant *p) {
     mj_forwardSkip(p->m, p->d, mjSTAGE_VEL, 0);
 }
 
+/* ------------------------------------------------------------------ servo drives */
+/* The command now at the plant's inputs: tau, qd_ref, q_ref */
+static void servo_now(const Plant *p, double now[3][NJ]) {
+    for (int i = 0; i < NJ; i++) {
+        now[0][i] = R[VR_TAU + i];
+        now[1][i] = R[VR_QD_REF + i];
+        now[2][i] = R[VR_Q_REF + i];
+    }
+}
+
+/* The command the drives act on in the coming physics step */
+static void servo_cmd(const Plant *p, double cmd[3][NJ]) {
+    double now[3][NJ];
+    servo_now(p, now);
+    servo_command(&p->s.servo, &p->sc, now, cmd);
+}
+
+/* The coming physics step's gear torque with the link unaccelerated, into the state; with
+ * `coupling` also its derivative in the link's acceleration, which becomes the link's armature
+ * (before the position stage that builds the mass matrix). */
+static void servo_predict(Plant *p, int coupling) {
+    double cmd[3][NJ];
+    servo_cmd(p, cmd);
+    ServoState *s = &p->s.servo;
+    for (int i = 0; i < NJ; i++) {
+        double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]}, g;
+        s->tau_bar0[i] = servo_predict_joint(&p->sc, &p->sc.j[i], &s->j[i], c3, p->d->qpos[i],
+                                             p->d->qvel[i], &g, &s->g_cache[i], &s->g_digest[i]);
+        if (coupling) {
+            s->g[i] = g < 0.0 ? g : 0.0;
+            p->m->dof_armature[i] = -s->g[i];
+        }
+    }
+}
+
+/* After MuJoCo's physics step from (q0, v0): each joint's drive periods with the link's actual
+ * acceleration, kept; the fieldbus moves on; the next step predicted */
+static void servo_advance(Plant *p, const double q0[NJ], const double v0[NJ]) {
+    double cmd[3][NJ], now[3][NJ];
+    servo_cmd(p, cmd);
+    ServoState *s = &p->s.servo;
+    for (int i = 0; i < NJ; i++) {
+        double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
+        double a = (p->d->qvel[i] - v0[i]) / p->dt;
+        s->tau_gear[i] = servo_substeps(&p->sc, &p->sc.j[i], &s->j[i], c3, q0[i], v0[i], a);
+        p->s.tau_motor[i] = s->j[i].tau_m;
+        p->s.tau_joint[i] = s->tau_gear[i];
+    }
+    servo_now(p, now);
+    servo_push(s, &p->sc, now);
+    servo_predict(p, 1);
+}
+
+/* Rigid joints (no realism_elasticity): the drives' loops run once per physics step on the
+ * links, whose inertia holds the rotors' (the MJCF's armature) */
+static void servo_rigid(Plant *p) {
+    double cmd[3][NJ];
+    servo_cmd(p, cmd);
+    for (int i = 0; i < NJ; i++) {
+        double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
+        unsigned sig = 0;
+        double tm = servo_loops(&p->sc, &p->sc.j[i], &p->s.servo.j[i], NULL, c3, p->d->qpos[i],
+                                p->sc.inv_dt, NULL, &sig);
+        p->d->ctrl[i] = tm;
+        p->s.tau_motor[i] = p->s.tau_joint[i] = tm;
+    }
+}
+
 /* Joint torques that hold the arm still at its state: gravity minus the water's loads (qvel = 0,
  * after the position and velocity stages and apply_hydro). */
 static void holding_torque(Plant *p, double tau[NJ]) {
@@ -679,6 +845,39 @@ static void holding_torque(Plant *p, double tau[NJ]) {
     for (int i = 0; i < NJ; i++) tau[i] = d->qfrc_bias[i] - qf[i];
 }
 
+/* The servo drives have held the arm at q0 with `hold` before t = 0: gears wound, current
+ * loops at the holding torque, the fieldbus full of it (velocity 0, position q0) */
+static void servo_start(Plant *p, const double hold[NJ]) {
+    ServoState *s = &p->s.servo;
+    const double *q = p->d->qpos;
+    for (int i = 0; i < NJ; i++) {
+        ServoJointState *st = &s->j[i];
+        if (p->on.elastic) {
+            servo_hold(&p->sc.j[i], st, q[i], hold[i]);
+        } else {
+            memset(st, 0, sizeof *st);
+            st->theta = q[i];
+            st->meas = servo_count(&p->sc.j[i], q[i]);
+            st->x[0] = st->tau_m = hold[i];
+        }
+        st->integ = 0.0;
+        s->tau_gear[i] = hold[i];
+    }
+    for (int k = 0; k < SERVO_FIFO_MAX; k++)
+        for (int i = 0; i < NJ; i++) {
+            s->fifo[k][0][i] = hold[i];
+            s->fifo[k][1][i] = 0.0;
+            s->fifo[k][2][i] = q[i];
+        }
+    s->head = 0;
+    for (int i = 0; i < NJ; i++) { s->g_cache[i] = 0.0; s->g_digest[i] = 0; }  /* none yet */
+    p->s.servo_stale = 0;
+    if (p->on.elastic) {
+        servo_predict(p, 1);
+        p->s.kin_valid = 0;  /* the mass matrix must include the coupling's armature */
+    }
+}
+
 /* The realism terms' state of an arm that has been held still at q0 by its drives. */
 static void realism_start(Plant *p) {
     mjData *d = p->d;
@@ -687,12 +886,16 @@ static void realism_start(Plant *p) {
     for (int i = 0; i < NJ; i++) {
         double lo = p->dc.lo[i], hi = p->dc.hi[i];
         hold[i] = hold[i] < lo ? lo : (hold[i] > hi ? hi : hold[i]);
-        p->s.tau_motor[i] = p->on.delay || p->on.torque_loop || p->on.elastic ? hold[i] : d->ctrl[i];
-        if (p->on.elastic) elastic_hold(&p->s.elastic, &p->ec, i, d->qpos[i], hold[i]);
+        p->s.tau_motor[i] = p->on.delay || p->on.torque_loop || p->on.elastic || p->on.servo ? hold[i] : d->ctrl[i];
+        p->s.tau_joint[i] = p->s.tau_motor[i];
+        if (p->on.elastic && !p->on.servo) elastic_hold(&p->s.elastic, &p->ec, i, d->qpos[i], hold[i]);
     }
     drive_prefill(&p->s.drive, hold);
+    if (p->on.servo) servo_start(p, hold);
+    double th[NJ], om[NJ];
+    motor_side(p, th, om);
     js_start(&p->s.js, &p->jc, d->qpos);
-    js_start(&p->s.jsm, &p->jcm, motor_angle(p));  /* after elastic_hold: the wound springs */
+    js_start(&p->s.jsm, &p->jcm, th);  /* after the holds: the wound springs */
     ft_settle(&p->s.ft, &p->fc, p->s.lp);
     p->s.ft.count = 0;
     p->s.ft.temp = p->on.ft_temperature ? fmu_rng_normal(&p->s.rng_ft) : 0.0;
@@ -913,29 +1116,55 @@ static void braked_step(Plant *p, const double tau_m[NJ]) {
     contact_outputs(p);
     for (int i = 0; i < NJ; i++) {
         p->s.tau_brake[i] = hold[i] - tau_m[i];  /* the brake's share; the drives keep theirs */
-        if (p->on.elastic) elastic_hold(&p->s.elastic, &p->ec, i, d->qpos[i], tau_m[i]);
+        if (p->on.elastic && !p->on.servo) elastic_hold(&p->s.elastic, &p->ec, i, d->qpos[i], tau_m[i]);
+        p->s.tau_motor[i] = p->s.tau_joint[i] = tau_m[i];
     }
     d->time += p->dt;
     p->s.kin_valid = 1;  /* mj_inverse ran the position and velocity stages */
     update_acceleration(p, 1);
+    if (p->on.servo) {
+        /* the rotors held against their drives' torque, the drives' loops frozen */
+        for (int i = 0; i < NJ && p->on.elastic; i++) {
+            ServoJointState *st = &p->s.servo.j[i];
+            double integ = st->integ, x1 = st->x[1];
+            servo_hold(&p->sc.j[i], st, d->qpos[i], tau_m[i]);
+            st->integ = integ;
+            st->x[1] = x1;
+        }
+        double now[3][NJ];
+        servo_now(p, now);
+        servo_push(&p->s.servo, &p->sc, now);
+        if (p->on.elastic) { servo_predict(p, 1); p->s.kin_valid = 0; }
+    }
 }
 
 static fmi2Status plant_steps(Plant *p, long n) {
     const char *what = NULL;
     mjData *d = p->d;
     int w0 = warnings_total(d);
-    double tau_m[NJ], v0[NJ];
+    double tau_m[NJ], v0[NJ], q0[NJ];
     for (long k = 0; k < n; k++) {
-        drive_step(&p->s.drive, &p->dc, R + VR_TAU, tau_m);
-        for (int i = 0; i < NJ; i++) p->s.tau_motor[i] = tau_m[i];
+        if (p->on.servo) {
+            for (int i = 0; i < NJ; i++) tau_m[i] = p->s.servo.j[i].tau_m;
+        } else {
+            drive_step(&p->s.drive, &p->dc, R + VR_TAU, tau_m);
+            for (int i = 0; i < NJ; i++) p->s.tau_motor[i] = p->s.tau_joint[i] = tau_m[i];
+        }
         if (p->s.b[VB_BRAKE]) {
             braked_step(p, tau_m);
         } else {
             p->s.braked = 0;
+            if (p->on.servo && p->on.elastic && p->s.servo_stale) servo_predict(p, 0);
+            p->s.servo_stale = 0;
+            if (p->on.servo && !p->on.elastic) servo_rigid(p);
             for (int i = 0; i < NJ; i++) {
-                if (p->on.elastic) {
+                q0[i] = d->qpos[i];
+                if (p->on.servo) {
+                    if (p->on.elastic) { d->ctrl[i] = 0.0; d->qfrc_applied[i] = p->s.servo.tau_bar0[i]; }
+                } else if (p->on.elastic) {
                     d->ctrl[i] = 0.0;
                     d->qfrc_applied[i] = elastic_link_torque(&p->s.elastic, &p->ec, i, d->qpos[i], d->qvel[i], tau_m[i]);
+                    p->s.tau_joint[i] = d->qfrc_applied[i];
                 } else {
                     d->ctrl[i] = tau_m[i];
                 }
@@ -953,10 +1182,18 @@ static fmi2Status plant_steps(Plant *p, long n) {
             for (int i = 0; i < NJ && p->on.friction; i++)
                 p->m->dof_frictionloss[i] = stribeck_level(d->qvel[i], R[VR_FRICTION_COULOMB + i],
                                                            R[VR_FRICTION_BREAKAWAY + i],
-                                                           R[VR_FRICTION_STRIBECK_VELOCITY + i]);
+                                                           R[VR_FRICTION_STRIBECK_VELOCITY + i])
+                                            + p->frictionloss_extra[i];
+            if (p->on.servo && p->on.elastic) {
+                servo_advance(p, q0, v0);  /* before the position stage: it sets the armature */
+            } else if (p->on.servo) {
+                double now[3][NJ];
+                servo_now(p, now);
+                servo_push(&p->s.servo, &p->sc, now);
+            }
             kinematics(p);      /* x_{k+1}: poses and velocities for the outputs and the next step */
             update_acceleration(p, 0);
-            for (int i = 0; i < NJ && p->on.elastic; i++)
+            for (int i = 0; i < NJ && p->on.elastic && !p->on.servo; i++)
                 elastic_advance(&p->s.elastic, &p->ec, i, tau_m[i], (d->qvel[i] - v0[i]) / p->dt);
             if (!state_finite(p, &what)) {
                 LOGE("simulation unstable at t = %.9g s (%s not finite)", d->time, what);
@@ -964,8 +1201,10 @@ static fmi2Status plant_steps(Plant *p, long n) {
             }
         }
         if (p->on.sampling) {
+            double th[NJ], om[NJ];
+            motor_side(p, th, om);
             js_step(&p->s.js, &p->jc, d->qpos);
-            js_step(&p->s.jsm, &p->jcm, motor_angle(p));
+            js_step(&p->s.jsm, &p->jcm, th);
         }
         if (p->on.coherence) advance_turbulence(p);
         if (p->on.ft_temperature)
@@ -985,8 +1224,13 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
              "%.17g s (nominal: n_substeps = %d steps)", h, t, p->dt, p->s.iv[VI_N_SUBSTEPS]);
         return fmi2Error;
     }
-    for (int i = 0; i < NJ; i++)
-        if (!isfinite(R[VR_TAU + i])) { LOGE("%s is not finite", REAL_NAMES[VR_TAU + i]); return fmi2Error; }
+    for (int i = 0; i < NJ; i++) {
+        int in[] = {VR_TAU + i, VR_QD_REF + i, VR_Q_REF + i};
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(R[in[k]])) { LOGE("%s is not finite", REAL_NAMES[in[k]]); return fmi2Error; }
+    }
+    /* without a fieldbus delay the drives act on this step's command at once */
+    if (p->on.servo && p->sc.delay == 0) p->s.servo_stale = 1;
     /* the correlation time matters only for turbulence there is (a master may hold zero
      * inputs before the flow's first outputs arrive: a HIL link's first tick) */
     if (p->on.coherence && R[VR_TURBULENCE_STD] > 0.0 && !(R[VR_TURBULENCE_CORRELATION_TIME] > 0.0)) {
@@ -1020,11 +1264,14 @@ FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     Snapshot *s = (Snapshot *)state;
     p->s = s->s;
     mj_copyData(p->d, p->m, s->d);
-    /* the Stribeck level lives in the model: it is that of the restored velocity */
+    /* the Stribeck level and the drives' coupling live in the model: those of the restored state */
     for (int i = 0; i < NJ && p->on.friction; i++)
         p->m->dof_frictionloss[i] = stribeck_level(p->d->qvel[i], R[VR_FRICTION_COULOMB + i],
                                                    R[VR_FRICTION_BREAKAWAY + i],
-                                                   R[VR_FRICTION_STRIBECK_VELOCITY + i]);
+                                                   R[VR_FRICTION_STRIBECK_VELOCITY + i])
+                                    + p->frictionloss_extra[i];
+    for (int i = 0; i < NJ && p->on.servo && p->on.elastic; i++)
+        p->m->dof_armature[i] = -p->s.servo.g[i];
     return fmi2OK;
 }
 

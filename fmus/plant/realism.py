@@ -98,3 +98,69 @@ PROBE_HOLDER_STIFFNESS = contact_model.holder_stiffness()  # N/m, NBR 70 ring (c
 PROBE_HOLDER_LOSS_FACTOR = contact_model.HOLDER_LOSS_FACTOR
 
 WATER_TEMPERATURE = 293.15  # K (20 C), the temperature of the handbook sound velocities
+
+# ---- servo drives of the realistic preset (README "Servo drives") ----------------------------
+# Gears: Harmonic Drive CSF/CSG cup-type gears of ratio 100, the gears of Harmonic Drive AG's
+# CHA servo actuators. Source of every number: "AC Servo Actuators CHA, Engineering Data",
+# Harmonic Drive AG, document 1018854 12/2015 V01 ("CHA manual"): Table 50.3 (limit torques T1,
+# T2; torsional stiffness K1, K2, K3 for ratio > 50) and 50.1 (hysteresis loss < 1 arcmin for
+# ratio > 50); the actuator tables 12.1 (CHA-14A-E), 20.1 (CHA-17A-E), 34.1 (CHA-20A), 36.1
+# (CHA-25A) for the maximum output torque at ratio 100 and the no-load current I_NLS, the no-load
+# running current constant K_INL (at 30 C) and the torque constant at the output k_Tout.
+GEAR_RATIO_SERVO = 100
+#: size -> catalogue row (N.m, N.m/rad; I_NLS A, K_INL A/rpm of output speed, k_Tout N.m/A)
+GEAR_CATALOGUE = {
+    14: {"T1": 2.0, "T2": 6.9, "K1": 4.7e3, "K2": 6.1e3, "K3": 7.1e3, "T_max": 28.0,
+         "I_NLS": 0.8, "K_INL": 15.2e-3, "k_Tout": 3.5},
+    17: {"T1": 3.9, "T2": 12.0, "K1": 10e3, "K2": 14e3, "K3": 16e3, "T_max": 54.0,
+         "I_NLS": 0.6, "K_INL": 15.4e-3, "k_Tout": 6.5},
+    20: {"T1": 7.0, "T2": 25.0, "K1": 16e3, "K2": 25e3, "K3": 29e3, "T_max": 82.0,
+         "I_NLS": 0.14, "K_INL": 8e-3, "k_Tout": 33.4},
+    25: {"T1": 14.0, "T2": 48.0, "K1": 31e3, "K2": 50e3, "K3": 57e3, "T_max": 157.0,
+         "I_NLS": 0.15, "K_INL": 12e-3, "k_Tout": 53.1},
+}
+#: hysteresis loss of every size at ratio > 50 (CHA manual Table 50.1: "< 1 arcmin"; the bound)
+GEAR_HYSTERESIS_LOSS = math.radians(1.0 / 60.0)  # rad
+
+
+def gear_size_for(torque: float) -> int:
+    """The smallest catalogue size whose maximum output torque at ratio 100 carries the joint's
+    motor torque limit (the sizing rule; nothing else chooses the size)."""
+    for size in sorted(GEAR_CATALOGUE):
+        if GEAR_CATALOGUE[size]["T_max"] >= torque:
+            return size
+    raise ValueError(f"no catalogue gear carries {torque} N.m")
+
+
+#: j1..j6: CSF-25, -25, -20, -17, -17, -14
+GEAR_SIZE = tuple(gear_size_for(t) for t in TORQUE_LIMIT)
+_ROWS = [GEAR_CATALOGUE[s] for s in GEAR_SIZE]
+GEAR_K1 = tuple(r["K1"] for r in _ROWS)
+GEAR_K2 = tuple(r["K2"] for r in _ROWS)
+GEAR_K3 = tuple(r["K3"] for r in _ROWS)
+GEAR_T1 = tuple(r["T1"] for r in _ROWS)
+GEAR_T2 = tuple(r["T2"] for r in _ROWS)
+#: the catalogue gives no viscous damping of the gear: its losses are the hysteresis
+GEAR_DAMPING = (0.0,) * 6
+#: the no-load running torque on the motor side, referred to the joint: k_Tout (I_NLS + K_INL n)
+#: with n in rpm at the output; the constant part as Coulomb friction, the slope as viscous
+MOTOR_FRICTION_COULOMB = tuple(r["k_Tout"] * r["I_NLS"] for r in _ROWS)  # N.m
+MOTOR_FRICTION_VISCOUS = tuple(r["k_Tout"] * r["K_INL"] * 60.0 / (2.0 * math.pi)
+                               for r in _ROWS)  # N.m.s/rad
+
+# The drive: a servo drive of the Beckhoff AX8000 class on EtherCAT. Its object dictionary
+# (Beckhoff Information System, "AX8xxx | Axis module - Object dictionary") gives the velocity
+# controller's cycle time 62.5 us (objects 0x3142:03 and 0x30C3:02, default 62500 ns); the
+# current (torque) controller runs at the same 16 kHz (AMP8000 object 0x3243:09, 62.5 us;
+# AX5000 IDN P-0-0002, current control cycle 62.5 us). The loops below run at that period.
+DRIVE_PERIOD = 62.5e-6  # s
+#: velocity-loop tuning as a drive's commissioning sets it on the motor's own inertia: a
+#: bandwidth of 100 Hz (assumed: a tenth of the 1 kHz current loop, the usual cascade ratio),
+#: Kv = 2 pi f J_m, and the integral time of the symmetric optimum Tn = 4 / (2 pi f)
+DRIVE_VELOCITY_BANDWIDTH = 100.0  # Hz
+DRIVE_VELOCITY_GAIN = tuple(2.0 * math.pi * DRIVE_VELOCITY_BANDWIDTH * j for j in MOTOR_INERTIA)
+DRIVE_VELOCITY_INTEGRAL_TIME = (4.0 / (2.0 * math.pi * DRIVE_VELOCITY_BANDWIDTH),) * 6  # s
+#: position loop (CSP only): a quarter of the velocity loop's bandwidth (assumed), 1/s
+DRIVE_POSITION_GAIN = (2.0 * math.pi * DRIVE_VELOCITY_BANDWIDTH / 4.0,) * 6
+#: first-order filter of the motor encoder's difference (assumed): a tenth of the drive rate
+DRIVE_VELOCITY_FILTER_CUTOFF = 1000.0  # Hz

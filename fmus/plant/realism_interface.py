@@ -15,7 +15,11 @@ from . import realism as r
 #: the preset, an FMI Enumeration: item name -> value
 PRESET = EnumerationType.of("PlantPreset", [
     ("ideal", "the plant before the realism terms, bit for bit"),
-    ("realistic", "every realism_* term that is true")])
+    ("realistic", "every realism_* term that is true; each joint a servo drive (current, "
+                  "velocity and position loops on the motor encoder), its rotor and a "
+                  "catalogue harmonic drive"),
+    ("torque_source", "the realistic plant before the servo drives, bit for bit: drives as "
+                      "torque sources behind the command delay, springs of joint_stiffness")])
 PRESETS = {i.name: i.value for i in PRESET.items}
 
 #: realism terms: switch name -> what it adds (each is on only with preset = realistic)
@@ -26,8 +30,11 @@ TERMS = {
                               "of delay, qd and qd_motor by filtered differentiation of the "
                               "samples, pose outputs computed from q and qd",
     "realism_command_delay": "tau applied command_delay later",
-    "realism_torque_loop": "the drive's torque loop (torque_bandwidth, torque_loop_order)",
-    "realism_elasticity": "harmonic-drive spring and damper between motor and link",
+    "realism_torque_loop": "the drive's torque (current) loop (torque_bandwidth, "
+                           "torque_loop_order)",
+    "realism_elasticity": "harmonic-drive compliance between motor and link (realistic: "
+                          "gear_K1..K3, the rotor at the drive's rate; torque_source: "
+                          "joint_stiffness and transmission_damping)",
     "realism_friction": "Stribeck friction (friction_*) instead of the MJCF's Coulomb "
                         "frictionloss and damping",
     "realism_ft_sampling": "F/T second-order anti-aliasing at ft_cutoff, sampled every "
@@ -163,4 +170,74 @@ def realism_variables() -> list[ScalarVariable]:
               "counts per revolution of the joint: the motor encoder's counts per motor "
               "revolution times the gear ratio; 0 = not quantised", type_="Integer", min=0,
               max=2**30)
+    v += servo_drive_variables()
+    return v
+
+
+#: realism terms of the servo drives (appended: the value references above keep theirs)
+SERVO_TERMS = {
+    "realism_motor_friction": "the gear's no-load running friction on the motor side "
+                              "(motor_friction_coulomb, motor_friction_viscous)",
+    "realism_gear_hysteresis": "the gear's hysteresis (gear_hysteresis_loss)",
+}
+
+#: the drive's command mode (CiA 402 cyclic synchronous modes; ros2_control interfaces)
+DRIVE_MODE = EnumerationType.of("DriveMode", [
+    ("torque", "CST / effort: the drive closes its current loop on tau"),
+    ("velocity", "CSV / velocity: the drive's velocity PI on the motor encoder tracks qd_ref, "
+                 "tau is added as torque offset"),
+    ("position", "CSP / position: the drive's position loop on the motor encoder tracks q_ref "
+                 "with qd_ref as velocity offset and tau as torque offset")], first=1)
+DRIVE_MODES = {i.name: i.value for i in DRIVE_MODE.items}
+
+
+def servo_drive_variables() -> list[ScalarVariable]:
+    """The servo drives of the realistic preset (README "Servo drives"; values in realism.py)."""
+    P = "parameter"
+    v: list[ScalarVariable] = []
+    v += vector("qd_ref", 6, "input", 0.0, unit="rad/s",
+                description="joint velocity reference of the drives (drive_mode velocity, "
+                            "position: velocity offset), through the command delay")
+    v += vector("q_ref", 6, "input", 0.0, unit="rad",
+                description="joint position reference of the drives (drive_mode position), "
+                            "through the command delay")
+    v += vector("tau_joint", 6, "output", unit="N.m",
+                description="torque the transmission applies to the link (the gear's: elastic, "
+                            "hysteresis and damping; rigid joints: tau_motor), true")
+    v += vector("p_ee_true_B", 3, "output", unit="m",
+                description="tool-tip position in {B} from the true joint angles (physics), "
+                            "for evaluation; p_ee_B is what the encoders give")
+    for name, desc in SERVO_TERMS.items():
+        v.append(ScalarVariable(name, P, type="Boolean", start=True,
+                                description=f"with preset = realistic: {desc}"))
+    v.append(ScalarVariable("drive_mode", P, type="Enumeration", start=DRIVE_MODES["velocity"],
+                            declared_type=DRIVE_MODE,
+                            description="preset realistic: the drives' command mode (CiA 402 "
+                                        "CST / CSV / CSP)"))
+    v.append(ScalarVariable("drive_period", P, start=r.DRIVE_PERIOD, unit="s",
+                            description="period of the drives' loops and of the rotor's "
+                                        "integration; physics_dt must be a whole multiple"))
+    v += _six("drive_velocity_gain", "N.m.s/rad", r.DRIVE_VELOCITY_GAIN, "velocity-loop "
+              "proportional gain at the joint (torque per rad/s of speed error)")
+    v += _six("drive_velocity_integral_time", "s", r.DRIVE_VELOCITY_INTEGRAL_TIME,
+              "velocity-loop integral time Tn (0 = no integral)")
+    v += _six("drive_position_gain", "1/s", r.DRIVE_POSITION_GAIN, "position-loop gain "
+              "(drive_mode position): speed per rad of position error")
+    v.append(ScalarVariable("drive_velocity_filter_cutoff", P,
+                            start=r.DRIVE_VELOCITY_FILTER_CUTOFF, unit="Hz",
+                            description="first-order low-pass of the motor encoder's difference "
+                                        "in the drive (0 = none)"))
+    for k in ("K1", "K2", "K3"):
+        v += _six(f"gear_{k}", "N.m/rad", getattr(r, f"GEAR_{k}"), f"harmonic drive's torsional "
+                  f"stiffness {k} (catalogue; sizes {', '.join(map(str, r.GEAR_SIZE))})")
+    v += _six("gear_T1", "N.m", r.GEAR_T1, "limit torque between K1 and K2")
+    v += _six("gear_T2", "N.m", r.GEAR_T2, "limit torque between K2 and K3")
+    v += _six("gear_hysteresis_loss", "rad", [r.GEAR_HYSTERESIS_LOSS] * 6, "width of the "
+              "torque-angle loop at zero torque")
+    v += _six("gear_damping", "N.m.s/rad", r.GEAR_DAMPING, "viscous damping across the gear "
+              "(not in the catalogue: 0)")
+    v += _six("motor_friction_coulomb", "N.m", r.MOTOR_FRICTION_COULOMB, "no-load running "
+              "torque on the motor side at zero speed, referred to the joint")
+    v += _six("motor_friction_viscous", "N.m.s/rad", r.MOTOR_FRICTION_VISCOUS, "speed-dependent "
+              "no-load running torque on the motor side, referred to the joint")
     return v

@@ -32,7 +32,9 @@ components:
   plant:
     fmu: plant
     # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
-    parameters: {preset: realistic, brake: false, pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
+    # the drives in CSV mode holding the pose (qd_ref 0; q_ref is read in CSP only)
+    parameters: {preset: realistic, drive_mode: velocity, qd_ref: 0.0, q_ref: 0.0, brake: false,
+                 pipe_enabled: 0, physics_dt: 0.001, n_substeps: 1, seed: 1,
                  q0: [0.0, 0.7678, 1.4274, 1.5707963, 1.5707963, 0.0]}
   flow:
     fmu: flow

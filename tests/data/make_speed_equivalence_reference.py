@@ -29,15 +29,16 @@ SCENARIO = HERE / "speed_equivalence" / "point_inspection.yaml"
 OUT = HERE / "speed_equivalence" / "reference.json"
 
 #: case name -> (variant, --set overrides): both laws, explicit and implicit super-twisting,
-#: the paper's printed gains, still water and current, ideal and realistic plant
+#: the paper's printed gains, still water and current, ideal and realistic plant (the realistic
+#: plant of then is today's preset torque_source, issue 17)
 CASES = {
     "ideal_proposed_flow0.5": ("proposed_flow0.5", []),
     "ideal_traditional_flow0.0": ("traditional_flow0.0", []),
     "ideal_proposed_implicit_flow1.0": ("proposed_implicit_flow1.0", []),
     "ideal_paper_gains_proposed_flow0.0": ("paper_gains_proposed_flow0.0", []),
-    "realistic_proposed_flow0.5": ("proposed_flow0.5", ["plant.preset=realistic"]),
+    "realistic_proposed_flow0.5": ("proposed_flow0.5", ["plant.preset=torque_source"]),
     "realistic_traditional_implicit_flow0.0": ("traditional_implicit_flow0.0",
-                                               ["plant.preset=realistic"]),
+                                               ["plant.preset=torque_source"]),
 }
 
 

@@ -63,8 +63,12 @@ def calibration_scenario(poses: np.ndarray, hold: float, flow_speed: float,
         "stop_time": round(len(poses) * hold, 6),
         "step": 0.001,
         "components": {
+            # the hold law moves the arm from pose to pose; its drives (realistic preset) damp the
+            # rotors without a reference of their own (velocity mode, qd_ref 0, no integral)
             "plant": {"fmu": "plant",
                       "parameters": {"brake": False, "q0": [float(x) for x in poses[0]],
+                                     "qd_ref": 0.0, "q_ref": 0.0,
+                                     "drive_velocity_integral_time": 0.0,
                                      **(plant_parameters or {})}},
             "flow": {"fmu": "flow", "step": 0.01, "parameters": {"mean_speed": flow_speed}},
             "hold": {"fmu": "position_controller",

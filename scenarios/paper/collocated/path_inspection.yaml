@@ -31,7 +31,7 @@ components:
   plant:
     fmu: plant
     # the realistic plant: every realism term on (fmus/plant/README.md, "The realistic preset")
-    parameters: {preset: realistic, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+    parameters: {preset: realistic, drive_mode: velocity, brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01
@@ -62,6 +62,10 @@ connections:
   - plant.qd_motor -> pos.qd
   - est.F_ext_B -> pos.F_ext_B
   - pos.tau -> plant.tau
+  # the drives in CSV mode (plant.drive_mode velocity): the law's torque as their torque
+  # offset beside the IK's joint rates as velocity reference (fmus/plant/README.md, "Servo drives")
+  - ik.qd_c -> plant.qd_ref
+  - ik.q_c -> plant.q_ref
   - flow.v_current_B -> plant.v_current_B
   - flow.v_turbulence_B -> plant.v_turbulence_B
   - flow.turbulence_std -> plant.turbulence_std

@@ -46,7 +46,8 @@ components:
     fmu: plant
     # The realistic plant preset (sensing, actuation, friction, contact, flow) is selected here
     # once the plant FMU provides it; until then this is the ideal plant.
-    parameters: {brake: false, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
+    # (qd_ref, q_ref: inputs the plant got later, for its servo drives; these presets ignore them)
+    parameters: {brake: false, qd_ref: 0.0, q_ref: 0.0, pipe_material: steel_2_8mm, pipe_wall_thickness: 0.00284, physics_dt: 0.001, n_substeps: 1}
   flow:
     fmu: flow
     step: 0.01

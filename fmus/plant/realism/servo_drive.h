@@ -1,0 +1,279 @@
+/* A joint's servo drive, rotor and harmonic drive, integrated at the drive's own rate inside
+ * each physics step (SI; every angle, speed and torque referred to the joint side:
+ * rotor angle = motor angle / gear ratio, torque at the output).
+ *
+ *   controller --(fieldbus: command_delay)--> drive:
+ *     CiA 402 mode  torque   (CST, ros2_control effort):   tau_ref = tau_c
+ *                   velocity (CSV, ros2_control velocity): tau_ref = tau_c + Kv e_v + I,
+ *                               e_v = qd_ref - w_meas, I' = Kv / Tn e_v  (Tn = 0: no integral)
+ *                   position (CSP, ros2_control position): as velocity with
+ *                               e_v = qd_ref + Kp (q_ref - theta_meas) - w_meas
+ *     (tau_c is the command's torque offset, CiA 402 object 0x60B2; qd_ref its velocity
+ *     offset 0x60B1 in CSP)
+ *     -> current (torque) loop: first or second order at its bandwidth, limited to the motor's
+ *        torque, discretised exactly at the drive period
+ *   rotor:  Jm w' = tau_m - tau_g - Tc sign(w) - Bm w      (no-load running friction)
+ *   gear:   tau_g = T_el(theta - q) + T_h + D (w - v)        (harmonic_gear.h)
+ *   link:   MuJoCo's, one physics step of h: M a + ... = tau_g (average over the step)
+ * theta_meas is the motor encoder's reading (quantised), w_meas its difference over one drive
+ * period through a first-order filter; the loops run every drive period dt (substeps of h).
+ *
+ * Coupling to the link. Within a physics step MuJoCo's semi-implicit Euler moves the link with
+ * v1 = v + h a, q(t) = q + t v1 (t in [0, h]): linear in the link's acceleration a. So the
+ * average gear torque over the step is, to first order, tau_bar(a) = tau_bar(0) + G a: one pass
+ * of the substeps with a = 0 and its derivative in a (forward mode) give both. The link then
+ * gets tau_bar(0) as an applied torque and -G (>= 0) as armature, which MuJoCo's constraint
+ * solve and integrator include (implicit in the stiff gear, stable at any h); after MuJoCo's
+ * step the substeps run again with the link's actual a and their result is kept. For the
+ * linear parts this is exact; the nonlinear ones (friction, hysteresis, the stiffness segments)
+ * differ between the two passes only within the step (README: convergence in h and dt).
+ */
+#ifndef PLANT_SERVO_DRIVE_H
+#define PLANT_SERVO_DRIVE_H
+
+#include <math.h>
+#include <string.h>
+#include "harmonic_gear.h"
+
+#define SERVO_NJ 6
+#define SERVO_FIFO_MAX 512   /* physics steps: command_delay 5 ms at physics_dt 10 us */
+
+enum { SERVO_TORQUE = 1, SERVO_VELOCITY = 2, SERVO_POSITION = 3 };
+
+typedef struct {             /* one joint's constants */
+    HarmonicGear gear;
+    double d;                /* viscous damping across the gear, N.m.s/rad */
+    double jm, tc, bm;       /* rotor inertia kg.m2, no-load Coulomb N.m, viscous N.m.s/rad */
+    double dt_jm, slip;      /* drive period / jm; the speed the Coulomb friction takes in it */
+    double kv, ki_dt, kp;    /* velocity P N.m.s/rad, integral (Kv/Tn) times the drive period
+                              * N.m/rad, position 1/s */
+    double quantum;          /* motor encoder count at the joint, rad (0: exact) */
+    double inv_quantum;      /* 1 / quantum (0: exact) */
+    double alpha;            /* velocity filter coefficient per drive period */
+    int order;               /* current loop: 0 none, 1, 2 */
+    double a1, phi[2][2], gam[2];
+    double lo, hi;           /* current limit, N.m */
+} ServoJoint;
+
+typedef struct {
+    int mode;                /* SERVO_* */
+    int n;                   /* drive periods per physics step */
+    double dt, h;            /* drive period, physics step, s */
+    int delay;               /* fieldbus delay, physics steps */
+    double inv_dt, inv_n;    /* 1 / dt, 1 / n */
+    ServoJoint j[SERVO_NJ];
+} ServoCoef;
+
+typedef struct {             /* one joint's state (part of the FMU state) */
+    double theta, omega;     /* rotor angle (rad), speed (rad/s) */
+    double z;                /* hysteresis element's slip position, rad */
+    double x[2];             /* current loop: torque, its rate */
+    double integ;            /* velocity integral, N.m */
+    double meas, wf;         /* last encoder reading, filtered speed */
+    double tau_m;            /* motor torque of the last drive period, N.m */
+} ServoJointState;
+
+typedef struct {
+    ServoJointState j[SERVO_NJ];
+    double fifo[SERVO_FIFO_MAX][3][SERVO_NJ];  /* tau, qd_ref, q_ref */
+    int head;
+    double tau_bar0[SERVO_NJ], g[SERVO_NJ];    /* prediction for the coming physics step */
+    double g_cache[SERVO_NJ];                  /* the last derivative computed ... */
+    unsigned long g_digest[SERVO_NJ];          /* ... and the digest of its branches */
+    double tau_gear[SERVO_NJ];                 /* average gear torque of the last step */
+} ServoState;
+
+static double servo_clamp(double u, double lo, double hi) { return u < lo ? lo : (u > hi ? hi : u); }
+
+
+/* the motor encoder's reading of x (rad at the joint): whole counts, rounded half away from
+ * zero (a long holds them) */
+static inline double servo_count(const ServoJoint *p, double x) {
+    if (p->inv_quantum <= 0.0) return x;
+    double r = x * p->inv_quantum;
+    return (double)(long)(r + (r >= 0.0 ? 0.5 : -0.5)) * p->quantum;
+}
+
+/* The command the drives act on in the coming physics step (the fieldbus delay) */
+static void servo_command(const ServoState *s, const ServoCoef *c, const double now[3][SERVO_NJ],
+                          double out[3][SERVO_NJ]) {
+    if (c->delay > 0) memcpy(out, s->fifo[s->head], sizeof(double) * 3 * SERVO_NJ);
+    else memcpy(out, now, sizeof(double) * 3 * SERVO_NJ);
+}
+
+/* After the physics step: the fieldbus moves on by one physics step */
+static void servo_push(ServoState *s, const ServoCoef *c, const double now[3][SERVO_NJ]) {
+    if (c->delay <= 0) return;
+    memcpy(s->fifo[s->head], now, sizeof(double) * 3 * SERVO_NJ);
+    s->head = (s->head + 1) % c->delay;
+}
+
+/* Tangent of a joint's state with respect to the link's acceleration a over the step */
+typedef struct { double theta, omega, z, x0, x1, integ, meas, wf; } ServoTangent;
+
+/* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
+ * speed, the mode's loops, the current loop. Returns the motor torque; with t != NULL also
+ * its derivative in a (t->theta the derivative of theta) into *dtm. Which way each branch
+ * went is added to *sig (the derivative depends on nothing else). */
+static inline __attribute__((always_inline)) double
+servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
+            const double cmd[3], double theta, double inv_dt, double *dtm, unsigned *sig) {
+    double meas = servo_count(p, theta);
+    double w_raw = (meas - st->meas) * inv_dt;
+    st->meas = meas;
+    st->wf += p->alpha * (w_raw - st->wf);
+    double dwf = 0.0;
+    if (t) {  /* the quantiser's derivative taken as 1 */
+        double dw_raw = (t->theta - t->meas) * inv_dt;
+        t->meas = t->theta;
+        t->wf += p->alpha * (dw_raw - t->wf);
+        dwf = t->wf;
+    }
+    double ref = cmd[0], dref = 0.0;
+    if (c->mode != SERVO_TORQUE) {
+        double ev = cmd[1] - st->wf, dev = -dwf;
+        if (c->mode == SERVO_POSITION) {
+            ev += p->kp * (cmd[2] - meas);
+            if (t) dev -= p->kp * t->theta;
+        }
+        ref = cmd[0] + p->kv * ev + st->integ;
+        if (t) dref = p->kv * dev + t->integ;
+        /* conditional integration: not while the torque saturates in the direction of ev */
+        if (!((ref >= p->hi && ev > 0.0) || (ref <= p->lo && ev < 0.0))) {
+            st->integ += p->ki_dt * ev;
+            if (t) t->integ += p->ki_dt * dev;
+        } else {
+            *sig |= 1u;
+        }
+    }
+    if (ref > p->hi || ref < p->lo) { ref = servo_clamp(ref, p->lo, p->hi); dref = 0.0; *sig |= 2u; }
+    if (p->order == 1) {
+        st->x[0] += p->a1 * (ref - st->x[0]);
+        if (t) t->x0 += p->a1 * (dref - t->x0);
+    } else if (p->order == 2) {
+        double x0 = p->phi[0][0] * st->x[0] + p->phi[0][1] * st->x[1] + p->gam[0] * ref;
+        double x1 = p->phi[1][0] * st->x[0] + p->phi[1][1] * st->x[1] + p->gam[1] * ref;
+        st->x[0] = x0; st->x[1] = x1;
+        if (t) {
+            double d0 = p->phi[0][0] * t->x0 + p->phi[0][1] * t->x1 + p->gam[0] * dref;
+            double d1 = p->phi[1][0] * t->x0 + p->phi[1][1] * t->x1 + p->gam[1] * dref;
+            t->x0 = d0; t->x1 = d1;
+        }
+    } else {
+        st->x[0] = ref; st->x[1] = 0.0;
+        if (t) { t->x0 = dref; t->x1 = 0.0; }
+    }
+    double tm = st->x[0];
+    if (t) *dtm = t->x0;
+    if (tm > p->hi || tm < p->lo) { tm = servo_clamp(tm, p->lo, p->hi); if (t) *dtm = 0.0; *sig |= 4u; }
+    st->tau_m = tm;
+    return tm;
+}
+
+/* Joint i's drive periods over one physics step with the link at (q, v) at its start and
+ * acceleration a; cmd = (tau_c, qd_ref, q_ref) of the joint. Advances *st; returns the average
+ * gear torque on the link, with t != NULL its derivative in a into *dg, and in *sig a digest
+ * of the branches taken (equal digests: equal derivatives). */
+static inline __attribute__((always_inline)) double
+servo_pass(const ServoCoef *c, const ServoJoint *p, ServoJointState *state, const double cmd[3],
+           double q, double v, double a, int tangent, double *dg, unsigned long *sig) {
+    const int n = c->n;
+    const double dt = c->dt, h = c->h, v1 = v + h * a;
+    double sum = 0.0, dsum = 0.0;
+    unsigned long digest = 1469598103934665603ul;
+    /* on local copies, which the compiler keeps in registers */
+    ServoJointState local = *state, *st = &local;
+    ServoTangent tan = {0}, *t = tangent ? &tan : NULL;
+    double ql = q, dql = 0.0;  /* the link's angle at the period's start, its derivative */
+    for (int k = 0; k < n; k++) {
+        unsigned bits = 0;
+        /* gear torque on the link at the start of the period */
+        double phi = st->theta - ql, slope;
+        int sticking, seg;
+        double tg = gear_elastic(&p->gear, phi, &slope, &seg)
+                    + gear_hysteresis(&p->gear, phi, &st->z, &sticking) + p->d * (st->omega - v1);
+        double dtg = 0.0, dtm = 0.0;
+        sum += tg;
+        if (t) {
+            double dphi = t->theta - dql;
+            if (!sticking) t->z = dphi;
+            dtg = slope * dphi + (sticking ? p->gear.kf * (dphi - t->z) : 0.0)
+                  + p->d * (t->omega - h);
+            dsum += dtg;
+        }
+        double tm = servo_loops(c, p, st, t, cmd, st->theta, c->inv_dt, &dtm, &bits);
+        /* the rotor: semi-implicit Euler, Coulomb friction exact (it sticks when it can hold) */
+        double w = st->omega + p->dt_jm * (tm - tg - p->bm * st->omega);
+        double dw = t ? t->omega + p->dt_jm * (dtm - dtg - p->bm * t->omega) : 0.0;
+        double slip = p->slip;
+        if (fabs(w) <= slip) { w = 0.0; dw = 0.0; bits |= 8u; }
+        else w -= w > 0.0 ? slip : -slip;
+        st->omega = w;
+        st->theta += dt * w;
+        if (t) { t->omega = dw; t->theta += dt * dw; }
+        ql += dt * v1;
+        dql += dt * h;
+        if (sig) {
+            bits |= (unsigned)seg << 4 | (unsigned)sticking << 6;
+            digest = (digest ^ bits) * 1099511628211ul;  /* FNV-1a */
+        }
+    }
+    *state = local;
+    if (t) *dg = dsum * c->inv_n;
+    if (sig) *sig = digest;
+    return sum * c->inv_n;
+}
+
+/* One physics step of joint i kept (the link's actual acceleration a) */
+static double servo_substeps(const ServoCoef *c, const ServoJoint *p, ServoJointState *st,
+                             const double cmd[3], double q, double v, double a) {
+    return servo_pass(c, p, st, cmd, q, v, a, 0, NULL, NULL);
+}
+
+/* The coming physics step of joint i predicted with the link unaccelerated, on a copy of the
+ * state: its average gear torque, and into *g the derivative in a. The derivative depends only
+ * on which way the branches went; *cache holds the last one computed and its digest. */
+static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
+                                  const ServoJointState *st, const double cmd[3], double q,
+                                  double v, double *g, double cache[1], unsigned long *digest) {
+    ServoJointState tmp = *st;
+    unsigned long sig;
+    double tau = servo_pass(c, p, &tmp, cmd, q, v, 0.0, 0, NULL, &sig);
+    if (sig != *digest) {
+        tmp = *st;
+        servo_pass(c, p, &tmp, cmd, q, v, 0.0, 1, &cache[0], NULL);
+        *digest = sig;
+    }
+    *g = cache[0];
+    return tau;
+}
+
+/* The joint held still by its drive before t = 0 with the link carrying tau: the gear wound,
+ * the current loop at tau, the encoder settled */
+static void servo_hold(const ServoJoint *p, ServoJointState *st, double q, double tau) {
+    st->theta = q + gear_deflection(&p->gear, tau);
+    st->omega = 0.0;
+    st->z = st->theta - q;
+    st->x[0] = tau; st->x[1] = 0.0;
+    st->tau_m = tau;
+    st->meas = servo_count(p, st->theta);
+    st->wf = 0.0;
+}
+
+/* current loop at bandwidth f (Hz, 0: none), order 1 or 2, damping zeta, period dt */
+static void servo_current_loop(ServoJoint *p, double f, int order, double zeta, double dt,
+                               void (*expm2)(const double[2][2], double, double[2][2])) {
+    p->order = f > 0.0 ? order : 0;
+    double w = 2.0 * M_PI * f;
+    p->a1 = 1.0 - exp(-w * dt);
+    if (p->order == 2) {
+        double a[2][2] = {{0.0, 1.0}, {-w * w, -2.0 * zeta * w}};
+        expm2(a, dt, p->phi);
+        /* gam = A^-1 (phi - I) b, b = (0, w^2), det A = w^2 */
+        double r0 = p->phi[0][1] * w * w, r1 = (p->phi[1][1] - 1.0) * w * w;
+        p->gam[0] = (a[1][1] * r0 - a[0][1] * r1) / (w * w);
+        p->gam[1] = (-a[1][0] * r0 + a[0][0] * r1) / (w * w);
+    }
+}
+
+#endif
