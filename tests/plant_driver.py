@@ -9,15 +9,17 @@ import numpy as np
 
 from fmu_driver import FmuDriver
 from fmus.plant import model as pm
-from fmus.plant.realism_interface import PRESETS, TERMS
+from fmus.plant.realism_interface import DRIVE_MODES, PRESETS, SERVO_TERMS, TERMS
 
 NOISE_OFF = {"ft_noise_std": [0.0] * 6, "ft_bias_S": [0.0] * 6, "ft_drift_rate": [0.0] * 6}
-ALL_TERMS_OFF = {name: False for name in TERMS}
+#: every realism term off; the drives apply the command (CST: no velocity or position loop)
+ALL_TERMS_OFF = {**{name: False for name in (*TERMS, *SERVO_TERMS)},
+                 "drive_mode": DRIVE_MODES["torque"]}
 
 
-def only(*terms: str) -> dict:
-    """The realistic preset with just these realism terms on."""
-    return {"preset": PRESETS["realistic"], **ALL_TERMS_OFF, **{t: True for t in terms}}
+def only(*terms: str, preset: str = "realistic") -> dict:
+    """A realistic preset with just these realism terms on (and the drives in torque mode)."""
+    return {"preset": PRESETS[preset], **ALL_TERMS_OFF, **{t: True for t in terms}}
 
 
 class Plant(FmuDriver):

@@ -21,7 +21,8 @@ from cosim_helpers import run_text
 from fmus.plant import model as pm
 
 PLANT_INPUTS = ("tau: 0.0, v_current_B: 0.0, v_turbulence_B: 0.0, turbulence_std: 0.0, "
-                "turbulence_correlation_time: 1.0, turbulence_length_scale: 0.0, brake: true")
+                "turbulence_correlation_time: 1.0, turbulence_length_scale: 0.0, brake: true, "
+                "qd_ref: 0.0, q_ref: 0.0")
 SCENARIO = """
 name: gauge_physics
 stop_time: 1.0

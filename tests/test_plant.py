@@ -77,14 +77,16 @@ def test_outputs_are_the_contract_and_depend_on_state_only(plant_fmu):
     base = sorted({re.sub(r"\[\d+\]$", "", n) for n in outs})
     assert base == sorted(["q", "qd", "ft_raw_S", "p_ee_B", "R_ee_B", "v_ee_B", "F_contact_B",
                            "contact_normal_force", "probe_tilt", "in_contact", "tau_motor",
-                           "echo_time", "echo_amplitude", "q_motor", "qd_motor"])
-    assert len(outs) == 6 + 6 + 6 + 3 + 9 + 6 + 6 + 3 + 6 + 2 + 6 + 6
+                           "echo_time", "echo_amplitude", "q_motor", "qd_motor", "tau_joint",
+                           "p_ee_true_B"])
+    assert len(outs) == 6 + 6 + 6 + 3 + 9 + 6 + 6 + 3 + 6 + 2 + 6 + 6 + 6 + 3
     assert all(not u.dependencies for u in md.outputs)
     ins = sorted(v.name for v in md.modelVariables if v.causality == "input")
     assert ins == sorted([f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in (1, 2, 3)]
                          + [f"v_turbulence_B[{i}]" for i in (1, 2, 3)]
                          + ["brake", "turbulence_std", "turbulence_correlation_time",
-                            "turbulence_length_scale"])
+                            "turbulence_length_scale"]
+                         + [f"qd_ref[{i}]" for i in range(1, 7)] + [f"q_ref[{i}]" for i in range(1, 7)])
 
 
 def test_pipe_material_items_are_the_mjcf_materials(plant_fmu):

@@ -19,7 +19,7 @@ from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only, press_controller
 from fmus.plant import contact_model as cm
 from fmus.plant import model as pm
 from fmus.plant import realism as rl
-from fmus.plant.realism_interface import PRESETS
+from fmus.plant.realism_interface import DRIVE_MODES, PRESETS
 
 REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
                     "plant_ideal_reference.npz")
@@ -62,9 +62,11 @@ def test_realistic_with_every_term_off_is_the_ideal_plant_bit_for_bit(fmu):
     if str(REFERENCE["mujoco"]) != mujoco.__version__:
         pytest.skip("the reference needs the MuJoCo it was made with")
     current = np.repeat(REFERENCE["v_current_B"], int(REFERENCE["current_every"]), axis=0)
-    rows, _ = replay(fmu, REFERENCE["tau"], current, ints={"preset": PRESETS["realistic"]},
-                     bools=ALL_TERMS_OFF)
-    assert digest(rows) == str(REFERENCE["sha256"])
+    for preset in ("realistic", "torque_source"):
+        rows, _ = replay(fmu, REFERENCE["tau"], current,
+                         ints={"preset": PRESETS[preset], "drive_mode": DRIVE_MODES["torque"]},
+                         bools={k: v for k, v in ALL_TERMS_OFF.items() if k != "drive_mode"})
+        assert digest(rows) == str(REFERENCE["sha256"]), preset
 
 
 def test_the_default_preset_is_ideal_and_realistic_changes_the_arm(fmu):
@@ -121,12 +123,14 @@ def test_the_ideal_plant_s_motor_encoders_read_the_links(fmu):
 
 
 def test_motor_minus_link_angle_is_the_spring_deflection_at_rest_under_load(fmu):
-    """The arm held still in water by the torque that holds it (MuJoCo's, model.py): each drive's
-    spring carries that torque, so the rotor leads the link by tau_s / K."""
+    """torque_source: the arm held still in water by the torque that holds it (MuJoCo's,
+    model.py): each drive's spring carries that torque, so the rotor leads the link by
+    tau_s / K."""
     q0 = pm.home_q0()
     hold = hold_torque(q0)
     assert np.abs(hold).max() > 10.0  # a real load on the shoulder and elbow springs
-    out = run(fmu, {**FREE, **only("realism_elasticity")}, [hold] * 1500,
+    legacy = "torque_source"
+    out = run(fmu, {**FREE, **only("realism_elasticity", preset=legacy)}, [hold] * 1500,
               outputs=("q", "qd", "q_motor", "qd_motor", "tau_motor"))
     np.testing.assert_allclose(out["tau_motor"][-1], hold, rtol=0, atol=1e-9)
     deflection = out["q_motor"][-1] - out["q"][-1]
@@ -137,11 +141,41 @@ def test_motor_minus_link_angle_is_the_spring_deflection_at_rest_under_load(fmu)
     # a torque the link's friction takes winds the spring too: 80 % of the breakaway torque
     # on j1 (vertical axis, no gravity load) leaves the link still and the rotor tau / K_1 on
     extra = hold + np.array([0.8 * rl.FRICTION_BREAKAWAY[0], 0, 0, 0, 0, 0])
-    loaded = run(fmu, {**FREE, **only("realism_elasticity", "realism_friction")},
+    loaded = run(fmu, {**FREE, **only("realism_elasticity", "realism_friction", preset=legacy)},
                  [extra] * 1500, outputs=("q", "q_motor"))
     assert abs(loaded["q"][-1, 0] - q0[0]) < 1e-4  # the friction holds the link
     assert loaded["q_motor"][-1, 0] - loaded["q"][-1, 0] == pytest.approx(
         extra[0] / rl.JOINT_STIFFNESS[0], rel=1e-3)
+
+
+def catalogue_deflection(torque):
+    """The angle the CHA manual's curve gives for a torque, per joint (its sec. 4.2 formulas)."""
+    k1, k2, k3 = (np.array(x) for x in (rl.GEAR_K1, rl.GEAR_K2, rl.GEAR_K3))
+    t1, t2 = np.array(rl.GEAR_T1), np.array(rl.GEAR_T2)
+    a = np.abs(torque)
+    phi = np.where(a <= t1, a / k1, np.where(a <= t2, t1 / k1 + (a - t1) / k2,
+                                               t1 / k1 + (t2 - t1) / k2 + (a - t2) / k3))
+    return np.sign(torque) * phi
+
+
+def test_servo_gear_deflection_at_rest_is_the_catalogue_curve(fmu):
+    """preset realistic: the arm held still in water by the torque that holds it; each gear
+    carries it, the rotor leads the link by the catalogue's piecewise K1 / K2 / K3 angle (the
+    shoulder's 16 N.m is past T1 = 14 N.m: two segments)."""
+    q0 = pm.home_q0()
+    hold = hold_torque(q0)
+    assert abs(hold[1]) > rl.GEAR_T1[1]
+    out = run(fmu, {**FREE, **only("realism_elasticity")}, [hold] * 1500,
+              outputs=("q", "q_motor", "qd_motor", "tau_motor", "tau_joint"))
+    np.testing.assert_allclose(out["tau_joint"][-1], hold, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(out["q_motor"][-1] - out["q"][-1], catalogue_deflection(hold),
+                               rtol=1e-4, atol=1e-10)
+    assert np.abs(out["q"][-1] - q0).max() < 1e-4
+    # with the hysteresis the rotor settles within half the loop's width of the curve
+    hyst = run(fmu, {**FREE, **only("realism_elasticity", "realism_gear_hysteresis")},
+               [hold] * 1500, outputs=("q", "q_motor"))
+    gap = hyst["q_motor"][-1] - hyst["q"][-1] - catalogue_deflection(hold)
+    assert np.abs(gap).max() <= 0.5 * rl.GEAR_HYSTERESIS_LOSS * 1.001
 
 
 def test_motor_encoder_quantises_by_its_own_counts(fmu):
@@ -220,24 +254,82 @@ def test_torque_loop_bandwidth_and_torque_limit(fmu):
     p.close()
 
 
-def test_elasticity_is_a_resonance_at_the_two_mass_frequency(fmu, mj):
-    """j1 turns about the vertical: a torque pulse sets link and motor swinging against the
-    harmonic drive at w^2 = K (1 / J_m + 1 / J_link), J_link from MuJoCo without the armature."""
+def j1_link_inertia(mj):
+    """j1's joint-space inertia at the home pose without the MJCF's armature (the rotor's)."""
     m, d = mj
-    q0 = pm.home_q0()
-    d.qpos[:] = q0
+    d.qpos[:] = pm.home_q0()
     arm = m.dof_armature.copy()
     m.dof_armature[:] = 0.0
     mujoco.mj_forward(m, d)
     M = np.zeros((6, 6))
     mujoco.mj_fullM(m, d, M)
     m.dof_armature[:] = arm
-    j_link = M[0, 0]
+    return M[0, 0]
+
+
+def ringing(fmu, params, pulse_torque, mj):
+    """j1 (vertical axis, in air: no load) kicked by a torque pulse: its link speed after the
+    pulse, with the time, the fitted frequency (Hz) and decay rate (1/s) of its oscillation."""
+    q0 = pm.home_q0()
+    hold = hold_torque(q0, rho=0.0)
+    pulse = [hold + np.array([pulse_torque, 0, 0, 0, 0, 0])] * 30 + [hold] * 400
+    out = run(fmu, params, pulse)["qd"][30:, 0]
+    t = 0.001 * np.arange(len(out))
+
+    def model(t, a, decay, w, phase, c0, c1):  # a damped oscillation on a linear drift
+        return a * np.exp(-decay * t) * np.sin(w * t + phase) + c0 + c1 * t
+
+    freq = np.fft.rfftfreq(len(out), 0.001)
+    spectrum = np.abs(np.fft.rfft(out - np.polyval(np.polyfit(t, out, 2), t)))
+    peak = freq[np.argmax(np.where(freq > 5.0, spectrum, 0.0))]  # above the slow drift
+    popt, _ = optimize.curve_fit(model, t, out, maxfev=20000,
+                                 p0=[0.1 * np.ptp(out), 5.0, 2 * math.pi * peak, 0.0,
+                                     out.mean(), 0.0])
+    return out, t, abs(popt[2]) / (2 * math.pi), popt[1], abs(popt[0])
+
+
+def test_servo_gear_is_a_resonance_at_the_two_mass_frequency_of_k1(fmu, mj):
+    """preset realistic, drives in torque mode (CST), no friction or hysteresis: a pulse below
+    the gear's T1 sets link and rotor swinging at w^2 = K1 (1 / J_m + 1 / J_link), the
+    catalogue's first stiffness; at physics_dt 1 ms the rotor is integrated at the drive's rate
+    and the link through the coupling (no faster physics step needed)."""
+    j_link, k1, jm = j1_link_inertia(mj), rl.GEAR_K1[0], rl.MOTOR_INERTIA[0]
+    f_expected = math.sqrt(k1 * (1 / jm + 1 / j_link)) / (2 * math.pi)
+    frictionless = {"friction_coulomb": [0.0] * 6, "friction_breakaway": [0.0] * 6,
+                    "friction_viscous": [0.0] * 6}  # and not the MJCF's on the link either
+    params = {**FREE, **IN_AIR, **only("realism_elasticity", "realism_friction"),
+              **frictionless, "physics_dt": 1e-3, "n_substeps": 1}
+    out, t, f, decay, amplitude = ringing(fmu, params, 0.5 * rl.GEAR_T1[0], mj)
+    assert f == pytest.approx(f_expected, rel=0.03)
+    assert amplitude > 1e-3
+    # nothing physical damps it: what decays is the integrator's, small at a 1 ms step and
+    # halved with the step (README "Servo drives": convergence)
+    zeta = decay / (2 * math.pi * f)
+    assert zeta < 0.02
+    _, _, f_half, decay_half, _ = ringing(fmu, {**params, "physics_dt": 5e-4, "n_substeps": 2},
+                                          0.5 * rl.GEAR_T1[0], mj)
+    assert f_half == pytest.approx(f_expected, rel=0.03)
+    assert decay_half / (2 * math.pi * f_half) < 0.7 * zeta
+    # the drive's velocity loop on the motor encoder damps it (velocity mode, qd_ref = 0)
+    damped = {**params, "drive_mode": DRIVE_MODES["velocity"],
+              "drive_velocity_integral_time": 0.0}
+    out_v, _, f_v, decay_v, _ = ringing(fmu, damped, 0.5 * rl.GEAR_T1[0], mj)
+    band = lambda x: np.abs(np.fft.rfft(x - np.polyval(np.polyfit(t, x, 2), t)))[  # noqa: E731
+        np.abs(np.fft.rfftfreq(len(x), 0.001) - f_expected) < 0.2 * f_expected].max()
+    assert band(out_v) < 0.2 * band(out)
+
+
+def test_elasticity_is_a_resonance_at_the_two_mass_frequency(fmu, mj):
+    """torque_source: j1 turns about the vertical: a torque pulse sets link and motor swinging
+    against the harmonic drive at w^2 = K (1 / J_m + 1 / J_link), J_link from MuJoCo without
+    the armature."""
+    q0 = pm.home_q0()
+    j_link = j1_link_inertia(mj)
     k, jm = rl.JOINT_STIFFNESS[0], rl.MOTOR_INERTIA[0]
     f_expected = math.sqrt(k * (1 / jm + 1 / j_link)) / (2 * math.pi)
     hold = hold_torque(q0, rho=0.0)
-    params = {**FREE, **IN_AIR, **only("realism_elasticity"), "physics_dt": 1e-4,
-              "n_substeps": 10}
+    params = {**FREE, **IN_AIR, **only("realism_elasticity", preset="torque_source"),
+              "physics_dt": 1e-4, "n_substeps": 10}
     pulse = [hold + np.array([40.0, 0, 0, 0, 0, 0])] * 30 + [hold] * 400
     out = run(fmu, params, pulse)["qd"][30:, 0]
     t = 0.001 * np.arange(len(out))
@@ -489,15 +581,20 @@ def test_realistic_run_is_deterministic_and_replays_from_a_saved_state(fmu):
     ({"command_delay": 0.01}, "command_delay"),            # beyond 5 ms
     ({"friction_breakaway": 0.1}, "friction_breakaway"),   # below Coulomb
     ({"joint_sample_period": 0.0003}, "joint_sample_period"),
-    ({"joint_stiffness": 0.0}, "joint_stiffness"),
+    ({"joint_stiffness": 0.0, "preset": PRESETS["torque_source"]}, "joint_stiffness"),
     ({"ft_sample_period": 0.0}, "ft_sample_period"),
+    ({"gear_K2": 0.0}, "gear_K1..K3"),
+    ({"gear_T2": 1.0}, "gear_T2"),                          # below T1
+    ({"drive_period": 3e-4}, "drive_period"),               # physics_dt 0.5 ms is not 3e-4 s x n
+    ({"drive_velocity_gain": -1.0}, "drive_velocity_gain"),
+    ({"motor_friction_coulomb": -1.0}, "motor_friction_coulomb"),
 ])
 def test_bad_realism_parameters_are_refused_naming_them(fmu, params, named):
     from fmpy.fmi1 import FMICallException
 
     messages = []
     with pytest.raises(FMICallException):
-        Plant(fmu, messages=messages, preset=PRESETS["realistic"], **params)
+        Plant(fmu, messages=messages, **{"preset": PRESETS["realistic"], **params})
     assert any(named in m for m in messages), messages
 
 
@@ -505,4 +602,4 @@ def test_preset_outside_its_items_is_refused(fmu):
     from fmpy.fmi1 import FMICallException
 
     with pytest.raises(FMICallException):
-        Plant(fmu, preset=2)
+        Plant(fmu, preset=max(PRESETS.values()) + 1)

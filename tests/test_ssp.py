@@ -86,7 +86,7 @@ def test_fmpy_reads_the_exported_package(point_ssp):
     comps = {c.name: c for c in ssd.system.elements}
     assert list(comps) == ["task", "adm", "ik", "pos", "est", "plant", "flow", "gauge"]
     assert comps["plant"].source == "resources/plant.fmu"
-    assert len(ssd.system.connections) == 143  # every scalar connection of the scenario
+    assert len(ssd.system.connections) == 155  # every scalar connection of the scenario
     plant_q = next(k for k in comps["plant"].connectors if k.name == "q[1]")
     assert plant_q.kind == "output"
     flow = {p.name: p for p in comps["flow"].parameterBindings[0].parameterValues[0].parameters}

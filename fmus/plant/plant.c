@@ -832,6 +832,33 @@ static void servo_rigid(Plant *p) {
     }
 }
 
+/* With the brakes on: the drives keep running (their current loops follow the command), the
+ * rotors are held where the brakes hold the links, against the drives' torque; the velocity
+ * integrals wait (no wind-up against a held rotor). The drives' torques into tau_m. */
+static void servo_braked(Plant *p, double tau_m[NJ]) {
+    double cmd[3][NJ];
+    servo_cmd(p, cmd);
+    const double *q = p->s.braked ? p->s.q_brake : p->d->qpos;
+    for (int i = 0; i < NJ; i++) {
+        ServoJointState *st = &p->s.servo.j[i];
+        const ServoJoint *j = &p->sc.j[i];
+        double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]}, integ = st->integ;
+        unsigned sig = 0;
+        for (int k = 0; k < p->sc.n; k++)
+            servo_loops(&p->sc, j, st, NULL, c3, st->theta, p->sc.inv_dt, NULL, &sig);
+        st->integ = integ;
+        tau_m[i] = st->tau_m;
+        if (p->on.elastic) {
+            st->theta = q[i] + gear_deflection(&j->gear, tau_m[i]);
+            st->z = st->theta - q[i];
+        } else {
+            st->theta = q[i];
+        }
+        st->omega = 0.0;
+        p->s.servo.tau_gear[i] = tau_m[i];
+    }
+}
+
 /* Joint torques that hold the arm still at its state: gravity minus the water's loads (qvel = 0,
  * after the position and velocity stages and apply_hydro). */
 static void holding_torque(Plant *p, double tau[NJ]) {
@@ -1123,14 +1150,6 @@ static void braked_step(Plant *p, const double tau_m[NJ]) {
     p->s.kin_valid = 1;  /* mj_inverse ran the position and velocity stages */
     update_acceleration(p, 1);
     if (p->on.servo) {
-        /* the rotors held against their drives' torque, the drives' loops frozen */
-        for (int i = 0; i < NJ && p->on.elastic; i++) {
-            ServoJointState *st = &p->s.servo.j[i];
-            double integ = st->integ, x1 = st->x[1];
-            servo_hold(&p->sc.j[i], st, d->qpos[i], tau_m[i]);
-            st->integ = integ;
-            st->x[1] = x1;
-        }
         double now[3][NJ];
         servo_now(p, now);
         servo_push(&p->s.servo, &p->sc, now);
@@ -1144,7 +1163,9 @@ static fmi2Status plant_steps(Plant *p, long n) {
     int w0 = warnings_total(d);
     double tau_m[NJ], v0[NJ], q0[NJ];
     for (long k = 0; k < n; k++) {
-        if (p->on.servo) {
+        if (p->on.servo && p->s.b[VB_BRAKE]) {
+            servo_braked(p, tau_m);
+        } else if (p->on.servo) {
             for (int i = 0; i < NJ; i++) tau_m[i] = p->s.servo.j[i].tau_m;
         } else {
             drive_step(&p->s.drive, &p->dc, R + VR_TAU, tau_m);
