@@ -16,6 +16,7 @@ from fmus.packing import CC
 from fmus.paths import C_DIR
 from fmus.plant import contact_model as cm
 from fmus.plant import model as pm
+from fmus.plant import realism as rl
 from fmus.plant.build import HERE as PLANT_DIR
 
 WRAPPERS = r"""
@@ -23,6 +24,7 @@ WRAPPERS = r"""
 #include "fmu_rng.h"
 #include "realism/contact_stiffness.h"
 #include "realism/drive.h"
+#include "realism/servo_drive.h"
 #include "realism/flow_fluctuations.h"
 #include "realism/ft_sensor.h"
 #include "realism/ultrasound.h"
@@ -72,6 +74,67 @@ void w_shedding(const double sh[5], double speed, double dt, int n, int seed, do
         shedding_lift(&s, 1000.0, axis, v_rel, dt, fmu_rng_normal(&g), &phase, lift);
         out[3 * k] = lift[0]; out[3 * k + 1] = lift[1]; out[3 * k + 2] = lift[2];
     }
+}
+/* a gear's torque along a path of deflections phi[n] (hysteresis state carried) */
+void w_gear(const double g[7], int n, const double *phi, double *tau) {
+    HarmonicGear gear;
+    gear_setup(&gear, g[0], g[1], g[2], g[3], g[4], g[5], g[6]);
+    double z = phi[0], slope;
+    int seg, sticking;
+    for (int k = 0; k < n; k++)
+        tau[k] = gear_elastic(&gear, phi[k], &slope, &seg) + gear_hysteresis(&gear, phi[k], &z, &sticking);
+}
+double w_gear_deflection(const double g[7], double t) {
+    HarmonicGear gear;
+    gear_setup(&gear, g[0], g[1], g[2], g[3], g[4], g[5], g[6]);
+    return gear_deflection(&gear, t);
+}
+static void expm2_taylor(const double a[2][2], double h, double out[2][2]) { drive_expm2(a, h, out); }
+/* one joint's drive, rotor and gear: p = (mode, n, h, Kv, Tn, Kp, Jm, Tc, Bm, K1, K2, K3, T1, T2,
+ * hysteresis B, D, quantum, filter Hz, current-loop Hz, order, zeta, lo, hi); from rest at the
+ * deflection 0, `steps` physics steps of the link at q(t) = q0 + v t (a = 0) under cmd. Per step:
+ * the average gear torque, the rotor angle, the rotor speed. */
+static void w_setup(const double *p, ServoCoef *c) {
+    memset(c, 0, sizeof *c);
+    ServoJoint *j = &c->j[0];
+    c->mode = (int)p[0]; c->n = (int)p[1]; c->h = p[2]; c->dt = p[2] / p[1];
+    c->inv_dt = 1.0 / c->dt; c->inv_n = 1.0 / p[1];
+    j->kv = p[3]; j->ki_dt = p[4] > 0 ? p[3] / p[4] * c->dt : 0.0; j->kp = p[5];
+    j->jm = p[6]; j->tc = p[7]; j->bm = p[8];
+    gear_setup(&j->gear, p[9], p[10], p[11], p[12], p[13], p[9], 0.5 * p[9] * p[14]);
+    j->d = p[15]; j->quantum = p[16]; j->inv_quantum = p[16] > 0 ? 1.0 / p[16] : 0.0;
+    j->alpha = p[17] > 0 ? 1.0 - exp(-2.0 * M_PI * p[17] * c->dt) : 1.0;
+    servo_current_loop(j, p[18], (int)p[19], p[20], c->dt, expm2_taylor);
+    j->lo = p[21]; j->hi = p[22];
+    j->dt_jm = c->dt / j->jm; j->slip = j->tc * j->dt_jm;
+}
+void w_servo(const double *p, const double cmd[3], double q0, double v, int steps, double *out) {
+    ServoCoef c;
+    ServoJointState st;
+    w_setup(p, &c);
+    memset(&st, 0, sizeof st);
+    servo_hold(&c.j[0], &st, q0, 0.0);
+    for (int k = 0; k < steps; k++) {
+        out[3 * k] = servo_substeps(&c, &c.j[0], &st, cmd, q0 + v * k * c.h, v, 0.0);
+        out[3 * k + 1] = st.theta;
+        out[3 * k + 2] = st.omega;
+    }
+}
+/* the coupling: the average gear torque of one step at link accelerations a and the derivative
+ * the prediction gives at a = 0, from a state reached by `warm` steps */
+void w_servo_coupling(const double *p, const double cmd[3], int warm, double a, double out[3]) {
+    ServoCoef c;
+    ServoJointState st;
+    w_setup(p, &c);
+    memset(&st, 0, sizeof st);
+    servo_hold(&c.j[0], &st, 0.0, 0.0);
+    for (int k = 0; k < warm; k++) servo_substeps(&c, &c.j[0], &st, cmd, 0.0, 0.0, 0.0);
+    ServoJointState s0 = st, s1 = st;
+    out[0] = servo_substeps(&c, &c.j[0], &s0, cmd, 0.0, 0.0, 0.0);
+    out[1] = servo_substeps(&c, &c.j[0], &s1, cmd, 0.0, 0.0, a);
+    double cache = 0.0;
+    unsigned long digest = 0;
+    servo_predict_joint(&c, &c.j[0], &st, cmd, 0.0, 0.0, &out[2], &cache, &digest);
 }
 /* the F/T anti-aliasing filter's response to x (settled on x[0]) */
 void w_ft_filter(double fc, double dt, int n, const double *x, double *y) {
@@ -279,3 +342,120 @@ def test_ft_anti_aliasing_filter_is_a_second_order_butterworth(lib):
     np.testing.assert_allclose(y, ref, rtol=1e-10)
     w, h = signal.freqz(b, a, worN=[fc], fs=1 / dt)
     assert abs(h[0]) == pytest.approx(1 / math.sqrt(2), rel=1e-6)  # -3 dB at the cut-off
+
+
+# ---- servo drives: gear, rotor, drive loops (realism/harmonic_gear.h, servo_drive.h) -----------
+def gear_row(j):
+    return [rl.GEAR_K1[j], rl.GEAR_K2[j], rl.GEAR_K3[j], rl.GEAR_T1[j], rl.GEAR_T2[j]]
+
+
+def test_gear_curve_is_the_catalogue_s_and_its_hysteresis_loop_has_the_catalogue_width(lib):
+    """CHA manual sec. 4.2: phi(T) piecewise over T1, T2; the hysteresis element (slip torque
+    K1 B / 2) opens a loop whose width at zero torque is the catalogue's hysteresis loss B."""
+    k1, k2, k3, t1, t2 = gear_row(1)
+    b = rl.GEAR_HYSTERESIS_LOSS
+    plain = np.array([k1, k2, k3, t1, t2, k1, 0.0])
+    lib.w_gear_deflection.restype = D
+    lib.w_gear_deflection.argtypes = [P, D]
+    _, pp = arr(plain)
+    expected = lambda t: np.sign(t) * (abs(t) / k1 if abs(t) <= t1 else  # noqa: E731
+                                       t1 / k1 + (abs(t) - t1) / k2 if abs(t) <= t2 else
+                                       t1 / k1 + (t2 - t1) / k2 + (abs(t) - t2) / k3)
+    for t in (0.5 * t1, t1, 0.5 * (t1 + t2), t2, 2 * t2, -0.7 * t2):
+        assert lib.w_gear_deflection(pp, D(t)) == pytest.approx(expected(t), rel=1e-12)
+    # the curve back: the elastic torque of those deflections, no hysteresis
+    phis = np.array([expected(t) for t in (0.3 * t1, 0.6 * t2, 1.5 * t2)])
+    tau, ptau = arr(np.zeros(3))
+    lib.w_gear(pp, 3, arr(phis)[1], ptau)
+    np.testing.assert_allclose(tau, [0.3 * t1, 0.6 * t2, 1.5 * t2], rtol=1e-12)
+    # a loop between +-T2: zero-torque crossings B apart
+    gear = np.array([k1, k2, k3, t1, t2, k1, 0.5 * k1 * b])
+    amp = expected(t2)
+    path = np.concatenate([np.linspace(0, amp, 2000), np.linspace(amp, -amp, 4000),
+                           np.linspace(-amp, amp, 4000)])
+    tau, ptau = arr(np.zeros(len(path)))
+    lib.w_gear(arr(gear)[1], len(path), arr(path)[1], ptau)
+    down, up = slice(2000, 6000), slice(6000, 10000)
+    zero_down = np.interp(0.0, tau[down][::-1], path[down][::-1])
+    zero_up = np.interp(0.0, tau[up], path[up])
+    assert zero_down - zero_up == pytest.approx(b, rel=0.01)
+    # a small swing (within the element's travel 2 th / kf = B) dissipates nothing
+    small = 0.2 * b * np.sin(np.linspace(0, 4 * np.pi, 400))
+    tau, ptau = arr(np.zeros(len(small)))
+    lib.w_gear(arr(gear)[1], len(small), arr(small)[1], ptau)
+    np.testing.assert_allclose(tau, 2 * k1 * small, rtol=1e-9, atol=1e-9)
+
+
+def servo_params(mode="velocity", n=16, h=1e-3, kv=188.5, tn=0.0064, kp=157.0, jm=0.3, tc=0.0,
+                 bm=0.0, gear=None, hysteresis=0.0, d=0.0, quantum=0.0, filter_hz=0.0,
+                 current_hz=0.0, order=2, zeta=0.7, lim=150.0):
+    modes = {"torque": 1, "velocity": 2, "position": 3}
+    return np.array([modes[mode], n, h, kv, tn, kp, jm, tc, bm, *(gear or gear_row(1)),
+                     hysteresis, d, quantum, filter_hz, current_hz, order, zeta, -lim, lim])
+
+
+def servo_run(lib, params, cmd, steps, q0=0.0, v=0.0):
+    out, po = arr(np.zeros(3 * steps))
+    lib.w_servo(arr(params)[1], arr(cmd)[1], D(q0), D(v), steps, po)
+    return out.reshape(steps, 3)
+
+
+def test_velocity_pi_holds_the_rotor_like_a_spring_of_kv_over_tn(lib):
+    """Link held, velocity mode with qd_ref 0, a torque offset tau_c: the PI's integral is a
+    position hold of stiffness Kv / Tn beside the gear's K1, so the rotor comes to rest at
+    tau_c / (K1 + Kv / Tn) and the gear carries K1 of that (closed form)."""
+    k1 = rl.GEAR_K1[1]
+    kv, tn, tau_c = 188.5, 0.0064, 5.0
+    out = servo_run(lib, servo_params(kv=kv, tn=tn), [tau_c, 0.0, 0.0], 400)
+    theta = tau_c / (k1 + kv / tn)
+    assert out[-1, 1] == pytest.approx(theta, rel=1e-4)
+    assert out[-1, 0] == pytest.approx(k1 * theta, rel=1e-4)
+    assert abs(out[-1, 2]) < 1e-6
+    # torque mode: the rotor settles on the gear alone (with damping from the gear's D)
+    out = servo_run(lib, servo_params(mode="torque", d=20.0), [tau_c, 0.0, 0.0], 600)
+    assert out[-1, 1] == pytest.approx(tau_c / k1, rel=1e-4)
+
+
+def test_rotor_on_its_gear_rings_at_sqrt_k1_over_jm_and_the_velocity_loop_damps_it(lib):
+    """Link held, no current loop or filter: torque mode rings at sqrt(K1 / J_m) without decay
+    (no physical damping); velocity mode's P term makes J s^2 + Kv s + K1 (Tn = 0): the decay
+    rate Kv / (2 J_m) of that closed form."""
+    k1, jm, kv = rl.GEAR_K1[1], 0.3, 60.0
+    steps = 300
+    free = servo_run(lib, servo_params(mode="torque", jm=jm), [5.0, 0.0, 0.0], steps)[:, 1]
+    t = 1e-3 * np.arange(1, steps + 1)
+    f = np.fft.rfftfreq(steps, 1e-3)
+    peak = f[np.argmax(np.abs(np.fft.rfft(free - free.mean())))]
+    assert peak == pytest.approx(math.sqrt(k1 / jm) / (2 * math.pi), rel=0.03)
+    assert np.ptp(free[-50:]) > 0.9 * np.ptp(free[:50])  # no decay of its own
+    damped = servo_run(lib, servo_params(kv=kv, tn=0.0, jm=jm), [5.0, 0.0, 0.0], steps)[:, 1]
+    x = damped - 5.0 / k1
+    envelope = np.array([np.abs(x[i:i + 10]).max() for i in range(0, 60, 10)])
+    rate = -np.polyfit(t[0:60:10], np.log(envelope), 1)[0]
+    assert rate == pytest.approx(kv / (2 * jm), rel=0.1)
+
+
+def test_motor_coulomb_friction_holds_below_it_and_leaves_the_rest_to_the_gear(lib):
+    """Torque mode, link held: a command below the no-load friction Tc does not move the rotor;
+    above it the rotor moves, and sticks again wherever the friction can hold the difference
+    between command and gear torque (|tau_c - tau_g| <= Tc), with the gear wound."""
+    tc = rl.MOTOR_FRICTION_COULOMB[1]
+    below = servo_run(lib, servo_params(mode="torque", tc=tc), [0.9 * tc, 0.0, 0.0], 50)
+    assert np.abs(below[:, 1]).max() == 0.0
+    tau_c = 2 * tc
+    above = servo_run(lib, servo_params(mode="torque", tc=tc, d=30.0), [tau_c, 0.0, 0.0], 600)
+    assert np.abs(above[-100:, 2]).max() == 0.0  # stuck again, for good
+    assert tau_c - tc - 1e-9 <= above[-1, 0] <= tau_c + tc + 1e-9
+    assert above[-1, 1] > 0.0
+
+
+def test_the_coupling_is_the_derivative_of_the_step_s_gear_torque_in_the_link_acceleration(lib):
+    """The armature the link gets is -d tau_bar / d a; the prediction's derivative matches the
+    finite difference of two runs of the step (a smooth case: no friction, no quantiser)."""
+    params = servo_params(filter_hz=1000.0, current_hz=1000.0)
+    out, po = arr(np.zeros(3))
+    for a in (1e-3, -1e-3):
+        lib.w_servo_coupling(arr(params)[1], arr([3.0, 0.0, 0.0])[1], 7, D(a), po)
+        fd = (out[1] - out[0]) / a
+        assert out[2] == pytest.approx(fd, rel=1e-6)
+    assert out[2] < 0.0  # a link that accelerates away relaxes the gear: a positive armature
