@@ -28,9 +28,13 @@ Discretisation (one call = one sample period T_s, inputs held over it)
   z updated exactly (exp(-T_s/tau_f)); on the first sample z = E_f (no derivative kick).
 - Bounds: |E_X[k+1] - E_X[k]| <= dE_max T_s, |dE_X| <= dE_max, |E_X| <= E_max (where E_X is
   saturated its rate and acceleration are zeroed: anti-windup).
-- Safety: when |f_e| (force part) exceeds F_max the correction moves the tool along
-  n = -f_e / |f_e| (out of the surface) at v_retract and ``retract`` = 1, until |f_e| < F_release
-  (hysteresis); the rotational correction is held meanwhile.
+- Safety: when the contact force exceeds F_max the correction moves the tool along
+  n = -f_c / |f_c| (out of the surface) at v_retract and ``retract`` = 1, until |f_c| < F_release
+  (hysteresis); the rotational correction is held meanwhile. f_c is the estimate less the tool's
+  own inertial force: the sensor reads the environment's force minus m_tool a (the tool behind
+  it accelerating with the tip), so f_c = -(F_ext + m_tool a), a the tip's acceleration from the
+  measured twist (difference over a sample, first-order filter at f_accel). A probe swinging in
+  free space then does not trip the retraction; a contact does (f_c_B output).
 
 Outputs are the post-update values (X_c[k] = X_d[k] - E_X[k+1]): they depend directly on the
 inputs of the same sample (declared from the CasADi sparsity), which keeps the force loop free of
@@ -58,10 +62,26 @@ F_GATE = 0.5          # N, |F_d| above which the force law runs on the force axi
 TAU_F = 0.005          # s, dE_f filter time constant (cut-off 1/(2 pi tau_f) = 32 Hz)
 F_MAX, F_RELEASE = 50.0, 25.0   # N; above the paper's worst measured peak (34.7 N)
 V_RETRACT = 0.05       # m/s
+#: cut-off of the tip acceleration estimate for the retraction's inertia correction: a first-
+#: order filter of the measured twist's difference; 50 Hz keeps a 23-26 Hz swing of the tool
+#: (what a lightly damped drive makes) within 25 degrees of phase (assumed)
+F_ACCEL = 50.0         # Hz
 E_MAX = [0.1, 0.1, 0.1, 0.3, 0.3, 0.3]      # m, rad
 DE_MAX = [0.1, 0.1, 0.1, 0.5, 0.5, 0.5]     # m/s, rad/s
 
 P_S_T = [0.0, 0.0, -0.16]   # m, sensor origin seen from the tool tip (MJCF: tip 0.16 m out)
+
+
+def tool_inertia_in_tool() -> list[float]:
+    """The tool's inertia behind the sensor along the axes of {T} (kg): its mass plus its added
+    mass (the MJCF's probe and hydro:probe, whose body axes are those of {T}); 0 without the
+    plant's model."""
+    try:
+        from fmus.plant import model as pm
+        tool, hydro = pm.tool_params(), pm.hydro_params()[pm.TOOL_BODY]
+    except (ImportError, OSError):
+        return [0.0, 0.0, 0.0]
+    return [float(tool.mass + m) for m in hydro.m_added]
 
 
 def sensor_origin_in_tool() -> list[float]:
@@ -152,6 +172,13 @@ def admittance() -> Block:
     p_s_t = b.parameter("p_S_T", 3, start=sensor_origin_in_tool(), unit="m",
                         description="sensor-frame origin in the tool frame {T} (the torque of "
                         "F_ext_B is about it; the law refers it to the tool tip)")
+    m_tool = b.parameter("m_tool_T", 3, start=tool_inertia_in_tool(), unit="kg",
+                         description="the tool's inertia behind the sensor along the axes of "
+                         "{T} (mass and added mass): the safety retraction removes its inertial "
+                         "force from the estimate (0: none)")
+    f_accel = b.parameter("f_accel", start=F_ACCEL, unit="Hz",
+                          description="cut-off of the tip-acceleration estimate (first order) "
+                          "of the retraction's inertia correction")
 
     e = b.state("E_X", 6, unit=POSE_UNITS,
                 description="correction X_d - X_c (1..3 m, 4..6 rotation vector rad)")
@@ -159,6 +186,8 @@ def admittance() -> Block:
     z = b.state("E_f_filt", 6, unit=WRENCH_UNITS,
                 description=f"low-passed force error E_f ({WRENCH})")
     r = b.state("retract_state", description="1 while the safety retraction is active")
+    v_prev = b.state("v_tip_prev", 3, unit="m/s", description="last measured tip velocity")
+    a_tip = b.state("a_tip_B", 3, unit="m/s2", description="filtered tip acceleration in {B}")
     started = b.state("started", description="0 before the first sample, then 1")
     ts = b.T_s
 
@@ -203,10 +232,19 @@ def admittance() -> Block:
     de_new = clamp(de_new, -de_max, de_max)
     dde = (u - bd * de_new - k_eff * e_new) / md
 
-    # safety retraction with hysteresis
-    f_norm = ca.norm_2(f_e[:3])
+    # safety retraction with hysteresis, on the contact force: the estimate less the tool's
+    # inertial force (the tip's acceleration from the measured twist, first sample: at rest)
+    v_tip = v_ee[:3]
+    a_raw = ca.if_else(started > 0.5, (v_tip - v_prev) / ts, ca.SX.zeros(3))
+    a_new = a_tip + (1 - ca.exp(-2 * np.pi * ca.fmax(f_accel, 1e-6) * ts)) * (a_raw - a_tip)
+    b.next("v_tip_prev", v_tip)
+    b.next("a_tip_B", a_new)
+    r_d = from_row_major(r_d_in)
+    inertial = ca.mtimes(r_d, m_tool * ca.mtimes(r_d.T, a_new))
+    f_c = -(f_ext[:3] + inertial)
+    f_norm = ca.norm_2(f_c)
     r_new = ca.if_else(f_norm > f_max, 1.0, ca.if_else(f_norm < f_rel, 0.0, r))
-    n_out = -f_e[:3] / ca.fmax(f_norm, 1e-9)
+    n_out = -f_c / ca.fmax(f_norm, 1e-9)
     e_ret = ca.vertcat(e[:3] - n_out * v_ret * ts, e[3:])
     de_ret = ca.vertcat(-n_out * v_ret, ca.SX.zeros(3))
     retracting = r_new > 0.5
@@ -239,4 +277,6 @@ def admittance() -> Block:
     b.output("delta_F", delta_f, unit=WRENCH_UNITS,
              description=f"adaptive term lambda (.) Xdot of eq. (23) ({WRENCH})")
     b.output("retract", r_new, unit="1", description="1 while the safety retraction is active")
+    b.output("f_c_B", f_c, unit="N", description="the contact force the safety retraction "
+             "watches (tool on environment, {B}): the estimate less the tool's inertial force")
     return b.build()

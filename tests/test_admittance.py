@@ -16,13 +16,15 @@ from fmu_driver import FmuDriver
 T_S = 1e-3
 IN = {"p_d_B": 3, "R_d_B": 9, "v_d_B": 6, "a_d_B": 6, "F_d_B": 6, "F_ext_B": 6, "p_ee_B": 3,
       "v_ee_B": 6}
-OUT = {"p_c_B": 3, "R_c_B": 9, "v_c_B": 6, "a_c_B": 6, "lambda": 6, "delta_F": 6, "retract": 1}
+OUT = {"p_c_B": 3, "R_c_B": 9, "v_c_B": 6, "a_c_B": 6, "lambda": 6, "delta_F": 6, "retract": 1,
+       "f_c_B": 3}
 DEFAULTS = dict(law="traditional", force_axis=3, Md=[10, 10, 10, 1, 1, 1],
                 Bd=[400, 400, 400, 40, 40, 40],
                 Kd=[1000, 1000, 1000, 100, 100, 100], Kp=120.0, Kv=10.0, beta=40.0,
                 tau_f=0.005, F_max=50.0, F_release=25.0, v_retract=0.05,
                 E_max=[0.1, 0.1, 0.1, 0.3, 0.3, 0.3], dE_max=[0.1, 0.1, 0.1, 0.5, 0.5, 0.5],
-                p_S_T=[0.0, 0.0, -0.16], F_gate=0.5, accel_ff_force=0)
+                p_S_T=[0.0, 0.0, -0.16], F_gate=0.5, accel_ff_force=0,
+                m_tool_T=[1.0, 1.0, 0.9], f_accel=50.0)
 
 
 # ------------------------------------------------------------------ independent reference
@@ -43,6 +45,7 @@ class AdmittanceRef:
                   for k, v in {**DEFAULTS, **params}.items()}
         self.e, self.de, self.z = np.zeros(6), np.zeros(6), np.zeros(6)
         self.r, self.started = 0.0, False
+        self.v_prev, self.a = np.zeros(3), np.zeros(3)
 
     def step(self, p_d_B, R_d_B, v_d_B, a_d_B, F_d_B, F_ext_B, p_ee_B, v_ee_B):
         P = self.p
@@ -71,10 +74,17 @@ class AdmittanceRef:
         e_new = self.e + np.clip(e_new - self.e, -step, step)
         de_new = np.clip(de_new, -P["dE_max"], P["dE_max"])
         dde = (u - P["Bd"] * de_new - k * e_new) / P["Md"]
-        fn = np.linalg.norm(f_e[:3])
+        # the contact force: the estimate plus the tool's inertia times the tip's acceleration
+        v_tip = np.asarray(v_ee, float)[:3]
+        a_raw = (v_tip - self.v_prev) / T_S if self.started else np.zeros(3)
+        self.a = self.a + (1 - np.exp(-2 * np.pi * P["f_accel"] * T_S)) * (a_raw - self.a)
+        self.v_prev = v_tip
+        Rd = np.asarray(R_d, float).reshape(3, 3)
+        f_c = -(F_ext[:3] + Rd @ (P["m_tool_T"] * (Rd.T @ self.a)))
+        fn = np.linalg.norm(f_c)
         r = 1.0 if fn > P["F_max"] else (0.0 if fn < P["F_release"] else self.r)
         if r:
-            n = -f_e[:3] / max(fn, 1e-9)
+            n = -f_c / max(fn, 1e-9)
             e_new = np.r_[self.e[:3] - n * P["v_retract"] * T_S, self.e[3:]]
             de_new = np.r_[-n * P["v_retract"], np.zeros(3)]
             dde = np.zeros(6)
@@ -86,7 +96,7 @@ class AdmittanceRef:
         ff = 1 - tracked * (1 - P["accel_ff_force"])
         return {"p_c_B": p_d - e_new[:3], "R_c_B": r_c.ravel(), "v_c_B": v_d - de_new,
                 "a_c_B": a_d - ff * dde, "lambda": lam, "delta_F": delta_f,
-                "retract": np.array([r])}
+                "retract": np.array([r]), "f_c_B": f_c}
 
 
 def random_rotation(rng):
@@ -108,7 +118,9 @@ def test_matches_numpy_reference(fmu, law):
                   Kv=float(rng.uniform(1, 12)), beta=float(rng.uniform(5, 60)),
                   tau_f=float(rng.uniform(0.002, 0.03)), F_max=40.0, F_release=20.0,
                   p_S_T=list(rng.normal(size=3) * 0.1), F_gate=4.0, accel_ff_force=variable,
-                  E_max=[0.02, 0.05, 0.05, 0.1, 0.2, 0.2])
+                  E_max=[0.02, 0.05, 0.05, 0.1, 0.2, 0.2],
+                  # light: the random twists (0.2 m/s a sample) are 200 m/s2 of acceleration
+                  m_tool_T=list(rng.uniform(0.002, 0.02, 3)), f_accel=float(rng.uniform(20, 200)))
     ref = AdmittanceRef(**params)
     sl = FmuDriver(fmu, params)
     worst = 0.0
@@ -138,7 +150,8 @@ def test_declared_feedthrough(fmu):
     assert {"p_d_B[3]", "F_d_B[3]", "F_ext_B[3]", "v_ee_B[3]"} <= deps["p_c_B[3]"]
     assert "p_ee_B[3]" not in deps["p_c_B[3]"]            # unused input
     assert deps["lambda[3]"] == {"F_ext_B[3]", "F_d_B[3]"}     # F_d: the F_gate switch
-    assert deps["retract"] == {"F_ext_B[1]", "F_ext_B[2]", "F_ext_B[3]"}
+    assert deps["retract"] == {"F_ext_B[1]", "F_ext_B[2]", "F_ext_B[3]", "v_ee_B[1]",
+                               "v_ee_B[2]", "v_ee_B[3]"} | {f"R_d_B[{i}]" for i in range(1, 10)}
     assert not any("p_ee_B" in d for ds in deps.values() for d in ds)
     assert names  # Real variables exist
     # and the feedthrough is real: a new F_ext changes p_c without a step
@@ -272,6 +285,36 @@ def test_force_gate_and_acceleration_feedforward(fmu):
     assert sl.get("a_c_B")[2] == 0.3                    # correction not fed forward
     assert sl.get("v_c_B")[2] < 0                       # seeking the surface (down)
     sl.close()
+
+
+def test_the_tool_s_own_inertial_force_does_not_retract_and_a_contact_does(fmu):
+    """A tool swinging at 24 Hz in free space (what an undamped drive made): the sensor reads
+    its inertial force, -m_tool a, 80 N peak, and no contact; the retraction watches the
+    estimate less that force and stays off. The same reading at rest is a contact: it retracts."""
+    m_axial = 0.9
+    w, amp = 2 * np.pi * 24.0, 0.56  # m/s: 84 m/s2, 76 N on 0.9 kg
+    sl = FmuDriver(fmu, {"law": "variable", "m_tool_T": [1.0, 1.0, m_axial],
+                         "R_d_B": [1, 0, 0, 0, -1, 0, 0, 0, -1]})  # probe pointing down
+    sl.set("R_d_B", [1, 0, 0, 0, -1, 0, 0, 0, -1])
+    flags, seen = [], []
+    for k in range(400):
+        t = k * T_S
+        ramp = min(1.0, t / 0.1)  # the swing builds up over 0.1 s, as a resonance does
+        v = ramp * amp * np.sin(w * t)
+        a = ramp * amp * w * np.cos(w * t) + (amp / 0.1 * np.sin(w * t) if t < 0.1 else 0.0)
+        sl.set("v_ee_B", [0, 0, v, 0, 0, 0])
+        sl.set("F_ext_B", [0, 0, -m_axial * a, 0, 0, 0])
+        flags.append(sl.get("retract"))
+        seen.append(m_axial * abs(a))
+        sl.step()
+    assert max(seen[50:]) > 60.0 and not any(flags)
+    sl.close()
+    still = FmuDriver(fmu, {"law": "variable"})
+    still.set("F_ext_B", [0, 0, max(seen), 0, 0, 0])
+    still.step()
+    still.step()
+    assert still.get("retract") == 1.0
+    still.close()
 
 
 def test_safety_retracts_with_hysteresis(fmu):
