@@ -20,16 +20,20 @@ components:
                  Fd_delay: -1.0, depth: 0.0, T_dwell: 5.0}
   adm:
     fmu: admittance
-    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
-                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+    # the force axis (z) and the inner loop's gains from the tuning on this plant
+    # (scenarios/tuning/point_gains.tune.yaml, trial 127, rounded); x, y and the rotations keep
+    # the paper's values read per millimetre (docs/paper/contact.md, "Parameter choices")
+    parameters: {law: variable, Md: [10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 281000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
-                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
+                 Kp: 60.9, Kv: 12.3, beta: 37300.0}
   ik:
     fmu: ik
   pos:
     fmu: position_controller
-    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
-                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
+    # implicit super-twisting, as point_inspection.yaml (the printed law: *_explicit_*)
+    parameters: {control_law: ctc_usde_st_implicit, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 1.17,
+                 T1: [50.7, 50.7, 50.7, 0.773, 0.773, 0.773], T2: [44.4, 44.4, 44.4, 1.49, 1.49, 1.49]}
   est:
     fmu: ft_estimator
     parameters_file: calibration/gamma_flow0.0.yaml
@@ -114,11 +118,11 @@ variants:
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
   proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
   proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
-  proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
-                              pos.control_law: ctc_usde_st_implicit}
-  proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
+  proposed_explicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
+                              pos.control_law: ctc_usde_st}
+  proposed_explicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
                               flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
-                              pos.control_law: ctc_usde_st_implicit}
+                              pos.control_law: ctc_usde_st}
   # the paper's printed gains in SI (as point_inspection.yaml's paper_gains_*)
   paper_gains_proposed_flow0.0:
     adm.law: variable
@@ -130,3 +134,4 @@ variants:
     pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
     pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
     pos.k: 0.05
+    pos.control_law: ctc_usde_st

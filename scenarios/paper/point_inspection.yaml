@@ -24,16 +24,21 @@ components:
                  Fd_delay: -1.0, depth: 0.0}
   adm:
     fmu: admittance
-    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
-                 Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
+    # the force axis (z) and the inner loop's gains from the tuning on this plant
+    # (scenarios/tuning/point_gains.tune.yaml, trial 127, rounded); x, y and the rotations keep
+    # the paper's values read per millimetre (docs/paper/contact.md, "Parameter choices")
+    parameters: {law: variable, Md: [10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 281000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
-                 Kp: 120.0, Kv: 10.0, beta: 40000.0}
+                 Kp: 60.9, Kv: 12.3, beta: 37300.0}
   ik:
     fmu: ik
   pos:
     fmu: position_controller
-    parameters: {control_law: ctc_usde_st, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 0.1,
-                 T1: [40.0, 40.0, 40.0, 3.0, 3.0, 3.0], T2: [48.0, 48.0, 48.0, 6.0, 6.0, 6.0]}
+    # the super-twisting discretised by implicit Euler (docs/controllers_inner.md: why it is
+    # the default; the printed explicit law is the *_explicit_* variants)
+    parameters: {control_law: ctc_usde_st_implicit, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 1.17,
+                 T1: [50.7, 50.7, 50.7, 0.773, 0.773, 0.773], T2: [44.4, 44.4, 44.4, 1.49, 1.49, 1.49]}
   est:
     fmu: ft_estimator
     parameters_file: calibration/gamma_flow0.0.yaml
@@ -114,19 +119,20 @@ variants:
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
   proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
   proposed_flow1.0: {adm.law: variable, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5}
-  # the same gains, super-twisting discretised by implicit Euler
-  traditional_implicit_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0,
-                                 pos.control_law: ctc_usde_st_implicit}
-  proposed_implicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
-                              pos.control_law: ctc_usde_st_implicit}
-  proposed_implicit_flow0.5: {adm.law: variable, flow.mean_speed: 0.5,
+  # the same gains with the super-twisting as printed (explicit), for the record
+  traditional_explicit_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0,
+                                 pos.control_law: ctc_usde_st}
+  proposed_explicit_flow0.0: {adm.law: variable, flow.mean_speed: 0.0,
+                              pos.control_law: ctc_usde_st}
+  proposed_explicit_flow0.5: {adm.law: variable, flow.mean_speed: 0.5,
                               flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25,
-                              pos.control_law: ctc_usde_st_implicit}
-  proposed_implicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
+                              pos.control_law: ctc_usde_st}
+  proposed_explicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
                               flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
-                              pos.control_law: ctc_usde_st_implicit}
-  # the paper's printed gains, in SI: Md, Bd, Kd, Kp, Kv of Sec. V-D, beta = 40 s/m (the
-  # admittance's default: lambda = Bd_z at 10 N; the paper gives none), T1, T2, k of Sec. V-C
+                              pos.control_law: ctc_usde_st}
+  # the paper's printed gains, in SI, with its printed (explicit) super-twisting: Md, Bd, Kd,
+  # Kp, Kv of Sec. V-D, beta = 40 s/m (the admittance's default: lambda = Bd_z at 10 N; the
+  # paper gives none), T1, T2, k of Sec. V-C
   paper_gains_traditional_flow0.0:
     adm.law: traditional
     flow.mean_speed: 0.0
@@ -137,6 +143,7 @@ variants:
     pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
     pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
     pos.k: 0.05
+    pos.control_law: ctc_usde_st
   paper_gains_proposed_flow0.0:
     adm.law: variable
     flow.mean_speed: 0.0
@@ -147,6 +154,7 @@ variants:
     pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
     pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
     pos.k: 0.05
+    pos.control_law: ctc_usde_st
   paper_gains_proposed_flow0.5:
     adm.law: variable
     flow.mean_speed: 0.5
@@ -159,6 +167,7 @@ variants:
     pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
     pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
     pos.k: 0.05
+    pos.control_law: ctc_usde_st
   paper_gains_proposed_flow1.0:
     adm.law: variable
     flow.mean_speed: 1.0
@@ -171,3 +180,4 @@ variants:
     pos.T1: [2.0, 2.0, 2.0, 1.0, 1.0, 1.0]
     pos.T2: [6.0, 6.0, 6.0, 2.0, 2.0, 2.0]
     pos.k: 0.05
+    pos.control_law: ctc_usde_st

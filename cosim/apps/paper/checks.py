@@ -124,8 +124,9 @@ def check_table_i_families(sr: ScenarioResult | None) -> list[Check]:
 
 
 def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
-    """Fig. 12 for one family of variants ("": the printed law with the documented gains;
-    "implicit"; "paper_gains"): the peak ratio at 0 m/s, settling and no contact loss."""
+    """Fig. 12 for one family of variants ("": the implicit super-twisting with the documented
+    gains; "explicit": the printed law; "paper_gains"): the peak ratio at 0 m/s, settling and
+    no contact loss."""
     label = POINT_FAMILIES[family]
     suffix = f" ({label})" if label else ""
     tag = f"_{family}" if family else ""

@@ -249,8 +249,8 @@ def _force_curves(ax, rec, colour: str, label: str) -> bool:
 
 
 def fig_point_force(sr, path: Path, notes: list[str]):
-    """(a) both laws at 0 m/s; (b) the proposed law, one panel per flow (printed and implicit
-    super-twisting), so that no flow hides another."""
+    """(a) both laws at 0 m/s; (b) the proposed law, one panel per flow (implicit and printed
+    explicit super-twisting), so that no flow hides another."""
     if not _ran(sr):
         notes.append("fig12: point_inspection not run")
         return None
@@ -277,16 +277,16 @@ def fig_point_force(sr, path: Path, notes: list[str]):
     for row, (f, vr) in enumerate(flows):
         ax = fig.add_subplot(grid[row, 1], sharex=ax_a)
         axes_b.append(ax)
-        if not _force_curves(ax, vr.recording(), _colour(f), "printed ST"):
+        if not _force_curves(ax, vr.recording(), _colour(f), "implicit ST"):
             notes.append(f"fig12: {vr.name} does not record {FORCE_SIGNAL}")
         else:
             drew = True
-        imp = sr.variants.get(f"proposed_implicit_flow{f:.1f}")
+        imp = sr.variants.get(f"proposed_explicit_flow{f:.1f}")
         if imp is not None and imp.recording() is not None:
             x = _sig(imp.recording(), FORCE_SIGNAL)
             if x is not None:
                 ax.plot(imp.recording().time, x, color="0.15", lw=0.8, ls="--",
-                        label="implicit ST: true (1 ms)")
+                        label="printed explicit ST: true (1 ms)")
         ax.set_title(f"(b) proposed controller at {f:.1f} m/s", fontsize=10)
         ax.set_ylabel("f_n (N)")
     for ax in (ax_a, *axes_b):

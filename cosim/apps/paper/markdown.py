@@ -199,9 +199,10 @@ def _section_point(sr: ScenarioResult | None) -> list[str]:
             f"{PAPER_POINT['traditional_peak_fz_N']:.2f} N, proposed "
             f"{PAPER_POINT['proposed_peak_fz_N']:.2f} N, converging within about "
             f"{PAPER_POINT['proposed_converge_s']:g} s (no numbers at 0.5 and 1.0 m/s: higher "
-            "flow increases overshoot and convergence time). Families: the printed "
-            "super-twisting with the documented gains; the same with implicit super-twisting "
-            "(`*_implicit_*`); the paper's printed gains in SI (`paper_gains_*`).", ""]
+            "flow increases overshoot and convergence time). Families: the implicit "
+            "super-twisting with the documented gains; the same with the printed (explicit) "
+            "super-twisting (`*_explicit_*`); the paper's printed gains in SI with the printed "
+            "law (`paper_gains_*`).", ""]
     paper_peak = {"traditional": f"{abs(PAPER_POINT['traditional_peak_fz_N']):.2f}",
                   "proposed": f"{abs(PAPER_POINT['proposed_peak_fz_N']):.2f}"}
     paper_of = {point_variant(law, fam, 0.0): law for fam in POINT_FAMILIES

@@ -62,9 +62,10 @@ PAPER_PATH = {"segment2_fz_N": -20.0, "segment3_start_fz_N": -22.0, "reconverge_
 
 # ----------------------------------------------------------------- the variants and metrics judged
 
-#: Point-inspection families of variants: "" the printed law with the documented gains,
-#: "implicit" its implicit super-twisting, "paper_gains" the printed gains in SI; label.
-POINT_FAMILIES = {"": "", "implicit": "implicit super-twisting",
+#: Point-inspection families of variants: "" the scenarios' law (implicit super-twisting) with
+#: the documented gains, "explicit" the super-twisting as printed with the same gains,
+#: "paper_gains" the printed gains in SI with the printed law; label.
+POINT_FAMILIES = {"": "", "explicit": "the printed (explicit) super-twisting",
                   "paper_gains": "the paper's printed gains in SI"}
 
 

@@ -1,0 +1,289 @@
+"""Every number of issue 17's acceptance on the realistic plant with its servo drives: free space
+before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1 m/s), the same
+with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
+Fig. 12a (both laws, and the depth sweep), the path inspection, Table II, the paper's printed
+gains, and the convergence of the drives' integration (drive period and physics step halved).
+
+Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
+runs are the paper scenarios as shipped (scenarios/paper/), varied with --set only; metrics are
+the scenarios' own (the 200 Hz sensor force unless named), and the free-space numbers are
+computed here from the recording:
+
+- tip vibration: the true tip height (plant.p_ee_true_B[3]) minus the plan (task.p_d_B[3]),
+  high-passed at 10 Hz (second-order Butterworth, forward and backward), RMS from 1 s after the
+  approach starts to 0.2 s before the first touch;
+- joint torques: the standard deviation of the command pos.tau, of the drives' motor torque
+  tau_motor and of the gear torque on the link tau_joint, joints 1-3, over the same window,
+  each after removing its linear trend (the pose changes along the approach);
+- the safety retraction: adm.retract before the first touch.
+
+    python bench/servo_plant_evidence.py [--workers 2] [--only free,point,...] [--json out.json]
+
+About 6 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from multiprocessing import Pool
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+POINT = ROOT / "scenarios/paper/point_inspection.yaml"
+PATH = ROOT / "scenarios/paper/path_inspection.yaml"
+THICKNESS = ROOT / "scenarios/paper/thickness.yaml"
+FLOWS = ("0.0", "0.5", "1.0")
+EXTRA = ["pos.tau", "plant.tau_motor", "plant.tau_joint", "plant.p_ee_true_B", "task.p_d_B",
+         "adm.retract", "plant.in_contact", "task.phase"]
+#: issue 17, "Done when"
+TARGET = {"vibration_um": 20.0, "torque_std_Nm": 5.0, "losses": {"0.0": 2, "0.5": 5, "1.0": 5},
+          "peak_N": 23.9, "settle_s": 4.0, "steady_N": {"0.0": 0.5, "0.5": 1.0, "1.0": 1.0},
+          "peak_ratio": 1.2, "fig12_losses": 5, "path_losses": 10, "path_rms_N": 5.0,
+          "path_rmse_mm": 1.0, "thickness_mm": 0.1, "convergence": 0.05}
+KV = "plant.drive_velocity_gain"
+
+
+def run(job):
+    """(key, scenario, variant, sets) -> (key, metrics, free-space numbers, error)"""
+    from cosim.master import Master
+    from cosim.runner import compute_metrics
+    from cosim.scenario import load_scenario, resolve
+
+    key, path, variant, sets = job
+    sc = load_scenario(path, variant=variant, sets=list(sets))
+    if path == POINT:
+        sc.record_variables += [(v, None) for v in EXTRA]
+    rec, stats = Master(resolve(sc)).run()
+    metrics = compute_metrics(sc.metrics, rec, stats.error is None)
+    free = free_space(rec) if path == POINT and stats.error is None else None
+    return key, metrics, free, stats.error
+
+
+def free_space(rec) -> dict:
+    from scipy import signal
+
+    t = rec.time
+    contact = rec["plant.in_contact"] > 0.5
+    touch = t[np.argmax(contact)] if contact.any() else t[-1]
+    moving = t[np.argmax(rec["task.phase"] >= 0)]  # the approach starts at t_start
+    window = (t > max(moving, 0.5) + 1.0) & (t < touch - 0.2)
+    z = rec["plant.p_ee_true_B[3]"] - rec["task.p_d_B[3]"]
+    b, a = signal.butter(2, 10.0, "high", fs=1.0 / (t[1] - t[0]))
+    zh = signal.filtfilt(b, a, z)
+
+    def std(name):
+        out = []
+        for j in range(1, 4):
+            x, tw = rec[f"{name}[{j}]"][window], t[window]
+            out.append(float(np.std(x - np.polyval(np.polyfit(tw, x, 1), tw))))
+        return out
+
+    return {"touch_s": float(touch), "window_s": [float(t[window][0]), float(t[window][-1])],
+            "vibration_um": float(1e6 * np.sqrt(np.mean(zh[window] ** 2))),
+            "pos_tau_std": std("pos.tau"), "tau_motor_std": std("plant.tau_motor"),
+            "tau_joint_std": std("plant.tau_joint"),
+            "retract_before_touch": bool((rec["adm.retract"][t < touch] > 0.5).any())}
+
+
+def jobs(only: set[str]) -> list:
+    out = []
+    if only & {"free", "point"}:
+        out += [(("point", f), POINT, f"proposed_flow{f}", []) for f in FLOWS]
+    if "robust" in only:
+        for d in (0.001, 0.004):
+            out += [(("delay", d, f), POINT, f"proposed_flow{f}", [f"plant.command_delay={d}"])
+                    for f in FLOWS]
+        from fmus.plant import realism as r
+        for s in (0.5, 1.5):
+            kv = "[" + ",".join(f"{s * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]"
+            out += [(("kv", s, f), POINT, f"proposed_flow{f}", [f"{KV}={kv}"]) for f in FLOWS]
+    if "fig12" in only:
+        out += [(("fig12", "traditional", d), POINT, "traditional_flow0.0", [f"task.depth={d}"])
+                for d in (0.0, 0.0003, 0.0005, 0.001)]
+        out += [(("fig12", "proposed", d), POINT, "proposed_flow0.0", [f"task.depth={d}"])
+                for d in (0.0003, 0.0005, 0.001)]
+    if "explicit" in only:
+        out += [(("explicit", f), POINT, f"proposed_explicit_flow{f}", []) for f in FLOWS]
+    if "paper" in only:
+        out += [(("paper", f), POINT, f"paper_gains_proposed_flow{f}", []) for f in FLOWS]
+        out += [(("paper", "traditional"), POINT, "paper_gains_traditional_flow0.0", [])]
+    if "path" in only:
+        out += [(("path", f), PATH, f"proposed_flow{f}", []) for f in FLOWS]
+    if "thickness" in only:
+        from cosim.scenario import load_scenario
+        names = [v for v in load_scenario(THICKNESS).variants if "ideal" not in v]
+        out += [(("thickness", v), THICKNESS, v, []) for v in names]
+    if "convergence" in only:
+        for f in FLOWS:
+            out += [(("conv", "drive_period/2", f), POINT, f"proposed_flow{f}",
+                     ["plant.drive_period=3.125e-05"]),
+                    (("conv", "physics_dt/2", f), POINT, f"proposed_flow{f}",
+                     ["plant.physics_dt=0.0005", "plant.n_substeps=2"])]
+    return out
+
+
+def fmt(x, n=2):
+    return "null" if x is None else f"{x:.{n}f}"
+
+
+def ok(flag: bool) -> str:
+    return "PASS" if flag else "FAIL"
+
+
+def point_line(m: dict, flow: str) -> tuple[str, bool]:
+    losses, peak = m["contact_losses"], m["peak_force_sensor200Hz_N"]
+    settle, steady = m["settle_time_sensor200Hz_s"], m["steady_error_sensor200Hz_N"]
+    good = (losses is not None and losses <= TARGET["losses"][flow]
+            and peak is not None and peak <= TARGET["peak_N"]
+            and settle is not None and settle <= TARGET["settle_s"]
+            and steady is not None and steady <= TARGET["steady_N"][flow])
+    return (f"losses {fmt(losses, 0)} (<= {TARGET['losses'][flow]}), peak {fmt(peak)} N "
+            f"(<= {TARGET['peak_N']}), settled {fmt(settle)} s (<= {TARGET['settle_s']}), "
+            f"steady {fmt(steady)} N (<= {TARGET['steady_N'][flow]}); true peak "
+            f"{fmt(m['peak_force_true_N'])} N"), good
+
+
+def report(res: dict) -> dict:
+    lines, verdicts = [], {}
+
+    def say(name, text, flag=None):
+        lines.append(f"{name:<34} {text}" + (f"  {ok(flag)}" if flag is not None else ""))
+        if flag is not None:
+            verdicts[name] = flag
+
+    for f in FLOWS:
+        r = res.get(("point", f))
+        if r and r["free"]:
+            fr = r["free"]
+            say(f"free space {f} m/s",
+                f"tip vibration {fmt(fr['vibration_um'])} um RMS (<= {TARGET['vibration_um']:g}) "
+                f"over {fr['window_s'][0]:.2f}-{fr['window_s'][1]:.2f} s",
+                fr["vibration_um"] <= TARGET["vibration_um"])
+            say("", "torque std j1-j3 (N.m): pos.tau " + " / ".join(fmt(x) for x in fr["pos_tau_std"])
+                + ", tau_motor " + " / ".join(fmt(x) for x in fr["tau_motor_std"])
+                + ", tau_joint " + " / ".join(fmt(x) for x in fr["tau_joint_std"])
+                + f" (<= {TARGET['torque_std_Nm']:g})",
+                max(fr["pos_tau_std"] + fr["tau_motor_std"]) <= TARGET["torque_std_Nm"])
+            say("", "safety retraction before the first touch: "
+                + ("active" if fr["retract_before_touch"] else "never"),
+                not fr["retract_before_touch"])
+    for f in FLOWS:
+        if ("point", f) in res:
+            text, good = point_line(res[("point", f)]["metrics"], f)
+            say(f"point inspection {f} m/s", text, good)
+    for kind, vals, label in (("delay", (0.001, 0.004), "command delay {} ms"),
+                              ("kv", (0.5, 1.5), "velocity gain x{}")):
+        for v in vals:
+            for f in FLOWS:
+                if (kind, v, f) in res:
+                    text, good = point_line(res[(kind, v, f)]["metrics"], f)
+                    shown = v * 1000 if kind == "delay" else v
+                    say(f"{label.format(f'{shown:g}')}, {f} m/s", text, good)
+    if ("fig12", "traditional", 0.0) in res and ("point", "0.0") in res:
+        t = res[("fig12", "traditional", 0.0)]["metrics"]
+        p = res[("point", "0.0")]["metrics"]
+        ratio = (t["peak_force_sensor200Hz_N"] / p["peak_force_sensor200Hz_N"]
+                 if t["peak_force_sensor200Hz_N"] and p["peak_force_sensor200Hz_N"] else None)
+        say("Fig. 12a, X_d on the surface",
+            f"traditional: losses {fmt(t['contact_losses'], 0)}, peak "
+            f"{fmt(t['peak_force_sensor200Hz_N'])} N, steady {fmt(t['steady_error_sensor200Hz_N'])} N; "
+            f"proposed: losses {fmt(p['contact_losses'], 0)}, peak "
+            f"{fmt(p['peak_force_sensor200Hz_N'])} N, steady {fmt(p['steady_error_sensor200Hz_N'])} N; "
+            f"ratio {fmt(ratio)} (>= {TARGET['peak_ratio']}, paper 1.45)",
+            ratio is not None and ratio >= TARGET["peak_ratio"]
+            and t["contact_losses"] <= TARGET["fig12_losses"]
+            and p["contact_losses"] <= TARGET["fig12_losses"]
+            and p["steady_error_sensor200Hz_N"] < t["steady_error_sensor200Hz_N"])
+        for d in (0.0003, 0.0005, 0.001):
+            tt = res.get(("fig12", "traditional", d))
+            pp = res.get(("fig12", "proposed", d))
+            if tt and pp:
+                tm, pm_ = tt["metrics"], pp["metrics"]
+                r = (tm["peak_force_sensor200Hz_N"] / pm_["peak_force_sensor200Hz_N"]
+                     if tm["peak_force_sensor200Hz_N"] and pm_["peak_force_sensor200Hz_N"] else None)
+                say(f"Fig. 12a, X_d {d * 1000:g} mm inside",
+                    f"traditional {fmt(tm['peak_force_sensor200Hz_N'])} N ({fmt(tm['contact_losses'], 0)} "
+                    f"losses, steady {fmt(tm['steady_error_sensor200Hz_N'])} N), proposed "
+                    f"{fmt(pm_['peak_force_sensor200Hz_N'])} N ({fmt(pm_['contact_losses'], 0)} losses, "
+                    f"steady {fmt(pm_['steady_error_sensor200Hz_N'])} N), ratio {fmt(r)}")
+    for f in FLOWS:
+        if ("explicit", f) in res:
+            text, _ = point_line(res[("explicit", f)]["metrics"], f)
+            say(f"printed explicit law {f} m/s", text)
+    for key in [("paper", f) for f in FLOWS] + [("paper", "traditional")]:
+        if key in res:
+            m = res[key]["metrics"]
+            say(f"paper's printed gains {key[1]}",
+                f"losses {fmt(m['contact_losses'], 0)}, peak {fmt(m['peak_force_sensor200Hz_N'])} N, "
+                f"settled {fmt(m['settle_time_sensor200Hz_s'])} s, steady "
+                f"{fmt(m['steady_error_sensor200Hz_N'])} N (reported as they are)")
+    for f in FLOWS:
+        if ("path", f) in res:
+            m = res[("path", f)]["metrics"]
+            rms = m["force_rms_error_sensor200Hz_N"] or [None] * 3
+            good = (m["contact_losses"] is not None and m["contact_losses"] <= TARGET["path_losses"]
+                    and all(x is not None and x <= TARGET["path_rms_N"] for x in rms)
+                    and m["path_rmse_mm"] is not None and m["path_rmse_mm"] <= TARGET["path_rmse_mm"])
+            say(f"path inspection {f} m/s",
+                f"losses {fmt(m['contact_losses'], 0)} (<= {TARGET['path_losses']}), RMS force error "
+                f"per segment {' / '.join(fmt(x) for x in rms)} N (<= {TARGET['path_rms_N']:g}), "
+                f"path RMSE {fmt(m['path_rmse_mm'], 3)} mm (<= {TARGET['path_rmse_mm']:g})", good)
+    th = {k[1]: v["metrics"] for k, v in res.items() if k[0] == "thickness"}
+    for name, m in th.items():
+        tol = TARGET["thickness_mm"]
+        n = m["n_valid"]
+        good = (n is not None and n > 0 and m["min_mm"] is not None
+                and abs(m["min_mm"] - m["true_mm"]) <= tol and abs(m["max_mm"] - m["true_mm"]) <= tol)
+        say(f"Table II {name}", f"{fmt(n, 0)} readings, {fmt(m['min_mm'], 3)}-{fmt(m['max_mm'], 3)} mm "
+            f"(mean {fmt(m['mean_mm'], 3)}), true {fmt(m['true_mm'], 3)} mm (+-{tol:g}); "
+            f"losses {fmt(m['contact_losses'], 0)}", good if name.endswith("point") else None)
+    for f in FLOWS:
+        base = res.get(("point", f))
+        for how in ("drive_period/2", "physics_dt/2"):
+            r = res.get(("conv", how, f))
+            if not (base and r):
+                continue
+            parts, worst = [], 0.0
+            for k in ("peak_force_sensor200Hz_N", "steady_error_sensor200Hz_N",
+                      "settle_time_sensor200Hz_s", "peak_force_true_N"):
+                a, b = base["metrics"][k], r["metrics"][k]
+                rel = abs(b - a) / abs(a) if a and b is not None else None
+                worst = max(worst, rel if rel is not None else np.inf)
+                parts.append(f"{k.split('_')[0]} {fmt(a)} -> {fmt(b)}"
+                             + (f" ({100 * rel:.1f} %)" if rel is not None else ""))
+            say(f"convergence {how}, {f} m/s", "; ".join(parts),
+                how == "drive_period/2" and worst <= TARGET["convergence"] or None)
+    print("\n".join(lines))
+    return verdicts
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,thickness,"
+                                       "convergence")
+    ap.add_argument("--json", type=Path, help="write every metric here")
+    args = ap.parse_args()
+    todo = jobs(set(args.only.split(",")))
+    t0 = time.perf_counter()
+    res = {}
+    with Pool(args.workers) as pool:
+        for key, metrics, free, error in pool.imap_unordered(run, todo):
+            res[key] = {"metrics": metrics, "free": free, "error": error}
+    print(f"{len(todo)} runs in {time.perf_counter() - t0:.0f} s\n")
+    verdicts = report(res)
+    if args.json:
+        args.json.write_text(json.dumps({"|".join(map(str, k)): v for k, v in res.items()},
+                                        indent=1, default=float) + "\n")
+    print(f"\n{sum(verdicts.values())} of {len(verdicts)} checks pass")
+
+
+if __name__ == "__main__":
+    main()
