@@ -232,7 +232,7 @@ def _elastic_tip(jac, mm, armature, motor_inertia, stiffness, damping) -> dict:
     m_link = mm - np.diag(armature)
     return {"m_link": _along_z(jac, m_link), "m_motor": _along_z(jac, np.diag(motor_inertia)),
             "k_drive": _along_z(jac, np.diag(stiffness)),
-            "d_drive": _along_z(jac, np.diag(damping))}
+            "d_drive": _along_z(jac, np.diag(np.maximum(damping, 1e-12)))}  # 0: none
 
 
 def scenario_parameters(resolved) -> dict:
@@ -259,7 +259,9 @@ def scenario_parameters(resolved) -> dict:
     m_tool = tool.mass + plant.get("hydro_added_mass_scale", 1.0) * float(probe.m_added[2])
     f_d = abs(task.get("F_d", 10.0)) if task.model else 10.0
     mode_adm = int(adm.get("law", 1)) if adm.model else None
-    realistic = plant.model is not None and int(plant.get("preset", 0)) == 1
+    # presets: 1 realistic (servo drives), 2 torque_source (drives as torque sources)
+    preset = int(plant.get("preset", 0)) if plant.model is not None else 0
+    realistic = preset in (1, 2)
 
     def on(term: str) -> bool:
         return realistic and bool(plant.get(term, 1.0))
@@ -297,9 +299,17 @@ def scenario_parameters(resolved) -> dict:
     }
     p["elastic"] = on("realism_elasticity")
     p["servo_sensing"] = _servo_sensing(resolved, ts_comp, _component(resolved, "plant"))
+    p["drive"] = _drive_loops(plant, preset, on) if preset == 1 else None
     if p["elastic"]:
-        jm, ks, ds = (np.asarray(plant.get(n), float) for n in
-                      ("motor_inertia", "joint_stiffness", "transmission_damping"))
+        jm = np.asarray(plant.get("motor_inertia"), float)
+        if preset == 1:  # the catalogue gear's slope at the torque that holds the arm there
+            q_contact = contact_pose(plant.get("pipe_pos_B", [0.6, 0.0, -0.3])[2]
+                                     + pm.PIPE_RADIUS)[2]
+            ks = _gear_slopes(plant, q_contact)
+            ds = np.asarray(plant.get("gear_damping"), float)
+        else:
+            ks, ds = (np.asarray(plant.get(n), float) for n in
+                      ("joint_stiffness", "transmission_damping"))
         # the joints' viscous friction acts on the links: Stribeck's viscous term, or the
         # MJCF's joint damping
         from fmus.plant import model as pm
@@ -311,6 +321,12 @@ def scenario_parameters(resolved) -> dict:
                  link_inertias=[float(x) for x in np.diag(mm) - armature],
                  d_link=_along_z(jac, np.diag(visc)),
                  **_elastic_tip(jac, mm, armature, jm, ks, ds))
+        if p["drive"] is not None:
+            d = p["drive"]
+            p["drive_tip"] = {"kv": _along_z(jac, np.diag(np.maximum(d["kv"], 1e-12))),
+                              "ki": _along_z(jac, np.diag(np.maximum(d["ki"], 1e-12))),
+                              "b": _along_z(jac, np.diag(np.maximum(d["b"], 1e-12))),
+                              "kp": d["kp"]}
     ik = _Values(resolved, _component(resolved, "ik"))
     p["K_ik"] = ik.get("K_ik")[ax] if ik.model else 1.0 / T_s
     if adm.model:
@@ -319,6 +335,34 @@ def scenario_parameters(resolved) -> dict:
                  tau_f=max(adm.get("tau_f"), 1e-6), force_axis=axis)
     p["scenario_name"] = sc.name
     return p
+
+
+def _drive_loops(plant: _Values, preset: int, on) -> dict:
+    """The servo drives' loops per joint (preset realistic; fmus/plant/README.md "Servo drives"):
+    velocity gain Kv (N.m.s/rad), integral gain Ki = Kv / Tn (N.m/rad, 0 without an integral),
+    position gain Kp (1/s, drive_mode position only), the motor side's viscous friction b. The
+    drive's loops run at 16 kHz: continuous against the 1 kHz controller; the motor-side dry
+    friction and the gear's hysteresis are left out (not linear)."""
+    mode = int(plant.get("drive_mode", 2))
+    kv = np.asarray(plant.get("drive_velocity_gain"), float)
+    tn = np.asarray(plant.get("drive_velocity_integral_time"), float)
+    ki = np.where(tn > 0, kv / np.where(tn > 0, tn, 1.0), 0.0)
+    if mode == 1:  # torque: the current loop only
+        kv, ki = np.zeros(6), np.zeros(6)
+    kp = float(np.asarray(plant.get("drive_position_gain"), float)[0]) if mode == 3 else 0.0
+    b = np.asarray(plant.get("motor_friction_viscous"), float) if on("realism_motor_friction") \
+        else np.zeros(6)
+    return {"mode": mode, "kv": kv.tolist(), "ki": ki.tolist(), "kp": kp, "b": b.tolist()}
+
+
+def _gear_slopes(plant: _Values, q) -> np.ndarray:
+    """Each catalogue gear's slope (K1, K2 or K3) at the torque that holds the arm at q."""
+    from fmus.plant import model as pm
+
+    hold = np.abs(pm.static_hold_torque(q, (0.0, 0.0, 0.0)))
+    k1, k2, k3, t1, t2 = (np.asarray(plant.get(n), float)
+                          for n in ("gear_K1", "gear_K2", "gear_K3", "gear_T1", "gear_T2"))
+    return np.where(hold <= t1, k1, np.where(hold <= t2, k2, k3))
 
 
 def _servo_sensing(resolved, pos_comp: str, plant_comp: str | None) -> str:
@@ -481,13 +525,16 @@ def _zoh(a: np.ndarray, b: np.ndarray, T_s: float) -> tuple[np.ndarray, np.ndarr
 
 def _two_mass(m_motor: float, m_link: float, k_s: float, d_s: float, k_env: float,
               c_env: float, force_gain: float, T_s: float, n_inputs: int = 1,
-              d_link: float = 0.0):
+              d_link: float = 0.0, drive: dict | None = None):
     """Motor side and link side coupled by a spring k_s and damper d_s, the link against an
     environment (k_env, c_env), driven on the motor side by force_gain * u[0] - u[1] (the
     second input, if any, is the fed-forward force estimate): states [x_m, x_l, v_m, v_l],
     ZOH at T_s (the plant's elastic joint is implicit in the spring, so exact here); returns
     (A, B, acc_l) with acc_l the row that gives the link's acceleration from the states.
     d_link: the joint's viscous friction, on the link (as the plant applies it)."""
+    if drive is not None:
+        return _servo_two_mass(m_motor, m_link, k_s, d_s, k_env, c_env, force_gain, T_s,
+                               n_inputs, d_link, drive)
     a = np.zeros((4, 4))
     a[0, 2] = a[1, 3] = 1.0
     a[2] = np.array([-k_s, k_s, -d_s, d_s]) / m_motor
@@ -498,6 +545,41 @@ def _two_mass(m_motor: float, m_link: float, k_s: float, d_s: float, k_env: floa
         b[2, 1] = -1.0 / m_motor
     ad, bd = _zoh(a, b, T_s)
     return ad, bd, a[3:4, :]
+
+
+def _servo_two_mass(m_motor, m_link, k_s, d_s, k_env, c_env, force_gain, T_s, n_inputs, d_link,
+                    drive):
+    """The two-mass with the servo drive on the motor side (preset realistic): the drive adds
+    Kv e + Ki I, e = qd_ref + Kp (q_ref - x_m) - v_m, I' = e, and the motor side's viscous
+    friction -b v_m. States [x_m, x_l, v_m, v_l, I]; inputs [u, (F_est), qd_ref, q_ref]: the
+    references after the command delay, as the drive gets them."""
+    kv, ki, kp, bm = drive["kv"], drive["ki"], drive["kp"], drive["b"]
+    a = np.zeros((5, 5))
+    a[0, 2] = a[1, 3] = 1.0
+    a[2] = np.array([-k_s - kv * kp, k_s, -d_s - kv - bm, d_s, ki]) / m_motor
+    a[3] = np.array([k_s, -k_s - k_env, d_s, -d_s - c_env - d_link, 0.0]) / m_link
+    a[4] = np.array([-kp, 0.0, -1.0, 0.0, 0.0])
+    b = np.zeros((5, n_inputs + 2))
+    b[2, 0] = force_gain / m_motor
+    if n_inputs > 1:
+        b[2, 1] = -1.0 / m_motor
+    b[2, n_inputs] = kv / m_motor            # qd_ref
+    b[2, n_inputs + 1] = kv * kp / m_motor   # q_ref
+    b[4, n_inputs], b[4, n_inputs + 1] = 1.0, kp
+    ad, bd = _zoh(a, b, T_s)
+    return ad, bd, a[3:4, :]
+
+
+def _references(p: dict, name: str = "refs"):
+    """q_c, qd_c -> q_ref, qd_ref: the drives' references behind the command delay."""
+    ct = _ct()
+    T_s = p["T_s"]
+    n = int(round(p["torque_delay_s"] / T_s))
+    if n <= 0:
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.eye(2), T_s,
+                     inputs=["q_c", "qd_c"], outputs=["q_ref", "qd_ref"], name=name)
+    return ct.ss(ct.append(ct.ss(_delay(n, T_s)), ct.ss(_delay(n, T_s))), inputs=["q_c", "qd_c"],
+                 outputs=["q_ref", "qd_ref"], name=name)
 
 
 def _joint_sensor(p: dict, side: str = "link", outputs=("x", "v"), name: str = "jsense"):
@@ -536,15 +618,19 @@ def _joint_plant(p: dict, j: int):
         ad, bd = _semi_implicit(np.zeros((1, 2)), np.ones((1, 1)), p)
         return ct.ss(ad, bd, np.eye(2), np.zeros((2, 1)), T_s, inputs=["a_act"],
                      outputs=["x_link", "v_link"], name="joint")
+    drive = p.get("drive")
+    joint_drive = None if drive is None else {"kv": drive["kv"][j], "ki": drive["ki"][j],
+                                              "kp": drive["kp"], "b": drive["b"][j]}
     ad, bd, _ = _two_mass(p["motor_inertia"][j], p["link_inertias"][j],
                           p["joint_stiffness"][j], p["transmission_damping"][j], 0.0, 0.0,
-                          p["inertias"][j], T_s, d_link=p["link_damping"][j])
-    c = np.zeros((2, 4))
+                          p["inertias"][j], T_s, d_link=p["link_damping"][j], drive=joint_drive)
+    c = np.zeros((2, ad.shape[0]))
     if p.get("servo_sensing", "link") == "motor":
         c[0, 0] = c[1, 2] = 1.0  # the rotor: collocated with the torque
     else:
         c[0, 1] = c[1, 3] = 1.0
-    return ct.ss(ad, bd, c, np.zeros((2, 1)), T_s, inputs=["a_act"],
+    inputs = ["a_act"] + (["qd_ref", "q_ref"] if joint_drive else [])
+    return ct.ss(ad, bd, c, np.zeros((2, len(inputs))), T_s, inputs=inputs,
                  outputs=["x_link", "v_link"], name="joint")
 
 
@@ -557,7 +643,7 @@ def joint_loop(p: dict, j: int, amplitude: float = DEFAULT_ST_AMPLITUDE) -> Join
     sense = ct.ss(sense, inputs=["x_link", "v_link"], outputs=["q", "qd"], name="jsense")
     terms = _joint_terms(p, j, amplitude)
     blocks = [plant, _actuator(p, "act", j), _controller(terms, T_s, "ctrl"),
-              _ik_difference(T_s, "q_c", "qd_c", "ik"),
+              _ik_difference(T_s, "q_c", "qd_c", "ik"), _references(p),
               ct.summing_junction(["q_c", "-q"], "e", name="se", dt=T_s),
               ct.summing_junction(["qd_c", "-qd"], "de", name="sde", dt=T_s), sense]
     # open loop at the plant input (reference 0): a_cmd -> -(a of the controller)
@@ -657,8 +743,9 @@ def force_loop(p: dict, amplitude: float = DEFAULT_ST_AMPLITUDE):
     side = p.get("servo_sensing", "link")
     servo = _joint_sensor(p, side)
     tool = [] if side == "link" else [_joint_sensor(p, "link", ("x_tool", "v_tool"), "tsense")]
+    refs = [_references(p)] if p.get("drive_tip") else []
     blocks = [tip, servo, *tool, _sensor(p), _actuator(p, "act"),
-              _tip_controller(p, amplitude), _ik(p),
+              _tip_controller(p, amplitude), _ik(p), *refs,
               ct.summing_junction(["q_c", "-x"], "e", name="se", dt=T_s),
               ct.summing_junction(["qd_c", "-v"], "de", name="sde", dt=T_s),
               ct.summing_junction(["a", "qdd_c"], "a_cmd", name="sa", dt=T_s),
@@ -686,13 +773,19 @@ def _tip(p: dict):
     m_tool = p["m_tool"]
     outputs = ["x_link", "v_link", "x_motor", "v_motor", "F_true", "F_meas"]
     if p.get("elastic"):
-        # the drives' springs between the rotors (driven) and the links (on the pipe)
+        # the drives' springs between the rotors (driven) and the links (on the pipe); with
+        # the servo drives their loops on the rotors, references q_ref, qd_ref
+        drive = p.get("drive_tip")
         ad, bd, acc_l = _two_mass(p["m_motor"], p["m_link"], p["k_drive"], p["d_drive"], k, c,
-                                  m_t, T_s, n_inputs=2, d_link=p["d_link"])
-        true = np.array([[0.0, -k, 0.0, -c]])
-        cc = np.vstack([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0],
-                        [0.0, 0.0, 1.0, 0.0], true, true - m_tool * acc_l])
-        return ct.ss(ad, bd, cc, np.zeros((6, 2)), T_s, inputs=["a_act", "F_est"],
+                                  m_t, T_s, n_inputs=2, d_link=p["d_link"], drive=drive)
+        n = ad.shape[0]
+        rows = np.zeros((4, n))
+        rows[0, 1] = rows[1, 3] = rows[2, 0] = rows[3, 2] = 1.0
+        true = np.zeros((1, n))
+        true[0, 1], true[0, 3] = -k, -c
+        cc = np.vstack([rows, true, true - m_tool * acc_l])
+        inputs = ["a_act", "F_est"] + (["qd_ref", "q_ref"] if drive else [])
+        return ct.ss(ad, bd, cc, np.zeros((6, len(inputs))), T_s, inputs=inputs,
                      outputs=outputs, name="tip")
     # rigid: m_t x'' + c x' + k x = m_t a_act - F_est (the estimate fed forward, held); the
     # sensor's inertial term with the acceleration of the same step (the plant's sensors are
