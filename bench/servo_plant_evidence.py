@@ -48,6 +48,10 @@ TARGET = {"vibration_um": 20.0, "torque_std_Nm": 5.0, "losses": {"0.0": 2, "0.5"
           "peak_ratio": 1.2, "fig12_losses": 5, "path_losses": 10, "path_rms_N": 5.0,
           "path_rmse_mm": 1.0, "thickness_mm": 0.1, "convergence": 0.05}
 KV = "plant.drive_velocity_gain"
+#: the plant without its dry friction (for the convergence check): no motor-side friction, no
+#: Stribeck at the output (its viscous part stays), and not the MJCF's Coulomb either
+SMOOTH = ["plant.realism_motor_friction=false", "plant.friction_coulomb=0.0",
+          "plant.friction_breakaway=0.0"]
 
 
 def run(job):
@@ -121,11 +125,18 @@ def jobs(only: set[str]) -> list:
         names = [v for v in load_scenario(THICKNESS).variants if "ideal" not in v]
         out += [(("thickness", v), THICKNESS, v, []) for v in names]
     if "convergence" in only:
+        # every term on: the dry friction's stick-slip makes single runs chaotic (a rounding
+        # moves them as a seed does), so these are shown, not judged; the same without the
+        # dry friction (motor side and output side) are smooth and judged
         for f in FLOWS:
             out += [(("conv", "drive_period/2", f), POINT, f"proposed_flow{f}",
                      ["plant.drive_period=3.125e-05"]),
                     (("conv", "physics_dt/2", f), POINT, f"proposed_flow{f}",
                      ["plant.physics_dt=0.0005", "plant.n_substeps=2"])]
+        for f in FLOWS:
+            for how, extra in (("base", []), ("drive_period/2", ["plant.drive_period=3.125e-05"]),
+                               ("physics_dt/2", ["plant.physics_dt=0.0005", "plant.n_substeps=2"])):
+                out.append((("smooth", how, f), POINT, f"proposed_flow{f}", SMOOTH + extra))
     return out
 
 
@@ -244,24 +255,30 @@ def report(res: dict) -> dict:
         say(f"Table II {name}", f"{fmt(n, 0)} readings, {fmt(m['min_mm'], 3)}-{fmt(m['max_mm'], 3)} mm "
             f"(mean {fmt(m['mean_mm'], 3)}), true {fmt(m['true_mm'], 3)} mm (+-{tol:g}); "
             f"losses {fmt(m['contact_losses'], 0)}", good if name.endswith("point") else None)
-    for f in FLOWS:
-        base = res.get(("point", f))
-        for how in ("drive_period/2", "physics_dt/2"):
-            r = res.get(("conv", how, f))
-            if not (base and r):
-                continue
-            parts, worst = [], 0.0
-            for k in ("peak_force_sensor200Hz_N", "steady_error_sensor200Hz_N",
-                      "settle_time_sensor200Hz_s", "peak_force_true_N"):
-                a, b = base["metrics"][k], r["metrics"][k]
-                rel = abs(b - a) / abs(a) if a and b is not None else None
-                worst = max(worst, rel if rel is not None else np.inf)
-                parts.append(f"{k.split('_')[0]} {fmt(a)} -> {fmt(b)}"
-                             + (f" ({100 * rel:.1f} %)" if rel is not None else ""))
-            say(f"convergence {how}, {f} m/s", "; ".join(parts),
-                how == "drive_period/2" and worst <= TARGET["convergence"] or None)
+    for kind, label in (("conv", "convergence"), ("smooth", "convergence, no dry friction")):
+        for f in FLOWS:
+            convergence(res, kind, label, f, say)
     print("\n".join(lines))
     return verdicts
+
+
+def convergence(res, kind, label, f, say):
+    """The change of each contact metric when the drive period or the physics step is halved."""
+    base = res.get(("point", f) if kind == "conv" else ("smooth", "base", f))
+    for how in ("drive_period/2", "physics_dt/2"):
+        r = res.get((kind, how, f))
+        if not (base and r):
+            continue
+        parts, worst = [], 0.0
+        for k in ("peak_force_sensor200Hz_N", "steady_error_sensor200Hz_N",
+                  "settle_time_sensor200Hz_s", "peak_force_true_N"):
+            a, b = base["metrics"][k], r["metrics"][k]
+            rel = abs(b - a) / abs(a) if a and b is not None else None
+            worst = max(worst, rel if rel is not None else np.inf)
+            parts.append(f"{k.split('_')[0]} {fmt(a)} -> {fmt(b)}"
+                         + (f" ({100 * rel:.1f} %)" if rel is not None else ""))
+        say(f"{label} {how}, {f} m/s", "; ".join(parts),
+            (worst <= TARGET["convergence"]) if kind == "smooth" else None)
 
 
 def main() -> None:

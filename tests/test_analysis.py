@@ -57,13 +57,27 @@ def test_parameters_come_from_the_scenario(built_fmus):
                                                          p["k_holder"]), rel=1e-9)
     assert ideal["k_contact"] == mats[4].stiffness and not ideal["elastic"]
     assert ideal["torque_delay_s"] == 0.0 and ideal["joint_sample_delay_s"] == 0.0
-    # the realistic drive and sensing terms, as the plant's defaults give them
-    assert p3["elastic"] and p3["joint_stiffness"] == pytest.approx(list(rl.JOINT_STIFFNESS))
+    # the realistic drive and sensing terms, as the plant's defaults give them: the catalogue
+    # gear's slope at the torque that holds the arm on the pipe (the shoulder past T1: K2)
+    import numpy as np
+
+    q = an.contact_pose(-0.3 + pm.PIPE_RADIUS)[2]
+    hold = np.abs(pm.static_hold_torque(q, (0.0, 0.0, 0.0)))
+    slope = [rl.GEAR_K1[j] if hold[j] <= rl.GEAR_T1[j] else rl.GEAR_K2[j] if hold[j] <= rl.GEAR_T2[j]
+             else rl.GEAR_K3[j] for j in range(6)]
+    assert p3["elastic"] and p3["joint_stiffness"] == pytest.approx(slope)
+    assert p3["joint_stiffness"][1] == rl.GEAR_K2[1]
+    assert p3["drive"]["kv"] == pytest.approx(list(rl.DRIVE_VELOCITY_GAIN))
+    assert p3["drive"]["ki"] == pytest.approx([k / t for k, t in zip(
+        rl.DRIVE_VELOCITY_GAIN, rl.DRIVE_VELOCITY_INTEGRAL_TIME)])
+    legacy = _params(["plant.preset=torque_source"])
+    assert legacy["drive"] is None
+    assert legacy["joint_stiffness"] == pytest.approx(list(rl.JOINT_STIFFNESS))
     assert p3["torque_delay_s"] == rl.COMMAND_DELAY and p3["ft_order"] == 2
     assert p3["joint_sample_delay_s"] == rl.JOINT_SAMPLE_PERIOD
     assert 0.0 < p3["k_drive"] < p3["k_contact"]  # the drives' springs are the softer part
     assert p3["ft_cutoff_hz"] == 50.0 and p4["ft_cutoff_hz"] == 200.0
-    assert p3["Kv"] == 7.0 and p3["Md"] == 10000.0 and p3["pos_mode"] == 2
+    assert p3["Kv"] == 7.0 and p3["Md"] == 9540.0 and p3["pos_mode"] == 3
     assert abs(sum(p3["weights"]) - 1.0) < 1e-9  # the joints' shares of the tip's z motion
     assert 3.0 < p3["m_tip"] < 10.0
 
@@ -118,10 +132,12 @@ def test_realistic_kd_limit_is_predicted_on_the_safe_side(built_fmus, tmp_path):
     loop; no dry friction) predicts the Kv_joint limit from the slowest joint's two-mass
     mode. The simulated arm is stable a little above it: dry friction (Stribeck breakaway)
     holds an oscillation that is still small, so a linear prediction errs on the safe side.
-    Measured: predicted 43 (joint 1), simulated boundary between 64 and 68."""
+    Measured: predicted 43 (joint 1), simulated boundary between 64 and 68. (The plant of
+    then: preset torque_source.)"""
     from cosim.studies.sweep import sweep
 
-    base = ["pos.control_law=ctc_usde", "pos.Kp_joint=64.0"]
+    base = ["plant.preset=torque_source", "pos.control_law=ctc_usde", "pos.Kp_joint=64.0",
+            "pos.k=0.1"]
     p = _params(base)
 
     def limit(j):
@@ -161,6 +177,13 @@ def test_cli_analyze_prints_margins_and_writes_plots(built_fmus, tmp_path, capsy
 
 # ---- the servo on the motor-side encoders (collocated) ---------------------------------------
 COLLOCATED = ROOT / "scenarios/paper/collocated/point_inspection.yaml"
+#: the plant and gains these findings were made with (docs/paper/contact.md, "Collocated servo":
+#: the torque-source drives, the per-millimetre admittance and T1 = 40 / 3 N.m, printed law)
+THEN = ["plant.preset=torque_source", "pos.control_law=ctc_usde_st", "pos.k=0.1",
+        "pos.T1=[40.0, 40.0, 40.0, 3.0, 3.0, 3.0]", "pos.T2=[48.0, 48.0, 48.0, 6.0, 6.0, 6.0]",
+        "adm.Md=[10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0]",
+        "adm.Bd=[400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0]", "adm.Kp=120.0",
+        "adm.Kv=10.0", "adm.beta=40000.0"]
 
 
 def test_servo_sensing_follows_the_scenario_s_wiring(built_fmus, tmp_path):
@@ -185,8 +208,9 @@ def test_collocated_joint_answers_with_the_rotor_above_the_antiresonance(built_f
 
     import control as ct
 
-    motor = an.scenario_parameters(resolve(load_scenario(COLLOCATED, "proposed_flow0.0")))
-    link = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_flow0.0")))
+    motor = an.scenario_parameters(resolve(load_scenario(COLLOCATED, "proposed_flow0.0",
+                                                         sets=THEN)))
+    link = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_flow0.0", sets=THEN)))
     rigid = dict(link, elastic=False)
     j = 1
     jm, jl, k, d, m, dl = (motor[n][j] for n in ("motor_inertia", "link_inertias",
@@ -225,7 +249,7 @@ def test_collocated_chatter_is_faster_in_prediction_and_in_simulation(built_fmus
 
     found = {}
     for side, path in (("motor", COLLOCATED), ("link", POINT)):
-        sc = load_scenario(path, "proposed_flow0.0")
+        sc = load_scenario(path, "proposed_flow0.0", sets=THEN)
         p = an.scenario_parameters(resolve(sc))
         a_star = an._smallest_stable_amplitude(p, 1)
         jl = an.joint_loop(p, 1, 0.98 * a_star)
@@ -244,3 +268,34 @@ def test_collocated_chatter_is_faster_in_prediction_and_in_simulation(built_fmus
         assert 1 / 1.4 < predicted / simulated < 1.4, (side, predicted, simulated)
     assert found["motor"][0] > 1.3 * found["link"][0]
     assert found["motor"][1] > 1.3 * found["link"][1]
+
+
+def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(built_fmus):
+    """The printed super-twisting with the shipped gains, on the realistic plant's servo drives
+    (velocity loops on the rotors) and on the torque-source drives of before: the describing-
+    function analysis puts the smallest stable amplitude of S of joint 2 (the tip's z) several
+    times lower with the drives (and finds none at all for the catalogue gears in torque mode,
+    whose modes nothing damps); simulated, the arm's free-space vibration before the touch
+    (joint 2's command pos.tau, 2-4.8 s) is several times smaller too."""
+    import numpy as np
+
+    from cosim.master import Master
+
+    found = {}
+    for name, sets in (("servo", []), ("torque_source", ["plant.preset=torque_source"])):
+        sc = load_scenario(POINT, "proposed_explicit_flow0.0", sets=sets)
+        p = an.scenario_parameters(resolve(sc))
+        amplitude = an._smallest_stable_amplitude(p, 1)
+        sc.stop_time = 4.8
+        sc.record_interval = None
+        sc.record_variables = [("pos.tau", None)]
+        rec, stats = Master(resolve(sc)).run()
+        assert stats.error is None
+        tau = rec["pos.tau[2]"][rec.time >= 2.0]
+        found[name] = (amplitude, float(np.std(tau - np.polyval(np.polyfit(
+            np.arange(len(tau)), tau, 1), np.arange(len(tau))))))
+    assert found["servo"][0] < found["torque_source"][0] / 3.0, found
+    assert found["servo"][1] < found["torque_source"][1] / 3.0, found
+    cst = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_explicit_flow0.0",
+                                                       sets=["plant.drive_mode=torque"])))
+    assert an._smallest_stable_amplitude(cst, 1) is None

@@ -69,9 +69,12 @@ def test_point_inspection_records_what_the_figures_need(point, point_ideal):
     f = rec["plant.contact_normal_force"]
     touched = np.nonzero(rec["plant.in_contact"] > 0.5)[0]
     assert touched.size and t[touched[0]] > 3.0  # no contact during the approach
-    # Fig. 13: the adaptive gain lambda = beta |F_e| (beta = 4e4 s/m) is (nearly) zero before
-    # contact, where |F_e| is only the estimator's noise, and beta x 10 N in contact
-    beta = 4e4
+    # Fig. 13: the adaptive gain lambda = beta |F_e| is (nearly) zero before contact, where
+    # |F_e| is only the estimator's noise, and beta x 10 N in contact
+    from cosim.scenario import load_scenario
+    beta = load_scenario(PAPER / "point_inspection.yaml", "proposed_flow0.5").components[
+        "adm"].values
+    beta = next(v.value for v in beta if v.variable == "beta")
     lam = rec["adm.lambda[3]"]
     assert np.max(lam[: touched[0]]) / beta < 1.0
     assert np.mean(lam[t > t[-1] - 2.0]) / beta == pytest.approx(10.0, abs=0.5)
@@ -87,7 +90,8 @@ def test_the_sensor_force_is_the_true_force_seen_at_200_hz(point):
         m = vr.metrics
         if m["peak_force_true_N"] > 1.0:
             assert m["peak_force_sensor200Hz_N"] <= m["peak_force_true_N"] * 1.02, v
-            assert m["steady_error_sensor200Hz_N"] <= m["steady_error_true_N"] + 1e-9, v
+            # (a force that hunts slowly is not smoothed: its RMS error the same to 2 %)
+            assert m["steady_error_sensor200Hz_N"] <= m["steady_error_true_N"] * 1.02 + 1e-9, v
 
 
 def test_depth_sweep_moves_the_traditional_law_not_the_proposed_one(built_fmus, point_ideal,

@@ -32,7 +32,8 @@ groups:
   paper_printed:
     sets: ["adm.Md=[10.0, 10.0, 10.0, 1.0, 1.0, 1.0]", "adm.Bd=[400.0, 400.0, 400.0, 40.0, 40.0, 40.0]",
            "adm.Kd=[1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]", adm.beta=40.0,
-           "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05]
+           "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05,
+           pos.control_law=ctc_usde_st]
   tuned: {parameters_files: {adm: best_small/adm.yaml, pos: best_small/pos.yaml}}
 pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
 stop: plant.contact_normal_force > 50.0

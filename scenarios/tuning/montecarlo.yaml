@@ -1,7 +1,7 @@
-# Monte-Carlo robustness campaign of the point inspection on the realistic plant: the tuned gains
-# (best/, written by `cosim tune scenarios/tuning/point_gains.tune.yaml`), the scenario's own
-# (the per-millimetre admittance and T1 = 40) and the paper's printed ones, each over the same
-# 70 draws x 3 flows = 210 runs per group (630 in all):
+# Monte-Carlo robustness campaign of the point inspection on the realistic plant (servo drives):
+# the scenario's shipped gains (those of the tuning, best/ rounded), the per-millimetre gains it
+# had before the tuning (T1 = 40, the printed explicit law) and the paper's printed ones, each
+# over the same 70 draws x 3 flows = 210 runs per group (630 in all):
 #   cosim sweep --study scenarios/tuning/montecarlo.yaml
 # campaign.md gives each group's pass rate; the results kept for the record are in README.md
 # here. montecarlo.small.yaml is the same campaign, small; montecarlo_collocated.yaml the same
@@ -34,11 +34,20 @@ sampler: lhs
 seed: 2026
 groups:
   scenario: {}
+  # the gains before the tuning on this plant: the paper's Md, Bd, Kd read per millimetre,
+  # Kp 120, Kv 10, beta 4e4, T1 = 40 / 3, T2 = 48 / 6, k = 0.1 s, the printed law
+  per_millimetre:
+    sets: ["adm.Md=[10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0]",
+           "adm.Bd=[400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0]", adm.Kp=120.0, adm.Kv=10.0,
+           adm.beta=40000.0, "pos.T1=[40.0, 40.0, 40.0, 3.0, 3.0, 3.0]",
+           "pos.T2=[48.0, 48.0, 48.0, 6.0, 6.0, 6.0]", pos.k=0.1, pos.control_law=ctc_usde_st]
   # the paper's printed gains in SI (the scenario's paper_gains_proposed_* variants)
   paper_printed:
     sets: ["adm.Md=[10.0, 10.0, 10.0, 1.0, 1.0, 1.0]", "adm.Bd=[400.0, 400.0, 400.0, 40.0, 40.0, 40.0]",
            "adm.Kd=[1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]", adm.beta=40.0,
-           "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05]
-  tuned: {parameters_files: {adm: best/adm.yaml, pos: best/pos.yaml}}
-pass: settle_time_sensor200Hz_s <= 2.0 and peak_force_true_N <= 13.0 and contact_losses == 0
+           "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05,
+           pos.control_law=ctc_usde_st]
+# issue 17's targets on each run (its steady-error bound of 1 m/s, 1 N, for every flow: a run's
+# pass rule does not see its flow)
+pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0
 stop: plant.contact_normal_force > 50.0

@@ -17,7 +17,8 @@ from .formatting import fmt
 from .reference import (CONTROLLERS, F_D_N, FLOWS, FORCE_EST_BIAS_MAX_N, PAPER_FORCE_EST_RANGE_N,
                         PAPER_PATH, PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_II,
                         PAPER_TABLE_II_COUNTS, PATH_METRICS,
-                        PEAK_RATIO_MIN, POINT_FAMILIES, POINT_METRICS, SETTLE_BAND_N,
+                        PEAK_RATIO_MIN, POINT_FAMILIES, POINT_MAX_LOSSES, POINT_METRICS,
+                        SETTLE_BAND_N,
                         SETTLE_WITHIN_S, THICKNESS_PATH_TOL_MM, THICKNESS_POINT_TOL_MM,
                         TRACKING_FAMILIES, USDE_IMPROVEMENT_PCT, flow_key, point_variant)
 from .runs import ScenarioResult, missing
@@ -140,8 +141,9 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
              (f"fig12_settle{tag}", f"Fig. 12b: proposed settles within +-{SETTLE_BAND_N:g} N "
               f"of {F_D_N:g} N within {SETTLE_WITHIN_S:g} s of first contact at every flow "
               f"(200 Hz sensor force){suffix}", props),
-             (f"fig12_no_loss{tag}", f"Fig. 12b: no contact loss in point inspection, counted "
-              f"at 1 ms (proposed, every flow){suffix}", props)]
+             (f"fig12_no_loss{tag}", f"Fig. 12b: contact kept in point inspection, at most "
+              + ", ".join(f"{n} losses at {flow_key(f)}" for f, n in POINT_MAX_LOSSES.items())
+              + f" m/s, counted at 1 ms (proposed){suffix}", props)]
     if missing(sr):
         return _not_run(sr, "point_inspection", items)
     t, p = sr.metric(trad, peak_m), sr.metric(prop0, peak_m)
@@ -149,7 +151,7 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
     # the paper compares a law that regulates the force with one that does not: a ratio of two
     # bouncing runs is not that comparison
     prop0_losses = sr.metric(prop0, loss_m)
-    held = prop0_losses == 0
+    held = prop0_losses is not None and prop0_losses <= POINT_MAX_LOSSES[0.0]
     p_trad, p_prop = (abs(PAPER_POINT[k]) for k in ("traditional_peak_fz_N", "proposed_peak_fz_N"))
     checks = [Check(items[0][1], verdict(ratio is not None and ratio >= PEAK_RATIO_MIN and held),
                     f"traditional {fmt(t)} N, proposed {fmt(p)} N, ratio {fmt(ratio)} "
@@ -159,12 +161,12 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
                        "failures"),
                     items[0][0], tuple(items[0][2]), "point_inspection")]
     for (key, req, vs), metric, test in (
-            (items[1], settle_m, lambda x: x is not None and x <= SETTLE_WITHIN_S),
-            (items[2], loss_m, lambda x: x is not None and x == 0)):
+            (items[1], settle_m, lambda x, f: x is not None and x <= SETTLE_WITHIN_S),
+            (items[2], loss_m, lambda x, f: x is not None and x <= POINT_MAX_LOSSES[f])):
         parts, ok = [], True
         for f, v in zip(FLOWS, vs):
             x = sr.metric(v, metric)
-            ok &= test(x)
+            ok &= test(x, f)
             parts.append(f"{flow_key(f)} m/s: {fmt(x, 0 if metric == loss_m else 2)}"
                          + (" s" if metric == settle_m else ""))
         checks.append(Check(req, verdict(ok), "; ".join(parts), key, tuple(vs),

@@ -97,12 +97,17 @@ DEPTHS_MM = (0.0, 0.1, 0.3, 0.5, 1.0)
 #: Table I shape: CTC-USDE improves on CTC by this much at every flow (%): the paper's ~70 %
 #: with a margin either side; 95-99 % would say the baseline is a strawman.
 USDE_IMPROVEMENT_PCT = (50.0, 85.0)
-#: Fig. 12 shape: traditional peak contact force over the proposed one, at least.
-PEAK_RATIO_MIN = 1.3
+#: Fig. 12 shape: traditional peak contact force over the proposed one, at least (the paper's
+#: 1.45 with a margin; issue 17's acceptance).
+PEAK_RATIO_MIN = 1.2
 #: Fig. 12 shape: the proposed controller settles within +-SETTLE_BAND_N of F_D_N ...
 SETTLE_BAND_N = 1.0
-#: ... within this time of first contact (s).
-SETTLE_WITHIN_S = 5.0
+#: ... within this time of first contact (s): the paper's "within approximately 4 s".
+SETTLE_WITHIN_S = 4.0
+#: Fig. 12: contact losses (1 ms) allowed per flow (m/s): the paper's figure shows none; a
+#: touch that leaves the pipe for a millisecond or two at the impact is allowed a few times
+#: (issue 17's acceptance).
+POINT_MAX_LOSSES = {0.0: 2, 0.5: 5, 1.0: 5}
 #: Fig. 9 shape: the flow-induced bias removed to within this (N) at 1.0 m/s.
 FORCE_EST_BIAS_MAX_N = 1.0
 #: Table II, point mode: readings within this of the true wall (mm).
@@ -127,58 +132,66 @@ def flow_key(f: float) -> str:
 
 # ----------------------------------------------------------------- documented disagreements
 
-#: Why the contact does not hold on the realistic plant (docs/paper/contact.md, "Loop analysis"):
-#: the drives' springs (reflected to the tip 2.7e4 N/m) are 28x softer than the pipe under the
-#: probe (7.6e5 N/m: wall, tip and holder in series), so the links are pinned on the pipe while
-#: the rotors wind the springs up; an output-side encoder count (13 um at the tip) is 10 N of
-#: contact force, so the position loop cannot see the force it makes; the first touch winds
-#: the force up to 40-130 N within 70 ms at a fixed X_c, the 50 N retraction lifts the probe
-#: and it bounces. With elasticity alone switched off the same run keeps contact (5 losses).
-#: A servo closed on the motor encoders instead (scenarios/paper/collocated/) bounces more with
-#: these gains and still at the first touch with tuned ones (docs/paper/contact.md, "Collocated
-#: servo"), so the scenarios keep the output-side wiring and these verdicts.
-_CONTACT = ("on the realistic plant the contact does not hold: the drives' springs (2.7e4 N/m "
-            "at the tip) pin the links on a pipe 28x stiffer, one encoder count is 10 N of "
-            "contact force, and the first touch winds the force up at a fixed X_c "
-            "(docs/paper/contact.md, Loop analysis); a servo on the motor encoders does not "
-            "hold it either (ibid., Collocated servo)")
+#: Why the contact force does not settle for good on the realistic plant (docs/paper/contact.md,
+#: "Why", every number measured by bench/servo_plant_evidence.py and switch-off runs): the
+#: servo drives hold the arm still in free space (6 um RMS at the tip, no retraction before the
+#: touch), but in contact the force hunts around F_d: the rotors stick on the gears' no-load
+#: running friction on the motor side (CHA manual, 2.8-8.0 N.m at the joints) and slip when the
+#: drives' velocity integrals and the law's integrators have wound past it.
+_HUNTING = ("in contact the force hunts around F_d by about +-1 N with a period of 1-3 s: the "
+            "rotors stick on the gears' no-load running friction (CHA manual: 2.8-8.0 N.m at the "
+            "joints) and slip when the drives' velocity integrals and the law's integrators have "
+            "wound past it; the same runs without that friction settle in 0.7 s with a 0.18 N "
+            "steady error, with it at 0.25x in 1.4 s with 0.36 N (docs/paper/contact.md, Why)")
+#: Why the path inspection bounces: sliding on the pipe under the drives' velocity integrals.
+_PATH = ("sliding along the pipe the probe chatters on and off the surface at about 28 Hz "
+         "(450-530 losses of 1-2 ms): the drives' velocity integrals, a stiff servo on the IK's "
+         "joint rates, against the sliding contact; without them (drive_velocity_integral_time "
+         "0) the path loses contact 27-33 times, but the point inspection bounces with these "
+         "gains (15-21 losses, 55 N) (docs/paper/contact.md, Path)")
+_PAPER_GAINS = ("with the paper's gains in SI the force loop is unstable against the pipe "
+                "(peaks of 70 N, 164-219 contact losses; its Kv term against a contact of "
+                "7.6e5 N/m, docs/paper/contact.md, The paper's gains)")
+_USDE = ("on the servo drives the disturbance estimate (USDE) takes the drives' own "
+         "velocity-loop torque for a disturbance and cancels part of it: CTC-USDE tracks worse "
+         "than CTC (0.50 vs 0.37 mm at 0 m/s), CTC-USDE-ST best (0.18 mm; implicit 0.11 mm) "
+         "(docs/paper/free_and_gauge.md)")
 
 #: Shape checks that fail on the realistic plant (every realism term on), by check key, with
 #: the cause and where it is documented. The report prints these next to the FAIL; the tests
 #: assert exactly these verdicts (FAIL here, PASS for every other check).
 KNOWN_FAILS: dict[str, str] = {
+    "table_i_order": _USDE,
+    "table_i_usde_improvement": _USDE,
+    "table_i_order_implicit": _USDE,
+    "table_i_order_paper_gains": _USDE,
     "table_i_flow_growth":
-        "CTC-USDE-ST's RMSE at 0.5 m/s (0.280 mm) is below that at 0 m/s (0.289 mm): the "
-        "differences the flow makes (10-20 um) are below the run-to-run spread of the "
-        "joints' stick-slip against the Stribeck breakaway (docs/paper/free_and_gauge.md)",
-    "table_i_order_paper_gains":
-        "the printed T1 = 2 N.m (proximal joints) is below the realistic breakaway friction "
-        "(1.5-2.2 N.m): those joints stick and slip, and CTC-USDE-ST (1.0-1.3 mm) is worse "
-        "than CTC-USDE (0.6-0.9 mm) (docs/paper/free_and_gauge.md)",
-    "fig12_settle": _CONTACT,
-    "fig12_no_loss": _CONTACT,
-    "fig12_peak_ratio": "both laws bounce on the pipe (traditional 88 N, proposed 66 N: a ratio of "
-                        "two failures, not the paper's comparison); " + _CONTACT,
-    "fig12_peak_ratio_implicit": "both laws bounce on the pipe, the proposed one higher; " + _CONTACT,
-    "fig12_settle_implicit": _CONTACT,
-    "fig12_no_loss_implicit": _CONTACT,
-    "fig12_peak_ratio_paper_gains":
-        "with the paper's gains in SI both laws are unstable against the pipe (force-loop "
-        "analysis: largest closed-loop pole 1.53 for the proposed law, 1.04 for the "
-        "traditional one); " + _CONTACT,
-    "fig12_settle_paper_gains": "unstable with the paper's gains in SI; " + _CONTACT,
-    "fig12_no_loss_paper_gains": "unstable with the paper's gains in SI; " + _CONTACT,
-    "fig15_no_loss_proposed": _CONTACT,
-    "fig15_peak_proposed": _CONTACT,
-    "fig15_no_loss_proposed_implicit": _CONTACT,
-    "fig15_peak_proposed_implicit": _CONTACT,
-    "fig15_no_loss_paper_gains_proposed": "unstable with the paper's gains in SI; " + _CONTACT,
-    "fig15_peak_paper_gains_proposed": "unstable with the paper's gains in SI; " + _CONTACT,
+        "CTC-USDE-ST's RMSE at 1.0 m/s (0.189 mm) is below that at 0.5 m/s (0.190 mm): the "
+        "differences the flow makes (10 um) are below the run-to-run spread of the joints' "
+        "stick-slip (docs/paper/free_and_gauge.md)",
+    "fig12_settle": _HUNTING,
+    "fig12_peak_ratio":
+        "with X_d on the surface the traditional law barely presses (10.9 N peak: its Kd = "
+        "1e6 N/m against the pipe), a ratio of 0.54; with X_d 0.3-1 mm inside the pipe it "
+        "peaks at 50-52 N (the 50 N retraction), 2.2-3.1x the proposed law, which ignores the "
+        "depth (docs/paper/contact.md, The traditional law)",
+    "fig12_peak_ratio_explicit":
+        "the printed law with X_d on the surface: traditional 17.5 N, proposed 17.1 N (ratio "
+        "1.02); the depth sweep is run with the scenarios' law (docs/paper/contact.md)",
+    "fig12_settle_explicit": "the printed (explicit) super-twisting chatters by its sampling and "
+                             "the force hunts with it: settled after 8.5-8.8 s, steady error "
+                             "1.2-1.7 N; " + _HUNTING,
+    "fig12_peak_ratio_paper_gains": _PAPER_GAINS,
+    "fig12_settle_paper_gains": _PAPER_GAINS,
+    "fig12_no_loss_paper_gains": _PAPER_GAINS,
+    "fig15_no_loss_proposed": _PATH,
+    "fig15_peak_proposed": "the chatter along the path peaks at 19.7-22.9 N (200 Hz sensor) "
+                           "against the paper's 22 N; " + _PATH,
+    "fig15_no_loss_proposed_explicit": _PATH,
+    "fig15_no_loss_paper_gains_proposed": _PAPER_GAINS + "; " + _PATH,
+    "fig15_peak_paper_gains_proposed": _PAPER_GAINS,
     "fig9_peak":
         "the estimate's bias is gone (0.13 N, 0.02 N) but the 5 % turbulence (an assumption, "
-        "not fitted) and the probe's vortex shedding swing the drag by +-1.5 N (-z) and "
-        "+-1.1 N (+x) at 1 m/s (docs/paper/free_and_gauge.md, Force estimation)",
-    "table_ii_point": "the gauge takes no reading: the probe bounces and is never settled for "
-                      "the gauge; " + _CONTACT,
-    "table_ii_path": "the gauge takes no reading: the probe bounces along the path; " + _CONTACT,
+        "not fitted) and the probe's vortex shedding swing the drag by +-1.3 N (-z) and "
+        "+-0.9 N (+x) at 1 m/s (docs/paper/free_and_gauge.md, Force estimation)",
 }

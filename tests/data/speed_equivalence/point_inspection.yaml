@@ -29,7 +29,9 @@ components:
                  Fd_delay: -1.0, depth: 0.0}
   adm:
     fmu: admittance
-    parameters: {law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
+    # (m_tool_T 0: the safety retraction on the estimate alone, as it was; issue 17 added the
+    # tool's inertial force to it)
+    parameters: {m_tool_T: 0.0, law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
                  Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
                  Kp: 120.0, Kv: 10.0, beta: 40000.0}
