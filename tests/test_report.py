@@ -166,17 +166,20 @@ def test_point_checks_and_calibration_metadata():
         "traditional_flow0.0": {peak: 30.0, settle: None, losses: 2.0},
         "proposed_flow0.0": {peak: 20.0, settle: 3.5, losses: 0.0},
         "proposed_flow0.5": {peak: 21.0, settle: 4.5, losses: 0.0},
-        "proposed_flow1.0": {peak: 22.0, settle: None, losses: 1.0}})
+        "proposed_flow1.0": {peak: 22.0, settle: None, losses: 6.0}})
     peak, settle, loss = checks.check_point(sr)
     assert peak.verdict == "PASS" and "ratio 1.50" in peak.detail
     assert settle.verdict == "FAIL" and "1.0 m/s: null s" in settle.detail
-    assert loss.verdict == "FAIL" and "1.0 m/s: 1" in loss.detail
+    # at most 2 losses at 0 m/s and 5 at 0.5 and 1 m/s: 6 at 1 m/s fails, 5 passes
+    assert loss.verdict == "FAIL" and "1.0 m/s: 6" in loss.detail
+    sr.variants["proposed_flow1.0"].metrics[losses] = 5.0
+    assert checks.check_point(sr)[2].verdict == "PASS"
     sr.variants["proposed_flow1.0"].error = "fmi2DoStep failed"
     by_req = {c.requirement: c for c in checks.shape_checks({"point_inspection": sr})}
     assert by_req[settle.requirement].verdict == "ERROR"  # not a finding: the run broke
     assert by_req[peak.requirement].verdict == "PASS"
     # the same ratio with the proposed law bouncing too compares two failures
-    sr.variants["proposed_flow0.0"].metrics[losses] = 4.0
+    sr.variants["proposed_flow0.0"].metrics[losses] = 4.0  # more than the 2 allowed
     peak = checks.check_point(sr)[0]
     assert peak.verdict == "FAIL" and "ratio 1.50" in peak.detail
     assert "loses contact 4 times" in peak.detail

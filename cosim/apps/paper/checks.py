@@ -143,7 +143,7 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
               f"(200 Hz sensor force){suffix}", props),
              (f"fig12_no_loss{tag}", f"Fig. 12b: contact kept in point inspection, at most "
               + ", ".join(f"{n} losses at {flow_key(f)}" for f, n in POINT_MAX_LOSSES.items())
-              + f" m/s, counted at 1 ms (proposed){suffix}", props)]
+              + " m/s, counted at 1 ms (proposed)" + suffix, props)]
     if missing(sr):
         return _not_run(sr, "point_inspection", items)
     t, p = sr.metric(trad, peak_m), sr.metric(prop0, peak_m)

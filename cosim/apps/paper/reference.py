@@ -132,17 +132,16 @@ def flow_key(f: float) -> str:
 
 # ----------------------------------------------------------------- documented disagreements
 
-#: Why the contact force does not settle for good on the realistic plant (docs/paper/contact.md,
-#: "Why", every number measured by bench/servo_plant_evidence.py and switch-off runs): the
-#: servo drives hold the arm still in free space (6 um RMS at the tip, no retraction before the
-#: touch), but in contact the force hunts around F_d: the rotors stick on the gears' no-load
-#: running friction on the motor side (CHA manual, 2.8-8.0 N.m at the joints) and slip when the
-#: drives' velocity integrals and the law's integrators have wound past it.
-_HUNTING = ("in contact the force hunts around F_d by about +-1 N with a period of 1-3 s: the "
-            "rotors stick on the gears' no-load running friction (CHA manual: 2.8-8.0 N.m at the "
-            "joints) and slip when the drives' velocity integrals and the law's integrators have "
-            "wound past it; the same runs without that friction settle in 0.7 s with a 0.18 N "
-            "steady error, with it at 0.25x in 1.4 s with 0.36 N (docs/paper/contact.md, Why)")
+#: Why the contact force does not settle for good at 0.5 and 1 m/s on the realistic plant
+#: (docs/paper/contact.md, "Why": 6 held-out seeds per case, each cause switched off alone):
+#: the servo drives hold the arm still in free space (6 um RMS at the tip, no retraction
+#: before the touch) and at 0 m/s the force settles (median 2.3 s, steady error 0.36 N); the
+#: probe's vortex shedding then shakes it by about +-1 N.
+_HUNTING = ("at 0.5 and 1 m/s the probe's vortex shedding (lift 0.19 / 0.78 N RMS at 3.3 / "
+            "6.7 Hz) shakes the contact force by about +-1 N: median settle 5.6 / 8.7 s over 6 "
+            "held-out seeds, 0.8 / 2.2 s with the shedding alone switched off (steady error "
+            "0.62 / 0.91 N -> 0.34 / 0.33 N); at 0 m/s it settles (median 2.3 s) "
+            "(docs/paper/contact.md, Why)")
 #: Why the path inspection bounces: sliding on the pipe under the drives' velocity integrals.
 _PATH = ("sliding along the pipe the probe chatters on and off the surface at about 28 Hz "
          "(450-530 losses of 1-2 ms): the drives' velocity integrals, a stiff servo on the IK's "
