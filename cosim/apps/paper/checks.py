@@ -141,7 +141,7 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
              (f"fig12_settle{tag}", f"Fig. 12b: proposed settles within +-{SETTLE_BAND_N:g} N "
               f"of {F_D_N:g} N within {SETTLE_WITHIN_S:g} s of first contact at every flow "
               f"(200 Hz sensor force){suffix}", props),
-             (f"fig12_no_loss{tag}", f"Fig. 12b: contact kept in point inspection, at most "
+             (f"fig12_no_loss{tag}", "Fig. 12b: contact kept in point inspection, at most "
               + ", ".join(f"{n} losses at {flow_key(f)}" for f, n in POINT_MAX_LOSSES.items())
               + " m/s, counted at 1 ms (proposed)" + suffix, props)]
     if missing(sr):
