@@ -274,6 +274,8 @@ def convergence(res, kind, label, f, say):
                   "settle_time_sensor200Hz_s", "peak_force_true_N"):
             a, b = base["metrics"][k], r["metrics"][k]
             rel = abs(b - a) / abs(a) if a and b is not None else None
+            if a is None and b is None:  # never settled either way: unchanged
+                rel = 0.0
             worst = max(worst, rel if rel is not None else np.inf)
             parts.append(f"{k.split('_')[0]} {fmt(a)} -> {fmt(b)}"
                          + (f" ({100 * rel:.1f} %)" if rel is not None else ""))
