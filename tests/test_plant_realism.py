@@ -323,29 +323,18 @@ def test_elasticity_is_a_resonance_at_the_two_mass_frequency(fmu, mj):
     """torque_source: j1 turns about the vertical: a torque pulse sets link and motor swinging
     against the harmonic drive at w^2 = K (1 / J_m + 1 / J_link), J_link from MuJoCo without
     the armature."""
-    q0 = pm.home_q0()
     j_link = j1_link_inertia(mj)
     k, jm = rl.JOINT_STIFFNESS[0], rl.MOTOR_INERTIA[0]
     f_expected = math.sqrt(k * (1 / jm + 1 / j_link)) / (2 * math.pi)
-    hold = hold_torque(q0, rho=0.0)
     params = {**FREE, **IN_AIR, **only("realism_elasticity", preset="torque_source"),
               "physics_dt": 1e-4, "n_substeps": 10}
+    out, t, f, _, amplitude = ringing(fmu, params, 40.0, mj)
+    assert f == pytest.approx(f_expected, rel=0.03)
+    assert amplitude > 1e-3  # a real oscillation
+    hold = hold_torque(pm.home_q0(), rho=0.0)
     pulse = [hold + np.array([40.0, 0, 0, 0, 0, 0])] * 30 + [hold] * 400
-    out = run(fmu, params, pulse)["qd"][30:, 0]
-    t = 0.001 * np.arange(len(out))
-
-    def model(t, a, decay, w, phase, c0, c1):  # a damped oscillation on a linear drift
-        return a * np.exp(-decay * t) * np.sin(w * t + phase) + c0 + c1 * t
-
-    freq = np.fft.rfftfreq(len(out), 0.001)
-    spectrum = np.abs(np.fft.rfft(out - np.polyval(np.polyfit(t, out, 2), t)))
-    peak = freq[np.argmax(np.where(freq > 5.0, spectrum, 0.0))]  # above the slow drift
-    popt, _ = optimize.curve_fit(model, t, out, maxfev=20000,
-                                 p0=[0.1, 5.0, 2 * math.pi * peak, 0.0, out.mean(), 0.0])
-    assert abs(popt[2]) / (2 * math.pi) == pytest.approx(f_expected, rel=0.03)
-    assert abs(popt[0]) > 1e-3  # a real oscillation
     rigid = run(fmu, {**FREE, **IN_AIR, "physics_dt": 1e-4, "n_substeps": 10}, pulse)["qd"][30:, 0]
-    band = np.abs(freq - f_expected) < 0.2 * f_expected
+    band = np.abs(np.fft.rfftfreq(len(out), 0.001) - f_expected) < 0.2 * f_expected
 
     def at_resonance(x):
         return np.abs(np.fft.rfft(x - np.polyval(np.polyfit(t, x, 2), t)))[band].max()
