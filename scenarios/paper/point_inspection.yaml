@@ -3,17 +3,18 @@ description: >
   Paper Sec. V-D, Figs. 12-13: approach the top of a 40 cm pipe (stainless steel, 2.8 mm wall),
   make contact and press with 10 N along z of {B}. Traditional admittance (eq. 3) against the
   proposed variable admittance with adaptive feedback (eqs. 21-24), on the CTC-USDE-ST inner loop
-  (eq. 20; the printed explicit super-twisting, and its implicit discretisation in the
-  *_implicit variants), at current speeds of 0.0, 0.5 and 1.0 m/s along -y of {B} (5 %
+  (eq. 20, the super-twisting discretised by implicit Euler; the printed explicit one in the
+  *_explicit_* variants), at current speeds of 0.0, 0.5 and 1.0 m/s along -y of {B} (5 %
   turbulence). X_d ends on the pipe surface for both laws (task depth 0); the report sweeps a
   surface-planning error (depth) separately. Every block runs at 1 ms, the flow at 10 ms; the
   recording is at 1 ms, and the contact metrics are given twice: on the true contact force
   (*_true_*) and on that force as a 200 Hz F/T sensor with a 50 Hz anti-aliasing filter would
   report it (*_sensor200Hz_*). Contact losses are counted at 1 ms.
   Gains: the paper's printed values in SI are the paper_gains_* variants. The other variants
-  read the translational Md, Bd, Kd per millimetre (x1000: 1e4 kg, 4e5 N.s/m, 1e6 N/m; beta =
-  4e4 s/m, the paper gives none) and raise the inner loop's ST gains (T1 = 40, 40, 40, 3, 3, 3;
-  T2 = 48, 48, 48, 6, 6, 6; k = 0.1 s); why, and what the loop analysis says: docs/paper/contact.md.
+  read the paper's x, y and rotational Md, Bd, Kd per millimetre (x1000) and take the force
+  axis (Md_z, Bd_z, Kp, Kv, beta) and the inner loop (T1, T2, k) from the tuning on this plant
+  (scenarios/tuning/point_gains.tune.yaml); the plant's drives run in CSV with the IK's joint
+  rates as their velocity reference; what each does and why: docs/paper/contact.md.
   F_d ramps over the last second of the contact move, so the force law is active at the touch.
 stop_time: 14.0
 step: 0.001
