@@ -94,8 +94,14 @@ def test_srt_without_faults_is_within_tolerance_of_the_in_process_run(built, tmp
     0.5 N, settling time within 0.25 s, contact losses within one of the in-process run's (the
     first touch bounces for 1-2 ms, and one late input can split that bounce in two). On the
     ideal plant: the realistic plant's contact bounces (docs/paper/contact.md), so any two runs
-    of it that differ by one late input part by far more than the link's own effect."""
-    ideal = ("--set", "plant.preset=ideal")
+    of it that differ by one late input part by far more than the link's own effect; with the
+    gains these bounds were measured with (the per-millimetre admittance, T1 = 40 / 3 N.m, the
+    printed law), whose touch on the ideal plant is the one described."""
+    gains = ["adm.Md=[10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0]",
+             "adm.Bd=[400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0]", "adm.Kp=120.0",
+             "adm.Kv=10.0", "adm.beta=40000.0", "pos.T1=[40.0, 40.0, 40.0, 3.0, 3.0, 3.0]",
+             "pos.T2=[48.0, 48.0, 48.0, 6.0, 6.0, 6.0]", "pos.k=0.1", "pos.control_law=ctc_usde_st"]
+    ideal = ("--set", "plant.preset=ideal", *[a for g in gains for a in ("--set", g)])
     _, ref = in_process(tmp_path, 6.0, *ideal)
     proc, run_dir, report = bench(tmp_path / "srt", 6.0, *ideal)
     assert proc.returncode == 0, proc.stderr
