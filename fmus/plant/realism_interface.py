@@ -29,7 +29,7 @@ TERMS = {
     "realism_joint_sampling": "q and q_motor sampled every joint_sample_period with one sample "
                               "of delay, qd and qd_motor by filtered differentiation of the "
                               "samples, pose outputs computed from q and qd",
-    "realism_command_delay": "tau applied command_delay later",
+    "realism_command_delay": "tau (realistic: and qd_ref, q_ref) applied command_delay later",
     "realism_torque_loop": "the drive's torque (current) loop (torque_bandwidth, "
                            "torque_loop_order)",
     "realism_elasticity": "harmonic-drive compliance between motor and link (realistic: "
