@@ -21,21 +21,33 @@ REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
                     "plant_ideal_reference.npz")
 
 
-def test_ideal_preset_replays_the_reference_bit_for_bit(built_fmus):
-    if str(REFERENCE["mujoco"]) != mujoco.__version__:
-        pytest.skip(f"reference made with mujoco {REFERENCE['mujoco']}, this is "
+def same_mujoco_or_skip(reference) -> None:
+    """Bit-identical results need the MuJoCo the reference was made with (pinned in
+    pyproject.toml, so this skips only where the pin was moved without the references)."""
+    if str(reference["mujoco"]) != mujoco.__version__:
+        pytest.skip(f"reference made with mujoco {reference['mujoco']}, this is "
                     f"{mujoco.__version__}: bit-identical results need the same library")
+
+
+def assert_replayed(rows, names, reference, every: int, failure: str) -> None:
+    """The replay's outputs hash to the reference's; else say where q first departs."""
+    if digest(rows) == str(reference["sha256"]):
+        return
+    q = rows[::every, [names.index(f"q[{i}]") for i in range(1, 7)]]
+    bad = np.flatnonzero(np.any(q != reference["q"], axis=1))
+    where = f"q first differs at t = {bad[0] * every * 1e-3:.3f} s" if bad.size else \
+        "q equal every 10 ms; another output differs"
+    pytest.fail(f"{failure}: {where}")
+
+
+def test_ideal_preset_replays_the_reference_bit_for_bit(built_fmus):
+    same_mujoco_or_skip(REFERENCE)
     every = int(REFERENCE["current_every"])
     current = np.repeat(REFERENCE["v_current_B"], every, axis=0)
     rows, names = replay(built_fmus["plant"], REFERENCE["tau"], current,
                          ints={"preset": PRESETS["ideal"]})
     assert names == [RENAMED.get(n, n) for n in REFERENCE["names"]]
-    if digest(rows) != str(REFERENCE["sha256"]):
-        q = rows[::every, [names.index(f"q[{i}]") for i in range(1, 7)]]
-        bad = np.flatnonzero(np.any(q != REFERENCE["q"], axis=1))
-        where = f"q first differs at t = {bad[0] * every * 1e-3:.3f} s" if bad.size else \
-            "q equal every 10 ms; another output differs"
-        pytest.fail(f"the ideal plant is not today's plant: {where}")
+    assert_replayed(rows, names, REFERENCE, every, "the ideal plant is not today's plant")
     # the reference covers the contact: the force control ran against the pipe
     assert REFERENCE["contact_force_n"].max() > 10.0
 
@@ -50,17 +62,12 @@ def test_torque_source_preset_is_the_realistic_plant_before_the_servo_drives(bui
     from data.make_plant_torque_source_reference import OUTPUTS
     from data.make_plant_ideal_reference import replay_outputs
 
-    if str(TORQUE_SOURCE["mujoco"]) != mujoco.__version__:
-        pytest.skip(f"reference made with mujoco {TORQUE_SOURCE['mujoco']}")
+    same_mujoco_or_skip(TORQUE_SOURCE)
     every = int(REFERENCE["current_every"])
     current = np.repeat(REFERENCE["v_current_B"], every, axis=0)
     rows, names = replay_outputs(built_fmus["plant"], REFERENCE["tau"], current, OUTPUTS,
                                  ints={"preset": PRESETS["torque_source"]})
     assert names == list(TORQUE_SOURCE["names"])
-    if digest(rows) != str(TORQUE_SOURCE["sha256"]):
-        q = rows[::every, [names.index(f"q[{i}]") for i in range(1, 7)]]
-        bad = np.flatnonzero(np.any(q != TORQUE_SOURCE["q"], axis=1))
-        where = f"q first differs at t = {bad[0] * every * 1e-3:.3f} s" if bad.size else \
-            "q equal every 10 ms; another output differs"
-        pytest.fail(f"preset torque_source is not the plant before the servo drives: {where}")
+    assert_replayed(rows, names, TORQUE_SOURCE, every,
+                    "preset torque_source is not the plant before the servo drives")
     assert TORQUE_SOURCE["contact_normal_force"].max() > 10.0
