@@ -1,8 +1,8 @@
 """Every number of issue 17's acceptance on the realistic plant with its servo drives: free space
 before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1 m/s), the same
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
-Fig. 12a (both laws, and the depth sweep), the path inspection, Table II, the paper's printed
-gains, and the convergence of the drives' integration (drive period and physics step halved).
+Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
+``pathwhy``), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved).
 
 Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
 runs are the paper scenarios as shipped (scenarios/paper/), varied with --set only; metrics are
@@ -50,6 +50,9 @@ TARGET = {"vibration_um": 20.0, "torque_std_Nm": 5.0, "losses": {"0.0": 2, "0.5"
 KV = "plant.drive_velocity_gain"
 #: the plant without its dry friction (for the convergence check): no motor-side friction, no
 #: Stribeck at the output (its viscous part stays), and not the MJCF's Coulomb either
+#: the path inspection's suspects (section "Why" of docs/paper/contact.md)
+LATENCIES_OFF = ["plant.realism_joint_sampling=false", "plant.realism_command_delay=false"]
+ST_ARM_03 = ["pos.T1=[15.2,15.2,15.2,0.773,0.773,0.773]", "pos.T2=[13.3,13.3,13.3,1.49,1.49,1.49]"]
 SMOOTH = ["plant.realism_motor_friction=false", "plant.friction_coulomb=0.0",
           "plant.friction_breakaway=0.0"]
 
@@ -120,6 +123,15 @@ def jobs(only: set[str]) -> list:
         out += [(("paper", "traditional"), POINT, "paper_gains_traditional_flow0.0", [])]
     if "path" in only:
         out += [(("path", f), PATH, f"proposed_flow{f}", []) for f in FLOWS]
+    if "pathwhy" in only:
+        # the path's chatter, each suspect switched alone (shown, not judged): the latencies of
+        # the joint readings and of the command off; the arm's super-twisting gains at 0.3x,
+        # on the path and on the point inspection (what they cost there)
+        out += [(("pathwhy", "no joint sampling, no command delay", "0.0"), PATH,
+                 "proposed_flow0.0", LATENCIES_OFF)]
+        for f in FLOWS:
+            out += [(("pathwhy", "arm T1, T2 x 0.3", f), PATH, f"proposed_flow{f}", ST_ARM_03),
+                    (("pointwhy", "arm T1, T2 x 0.3", f), POINT, f"proposed_flow{f}", ST_ARM_03)]
     if "thickness" in only:
         from cosim.scenario import load_scenario
         names = [v for v in load_scenario(THICKNESS).variants if "ideal" not in v]
@@ -148,14 +160,25 @@ def ok(flag: bool) -> str:
     return "PASS" if flag else "FAIL"
 
 
+def losses_within(m: dict, limit: float) -> bool:
+    """Both counts within the limit: the true contact at 1 ms and the 200 Hz sensor's."""
+    return all(m.get(k) is not None and m[k] <= limit
+               for k in ("contact_losses", "contact_losses_sensor200Hz"))
+
+
+def losses_text(m: dict) -> str:
+    return (f"losses {fmt(m['contact_losses'], 0)} at 1 ms / "
+            f"{fmt(m.get('contact_losses_sensor200Hz'), 0)} on the sensor")
+
+
 def point_line(m: dict, flow: str) -> tuple[str, bool]:
-    losses, peak = m["contact_losses"], m["peak_force_sensor200Hz_N"]
+    peak = m["peak_force_sensor200Hz_N"]
     settle, steady = m["settle_time_sensor200Hz_s"], m["steady_error_sensor200Hz_N"]
-    good = (losses is not None and losses <= TARGET["losses"][flow]
+    good = (losses_within(m, TARGET["losses"][flow])
             and peak is not None and peak <= TARGET["peak_N"]
             and settle is not None and settle <= TARGET["settle_s"]
             and steady is not None and steady <= TARGET["steady_N"][flow])
-    return (f"losses {fmt(losses, 0)} (<= {TARGET['losses'][flow]}), peak {fmt(peak)} N "
+    return (f"{losses_text(m)} (<= {TARGET['losses'][flow]}), peak {fmt(peak)} N "
             f"(<= {TARGET['peak_N']}), settled {fmt(settle)} s (<= {TARGET['settle_s']}), "
             f"steady {fmt(steady)} N (<= {TARGET['steady_N'][flow]}); true peak "
             f"{fmt(m['peak_force_true_N'])} N"), good
@@ -203,14 +226,13 @@ def report(res: dict) -> dict:
         ratio = (t["peak_force_sensor200Hz_N"] / p["peak_force_sensor200Hz_N"]
                  if t["peak_force_sensor200Hz_N"] and p["peak_force_sensor200Hz_N"] else None)
         say("Fig. 12a, X_d on the surface",
-            f"traditional: losses {fmt(t['contact_losses'], 0)}, peak "
+            f"traditional: {losses_text(t)}, peak "
             f"{fmt(t['peak_force_sensor200Hz_N'])} N, steady {fmt(t['steady_error_sensor200Hz_N'])} N; "
-            f"proposed: losses {fmt(p['contact_losses'], 0)}, peak "
+            f"proposed: {losses_text(p)}, peak "
             f"{fmt(p['peak_force_sensor200Hz_N'])} N, steady {fmt(p['steady_error_sensor200Hz_N'])} N; "
             f"ratio {fmt(ratio)} (>= {TARGET['peak_ratio']}, paper 1.45)",
             ratio is not None and ratio >= TARGET["peak_ratio"]
-            and t["contact_losses"] <= TARGET["fig12_losses"]
-            and p["contact_losses"] <= TARGET["fig12_losses"]
+            and losses_within(t, TARGET["fig12_losses"]) and losses_within(p, TARGET["fig12_losses"])
             and p["steady_error_sensor200Hz_N"] < t["steady_error_sensor200Hz_N"])
         for d in (0.0003, 0.0005, 0.001):
             tt = res.get(("fig12", "traditional", d))
@@ -239,13 +261,22 @@ def report(res: dict) -> dict:
         if ("path", f) in res:
             m = res[("path", f)]["metrics"]
             rms = m["force_rms_error_sensor200Hz_N"] or [None] * 3
-            good = (m["contact_losses"] is not None and m["contact_losses"] <= TARGET["path_losses"]
+            good = (losses_within(m, TARGET["path_losses"])
                     and all(x is not None and x <= TARGET["path_rms_N"] for x in rms)
                     and m["path_rmse_mm"] is not None and m["path_rmse_mm"] <= TARGET["path_rmse_mm"])
             say(f"path inspection {f} m/s",
-                f"losses {fmt(m['contact_losses'], 0)} (<= {TARGET['path_losses']}), RMS force error "
+                f"{losses_text(m)} (<= {TARGET['path_losses']}), RMS force error "
                 f"per segment {' / '.join(fmt(x) for x in rms)} N (<= {TARGET['path_rms_N']:g}), "
                 f"path RMSE {fmt(m['path_rmse_mm'], 3)} mm (<= {TARGET['path_rmse_mm']:g})", good)
+    for key in sorted(k for k in res if k[0] in ("pathwhy", "pointwhy")):
+        m = res[key]["metrics"]
+        if key[0] == "pathwhy":
+            rms = m["force_rms_error_sensor200Hz_N"] or [None] * 3
+            text = (f"{losses_text(m)}, RMS force error per segment "
+                    f"{' / '.join(fmt(x) for x in rms)} N")
+        else:
+            text, _ = point_line(m, key[2])
+        say(f"{'path' if key[0] == 'pathwhy' else 'point'}, {key[1]}, {key[2]} m/s", text)
     th = {k[1]: v["metrics"] for k, v in res.items() if k[0] == "thickness"}
     for name, m in th.items():
         tol = TARGET["thickness_mm"]

@@ -9,9 +9,9 @@ recording automatically. A metric that cannot be computed (e.g. the signal never
 Types: final, max, min, max_abs, mean, half_range (half peak-to-peak), rms, rms_error (signal - reference), rmse_vector
 (Euclidean norm of signals - references, RMS over time), settle_time (time after which
 |signal - target| <= band for good), contact_settle_time (the same, counted from the first
-sample where ``contact`` > 0.5), falls (times ``signal`` drops from > 0.5 to <= 0.5 after it
-first rose), sampled (``stat`` = min/max/mean/count of ``signal`` at the samples where
-``when`` > 0.5), rmse_axes (like rmse_vector, one RMS per axis: a list).
+sample where ``contact`` > 0.5), falls (times ``signal`` drops from > ``threshold`` to
+<= ``threshold`` after it first rose above it; ``threshold`` 0.5 unless given, for a 0/1
+flag), sampled (``stat`` = min/max/mean/count of ``signal`` at the samples where ``when`` > 0.5), rmse_axes (like rmse_vector, one RMS per axis: a list).
 Any metric given ``windows: [[t0, t1], ...]`` instead of from/to is a list, one value per
 window (e.g. per path segment).
 
@@ -134,7 +134,7 @@ def _contact_settle_time(rec, body):
 
 
 def _falls(rec, body):
-    x = _sig(rec, body)[_window(rec, body)] > 0.5
+    x = _sig(rec, body)[_window(rec, body)] > float(body.get("threshold", 0.5))
     rises = np.nonzero(x)[0]
     if rises.size == 0:
         return 0.0
@@ -238,7 +238,7 @@ METRICS = {
     "sampled": (_sampled, ("signal", "when")),
 }
 OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat", "windows",
-            "sensor_rate_hz", "sensor_cutoff_hz")
+            "sensor_rate_hz", "sensor_cutoff_hz", "threshold")
 
 
 def signals_of(body: dict) -> list[str]:
@@ -268,6 +268,10 @@ def check_metric(body: dict, models: dict) -> list[str]:
                 or len(body["signals"]) != len(body["references"]):
             problems.append("signals and references must be lists of the same length")
     problems += _sensor_problems(body)
+    if "threshold" in body and body["type"] != "falls":
+        problems.append("threshold is an option of falls only")
+    elif "threshold" in body and not _finite(body["threshold"]):
+        problems.append(f"threshold {body['threshold']!r} must be a number")
     if body.get("stat", "mean") not in ("min", "max", "mean", "std", "count"):
         problems.append(f"stat {body['stat']!r} is not one of min, max, mean, std, count")
     for s in signals_of(body):
@@ -275,6 +279,13 @@ def check_metric(body: dict, models: dict) -> list[str]:
         if comp not in models or var not in models[comp].variables:
             problems.append(f"signal {s!r} is not a scalar variable of a component")
     return problems
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(float(value))
+    except (TypeError, ValueError):
+        return False
 
 
 def _positive(value) -> float | None:

@@ -47,6 +47,31 @@ def test_contact_metrics():
     assert m["losses"] == 1.0 and m["never"] is None
 
 
+def test_falls_below_a_force_threshold_as_a_sensor_sees_them():
+    """threshold: a contact loss read off a force (drops from above to at or below it); with
+    a sensor view a one-sample dip is smoothed away while a sustained one still counts."""
+    t = np.arange(0.0, 1.0, 0.001)
+    force = np.full(t.size, 10.0)
+    force[300] = 0.0                     # one 1 ms dip: a real 200 Hz sensor cannot see it
+    force[600:640] = 0.0                 # 40 ms off the pipe: it can
+    rec = make(time=t, **{"p.f": force})
+    body = {"type": "falls", "signal": "p.f", "threshold": 1.0}
+    m = compute({"true": body, "sensed": {**body, "sensor_rate_hz": 200.0},
+                 "never_above": {**body, "threshold": 20.0}}, rec)
+    assert m["true"] == 2.0 and m["sensed"] == 1.0 and m["never_above"] == 0.0
+
+
+def test_threshold_is_checked():
+    from cosim.metrics import check_metric
+
+    models = {"p": type("M", (), {"variables": {"f": None}})()}
+    bad = check_metric({"type": "falls", "signal": "p.f", "threshold": "high"}, models)
+    assert any("threshold 'high' must be a number" in p for p in bad)
+    assert any("falls only" in p
+               for p in check_metric({"type": "max", "signal": "p.f", "threshold": 1}, models))
+    assert check_metric({"type": "falls", "signal": "p.f", "threshold": 1.0}, models) == []
+
+
 def test_vector_rmse_and_sampled_statistics():
     t = np.arange(4) * 1.0
     rec = make(time=t, **{"a.x": [0, 0, 0, 0], "a.y": [3, 3, 3, 3], "b.x": [4, 4, 4, 4],

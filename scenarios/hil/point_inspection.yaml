@@ -104,6 +104,10 @@ metrics:
   steady_error_sensor200Hz_N: {type: rms_error, signal: plant.contact_normal_force,
                                reference: 10.0, last: 2.0, sensor_rate_hz: 200.0}
   contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+  # the losses an operator sees: the 200 Hz sensor's normal force falling to 1 N (a tenth of
+  # F_d; assumed) or below; dips of a few ms, which the 1 ms count above takes in, it smooths away
+  contact_losses_sensor200Hz: {type: falls, signal: plant.contact_normal_force, threshold: 1.0,
+                               sensor_rate_hz: 200.0}
 variants:
   traditional_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0}
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}

@@ -114,6 +114,10 @@ metrics:
                  references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],
                  from: 10.5, to: 28.0, scale: 1000.0}
   contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+  # the losses an operator sees: the 200 Hz sensor's normal force falling to 1 N (a tenth of
+  # F_d; assumed) or below; dips of a few ms, which the 1 ms count above takes in, it smooths away
+  contact_losses_sensor200Hz: {type: falls, signal: plant.contact_normal_force, threshold: 1.0,
+                               sensor_rate_hz: 200.0}
 variants:
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
   proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}

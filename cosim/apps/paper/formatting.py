@@ -20,7 +20,7 @@ def fmt(x, digits: int = 2) -> str:
 
 #: decimals used for each metric name in paper.md (default 2)
 DIGITS = {"rmse_mm": 3, "min_mm": 3, "max_mm": 3, "mean_mm": 3, "true_mm": 3, "n_valid": 0,
-          "contact_losses": 0, "path_rmse_mm": 3}
+          "contact_losses": 0, "contact_losses_sensor200Hz": 0, "path_rmse_mm": 3}
 
 
 def fmt_metric(name: str, x) -> str:

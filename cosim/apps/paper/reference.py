@@ -142,12 +142,13 @@ _HUNTING = ("at 0.5 and 1 m/s the probe's vortex shedding (lift 0.19 / 0.78 N RM
             "held-out seeds, 0.8 / 2.2 s with the shedding alone switched off (steady error "
             "0.62 / 0.91 N -> 0.34 / 0.33 N); at 0 m/s it settles (median 2.3 s) "
             "(docs/paper/contact.md, Why)")
-#: Why the path inspection bounces: sliding on the pipe under the drives' velocity integrals.
-_PATH = ("sliding along the pipe the probe chatters on and off the surface at about 28 Hz "
-         "(450-530 losses of 1-2 ms): the drives' velocity integrals, a stiff servo on the IK's "
-         "joint rates, against the sliding contact; without them (drive_velocity_integral_time "
-         "0) the path loses contact 27-33 times, but the point inspection bounces with these "
-         "gains (15-21 losses, 55 N) (docs/paper/contact.md, Path)")
+#: Why the path inspection bounces: the inner loop's super-twisting on late joint readings.
+_PATH = ("sliding along the pipe the sensor force swings 7-17 N at about 50 Hz (36-48 drops to "
+         "1 N on the 200 Hz sensor, 450-470 losses of 1-2 ms): the arm's super-twisting gains "
+         "acting on joint readings that arrive late (joint sampling, command delay); without "
+         "those two latencies, or with the arm's T1, T2 at 0.3x, no drop reaches the sensor, "
+         "but the lower gains settle later against the shedding at 0.5 m/s "
+         "(docs/paper/contact.md, Why)")
 _PAPER_GAINS = ("with the paper's gains in SI the force loop is unstable against the pipe "
                 "(peaks of 70 N, 164-219 contact losses; its Kv term against a contact of "
                 "7.6e5 N/m, docs/paper/contact.md, The paper's gains)")

@@ -115,6 +115,10 @@ metrics:
   n_valid: {type: sampled, signal: gauge.thickness_mm, when: gauge.new_reading, stat: count, from: 7.5125}
   true_mm: {type: final, signal: plant.pipe_wall_thickness, scale: 1000.0}
   contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+  # the losses an operator sees: the 200 Hz sensor's normal force falling to 1 N (a tenth of
+  # F_d; assumed) or below; dips of a few ms, which the 1 ms count above takes in, it smooths away
+  contact_losses_sensor200Hz: {type: falls, signal: plant.contact_normal_force, threshold: 1.0,
+                               sensor_rate_hz: 200.0}
 variants:
   ss1.8_point:
     plant.pipe_material: steel_1_8mm
