@@ -232,7 +232,7 @@ def _cmd_sweep(args) -> int:
         res = sweep(args.scenario, points, out, variant=args.variant, sets=args.set,
                     workers=args.workers, scheduler=args.scheduler,
                     progress=not args.no_progress, stop=args.stop,
-                    keep_recordings=not args.no_recordings)
+                    keep_recordings=not args.no_recordings, force=args.force)
     except KeyboardInterrupt:
         print(f"interrupted: finished runs kept in {out} (runs.sqlite, sweep.csv); run the "
               "same command to go on", file=sys.stderr)
@@ -282,7 +282,8 @@ def _sweep_campaign(args) -> int:
         tag = hashlib.sha256(Path(args.study).read_bytes()).hexdigest()[:10]
         out = project_root() / "results" / f"{Path(args.study).stem}-campaign-{tag}"
     try:
-        res, summary = campaign(sp, out, args.workers, args.scheduler, not args.no_progress)
+        res, summary = campaign(sp, out, args.workers, args.scheduler, not args.no_progress,
+                                force=args.force)
     except KeyboardInterrupt:
         print(f"interrupted: finished runs kept in {out}; run the same command to go on",
               file=sys.stderr)
@@ -312,7 +313,7 @@ def _cmd_tune(args) -> int:
     try:
         res = tune(sp, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler,
                    sampler=args.sampler, progress=not args.no_progress,
-                   validate=not args.no_validation)
+                   validate=not args.no_validation, force=args.force)
     except KeyboardInterrupt:
         print(f"interrupted: the study and the finished runs are kept in {out}; run the same "
               "command to go on", file=sys.stderr)
@@ -518,6 +519,9 @@ def make_parser() -> argparse.ArgumentParser:
     _add_cluster_arguments(w)
     w.add_argument("--out", help="study folder (default: results/<name>-sweep-<hash of the "
                    "command>, so that the same command resumes)")
+    w.add_argument("--force", action="store_true",
+                   help="an --out holding a study of another problem: move it aside "
+                   "(superseded-<time>/) and start afresh")
     w.add_argument("--no-recordings", action="store_true",
                    help="keep only the store and sweep.csv, no recording per point")
     w.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -532,6 +536,9 @@ def make_parser() -> argparse.ArgumentParser:
     _add_cluster_arguments(t)
     t.add_argument("--out", help="study folder (default: results/<file>-tune-<hash>; the "
                    "same folder resumes)")
+    t.add_argument("--force", action="store_true",
+                   help="an --out holding a study of another problem: move it aside "
+                   "(superseded-<time>/) and start afresh")
     t.add_argument("--no-validation", action="store_true",
                    help="skip the held-out validation runs")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -96,20 +96,21 @@ def test_a_killed_tuning_asks_its_running_trials_again(built_fmus, tmp_path):
 
     built_fmus["msd_plant"], built_fmus["pid"]
     study = tmp_path / "msd.tune.yaml"
-    study.write_text(MSD_STUDY.replace("trials: 6", "trials: 2"))
+    study.write_text(MSD_STUDY.replace("trials: 6", "trials: 3"))
     out = tmp_path / "out"
-    out.mkdir()
-    s = optuna.create_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}")
+    argv = ["tune", str(study), "--out", str(out), "--workers", "1", "--no-progress",
+            "--no-validation"]
+    assert main(argv + ["--trials", "1"]) == 0
+    s = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}")
     t = s.ask({"ctrl.kp": optuna.distributions.FloatDistribution(50, 2000, log=True),
                "ctrl.kd": optuna.distributions.FloatDistribution(5, 200, log=True)})
     kp = t.params["ctrl.kp"]  # left RUNNING, as a killed session leaves it
-    assert main(["tune", str(study), "--out", str(out), "--workers", "1", "--no-progress",
-                 "--no-validation"]) == 0
+    assert main(argv) == 0
     trials = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}"
                                ).get_trials()
-    assert trials[0].state == optuna.trial.TrialState.FAIL
-    assert trials[1].params["ctrl.kp"] == kp and trials[1].user_attrs["requeued_from"] == 0
-    assert trials[1].state == optuna.trial.TrialState.COMPLETE
+    assert trials[1].state == optuna.trial.TrialState.FAIL
+    assert trials[2].params["ctrl.kp"] == kp and trials[2].user_attrs["requeued_from"] == 1
+    assert trials[2].state == optuna.trial.TrialState.COMPLETE
 
 
 def test_the_loop_precheck_rejects_unstable_gains_without_simulating(built_fmus, tmp_path,

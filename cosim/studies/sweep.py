@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .executor import Executor
+from .identity import claim, identity
 from .prepare import check_points, prepare
 from .runs import package_version, write_files
 from .store import RunRow, Store
@@ -46,6 +47,30 @@ def default_folder_name(scenario: str, variant, sets, options: dict) -> str:
     return hashlib.sha256(doc.encode()).hexdigest()[:10]
 
 
+def keep_stored_labels(specs: list, store: Store) -> None:
+    """A point already in the store keeps its stored label; a new point whose label a stored
+    run already has gets the next free number of its prefix (``pointNNNN``, ``group/pointNNNN``),
+    so that extending a grid never overwrites a recording or names two rows alike."""
+    stored = {r.key: r.label for r in store.rows()}
+    used = set(stored.values())
+    next_free: dict[str, int] = {}
+    for s in specs:
+        if s.key in stored:
+            s.label = stored[s.key]
+    used |= {s.label for s in specs if s.key in stored}
+    for s in specs:
+        if s.key in stored or s.label not in used:
+            used.add(s.label)
+            continue
+        prefix = s.label[:-4]  # '<group>/point' or 'point' before the 4 digits
+        n = next_free.get(prefix, 0)
+        while f"{prefix}{n:04d}" in used:
+            n += 1
+        s.label = f"{prefix}{n:04d}"
+        next_free[prefix] = n + 1
+        used.add(s.label)
+
+
 def store_result(store: Store, result: dict, spec, position: int, study: str,
                  out_dir: Path | None) -> RunRow:
     """Write one finished run: its files (if kept) and its row, at once."""
@@ -66,10 +91,13 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
           sets: list[str] | None = None, workers: int | None = None,
           scheduler: str | None = None, progress: bool = True, stop: str | None = None,
           keep_recordings: bool = True, plot: bool = True,
-          groups: dict[str, list[str]] | None = None) -> SweepResult:
+          groups: dict[str, list[str]] | None = None, force: bool = False,
+          kind: str = "sweep") -> SweepResult:
     """Run every point not yet in the store of ``out_dir``; export sweep.csv (and plots).
     ``groups`` (name -> extra --set values) runs every point once per group (labels
-    ``<group>/pointNNNN``, a ``group`` column)."""
+    ``<group>/pointNNNN``, a ``group`` column). A folder holding another problem's study is
+    refused unless ``force`` moves it aside (:mod:`.identity`); points already stored keep
+    their labels, new ones get labels no stored run has."""
     prep = prepare(scenario, variant, sets)
     for extra in (groups or {}).values():
         check_points(prep, points[:1] or [{}], extra_sets=extra)
@@ -91,7 +119,9 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
     for i, s in enumerate(specs):  # a point drawn twice is run once
         first.setdefault(s.key, (i, s))
     out_dir = Path(out_dir)
+    claim(out_dir, identity(kind, prep, stop), force)
     store = Store(out_dir)
+    keep_stored_labels(specs, store)
     done = store.done_keys()
     todo = [s for _, s in first.values() if s.key not in done]
     result = SweepResult(out_dir, param_names, [], skipped=len(first) - len(todo))
@@ -117,7 +147,7 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
 
 
 def campaign(spec, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
-             progress: bool = True) -> tuple[SweepResult, dict]:
+             progress: bool = True, force: bool = False) -> tuple[SweepResult, dict]:
     """A campaign study file (``cosim sweep --study``): its samples once per group, then the
     pass rate of each group (``pass``) and campaign.md with histograms per group."""
     from . import samplers
@@ -127,7 +157,7 @@ def campaign(spec, out_dir: Path, workers: int | None = None, scheduler: str | N
     points = samplers.points(spec.grid, vary, spec.samples, spec.sampler, spec.seed)
     res = sweep(spec.scenario, points, out_dir, spec.variant, spec.sets,
                 workers or spec.workers, scheduler, progress, spec.stop, spec.keep_recordings,
-                plot=False, groups=spec.groups)
+                plot=False, groups=spec.groups, force=force, kind="campaign")
     passes = Expression(spec.passes, "pass") if spec.passes else None
     summary = {}
     for g in spec.groups:

@@ -29,6 +29,7 @@ import yaml
 
 from ..errors import CosimError
 from .executor import Executor
+from .identity import claim, identity
 from .objective import Objective
 from .prepare import Prepared, check_points, prepare
 from .runs import format_value, package_version
@@ -67,6 +68,20 @@ def default_folder(spec: TuneSpec) -> Path:
 
     tag = hashlib.sha256(spec.file.read_bytes()).hexdigest()[:10]
     return project_root() / "results" / f"{spec.file.stem}-tune-{tag}"
+
+
+#: the study file's keys that decide which trials are asked and how they score (not the
+#: budget, the workers, the validation or the report's choices: those may change on resume)
+PROBLEM_KEYS = ("params", "cases", "seeds", "objective", "aggregate", "constraints", "sampler",
+                "seed", "pm_limit", "st_amplitude", "missing")
+
+
+def tuning_problem(spec: TuneSpec) -> bytes:
+    """The part of a tuning's study file that its trials depend on, canonically."""
+    from dataclasses import asdict
+
+    doc = {k: v for k, v in asdict(spec).items() if k in PROBLEM_KEYS}
+    return json.dumps(doc, sort_keys=True, default=str).encode()
 
 
 def _target_values(spec: TuneSpec, params: dict) -> dict:
@@ -178,7 +193,7 @@ def _row_result(row: RunRow) -> dict:
 
 def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int | None = None,
          scheduler: str | None = None, sampler: str | None = None, progress: bool = True,
-         validate: bool = True) -> TuneResult:
+         validate: bool = True, force: bool = False) -> TuneResult:
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -198,7 +213,9 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
     check_points(prep, ends, extra_sets=first_case + spec.seeds[0])
     sampler_name = sampler or spec.sampler
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    # the study file (ranges, objective, cases, seeds) and the problem it names: a folder of
+    # another problem is refused, else Optuna would resume its trials as this one's
+    claim(out_dir, identity("tune", prep, spec.stop, tuning_problem(spec)), force)
     study = optuna.create_study(study_name=STUDY_NAME, direction="minimize",
                                 storage=f"sqlite:///{out_dir / 'optuna.sqlite'}",
                                 sampler=_sampler(spec, sampler_name), load_if_exists=True)
