@@ -11,21 +11,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 from collections import defaultdict
+
+from cosim.studies.rates import wilson_interval as wilson
 
 DEFAULT_PASS = ("settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and "
                 "contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0")
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The 95 % Wilson score interval of a proportion k / n."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
 
 
 def passes(row: dict, rule: str) -> bool:

@@ -25,7 +25,7 @@ import re
 import sys
 from pathlib import Path
 
-from .errors import CosimError, ScenarioError, UsageError
+from .errors import CosimError, InfrastructureError, ScenarioError, UsageError
 
 
 def _cmd_build(args) -> int:
@@ -264,7 +264,7 @@ def _cmd_sweep(args) -> int:
 def _sweep_campaign(args) -> int:
     from .studies import spec as study_spec
     from .studies.errors import InputError
-    from .studies.sweep import campaign
+    from .studies.sweep import campaign, rate_text
 
     if args.scenario or args.grid or args.vary:
         raise InputError("sweep --study FILE: the file gives the scenario, grid and samples "
@@ -289,9 +289,8 @@ def _sweep_campaign(args) -> int:
               file=sys.stderr)
         raise
     for g, s in summary.items():
-        pr = s["pass_rate"]
         print(f"{g}: {s['runs']} runs, {s['ok']} ok, {s['stopped']} stopped, {s['failed']} "
-              "failed" + ("" if pr is None else f", pass rate {100 * pr:.1f} %"))
+              "failed" + ("" if s["pass_rate"] is None else f", pass rate {rate_text(s)}"))
     print(f"results: {out} (campaign.md, sweep.csv, runs.sqlite)"
           + (f"; {res.skipped} runs found in the store" if res.skipped else ""))
     return 0 if not any(s["failed"] for s in summary.values()) else 1
@@ -319,7 +318,9 @@ def _cmd_tune(args) -> int:
               "command to go on", file=sys.stderr)
         raise
     print(f"{res.n_trials} trials: {res.n_complete} complete, {res.n_failed} failed, "
-          f"{res.n_rejected} rejected by the loop pre-check before simulating")
+          f"{res.n_rejected} rejected by the loop pre-check before simulating"
+          + (f" ({res.n_interrupted} interrupted ones asked again, not counted)"
+             if res.n_interrupted else ""))
     if res.best:
         b = res.best
         print(f"best: trial {b['number']}, training score {_fmt(b['score'])}"
@@ -644,6 +645,9 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except InfrastructureError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 4
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

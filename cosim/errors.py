@@ -30,3 +30,8 @@ class SimulationError(CosimError):
 class UsageError(CosimError):
     """A command-line argument that cannot work (an --out that cannot be written, ...);
     reported before anything runs, exit code 2 like a scenario error."""
+
+
+class InfrastructureError(CosimError):
+    """The machinery, not the model, failed: the Dask scheduler or workers were lost, runs were
+    cancelled. What finished is stored; running the same command again goes on. Exit code 4."""

@@ -36,6 +36,7 @@ class LocalDaskCluster:
     def __init__(self, tmp: Path, n_workers: int = 2):
         self.procs: list[subprocess.Popen] = []
         self.workers: list[subprocess.Popen] = []
+        tmp.mkdir(parents=True, exist_ok=True)
         port = free_port()
         self.address = f"tcp://127.0.0.1:{port}"
         self.cache = tmp / "worker-fmu-cache"
@@ -62,6 +63,9 @@ class LocalDaskCluster:
 
     def kill_worker(self, i: int) -> None:
         os.killpg(self.workers[i].pid, signal.SIGKILL)
+
+    def kill_scheduler(self) -> None:
+        os.killpg(self.procs[0].pid, signal.SIGKILL)
 
     def close(self) -> None:
         for p in reversed(self.procs):
@@ -167,3 +171,104 @@ def test_workers_reusing_loaded_fmus_give_the_fresh_run_bit_for_bit(built_fmus, 
     recs = _recordings(tmp_path / "sw")
     assert recs["point0000"] == fresh and recs["point0002"] == fresh
     assert recs["point0001"] != fresh
+
+
+def _kill_when(db: Path, n: int, kill) -> threading.Thread:
+    """Call ``kill`` once ``n`` runs are stored in ``db`` (or after 120 s)."""
+    def watch():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and rows_in(db) < n:
+            time.sleep(0.02)
+        kill()
+
+    t = threading.Thread(target=watch, daemon=True)
+    t.start()
+    return t
+
+
+def _statuses(db: Path) -> list[str]:
+    with sqlite3.connect(db, timeout=5) as c:
+        return [s for (s,) in c.execute("SELECT status FROM runs")]
+
+
+def test_a_lost_scheduler_stores_no_result_and_the_resume_runs_the_rest(built_fmus, tmp_path):
+    """Runs the cluster did not finish are not results: nothing 'failed' is stored for them,
+    the sweep ends with exit-code-4's error, and the resume runs each of them once."""
+    from cosim.errors import InfrastructureError
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 200.0)
+    points = [{"ctrl.kp": 100.0 + 20 * i} for i in range(10)]
+    study = tmp_path / "study"
+    first = LocalDaskCluster(tmp_path / "c1")
+    try:
+        t = _kill_when(study / "runs.sqlite", 2, first.kill_scheduler)
+        with pytest.raises(InfrastructureError, match="not finished by the cluster"):
+            sweep(scenario, points, study, scheduler=first.address, progress=False,
+                  keep_recordings=False, plot=False)
+        t.join(timeout=5)
+    finally:
+        first.close()
+    stored = _statuses(study / "runs.sqlite")
+    assert 2 <= len(stored) < 10 and set(stored) == {"ok"}
+    second = LocalDaskCluster(tmp_path / "c2")
+    try:
+        res = sweep(scenario, points, study, scheduler=second.address, progress=False,
+                    keep_recordings=False, plot=False)
+    finally:
+        second.close()
+    assert res.skipped == len(stored)
+    assert [r.status for _, _, r in res.rows] == ["ok"] * 10
+    with sqlite3.connect(study / "runs.sqlite") as c:
+        assert c.execute("SELECT COUNT(*), COUNT(DISTINCT label) FROM runs").fetchone() == (10, 10)
+
+
+def test_a_tuning_cut_off_by_a_lost_scheduler_resumes_without_charging_or_repeating(
+        built_fmus, tmp_path):
+    import optuna
+
+    from cosim.errors import InfrastructureError
+    from cosim.studies import spec as study_spec
+    from cosim.studies.tune import tune
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 60.0)
+    study_file = tmp_path / "t.tune.yaml"
+    study_file.write_text(f"""\
+scenario: {scenario}
+parameters:
+  ctrl.kp: {{low: 50, high: 2000, log: true}}
+cases:
+  base: []
+objective: tracking_rms_error_m * 100 + settle_time_2mm_s
+missing: {{settle_time_2mm_s: 60.0}}
+trials: 8
+seed: 5
+""")
+    spec = study_spec.load_tune(study_file)
+    out = tmp_path / "out"
+    first = LocalDaskCluster(tmp_path / "c1")
+    try:
+        t = _kill_when(out / "runs.sqlite", 3, first.kill_scheduler)
+        with pytest.raises(InfrastructureError, match="run the same command to go on"):
+            tune(spec, out, scheduler=first.address, progress=False, validate=False)
+        t.join(timeout=5)
+    finally:
+        first.close()
+    second = LocalDaskCluster(tmp_path / "c2")
+    try:
+        res = tune(spec, out, scheduler=second.address, progress=False, validate=False)
+    finally:
+        second.close()
+    study = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}")
+    interrupted = set(study.user_attrs["interrupted_trials"])
+    counted = [t for t in study.get_trials() if t.number not in interrupted]
+    assert interrupted and res.n_interrupted == len(interrupted)
+    assert len(counted) == 8 and all(t.state.name == "COMPLETE" for t in counted)
+    # every cut-off trial asked again, and no candidate drawn twice by the resumed sampler
+    kps = [t.params["ctrl.kp"] for t in counted]
+    requeued = {t.user_attrs.get("requeued_from") for t in counted} - {None}
+    assert requeued == interrupted
+    assert len(set(kps)) == len(kps)
+    with sqlite3.connect(out / "runs.sqlite") as c:
+        assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}

@@ -173,5 +173,6 @@ pass: settle_time_2mm_s <= 1.5 and peak_position_m <= 0.105
     # the same samples in both groups
     assert [r["plant.c"] for r in rows[:5]] == [r["plant.c"] for r in rows[5:]]
     md = (out / "campaign.md").read_text()
-    assert "| tuned | 5 | 5 | 0 | 0 | 5 | 100.0 % |" in md
+    # 5 of 5: the 95 % Wilson interval is 56.6-100 % (five runs say little)
+    assert "| tuned | 5 | 5 | 0 | 0 | 5 | 100.0 % (56.6-100.0 %) |" in md
     assert (out / "campaign_histograms.png").exists()

@@ -138,3 +138,39 @@ def test_extending_a_grid_keeps_every_stored_label_and_recording(built_fmus, tmp
     for label, kp in rows.items():  # each recording is its own point's
         run = json.loads((out / label / "run.json").read_text())
         assert f"ctrl.kp={kp}" in json.dumps(run), (label, kp)
+
+
+def test_a_second_process_on_a_running_study_is_refused_in_one_line(built_fmus, tmp_path,
+                                                                    capsys):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    text = (ROOT / "scenarios/examples/msd_pid.yaml").read_text()
+    slow = tmp_path / "slow.yaml"
+    slow.write_text(text.replace("stop_time: 5.0", "stop_time: 400.0"))
+    out = tmp_path / "out"
+    first = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(slow), "--grid",
+                              "ctrl.kp=100,200", "--workers", "1", "--out", str(out),
+                              "--no-progress"], cwd=ROOT, start_new_session=True,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (out / "study.json").exists():
+            time.sleep(0.05)
+        assert (out / "study.json").exists(), "the first sweep never started"
+        capsys.readouterr()
+        assert sweep(slow, out, "ctrl.kp=100,200") == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"another cosim process (pid {first.pid})" in err[0], err
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait(timeout=30)
+    # the kernel drops a killed process's lock: the study can be taken again at once
+    from cosim.studies.identity import lock, unlock
+
+    lock(out)
+    unlock(out)

@@ -6,9 +6,11 @@ with ``dask scheduler`` / ``dask worker``). Both go through the same code below.
   workers write it into their own cache (:mod:`.fmu_cache`), so no shared file system is
   needed.
 - A run's own failure (an FMU error, a bad value) is a result, not an exception: it is
-  recorded with its error. A worker that dies mid-run is handled by Dask, which reruns the
-  task elsewhere up to ``allowed-failures`` times; then the run is recorded as failed with
-  that error. A task that raised is retried ``retries`` times. Nothing aborts the batch.
+  recorded with its error (final). A worker that dies mid-run is handled by Dask, which reruns
+  the task elsewhere up to ``allowed-failures`` times; a task that raised is retried
+  ``retries`` times. What the machinery could not finish (its workers died each time, the
+  scheduler was lost, the task was cancelled) comes back with status ``not_run``: not a result
+  of the model, never stored, run again when the study resumes.
 - Ctrl-C cancels every queued run and raises KeyboardInterrupt after the finished ones were
   handed to ``on_result`` (the caller stores them as they come).
 """
@@ -176,20 +178,22 @@ class Executor:
                 bar.close()
 
 
+NOT_RUN = "not_run"
+
+
 def _result_of(f, spec: RunSpec) -> dict:
-    """The run's result dict; a task that never completed becomes a failed run with why."""
+    """The run's result dict; a task the machinery did not finish is ``not_run`` with why."""
     try:
         return f.result()
     except KeyboardInterrupt:
         raise
     except BaseException as e:  # KilledWorker, CancelledError, a worker-side exception
         name = type(e).__name__
-        why = "its worker died" if name == "KilledWorker" else f"{name}: {e}"
-        return {"key": spec.key, "label": spec.label, "metrics": None, "status": "failed",
-                "error": f"not run: {why} (tried {ALLOWED_FAILURES} times)"
-                if name == "KilledWorker" else f"not run: {why}",
-                "ended_by": None, "real_time_factor": None, "loop_time_s": None,
-                "wall_time_s": None, "worker": None, "files": {}}
+        why = (f"its worker died {ALLOWED_FAILURES} times (a lost worker, or the run itself "
+               "crashing its process)") if name == "KilledWorker" else f"{name}: {e}"
+        return {"key": spec.key, "label": spec.label, "metrics": None, "status": NOT_RUN,
+                "error": f"not run: {why}", "ended_by": None, "real_time_factor": None,
+                "loop_time_s": None, "wall_time_s": None, "worker": None, "files": {}}
 
 
 def _bar(n: int, progress: bool):

@@ -17,15 +17,19 @@ extended, more samples: only the new points run) and the trial budget of a tunin
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
+import os
 import shutil
 import time
 from pathlib import Path
 
+from ..errors import UsageError
 from .errors import InputError
 
 FILE = "study.json"
+LOCK = ".lock"  # flock()ed while a process works on the study; the kernel drops it on exit
 #: the files a study writes into its folder (what ``force`` moves aside); a folder that has
 #: any of them but no study.json holds a study of unknown identity
 STUDY_FILES = ("runs.sqlite", "optuna.sqlite", "sweep.csv", "campaign.md", "tune.md")
@@ -117,6 +121,37 @@ def supersede(folder: Path) -> Path:
         aside = aside.with_name(aside.name.split("+")[0] + f"+{n}")
     aside.mkdir()
     for entry in folder.iterdir():
-        if entry != aside and not entry.name.startswith("superseded-"):
+        if entry != aside and entry.name != LOCK and not entry.name.startswith("superseded-"):
             shutil.move(str(entry), aside / entry.name)
     return aside
+
+
+_held: dict[Path, int] = {}
+
+
+def lock(folder: Path) -> None:
+    """Take the study folder for this process, or refuse in one line (exit 2) when another
+    process works on it: two writers would tell Optuna the same trial twice and interleave
+    their stores. Released by :func:`unlock` or when the process ends, however it ends."""
+    folder = Path(folder).resolve()
+    folder.mkdir(parents=True, exist_ok=True)
+    if folder in _held:
+        return
+    fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        other = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise UsageError(f"{folder}: another cosim process (pid {other}) is working on this "
+                         "study; wait for it to end or stop it, then run the command again") \
+            from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    _held[folder] = fd
+
+
+def unlock(folder: Path) -> None:
+    fd = _held.pop(Path(folder).resolve(), None)
+    if fd is not None:
+        os.close(fd)

@@ -17,9 +17,11 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .executor import Executor
-from .identity import claim, identity
+from ..errors import InfrastructureError
+from .executor import NOT_RUN, Executor
+from .identity import claim, identity, lock, unlock
 from .prepare import check_points, prepare
+from .rates import wilson_interval
 from .runs import package_version, write_files
 from .store import RunRow, Store
 
@@ -33,6 +35,7 @@ class SweepResult:
     rows: list[tuple[str, dict, RunRow | None]]  # label, point, stored row
     skipped: int = 0  # runs found in the store, not run again
     interrupted: bool = False
+    not_run: list[dict] = field(default_factory=list)  # what the machinery did not finish
     plots: list[Path] = field(default_factory=list)
 
     @property
@@ -115,22 +118,38 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
     else:
         specs = [prep.spec(f"point{i:04d}", p, stop=stop, keep_files=keep_recordings)
                  for i, p in enumerate(points)]
+    out_dir = Path(out_dir)
+    lock(out_dir)
+    try:
+        claim(out_dir, identity(kind, prep, stop), force)
+        return _run_sweep(specs, prep, out_dir, param_names, workers, scheduler, progress,
+                          keep_recordings, plot)
+    finally:
+        unlock(out_dir)
+
+
+def _run_sweep(specs: list, prep, out_dir: Path, param_names: list[str], workers, scheduler,
+               progress: bool, keep_recordings: bool, plot: bool) -> SweepResult:
     first: dict[str, tuple[int, object]] = {}
     for i, s in enumerate(specs):  # a point drawn twice is run once
         first.setdefault(s.key, (i, s))
-    out_dir = Path(out_dir)
-    claim(out_dir, identity(kind, prep, stop), force)
     store = Store(out_dir)
     keep_stored_labels(specs, store)
     done = store.done_keys()
     todo = [s for _, s in first.values() if s.key not in done]
     result = SweepResult(out_dir, param_names, [], skipped=len(first) - len(todo))
+
+    def keep(r: dict) -> None:
+        if r["status"] == NOT_RUN:  # not the model's result: run again on resume
+            result.not_run.append(r)
+            return
+        store_result(store, r, first[r["key"]][1], first[r["key"]][0], STUDY,
+                     out_dir if keep_recordings else None)
+
     try:
         if todo:
             with Executor(scheduler, workers) as ex:
-                ex.run(todo, prep.fmu_files, lambda r: store_result(
-                    store, r, first[r["key"]][1], first[r["key"]][0], STUDY,
-                    out_dir if keep_recordings else None), progress=progress)
+                ex.run(todo, prep.fmu_files, keep, progress=progress)
     except KeyboardInterrupt:
         result.interrupted = True
         raise
@@ -143,6 +162,11 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
 
             result.plots = sweep_plots(out_dir, param_names, result.rows)
         store.close()
+    if result.not_run:
+        raise InfrastructureError(
+            f"{len(result.not_run)} of {len(todo)} runs were not finished by the cluster "
+            f"({result.not_run[0]['error']}); the {len(todo) - len(result.not_run)} finished "
+            f"ones are stored in {out_dir}: run the same command to run the rest")
     return result
 
 
@@ -161,8 +185,9 @@ def campaign(spec, out_dir: Path, workers: int | None = None, scheduler: str | N
     passes = Expression(spec.passes, "pass") if spec.passes else None
     summary = {}
     for g in spec.groups:
-        rows = [r for _, p, r in res.rows if p.get("group") == g]
-        ok = [r for r in rows if r is not None and r.status == "ok"]
+        # final runs only: a run the machinery did not finish is not in the store (None here)
+        rows = [r for _, p, r in res.rows if p.get("group") == g and r is not None]
+        ok = [r for r in rows if r.status == "ok"]
         n_pass = 0
         if passes is not None:
             for r in ok:
@@ -171,12 +196,22 @@ def campaign(spec, out_dir: Path, workers: int | None = None, scheduler: str | N
                         bool(passes.evaluate(env)):
                     n_pass += 1
         summary[g] = {"runs": len(rows), "ok": len(ok),
-                      "stopped": sum(1 for r in rows if r and r.status == "stopped"),
-                      "failed": sum(1 for r in rows if r is None or r.status == "failed"),
+                      "stopped": sum(1 for r in rows if r.status == "stopped"),
+                      "failed": sum(1 for r in rows if r.status == "failed"),
                       "passed": n_pass if passes else None,
-                      "pass_rate": n_pass / len(rows) if passes and rows else None}
+                      "pass_rate": n_pass / len(rows) if passes and rows else None,
+                      "pass_interval_95": list(wilson_interval(n_pass, len(rows)))
+                      if passes and rows else None}
     _campaign_md(spec, out_dir, res, summary)
     return res, summary
+
+
+def rate_text(group: dict) -> str:
+    """'40.0 % (29.3-51.7 %)' of a campaign group's summary, '-' without a pass rule."""
+    pr, ci = group["pass_rate"], group.get("pass_interval_95")
+    if pr is None:
+        return "-"
+    return f"{100 * pr:.1f} % ({100 * ci[0]:.1f}-{100 * ci[1]:.1f} %)"
 
 
 def _campaign_md(spec, out_dir: Path, res: SweepResult, summary: dict) -> None:
@@ -194,13 +229,11 @@ def _campaign_md(spec, out_dir: Path, res: SweepResult, summary: dict) -> None:
              (", grid " + ", ".join(f"`{k}`" for k, _ in spec.grid) if spec.grid else "") +
              f", once per group ({', '.join(spec.groups)}).", "",
              f"Pass: `{spec.passes}`." if spec.passes else "No pass condition given.", "",
-             "| group | runs | ok | stopped | failed | passed | pass rate |",
+             "| group | runs | ok | stopped | failed | passed | pass rate (95 % Wilson interval) |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for g, s in summary.items():
-        pr = s["pass_rate"]
         lines.append(f"| {g} | {s['runs']} | {s['ok']} | {s['stopped']} | {s['failed']} | "
-                     f"{'-' if s['passed'] is None else s['passed']} | "
-                     f"{'-' if pr is None else f'{100 * pr:.1f} %'} |")
+                     f"{'-' if s['passed'] is None else s['passed']} | {rate_text(s)} |")
     lines += ["", "Every run: `sweep.csv` (and `runs.sqlite`)."]
     if h:
         lines += ["", f"![metrics per group]({h.name})"]

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import yaml
 
-from ..errors import CosimError
-from .executor import Executor
-from .identity import claim, identity
+from ..errors import CosimError, InfrastructureError
+from .executor import NOT_RUN, Executor
+from .identity import claim, identity, lock, unlock
 from .objective import Objective
 from .prepare import Prepared, check_points, prepare
 from .runs import format_value, package_version
@@ -57,6 +57,7 @@ class TuneResult:
     n_complete: int = 0
     n_failed: int = 0
     n_rejected: int = 0
+    n_interrupted: int = 0  # trials cut off by a kill or a lost cluster, asked again
     best: dict | None = None  # {"number", "params", "values", "score", "feasible"}
     validation: dict = field(default_factory=dict)  # label -> {"score", "pass_rate", "rows"}
     report: Path | None = None
@@ -104,15 +105,19 @@ def _suggest(trial, spec: TuneSpec) -> dict:
     return out
 
 
-def _sampler(spec: TuneSpec, name: str):
+def _sampler(spec: TuneSpec, name: str, resumed_at: int = 0):
+    """The study's sampler. Seeded with the study's seed on a fresh study; on a resume with
+    seed + the number of trials already stored, so a resumed study does not draw its first
+    candidates again (a sampler seeded alike restarts its random stream)."""
     import optuna
 
+    seed = spec.seed + resumed_at
     if name == "cmaes":
-        return optuna.samplers.CmaEsSampler(seed=spec.seed, n_startup_trials=1)
+        return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=1)
     kwargs = {}
     if not _HAS_SET_CONSTRAINT():  # Optuna < 5 reads constraints through a function
         kwargs["constraints_func"] = lambda t: t.user_attrs.get("constraints", [1.0])
-    return optuna.samplers.TPESampler(seed=spec.seed, multivariate=True, constant_liar=True,
+    return optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True,
                                       **kwargs)
 
 
@@ -211,19 +216,40 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
         for v in (p.choices if p.choices is not None else [p.low, p.high]):
             ends.append({t: (int(v) if p.integer else v) for t in p.targets})
     check_points(prep, ends, extra_sets=first_case + spec.seeds[0])
-    sampler_name = sampler or spec.sampler
     out_dir = Path(out_dir)
     # the study file (ranges, objective, cases, seeds) and the problem it names: a folder of
     # another problem is refused, else Optuna would resume its trials as this one's
-    claim(out_dir, identity("tune", prep, spec.stop, tuning_problem(spec)), force)
+    lock(out_dir)
+    try:
+        claim(out_dir, identity("tune", prep, spec.stop, tuning_problem(spec)), force)
+        return _tune(spec, out_dir, prep, objective, trials, workers, scheduler, sampler,
+                     progress, validate)
+    finally:
+        unlock(out_dir)
+
+
+def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
+          trials: int | None, workers: int | None, scheduler: str | None, sampler: str | None,
+          progress: bool, validate: bool) -> TuneResult:
+    import optuna
+
+    first_case = next(iter(spec.cases.values()))
+    sampler_name = sampler or spec.sampler
     study = optuna.create_study(study_name=STUDY_NAME, direction="minimize",
                                 storage=f"sqlite:///{out_dir / 'optuna.sqlite'}",
                                 sampler=_sampler(spec, sampler_name), load_if_exists=True)
+    if study.get_trials(deepcopy=False):
+        study.sampler = _sampler(spec, sampler_name, len(study.get_trials(deepcopy=False)))
     study.set_user_attr("spec", spec.file.name)
-    # trials a killed session was running: failed, and asked again (their runs are stored)
+    # trials a killed or cut-off session was running: closed as failed, not charged to the
+    # budget (listed in the study's "interrupted_trials"), and asked again (their finished
+    # runs are stored, so only the missing ones run)
+    interrupted = list(study.user_attrs.get("interrupted_trials", []))
     for t in study.get_trials(deepcopy=False, states=[optuna.trial.TrialState.RUNNING]):
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
         study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number})
+        interrupted.append(t.number)
+    study.set_user_attr("interrupted_trials", interrupted)
     store = Store(out_dir)
     precheck = _PreCheck(prep, spec, first_case + spec.seeds[0])
     target = trials or spec.trials
@@ -242,9 +268,9 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
             open_: dict[int, Candidate] = {}
             by_key: dict[str, list[Candidate]] = {}
 
-            def finished() -> int:
+            def finished() -> int:  # the budget: trials that ended, not interrupted ones
                 return sum(1 for t in study.get_trials(deepcopy=False)
-                           if t.state.is_finished())
+                           if t.state.is_finished() and t.number not in interrupted)
 
             done0 = finished()
             if bar is not None:
@@ -287,6 +313,12 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
                 if not ex.in_flight():
                     continue
                 r = ex.next_result()
+                if r["status"] == NOT_RUN:  # the cluster failed: stop; resume asks them again
+                    ex.cancel_all()
+                    raise InfrastructureError(
+                        f"the cluster did not finish a run of trial {by_key[r['key']][0].number}"
+                        f" ({r['error']}); {len(open_)} trials left open, the finished runs "
+                        f"are stored in {out_dir}: run the same command to go on")
                 waiting = by_key.pop(r["key"])
                 spec_of = next(s for s in waiting[0].specs if s.key == r["key"])
                 store_result(store, r, spec_of, waiting[0].number, STUDY_NAME, None)
@@ -366,6 +398,10 @@ def _validate(ex: Executor, store: Store, prep: Prepared, spec: TuneSpec,
         pos = {s.key: s for s in todo}
 
         def keep(r, pos=pos, results=results):
+            if r["status"] == NOT_RUN:
+                raise InfrastructureError(
+                    f"the cluster did not finish validation run {r['label']} ({r['error']}); "
+                    "the trials and finished runs are stored: run the same command to go on")
             store_result(store, r, pos[r["key"]], None, "validation", None)
             results[r["key"]] = r
 
@@ -389,8 +425,12 @@ def _summarise(study, spec: TuneSpec, objective: Objective, result: TuneResult) 
     result.n_trials = len(trials)
     result.n_complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
     result.n_rejected = sum("rejected" in t.user_attrs for t in trials)
+    interrupted = set(study.user_attrs.get("interrupted_trials", []))
+    result.n_trials = len(trials) - len(interrupted)
+    result.n_interrupted = len(interrupted)
     result.n_failed = sum(t.state == optuna.trial.TrialState.FAIL and
-                          "rejected" not in t.user_attrs for t in trials)
+                          "rejected" not in t.user_attrs and t.number not in interrupted
+                          for t in trials)
     best, feasible = best_trial(study)
     if best is None:
         return
