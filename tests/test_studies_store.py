@@ -176,3 +176,25 @@ pass: settle_time_2mm_s <= 1.5 and peak_position_m <= 0.105
     # 5 of 5: the 95 % Wilson interval is 56.6-100 % (five runs say little)
     assert "| tuned | 5 | 5 | 0 | 0 | 5 | 100.0 % (56.6-100.0 %) |" in md
     assert (out / "campaign_histograms.png").exists()
+
+
+@pytest.mark.parametrize("groups, pass_, message", [
+    ("  a: {set: [ctrl.kp=100]}", "settle_time_2mm_s <= 1.5",
+     "mc.yaml:5:7: unknown key 'set' (did you mean 'sets'?)"),
+    ("  a: {sets: [ctrl.kpp=100]}", "settle_time_2mm_s <= 1.5",
+     "mc.yaml:5:14: groups.a.sets: ctrl has no variable 'kpp' (did you mean 'kp'?)"),
+    ("  a: {}", "settle_time_2mm <= 1.5",
+     "mc.yaml:6:1: pass: 'settle_time_2mm' is not a metric of the scenario"),
+])
+def test_a_bad_campaign_file_is_one_line_at_its_place_before_any_run(built_fmus, tmp_path,
+                                                                      capsys, groups, pass_,
+                                                                      message):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    study = tmp_path / "mc.yaml"
+    study.write_text(f"scenario: {EXAMPLE}\nvary: {{plant.c: \"uniform(1.0, 3.0)\"}}\n"
+                     f"samples: 2\ngroups:\n{groups}\npass: {pass_}\n")
+    out = tmp_path / "out"
+    assert main(["sweep", "--study", str(study), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not (out / "runs.sqlite").exists()

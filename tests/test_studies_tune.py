@@ -144,7 +144,18 @@ trials: 4
     ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: nosuch_metric", "nosuch_metric"),
     ("parameters: {ctrl.kpp: {low: 5, high: 10}}\nobjective: peak_position_m", "kpp"),
     ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\nfoo: 1",
-     "unknown key 'foo'"),
+     "s.yaml:4:1: unknown key 'foo'"),
+    # found before the first run, at their place in the file (line 1 is the scenario)
+    ("parameters: {ctrl.kp: {low: 5, hihg: 10}}\nobjective: peak_position_m",
+     "s.yaml:2:32: unknown key 'parameters.ctrl.kp.hihg' (did you mean 'high'?)"),
+    ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
+     "cases: {a: [plant.kk=5.0]}", "s.yaml:4:13: cases.a: plant has no variable 'kk' (did you mean 'k'?)"),
+    ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
+     "pareto: [peak_position_m, settle_time]", "s.yaml:4:1: pareto: 'settle_time' is not a metric"),
+    ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
+     "missing: {settle_tim_2mm_s: 5}", "did you mean 'settle_time_2mm_s'?"),
+    ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
+     "seeds: {plant.cc: [1.0]}", "s.yaml:4:20: seeds.plant.cc: plant has no variable 'cc'"),
 ])
 def test_bad_study_files_are_one_line_exit_2(built_fmus, tmp_path, capsys, body, message):
     built_fmus["msd_plant"], built_fmus["pid"]

@@ -332,11 +332,14 @@ def apply_variant(scenario: Scenario, variant: str) -> None:
     scenario.variant = variant
 
 
-def apply_sets(scenario: Scenario, sets: list[str]) -> None:
-    """``--set comp.var=value`` overrides (value parsed as YAML: numbers, lists, booleans)."""
+def apply_sets(scenario: Scenario, sets: list[str], origins: dict[str, str] | None = None
+               ) -> None:
+    """``--set comp.var=value`` overrides (value parsed as YAML: numbers, lists, booleans).
+    ``origins`` names where a set was written when not on the command line (a study file's
+    ``file:line:col: cases.x``); errors then point there."""
     p = Problems()
     for s in sets:
-        where = f"--set {s}"
+        where = (origins or {}).get(s) or f"--set {s}"
         if "=" not in s:
             p.add(where, "expected component.variable=value")
             continue

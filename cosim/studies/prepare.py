@@ -69,10 +69,11 @@ def _components_doc(sc) -> dict:
 
 
 def check_points(prep: Prepared, points: list[dict], extra_sets: list[str] | None = None,
-                 stop: str | None = None) -> None:
+                 stop: str | None = None, origins: dict[str, str] | None = None) -> None:
     """Resolve the scenario with each swept key at its smallest and largest number and at each
-    distinct other value (lists, booleans), so a misspelt name or a bad value is one line
-    before any run."""
+    distinct other value (lists, booleans), and with the extra sets alone, so a misspelt name
+    or a bad value is one line before any run. ``origins``: where each set was written (a
+    study file's place), for the error."""
     from ..scenario import apply_sets, resolve
 
     checks: list[tuple[str, object]] = []
@@ -96,12 +97,15 @@ def check_points(prep: Prepared, points: list[dict], extra_sets: list[str] | Non
             resolve(sc, build=False)
         except ScenarioError as e:
             raise InputError(f"--stop {stop}: {e.problems[0]}") from None
+    if extra_sets and not checks:
+        checks = [(None, None)]  # the extra sets (a case, a seed, a group) on their own
     for k, v in checks:
         sc = copy.deepcopy(prep.scenario)
-        item = f"{k}={format_value(v)}"
+        item = f"{k}={format_value(v)}" if k is not None else None
         try:
-            apply_sets(sc, list(prep.base_sets) + list(extra_sets or []) + [item])
+            apply_sets(sc, list(prep.base_sets) + list(extra_sets or []) + ([item] if item else []),
+                       origins)
             resolve(sc, build=False)
         except ScenarioError as e:
             msg = e.problems[0]
-            raise InputError(msg if item in msg else f"{item}: {msg}") from None
+            raise InputError(msg if item is None or item in msg else f"{item}: {msg}") from None

@@ -35,6 +35,8 @@ TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "val
              "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",
              "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best",
              "pareto"}
+PARAM_KEYS = {"low", "high", "log", "type", "targets", "choices"}
+GROUP_KEYS = {"sets", "parameters_files"}
 CAMPAIGN_KEYS = {"scenario", "variant", "sets", "grid", "vary", "samples", "sampler", "seed",
                  "groups", "stop", "pass", "workers", "description", "keep_recordings"}
 
@@ -75,6 +77,8 @@ class TuneSpec:
     missing: dict = field(default_factory=dict)  # metric -> value when null
     keep_best: Path | None = None  # also write the best gains' files here (e.g. best/)
     pareto: list[str] = field(default_factory=list)  # the two metrics of tune.md's Pareto plot
+    where: dict[str, str] = field(default_factory=dict)  # key -> "file:line:col: key"
+    origins: dict[str, str] = field(default_factory=dict)  # a set -> where it was written
 
 
 @dataclass
@@ -93,25 +97,62 @@ class CampaignSpec:
     passes: str | None = None
     workers: int | None = None
     keep_recordings: bool = False
+    where: dict[str, str] = field(default_factory=dict)  # key -> "file:line:col: key"
+    origins: dict[str, str] = field(default_factory=dict)  # a set -> where it was written
 
 
 def _load(path: Path, allowed: set[str]) -> dict:
+    from ..scenario.yamlpos import PosDict, YamlError, load
+
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: study file not found")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise InputError(f"{path}: not YAML: {str(e).splitlines()[0]}") from None
-    if not isinstance(doc, dict):
-        raise InputError(f"{path}: expected a mapping of study keys")
-    for k in doc:
-        if k not in allowed:
-            raise InputError(f"{path}: unknown key {k!r}; expected one of "
-                             f"{', '.join(sorted(allowed))}")
+        doc = load(path)
+    except YamlError as e:
+        raise InputError(str(e)) from None
+    if not isinstance(doc, PosDict):
+        raise InputError(f"{path}:1:1: expected a mapping of study keys")
+    _known_keys(doc, allowed, "")
     if "scenario" not in doc:
-        raise InputError(f"{path}: missing 'scenario' (path of the scenario file)")
+        raise InputError(f"{doc.pos}: missing 'scenario' (path of the scenario file)")
     return doc
+
+
+def _known_keys(body, allowed, prefix: str) -> None:
+    """Refuse a key not in ``allowed`` at its place, with the closest allowed one."""
+    from ..scenario.problems import suggest
+
+    for k in body:
+        if k not in allowed:
+            raise InputError(f"{_key_at(body, k)}: unknown key {prefix + str(k)!r}"
+                             f"{suggest(str(k), allowed)}; expected one of "
+                             f"{', '.join(sorted(allowed))}")
+
+
+def _key_at(body, key) -> str:
+    """'file:line:col' of a key of a loaded mapping."""
+    return str(body.key_pos(key)) if hasattr(body, "key_pos") else "?"
+
+
+def _at(doc, key: str) -> str:
+    """'file:line:col: key', the prefix of an error about a study key."""
+    return f"{_key_at(doc, key)}: {key}"
+
+
+def _origins(value, where: str) -> dict[str, str]:
+    """Each set string of a sets list/mapping -> where it was written."""
+    out: dict[str, str] = {}
+    if isinstance(value, dict):
+        for k, v in value.items():
+            pos = value.key_pos(k) if hasattr(value, "key_pos") else where
+            out.setdefault(f"{k}={format_value(v)}", f"{pos}: {where}")
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            pos = value.pos_of(i) if hasattr(value, "pos_of") else where
+            if isinstance(item, str):
+                out.setdefault(item, f"{pos}: {where}")
+    return out
 
 
 def _sets(value, where: str) -> list[str]:
@@ -138,7 +179,20 @@ def _replicates(doc: dict, key: str, where: Path) -> list[list[str]]:
     return [[f"{k}={format_value(v[i])}" for k, v in value.items()] for i in range(n)]
 
 
+def _replicate_origins(doc: dict, key: str) -> dict[str, str]:
+    value = doc.get(key)
+    out: dict[str, str] = {}
+    if isinstance(value, dict):
+        for k, vals in value.items():
+            for i, v in enumerate(vals if isinstance(vals, list) else []):
+                pos = vals.pos_of(i) if hasattr(vals, "pos_of") else _key_at(value, k)
+                out.setdefault(f"{k}={format_value(v)}", f"{pos}: {key}.{k}")
+    return out
+
+
 def _number(doc, key, where, default, kind=float, positive=False):
+    if key in doc and hasattr(doc, "key_pos"):
+        where = _key_at(doc, key)
     v = doc.get(key, default)
     if v is None:
         return None
@@ -157,11 +211,15 @@ def load_tune(path) -> TuneSpec:
     path = Path(path)
     doc = _load(path, TUNE_KEYS)
     params = []
-    for name, body in (doc.get("parameters") or {}).items():
-        where = f"{path}: parameters.{name}"
+    parameters = doc.get("parameters") or {}
+    if not isinstance(parameters, dict):
+        raise InputError(f"{_at(doc, 'parameters')}: expected name -> {{low: .., high: ..}}")
+    for name, body in parameters.items():
+        where = f"{_key_at(parameters, name)}: parameters.{name}"
         if not isinstance(body, dict):
             raise InputError(f"{where}: expected {{low: .., high: .., log: ..}} or {{choices: "
                              "[..]}}")
+        _known_keys(body, PARAM_KEYS, f"parameters.{name}.")
         targets = body.get("targets", [name])
         if not isinstance(targets, list) or not all(isinstance(t, str) and "." in t
                                                     for t in targets):
@@ -179,28 +237,37 @@ def load_tune(path) -> TuneSpec:
             raise InputError(f"{where}: a log range needs low > 0")
         params.append(Param(name, targets, lo, hi, log, body.get("type", "float") == "int"))
     if not params:
-        raise InputError(f"{path}: parameters: give at least one parameter to tune")
+        raise InputError(f"{doc.pos}: parameters: give at least one parameter to tune")
     cases = doc.get("cases") or {"base": []}
     if not isinstance(cases, dict):
-        raise InputError(f"{path}: cases: expected name -> list of sets")
+        raise InputError(f"{_at(doc, 'cases')}: expected name -> list of sets")
     if "objective" not in doc:
-        raise InputError(f"{path}: missing 'objective' (an expression over metrics)")
+        raise InputError(f"{doc.pos}: missing 'objective' (an expression over metrics)")
     sampler = str(doc.get("sampler", "tpe"))
     if sampler not in ("tpe", "cmaes"):
-        raise InputError(f"{path}: sampler: expected tpe or cmaes, got {sampler!r}")
+        raise InputError(f"{_at(doc, 'sampler')}: expected tpe or cmaes, got {sampler!r}")
     pareto = doc.get("pareto") or []
     if not (isinstance(pareto, list) and len(pareto) in (0, 2) and
             all(isinstance(m, str) for m in pareto)):
-        raise InputError(f"{path}: pareto: expected two metric names [x, y]")
+        raise InputError(f"{_at(doc, 'pareto')}: expected two metric names [x, y]")
+    origins = _origins(doc.get("sets"), "sets")
+    for k, v in cases.items():
+        origins.update({s_: w for s_, w in _origins(v, f"cases.{k}").items() if s_ not in origins})
+    for key in ("seeds", "validation_seeds"):
+        origins.update({s_: w for s_, w in _replicate_origins(doc, key).items()
+                        if s_ not in origins})
+    origins.update({s_: w for s_, w in _origins(doc.get("baseline"), "baseline").items()
+                    if s_ not in origins})
     constraints = doc.get("constraints") or []
     if isinstance(constraints, str):
         constraints = [constraints]
     return TuneSpec(
         file=path, scenario=(path.parent / doc["scenario"]).resolve(), variant=doc.get("variant"),
-        sets=_sets(doc.get("sets"), f"{path}: sets"), params=params,
-        cases={str(k): _sets(v, f"{path}: cases.{k}") for k, v in cases.items()},
-        seeds=_replicates(doc, "seeds", path),
-        validation_seeds=_replicates(doc, "validation_seeds", path) if doc.get(
+        sets=_sets(doc.get("sets"), _at(doc, "sets")), params=params,
+        cases={str(k): _sets(v, f"{_key_at(cases, k)}: cases.{k}") for k, v in cases.items()},
+        seeds=_replicates(doc, "seeds", _key_at(doc, "seeds")),
+        validation_seeds=_replicates(doc, "validation_seeds", _key_at(doc, "validation_seeds"))
+        if doc.get(
             "validation_seeds") else [],
         objective=str(doc["objective"]), aggregate=str(doc.get("aggregate", "mean")),
         constraints=[str(c) for c in constraints], sampler=sampler,
@@ -209,18 +276,19 @@ def load_tune(path) -> TuneSpec:
         st_amplitude=_number(doc, "st_amplitude", path, 1e-3, positive=True),
         stop=doc.get("stop"), passes=doc.get("pass"),
         workers=_number(doc, "workers", path, None, int, positive=True),
-        baseline=_sets(doc.get("baseline"), f"{path}: baseline"),
-        missing=_missing(doc.get("missing"), path),
+        baseline=_sets(doc.get("baseline"), _at(doc, "baseline")),
+        missing=_missing(doc.get("missing"), _at(doc, "missing")),
         keep_best=(path.parent / doc["keep_best"]).resolve() if doc.get("keep_best") else None,
-        pareto=[str(m) for m in pareto])
+        pareto=[str(m) for m in pareto],
+        where={k: _at(doc, k) for k in doc}, origins=origins)
 
 
-def _missing(value, path) -> dict:
+def _missing(value, where: str) -> dict:
     if value is None:
         return {}
     if not isinstance(value, dict) or not all(isinstance(v, (int, float)) and
                                               not isinstance(v, bool) for v in value.values()):
-        raise InputError(f"{path}: missing: expected metric -> number (its value when null)")
+        raise InputError(f"{where}: expected metric -> number (its value when null)")
     return {str(k): float(v) for k, v in value.items()}
 
 
@@ -230,6 +298,7 @@ def group_sets(body, where: str, base: Path) -> list[str]:
         return []
     if not isinstance(body, dict):
         raise InputError(f"{where}: expected {{sets: [...], parameters_files: {{comp: file}}}}")
+    _known_keys(body, GROUP_KEYS, "")
     out = _sets(body.get("sets"), f"{where}.sets")
     for comp, rel in (body.get("parameters_files") or {}).items():
         f = (base / rel).resolve()
@@ -250,24 +319,58 @@ def load_campaign(path) -> CampaignSpec:
     grid = doc.get("grid") or {}
     vary = doc.get("vary") or {}
     if not isinstance(grid, dict) or not isinstance(vary, dict):
-        raise InputError(f"{path}: grid and vary: expected variable -> values / distribution")
+        raise InputError(f"{doc.pos}: grid and vary: expected variable -> values / distribution")
     grid_items = []
     for k, v in grid.items():
         if not isinstance(v, list) or not v:
-            raise InputError(f"{path}: grid.{k}: expected a non-empty list of values")
+            raise InputError(f"{_key_at(grid, k)}: grid.{k}: expected a non-empty list of values")
         grid_items.append((k, v))
     for k, v in vary.items():
-        samplers.parse_distribution(v, f"{path}: vary.{k}")
-    groups = {str(g): group_sets(b, f"{path}: groups.{g}", path.parent)
-              for g, b in (doc.get("groups") or {"all": None}).items()}
+        samplers.parse_distribution(v, f"{_key_at(vary, k)}: vary.{k}")
+    group_docs = doc.get("groups") or {"all": None}
+    groups = {str(g): group_sets(b, f"{_key_at(group_docs, g)}: groups.{g}", path.parent)
+              for g, b in group_docs.items()}
+    origins = _origins(doc.get("sets"), "sets")
+    for g, b in group_docs.items():
+        if isinstance(b, dict):
+            origins.update({s_: w for s_, w in _origins(b.get("sets"), f"groups.{g}.sets").items()
+                            if s_ not in origins})
+    for g, sets in groups.items():  # the values of a group's parameters_files
+        for s_ in sets:
+            origins.setdefault(s_, f"{_key_at(group_docs, g)}: groups.{g}")
     sampler = str(doc.get("sampler", "random"))
     if sampler not in ("random", "lhs"):
-        raise InputError(f"{path}: sampler: expected random or lhs")
+        raise InputError(f"{_at(doc, 'sampler')}: expected random or lhs")
     return CampaignSpec(
         file=path, scenario=(path.parent / doc["scenario"]).resolve(), variant=doc.get("variant"),
-        sets=_sets(doc.get("sets"), f"{path}: sets"), grid=grid_items,
+        sets=_sets(doc.get("sets"), _at(doc, "sets")), grid=grid_items,
         vary=[(k, str(v)) for k, v in vary.items()],
         samples=_number(doc, "samples", path, None, int, positive=True), sampler=sampler,
         seed=_number(doc, "seed", path, 0, int), groups=groups, stop=doc.get("stop"),
         passes=doc.get("pass"), workers=_number(doc, "workers", path, None, int, positive=True),
-        keep_recordings=bool(doc.get("keep_recordings", False)))
+        keep_recordings=bool(doc.get("keep_recordings", False)),
+        where={k: _at(doc, k) for k in doc}, origins=origins)
+
+
+def check_metric_names(spec, available: set[str]) -> None:
+    """Every metric a study file names (objective, constraints, pass, pareto, missing) must be
+    one of its scenario's: refused at its place before any run, with the closest name."""
+    from ..scenario.problems import suggest
+    from .expressions import Expression
+
+    named: list[tuple[str, list[str]]] = []
+    for key, label in (("objective", "objective"), ("pass", "pass")):
+        text = getattr(spec, "objective", None) if key == "objective" else spec.passes
+        if text:
+            named.append((key, list(Expression(str(text), label).names)))
+    for c in getattr(spec, "constraints", []):
+        named.append(("constraints", list(Expression(c, "constraint").names)))
+    named.append(("pareto", list(getattr(spec, "pareto", []))))
+    named.append(("missing", list(getattr(spec, "missing", {}))))
+    for key, names in named:
+        for n in names:
+            if n not in available:
+                where = spec.where.get(key, f"{spec.file}: {key}")
+                raise InputError(f"{where}: {n!r} is not a metric of the scenario"
+                                 f"{suggest(n, available)} (its metrics: "
+                                 f"{', '.join(sorted(available))})")

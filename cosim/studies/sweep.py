@@ -95,7 +95,7 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
           scheduler: str | None = None, progress: bool = True, stop: str | None = None,
           keep_recordings: bool = True, plot: bool = True,
           groups: dict[str, list[str]] | None = None, force: bool = False,
-          kind: str = "sweep") -> SweepResult:
+          kind: str = "sweep", origins: dict[str, str] | None = None) -> SweepResult:
     """Run every point not yet in the store of ``out_dir``; export sweep.csv (and plots).
     ``groups`` (name -> extra --set values) runs every point once per group (labels
     ``<group>/pointNNNN``, a ``group`` column). A folder holding another problem's study is
@@ -103,7 +103,7 @@ def sweep(scenario, points: list[dict], out_dir: Path, variant: str | None = Non
     their labels, new ones get labels no stored run has."""
     prep = prepare(scenario, variant, sets)
     for extra in (groups or {}).values():
-        check_points(prep, points[:1] or [{}], extra_sets=extra)
+        check_points(prep, [], extra_sets=extra, origins=origins)
     check_points(prep, points, stop=stop)
     param_names = list(dict.fromkeys(k for p in points for k in p))
     if groups:
@@ -177,11 +177,16 @@ def campaign(spec, out_dir: Path, workers: int | None = None, scheduler: str | N
     from . import samplers
     from .expressions import Expression
 
+    from ..scenario import load_scenario
+    from .spec import check_metric_names
+
     vary = [(k, samplers.parse_distribution(v, f"vary.{k}")) for k, v in spec.vary]
+    check_metric_names(spec, set(load_scenario(spec.scenario, variant=spec.variant).metrics))
     points = samplers.points(spec.grid, vary, spec.samples, spec.sampler, spec.seed)
     res = sweep(spec.scenario, points, out_dir, spec.variant, spec.sets,
                 workers or spec.workers, scheduler, progress, spec.stop, spec.keep_recordings,
-                plot=False, groups=spec.groups, force=force, kind="campaign")
+                plot=False, groups=spec.groups, force=force, kind="campaign",
+                origins=spec.origins)
     passes = Expression(spec.passes, "pass") if spec.passes else None
     summary = {}
     for g in spec.groups:

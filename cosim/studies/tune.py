@@ -33,7 +33,7 @@ from .identity import claim, identity, lock, unlock
 from .objective import Objective
 from .prepare import Prepared, check_points, prepare
 from .runs import format_value, package_version
-from .spec import TuneSpec
+from .spec import TuneSpec, check_metric_names
 from .store import RunRow, Store
 from .sweep import store_result
 
@@ -205,17 +205,18 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
     objective = Objective(spec.objective, spec.constraints, spec.aggregate, spec.passes,
                           spec.missing)
     prep = prepare(spec.scenario, spec.variant, spec.sets)
-    objective.check_metrics(set(prep.scenario.metrics))
+    check_metric_names(spec, set(prep.scenario.metrics))
     first_case = next(iter(spec.cases.values()))
     # every name and range end, every case and seed: checked before any worker starts
     for case, case_sets in spec.cases.items():
         for rep in spec.seeds + spec.validation_seeds:
-            check_points(prep, [], extra_sets=case_sets + rep, stop=spec.stop)
+            check_points(prep, [], extra_sets=case_sets + rep, stop=spec.stop,
+                         origins=spec.origins)
     ends = []
     for p in spec.params:
         for v in (p.choices if p.choices is not None else [p.low, p.high]):
             ends.append({t: (int(v) if p.integer else v) for t in p.targets})
-    check_points(prep, ends, extra_sets=first_case + spec.seeds[0])
+    check_points(prep, ends, extra_sets=first_case + spec.seeds[0], origins=spec.origins)
     out_dir = Path(out_dir)
     # the study file (ranges, objective, cases, seeds) and the problem it names: a folder of
     # another problem is refused, else Optuna would resume its trials as this one's

@@ -153,7 +153,8 @@ def write_report(result, study, spec, objective, note: str = "") -> Path:
                if spec.stop else "") + ".", ""]
     lines += [f"Trials: {result.n_trials} ({result.n_complete} complete, {result.n_failed} "
               f"failed runs or stopped, {result.n_rejected} rejected by the loop pre-check "
-              f"(phase margin >= {spec.pm_limit} deg) without simulating); sampler "
+              + (f"(phase margin >= {spec.pm_limit:g} deg) " if spec.pm_limit is not None
+                 else "(off: pm_limit null) ") + "without simulating); sampler "
               f"{spec.sampler}.", ""]
     if note:
         lines += [note, ""]
