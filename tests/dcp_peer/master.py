@@ -16,9 +16,9 @@ IN_DATA_ID, OUT_DATA_ID = 1, 2
 
 
 class DcpRefused(RuntimeError):
-    def __init__(self, request: str, error: str):
-        super().__init__(f"{request}: RSP_nack {error}")
-        self.request, self.error = request, error
+    def __init__(self, request: str, error: str, exp_seq_id: int):
+        super().__init__(f"{request}: RSP_nack {error} (exp_seq_id {exp_seq_id})")
+        self.request, self.error, self.exp_seq_id = request, error, exp_seq_id
 
 
 class PeerMaster:
@@ -80,17 +80,22 @@ class PeerMaster:
         """Send a request with the next sequence id; its response (RSP_*)."""
         seq = self.seq
         self.seq = (self.seq + 1) % 65536
-        self.sock.sendto(pdu.encode(name, payload, pdu_seq_id=seq, receiver=self.slave_id,
-                                    **fields), self.slave)
+        datagram = pdu.encode(name, payload, pdu_seq_id=seq, receiver=self.slave_id, **fields)
+        p = self.exchange(datagram, seq)
+        if p["type"] == "RSP_nack":
+            raise DcpRefused(name, pdu.ERROR_NAMES.get(p["error_code"], hex(p["error_code"])),
+                             p["exp_seq_id"])
+        return p
+
+    def exchange(self, datagram: bytes, seq: int) -> dict:
+        """Send any datagram to the control port; the response carrying resp_seq_id seq."""
+        self.sock.sendto(datagram, self.slave)
         deadline = time.monotonic() + self.timeout
         while True:
             p = self._receive(deadline)
             if p is None:
-                raise TimeoutError(f"no answer to {name} within {self.timeout} s")
+                raise TimeoutError(f"no answer to request {seq} within {self.timeout} s")
             if p["type"].startswith("RSP_") and p["resp_seq_id"] == seq:
-                if p["type"] == "RSP_nack":
-                    raise DcpRefused(name, pdu.ERROR_NAMES.get(p["error_code"],
-                                                               hex(p["error_code"])))
                 return p
 
     def wait_for(self, condition, what: str) -> None:

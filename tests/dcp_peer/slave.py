@@ -145,17 +145,33 @@ class PeerSlave:
             if self._run_start is not None:
                 due = self._run_start + (self.counters["ticks"] + 1) * self.desc.dt
                 timeout = max(0.0, min(timeout, due - time.monotonic()))
-            socks = [self.control, *self._data_sockets.values()]
-            readable, _, _ = select.select(socks, [], [], timeout)
-            for s in readable:
+            readable, _, _ = select.select([self.control, *self._data_sockets.values()],
+                                           [], [], timeout)
+            if self.control in readable:
+                self._drain_data()   # inputs sent before a request are taken in before it
+                try:
+                    data, addr = self.control.recvfrom(65535)
+                    self._datagram(self.control, data, addr)
+                except OSError:
+                    pass
+            self._drain_data()
+            if self._run_start is not None and time.monotonic() >= \
+                    self._run_start + (self.counters["ticks"] + 1) * self.desc.dt:
+                self._tick()
+
+    def _drain_data(self) -> None:
+        """Every datagram waiting on the data ports (a master's inputs and its next request
+        travel to different sockets here; their order is the master's)."""
+        while self._data_sockets:
+            ready, _, _ = select.select(list(self._data_sockets.values()), [], [], 0)
+            if not ready:
+                return
+            for s in ready:
                 try:
                     data, addr = s.recvfrom(65535)
                 except OSError:
                     continue
                 self._datagram(s, data, addr)
-            if self._run_start is not None and time.monotonic() >= \
-                    self._run_start + (self.counters["ticks"] + 1) * self.desc.dt:
-                self._tick()
 
     def _datagram(self, sock, data: bytes, addr) -> None:
         if data and data[0] == pdu.TYPE_IDS["DAT_input_output"]:
