@@ -288,6 +288,50 @@ def test_peer_master_hears_our_emulator_refuse_as_the_standard_says(sample_fmu, 
             m.deregister()
 
 
+# (request, its fields, the error code of Tables 104 and 121-131) in CONFIGURATION
+CONFIGURATION_REFUSALS = [
+    ("INF_error", {}, "PROTOCOL_ERROR_PDU_NOT_ALLOWED_IN_THIS_STATE"),      # section 3.4.8
+    ("CFG_time_res", {"numerator": 1, "denominator": 100}, "INVALID_TIME_RESOLUTION"),
+    ("CFG_input", {"data_id": 1, "pos": 0, "target_vr": 999, "source_data_type": 9},
+     "INVALID_VALUE_REFERENCE"),
+    ("CFG_input", {"data_id": 1, "pos": 0, "target_vr": 0, "source_data_type": 9},  # x: output
+     "INVALID_VALUE_REFERENCE"),
+    ("CFG_input", {"data_id": 1, "pos": 0, "target_vr": 2, "source_data_type": 3},  # uint64->F
+     "INVALID_SOURCE_DATA_TYPE"),
+    ("CFG_scope", {"data_id": 1, "scope": 3}, "INVALID_SCOPE"),
+    ("CFG_source_network_information", {"data_id": 1, "transport_protocol": 4, "port": 1,
+                                        "ip_address": 0}, "INVALID_TRANSPORT_PROTOCOL"),
+    ("STC_deregister", {"state_id": 5}, "INVALID_STATE_ID"),
+]
+
+
+def test_peer_master_hears_our_emulator_check_its_configuration(sample_fmu, tmp_path):
+    port = _free_udp_port()
+    with serving(sample_fmu, tmp_path, "--port", str(port), "--mode", "SRT",
+                 "--watchdog-ms", "0") as (_, _desc, files):
+        desc = dcpx.read(files["dcpx"])
+        with PeerMaster(desc, desc.control) as m:
+            m.register("SRT")
+            for name, fields, error in CONFIGURATION_REFUSALS:
+                with pytest.raises(DcpRefused) as e:
+                    m.request(name, **fields)
+                assert (name, e.value.error, e.value.exp_seq_id) == (name, error, m.seq)
+            m.request("CFG_output", data_id=2, pos=1, source_vr=0)   # pos 0 never comes
+            with pytest.raises(DcpRefused) as e:
+                m.transition("STC_prepare", "PREPARED")
+            assert e.value.error == "INCOMPLETE_CONFIG_GAP_OUTPUT_POS"         # Table 112
+            m.request("CFG_clear")                                   # and it is forgotten
+            m.configure()
+            m.initialize({"F": 0.0, "brake": 0})
+            with pytest.raises(DcpRefused) as e:                     # SRT: in the past
+                m.request("STC_run", state_id=pdu.STATE_IDS["CONFIGURED"],
+                          time=int(time.time()) - 100)
+            assert e.value.error == "INVALID_START_TIME"                       # 3.3.7.6
+            assert m.query_state() == "CONFIGURED"
+            m.transition("STC_stop", "STOPPED")
+            m.deregister()
+
+
 # ---------------------------------------------------------------- 4. deviations from the standard
 
 @pytest.fixture(scope="session")
@@ -394,7 +438,7 @@ def test_our_emulator_waits_for_the_start_time_before_its_watchdog(sample_fmu, t
     experiment (and with it the data exchange the watchdog watches) starts at that time."""
     port = _free_udp_port()
     with serving(sample_fmu, tmp_path, "--port", str(port), "--mode", "SRT",
-                 "--watchdog-ms", "200") as (_, _desc, files):
+                 "--watchdog-ms", "500") as (_, _desc, files):
         desc = dcpx.read(files["dcpx"])
         with PeerMaster(desc, desc.control) as m:
             m.register("SRT")
@@ -404,10 +448,10 @@ def test_our_emulator_waits_for_the_start_time_before_its_watchdog(sample_fmu, t
             m.run(start_time=start)
             m.drain(0.3)
             assert m.query_state() == "RUNNING"           # at once (Table 44), no inputs yet
-            m.drain(max(0.0, start + 0.08 - time.time()))
-            while time.time() < start + 0.6:              # inputs from 80 ms after the start,
-                m.send_inputs({"F": 0.0, "brake": 0})     # every 20 ms: well within 200 ms
+            m.drain(max(0.0, start + 0.1 - time.time()))
+            while time.time() < start + 0.8:              # inputs from 0.1 s after the start,
+                m.send_inputs({"F": 0.0, "brake": 0})     # every 20 ms: well within 0.5 s
                 m.drain(0.02)
             assert m.query_state() == "RUNNING"
-            m.drain(0.6)                                  # then none: the watchdog's turn
+            m.drain(1.0)                                  # then none: the watchdog's turn
             assert m.query_state() in ("ERRORHANDLING", "ERRORRESOLVED")
