@@ -252,7 +252,8 @@ class PeerSlave:
             self.counters["dropped_invalid"] += 1                    # order 1: type id
             return
         type_id, seq, receiver = header
-        name = pdu.LAYOUTS.get(type_id, pdu.UNSUPPORTED_REQUESTS.get(type_id, ("?",)))[0]
+        name = pdu.LAYOUTS[type_id][0] if type_id in pdu.LAYOUTS else \
+            pdu.UNSUPPORTED_REQUESTS[type_id]
         if self.master is not None and addr != self.master:           # 4.2.1: one master
             self.counters["dropped_foreign"] += 1
             return
