@@ -145,6 +145,12 @@ def _cmd_export(args) -> int:
     from .scenario.ssp import export_ssp
 
     out = check_out_file(args.ssp, option="--ssp")
+    if out.exists():
+        if not _is_ssp(out):
+            raise UsageError(f"--ssp {out}: exists and is not an SSP package; refusing to "
+                             "overwrite it (give another file name)")
+        if not args.force:
+            raise UsageError(f"--ssp {out}: exists; give --force to overwrite it")
     resolved = resolve(load_scenario(args.scenario, variant=args.variant, sets=args.set))
     export_ssp(resolved, out)
     sc = resolved.scenario
@@ -152,6 +158,16 @@ def _cmd_export(args) -> int:
           f"{len(resolved.connections)} connections, stop time {sc.stop_time:g} s"
           f"{f', variant {sc.variant}' if sc.variant else ''})")
     return 0
+
+
+def _is_ssp(path: Path) -> bool:
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            return "SystemStructure.ssd" in z.namelist()
+    except (zipfile.BadZipFile, OSError):
+        return False
 
 
 def _cmd_info(args) -> int:
@@ -494,6 +510,7 @@ def make_parser() -> argparse.ArgumentParser:
     x.add_argument("scenario", help="scenario YAML file")
     x.add_argument("--ssp", required=True, metavar="FILE.ssp", help="package to write")
     x.add_argument("--variant", help="export this variant (default: the scenario as written)")
+    x.add_argument("--force", action="store_true", help="overwrite an existing SSP package")
     x.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="override a parameter or input value (repeatable)")
     x.set_defaults(func=_cmd_export)

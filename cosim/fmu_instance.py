@@ -63,6 +63,47 @@ def fmi_version(path: Path) -> str | None:
     return None
 
 
+#: an archive that unpacks to more than this is refused (a real FMU or SSP is far smaller;
+#: a larger one is a mistake or a zip bomb), as is one larger than the free space it goes to
+MAX_UNPACKED_BYTES = 8 * 2**30
+
+
+def check_unpacked_size(path: Path, infos: list, target: Path) -> None:
+    """Refuse, before extracting anything, an archive whose entries would not fit."""
+    total = sum(i.file_size for i in infos)
+    biggest = max(infos, key=lambda i: i.file_size, default=None)
+    try:
+        free = shutil.disk_usage(target).free
+    except OSError:
+        free = None
+    limit = MAX_UNPACKED_BYTES if free is None else min(MAX_UNPACKED_BYTES, free)
+    if total > limit:
+        raise FmuLoadError(
+            f"{path}: unpacks to {total / 2**30:.3g} GiB (its largest entry "
+            f"{biggest.filename}: {biggest.file_size / 2**30:.3g} GiB), more than "
+            + (f"the {free / 2**30:.3g} GiB free in {target}" if limit == free else
+               f"{MAX_UNPACKED_BYTES / 2**30:g} GiB") + "; refusing to unpack it")
+
+
+def _check_binary(path: Path, model_identifier: str) -> None:
+    """The FMU must carry a binary for this platform: found here, before any run, not as an
+    error from a temporary folder in every run."""
+    wanted = f"binaries/{fmpy.platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as z:
+        infos = z.infolist()
+    check_unpacked_size(path, infos, Path(tempfile.gettempdir()))
+    names = [i.filename for i in infos]
+    if wanted in names:
+        return
+    platforms = sorted({n.split("/")[1] for n in names
+                        if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[1]})
+    sources = any(n.startswith("sources/") and n.endswith(".c") for n in names)
+    raise FmuLoadError(f"{path}: no binary for this platform ({wanted}); the FMU has "
+                       + (f"binaries for {', '.join(platforms)}" if platforms else "no binaries")
+                       + ("; it has C sources: compile them for this platform (e.g. fmpy's "
+                          "'fmpy compile')" if sources else "; export it for " + fmpy.platform))
+
+
 class ModelInfo:
     """What the master needs of a model description: variables by name, dependencies.
     ``ModelInfo.of(path)`` shares one read per FMU file (path, size, mtime) in a process: a
@@ -106,6 +147,7 @@ class ModelInfo:
             raise FmuLoadError(f"{self.path}: not a Co-Simulation FMU (Model Exchange only)")
         self.md = md
         self.model_identifier = md.coSimulation.modelIdentifier
+        _check_binary(self.path, self.model_identifier)
         self.variables: dict[str, VariableInfo] = {}
         for v in md.modelVariables:
             enum = v.type == "Enumeration" and v.declaredType is not None

@@ -8,6 +8,7 @@ Nothing here depends on how the scenario was written (YAML today, SSP later).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from ..errors import CosimError, FmuLoadError, ScenarioError
@@ -43,6 +44,7 @@ def resolve(scenario: Scenario, build: bool = True) -> ResolvedScenario:
     events = _events(scenario, models, sources, p)
     record = _record_list(scenario, models, p)
     record_every = timegrid.record_every(scenario, p)
+    _check_recording_fits(scenario, len(record), record_every, p)
     _check_metrics(scenario, models, p)
     timegrid.check_metric_windows(scenario, p)
     p.raise_if_any()
@@ -383,6 +385,27 @@ def _requested_record(scenario: Scenario, models: dict[str, ModelInfo],
 
 
 # ----------------------------------------------------------------------------- metrics
+
+
+#: the share of this machine's memory one run's recording may take (the recording is held in
+#: memory for the metrics; a sweep's workers each hold one)
+RECORDING_MEMORY_SHARE = 0.5
+
+
+def _check_recording_fits(scenario: Scenario, n_signals: int, every: int, p: Problems) -> None:
+    """Refuse a recording larger than half this machine's memory before anything runs (a
+    stop_time of 1e9 s would otherwise fail only when the master allocates it)."""
+    rows = scenario.stop_time / scenario.step / max(every, 1) + 2
+    size = rows * (n_signals + 1) * 8.0  # float64, with the time column
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError):
+        return
+    if size > RECORDING_MEMORY_SHARE * memory:
+        p.add(scenario.where("stop_time"),
+              f"the recording would take {size / 2**30:.3g} GiB ({rows:.3g} rows of "
+              f"{n_signals} signals), more than half of this machine's {memory / 2**30:.3g} GiB; "
+              "shorten stop_time, record less often (record.interval) or fewer variables")
 
 
 def _check_metrics(scenario: Scenario, models: dict[str, ModelInfo], p: Problems) -> None:

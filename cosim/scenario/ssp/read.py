@@ -27,6 +27,7 @@ from pathlib import Path, PurePosixPath
 from lxml import etree
 
 from ...errors import CosimError, ScenarioError
+from ...fmu_instance import check_unpacked_size
 from ..model import ComponentSpec, Connection, EventSpec, Scenario, Value
 from ..parse import BASE, apply_sets
 from ..problems import Problems
@@ -175,6 +176,10 @@ def _components(pkg: _Package, system, root) -> dict[str, ComponentSpec]:
         if el.get("implementation", "any") == "ModelExchange":
             _unsupported(pkg, el, f"component {name!r}: implementation ModelExchange (this "
                                   "workbench runs FMI 2.0 Co-Simulation)")
+            continue
+        if name in out:
+            pkg.p.add(where, f"component name {name!r} is used twice (also at {out[name].pos}); "
+                             "each component needs its own name")
             continue
         member = _member(pkg, el, el.get("source", ""), f"component {name!r}")
         if member is None:
@@ -370,6 +375,7 @@ def _unpack_fmus(pkg: _Package, scenario: Scenario) -> None:
         tmp = None
         try:
             cache.parent.mkdir(parents=True, exist_ok=True)
+            check_unpacked_size(pkg.path, [pkg.zf.getinfo(m) for m in members], cache.parent)
             tmp = Path(tempfile.mkdtemp(prefix=f".{cache.name}.", dir=cache.parent))
             for m in members:
                 pkg.zf.extract(m, tmp)
