@@ -8,6 +8,7 @@ arrays on every call (about 2 us each), which would dominate a 1 kHz co-simulati
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import shutil
@@ -104,6 +105,14 @@ def _check_binary(path: Path, model_identifier: str) -> None:
                           "'fmpy compile')" if sources else "; export it for " + fmpy.platform))
 
 
+@functools.lru_cache(maxsize=4096)
+def real_path(path: str) -> str:
+    """``os.path.realpath``, once per path string: a batch asks it for each FMU of each run
+    (about 1 ms a run otherwise); size and modification time, checked on every call beside it,
+    tell a replaced file."""
+    return os.path.realpath(path)
+
+
 class ModelInfo:
     """What the master needs of a model description: variables by name, dependencies.
     ``ModelInfo.of(path)`` shares one read per FMU file (path, size, mtime) in a process: a
@@ -118,7 +127,7 @@ class ModelInfo:
             st = os.stat(path)
         except OSError:
             return cls(path)  # reports the missing file
-        key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+        key = (real_path(str(path)), st.st_size, st.st_mtime_ns)
         info = cls._read.get(key)
         if info is None:
             info = cls._read[key] = cls(path)

@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import os
 
-from .fmu_instance import FmuInstance, ModelInfo
+from .fmu_instance import FmuInstance, ModelInfo, real_path
 
 
 def _key(info: ModelInfo, name: str, logging_on: bool) -> tuple:
     st = os.stat(info.path)
-    return (str(info.path.resolve()), st.st_size, st.st_mtime_ns, info.md.guid, name,
+    return (real_path(str(info.path)), st.st_size, st.st_mtime_ns, info.md.guid, name,
             bool(logging_on))
 
 

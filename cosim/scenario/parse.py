@@ -332,6 +332,23 @@ def apply_variant(scenario: Scenario, variant: str) -> None:
     scenario.variant = variant
 
 
+#: the numbers YAML 1.1 reads the same way: an int without a leading zero (YAML reads 010 as
+#: octal), a float with a point and a signed exponent if any (YAML reads 1.5e3 as a string)
+_INT = re.compile(r"^[+-]?(0|[1-9]\d*)$")
+_FLOAT = re.compile(r"^([+-]?\d+\.\d*|\.\d+)([eE][+-]\d+)?$")
+
+
+def _plain_number(text: str):
+    """A --set value that is a plain decimal number, as YAML would read it, without the YAML
+    parser (a sweep reads thousands); None for anything else."""
+    t = text.strip()
+    if _INT.match(t):
+        return int(t)
+    if _FLOAT.match(t):
+        return float(t)
+    return None
+
+
 def apply_sets(scenario: Scenario, sets: list[str], origins: dict[str, str] | None = None
                ) -> None:
     """``--set comp.var=value`` overrides (value parsed as YAML: numbers, lists, booleans).
@@ -348,7 +365,9 @@ def apply_sets(scenario: Scenario, sets: list[str], origins: dict[str, str] | No
         if not cv:
             continue
         try:
-            value = yaml.safe_load(text)
+            value = _plain_number(text)
+            if value is None:
+                value = yaml.safe_load(text)
         except yaml.YAMLError:
             p.add(where, f"cannot read the value {text!r}")
             continue

@@ -143,7 +143,7 @@ class Executor:
         return len(self._specs) if hasattr(self, "_specs") else 0
 
     def next_result(self) -> dict:
-        """The next finished run (blocks); a run that could not finish comes back failed."""
+        """The next finished run (blocks); a run that could not finish comes back not_run."""
         f = next(self._done)
         return _result_of(f, self._specs.pop(f))
 
@@ -157,19 +157,39 @@ class Executor:
     def run(self, specs: list[RunSpec], fmu_files: dict[str, Path],
             on_result: Callable[[dict], None], progress: bool = False) -> None:
         """Run every spec; ``on_result(result)`` in the order they finish. ``fmu_files``:
-        sha256 -> local file of every FMU the specs name."""
+        sha256 -> local file of every FMU the specs name.
+
+        Short runs go to the workers in chunks (several runs per task), so that Dask's cost per
+        task (a few ms to submit, schedule and return) does not dominate them: the first runs
+        go one per task and their time on the worker sets the chunk size (about
+        ``CHUNK_TARGET_S`` of work per task, at most ``CHUNK_MAX`` runs, and enough chunks that
+        every worker gets several). A chunk's results arrive together; a kill -9 of the client
+        loses at most the chunks in flight."""
         if not specs:
             return
         needed = {sha for s in specs for sha in s.fmus.values()}
         self.ship({sha: fmu_files[sha] for sha in needed})
-        for s in specs:
+        n_workers = max(1, self.n_workers())
+        probe, rest = specs[:2 * n_workers], specs[2 * n_workers:]
+        for s in probe:
             self.submit(s)
         bar = _bar(len(specs), progress)
+        times: list[float] = []
         try:
             while self.in_flight():
-                on_result(self.next_result())
-                if bar is not None:
-                    bar.update(1)
+                for r in self.next_results():
+                    if r.get("wall_time_s") is not None:
+                        times.append(r["wall_time_s"])
+                    on_result(r)
+                    if bar is not None:
+                        bar.update(1)
+                # each worker's first run is cold (imports, FMU extraction): size the chunks
+                # once a warm run has come back
+                if rest and (len(times) > min(n_workers, len(probe) - 1)
+                             or not self.in_flight()):
+                    for chunk in _chunks(rest, chunk_size(times, len(rest), n_workers)):
+                        self.submit_chunk(chunk)
+                    rest = []
         except KeyboardInterrupt:
             self.cancel_all()
             raise
@@ -177,12 +197,63 @@ class Executor:
             if bar is not None:
                 bar.close()
 
+    def submit_chunk(self, specs: list[RunSpec]):
+        """One task that runs ``specs`` one after the other on one worker."""
+        from distributed import as_completed
+
+        shas = {sha for s in specs for sha in s.fmus.values()}
+        f = self.client.submit(execute_many, specs, {sha: self._blobs[sha] for sha in shas},
+                               pure=False, retries=self.retries)
+        self._specs[f] = specs
+        if self._done is None:
+            self._done = as_completed([f])
+        else:
+            self._done.add(f)
+        return f
+
+    def next_results(self) -> list[dict]:
+        """The results of the next finished task: one run, or a chunk's runs."""
+        f = next(self._done)
+        spec = self._specs.pop(f)
+        if isinstance(spec, list):
+            got = _result_of(f, spec[0])
+            return got if isinstance(got, list) else [_not_run(s, got["error"]) for s in spec]
+        return [_result_of(f, spec)]
+
+
+#: the work one chunk of runs is sized to (s): long against Dask's few ms per task, short
+#: against a kill (a chunk in flight is run again) and against an uneven end of the batch
+CHUNK_TARGET_S = 0.25
+CHUNK_MAX = 64
+
+
+def chunk_size(run_times: list[float], n_left: int, n_workers: int) -> int:
+    """Runs per task from the measured run times (s; the fastest, i.e. a warm run): about
+    CHUNK_TARGET_S of work each, at most CHUNK_MAX, and at least 4 tasks per worker for what
+    is left."""
+    if not run_times:
+        return 1
+    t = min(run_times)  # a warm run: the cold first runs of each worker say nothing
+    by_time = int(CHUNK_TARGET_S / max(t, 1e-6))
+    by_balance = n_left // (4 * n_workers)
+    return max(1, min(CHUNK_MAX, by_time, by_balance))
+
+
+def _chunks(specs: list, n: int) -> list[list]:
+    return [specs[i:i + n] for i in range(0, len(specs), n)]
+
+
+def execute_many(specs: list[RunSpec], blobs: dict[str, bytes]) -> list[dict]:
+    """The worker side of a chunk: each run as :func:`.runs.execute` runs it."""
+    return [execute(s, blobs) for s in specs]
+
 
 NOT_RUN = "not_run"
 
 
-def _result_of(f, spec: RunSpec) -> dict:
-    """The run's result dict; a task the machinery did not finish is ``not_run`` with why."""
+def _result_of(f, spec: RunSpec):
+    """The run's result dict (a chunk's: the list); a task the machinery did not finish is
+    ``not_run`` with why."""
     try:
         return f.result()
     except KeyboardInterrupt:
@@ -191,9 +262,13 @@ def _result_of(f, spec: RunSpec) -> dict:
         name = type(e).__name__
         why = (f"its worker died {ALLOWED_FAILURES} times (a lost worker, or the run itself "
                "crashing its process)") if name == "KilledWorker" else f"{name}: {e}"
-        return {"key": spec.key, "label": spec.label, "metrics": None, "status": NOT_RUN,
-                "error": f"not run: {why}", "ended_by": None, "real_time_factor": None,
-                "loop_time_s": None, "wall_time_s": None, "worker": None, "files": {}}
+        return _not_run(spec, f"not run: {why}")
+
+
+def _not_run(spec: RunSpec, error: str) -> dict:
+    return {"key": spec.key, "label": spec.label, "metrics": None, "status": NOT_RUN,
+            "error": error, "ended_by": None, "real_time_factor": None, "loop_time_s": None,
+            "wall_time_s": None, "worker": None, "files": {}}
 
 
 def _bar(n: int, progress: bool):

@@ -11,6 +11,7 @@ status and timings, and the bytes of the files to keep), never raising for a fai
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -39,7 +40,10 @@ class RunSpec:
     stop: str | None = None  # stop condition over recorded signals (ExpressionStop)
 
 
+@functools.lru_cache(maxsize=1)
 def package_version() -> str:
+    """The installed package's version (read once: importlib.metadata parses the package's
+    metadata file on every call, about 7 ms, which a sweep of tiny runs paid per run)."""
     try:
         from importlib.metadata import version
 

@@ -1,0 +1,49 @@
+"""Tiny runs go to the workers several per Dask task, sized from a warm run's time; every run
+still comes back once, with its own result, stored as it would be one per task."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+from cosim.studies import executor
+from cosim.studies.executor import chunk_size
+from cosim.studies.sweep import sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_chunk_size_from_the_warm_run_time_bounded_by_balance_and_the_maximum():
+    assert chunk_size([], 1000, 2) == 1  # nothing measured yet: one per task
+    # 5 ms warm runs (the 0.3 s cold ones say nothing): 0.25 s of work = 50 runs per task
+    assert chunk_size([0.3, 0.3, 0.005], 10_000, 2) == 50
+    assert chunk_size([0.0001], 10_000, 2) == executor.CHUNK_MAX
+    assert chunk_size([0.005], 80, 2) == 10  # at least 4 tasks per worker for what is left
+    assert chunk_size([2.0], 10_000, 2) == 1  # long runs: one per task
+
+
+def test_a_chunked_sweep_returns_every_run_once_as_one_per_task_does(built_fmus, tmp_path,
+                                                                     monkeypatch):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = ROOT / "scenarios/examples/msd_pid.yaml"
+    points = [{"ctrl.kp": 100.0 + 5 * i} for i in range(60)]
+    submitted = []
+    real = executor.Executor.submit_chunk
+
+    def spy(self, specs):
+        submitted.append(len(specs))
+        return real(self, specs)
+
+    monkeypatch.setattr(executor.Executor, "submit_chunk", spy)
+    chunked = sweep(scenario, points, tmp_path / "chunked", workers=2, progress=False,
+                    keep_recordings=False, plot=False)
+    assert submitted and max(submitted) > 1, submitted  # the rest went in chunks
+    assert sum(submitted) == 60 - 4  # 2 per worker went alone, to measure a run
+    monkeypatch.setattr(executor, "CHUNK_MAX", 1)
+    single = sweep(scenario, points, tmp_path / "single", workers=2, progress=False,
+                   keep_recordings=False, plot=False)
+    a = [(label, r.status, r.metrics) for label, _, r in chunked.rows]
+    b = [(label, r.status, r.metrics) for label, _, r in single.rows]
+    assert a == b and all(s == "ok" for _, s, _ in a)
+    with sqlite3.connect(tmp_path / "chunked" / "runs.sqlite") as c:
+        assert c.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (60, 60)
