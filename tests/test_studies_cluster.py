@@ -272,3 +272,56 @@ seed: 5
     assert len(set(kps)) == len(kps)
     with sqlite3.connect(out / "runs.sqlite") as c:
         assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}
+
+
+def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_path):
+    """On a real `dask scheduler` + `dask worker` deployment: one worker killed mid-tune (Dask
+    reruns its task), then the client killed with kill -9; the resume ends with every trial of
+    the budget final exactly once and no run stored as failed."""
+    import optuna
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 60.0)
+    study_file = tmp_path / "t.tune.yaml"
+    study_file.write_text(f"""\
+scenario: {scenario}
+parameters:
+  ctrl.kp: {{low: 50, high: 2000, log: true}}
+cases:
+  base: []
+objective: tracking_rms_error_m * 100 + settle_time_2mm_s
+missing: {{settle_time_2mm_s: 60.0}}
+trials: 10
+seed: 9
+""")
+    out = tmp_path / "out"
+    db = out / "runs.sqlite"
+    cluster = LocalDaskCluster(tmp_path / "c", n_workers=3)
+    try:
+        cmd = [sys.executable, "-m", "cosim.cli", "tune", str(study_file), "--out", str(out),
+               "--scheduler", cluster.address, "--no-progress", "--no-validation"]
+        client = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and rows_in(db) < 2:
+            time.sleep(0.02)
+        cluster.kill_worker(0)
+        while time.monotonic() < deadline and rows_in(db) < 4:
+            time.sleep(0.02)
+        os.killpg(client.pid, signal.SIGKILL)
+        client.wait(timeout=30)
+        stored_at_kill = rows_in(db)
+        assert 4 <= stored_at_kill < 10, "the tuning ended before the kill: nothing was tested"
+        resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert resumed.returncode == 0, resumed.stderr
+    finally:
+        cluster.close()
+    study = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}")
+    interrupted = set(study.user_attrs.get("interrupted_trials", []))
+    counted = [t for t in study.get_trials() if t.number not in interrupted]
+    assert len(counted) == 10 and all(t.state.name == "COMPLETE" for t in counted)
+    assert {t.user_attrs.get("requeued_from") for t in counted} - {None} == interrupted
+    with sqlite3.connect(db) as c:
+        labels = [lbl for (lbl,) in c.execute("SELECT label FROM runs")]
+        assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}
+    assert len(labels) == len(set(labels))  # no run stored twice
