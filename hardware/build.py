@@ -21,7 +21,8 @@ from pathlib import Path
 HARDWARE_DIR = Path(__file__).resolve().parent
 DCP_DIR = HARDWARE_DIR / "dcp"
 EMULATOR_DIR = HARDWARE_DIR / "emulator"
-LIBRARY_SOURCES = ["dcp_codec.c", "dcp_types.c", "dcp_slave.c", "dcp_udp.c", "dcp_master.c"]
+LIBRARY_SOURCES = ["dcp_codec.c", "dcp_types.c", "dcp_auth.c", "dcp_slave.c", "dcp_udp.c",
+                   "dcp_master.c"]
 BASE_FLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-Wno-unused-parameter"]
 SANITIZE_FLAGS = ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                   "-fno-sanitize-recover=undefined"]

@@ -118,20 +118,26 @@ class SlaveOps(Structure):
                 ("get_value", GET_VALUE), ("error", ERROR)]
 
 
+class AuthKey(Structure):
+    """dcp_auth_key: the authenticated mode's shared key (hardware/dcp/dcp_auth.h)."""
+    _fields_ = [("enabled", c_uint8), ("len", c_uint8), ("key", c_uint8 * 64)]
+
+
 class SlaveConfig(Structure):
     _fields_ = [("uuid", c_uint8 * 16), ("op_modes", c_uint8), ("res_numerator", c_uint32),
                 ("res_denominator", c_uint32), ("res_fixed", c_uint8),
                 ("nrt_min_steps", c_uint32), ("nrt_max_steps", c_uint32),
                 ("variable_steps", c_uint8), ("max_consec_missed", c_uint32),
                 ("watchdog_ns", c_int64), ("n_vars", c_uint32), ("vars", POINTER(Var)),
-                ("ops", SlaveOps)]
+                ("ops", SlaveOps), ("data_window", c_uint32), ("auth", AuthKey)]
 
 
 SLAVE_COUNTERS = ["rx", "dropped_short", "dropped_oversize", "dropped_type",
                   "dropped_not_for_slave", "dropped_receiver", "dropped_foreign",
                   "refused_master", "acks", "nacks", "data_accepted", "data_lost",
                   "data_duplicate", "data_out_of_order", "data_bad_length", "data_unknown_id",
-                  "data_ignored", "data_sent", "tx_overflow"]
+                  "data_ignored", "data_sent", "tx_overflow", "data_out_of_window",
+                  "auth_rejected", "auth_replayed"]
 
 
 class SlaveCounters(Structure):
@@ -141,7 +147,7 @@ class SlaveCounters(Structure):
 LINK_STATS = ["rx", "rx_foreign", "rx_invalid", "requests", "retransmits", "timeouts", "nacks",
               "stale_responses", "notifications", "data_sent", "data_rx", "data_lost",
               "data_duplicate", "data_out_of_order", "data_bad", "probes", "probes_answered",
-              "probes_lost"]
+              "probes_lost", "rx_auth_rejected", "rx_auth_replayed"]
 
 
 class LinkStats(Structure):
@@ -158,7 +164,7 @@ class LinkIo(Structure):
 
 RX_RESULTS = {0: "ok", 1: "nack", 2: "data", 3: "refused_master", -1: "drop_short",
               -2: "drop_oversize", -3: "drop_type", -4: "drop_not_for_slave",
-              -5: "drop_receiver", -6: "drop_foreign", -7: "drop_data"}
+              -5: "drop_receiver", -6: "drop_foreign", -7: "drop_data", -8: "drop_auth"}
 
 
 def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
@@ -201,6 +207,11 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
                                   POINTER(c_int64)]),
         "dcp_link_wait_data": (c_int, [c_void_p, c_uint16, c_uint64, c_long]),
         "dcp_link_get_stats": (None, [c_void_p, POINTER(LinkStats)]),
+        "dcp_link_load_key": (c_int, [c_void_p, c_char_p, c_char_p, c_size_t]),
+        "dcp_slave_data_window": (c_uint32, [c_void_p]),
+        "dcp_sha256": (None, [c_char_p, c_size_t, c_void_p]),
+        "dcp_hmac_sha256": (None, [c_char_p, c_size_t, POINTER(c_char_p), POINTER(c_size_t),
+                                   c_int, c_void_p]),
     }
     for name, (res, args) in sig.items():
         fn = getattr(lib, name)
@@ -301,7 +312,8 @@ class Slave:
     def __init__(self, uuid: bytes, variables: list[tuple[int, str, str]], *,
                  op_modes=("SRT", "NRT"), resolution=(1, 1000), resolution_fixed=True,
                  nrt_steps=(1, 0), variable_steps=False, watchdog_s=0.0, max_consec_missed=0,
-                 safe_values: dict | None = None):
+                 safe_values: dict | None = None, data_window: int = 0,
+                 key: bytes | None = None):
         self.lib = library()
         self.values: dict[int, float] = {}
         self.types = {vr: DATA_TYPES[t] for vr, _, t in variables}
@@ -321,6 +333,10 @@ class Slave:
         cfg.watchdog_ns = int(watchdog_s * 1e9)
         cfg.n_vars = len(variables)
         cfg.vars = self._vars
+        cfg.data_window = data_window
+        if key:
+            cfg.auth.enabled, cfg.auth.len = 1, len(key)
+            cfg.auth.key[:len(key)] = key
         self._ops = self._make_ops()
         cfg.ops = self._ops
         self.handle_ptr = self.lib.dcp_slave_new(ctypes.byref(cfg))
@@ -410,6 +426,10 @@ class Slave:
         ns = self.lib.dcp_slave_watchdog_fired_ns(self.handle_ptr)
         return None if ns < 0 else ns / 1e9
 
+    @property
+    def data_window(self) -> int:
+        return self.lib.dcp_slave_data_window(self.handle_ptr)
+
     def counters(self) -> dict[str, int]:
         c = SlaveCounters()
         self.lib.dcp_slave_get_counters(self.handle_ptr, ctypes.byref(c))
@@ -419,6 +439,21 @@ class Slave:
 _CTYPE = {0: c_uint8, 1: c_uint16, 2: c_uint32, 3: c_uint64, 4: ctypes.c_int8,
           5: ctypes.c_int16, 6: ctypes.c_int32, 7: c_int64, 8: ctypes.c_float,
           9: ctypes.c_double}
+
+
+def hmac_sha256(key: bytes, message: bytes) -> bytes:
+    """The C HMAC-SHA-256 of the authenticated mode (for its test vectors)."""
+    out = ctypes.create_string_buffer(32)
+    parts = (c_char_p * 1)(message)
+    lens = (c_size_t * 1)(len(message))
+    library().dcp_hmac_sha256(key, len(key), parts, lens, 1, out)
+    return out.raw
+
+
+def sha256(data: bytes) -> bytes:
+    out = ctypes.create_string_buffer(32)
+    library().dcp_sha256(data, len(data), out)
+    return out.raw
 
 
 def _read_native(type_: int, ptr: int):

@@ -3,6 +3,7 @@
  * and the newest data payload per data_id; everything else is counted and dropped. */
 #include "dcp_master.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,7 +49,27 @@ struct dcp_link {
     rx_stream rx[LINK_STREAMS];
     tx_stream tx[LINK_STREAMS];
     dcp_link_stats st;
+    /* authenticated mode: the slave's session (0: not known yet), our counter, its counters */
+    dcp_auth_key auth;
+    uint64_t session, tx_counter;
+    dcp_auth_replay rx_window;
+    int auth_mismatch;
+    int port_closed;
 };
+
+/* Every datagram to the slave: sealed in the authenticated mode. DCP_LINK_OK, or
+ * DCP_LINK_PORT_CLOSED / DCP_LINK_IO. */
+static int link_send(dcp_link *l, uint8_t *buf, size_t n, size_t cap)
+{
+    if (l->auth.enabled) {
+        int m = dcp_auth_seal(&l->auth, DCP_AUTH_TO_SLAVE, buf, n, cap, l->session, ++l->tx_counter);
+        if (m < 0) return DCP_LINK_BAD_ARG;
+        n = (size_t)m;
+    }
+    if (dcp_udp_send(l->fd, buf, n, l->slave) == 0) return DCP_LINK_OK;
+    if (errno == ECONNREFUSED) { l->port_closed = 1; return DCP_LINK_PORT_CLOSED; }
+    return DCP_LINK_IO;
+}
 
 dcp_link *dcp_link_new(const char *local_ip, uint16_t local_port, const char *slave_ip,
                        uint16_t slave_port, uint8_t slave_id, char *err, size_t err_len)
@@ -77,7 +98,13 @@ dcp_link *dcp_link_new(const char *local_ip, uint16_t local_port, const char *sl
     l->state = DCP_ALIVE;
     l->probe_rtt_ns = -1;
     dcp_udp_local(fd, &l->local);
+    dcp_udp_report_unreachable(fd); /* a dead slave is not silence: DCP_LINK_PORT_CLOSED */
     return l;
+}
+
+int dcp_link_load_key(dcp_link *l, const char *key_file, char *err, size_t err_len)
+{
+    return dcp_auth_load_key(key_file, &l->auth, err, err_len);
 }
 
 void dcp_link_free(dcp_link *l)
@@ -141,11 +168,50 @@ static int is_attempt_seq(const dcp_link *l, uint16_t seq)
     return 0;
 }
 
+/* A plain RSP_nack while a request waits in ALIVE: the slave wants a key we lack (or
+ * another one); anything else without a valid MAC is dropped. */
+static void auth_refused(dcp_link *l, const uint8_t *buf, size_t n)
+{
+    dcp_pdu p;
+    if (l->pending && l->state == DCP_ALIVE && dcp_decode(buf, n, &p) == DCP_OK &&
+        p.type_id == DCP_RSP_NACK && is_attempt_seq(l, p.seq))
+        l->auth_mismatch = 1;
+}
+
+/* Authenticated mode: check and strip the trailer; 0 if the PDU may be taken. */
+static int check_auth(dcp_link *l, const uint8_t *buf, long *n)
+{
+    size_t len;
+    uint64_t session, counter;
+    if (dcp_auth_open(&l->auth, DCP_AUTH_TO_MASTER, buf, (size_t)*n, &len, &session, &counter) != 0) {
+        l->st.rx_auth_rejected++;
+        auth_refused(l, buf, (size_t)*n);
+        return -1;
+    }
+    /* the answer to our hello (INF_state before STC_register) gives the slave's session */
+    if (l->session == 0 && l->pending && buf[0] == DCP_RSP_STATE_ACK && len >= 3 &&
+        is_attempt_seq(l, (uint16_t)(buf[1] | buf[2] << 8))) {
+        l->session = session;
+        memset(&l->rx_window, 0, sizeof l->rx_window);
+    }
+    if (session != l->session || !dcp_auth_fresh(&l->rx_window, counter)) {
+        l->st.rx_auth_replayed++;
+        return -1;
+    }
+    *n = (long)len;
+    return 0;
+}
+
 int dcp_link_poll(dcp_link *l, long timeout_us)
 {
-    uint8_t buf[DCP_MAX_PDU + 1];
+    uint8_t buf[DCP_MAX_PDU + DCP_AUTH_TRAILER + 1];
     dcp_endpoint from;
     long n = dcp_udp_recv(l->fd, buf, sizeof buf, &from, timeout_us);
+    if (n == DCP_UDP_UNREACHABLE) {
+        if (from.ip != l->slave.ip || from.port != l->slave.port) return 1;
+        l->port_closed = 1;
+        return DCP_LINK_PORT_CLOSED;
+    }
     if (n < 0) return DCP_LINK_IO;
     if (n == 0) return 0;
     l->st.rx++;
@@ -153,8 +219,13 @@ int dcp_link_poll(dcp_link *l, long timeout_us)
         l->st.rx_foreign++;
         return 1;
     }
+    if (n > DCP_MAX_PDU + (l->auth.enabled ? DCP_AUTH_TRAILER : 0)) {
+        l->st.rx_invalid++;
+        return 1;
+    }
+    if (l->auth.enabled && check_auth(l, buf, &n) != 0) return 1;
     dcp_pdu p;
-    if (n > DCP_MAX_PDU || dcp_decode(buf, (size_t)n, &p) != DCP_OK) {
+    if (dcp_decode(buf, (size_t)n, &p) != DCP_OK) {
         l->st.rx_invalid++;
         return 1;
     }
@@ -199,6 +270,7 @@ static int request_once(dcp_link *l, dcp_pdu *req, long timeout_us, int attempts
     if (attempts > MAX_ATTEMPT_SEQS) attempts = MAX_ATTEMPT_SEQS;
     l->pending = 1;
     l->have_resp = 0;
+    l->auth_mismatch = 0;
     l->n_attempt_seqs = 0;
     l->st.requests++;
     int result = DCP_LINK_TIMEOUT;
@@ -207,16 +279,19 @@ static int request_once(dcp_link *l, dcp_pdu *req, long timeout_us, int attempts
         req->seq = l->next_seq++;
         req->node = l->slave_id;
         l->attempt_seq[l->n_attempt_seqs++] = req->seq;
-        uint8_t buf[DCP_MAX_PDU];
-        int n = dcp_encode(req, buf, sizeof buf);
+        uint8_t buf[DCP_MAX_PDU + DCP_AUTH_TRAILER];
+        int n = dcp_encode(req, buf, DCP_MAX_PDU);
         if (n < 0) { result = DCP_LINK_BAD_ARG; break; }
-        if (dcp_udp_send(l->fd, buf, (size_t)n, l->slave) != 0) { result = DCP_LINK_IO; break; }
+        int sent = link_send(l, buf, (size_t)n, sizeof buf);
+        if (sent != DCP_LINK_OK) { result = sent; break; }
         int64_t deadline = dcp_now_ns() + (int64_t)timeout_us * 1000;
-        while (!l->have_resp) {
+        while (!l->have_resp && !l->auth_mismatch) {
             int64_t left_us = (deadline - dcp_now_ns()) / 1000;
             if (left_us <= 0) break;
-            if (dcp_link_poll(l, left_us) < 0) { result = DCP_LINK_IO; a = attempts; break; }
+            int rc = dcp_link_poll(l, left_us);
+            if (rc < 0) { result = rc; a = attempts; break; }
         }
+        if (l->auth_mismatch) { result = DCP_LINK_AUTH_MISMATCH; break; }
     }
     l->pending = 0;
     if (!l->have_resp) {
@@ -253,7 +328,8 @@ static int wait_state_after(dcp_link *l, uint8_t state, uint64_t changes_before,
         }
         int64_t left_us = (deadline - dcp_now_ns()) / 1000;
         if (left_us <= 0) return DCP_LINK_TIMEOUT;
-        if (dcp_link_poll(l, left_us) < 0) return DCP_LINK_IO;
+        int rc = dcp_link_poll(l, left_us);
+        if (rc < 0) return rc;
     }
 }
 
@@ -273,6 +349,15 @@ int dcp_link_register(dcp_link *l, const uint8_t uuid[16], uint8_t op_mode, long
     p.op_mode = op_mode;
     p.major_version = 1;
     p.minor_version = 0;
+    if (l->auth.enabled) {
+        /* the hello: the slave's RSP_state_ack tells this session's nonce */
+        dcp_pdu hello;
+        memset(&hello, 0, sizeof hello);
+        hello.type_id = DCP_INF_STATE;
+        l->session = 0;
+        int rc = dcp_link_request(l, &hello, timeout_us, 3, NULL);
+        if (rc != DCP_LINK_OK) return rc;
+    }
     uint64_t before = l->state_changes;
     int rc = dcp_link_request(l, &p, timeout_us, 3, NULL);
     if (rc != DCP_LINK_OK) return rc;
@@ -392,10 +477,11 @@ int dcp_link_send_data(dcp_link *l, uint16_t data_id, const uint8_t *payload, ui
     p.data_id = data_id;
     p.payload = payload;
     p.payload_len = len;
-    uint8_t buf[DCP_MAX_PDU];
-    int n = dcp_encode(&p, buf, sizeof buf);
+    uint8_t buf[DCP_MAX_PDU + DCP_AUTH_TRAILER];
+    int n = dcp_encode(&p, buf, DCP_MAX_PDU);
     if (n < 0) return DCP_LINK_BAD_ARG;
-    if (dcp_udp_send(l->fd, buf, (size_t)n, l->slave) != 0) return DCP_LINK_IO;
+    int sent = link_send(l, buf, (size_t)n, sizeof buf);
+    if (sent != DCP_LINK_OK) return sent;
     t->seq++;
     l->st.data_sent++;
     return DCP_LINK_OK;
@@ -425,7 +511,8 @@ int dcp_link_wait_data(dcp_link *l, uint16_t data_id, uint64_t after_count, long
         if (is_error_state(l->state)) return DCP_LINK_SLAVE_ERROR;
         int64_t left_us = (deadline - dcp_now_ns()) / 1000;
         if (left_us <= 0) return DCP_LINK_TIMEOUT;
-        if (dcp_link_poll(l, left_us) < 0) return DCP_LINK_IO;
+        int rc = dcp_link_poll(l, left_us);
+        if (rc < 0) return rc;
     }
     return DCP_LINK_OK;
 }
@@ -451,14 +538,14 @@ int dcp_link_probe(dcp_link *l)
     p.type_id = DCP_INF_STATE;
     p.seq = l->next_seq++;
     p.node = l->slave_id;
-    uint8_t buf[16];
-    int n = dcp_encode(&p, buf, sizeof buf);
+    uint8_t buf[16 + DCP_AUTH_TRAILER];
+    int n = dcp_encode(&p, buf, 16);
     if (n < 0) return DCP_LINK_BAD_ARG;
     l->probe_pending = 1;
     l->probe_seq = p.seq;
     l->probe_sent_ns = dcp_now_ns();
     l->st.probes++;
-    return dcp_udp_send(l->fd, buf, (size_t)n, l->slave) == 0 ? DCP_LINK_OK : DCP_LINK_IO;
+    return link_send(l, buf, (size_t)n, sizeof buf);
 }
 
 int dcp_link_probe_pending(const dcp_link *l, int64_t *sent_ns)

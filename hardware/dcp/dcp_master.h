@@ -13,7 +13,12 @@ enum {
     DCP_LINK_TIMEOUT = -1,      /* no answer in time (after every retransmission) */
     DCP_LINK_IO = -2,           /* socket error */
     DCP_LINK_SLAVE_ERROR = -3,  /* the slave reported ERRORHANDLING / ERRORRESOLVED */
-    DCP_LINK_BAD_ARG = -4
+    DCP_LINK_BAD_ARG = -4,
+    /* the slave's host answered with ICMP port unreachable: no process listens there */
+    DCP_LINK_PORT_CLOSED = -5,
+    /* authenticated mode: the slave answered without a valid MAC (no key mode, or another
+     * key), or refused ours (it has a key and this link none, or another one) */
+    DCP_LINK_AUTH_MISMATCH = -6
 };
 
 typedef struct dcp_link_stats {
@@ -35,6 +40,8 @@ typedef struct dcp_link_stats {
     uint64_t probes;            /* INF_state round-trip probes sent (dcp_link_probe) */
     uint64_t probes_answered;
     uint64_t probes_lost;       /* replaced by a new probe before an answer came */
+    uint64_t rx_auth_rejected;  /* authenticated mode: no valid MAC: dropped */
+    uint64_t rx_auth_replayed;  /* authenticated mode: a counter taken before, another session */
 } dcp_link_stats;
 
 /* The newest payload of a data_id in detail. `position` is its sequence id unwrapped to 64
@@ -72,6 +79,9 @@ typedef struct dcp_link dcp_link;
 dcp_link *dcp_link_new(const char *local_ip, uint16_t local_port, const char *slave_ip,
                        uint16_t slave_port, uint8_t slave_id, char *err, size_t err_len);
 void dcp_link_free(dcp_link *l);
+/* The authenticated mode (dcp_auth.h) with the key in this file, before dcp_link_register;
+ * 0, or -1 with a one-line reason in err. */
+int dcp_link_load_key(dcp_link *l, const char *key_file, char *err, size_t err_len);
 int dcp_link_local(const dcp_link *l, dcp_endpoint *ep);
 int dcp_link_fd(const dcp_link *l);
 uint8_t dcp_link_slave_state(const dcp_link *l);

@@ -2,6 +2,9 @@
  * checks of a request), Tables 110-131 (order of the error codes per PDU), section 3.2.5
  * (transitions). Internal signals (SIG_prepared, SIG_configured, ...) follow synchronously
  * from the host's callbacks, so no PDU ever finds the slave in a transient state. */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+#endif
 #include "dcp_slave.h"
 
 #include <stdlib.h>
@@ -48,7 +51,7 @@ typedef struct {
 typedef struct {
     dcp_endpoint to;
     uint16_t len;
-    uint8_t buf[DCP_MAX_PDU];
+    uint8_t buf[DCP_MAX_PDU + DCP_AUTH_TRAILER];
 } outmsg;
 
 struct dcp_slave {
@@ -68,6 +71,9 @@ struct dcp_slave {
     outmsg out[OUTBOX];
     int out_head, out_count;
     dcp_slave_counters c;
+    /* authenticated mode: this session's nonce, our counter, the master's counters taken */
+    uint64_t session, tx_counter;
+    dcp_auth_replay rx_window;
 };
 
 /* ---- small helpers ---- */
@@ -105,15 +111,29 @@ static stream *get_stream(dcp_slave *s, uint16_t data_id)
     return NULL;
 }
 
-static void enqueue(dcp_slave *s, const dcp_pdu *p, dcp_endpoint to)
+/* Queue a PDU; in the authenticated mode with its trailer unless `plain` (the one-line
+ * refusal of a master without the key, which cannot check a trailer). */
+static void enqueue_pdu(dcp_slave *s, const dcp_pdu *p, dcp_endpoint to, int plain)
 {
     if (s->out_count >= OUTBOX) { s->c.tx_overflow++; return; }
     outmsg *m = &s->out[(s->out_head + s->out_count) % OUTBOX];
-    int n = dcp_encode(p, m->buf, sizeof m->buf);
+    int n = dcp_encode(p, m->buf, DCP_MAX_PDU);
+    if (n > 0 && s->cfg.auth.enabled && !plain)
+        n = dcp_auth_seal(&s->cfg.auth, DCP_AUTH_TO_MASTER, m->buf, (size_t)n, sizeof m->buf,
+                          s->session, ++s->tx_counter);
     if (n <= 0) { s->c.tx_overflow++; return; }
     m->len = (uint16_t)n;
     m->to = to;
     s->out_count++;
+}
+
+static void enqueue(dcp_slave *s, const dcp_pdu *p, dcp_endpoint to) { enqueue_pdu(s, p, to, 0); }
+
+/* A new session: PDUs recorded in an earlier one fail the session check. */
+static void new_session(dcp_slave *s)
+{
+    s->session = s->cfg.auth.enabled ? dcp_auth_nonce() : 0;
+    memset(&s->rx_window, 0, sizeof s->rx_window);
 }
 
 static void send_ack(dcp_slave *s, uint16_t seq)
@@ -134,7 +154,8 @@ static void send_nack(dcp_slave *s, uint16_t seq, uint8_t sender, uint16_t code,
     p.type_id = DCP_RSP_NACK;
     p.seq = seq;
     p.node = sender;
-    p.exp_seq_id = (uint16_t)(s->last_seq + 1);
+    /* the expected id only to the owner: anyone else learns nothing of its session */
+    if (s->registered && ep_equal(to, s->master)) p.exp_seq_id = (uint16_t)(s->last_seq + 1);
     p.error_code = code;
     enqueue(s, &p, to);
     s->c.nacks++;
@@ -193,6 +214,14 @@ static int host_ok(dcp_slave *s, int rc)
 static int64_t unix_now(const dcp_slave *s)
 {
     return s->unix_time_override >= 0 ? s->unix_time_override : (int64_t)time(NULL);
+}
+
+static int64_t unix_now_ns(const dcp_slave *s)
+{
+    if (s->unix_time_override >= 0) return s->unix_time_override * 1000000000LL;
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
 }
 
 /* ---- Table 63: which requests a slave may receive in which state ---- */
@@ -311,6 +340,8 @@ static int handle_data(dcp_slave *s, const uint8_t *buf, size_t len, dcp_endpoin
     int16_t ahead = st->have_seq ? (int16_t)(uint16_t)(seq - st->last_seq) : 1;
     if (ahead == 0) { s->c.data_duplicate++; return DCP_RX_DROP_DATA; }
     if (ahead < 0) { s->c.data_out_of_order++; return DCP_RX_DROP_DATA; }
+    /* a jump beyond the window is not the master's stream: dropped, the newest id kept */
+    if ((uint32_t)ahead > dcp_slave_data_window(s)) { s->c.data_out_of_window++; return DCP_RX_DROP_DATA; }
     if (len - 5 != st->in_size) { s->c.data_bad_length++; return DCP_RX_DROP_DATA; }
     /* Table 63: considered from CONFIGURED to SENDING_D; later states ignore data (key 4) */
     if (s->state < DCP_CONFIGURED || s->state > DCP_SENDING_D || !scope_active(st, s->state)) {
@@ -515,6 +546,7 @@ static void handle_transition(dcp_slave *s, const dcp_pdu *p, int64_t now_ns)
         s->registered = 0;
         s->slave_id = 0;
         memset(&s->master, 0, sizeof s->master);
+        new_session(s);
         break;
     case DCP_STC_PREPARE:
         send_ack(s, p->seq);
@@ -554,7 +586,9 @@ static void handle_transition(dcp_slave *s, const dcp_pdu *p, int64_t now_ns)
         } else {
             set_state(s, DCP_RUNNING);
             s->wd_armed = s->cfg.watchdog_ns > 0;
-            s->last_input_ns = now_ns;
+            /* the watchdog counts from the run's start: no input is due before it */
+            int64_t until_start = p->time > 0 ? p->time * 1000000000LL - unix_now_ns(s) : 0;
+            s->last_input_ns = now_ns + (until_start > 0 ? until_start : 0);
             host_ok(s, o->run ? o->run(o->ctx, p->time, DCP_RUNNING) : 0);
         }
         break;
@@ -604,12 +638,48 @@ static uint16_t check_transition(dcp_slave *s, const dcp_pdu *p)
     }
 }
 
+/* Authenticated mode, before anything else: a datagram without the key's tag is dropped
+ * (a master without the key, in ALIVE, gets one plain RSP_nack so that it can say why), one
+ * of an old session or with a counter taken before is a replay. Strips the trailer. */
+static int check_auth(dcp_slave *s, const uint8_t *buf, size_t *len, dcp_endpoint from)
+{
+    size_t n;
+    uint64_t session, counter;
+    if (dcp_auth_open(&s->cfg.auth, DCP_AUTH_TO_SLAVE, buf, *len, &n, &session, &counter) != 0) {
+        s->c.auth_rejected++;
+        if (!s->registered && *len >= 4 && buf[3] != 0 &&
+            (buf[0] == DCP_STC_REGISTER || buf[0] == DCP_INF_STATE)) {
+            dcp_pdu p;
+            memset(&p, 0, sizeof p);
+            p.type_id = DCP_RSP_NACK;
+            p.seq = le16(buf + 1);
+            p.node = buf[3];
+            p.error_code = DCP_E_PROTOCOL_ERROR_GENERIC;
+            enqueue_pdu(s, &p, from, 1);
+            s->c.nacks++;
+        }
+        return DCP_RX_DROP_AUTH;
+    }
+    /* session 0: the master does not know ours yet; only INF_state (no effect) may ask */
+    int hello = session == 0 && n >= 1 && buf[0] == DCP_INF_STATE;
+    if (!hello && (session != s->session || !dcp_auth_fresh(&s->rx_window, counter))) {
+        s->c.auth_replayed++;
+        return DCP_RX_DROP_AUTH;
+    }
+    *len = n;
+    return 0;
+}
+
 int dcp_slave_handle(dcp_slave *s, const uint8_t *buf, size_t len, dcp_endpoint from,
                      int64_t now_ns)
 {
     s->c.rx++;
     if (!buf || len == 0) { s->c.dropped_short++; return DCP_RX_DROP_SHORT; }
-    if (len > DCP_MAX_PDU) { s->c.dropped_oversize++; return DCP_RX_DROP_OVERSIZE; }
+    if (len > DCP_MAX_PDU + (s->cfg.auth.enabled ? DCP_AUTH_TRAILER : 0)) {
+        s->c.dropped_oversize++;
+        return DCP_RX_DROP_OVERSIZE;
+    }
+    if (s->cfg.auth.enabled && check_auth(s, buf, &len, from) != 0) return DCP_RX_DROP_AUTH;
     uint8_t type = buf[0];
     if (!dcp_min_length(type)) { s->c.dropped_type++; return DCP_RX_DROP_TYPE; }
     if (type >= 0xB0 && type <= 0xEF) { s->c.dropped_not_for_slave++; return DCP_RX_DROP_NOT_FOR_SLAVE; }
@@ -622,7 +692,8 @@ int dcp_slave_handle(dcp_slave *s, const uint8_t *buf, size_t len, dcp_endpoint 
     if (s->registered && !ep_equal(from, s->master)) {
         if (type == DCP_STC_REGISTER) { /* a second master: refused until deregistered */
             s->c.refused_master++;
-            send_nack(s, seq, s->slave_id, DCP_E_PROTOCOL_ERROR_PDU_NOT_ALLOWED_IN_THIS_STATE, from);
+            /* signed with the id it addressed, not the owner's: nothing of the owner's session */
+            send_nack(s, seq, receiver, DCP_E_PROTOCOL_ERROR_PDU_NOT_ALLOWED_IN_THIS_STATE, from);
             return DCP_RX_REFUSED_MASTER;
         }
         s->c.dropped_foreign++;
@@ -704,6 +775,7 @@ dcp_slave *dcp_slave_new(const dcp_slave_config *cfg)
     s->wd_fired_ns = -1;
     s->unix_time_override = -1;
     clear_configuration(s);
+    new_session(s);
     return s;
 }
 
@@ -743,6 +815,16 @@ uint8_t dcp_slave_id(const dcp_slave *s) { return s->slave_id; }
 uint16_t dcp_slave_error_code(const dcp_slave *s) { return s->error_code; }
 int64_t dcp_slave_watchdog_fired_ns(const dcp_slave *s) { return s->wd_fired_ns; }
 void dcp_slave_get_counters(const dcp_slave *s, dcp_slave_counters *out) { *out = s->c; }
+
+uint32_t dcp_slave_data_window(const dcp_slave *s)
+{
+    if (s->cfg.data_window) return s->cfg.data_window;
+    if (s->cfg.watchdog_ns <= 0 || !s->res_num || !s->res_den) return 256;
+    double step_ns = 1e9 * s->res_num / s->res_den;
+    double steps = (double)s->cfg.watchdog_ns / step_ns;
+    if (steps < 1) return 1;
+    return steps > 32767 ? 32767 : (uint32_t)(steps + 0.999999);
+}
 
 int dcp_slave_master(const dcp_slave *s, dcp_endpoint *master)
 {

@@ -8,6 +8,7 @@
 #define DCP_SLAVE_H
 
 #include "dcp.h"
+#include "dcp_auth.h"
 
 /* An IPv4 UDP endpoint; ip as a number (127.0.0.1 = 0x7F000001), port in host order. */
 typedef struct dcp_endpoint {
@@ -61,6 +62,12 @@ typedef struct dcp_slave_config {
     uint32_t n_vars;
     const dcp_var *vars;       /* copied */
     dcp_slave_ops ops;
+    /* Input data PDUs are taken only when their sequence id is at most this far ahead of the
+     * newest taken (a forged jump cannot lock the master out); 0: derived from the watchdog,
+     * the number of resolution steps in watchdog_ns (a longer gap ends in the safe hold
+     * anyway), 256 with the watchdog off. */
+    uint32_t data_window;
+    dcp_auth_key auth;         /* the authenticated mode (dcp_auth.h); off if !auth.enabled */
 } dcp_slave_config;
 
 /* What happened to a datagram (dcp_slave_handle's result); negative: dropped, no answer. */
@@ -75,7 +82,8 @@ enum {
     DCP_RX_DROP_NOT_FOR_SLAVE = -4, /* a response or notification */
     DCP_RX_DROP_RECEIVER = -5, /* receiver is not this slave */
     DCP_RX_DROP_FOREIGN = -6,  /* not from the registered master */
-    DCP_RX_DROP_DATA = -7      /* a data PDU not taken (see the data counters) */
+    DCP_RX_DROP_DATA = -7,     /* a data PDU not taken (see the data counters) */
+    DCP_RX_DROP_AUTH = -8      /* authenticated mode: no valid MAC, or a replay */
 };
 
 typedef struct dcp_slave_counters {
@@ -98,6 +106,9 @@ typedef struct dcp_slave_counters {
     uint64_t data_ignored;     /* in a state or scope where inputs are not considered */
     uint64_t data_sent;
     uint64_t tx_overflow;      /* the outgoing queue was full */
+    uint64_t data_out_of_window; /* further ahead than data_window: dropped */
+    uint64_t auth_rejected;    /* authenticated mode: no trailer, or a tag not of the key */
+    uint64_t auth_replayed;    /* authenticated mode: a counter taken before, or an old session */
 } dcp_slave_counters;
 
 typedef struct dcp_slave dcp_slave;
@@ -132,6 +143,8 @@ uint32_t dcp_slave_output_steps(const dcp_slave *s);
 /* The ports given by CFG_source_network_information; returns how many (up to max). */
 int dcp_slave_source_endpoints(const dcp_slave *s, dcp_endpoint *out, int max);
 int64_t dcp_slave_watchdog_fired_ns(const dcp_slave *s); /* -1 if it has not fired */
+/* The data window in use (data_window, or the one derived from the watchdog). */
+uint32_t dcp_slave_data_window(const dcp_slave *s);
 void dcp_slave_get_counters(const dcp_slave *s, dcp_slave_counters *out);
 
 #endif

@@ -12,6 +12,11 @@
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
+#include <linux/errqueue.h>
+
+#ifndef IP_RECVERR
+#define IP_RECVERR 11 /* Linux: <linux/in.h> */
+#endif
 
 int dcp_parse_ipv4(const char *text, uint32_t *ip)
 {
@@ -82,6 +87,52 @@ int dcp_udp_send(int fd, const uint8_t *buf, size_t len, dcp_endpoint to)
     return n == (ssize_t)len ? 0 : -1;
 }
 
+int dcp_udp_report_unreachable(int fd)
+{
+    int on = 1;
+    return setsockopt(fd, IPPROTO_IP, IP_RECVERR, &on, sizeof on);
+}
+
+/* One entry of the socket's error queue: 1 if it is an ICMP port unreachable (its datagram's
+ * destination into *from), 0 if it is another error, -1 if the queue is empty. */
+static int read_error_queue(int fd, dcp_endpoint *from)
+{
+    struct sockaddr_in dest;
+    char data[1], control[512];
+    struct iovec iov = {data, sizeof data};
+    struct msghdr msg;
+    memset(&msg, 0, sizeof msg);
+    msg.msg_name = &dest;
+    msg.msg_namelen = sizeof dest;
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    if (recvmsg(fd, &msg, MSG_ERRQUEUE) < 0) return -1;
+    for (struct cmsghdr *c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
+        if (c->cmsg_level != IPPROTO_IP || c->cmsg_type != IP_RECVERR) continue;
+        const struct sock_extended_err *ee = (const struct sock_extended_err *)CMSG_DATA(c);
+        if (ee->ee_origin == SO_EE_ORIGIN_ICMP && ee->ee_type == 3 && ee->ee_code == 3) {
+            if (from) {
+                from->ip = ntohl(dest.sin_addr.s_addr);
+                from->port = ntohs(dest.sin_port);
+            }
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Drain the error queue; DCP_UDP_UNREACHABLE if a port unreachable was in it, else 0. */
+static long take_errors(int fd, dcp_endpoint *from)
+{
+    long result = 0;
+    int r;
+    while ((r = read_error_queue(fd, from)) >= 0)
+        if (r == 1) result = DCP_UDP_UNREACHABLE;
+    return result;
+}
+
 long dcp_udp_recv(int fd, uint8_t *buf, size_t cap, dcp_endpoint *from, long timeout_us)
 {
     for (;;) {
@@ -99,16 +150,22 @@ long dcp_udp_recv(int fd, uint8_t *buf, size_t cap, dcp_endpoint *from, long tim
         }
         if (errno == EINTR) continue;
         if (errno != EAGAIN && errno != EWOULDBLOCK) {
-            /* ICMP port unreachable of an earlier send surfaces here on Linux: not fatal */
-            if (errno == ECONNREFUSED) continue;
+            /* ICMP port unreachable of an earlier send: reported only if asked for
+             * (dcp_udp_report_unreachable), else not fatal */
+            if (errno == ECONNREFUSED) {
+                if (take_errors(fd, from) == DCP_UDP_UNREACHABLE) return DCP_UDP_UNREACHABLE;
+                continue;
+            }
             return -1;
         }
-        if (timeout_us == 0) return 0;
+        if (timeout_us == 0) return take_errors(fd, from);
         struct pollfd p = {fd, POLLIN, 0};
         int ms = timeout_us < 0 ? -1 : (int)((timeout_us + 999) / 1000);
         int r = poll(&p, 1, ms);
         if (r == 0) return 0;
         if (r < 0 && errno != EINTR) return -1;
+        if (r > 0 && (p.revents & POLLERR) && take_errors(fd, from) == DCP_UDP_UNREACHABLE)
+            return DCP_UDP_UNREACHABLE;
         timeout_us = 0; /* one wait, then read what is there */
         if (r < 0) return 0;
     }

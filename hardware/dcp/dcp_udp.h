@@ -24,6 +24,12 @@ int dcp_udp_send(int fd, const uint8_t *buf, size_t len, dcp_endpoint to);
  * (which may exceed cap: then only cap bytes were kept, and the caller rejects it), 0 if none
  * came, -1 on a socket error. */
 long dcp_udp_recv(int fd, uint8_t *buf, size_t cap, dcp_endpoint *from, long timeout_us);
+/* After dcp_udp_report_unreachable(fd), dcp_udp_recv returns DCP_UDP_UNREACHABLE with the
+ * destination in *from when an earlier datagram to it came back as ICMP port unreachable: a
+ * host that answers so has no process on that port (loopback and LANs; a router or a
+ * firewall may stay silent instead). Without it, such errors are ignored. */
+#define DCP_UDP_UNREACHABLE (-2)
+int dcp_udp_report_unreachable(int fd);
 
 /* Clocks: monotonic (for deadlines and watchdogs) and real time (Unix epoch), nanoseconds. */
 int64_t dcp_now_ns(void);

@@ -28,7 +28,7 @@ from .interface import (FmiDetail, HilInterfaceError, SlaveVariable, fmi_details
                         hil_interface)
 
 HERE = Path(__file__).resolve().parent
-DCP_SOURCES = ["dcp_codec.c", "dcp_types.c", "dcp_udp.c", "dcp_master.c"]
+DCP_SOURCES = ["dcp_codec.c", "dcp_types.c", "dcp_auth.c", "dcp_udp.c", "dcp_master.c"]
 KIND = {"parameter": 0, "input": 1, "output": 2}
 DEFAULT_SLAVE = "plant"
 
