@@ -20,7 +20,20 @@
  * Configuration lines (one item each): library PATH | instance NAME | guid GUID | resources URI
  * | uuid HEX32 | resolution NUM DEN | bind IP | port N | master IP PORT | modes SRT,NRT |
  * watchdog_ms N | spin_us N | rt_priority N | cpu N | mlock 0|1 | log PATH | timing PATH |
- * summary PATH | var DCP_VR i|o|p DCP_TYPE R|I|B FMI_VR START NAME | hold DCP_VR VALUE
+ * summary PATH | var DCP_VR i|o|p DCP_TYPE R|I|B FMI_VR START NAME | hold DCP_VR VALUE |
+ * data_window N | key_file PATH | limit_mode clamp|refuse | limit DCP_VR MIN MAX |
+ * rate DCP_VR UNITS_PER_S
+ *
+ * Command limits (the slave's own, whatever the master sends): an input outside its .dcpx
+ * min/max is clamped to it (limit_mode clamp, the default) or refused (refuse: the previous
+ * value stays); a rate limit caps its change to rate x the model time since the previous
+ * value; a non-finite value is always refused. Each is counted per input (summary "limits")
+ * and logged (`limit`, the first time and every 1000th).
+ *
+ * Faults of the slave's own end in the safe hold before it exits: SIGTERM, SIGINT, SIGHUP and
+ * the death of its parent (PR_SET_PDEATHSIG: SIGHUP) in CONFIGURED..SENDING_D apply the hold
+ * inputs and send NTF_state_changed(ERRORHANDLING) to the master, then the summary is written
+ * with the state the slave ended in.
  */
 #define _GNU_SOURCE /* ppoll, sched_setaffinity, prctl */
 #include <dlfcn.h>
@@ -36,6 +49,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <math.h>
 #include <time.h>
 
 #include "fmi2Functions.h"
@@ -59,6 +73,10 @@ typedef struct {
     int hold;                /* applied in safe hold */
     double hold_value;
     char name[128];
+    /* command limits: NAN = none; rate in units/s, 0 = none */
+    double min, max, rate;
+    double last_set_t;       /* model time of the previous value (rate limit) */
+    uint64_t clamped, refused, rate_limited;
 } var;
 
 typedef struct {
@@ -88,6 +106,12 @@ typedef struct {
     int64_t grid0_ns, period_ns;
     uint64_t tick;
     uint64_t rejected_hosts, deadline_misses, steps_done;
+    uint32_t data_window;
+    char key_file[4096];
+    int limit_refuse;        /* limit_mode refuse (else clamp) */
+    int exit_signal;         /* the signal that ended the run */
+    uint8_t state_at_signal;
+    pid_t parent;
     uint64_t stale_input_ticks, inputs_seen; /* SRT steps with no new input since the last */
     int64_t max_late_ns;
     /* FMI functions */
@@ -108,7 +132,7 @@ typedef struct {
 
 static volatile sig_atomic_t stop_requested;
 
-static void on_signal(int sig) { (void)sig; stop_requested = 1; }
+static void on_signal(int sig) { stop_requested = sig; }
 
 static void die(const char *fmt, ...)
 {
@@ -193,9 +217,29 @@ static void read_config(emulator *e, const char *path)
                 v->dcp_type = (uint8_t)type;
                 v->fmi_vr = fvr;
                 v->value = v->start;
+                v->min = v->max = NAN;
                 snprintf(v->name, sizeof v->name, "%s", rest + n);
                 e->n_vars++;
             }
+        } else if (!strcmp(key, "data_window")) {
+            ok = sscanf(rest, "%u", &e->data_window) == 1;
+        } else if (!strcmp(key, "key_file")) {
+            snprintf(e->key_file, sizeof e->key_file, "%s", rest);
+        } else if (!strcmp(key, "limit_mode")) {
+            ok = !strcmp(rest, "clamp") || !strcmp(rest, "refuse");
+            e->limit_refuse = !strcmp(rest, "refuse");
+        } else if (!strcmp(key, "limit") || !strcmp(key, "rate")) {
+            unsigned long long vr;
+            double a = NAN, b = NAN;
+            int limit = !strcmp(key, "limit");
+            ok = limit ? sscanf(rest, "%llu %lf %lf", &vr, &a, &b) == 3
+                       : sscanf(rest, "%llu %lf", &vr, &a) == 2 && a > 0;
+            var *v = NULL;
+            for (int i = 0; ok && i < e->n_vars; i++)
+                if (e->vars[i].dcp_vr == vr && e->vars[i].causality == 'i') v = &e->vars[i];
+            if (ok && !v) die("%s:%d: %s names vr %llu, which is not an input", path, lineno, key, vr);
+            if (ok && limit) { v->min = a; v->max = b; }
+            else if (ok) v->rate = a;
         } else if (!strcmp(key, "hold")) {
             unsigned long long vr;
             double value;
@@ -364,11 +408,58 @@ static void double_to_native(uint8_t type, double d, void *p)
     }
 }
 
+static void log_limit(emulator *e, const var *v, const char *what, uint64_t count, double sent,
+                      double applied)
+{
+    if (count == 1 || count % 1000 == 0)
+        log_event(e, "limit name=%s what=%s count=%llu sent=%.17g applied=%.17g t=%.9f", v->name,
+                  what, (unsigned long long)count, sent, applied, e->t);
+}
+
+/* The value an input takes for a commanded one: within min/max (clamped, or the previous value
+ * kept when refusing) and within the rate limit; never a non-finite one. */
+static double limited_input(emulator *e, var *v, double sent)
+{
+    double x = sent;
+    if (!isfinite(x)) {
+        v->refused++;
+        log_limit(e, v, "refused_not_finite", v->refused, sent, v->value);
+        return v->value;
+    }
+    if ((!isnan(v->min) && x < v->min) || (!isnan(v->max) && x > v->max)) {
+        if (e->limit_refuse) {
+            v->refused++;
+            log_limit(e, v, "refused", v->refused, sent, v->value);
+            return v->value;
+        }
+        x = !isnan(v->min) && x < v->min ? v->min : v->max;
+        v->clamped++;
+        log_limit(e, v, "clamped", v->clamped, sent, x);
+    }
+    if (v->rate > 0) { /* from the value in force: the start value before the first */
+        uint32_t num, den;
+        dcp_slave_resolution(e->slave, &num, &den);
+        double dt = e->t - v->last_set_t, res = den ? (double)num / den : 0;
+        if (dt < res) dt = res; /* a new value no sooner than one resolution step */
+        double step = v->rate * dt;
+        if (fabs(x - v->value) > step) {
+            double y = x > v->value ? v->value + step : v->value - step;
+            v->rate_limited++;
+            log_limit(e, v, "rate_limited", v->rate_limited, x, y);
+            x = y;
+        }
+    }
+    v->last_set_t = e->t;
+    return x;
+}
+
 static int op_set_value(void *ctx, uint64_t vr, uint8_t type, const void *value)
 {
-    var *v = find(ctx, vr);
+    emulator *e = ctx;
+    var *v = find(e, vr);
     if (!v) return -1;
-    v->value = native_to_double(type, value);
+    double x = native_to_double(type, value);
+    v->value = v->causality == 'i' ? limited_input(e, v, x) : x;
     if (v->causality == 'p') v->set = 1;
     return 0;
 }
@@ -490,6 +581,7 @@ static void op_reset(void *ctx, uint8_t to_state)
     for (int i = 0; i < e->n_vars; i++) {
         e->vars[i].value = e->vars[i].start;
         e->vars[i].set = 0;
+        e->vars[i].last_set_t = 0;
     }
     log_event(e, "reset to=%s", dcp_state_name(to_state));
 }
@@ -673,6 +765,34 @@ static void srt_tick(emulator *e)
     e->tick++;
 }
 
+static const char *signal_name(int sig)
+{
+    switch (sig) {
+    case 0: return "";
+    case SIGTERM: return "SIGTERM";
+    case SIGINT: return "SIGINT";
+    case SIGHUP: return "SIGHUP";
+    default: return "other";
+    }
+}
+
+/* A fault of the slave's own (signal, parent gone): the safe hold first, the master told
+ * (NTF_state_changed(ERRORHANDLING)), logged; only a slave with a configured model needs it. */
+static void shutdown_safely(emulator *e)
+{
+    int sig = stop_requested;
+    uint8_t st = dcp_slave_state(e->slave);
+    e->exit_signal = sig;
+    e->state_at_signal = st;
+    int parent_gone = getppid() != e->parent;
+    log_event(e, "shutdown signal=%s parent_gone=%d state=%s", signal_name(sig), parent_gone,
+              dcp_state_name(st));
+    if (st >= DCP_CONFIGURED && st <= DCP_SENDING_D) {
+        dcp_slave_fail(e->slave, DCP_E_PROTOCOL_ERROR_GENERIC);
+        flush_outbox(e);
+    }
+}
+
 static void write_summary(emulator *e)
 {
     if (!e->summary_path[0]) return;
@@ -687,11 +807,27 @@ static void write_summary(emulator *e)
             (unsigned long long)e->steps_done, e->t, (unsigned long long)e->rejected_hosts,
             (unsigned long long)e->deadline_misses, (long long)e->max_late_ns,
             (unsigned long long)e->stale_input_ticks, (long long)dcp_slave_watchdog_fired_ns(e->slave));
+    fprintf(f, " \"exit_signal\": \"%s\", \"state_at_signal\": \"%s\", \"data_window\": %u, "
+               "\"authenticated\": %s, \"limit_mode\": \"%s\",\n \"limits\": {",
+            signal_name(e->exit_signal), e->exit_signal ? dcp_state_name(e->state_at_signal) : "",
+            dcp_slave_data_window(e->slave), e->key_file[0] ? "true" : "false",
+            e->limit_refuse ? "refuse" : "clamp");
+    int first = 1;
+    for (int i = 0; i < e->n_vars; i++) {
+        const var *v = &e->vars[i];
+        if (v->causality != 'i') continue;
+        fprintf(f, "%s\"%s\": {\"clamped\": %llu, \"refused\": %llu, \"rate_limited\": %llu}",
+                first ? "" : ", ", v->name, (unsigned long long)v->clamped,
+                (unsigned long long)v->refused, (unsigned long long)v->rate_limited);
+        first = 0;
+    }
+    fprintf(f, "},\n");
     const uint64_t *vals = (const uint64_t *)&c;
     static const char *const names[] = {"rx", "dropped_short", "dropped_oversize", "dropped_type",
         "dropped_not_for_slave", "dropped_receiver", "dropped_foreign", "refused_master", "acks",
         "nacks", "data_accepted", "data_lost", "data_duplicate", "data_out_of_order",
-        "data_bad_length", "data_unknown_id", "data_ignored", "data_sent", "tx_overflow"};
+        "data_bad_length", "data_unknown_id", "data_ignored", "data_sent", "tx_overflow",
+        "data_out_of_window", "auth_rejected", "auth_replayed"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         fprintf(f, "%s\"%s\": %llu", i ? ", " : "", names[i], (unsigned long long)vals[i]);
     fprintf(f, "}}\n");
@@ -739,6 +875,8 @@ int main(int argc, char **argv)
     cfg.nrt_min_steps = 1;
     cfg.variable_steps = 1;
     cfg.watchdog_ns = e.watchdog_ms * 1000000LL;
+    cfg.data_window = e.data_window;
+    if (e.key_file[0] && dcp_auth_load_key(e.key_file, &cfg.auth, err, sizeof err) != 0) die("%s", err);
     cfg.n_vars = (uint32_t)e.n_vars;
     cfg.vars = dvars;
     cfg.ops = (dcp_slave_ops){&e, op_check_prepare, op_prepare, op_configure, op_initialize,
@@ -752,6 +890,11 @@ int main(int argc, char **argv)
     sa.sa_handler = on_signal;
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+    /* the parent gone (hardware.serve killed): SIGHUP, the same way out as a signal */
+    e.parent = getppid();
+    prctl(PR_SET_PDEATHSIG, SIGHUP, 0, 0, 0);
+    if (getppid() != e.parent) stop_requested = SIGHUP;
 
     int loopback = (local.ip >> 24) == 127;
     printf("dcp_slave: serving %s as a DCP 1.0 slave on UDP %s:%u (%s), master %s%s%s\n",
@@ -773,8 +916,9 @@ int main(int argc, char **argv)
             flush_outbox(&e);
         }
     }
-    log_event(&e, "exit");
+    shutdown_safely(&e);
     write_summary(&e);
+    log_event(&e, "exit state=%s", dcp_state_name(dcp_slave_state(e.slave)));
     if (e.timing) fclose(e.timing);
     free_fmu(&e);
     dcp_slave_free(e.slave);
