@@ -48,6 +48,8 @@ class Variable:
     unit: str | None = None
     description: str | None = None
     depends_on: list[int] | None = None   # outputs: vrs of the inputs they depend on directly
+    min: float | int | None = None  # the data type element's min/max (inputs: the slave's
+    max: float | int | None = None  # command limits), in the variable's unit
 
 
 @dataclass
@@ -64,6 +66,22 @@ class SlaveDescription:
     can_handle_reset: bool = True
     can_handle_variable_steps: bool = True
     max_pdu_size: int = MAX_PDU_SIZE
+    # DAT_input_output: the slave's port(s) for input data; None: its control port
+    data_port: int | None = None
+    data_port_range: tuple[int, int] | None = None
+    # Heartbeat/MaximumPeriodicInterval (s): the longest time between the master's INF_state
+    # the slave accepts in Run (canMonitorHeartbeat); None: not monitored
+    heartbeat: tuple[int, int] | None = None
+
+    @property
+    def input_data_port(self) -> int:
+        """Where the slave takes its inputs: its declared data port (the first of a range),
+        else its control port."""
+        if self.data_port:
+            return self.data_port
+        if self.data_port_range:
+            return self.data_port_range[0]
+        return self.port
 
     @property
     def step(self) -> float:
@@ -97,8 +115,7 @@ def to_xml(desc: SlaveDescription) -> str:
     modes = ET.SubElement(root, "OpMode")
     for element, mode in OP_MODE_ELEMENTS.items():
         if mode in desc.op_modes:
-            attrs = {"defaultSteps": "1", "fixedSteps": "false" if desc.can_handle_variable_steps
-                     else "true", "minSteps": "1"} if mode == "NRT" else {}
+            attrs = _steps_attrs(desc.can_handle_variable_steps) if mode == "NRT" else {}
             ET.SubElement(modes, element, attrs)
     units = sorted({v.unit for v in desc.variables if v.unit})
     if units:
@@ -108,15 +125,23 @@ def to_xml(desc: SlaveDescription) -> str:
     tr = ET.SubElement(root, "TimeRes")
     ET.SubElement(tr, "Resolution", {"numerator": str(desc.resolution[0]),
                                      "denominator": str(desc.resolution[1]), "fixed": "true"})
+    if desc.heartbeat:
+        hb = ET.SubElement(root, "Heartbeat")
+        ET.SubElement(hb, "MaximumPeriodicInterval", {"numerator": str(desc.heartbeat[0]),
+                                                      "denominator": str(desc.heartbeat[1])})
     tp = ET.SubElement(root, "TransportProtocols")
     udp = ET.SubElement(tp, "UDP_IPv4", {"maxPduSize": str(desc.max_pdu_size)})
     ET.SubElement(udp, "Control", {"host": desc.host, "port": str(desc.port)})
     data = ET.SubElement(udp, "DAT_input_output", {"host": desc.host})
-    ET.SubElement(data, "AvailablePort", {"port": str(desc.port)})
+    if desc.data_port_range and not desc.data_port:
+        ET.SubElement(data, "AvailablePortRange", {"from": str(desc.data_port_range[0]),
+                                                   "to": str(desc.data_port_range[1])})
+    else:
+        ET.SubElement(data, "AvailablePort", {"port": str(desc.data_port or desc.port)})
     ET.SubElement(root, "CapabilityFlags", {
         "canAcceptConfigPdus": "true", "canHandleReset": _bool(desc.can_handle_reset),
         "canHandleVariableSteps": _bool(desc.can_handle_variable_steps),
-        "canMonitorHeartbeat": "false", "canProvideLogOnRequest": "false",
+        "canMonitorHeartbeat": _bool(desc.heartbeat is not None), "canProvideLogOnRequest": "false",
         "canProvideLogOnNotification": "false"})
     variables = ET.SubElement(root, "Variables")
     for v in desc.variables:
@@ -125,13 +150,16 @@ def to_xml(desc: SlaveDescription) -> str:
         if v.description:
             attrs["description"] = v.description
         var = ET.SubElement(variables, "Variable", attrs)
-        kind_attrs = {"defaultSteps": "1", "fixedSteps": "false"} if v.causality == "output" else {}
+        kind_attrs = _steps_attrs(True) if v.causality == "output" else {}
         kind = ET.SubElement(var, ELEMENT_OF_CAUSALITY[v.causality], kind_attrs)
         type_attrs = {}
         if v.start is not None and v.causality != "output":
             type_attrs["start"] = _fmt(v.start)
         if v.unit and v.data_type.startswith("float"):
             type_attrs["unit"] = v.unit
+        for bound in ("min", "max"):
+            if getattr(v, bound) is not None and v.causality != "output":
+                type_attrs[bound] = _fmt(getattr(v, bound))
         ET.SubElement(kind, ELEMENT_OF_TYPE[v.data_type], type_attrs)
         if v.causality == "output" and v.depends_on is not None:
             run = ET.SubElement(ET.SubElement(kind, "Dependencies"), "Run")
@@ -139,6 +167,19 @@ def to_xml(desc: SlaveDescription) -> str:
                 ET.SubElement(run, "Dependency", {"vr": str(vr), "dependencyKind": "dependent"})
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+# Steps of an output or of NRT (DCP 1.0 schema's assertion): fixed steps have defaultSteps >= 1
+# and no minSteps/maxSteps; variable steps give both, maxSteps > minSteps. Ours vary from 1 to
+# the largest steps CFG_steps/STC_do_step can carry (uint32).
+MAX_STEPS = 2**32 - 1
+
+
+def _steps_attrs(variable: bool) -> dict[str, str]:
+    if not variable:
+        return {"defaultSteps": "1", "fixedSteps": "true"}
+    return {"defaultSteps": "1", "fixedSteps": "false", "minSteps": "1",
+            "maxSteps": str(MAX_STEPS)}
 
 
 def _bool(b: bool) -> str:
@@ -164,13 +205,13 @@ def _uint(text: str | None, where: str, what: str, maximum: int = 2**64 - 1) -> 
     return value
 
 
-def _number(text: str, data_type: str, where: str):
+def _number(text: str, data_type: str, where: str, what: str = "start"):
     try:
         value = float(text) if data_type.startswith("float") else int(text)
     except ValueError:
-        raise DcpxError(f"{where}: start {text!r} is not a {data_type} value") from None
+        raise DcpxError(f"{where}: {what} {text!r} is not a {data_type} value") from None
     if isinstance(value, float) and value != value or value in (float("inf"), float("-inf")):
-        raise DcpxError(f"{where}: start may not be NaN or infinite (section 5.3)")
+        raise DcpxError(f"{where}: {what} may not be NaN or infinite (section 5.3)")
     return value
 
 
@@ -235,6 +276,17 @@ def parse(root: ET.Element, source: str = "<dcpx>") -> SlaveDescription:
     port = _uint(control.get("port"), cwhere, "port", 65535)
     max_pdu = _uint(udp.get("maxPduSize", str(MAX_PDU_SIZE)), f"{source}: <UDP_IPv4>",
                     "maxPduSize", 65507)
+    data_port, data_range = _data_ports(udp, source)
+    if data_port == port:
+        data_port = None  # the control port: nothing of its own
+    heartbeat = None
+    hb = root.find("Heartbeat/MaximumPeriodicInterval")
+    if hb is not None:
+        hwhere = f"{source}: <Heartbeat>/<MaximumPeriodicInterval>"
+        heartbeat = (_uint(hb.get("numerator", "1"), hwhere, "numerator", 2**32 - 1),
+                     _uint(hb.get("denominator", "1"), hwhere, "denominator", 2**32 - 1))
+        if 0 in heartbeat:
+            raise DcpxError(f"{hwhere}: numerator and denominator must be positive")
 
     flags = root.find("CapabilityFlags")
     flag = (lambda n, d: (flags.get(n, d) if flags is not None else d) == "true")
@@ -281,8 +333,18 @@ def parse(root: ET.Element, source: str = "<dcpx>") -> SlaveDescription:
         if run is not None:
             depends = [_uint(d.get("vr"), f"{vwhere}/<Dependencies>/<Run>/<Dependency>", "vr")
                        for d in run.findall("Dependency")]
+        bounds = {}
+        for bound in ("min", "max"):
+            text = type_el.get(bound)
+            if text is not None and data_type not in ("string", "binary"):
+                bounds[bound] = _number(text, data_type, f"{vwhere}/<{kind.tag}>/<{type_el.tag}>",
+                                        bound)
+        if "min" in bounds and "max" in bounds and bounds["min"] > bounds["max"]:
+            raise DcpxError(f"{vwhere}/<{kind.tag}>/<{type_el.tag}>: min {bounds['min']} is "
+                            f"above max {bounds['max']}")
         variables.append(Variable(vname, vr, CAUSALITIES[kind.tag], data_type, variability,
-                                  start, type_el.get("unit"), el.get("description"), depends))
+                                  start, type_el.get("unit"), el.get("description"), depends,
+                                  bounds.get("min"), bounds.get("max")))
     for v in variables:
         for vr in v.depends_on or []:
             if vr not in seen_vr:
@@ -294,7 +356,28 @@ def parse(root: ET.Element, source: str = "<dcpx>") -> SlaveDescription:
                             generation_tool=root.get("generationTool", ""),
                             can_handle_reset=flag("canHandleReset", "false"),
                             can_handle_variable_steps=flag("canHandleVariableSteps", "false"),
-                            max_pdu_size=max_pdu)
+                            max_pdu_size=max_pdu, data_port=data_port,
+                            data_port_range=data_range, heartbeat=heartbeat)
+
+
+def _data_ports(udp: ET.Element, source: str) -> tuple[int | None, tuple[int, int] | None]:
+    """DAT_input_output's first AvailablePort, else its first AvailablePortRange."""
+    data = udp.find("DAT_input_output")
+    if data is None:
+        return None, None
+    where = f"{source}: <UDP_IPv4>/<DAT_input_output>"
+    single = data.find("AvailablePort")
+    if single is not None:
+        return _uint(single.get("port"), f"{where}/<AvailablePort>", "port", 65535) or None, None
+    rng = data.find("AvailablePortRange")
+    if rng is None:
+        return None, None
+    rwhere = f"{where}/<AvailablePortRange>"
+    first = _uint(rng.get("from"), rwhere, "from", 65535)
+    last = _uint(rng.get("to"), rwhere, "to", 65535)
+    if not 0 < first <= last:
+        raise DcpxError(f"{rwhere}: expected 0 < from <= to, not from={first} to={last}")
+    return None, (first, last)
 
 
 # ---- from an FMU ----
@@ -310,6 +393,19 @@ def resolution_of(step: float) -> tuple[int, int]:
         raise DcpxError(f"the communication step must be positive, not {step}")
     f = Fraction(step).limit_denominator(10**9)
     return f.numerator, f.denominator
+
+
+def _fmi_bound(sv, bound: str):
+    """An FMI variable's min or max (its own, else its declared type's) as a number, or None;
+    Booleans have none (0/1 is their range)."""
+    if sv.type not in ("Real", "Integer", "Enumeration"):
+        return None
+    value = getattr(sv, bound, None)
+    if value is None and getattr(sv, "declaredType", None) is not None:
+        value = getattr(sv.declaredType, bound, None)
+    if value is None:
+        return None
+    return float(value) if sv.type == "Real" else int(value)
 
 
 def from_fmu(fmu: Path | str, *, host: str = "127.0.0.1", port: int = 8080,
@@ -354,9 +450,10 @@ def from_fmu(fmu: Path | str, *, host: str = "127.0.0.1", port: int = 8080,
         unit = getattr(sv, "unit", None) or (sv.declaredType.unit if getattr(sv, "declaredType", None)
                                              is not None and getattr(sv.declaredType, "unit", None)
                                              else None)
+        lo, hi = _fmi_bound(sv, "min"), _fmi_bound(sv, "max")
         variables.append(Variable(sv.name, dcp_value_reference(sv.type, sv.valueReference),
                                   sv.causality, data_type, variability, start, unit,
-                                  sv.description, deps.get(id(sv))))
+                                  sv.description, deps.get(id(sv)), lo, hi))
     guid = md.guid or md.modelName
     return SlaveDescription(
         name=md.modelName, uuid=str(uuidlib.uuid5(uuidlib.NAMESPACE_URL, f"dcp-slave:{guid}")),

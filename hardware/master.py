@@ -18,7 +18,12 @@ from .dcpx import SlaveDescription
 _STRUCT = {"uint8": "B", "uint16": "H", "uint32": "I", "uint64": "Q", "int8": "b",
            "int16": "h", "int32": "i", "int64": "q", "float32": "f", "float64": "d"}
 LINK_RESULTS = {-1: "no answer (timeout)", -2: "socket error",
-                -3: "the slave reported an error state", -4: "bad argument"}
+                -3: "the slave reported an error state", -4: "bad argument",
+                -5: "the slave's port is closed (ICMP port unreachable): the slave process is "
+                    "not running",
+                -6: "the authenticated mode does not match: the slave answered without a valid "
+                    "MAC or refused ours (give both sides the same key file, or neither)"}
+PORT_CLOSED, AUTH_MISMATCH = -5, -6
 IN_DATA_ID, OUT_DATA_ID = 1, 2
 
 
@@ -37,7 +42,7 @@ class DcpMaster:
 
     def __init__(self, desc: SlaveDescription, slave_addr: tuple[str, int], *,
                  local: tuple[str, int] = ("127.0.0.1", 0), reply: tuple[str, int] | None = None,
-                 slave_id: int = 1, timeout: float = 2.0):
+                 slave_id: int = 1, timeout: float = 2.0, key_file=None):
         self.lib = P.library()
         self.desc = desc
         self.timeout_us = int(timeout * 1e6)
@@ -46,6 +51,10 @@ class DcpMaster:
                                           slave_addr[1], slave_id, err, 256)
         if not self.link:
             raise DcpMasterError("opening the link", -2) from OSError(err.value.decode())
+        if key_file is not None and self.lib.dcp_link_load_key(
+                self.link, str(key_file).encode(), err, 256) != 0:
+            self.close()
+            raise DcpMasterError(f"the key file ({err.value.decode()})", -4)
         self.inputs = desc.by_causality("input")
         self.outputs = desc.by_causality("output")
         self._in_fmt = "<" + "".join(_STRUCT[v.data_type] for v in self.inputs)
@@ -107,8 +116,10 @@ class DcpMaster:
         io.out_vr, io.out_type = self._keep[2], self._keep[3]
         io.res_numerator, io.res_denominator = self.desc.resolution
         io.steps = steps if self.mode != "NRT" else 0
-        # the slave takes its inputs on its control port
-        io.slave_data = P.Endpoint(0, self.desc.port if self.desc.port else 0)
+        # the slave takes its inputs on its declared data port, else on its control port
+        io.slave_data = P.Endpoint(0, self.desc.input_data_port)
+        if self.desc.input_data_port != self.desc.port:
+            io.data_to = P.Endpoint(0, self.desc.input_data_port)
         if self.reply:
             io.reply = P.Endpoint(P.ip_to_int(self.reply[0]), self.reply[1])
         self._check("configuring inputs and outputs",

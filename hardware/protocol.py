@@ -159,7 +159,7 @@ class LinkIo(Structure):
                 ("in_type", POINTER(c_uint8)), ("out_data_id", c_uint16), ("n_out", c_uint32),
                 ("out_vr", POINTER(c_uint64)), ("out_type", POINTER(c_uint8)),
                 ("res_numerator", c_uint32), ("res_denominator", c_uint32), ("steps", c_uint32),
-                ("slave_data", Endpoint), ("reply", Endpoint)]
+                ("slave_data", Endpoint), ("reply", Endpoint), ("data_to", Endpoint)]
 
 
 RX_RESULTS = {0: "ok", 1: "nack", 2: "data", 3: "refused_master", -1: "drop_short",

@@ -3,13 +3,16 @@
     python3 -m hardware.serve FMU [--port P] [--bind ADDR] [--master HOST[:PORT]]
         [--mode SRT|NRT|both] [--watchdog-ms 50] [--hold NAME=VALUE ...] [--step S]
         [--dcpx FILE] [--log FILE] [--timing FILE] [--summary FILE] [--workdir DIR]
-        [--rt-priority N] [--cpu N] [--no-mlock]
+        [--rt-priority N] [--cpu N] [--no-mlock] [--data-port P] [--data-window N]
+        [--key-file FILE] [--limit NAME=MIN:MAX ...] [--limit-mode clamp|refuse]
+        [--rate-limit NAME=UNITS_PER_S ...]
 
 Python does the checking and the preparation (extract the FMU with fmpy, write its .dcpx and
 the emulator's configuration); hardware/emulator/dcp_slave.c does the serving. The emulator
 listens on 127.0.0.1 unless --bind names another address (then --master is required), accepts
 datagrams only from the master host, writes an event log (states, watchdog, safe hold), a tick
-timing CSV in SRT and a JSON summary of its counters on exit (SIGTERM/SIGINT).
+timing CSV in SRT and a JSON summary of its counters on exit (SIGTERM/SIGINT/SIGHUP, after
+the safe hold). Inputs are kept within their min/max (the FMU's, or --limit) and --rate-limit.
 """
 
 from __future__ import annotations
@@ -51,6 +54,12 @@ class ServeOptions:
     log: Path | None = None
     timing: Path | None = None
     summary: Path | None = None
+    data_port: int = 0                 # a separate port for input data (0: the control port)
+    data_window: int = 0               # 0: derived from the watchdog (dcp_slave.h)
+    key_file: Path | None = None       # the authenticated mode's shared key
+    limits: dict[str, tuple[float, float]] = field(default_factory=dict)  # beside the FMU's
+    limit_mode: str = "clamp"
+    rate_limits: dict[str, float] = field(default_factory=dict)           # units/s
 
 
 def _ipv4(text: str, what: str) -> str:
@@ -99,7 +108,10 @@ def prepare(opts: ServeOptions, workdir: Path) -> tuple[Path, dcpx.SlaveDescript
         raise ServeError(f"{fmu}: not an FMI 2.0 Co-Simulation FMU")
     desc = dcpx.from_fmu(fmu, host=opts.bind, port=opts.port, step=opts.step,
                          op_modes=opts.modes)
+    desc.data_port = opts.data_port or None
     by_name = {v.name: v for v in desc.variables}
+    _check_link_options(opts)
+    _apply_limits(opts, desc)
     fmi_vars = {sv.name: sv for sv in md.modelVariables}
     for name in opts.hold:
         v = by_name.get(name)
@@ -135,9 +147,92 @@ def prepare(opts: ServeOptions, workdir: Path) -> tuple[Path, dcpx.SlaveDescript
                      f"{fmi_codes[sv.type]} {sv.valueReference} {start!r} {v.name}")
     for name, value in opts.hold.items():
         lines.append(f"hold {by_name[name].value_reference} {float(value)!r}")
+    lines += _limit_lines(opts, desc)
     config = workdir / "emulator.conf"
     config.write_text("\n".join(lines) + "\n")
     return config, desc
+
+
+def _check_link_options(opts: ServeOptions) -> None:
+    if not 0 <= opts.data_port < 65536:
+        raise ServeError(f"--data-port {opts.data_port} must be 0..65535 (0: the control port)")
+    if opts.data_window < 0 or opts.data_window > 32767:
+        raise ServeError(f"--data-window {opts.data_window} must be 0..32767 (0: from the watchdog)")
+    if opts.limit_mode not in ("clamp", "refuse"):
+        raise ServeError(f"--limit-mode {opts.limit_mode!r} must be clamp or refuse")
+    if opts.key_file is not None:
+        check_key_file(opts.key_file, "--key-file")
+
+
+def check_key_file(path: Path, what: str) -> None:
+    """A key file of the authenticated mode: 1..64 bytes (a trailing newline is not counted)."""
+    try:
+        key = Path(path).read_bytes().rstrip(b"\r\n")
+    except OSError as e:
+        raise ServeError(f"{what} {path}: cannot read it ({e.strerror})") from None
+    if not 1 <= len(key) <= 64:
+        raise ServeError(f"{what} {path}: expected a key of 1..64 bytes, found {len(key)}")
+
+
+def _input(desc: dcpx.SlaveDescription, name: str, what: str) -> dcpx.Variable:
+    for v in desc.by_causality("input"):
+        if v.name == name:
+            return v
+    inputs = ", ".join(x.name for x in desc.by_causality("input")) or "none"
+    raise ServeError(f"{what} {name}: the FMU has no input {name!r} (inputs: {inputs})")
+
+
+def _apply_limits(opts: ServeOptions, desc: dcpx.SlaveDescription) -> None:
+    """--limit replaces the FMU's min/max of an input (the .dcpx then says so too)."""
+    for name, (lo, hi) in opts.limits.items():
+        v = _input(desc, name, "--limit")
+        v.min, v.max = (lo, hi) if v.data_type.startswith("float") else (int(lo), int(hi))
+    for name in opts.rate_limits:
+        _input(desc, name, "--rate-limit")
+
+
+def _limit_lines(opts: ServeOptions, desc: dcpx.SlaveDescription) -> list[str]:
+    lines = [f"limit_mode {opts.limit_mode}", f"data_window {opts.data_window}"]
+    if opts.key_file is not None:
+        lines.append(f"key_file {Path(opts.key_file).resolve()}")
+    for v in desc.by_causality("input"):
+        if v.min is not None or v.max is not None:
+            lo = float(v.min) if v.min is not None else float("-inf")
+            hi = float(v.max) if v.max is not None else float("inf")
+            lines.append(f"limit {v.value_reference} {lo!r} {hi!r}")
+    for name, rate in opts.rate_limits.items():
+        lines.append(f"rate {_input(desc, name, '--rate-limit').value_reference} {float(rate)!r}")
+    return lines
+
+
+def _parse_limits(items: list[str]) -> dict[str, tuple[float, float]]:
+    out = {}
+    for item in items:
+        name, sep, bounds = item.partition("=")
+        lo, colon, hi = bounds.partition(":")
+        try:
+            pair = (float(lo), float(hi))
+        except ValueError:
+            pair = None
+        if not sep or not name or not colon or pair is None or not pair[0] <= pair[1]:
+            raise ServeError(f"--limit {item!r}: expected NAME=MIN:MAX with numbers, MIN <= MAX")
+        out[name] = pair
+    return out
+
+
+def _parse_rates(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            rate = float(value)
+        except ValueError:
+            rate = 0.0
+        if not sep or not name or not rate > 0:
+            raise ServeError(f"--rate-limit {item!r}: expected NAME=RATE, a positive number of "
+                             "the input's units per second")
+        out[name] = rate
+    return out
 
 
 def _parse_hold(items: list[str]) -> dict[str, float]:
@@ -176,6 +271,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--timing", type=Path, help="SRT tick timing CSV")
     p.add_argument("--summary", type=Path, help="JSON counters written on exit")
     p.add_argument("--workdir", type=Path, help="where the FMU is extracted (default: a temp dir)")
+    p.add_argument("--data-port", type=int, default=0,
+                   help="declare a separate port for input data in the .dcpx (default: control)")
+    p.add_argument("--data-window", type=int, default=0,
+                   help="input data taken at most N sequence ids ahead (0: watchdog / step)")
+    p.add_argument("--key-file", type=Path,
+                   help="authenticated mode (an extension of DCP 1.0): the shared key")
+    p.add_argument("--limit", action="append", default=[], metavar="NAME=MIN:MAX",
+                   help="command limits of an input, in its unit (default: the FMU's min/max)")
+    p.add_argument("--limit-mode", choices=["clamp", "refuse"], default="clamp",
+                   help="an input outside its limits: clamped (default) or refused")
+    p.add_argument("--rate-limit", action="append", default=[], metavar="NAME=UNITS_PER_S",
+                   help="the fastest change of an input, e.g. tau[1]=2000")
     return p
 
 
@@ -185,7 +292,10 @@ def options_from(args: argparse.Namespace) -> ServeOptions:
                         modes=modes, watchdog_ms=args.watchdog_ms, hold=_parse_hold(args.hold),
                         step=args.step, spin_us=args.spin_us, rt_priority=args.rt_priority,
                         cpu=args.cpu, mlock=not args.no_mlock, dcpx=args.dcpx, log=args.log,
-                        timing=args.timing, summary=args.summary)
+                        timing=args.timing, summary=args.summary, data_port=args.data_port,
+                        data_window=args.data_window, key_file=args.key_file,
+                        limits=_parse_limits(args.limit), limit_mode=args.limit_mode,
+                        rate_limits=_parse_rates(args.rate_limit))
 
 
 def run(opts: ServeOptions, workdir: Path | None = None) -> int:

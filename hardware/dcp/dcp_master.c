@@ -55,18 +55,32 @@ struct dcp_link {
     dcp_auth_replay rx_window;
     int auth_mismatch;
     int port_closed;
+    dcp_endpoint data_to;      /* inputs' destination: the slave's data port, or its control one */
 };
+
+static int link_send_to(dcp_link *l, const uint8_t *buf, size_t n, dcp_endpoint to);
 
 /* Every datagram to the slave: sealed in the authenticated mode. DCP_LINK_OK, or
  * DCP_LINK_PORT_CLOSED / DCP_LINK_IO. */
+static int link_seal(dcp_link *l, uint8_t *buf, int *n, size_t cap)
+{
+    if (!l->auth.enabled) return DCP_LINK_OK;
+    int m = dcp_auth_seal(&l->auth, DCP_AUTH_TO_SLAVE, buf, (size_t)*n, cap, l->session,
+                          ++l->tx_counter);
+    if (m < 0) return DCP_LINK_BAD_ARG;
+    *n = m;
+    return DCP_LINK_OK;
+}
+
 static int link_send(dcp_link *l, uint8_t *buf, size_t n, size_t cap)
 {
-    if (l->auth.enabled) {
-        int m = dcp_auth_seal(&l->auth, DCP_AUTH_TO_SLAVE, buf, n, cap, l->session, ++l->tx_counter);
-        if (m < 0) return DCP_LINK_BAD_ARG;
-        n = (size_t)m;
-    }
-    if (dcp_udp_send(l->fd, buf, n, l->slave) == 0) return DCP_LINK_OK;
+    int len = (int)n, rc = link_seal(l, buf, &len, cap);
+    return rc == DCP_LINK_OK ? link_send_to(l, buf, (size_t)len, l->slave) : rc;
+}
+
+static int link_send_to(dcp_link *l, const uint8_t *buf, size_t n, dcp_endpoint to)
+{
+    if (dcp_udp_send(l->fd, buf, n, to) == 0) return DCP_LINK_OK;
     if (errno == ECONNREFUSED) { l->port_closed = 1; return DCP_LINK_PORT_CLOSED; }
     return DCP_LINK_IO;
 }
@@ -97,6 +111,7 @@ dcp_link *dcp_link_new(const char *local_ip, uint16_t local_port, const char *sl
     l->slave_id = slave_id;
     l->state = DCP_ALIVE;
     l->probe_rtt_ns = -1;
+    l->data_to = slave;
     dcp_udp_local(fd, &l->local);
     dcp_udp_report_unreachable(fd); /* a dead slave is not silence: DCP_LINK_PORT_CLOSED */
     return l;
@@ -394,6 +409,11 @@ int dcp_link_configure(dcp_link *l, const dcp_link_io *io, long timeout_us)
     dcp_endpoint reply = io->reply;
     if (!reply.ip) reply = l->local;
     if (io->n_out && (!reply.ip || !reply.port)) return DCP_LINK_BAD_ARG;
+    l->data_to = l->slave;
+    if (io->data_to.port) {
+        l->data_to.port = io->data_to.port;
+        if (io->data_to.ip) l->data_to.ip = io->data_to.ip;
+    }
     dcp_pdu p;
     int rc;
 #define SEND(...) do { memset(&p, 0, sizeof p); __VA_ARGS__; if ((rc = cfg(l, &p, timeout_us)) != 0) return rc; } while (0)
@@ -480,7 +500,8 @@ int dcp_link_send_data(dcp_link *l, uint16_t data_id, const uint8_t *payload, ui
     uint8_t buf[DCP_MAX_PDU + DCP_AUTH_TRAILER];
     int n = dcp_encode(&p, buf, DCP_MAX_PDU);
     if (n < 0) return DCP_LINK_BAD_ARG;
-    int sent = link_send(l, buf, (size_t)n, sizeof buf);
+    int sent = link_seal(l, buf, &n, sizeof buf);
+    if (sent == DCP_LINK_OK) sent = link_send_to(l, buf, (size_t)n, l->data_to);
     if (sent != DCP_LINK_OK) return sent;
     t->seq++;
     l->st.data_sent++;

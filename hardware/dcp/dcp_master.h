@@ -70,6 +70,8 @@ typedef struct dcp_link_io {
     dcp_endpoint slave_data;    /* CFG_source_network_information: where the slave listens */
     dcp_endpoint reply;         /* CFG_target_network_information: where the slave sends its
                                    outputs; ip 0 = this link's own address */
+    dcp_endpoint data_to;       /* where this link sends the inputs' DAT_input_output; port 0 =
+                                   the slave's control address (or a relay's), ip 0 = its host */
 } dcp_link_io;
 
 typedef struct dcp_link dcp_link;

@@ -45,6 +45,11 @@ def _c_ident(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]", "_", name).upper()
 
 
+def _own_data_port(desc: dcpx.SlaveDescription) -> int:
+    """The .dcpx's DAT_input_output port when it is not the control port, else 0."""
+    return desc.input_data_port if desc.input_data_port != desc.port else 0
+
+
 def write_config(iface, svars: list[SlaveVariable], desc: dcpx.SlaveDescription,
                  path: Path) -> None:
     """The C view of the FMU: per FMI type names, kinds, starts; the slave's variables (DCP
@@ -55,6 +60,8 @@ def write_config(iface, svars: list[SlaveVariable], desc: dcpx.SlaveDescription,
              f"#define HIL_SLAVE_NAME {_c_string(desc.name)}",
              f"#define HIL_RES_NUM {desc.resolution[0]}u",
              f"#define HIL_RES_DEN {desc.resolution[1]}u",
+             # a data port of its own (not the control port): CFG_source_network_information
+             f"#define HIL_DATA_PORT {_own_data_port(desc)}",
              _array("uint8_t", "HIL_UUID", [str(b) for b in uuidlib.UUID(desc.uuid).bytes])]
     for fmi, key in (("Real", "REAL"), ("Integer", "INT"), ("Boolean", "BOOL"),
                      ("String", "STRING")):

@@ -175,9 +175,27 @@ static const char *nack_hint(int code)
         return " (its variables differ from the .dcpx this FMU was built from)";
     case DCP_E_INVALID_OP_MODE:
         return " (the slave does not support this dcp_mode)";
+    case DCP_E_PROTOCOL_ERROR_GENERIC:
+        return " (a slave in the authenticated mode refuses a master without its key: give "
+               "this FMU the slave's key file, dcp_key_file)";
     default:
         return "";
     }
+}
+
+/* A failure of the link itself: the slave's port closed (a dead slave answers with ICMP port
+ * unreachable, unlike a cut link, which is silent), the authenticated mode not agreed, or a
+ * socket error. */
+static fmi2Status link_io_failed(Hil *h, int rc, const char *what)
+{
+    if (rc == DCP_LINK_PORT_CLOSED)
+        return link_failed(h, "the slave's port is closed (ICMP port unreachable): the slave "
+                           "process is not running");
+    if (rc == DCP_LINK_AUTH_MISMATCH)
+        return link_failed(h, "the authenticated mode does not match during %s: the slave "
+                           "answered without a valid MAC or refused ours (give both sides the "
+                           "same key file, dcp_key_file here, or neither)", what);
+    return link_failed(h, "socket error during %s", what);
 }
 
 /* A failed request: no answer, an error state, a socket error, or a refusal (RSP_nack). */
@@ -185,7 +203,8 @@ static fmi2Status request_failed(Hil *h, const char *what, int rc, long timeout_
 {
     if (rc == DCP_LINK_TIMEOUT)
         return link_failed(h, "no answer to %s within %.3g s", what, timeout_us * 1e-6);
-    if (rc == DCP_LINK_IO) return link_failed(h, "socket error during %s", what);
+    if (rc == DCP_LINK_IO || rc == DCP_LINK_PORT_CLOSED || rc == DCP_LINK_AUTH_MISMATCH)
+        return link_io_failed(h, rc, what);
     if (rc == DCP_LINK_SLAVE_ERROR)
         return link_failed(h, "the slave went to %s during %s",
                            dcp_state_name(dcp_link_slave_state(h->link)), what);
@@ -303,6 +322,9 @@ static fmi2Status slave_up(Hil *h)
         return link_failed(h, "no route to the slave from this machine");
     h->link = dcp_link_new(local, 0, host, (uint16_t)port, 1, err, sizeof err);
     if (!h->link) return link_failed(h, "%s", err);
+    const char *key_file = h->sv[S_DCP_KEY_FILE];
+    if (key_file && key_file[0] && dcp_link_load_key(h->link, key_file, err, sizeof err) != 0)
+        return link_failed(h, "dcp_key_file: %s", err);
 
     int rc = dcp_link_register(h->link, HIL_UUID, (uint8_t)h->mode, SETUP_TIMEOUT_US);
     if (rc) return request_failed(h, "STC_register", rc, SETUP_TIMEOUT_US * 3);
@@ -330,7 +352,16 @@ static fmi2Status slave_up(Hil *h)
     io.res_numerator = HIL_RES_NUM;
     io.res_denominator = HIL_RES_DEN;
     io.steps = h->mode == MODE_SRT ? 1 : 0; /* outputs every tick */
-    io.slave_data.port = (uint16_t)(h->iv[I_DCP_DATA_PORT] ? h->iv[I_DCP_DATA_PORT] : port);
+    /* the slave's input port: dcp_data_port when given (inputs still go to dcp_host:dcp_port,
+     * e.g. a relay), else the .dcpx's own data port (inputs go there), else the control port */
+    if (h->iv[I_DCP_DATA_PORT]) {
+        io.slave_data.port = (uint16_t)h->iv[I_DCP_DATA_PORT];
+    } else if (HIL_DATA_PORT) {
+        io.slave_data.port = HIL_DATA_PORT;
+        io.data_to.port = HIL_DATA_PORT;
+    } else {
+        io.slave_data.port = (uint16_t)port;
+    }
     const char *reply = h->sv[S_DCP_REPLY_HOST];
     if (reply && reply[0]) {
         if (dcp_parse_ipv4(reply, &io.reply.ip) != 0)
@@ -364,7 +395,7 @@ static fmi2Status slave_up(Hil *h)
         transition(h, DCP_STC_CONFIGURE, DCP_CONFIGURED, "STC_configure") != fmi2OK)
         return fmi2Error;
     for (int attempt = 1;; attempt++) {
-        if (send_inputs(h) != DCP_LINK_OK) return link_failed(h, "cannot send DAT_input_output");
+        if ((rc = send_inputs(h)) != DCP_LINK_OK) return link_io_failed(h, rc, "DAT_input_output");
         if (transition(h, DCP_STC_INITIALIZE, DCP_INITIALIZED, "STC_initialize") != fmi2OK)
             return fmi2Error;
         dcp_link_rx_info info;
@@ -386,7 +417,8 @@ static fmi2Status slave_up(Hil *h)
 static fmi2Status slave_run(Hil *h)
 {
     if (slave_up(h) != fmi2OK) return fmi2Error;
-    if (send_inputs(h) != DCP_LINK_OK) return link_failed(h, "cannot send DAT_input_output");
+    int rc = send_inputs(h);
+    if (rc != DCP_LINK_OK) return link_io_failed(h, rc, "DAT_input_output");
     if (transition(h, DCP_STC_RUN, DCP_SYNCHRONIZED, "STC_run (to SYNCHRONIZED)") != fmi2OK ||
         transition(h, DCP_STC_RUN, DCP_RUNNING, "STC_run (to RUNNING)") != fmi2OK)
         return fmi2Error;
@@ -511,8 +543,8 @@ static int in_error_state(const Hil *h)
 static fmi2Status step_nrt(Hil *h, double t, long n)
 {
     int64_t sent = now_ns();
-    if (send_inputs(h) != DCP_LINK_OK)
-        return link_failed(h, "socket error sending DAT_input_output");
+    int sent_rc = send_inputs(h);
+    if (sent_rc != DCP_LINK_OK) return link_io_failed(h, sent_rc, "DAT_input_output");
     long wait_us = (long)(h->r[R_DCP_WATCHDOG] * 1e6);
     int rc = dcp_link_transition(h->link, DCP_STC_DO_STEP, (uint32_t)n, 0, DCP_COMPUTED, wait_us);
     if (rc) return request_failed(h, "STC_do_step", rc, wait_us);
@@ -555,8 +587,8 @@ static void account_new_data(Hil *h)
 static fmi2Status step_srt(Hil *h, double t, long n)
 {
     int64_t sent = now_ns();
-    if (send_inputs(h) != DCP_LINK_OK)
-        return link_failed(h, "socket error sending DAT_input_output");
+    int sent_rc = send_inputs(h);
+    if (sent_rc != DCP_LINK_OK) return link_io_failed(h, sent_rc, "DAT_input_output");
     int64_t probe_sent;
     int64_t watchdog_ns = (int64_t)(h->r[R_DCP_WATCHDOG] * 1e9);
     if (!dcp_link_probe_pending(h->link, &probe_sent) || sent - probe_sent > watchdog_ns)
@@ -573,8 +605,8 @@ static fmi2Status step_srt(Hil *h, double t, long n)
             if (left <= 0)
                 return link_failed(h, "no outputs from the slave within %.0f ms after STC_run "
                                    "(link watchdog dcp_watchdog)", watchdog_ns * 1e-6);
-            if (dcp_link_poll(h->link, (long)(left / 1000) + 1) < 0)
-                return link_failed(h, "socket error");
+            int got = dcp_link_poll(h->link, (long)(left / 1000) + 1);
+            if (got < 0) return link_io_failed(h, got, "the first outputs");
         }
         h->seen_count = info.count;
         h->last_rx_ns = info.rx_ns;
@@ -592,7 +624,7 @@ static fmi2Status step_srt(Hil *h, double t, long n)
         /* one datagram at a time, so that each output PDU is accounted for */
         int got;
         while ((got = dcp_link_poll(h->link, 0)) > 0) account_new_data(h);
-        if (got < 0) return link_failed(h, "socket error");
+        if (got < 0) return link_io_failed(h, got, "the step's outputs");
         if (in_error_state(h)) return slave_error_state(h);
         dcp_link_data_info(h->link, OUT_DATA_ID, &info);
         due = h->anchor_ns + (int64_t)h->target * h->period_ns;
@@ -605,7 +637,9 @@ static fmi2Status step_srt(Hil *h, double t, long n)
         int64_t until = due + timeout_ns;
         if (now >= until) { held = 1; break; }
         if (h->last_rx_ns + watchdog_ns < until) until = h->last_rx_ns + watchdog_ns + 1000;
-        if (dcp_link_poll(h->link, (long)((until - now) / 1000) + 1) > 0) account_new_data(h);
+        got = dcp_link_poll(h->link, (long)((until - now) / 1000) + 1);
+        if (got < 0) return link_io_failed(h, got, "the step's outputs");
+        if (got > 0) account_new_data(h);
     }
     int64_t returned = now_ns();
     if (held) {

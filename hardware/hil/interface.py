@@ -140,8 +140,10 @@ def _own_variables(desc: SlaveDescription) -> list[ScalarVariable]:
                        max=65535, description="UDP port of the slave's control PDUs"),
         ScalarVariable("dcp_data_port", "parameter", type="Integer", start=0, min=0, max=65535,
                        description="the slave's own port for the inputs' DAT_input_output "
-                                   "(CFG_source_network_information); 0 = dcp_port. A relay "
-                                   "in between: the slave's port behind it"),
+                                   "(CFG_source_network_information); 0 = the .dcpx's "
+                                   "DAT_input_output port, else dcp_port. A relay in between: "
+                                   "the slave's port behind it (the inputs still go to "
+                                   "dcp_host:dcp_port)"),
         ScalarVariable("dcp_reply_host", "parameter", type="String", start="",
                        description="where the slave sends its outputs "
                                    "(CFG_target_network_information); empty = this FMU"),
@@ -161,6 +163,9 @@ def _own_variables(desc: SlaveDescription) -> list[ScalarVariable]:
         ScalarVariable("dcp_max_missed", "parameter", type="Integer", start=0, min=0,
                        max=2**31 - 1, description="more consecutive deadline misses than "
                                                   "this: fmi2Error (0 = no limit)"),
+        ScalarVariable("dcp_key_file", "parameter", type="String", start="",
+                       description="authenticated mode (an extension of DCP 1.0): the file "
+                                   "with the key shared with the slave; empty = standard DCP"),
         ScalarVariable("dcp_log", "parameter", type="String", start="",
                        description="path prefix: per-step timing to PREFIX.steps.csv, link "
                                    "counters to PREFIX.link.json (empty = none)"),
