@@ -118,6 +118,9 @@ class SlaveOps(Structure):
                 ("get_value", GET_VALUE), ("error", ERROR)]
 
 
+AUTH_TRAILER = 32  # session (8) + counter (8) + tag (16), dcp_auth.h
+
+
 class AuthKey(Structure):
     """dcp_auth_key: the authenticated mode's shared key (hardware/dcp/dcp_auth.h)."""
     _fields_ = [("enabled", c_uint8), ("len", c_uint8), ("key", c_uint8 * 64)]
@@ -390,11 +393,16 @@ class Slave:
 
     def outbox(self) -> list[tuple[tuple[str, int], dict]]:
         """Every queued datagram, decoded, with its destination."""
+        return [(to, decode(raw)) for to, raw in self.outbox_raw()]
+
+    def outbox_raw(self) -> list[tuple[tuple[str, int], bytes]]:
+        """Every queued datagram as sent (with its MAC trailer in the authenticated mode)."""
         out = []
-        buf = ctypes.create_string_buffer(MAX_PDU)
+        cap = MAX_PDU + AUTH_TRAILER
+        buf = ctypes.create_string_buffer(cap)
         ep = Endpoint()
-        while (n := self.lib.dcp_slave_pop(self.handle_ptr, buf, MAX_PDU, ctypes.byref(ep))) > 0:
-            out.append(((int_to_ip(ep.ip), ep.port), decode(buf.raw[:n])))
+        while (n := self.lib.dcp_slave_pop(self.handle_ptr, buf, cap, ctypes.byref(ep))) > 0:
+            out.append(((int_to_ip(ep.ip), ep.port), buf.raw[:n]))
         return out
 
     def tick(self, now_s: float) -> bool:
