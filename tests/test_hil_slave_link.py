@@ -131,13 +131,15 @@ class KeyedMaster:
 
     def send(self, fields, counter=None, session=None, key=KEY):
         fields = {"seq": self.seq, "node": 5, **fields}
-        self.seq = (fields["seq"] + 1) & 0xFFFF
         if counter is None:
             self.counter += 1
             counter = self.counter
         raw = seal(b"M", P.encode(fields), self.session if session is None else session,
                    counter, key)
-        return self.slave.feed(raw, MASTER, 0.0), raw
+        result = self.slave.feed(raw, MASTER, 0.0)
+        if result != "drop_auth":  # a dropped PDU never reached the sequence check
+            self.seq = (fields["seq"] + 1) & 0xFFFF
+        return result, raw
 
     def hello_and_register(self):
         assert self.send({"type_id": "INF_state"}, session=0)[0] == "ok"
