@@ -6,7 +6,9 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
+import os
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -48,6 +50,65 @@ def serving(fmu: Path, tmp: Path, *args: str):
         proc.terminate()
         proc.wait(timeout=20)
     files["summary_json"] = json.loads(files["summary"].read_text())
+
+
+@dataclasses.dataclass
+class Emulator:
+    """A running emulator: hardware.serve (proc) and its C child (pid), its port and files."""
+    proc: subprocess.Popen
+    port: int
+    desc: dcpx.SlaveDescription
+    files: dict
+
+    @property
+    def pid(self) -> int:
+        """The C emulator's process (hardware.serve's child)."""
+        kids = children_of(self.proc.pid)
+        assert len(kids) == 1, kids
+        return kids[0]
+
+    def summary(self) -> dict:
+        return json.loads(self.files["summary"].read_text())
+
+    def events(self) -> list[tuple[str, dict]]:
+        out = []
+        for line in self.files["log"].read_text().splitlines():
+            _t, event, *rest = line.split()
+            out.append((event, dict(kv.split("=", 1) for kv in rest if "=" in kv)))
+        return out
+
+
+@contextlib.contextmanager
+def emulator(fmu: Path, tmp: Path, *args: str):
+    """Like serving, for tests that end the emulator themselves (signals, kills): an
+    Emulator; whatever still runs at the end is killed."""
+    files = {k: tmp / f"emulator.{k}" for k in ("log", "summary", "dcpx")}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hardware.serve", str(fmu), "--port", "0",
+         "--log", str(files["log"]), "--summary", str(files["summary"]),
+         "--dcpx", str(files["dcpx"]), *args],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    kids: list[int] = []
+    try:
+        banner = _read_ready(proc, "the emulator")
+        port = int(re.search(r"ready port=(\d+)", banner).group(1))
+        desc = dataclasses.replace(dcpx.read(files["dcpx"]), port=port)
+        kids = children_of(proc.pid)
+        yield Emulator(proc, port, desc, files)
+    finally:
+        for pid in kids:
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=20)
+
+
+def wait_gone(pid: int, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while alive(pid):
+        assert time.monotonic() < deadline, f"process {pid} still running"
+        time.sleep(0.01)
 
 
 @contextlib.contextmanager

@@ -417,7 +417,8 @@ static void log_limit(emulator *e, const var *v, const char *what, uint64_t coun
 }
 
 /* The value an input takes for a commanded one: within min/max (clamped, or the previous value
- * kept when refusing) and within the rate limit; never a non-finite one. */
+ * kept when refusing) and within the rate limit (rate x the model time since the previous
+ * application); never a non-finite one. */
 static double limited_input(emulator *e, var *v, double sent)
 {
     double x = sent;
@@ -449,7 +450,6 @@ static double limited_input(emulator *e, var *v, double sent)
             x = y;
         }
     }
-    v->last_set_t = e->t;
     return x;
 }
 
@@ -459,7 +459,11 @@ static int op_set_value(void *ctx, uint64_t vr, uint8_t type, const void *value)
     var *v = find(e, vr);
     if (!v) return -1;
     double x = native_to_double(type, value);
-    v->value = v->causality == 'i' ? limited_input(e, v, x) : x;
+    if (v->causality == 'i') {
+        x = limited_input(e, v, x);
+        v->last_set_t = e->t; /* the rate counts from each application, refused ones too */
+    }
+    v->value = x;
     if (v->causality == 'p') v->set = 1;
     return 0;
 }
@@ -784,9 +788,10 @@ static void shutdown_safely(emulator *e)
     uint8_t st = dcp_slave_state(e->slave);
     e->exit_signal = sig;
     e->state_at_signal = st;
-    int parent_gone = getppid() != e->parent;
-    log_event(e, "shutdown signal=%s parent_gone=%d state=%s", signal_name(sig), parent_gone,
-              dcp_state_name(st));
+    /* SIGHUP is the parent-death signal (hardware.serve gone), or a hangup: either way the
+     * slave has lost whoever runs it */
+    log_event(e, "shutdown signal=%s cause=%s state=%s", signal_name(sig),
+              sig == SIGHUP ? "parent_gone" : "signal", dcp_state_name(st));
     if (st >= DCP_CONFIGURED && st <= DCP_SENDING_D) {
         dcp_slave_fail(e->slave, DCP_E_PROTOCOL_ERROR_GENERIC);
         flush_outbox(e);
@@ -802,7 +807,7 @@ static void write_summary(emulator *e)
     dcp_slave_get_counters(e->slave, &c);
     fprintf(f, "{\"state\": \"%s\", \"error\": \"%s\", \"steps\": %llu, \"t\": %.17g, "
                "\"rejected_hosts\": %llu, \"deadline_misses\": %llu, \"max_late_ns\": %lld, "
-               "\"stale_input_ticks\": %llu, \"watchdog_fired_ns\": %lld,\n \"counters\": {",
+               "\"stale_input_ticks\": %llu, \"watchdog_fired_ns\": %lld,\n",
             dcp_state_name(dcp_slave_state(e->slave)), dcp_error_name(dcp_slave_error_code(e->slave)),
             (unsigned long long)e->steps_done, e->t, (unsigned long long)e->rejected_hosts,
             (unsigned long long)e->deadline_misses, (long long)e->max_late_ns,
@@ -821,7 +826,7 @@ static void write_summary(emulator *e)
                 (unsigned long long)v->refused, (unsigned long long)v->rate_limited);
         first = 0;
     }
-    fprintf(f, "},\n");
+    fprintf(f, "},\n \"counters\": {");
     const uint64_t *vals = (const uint64_t *)&c;
     static const char *const names[] = {"rx", "dropped_short", "dropped_oversize", "dropped_type",
         "dropped_not_for_slave", "dropped_receiver", "dropped_foreign", "refused_master", "acks",
