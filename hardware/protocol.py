@@ -132,7 +132,8 @@ class SlaveConfig(Structure):
                 ("nrt_min_steps", c_uint32), ("nrt_max_steps", c_uint32),
                 ("variable_steps", c_uint8), ("max_consec_missed", c_uint32),
                 ("watchdog_ns", c_int64), ("n_vars", c_uint32), ("vars", POINTER(Var)),
-                ("ops", SlaveOps), ("data_window", c_uint32), ("auth", AuthKey)]
+                ("ops", SlaveOps), ("data_window", c_uint32), ("auth", AuthKey),
+                ("heartbeat_ns", c_int64)]
 
 
 SLAVE_COUNTERS = ["rx", "dropped_short", "dropped_oversize", "dropped_type",
@@ -316,7 +317,7 @@ class Slave:
                  op_modes=("SRT", "NRT"), resolution=(1, 1000), resolution_fixed=True,
                  nrt_steps=(1, 0), variable_steps=False, watchdog_s=0.0, max_consec_missed=0,
                  safe_values: dict | None = None, data_window: int = 0,
-                 key: bytes | None = None):
+                 key: bytes | None = None, heartbeat_s: float = 0.0):
         self.lib = library()
         self.values: dict[int, float] = {}
         self.types = {vr: DATA_TYPES[t] for vr, _, t in variables}
@@ -337,6 +338,7 @@ class Slave:
         cfg.n_vars = len(variables)
         cfg.vars = self._vars
         cfg.data_window = data_window
+        cfg.heartbeat_ns = int(heartbeat_s * 1e9)
         if key:
             cfg.auth.enabled, cfg.auth.len = 1, len(key)
             cfg.auth.key[:len(key)] = key

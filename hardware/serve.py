@@ -5,7 +5,7 @@
         [--dcpx FILE] [--log FILE] [--timing FILE] [--summary FILE] [--workdir DIR]
         [--rt-priority N] [--cpu N] [--no-mlock] [--data-port P] [--data-window N]
         [--key-file FILE] [--limit NAME=MIN:MAX ...] [--limit-mode clamp|refuse]
-        [--rate-limit NAME=UNITS_PER_S ...]
+        [--rate-limit NAME=UNITS_PER_S ...] [--heartbeat-ms N]
 
 Python does the checking and the preparation (extract the FMU with fmpy, write its .dcpx and
 the emulator's configuration); hardware/emulator/dcp_slave.c does the serving. The emulator
@@ -56,6 +56,7 @@ class ServeOptions:
     summary: Path | None = None
     data_port: int = 0                 # a separate port for input data (0: the control port)
     data_window: int = 0               # 0: derived from the watchdog (dcp_slave.h)
+    heartbeat_ms: int = 0              # INF_state heartbeat monitored in Run (0: off)
     key_file: Path | None = None       # the authenticated mode's shared key
     limits: dict[str, tuple[float, float]] = field(default_factory=dict)  # beside the FMU's
     limit_mode: str = "clamp"
@@ -109,6 +110,8 @@ def prepare(opts: ServeOptions, workdir: Path) -> tuple[Path, dcpx.SlaveDescript
     desc = dcpx.from_fmu(fmu, host=opts.bind, port=opts.port, step=opts.step,
                          op_modes=opts.modes)
     desc.data_port = opts.data_port or None
+    if opts.heartbeat_ms:
+        desc.heartbeat = (opts.heartbeat_ms, 1000)
     by_name = {v.name: v for v in desc.variables}
     _check_link_options(opts)
     _apply_limits(opts, desc)
@@ -158,6 +161,8 @@ def _check_link_options(opts: ServeOptions) -> None:
         raise ServeError(f"--data-port {opts.data_port} must be 0..65535 (0: the control port)")
     if opts.data_window < 0 or opts.data_window > 32767:
         raise ServeError(f"--data-window {opts.data_window} must be 0..32767 (0: from the watchdog)")
+    if opts.heartbeat_ms < 0:
+        raise ServeError(f"--heartbeat-ms {opts.heartbeat_ms} must be >= 0 (0: not monitored)")
     if opts.limit_mode not in ("clamp", "refuse"):
         raise ServeError(f"--limit-mode {opts.limit_mode!r} must be clamp or refuse")
     if opts.key_file is not None:
@@ -192,7 +197,8 @@ def _apply_limits(opts: ServeOptions, desc: dcpx.SlaveDescription) -> None:
 
 
 def _limit_lines(opts: ServeOptions, desc: dcpx.SlaveDescription) -> list[str]:
-    lines = [f"limit_mode {opts.limit_mode}", f"data_window {opts.data_window}"]
+    lines = [f"limit_mode {opts.limit_mode}", f"data_window {opts.data_window}",
+             f"heartbeat_ms {opts.heartbeat_ms}"]
     if opts.key_file is not None:
         lines.append(f"key_file {Path(opts.key_file).resolve()}")
     for v in desc.by_causality("input"):
@@ -275,6 +281,9 @@ def parser() -> argparse.ArgumentParser:
                    help="declare a separate port for input data in the .dcpx (default: control)")
     p.add_argument("--data-window", type=int, default=0,
                    help="input data taken at most N sequence ids ahead (0: watchdog / step)")
+    p.add_argument("--heartbeat-ms", type=int, default=0,
+                   help="monitor the master's INF_state heartbeat in Run (.dcpx Heartbeat; "
+                        "0: off)")
     p.add_argument("--key-file", type=Path,
                    help="authenticated mode (an extension of DCP 1.0): the shared key")
     p.add_argument("--limit", action="append", default=[], metavar="NAME=MIN:MAX",
@@ -294,6 +303,7 @@ def options_from(args: argparse.Namespace) -> ServeOptions:
                         cpu=args.cpu, mlock=not args.no_mlock, dcpx=args.dcpx, log=args.log,
                         timing=args.timing, summary=args.summary, data_port=args.data_port,
                         data_window=args.data_window, key_file=args.key_file,
+                        heartbeat_ms=args.heartbeat_ms,
                         limits=_parse_limits(args.limit), limit_mode=args.limit_mode,
                         rate_limits=_parse_rates(args.rate_limit))
 

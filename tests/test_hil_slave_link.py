@@ -209,3 +209,21 @@ def test_keyed_session_changes_when_the_slave_returns_to_alive():
     m.slave.outbox_raw()
     m.hello_and_register()
     assert m.session != first and m.slave.state == "CONFIGURATION"
+
+
+# ---- the heartbeat (section 3.4.9.2) ----
+
+def test_heartbeat_missed_in_run_ends_in_the_safe_hold():
+    d = Driver("SRT", heartbeat_s=0.02).up_to("RUNNING")
+    assert not d.slave.tick(10.0)                           # no INF_state yet: not armed
+    d.now = 10.0
+    d.ok("INF_state")
+    d.now = 10.015
+    d.ok("INF_state")
+    assert not d.slave.tick(10.035)
+    assert d.slave.tick(10.0351)                            # 20.1 ms after the last one
+    assert d.slave.state == "ERRORRESOLVED"
+    assert d.slave.error_code == "PROTOCOL_ERROR_HEARTBEAT_MISSED"
+    off = Driver("SRT").up_to("RUNNING")
+    off.ok("INF_state")
+    assert not off.slave.tick(100.0) and off.slave.state == "RUNNING"

@@ -64,8 +64,8 @@ struct dcp_slave {
     uint16_t error_code;
     uint32_t res_num, res_den;
     uint32_t prev_steps;
-    uint8_t wd_armed;
-    int64_t last_input_ns, wd_fired_ns;
+    uint8_t wd_armed, hb_armed;
+    int64_t last_input_ns, wd_fired_ns, last_heartbeat_ns;
     int64_t unix_time_override;
     stream streams[MAX_STREAMS];
     outmsg out[OUTBOX];
@@ -179,6 +179,7 @@ static void clear_configuration(dcp_slave *s)
     s->res_den = s->cfg.res_denominator;
     s->prev_steps = 0;
     s->wd_armed = 0;
+    s->hb_armed = 0;
     s->error_code = DCP_E_NONE;
 }
 
@@ -199,6 +200,7 @@ static void enter_error(dcp_slave *s, uint16_t code)
         return;
     s->error_code = code;
     s->wd_armed = 0;
+    s->hb_armed = 0;
     set_state(s, DCP_ERRORHANDLING);
     int rc = s->cfg.ops.error ? s->cfg.ops.error(s->cfg.ops.ctx, code) : 0;
     if (rc == 0) set_state(s, DCP_ERRORRESOLVED);
@@ -603,6 +605,7 @@ static void handle_transition(dcp_slave *s, const dcp_pdu *p, int64_t now_ns)
     case DCP_STC_STOP:
         send_ack(s, p->seq);
         s->wd_armed = 0;
+        s->hb_armed = 0;
         set_state(s, DCP_STOPPING);
         if (host_ok(s, o->stop ? o->stop(o->ctx) : 0)) set_state(s, DCP_STOPPED);
         break;
@@ -734,6 +737,11 @@ int dcp_slave_handle(dcp_slave *s, const uint8_t *buf, size_t len, dcp_endpoint 
     }
     /* 6: semantics */
     if (type == DCP_STC_REGISTER) return handle_register(s, &p, from);
+    if (type == DCP_INF_STATE && s->registered && s->cfg.heartbeat_ns > 0 &&
+        s->state >= DCP_RUNNING && s->state <= DCP_SENDING_D) {
+        s->hb_armed = 1; /* the master's heartbeat */
+        s->last_heartbeat_ns = now_ns;
+    }
     if (type == DCP_INF_STATE || type == DCP_INF_ERROR) {
         dcp_pdu r;
         memset(&r, 0, sizeof r);
@@ -800,7 +808,13 @@ int dcp_slave_pop(dcp_slave *s, uint8_t *buf, size_t cap, dcp_endpoint *to)
 
 int dcp_slave_tick(dcp_slave *s, int64_t now_ns)
 {
-    if (!s->wd_armed || !(s->state >= DCP_RUNNING && s->state <= DCP_SENDING_D)) return 0;
+    if (!(s->state >= DCP_RUNNING && s->state <= DCP_SENDING_D)) return 0;
+    if (s->hb_armed && now_ns - s->last_heartbeat_ns > s->cfg.heartbeat_ns) {
+        s->wd_fired_ns = now_ns;
+        enter_error(s, DCP_E_PROTOCOL_ERROR_HEARTBEAT_MISSED);
+        return 1;
+    }
+    if (!s->wd_armed) return 0;
     if (now_ns - s->last_input_ns <= s->cfg.watchdog_ns) return 0;
     s->wd_fired_ns = now_ns;
     enter_error(s, DCP_E_PROTOCOL_ERROR_GENERIC);

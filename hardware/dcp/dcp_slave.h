@@ -68,6 +68,11 @@ typedef struct dcp_slave_config {
      * anyway), 256 with the watchdog off. */
     uint32_t data_window;
     dcp_auth_key auth;         /* the authenticated mode (dcp_auth.h); off if !auth.enabled */
+    /* Heartbeat (section 3.4.9.2, the .dcpx's Heartbeat/MaximumPeriodicInterval): in Run
+     * (RUNNING..SENDING_D), no INF_state from the master for this long -> Error superstate
+     * (PROTOCOL_ERROR_HEARTBEAT_MISSED). Armed by the master's first INF_state in Run: a
+     * master that sends none is watched by the data watchdog alone. 0 = off. */
+    int64_t heartbeat_ns;
 } dcp_slave_config;
 
 /* What happened to a datagram (dcp_slave_handle's result); negative: dropped, no answer. */

@@ -21,7 +21,7 @@
  * | uuid HEX32 | resolution NUM DEN | bind IP | port N | master IP PORT | modes SRT,NRT |
  * watchdog_ms N | spin_us N | rt_priority N | cpu N | mlock 0|1 | log PATH | timing PATH |
  * summary PATH | var DCP_VR i|o|p DCP_TYPE R|I|B FMI_VR START NAME | hold DCP_VR VALUE |
- * data_window N | key_file PATH | limit_mode clamp|refuse | limit DCP_VR MIN MAX |
+ * data_window N | heartbeat_ms N | key_file PATH | limit_mode clamp|refuse | limit DCP_VR MIN MAX |
  * rate DCP_VR UNITS_PER_S
  *
  * Command limits (the slave's own, whatever the master sends): an input outside its .dcpx
@@ -107,6 +107,7 @@ typedef struct {
     uint64_t tick;
     uint64_t rejected_hosts, deadline_misses, steps_done;
     uint32_t data_window;
+    long heartbeat_ms;       /* the .dcpx's Heartbeat; 0 = not monitored */
     char key_file[4096];
     int limit_refuse;        /* limit_mode refuse (else clamp) */
     int exit_signal;         /* the signal that ended the run */
@@ -221,6 +222,8 @@ static void read_config(emulator *e, const char *path)
                 snprintf(v->name, sizeof v->name, "%s", rest + n);
                 e->n_vars++;
             }
+        } else if (!strcmp(key, "heartbeat_ms")) {
+            ok = sscanf(rest, "%ld", &e->heartbeat_ms) == 1 && e->heartbeat_ms >= 0;
         } else if (!strcmp(key, "data_window")) {
             ok = sscanf(rest, "%u", &e->data_window) == 1;
         } else if (!strcmp(key, "key_file")) {
@@ -881,6 +884,7 @@ int main(int argc, char **argv)
     cfg.variable_steps = 1;
     cfg.watchdog_ns = e.watchdog_ms * 1000000LL;
     cfg.data_window = e.data_window;
+    cfg.heartbeat_ns = e.heartbeat_ms * 1000000LL;
     if (e.key_file[0] && dcp_auth_load_key(e.key_file, &cfg.auth, err, sizeof err) != 0) die("%s", err);
     cfg.n_vars = (uint32_t)e.n_vars;
     cfg.vars = dvars;
