@@ -35,7 +35,12 @@ def test_fuzz_codec_and_state_machine_in_c(tmp_path):
     assert counts["handled"] == counts["iterations"]
     # every kind of rejection was exercised, and plenty of datagrams were valid PDUs
     for key in ("decoded", "empty", "unknown_type", "truncated", "bad_length", "too_big",
-                "slave_dropped", "slave_data"):
+                "slave_dropped", "slave_data", "out_of_window"):
+        assert counts[key] > 0, key
+    # the authenticated mode: sealed datagrams reached the state machine behind the MAC,
+    # damaged and unsealed ones were rejected, replays caught
+    assert counts["keyed_handled"] == counts["iterations"]
+    for key in ("auth_rejected", "auth_replayed", "keyed_taken"):
         assert counts[key] > 0, key
     assert counts["decoded"] + sum(counts[k] for k in ("empty", "unknown_type", "truncated",
                                                        "bad_length", "too_big")) == counts["iterations"]
