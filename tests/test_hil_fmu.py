@@ -269,3 +269,74 @@ def test_a_served_fmus_enumerations_booleans_and_ranges_carry_over(tmp_path):
     header = (tmp_path / "src" / "hil_config.h").read_text()
     assert '"gear"' in header and "INT_MIN_V[] = {1, 1, 1," in header  # material 1..2, gear 1..5
     assert "INT_MAX_V[] = {2, 5, 65535," in header
+
+
+def test_a_killed_slave_is_a_closed_port_not_silence(sample_fmu, hil_sample, tmp_path):
+    import os
+    import signal
+
+    from hil_helpers import emulator, wait_gone
+
+    with emulator(sample_fmu, tmp_path, "--mode", "NRT", "--watchdog-ms", "0") as emu:
+        drv = _started(hil_sample, emu.port)
+        for _ in range(5):
+            drv.step(emu.desc.step)
+        pid = emu.pid
+        os.kill(pid, signal.SIGKILL)
+        wait_gone(pid)
+        with pytest.raises(Exception):
+            drv.step(emu.desc.step)
+        drv.close()
+    assert drv.messages[-1].endswith(
+        f"DCP slave 'hil_sample' at 127.0.0.1:{emu.port}: the slave's port is closed (ICMP "
+        "port unreachable): the slave process is not running"), drv.messages[-1]
+
+
+def test_the_key_mode_through_the_hil_fmu(sample_fmu, hil_sample, tmp_path):
+    from hil_helpers import emulator
+
+    key = tmp_path / "bench.key"
+    key.write_bytes(b"0123456789abcdef0123456789abcdef")
+    with emulator(sample_fmu, tmp_path, "--mode", "NRT", "--watchdog-ms", "0",
+                  "--key-file", str(key)) as emu:
+        drv = _started(hil_sample, emu.port, dcp_key_file=str(key))
+        for _ in range(20):
+            drv.set({"F": 1.0})
+            drv.step(emu.desc.step)
+        assert drv.get(["n"]) == {"n": 20}
+        drv.close()
+        plain = HilDriver(hil_sample).init({"dcp_port": emu.port, "dcp_mode": 2})
+        with pytest.raises(Exception):
+            plain.start()
+        plain.close()
+        emu.proc.terminate()
+        emu.proc.wait(timeout=20)
+    c = emu.summary()["counters"]
+    assert c["auth_rejected"] == 1 and c["auth_replayed"] == 0
+    assert "refused STC_register: RSP_nack PROTOCOL_ERROR_GENERIC" in plain.messages[-1]
+    assert "dcp_key_file" in plain.messages[-1]
+
+
+def test_a_data_port_of_the_dcpx_is_the_one_configured_and_used(sample_fmu, tmp_path):
+    import socket
+
+    from hil_helpers import emulator
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        data_port = probe.getsockname()[1]   # free now; the emulator binds it in PREPARING
+    desc = dataclasses.replace(dcpx.from_fmu(sample_fmu), data_port=data_port)
+    fmu = build_for(dcpx.write(desc, tmp_path / "d.dcpx"), "hil_sample_dataport")[0]
+    with emulator(sample_fmu, tmp_path, "--mode", "NRT", "--watchdog-ms", "0",
+                  "--data-port", str(data_port)) as emu:
+        assert emu.desc.data_port == data_port
+        drv = _started(fmu, emu.port)       # dcp_data_port 0: from the .dcpx
+        for _ in range(10):
+            drv.set({"F": 1.0})
+            drv.step(emu.desc.step)
+        drv.close()
+        emu.proc.terminate()
+        emu.proc.wait(timeout=20)
+    ports = [kv["port"] for ev, kv in emu.events() if ev == "data_port"]
+    assert ports == [str(data_port)]
+    assert emu.summary()["counters"]["data_accepted"] == 12   # initial, run, 10 steps
