@@ -311,6 +311,12 @@ def test_the_key_mode_through_the_hil_fmu(sample_fmu, hil_sample, tmp_path):
         plain.close()
         emu.proc.terminate()
         emu.proc.wait(timeout=20)
+    missing = HilDriver(hil_sample).init({"dcp_port": emu.port, "dcp_key_file": "/no/such.key"})
+    with pytest.raises(Exception):
+        missing.start()
+    missing.close()
+    assert missing.messages[-1].endswith("dcp_key_file: cannot read the key file /no/such.key: "
+                                         "No such file or directory")
     c = emu.summary()["counters"]
     assert c["auth_rejected"] == 1 and c["auth_replayed"] == 0
     assert "refused STC_register: RSP_nack PROTOCOL_ERROR_GENERIC" in plain.messages[-1]

@@ -347,3 +347,37 @@ def test_killed_slave_reads_as_port_closed_and_silence_as_a_timeout(sample_fmu, 
             with pytest.raises(DcpMasterError) as quiet:
                 m.register("NRT")
     assert quiet.value.code == -1 and "no answer (timeout)" in str(quiet.value)
+
+
+# ---- bad options: one line, exit 2, no traceback ----
+
+@pytest.mark.parametrize("args, message", [
+    (["--limit", "F=10:-10"], "--limit 'F=10:-10': expected NAME=MIN:MAX with numbers, MIN <= MAX"),
+    (["--limit", "nothing=0:1"], "--limit nothing: the FMU has no input 'nothing' (inputs: F, brake)"),
+    (["--rate-limit", "F=-3"], "--rate-limit 'F=-3': expected NAME=RATE, a positive number"),
+    (["--key-file", "/nonexistent/key"], "--key-file /nonexistent/key: cannot read it"),
+    (["--data-window", "40000"], "--data-window 40000 must be 0..32767"),
+    (["--heartbeat-ms", "-1"], "--heartbeat-ms -1 must be >= 0"),
+])
+def test_bad_link_options_are_one_line_errors(sample_fmu, tmp_path, args, message):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "hardware.serve", str(sample_fmu), "--port", "0",
+                           *args], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("hardware.serve: " + message), proc.stderr
+
+
+def test_an_empty_key_file_is_refused(sample_fmu, tmp_path):
+    import subprocess
+    import sys
+
+    empty = tmp_path / "empty.key"
+    empty.write_bytes(b"\n")
+    proc = subprocess.run([sys.executable, "-m", "hardware.serve", str(sample_fmu), "--port", "0",
+                           "--key-file", str(empty)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"hardware.serve: --key-file {empty}: expected a key of " \
+                                  "1..64 bytes, found 0"
