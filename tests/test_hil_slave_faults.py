@@ -381,3 +381,35 @@ def test_an_empty_key_file_is_refused(sample_fmu, tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"hardware.serve: --key-file {empty}: expected a key of " \
                                   "1..64 bytes, found 0"
+
+
+def test_a_run_starting_in_the_future_is_not_dropped_before_its_start(sample_fmu, tmp_path):
+    """A master 2..3 s ahead sends nothing until its start; its first input 50 ms after the
+    start is well inside the 200 ms watchdog counted from the start (the watchdog counted from
+    STC_run would already have fired at the first tick)."""
+    with emulator(sample_fmu, tmp_path, "--mode", "SRT", "--watchdog-ms", "200",
+                  "--hold", "brake=1") as emu:
+        with DcpMaster(emu.desc, ("127.0.0.1", emu.port)) as m:
+            m.register("SRT")
+            m.configure()
+            m.transition("STC_prepare", "PREPARED")
+            m.transition("STC_configure", "CONFIGURED")
+            m.send_inputs({"F": 0.0, "brake": 0})
+            m.transition("STC_initialize", "INITIALIZED")
+            m.transition("STC_send_outputs", "CONFIGURED")
+            m.transition("STC_run", "SYNCHRONIZED")
+            start = int(time.time()) + 3                   # 2..3 s ahead
+            m.transition("STC_run", "RUNNING", start_time=start)
+            time.sleep(max(0.0, start + 0.05 - time.time()))
+            for _ in range(20):                             # 0.2 s of inputs after the start
+                m.send_inputs({"F": 1.0, "brake": 0})
+                m.poll(0.01)
+            assert m.slave_state == "RUNNING"
+            m.stop()
+            m.deregister()
+        emu.proc.terminate()
+        emu.proc.wait(timeout=20)
+    s = emu.summary()
+    assert (s["state"], s["watchdog_fired_ns"]) == ("ALIVE", -1)
+    assert s["steps"] > 0 and s["counters"]["data_accepted"] == 21
+    assert "safe_hold" not in [e for e, _ in emu.events()]
