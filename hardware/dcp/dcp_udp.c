@@ -158,7 +158,9 @@ long dcp_udp_recv(int fd, uint8_t *buf, size_t cap, dcp_endpoint *from, long tim
             }
             return -1;
         }
-        if (timeout_us == 0) return take_errors(fd, from);
+        /* no extra syscall here: a port unreachable also sets the socket's error, which the
+         * next recvfrom or sendto returns (ECONNREFUSED above, or the sender's errno) */
+        if (timeout_us == 0) return 0;
         struct pollfd p = {fd, POLLIN, 0};
         int ms = timeout_us < 0 ? -1 : (int)((timeout_us + 999) / 1000);
         int r = poll(&p, 1, ms);
