@@ -413,3 +413,26 @@ def test_a_run_starting_in_the_future_is_not_dropped_before_its_start(sample_fmu
     assert (s["state"], s["watchdog_fired_ns"]) == ("ALIVE", -1)
     assert s["steps"] > 0 and s["counters"]["data_accepted"] == 21
     assert "safe_hold" not in [e for e, _ in emu.events()]
+
+
+def test_a_missed_heartbeat_ends_in_the_safe_hold(sample_fmu, tmp_path):
+    with emulator(sample_fmu, tmp_path, "--mode", "SRT", "--watchdog-ms", "0",
+                  "--heartbeat-ms", "40", "--hold", "brake=1") as emu:
+        assert emu.desc.heartbeat == (40, 1000)             # advertised in the .dcpx
+        with DcpMaster(emu.desc, ("127.0.0.1", emu.port)) as m:
+            m.start("SRT", initial_inputs={"F": 0.0, "brake": 0})
+            for _ in range(10):                              # a heartbeat every 10 ms
+                assert m.request({"type_id": "INF_state"})["type"] == "RSP_state_ack"
+                m.send_inputs({"F": 1.0, "brake": 0})
+                time.sleep(0.01)
+            assert m.slave_state == "RUNNING"
+            deadline = time.monotonic() + 2                  # inputs alone do not keep it
+            while m.slave_state != "ERRORRESOLVED" and time.monotonic() < deadline:
+                m.send_inputs({"F": 1.0, "brake": 0})
+                m.poll(0.01)
+            assert m.slave_state == "ERRORRESOLVED"
+        emu.proc.terminate()
+        emu.proc.wait(timeout=20)
+    s = emu.summary()
+    assert (s["state"], s["error"]) == ("ERRORRESOLVED", "PROTOCOL_ERROR_HEARTBEAT_MISSED")
+    assert "safe_hold" in [e for e, _ in emu.events()]
