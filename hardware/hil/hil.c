@@ -19,8 +19,9 @@
  *       outputs and counts a deadline miss. The co-simulation is paced by the slave's clock.
  *   fmi2Terminate: STC_stop, STC_deregister, then the datagrams still in flight are taken.
  * A link failure (no data for dcp_watchdog, more than dcp_max_missed misses in a row, the
- * slave in its Error superstate, a socket error) makes fmi2DoStep return fmi2Error naming the
- * link, and every later call too; the slave is left as it is (its own watchdog holds it safe
+ * slave in its Error superstate, the slave's port closed (ICMP port unreachable: its process
+ * is gone, told apart from silence), a key mode not shared (dcp_key_file), a socket error)
+ * makes fmi2DoStep return fmi2Error naming the link, and every later call too; the slave is left as it is (its own watchdog holds it safe
  * until a master resets it).
  */
 #define _POSIX_C_SOURCE 200809L /* sockets */
