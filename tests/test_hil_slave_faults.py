@@ -436,3 +436,23 @@ def test_a_missed_heartbeat_ends_in_the_safe_hold(sample_fmu, tmp_path):
     s = emu.summary()
     assert (s["state"], s["error"]) == ("ERRORRESOLVED", "PROTOCOL_ERROR_HEARTBEAT_MISSED")
     assert "safe_hold" in [e for e, _ in emu.events()]
+
+
+def test_the_fmus_own_min_max_are_the_emulators_limits(sample_fmu, tmp_path):
+    from test_hil_slave_dcpx import _with_bounds
+
+    bounded = _with_bounds(sample_fmu, tmp_path / "bounded.fmu", "F", "-5", "40")
+    with emulator(bounded, tmp_path, *NRT) as emu:
+        assert (emu.desc.variable("F").min, emu.desc.variable("F").max) == (-5.0, 40.0)
+        with DcpMaster(emu.desc, ("127.0.0.1", emu.port)) as m:
+            m.start("NRT", initial_inputs={"F": 0.0, "brake": 0})
+            m.do_step({"F": 100.0, "brake": 0})
+            m.do_step({"F": -7.0, "brake": 0})
+            m.do_step({"F": 3.0, "brake": 0})
+            m.stop()
+            m.deregister()
+        emu.proc.terminate()
+        emu.proc.wait(timeout=20)
+    assert emu.summary()["limits"]["F"] == {"clamped": 2, "refused": 0, "rate_limited": 0}
+    (first,) = limit_events(emu)
+    assert (float(first["sent"]), float(first["applied"])) == (100.0, 40.0)
