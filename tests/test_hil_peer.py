@@ -5,8 +5,8 @@
 2. our master (the HIL FMU, through fmpy) stepping the peer's slave: NRT exactly its model,
    SRT on its ticks, the full life cycle in a valid order;
 3. the peer's master stepping our emulator: NRT exactly the FMU in process; refusals;
-4. where our side deviates from the standard: tests of the standard's behaviour, strict xfail
-   while the fix is under way on the slave-side branch.
+4. where our side deviates from the standard: a test of the standard's behaviour, strict xfail
+   with the reason we keep the deviation (an XPASS fails, so a change is noticed).
 
 Counts, states and data only, never latencies."""
 
@@ -366,9 +366,6 @@ def test_the_peers_master_and_slave_agree_on_a_data_port_of_the_dcpx():
     assert e.value.error == "INVALID_NETWORK_INFORMATION"
 
 
-@pytest.mark.xfail(strict=True, reason="deviation (a): the HIL FMU tells the slave to receive "
-                   "inputs on its control port (dcp_data_port = 0), ignoring the .dcpx "
-                   "DAT_input_output ports: being fixed on the slave-side branch")
 def test_hil_fmu_gives_the_slave_a_data_port_of_its_dcpx_by_default(hil_peer_data):
     """Section 4.2.1.3: DAT_input_output may only be received over the .dcpx's ports; section
     4.2.1.2: CFG_source_network_information names the port the slave receives them on."""
@@ -382,10 +379,12 @@ def test_hil_fmu_gives_the_slave_a_data_port_of_its_dcpx_by_default(hil_peer_dat
     assert slave.counters["data_accepted"] == steps + 2
 
 
-@pytest.mark.xfail(strict=True, reason="deviation (a'), found by this peer: the HIL FMU "
-                   "sends DAT_input_output to dcp_port, not to the port it gave the slave in "
-                   "CFG_source_network_information (dcp_data_port, section 4.2.1.2): to be "
-                   "fixed with (a) on the slave-side branch")
+@pytest.mark.xfail(strict=True, reason="a deviation we keep: an explicit dcp_data_port is the "
+                   "relay set-up (hardware/README.md, 'The HIL FMU'): the slave is told that "
+                   "port (CFG_source_network_information) while the inputs go to "
+                   "dcp_host:dcp_port, the relay, which forwards them; section 4.2.1.2 has the "
+                   "master send to the configured port. A slave's own data port from its .dcpx "
+                   "(dcp_data_port = 0) is used both ways")
 def test_hil_fmu_sends_inputs_to_the_port_it_configured(hil_peer_data):
     desc = dcpx.read(DATA / "peer_data_port.dcpx")
     (low, high), = desc.data_ports
@@ -418,9 +417,6 @@ def test_the_output_step_assertion_tells_good_from_bad(tmp_path, peer_desc):
         'n: <Output fixedSteps="false" minSteps="2" maxSteps="2">']
 
 
-@pytest.mark.xfail(strict=True, reason="deviation (b): our .dcpx writer emits <Output "
-                   "defaultSteps=\"1\" fixedSteps=\"false\"> without minSteps/maxSteps: being "
-                   "fixed on the slave-side branch")
 def test_our_dcpx_outputs_satisfy_the_schemas_step_assertion(sample_fmu, tmp_path):
     """The DCP 1.0 schema's assertion on <Output> (data/dcp_peer/output_steps_assertion.txt),
     on the .dcpx our emulator writes for the FMU it serves (and the HIL FMU is built from)."""
@@ -430,9 +426,6 @@ def test_our_dcpx_outputs_satisfy_the_schemas_step_assertion(sample_fmu, tmp_pat
     assert dcpx.output_step_violations(written) == []
 
 
-@pytest.mark.xfail(strict=True, reason="deviation (c): our emulator arms its link watchdog at "
-                   "STC_run even when the run's start time lies in the future: being fixed on "
-                   "the slave-side branch")
 def test_our_emulator_waits_for_the_start_time_before_its_watchdog(sample_fmu, tmp_path):
     """Section 3.3.7.6 / Table 44: STC_run with a time in the future: RUNNING at once, the
     experiment (and with it the data exchange the watchdog watches) starts at that time."""

@@ -73,7 +73,8 @@ class PeerMaster:
 
     def drain(self, seconds: float = 0.0) -> None:
         deadline = time.monotonic() + seconds
-        while self._receive(deadline) is not None:
+        # stop at the deadline even while data keeps coming (an SRT slave streams at its rate)
+        while self._receive(deadline) is not None and time.monotonic() < deadline:
             pass
 
     def request(self, name: str, payload: bytes = b"", **fields) -> dict:
