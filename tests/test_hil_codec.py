@@ -14,8 +14,8 @@ import pytest
 
 from hardware import protocol as P
 
-# shared/ lies next to the checkout (the worktrees' and CI's layout)
-CAPTURES = Path(__file__).resolve().parents[2] / "shared" / "reference" / "dcp-pdu-captures.txt"
+# the reference library's datagrams, copied into the repository (its header says from where)
+CAPTURES = Path(__file__).resolve().parent / "data" / "dcp_pdu_captures.txt"
 
 # capture field name -> the decoded dict's key
 _ALIASES = {"pdu_seq_id": "seq", "resp_seq_id": "seq", "receiver": "node", "sender": "node",

@@ -68,8 +68,8 @@ def _free_udp_port() -> int:
 # ---------------------------------------------------------------- 1. the peer's codec
 
 def _captured() -> list[tuple[bytes, str]]:
-    """(datagram, its decoded description) of every capture in data/dcp_peer/captures.txt."""
-    lines = (DATA / "captures.txt").read_text().splitlines()
+    """(datagram, its decoded description) of every capture in data/dcp_pdu_captures.txt."""
+    lines = (DATA.parent / "dcp_pdu_captures.txt").read_text().splitlines()
     out = []
     for i, line in enumerate(lines):
         m = re.match(r"\S+ -> \S+\s+((?:[0-9a-f]{2} )*[0-9a-f]{2})$", line.strip())

@@ -46,8 +46,7 @@ def _linear_angular(name: str, causality: str, lin_unit: str, ang_unit: str, des
 
 
 def plant_interface() -> ModelInterface:
-    """The plant's variables: the names are a contract (fmus/plant/README.md; the design
-    notes in ../shared/DESIGN.md; issue 3)."""
+    """The plant's variables: the names are a contract (fmus/plant/README.md, "Interface")."""
     v: list[ScalarVariable] = []
     # inputs
     v += vector("tau", 6, "input", 0.0, unit="N.m",
