@@ -464,6 +464,27 @@ def _cmd_hil_run(args) -> int:
     return 1 if failed else 0
 
 
+def _cmd_view(args) -> int:
+    from .apps.view.render import animation, load_run, still
+
+    run = load_run(Path(args.run))
+    at = None
+    if args.at:
+        try:
+            at = [float(x) for x in args.at.split(",") if x.strip()]
+        except ValueError:
+            raise UsageError(f"--at {args.at}: expected times in s, e.g. 2.4,2.6,3.0") from None
+    if args.fps <= 0 or args.speed <= 0:
+        raise UsageError("--fps and --speed must be > 0")
+    out = Path(args.out) if args.out else run.folder / ("view.gif" if args.gif else "view.png")
+    if args.gif or out.suffix.lower() == ".gif":
+        animation(run, out, fps=args.fps, speed=args.speed, start=args.start, stop=args.stop)
+    else:
+        still(run, out, at)
+    print(f"written: {out}")
+    return 0
+
+
 def _add_cluster_arguments(p: argparse.ArgumentParser) -> None:
     """Where a study's runs execute (cosim/studies/executor.py): the same for sweep and tune."""
     p.add_argument("--workers", type=int, default=None,
@@ -602,6 +623,21 @@ def make_parser() -> argparse.ArgumentParser:
                        "dependencies, and the items of its Enumerations")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
+
+    vw = sub.add_parser("view", help="pictures of the arm from a recorded run: the moments "
+                        "that matter above the contact force (PNG), or the run as a GIF")
+    vw.add_argument("run", help="a run's folder (with recording.npz), e.g. "
+                    "results/<name>-<time>/<variant>")
+    vw.add_argument("--out", help="file to write (.png or .gif; default: view.png or view.gif "
+                    "in the run's folder)")
+    vw.add_argument("--at", help="times of the still's frames, s, comma-separated (default: "
+                    "start, just before the touch, peak force, end)")
+    vw.add_argument("--gif", action="store_true", help="an animated GIF of the run")
+    vw.add_argument("--fps", type=float, default=15.0, help="GIF frames per second")
+    vw.add_argument("--speed", type=float, default=1.0, help="GIF: seconds of the run per second")
+    vw.add_argument("--start", type=float, help="GIF: from this time, s")
+    vw.add_argument("--stop", type=float, help="GIF: until this time, s")
+    vw.set_defaults(func=_cmd_view)
 
     # hil: the bench (cosim/apps/hil) and the hardware-in-the-loop tools of hardware/
     hil = sub.add_parser("hil", help="hardware in the loop: bench run, DCP slave emulator, "

@@ -84,7 +84,7 @@ connections:
   - plant.echo_amplitude -> gauge.echo_amplitude
 record:
   interval: 0.001
-  variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B,
+  variables: [plant.contact_normal_force, plant.in_contact, plant.F_contact_B, est.F_ext_B, plant.q,
               task.F_d_B, task.p_d_B, plant.p_ee_B, plant.v_ee_B, adm.p_c_B, adm.lambda,
               adm.delta_F, adm.retract, task.phase, gauge.thickness_mm, gauge.new_reading,
               flow.v_current_B]

@@ -1,0 +1,1 @@
+"""`cosim view`: pictures of the arm from a recorded run (MuJoCo's offscreen renderer)."""

@@ -1,0 +1,70 @@
+"""cosim view: the arm drawn by MuJoCo's renderer from a recorded run, at the moments that
+matter (the touch and the peak read off the recorded force), and as a GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+POINT = ROOT / "scenarios/paper/point_inspection.yaml"
+
+
+@pytest.fixture(scope="module")
+def touch_run(built_fmus, tmp_path_factory):
+    """The point inspection until 1 s after the touch (about 5.2 s)."""
+    for name in ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant",
+                 "flow", "gauge"):
+        built_fmus[name]
+    out = tmp_path_factory.mktemp("view")
+    assert main(["run", str(POINT), "--variant", "proposed_flow0.0", "--set",
+                 "scenario.stop_time=6.2", "--out", str(out), "--no-progress"]) == 0
+    return out / "proposed_flow0.0"
+
+
+def test_the_still_shows_the_touch_and_the_peak_of_the_recorded_force(touch_run):
+    from cosim.apps.view.render import ArmRenderer, load_run, moments
+
+    run = load_run(touch_run)
+    shots = moments(run)
+    labels = [what for _, what in shots]
+    assert labels[0] == "start" and labels[1] == "just before the touch" and labels[-1] == "end"
+    touch = run.time[np.argmax(run.force > 0)]
+    assert shots[1][0] < touch and touch - shots[1][0] <= 0.0011
+    peak = shots[2][0]
+    assert run.force[np.searchsorted(run.time, peak)] == pytest.approx(run.force.max())
+    r = ArmRenderer(run)
+    try:
+        start, pressing = r.frame(run.q[0]), r.frame(run.q[np.searchsorted(run.time, peak)])
+    finally:
+        r.close()
+    assert start.shape == (360, 480, 3) and start.dtype == np.uint8
+    assert start.std() > 5  # an arm and a pipe, not a blank frame
+    assert np.mean(np.any(start != pressing, axis=2)) > 0.01  # the arm moved between them
+
+
+def test_cosim_view_writes_the_still_and_the_gif(touch_run):
+    from PIL import Image
+
+    assert main(["view", str(touch_run)]) == 0
+    assert Image.open(touch_run / "view.png").size[0] > 1000  # four frames side by side
+    gif = touch_run / "clip.gif"
+    assert main(["view", str(touch_run), "--out", str(gif), "--start", "4.8", "--stop", "5.8",
+                 "--fps", "10"]) == 0
+    assert Image.open(gif).n_frames == 11  # 1 s at 10 frames a second, both ends
+
+
+def test_a_run_without_joint_angles_is_one_line(built_fmus, tmp_path, capsys):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    assert main(["run", str(ROOT / "scenarios/examples/msd_pid.yaml"), "--variant", "soft",
+                 "--out", str(tmp_path), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["view", str(tmp_path / "soft")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "plant.q[1..6] were not recorded" in err[0]
+    assert main(["view", str(tmp_path)]) == 2
+    assert "its variants: soft" in capsys.readouterr().err
