@@ -464,6 +464,15 @@ def _cmd_hil_run(args) -> int:
     return 1 if failed else 0
 
 
+def _cmd_watch(args) -> int:
+    from .studies.watch import watch
+
+    if args.every <= 0:
+        raise UsageError(f"--every {args.every}: expected seconds > 0")
+    return watch(Path(args.folder), every=args.every, once=args.once,
+                 out=lambda line: print(line, flush=True))
+
+
 def _cmd_view(args) -> int:
     from .apps.view.render import animation, load_run, still
 
@@ -623,6 +632,13 @@ def make_parser() -> argparse.ArgumentParser:
                        "dependencies, and the items of its Enumerations")
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
+
+    wt = sub.add_parser("watch", help="a running sweep or tuning seen from another terminal: "
+                        "runs and trials done of the planned, by status, rate, time to go")
+    wt.add_argument("folder", help="the study's folder (its --out)")
+    wt.add_argument("--every", type=float, default=2.0, help="seconds between lines")
+    wt.add_argument("--once", action="store_true", help="one line, then exit")
+    wt.set_defaults(func=_cmd_watch)
 
     vw = sub.add_parser("view", help="pictures of the arm from a recorded run: the moments "
                         "that matter above the contact force (PNG), or the run as a GIF")

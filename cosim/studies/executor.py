@@ -21,6 +21,7 @@ import contextlib
 import logging
 import os
 import signal
+import sys
 import threading
 from pathlib import Path
 from typing import Callable, Iterable
@@ -58,7 +59,7 @@ class Executor:
     """``with Executor(workers=2) as ex: ex.run(specs, fmu_files, on_result)``."""
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None,
-                 retries: int = RETRIES):
+                 retries: int = RETRIES, announce: bool = False):
         if workers is not None and workers < 1:
             raise InputError(f"--workers {workers}: expected a whole number >= 1")
         if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://",
@@ -68,6 +69,7 @@ class Executor:
         self.scheduler = scheduler
         self.workers = workers
         self.retries = retries
+        self.announce = announce  # say where the cluster and its dashboard are, on stderr
         self.cluster = None
         self.client = None
 
@@ -92,6 +94,11 @@ class Executor:
                                             dashboard_address="127.0.0.1:0", host="127.0.0.1",
                                             silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
+        if self.announce:
+            link = getattr(self.client, "dashboard_link", None)
+            where = self.scheduler or f"{self.n_workers()} local worker processes"
+            print(f"cluster: {where}" + (f"; dashboard: {link}" if link else ""),
+                  file=sys.stderr, flush=True)
         return self
 
     def __exit__(self, *exc) -> None:
@@ -176,12 +183,15 @@ class Executor:
         bar = _bar(len(specs), progress)
         times: list[float] = []
         try:
+            counts: dict[str, int] = {}
             while self.in_flight():
                 for r in self.next_results():
                     if r.get("wall_time_s") is not None:
                         times.append(r["wall_time_s"])
                     on_result(r)
+                    counts[r["status"]] = counts.get(r["status"], 0) + 1
                     if bar is not None:
+                        bar.set_postfix_str(status_counts(counts), refresh=False)
                         bar.update(1)
                 # each worker's first run is cold (imports, FMU extraction): size the chunks
                 # once a warm run has come back
@@ -269,6 +279,12 @@ def _not_run(spec: RunSpec, error: str) -> dict:
     return {"key": spec.key, "label": spec.label, "metrics": None, "status": NOT_RUN,
             "error": error, "ended_by": None, "real_time_factor": None, "loop_time_s": None,
             "wall_time_s": None, "worker": None, "files": {}}
+
+
+def status_counts(counts: dict[str, int]) -> str:
+    """'ok 12, failed 1, stopped 2' (the statuses seen so far, in this order)."""
+    order = ["ok", "failed", "stopped", NOT_RUN]
+    return ", ".join(f"{k.replace('_', ' ')} {counts[k]}" for k in order if counts.get(k))
 
 
 def _bar(n: int, progress: bool):

@@ -155,3 +155,15 @@ def unlock(folder: Path) -> None:
     fd = _held.pop(Path(folder).resolve(), None)
     if fd is not None:
         os.close(fd)
+
+
+PLAN = "plan.json"
+
+
+def write_plan(folder: Path, **plan) -> None:
+    """What the running study means to do (``runs``, or ``trials`` of a tuning), for
+    ``cosim watch`` in another terminal."""
+    path = Path(folder) / PLAN
+    tmp = path.with_suffix(".json.part")
+    tmp.write_text(json.dumps({**plan, "pid": os.getpid(), "started": time.time()}) + "\n")
+    tmp.replace(path)

@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InfrastructureError
 from .executor import NOT_RUN, Executor
-from .identity import claim, identity, lock, unlock
+from .identity import claim, identity, lock, unlock, write_plan
 from .prepare import check_points, prepare
 from .rates import wilson_interval
 from .runs import package_version, write_files
@@ -138,6 +139,7 @@ def _run_sweep(specs: list, prep, out_dir: Path, param_names: list[str], workers
     done = store.done_keys()
     todo = [s for _, s in first.values() if s.key not in done]
     result = SweepResult(out_dir, param_names, [], skipped=len(first) - len(todo))
+    write_plan(out_dir, runs=len(first))
 
     def keep(r: dict) -> None:
         if r["status"] == NOT_RUN:  # not the model's result: run again on resume
@@ -148,7 +150,10 @@ def _run_sweep(specs: list, prep, out_dir: Path, param_names: list[str], workers
 
     try:
         if todo:
-            with Executor(scheduler, workers) as ex:
+            if progress:
+                print(f"{len(todo)} runs to go ({result.skipped} already stored); starting the "
+                      "cluster", file=sys.stderr, flush=True)
+            with Executor(scheduler, workers, announce=progress) as ex:
                 ex.run(todo, prep.fmu_files, keep, progress=progress)
     except KeyboardInterrupt:
         result.interrupted = True

@@ -21,6 +21,7 @@ import copy
 import hashlib
 import json
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +30,7 @@ import yaml
 
 from ..errors import CosimError, InfrastructureError
 from .executor import NOT_RUN, Executor
-from .identity import claim, identity, lock, unlock
+from .identity import claim, identity, lock, unlock, write_plan
 from .objective import Objective
 from .prepare import Prepared, check_points, prepare
 from .runs import format_value, package_version
@@ -256,9 +257,13 @@ def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
     target = trials or spec.trials
     result = TuneResult(out_dir)
     runs_per_trial = len(spec.cases) * len(spec.seeds)
+    write_plan(out_dir, trials=target, runs=target * runs_per_trial)
     bar = None
     try:
-        with Executor(scheduler, workers or spec.workers) as ex:
+        if progress:
+            print(f"study: {out_dir} (watch it: cosim watch {out_dir}, or optuna-dashboard "
+                  f"sqlite:///{out_dir / 'optuna.sqlite'})", file=sys.stderr, flush=True)
+        with Executor(scheduler, workers or spec.workers, announce=progress) as ex:
             ex.ship(prep.fmu_files)
             n_workers = max(1, ex.n_workers())
             parallel = max(1, math.ceil(2 * n_workers / runs_per_trial))
