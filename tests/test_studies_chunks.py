@@ -47,3 +47,24 @@ def test_a_chunked_sweep_returns_every_run_once_as_one_per_task_does(built_fmus,
     assert a == b and all(s == "ok" for _, s, _ in a)
     with sqlite3.connect(tmp_path / "chunked" / "runs.sqlite") as c:
         assert c.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (60, 60)
+
+
+def test_a_sampled_sweep_plots_each_metric_against_each_varied_parameter(built_fmus, tmp_path):
+    from cosim.studies import samplers
+    from cosim.studies.plots import sensitivity
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    vary = [("plant.c", samplers.parse_distribution("uniform(1, 3)", "c")),
+            ("ctrl.kp", samplers.parse_distribution("loguniform(100, 1000)", "kp"))]
+    points = samplers.points([], vary, 24, "lhs", 3)
+    res = sweep(ROOT / "scenarios/examples/msd_pid.yaml", points, tmp_path, workers=2,
+                progress=False, keep_recordings=False)
+    assert {p.name for p in res.plots} == {"sweep_histograms.png", "sweep_scatter.png"}
+    # the tracking error falls with the gain, whatever the damping: the scatter's rank
+    # correlation says so (drawn again here to read the numbers it titles)
+    from scipy.stats import spearmanr
+
+    kp = [pt["ctrl.kp"] for _, pt, _ in res.rows]
+    err = [r.metrics["tracking_rms_error_m"] for _, _, r in res.rows]
+    assert spearmanr(kp, err).statistic < -0.9
+    assert sensitivity(tmp_path / "again.png", [], res.rows, ["x"]) is None

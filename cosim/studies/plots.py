@@ -1,5 +1,6 @@
 """Figures of a study, drawn from stored rows (matplotlib, Agg): sweep curves (one swept
-parameter), heatmaps (a 2-D grid), histograms (samples), and the tuning figures (history,
+parameter), heatmaps (a 2-D grid), histograms and metric-against-parameter scatter plots
+(samples), and the tuning figures (history,
 importances, Pareto front, robustness histograms)."""
 
 from __future__ import annotations
@@ -80,12 +81,48 @@ def sweep_plots(out_dir: Path, params: list[str], rows) -> list[Path]:
     else:
         path = histograms(out_dir / "sweep_histograms.png",
                           {"runs": [r for _, _, r in rows if r]}, metrics)
-        return [path] if path else []
+        scatter = sensitivity(out_dir / "sweep_scatter.png", numeric, rows, metrics)
+        return [p for p in (path, scatter) if p]
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
     out.append(path)
     return out
+
+
+def sensitivity(path: Path, params: list[str], rows, metrics: list[str]) -> Path | None:
+    """Samples: each metric against each varied parameter (at most 6 x 6), with the rank
+    correlation in the title, so that what a metric depends on shows at a glance."""
+    params, metrics = params[:6], metrics[:6]
+    if not params or not metrics:
+        return None
+    from scipy.stats import spearmanr
+
+    plt = _plt()
+    fig, axes = plt.subplots(len(metrics), len(params), figsize=(2.8 * len(params),
+                                                                 2.3 * len(metrics)),
+                             squeeze=False)
+    for i, m in enumerate(metrics):
+        for j, p in enumerate(params):
+            ax = axes[i][j]
+            pairs = [(float(pt[p]), _num((r.metrics or {}).get(m))) for _, pt, r in rows if r]
+            pairs = [(x, y) for x, y in pairs if y is not None]
+            if pairs:
+                x, y = zip(*pairs)
+                ax.plot(x, y, ".", ms=3)
+                rho = spearmanr(x, y).statistic if len(set(x)) > 1 and len(set(y)) > 1 \
+                    else float("nan")
+                ax.set_title(f"rank corr. {rho:+.2f}", fontsize=8)
+            if i == len(metrics) - 1:
+                ax.set_xlabel(p, fontsize=8)
+            if j == 0:
+                ax.set_ylabel(m, fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
 
 
 def histograms(path: Path, groups: dict[str, list], metrics: list[str],
