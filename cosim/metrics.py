@@ -13,7 +13,8 @@ sample where ``contact`` > 0.5), falls (times ``signal`` drops from > ``threshol
 <= ``threshold`` after it first rose above it; ``threshold`` 0.5 unless given, for a 0/1
 flag), sampled (``stat`` = min/max/mean/count of ``signal`` at the samples where ``when`` > 0.5), rmse_axes (like rmse_vector, one RMS per axis: a list).
 Any metric given ``windows: [[t0, t1], ...]`` instead of from/to is a list, one value per
-window (e.g. per path segment).
+window (e.g. per path segment). ``description`` (optional) says in words what it is and its
+target; ``cosim run`` prints it under its table.
 
 ``sensor_rate_hz: R`` (optional ``sensor_cutoff_hz: C``, default R/4) computes the metric on
 what a sensor sampling at R Hz would report of ``signal`` (or ``signals``), not on the signal
@@ -238,7 +239,7 @@ METRICS = {
     "sampled": (_sampled, ("signal", "when")),
 }
 OPTIONAL = ("from", "to", "last", "reference", "type", "scale", "stat", "windows",
-            "sensor_rate_hz", "sensor_cutoff_hz", "threshold")
+            "sensor_rate_hz", "sensor_cutoff_hz", "threshold", "description")
 
 
 def signals_of(body: dict) -> list[str]:

@@ -92,23 +92,29 @@ record:
 metrics:
   # the normal force of the pipe on the probe, as it is (true) and as a 200 Hz F/T sensor
   # behind a 50 Hz anti-aliasing low-pass reports it
-  peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force}
+  peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force,
+                      description: "largest contact force, N (paper: 23.9 N proposed, 34.7 N traditional)"}
   peak_force_sensor200Hz_N: {type: max_abs, signal: plant.contact_normal_force,
-                             sensor_rate_hz: 200.0}
+                             sensor_rate_hz: 200.0,
+                             description: "the same as the 200 Hz F/T sensor reports it, N"}
   settle_time_true_s: {type: contact_settle_time, signal: plant.contact_normal_force,
-                       contact: plant.in_contact, target: 10.0, band: 1.0}
+                       contact: plant.in_contact, target: 10.0, band: 1.0,
+                       description: "from the first touch until the force stays within 10 +- 1 N, s (target <= 4)"}
   settle_time_sensor200Hz_s: {type: contact_settle_time, signal: plant.contact_normal_force,
                               contact: plant.in_contact, target: 10.0, band: 1.0,
-                              sensor_rate_hz: 200.0}
+                              sensor_rate_hz: 200.0, description: "the same on the sensor, s"}
   steady_error_true_N: {type: rms_error, signal: plant.contact_normal_force, reference: 10.0,
-                        last: 2.0}
+                        last: 2.0, description: "RMS force error over the last 2 s, N (target <= 0.5 at 0 m/s, <= 1 at 1 m/s)"}
   steady_error_sensor200Hz_N: {type: rms_error, signal: plant.contact_normal_force,
-                               reference: 10.0, last: 2.0, sensor_rate_hz: 200.0}
-  contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+                               reference: 10.0, last: 2.0, sensor_rate_hz: 200.0,
+                               description: "the same on the sensor, N"}
+  contact_losses: {type: falls, signal: plant.in_contact,  # at 1 ms
+                   description: "times the probe left the pipe after the first touch, at 1 ms (target <= 2 at 0 m/s)"}
   # the losses an operator sees: the 200 Hz sensor's normal force falling to 1 N (a tenth of
   # F_d; assumed) or below; dips of a few ms, which the 1 ms count above takes in, it smooths away
   contact_losses_sensor200Hz: {type: falls, signal: plant.contact_normal_force, threshold: 1.0,
-                               sensor_rate_hz: 200.0}
+                               sensor_rate_hz: 200.0,
+                               description: "times the sensor's force fell to 1 N or below"}
 variants:
   traditional_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0}
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
