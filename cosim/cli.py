@@ -464,17 +464,17 @@ def _cmd_hil_run(args) -> int:
     return 1 if failed else 0
 
 
-def _cmd_watch(args) -> int:
-    from .studies.watch import watch
+def _cmd_status(args) -> int:
+    from .studies.status import watch
 
     if args.every <= 0:
         raise UsageError(f"--every {args.every}: expected seconds > 0")
-    return watch(Path(args.folder), every=args.every, once=args.once,
+    return watch(Path(args.folder), every=args.every, once=not args.follow,
                  out=lambda line: print(line, flush=True))
 
 
-def _cmd_view(args) -> int:
-    from .apps.view.render import animation, load_run, still
+def _cmd_replay(args) -> int:
+    from .apps.replay.render import animation, load_run, still
 
     run = load_run(Path(args.run))
     at = None
@@ -485,7 +485,7 @@ def _cmd_view(args) -> int:
             raise UsageError(f"--at {args.at}: expected times in s, e.g. 2.4,2.6,3.0") from None
     if args.fps <= 0 or args.speed <= 0:
         raise UsageError("--fps and --speed must be > 0")
-    out = Path(args.out) if args.out else run.folder / ("view.gif" if args.gif else "view.png")
+    out = Path(args.out) if args.out else run.folder / ("replay.gif" if args.gif else "replay.png")
     if args.gif or out.suffix.lower() == ".gif":
         animation(run, out, fps=args.fps, speed=args.speed, start=args.start, stop=args.stop)
     else:
@@ -633,19 +633,21 @@ def make_parser() -> argparse.ArgumentParser:
     i.add_argument("fmu", help="path to a .fmu file or a project FMU name")
     i.set_defaults(func=_cmd_info)
 
-    wt = sub.add_parser("watch", help="a running sweep or tuning seen from another terminal: "
-                        "runs and trials done of the planned, by status, rate, time to go")
+    wt = sub.add_parser("status", help="a running or finished sweep or tuning, from another "
+                        "terminal: runs and trials done of the planned, by status, rate, time "
+                        "to go")
     wt.add_argument("folder", help="the study's folder (its --out)")
-    wt.add_argument("--every", type=float, default=2.0, help="seconds between lines")
-    wt.add_argument("--once", action="store_true", help="one line, then exit")
-    wt.set_defaults(func=_cmd_watch)
+    wt.add_argument("--follow", action="store_true", help="a line every --every s until no "
+                    "process works on the study")
+    wt.add_argument("--every", type=float, default=2.0, help="seconds between lines (--follow)")
+    wt.set_defaults(func=_cmd_status)
 
-    vw = sub.add_parser("view", help="pictures of the arm from a recorded run: the moments "
+    vw = sub.add_parser("replay", help="the arm of a recorded run drawn by MuJoCo: the moments "
                         "that matter above the contact force (PNG), or the run as a GIF")
     vw.add_argument("run", help="a run's folder (with recording.npz), e.g. "
                     "results/<name>-<time>/<variant>")
-    vw.add_argument("--out", help="file to write (.png or .gif; default: view.png or view.gif "
-                    "in the run's folder)")
+    vw.add_argument("--out", help="file to write (.png or .gif; default: replay.png or "
+                    "replay.gif in the run's folder)")
     vw.add_argument("--at", help="times of the still's frames, s, comma-separated (default: "
                     "start, just before the touch, peak force, end)")
     vw.add_argument("--gif", action="store_true", help="an animated GIF of the run")
@@ -653,7 +655,7 @@ def make_parser() -> argparse.ArgumentParser:
     vw.add_argument("--speed", type=float, default=1.0, help="GIF: seconds of the run per second")
     vw.add_argument("--start", type=float, help="GIF: from this time, s")
     vw.add_argument("--stop", type=float, help="GIF: until this time, s")
-    vw.set_defaults(func=_cmd_view)
+    vw.set_defaults(func=_cmd_replay)
 
     # hil: the bench (cosim/apps/hil) and the hardware-in-the-loop tools of hardware/
     hil = sub.add_parser("hil", help="hardware in the loop: bench run, DCP slave emulator, "

@@ -261,7 +261,7 @@ def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
     bar = None
     try:
         if progress:
-            print(f"study: {out_dir} (watch it: cosim watch {out_dir}, or optuna-dashboard "
+            print(f"study: {out_dir} (watch it: cosim status {out_dir} --follow, or optuna-dashboard "
                   f"sqlite:///{out_dir / 'optuna.sqlite'})", file=sys.stderr, flush=True)
         with Executor(scheduler, workers or spec.workers, announce=progress) as ex:
             ex.ship(prep.fmu_files)

@@ -1,4 +1,4 @@
-"""cosim view: the arm drawn by MuJoCo's renderer from a recorded run, at the moments that
+"""cosim replay: the arm drawn by MuJoCo's renderer from a recorded run, at the moments that
 matter (the touch and the peak read off the recorded force), and as a GIF."""
 
 from __future__ import annotations
@@ -20,14 +20,14 @@ def touch_run(built_fmus, tmp_path_factory):
     for name in ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant",
                  "flow", "gauge"):
         built_fmus[name]
-    out = tmp_path_factory.mktemp("view")
+    out = tmp_path_factory.mktemp("replay")
     assert main(["run", str(POINT), "--variant", "proposed_flow0.0", "--set",
                  "scenario.stop_time=6.2", "--out", str(out), "--no-progress"]) == 0
     return out / "proposed_flow0.0"
 
 
 def test_the_still_shows_the_touch_and_the_peak_of_the_recorded_force(touch_run):
-    from cosim.apps.view.render import ArmRenderer, load_run, moments
+    from cosim.apps.replay.render import ArmRenderer, load_run, moments
 
     run = load_run(touch_run)
     shots = moments(run)
@@ -50,10 +50,10 @@ def test_the_still_shows_the_touch_and_the_peak_of_the_recorded_force(touch_run)
 def test_cosim_view_writes_the_still_and_the_gif(touch_run):
     from PIL import Image
 
-    assert main(["view", str(touch_run)]) == 0
-    assert Image.open(touch_run / "view.png").size[0] > 1000  # four frames side by side
+    assert main(["replay", str(touch_run)]) == 0
+    assert Image.open(touch_run / "replay.png").size[0] > 1000  # four frames side by side
     gif = touch_run / "clip.gif"
-    assert main(["view", str(touch_run), "--out", str(gif), "--start", "4.8", "--stop", "5.8",
+    assert main(["replay", str(touch_run), "--out", str(gif), "--start", "4.8", "--stop", "5.8",
                  "--fps", "10"]) == 0
     assert Image.open(gif).n_frames == 11  # 1 s at 10 frames a second, both ends
 
@@ -63,8 +63,8 @@ def test_a_run_without_joint_angles_is_one_line(built_fmus, tmp_path, capsys):
     assert main(["run", str(ROOT / "scenarios/examples/msd_pid.yaml"), "--variant", "soft",
                  "--out", str(tmp_path), "--no-progress"]) == 0
     capsys.readouterr()
-    assert main(["view", str(tmp_path / "soft")]) == 2
+    assert main(["replay", str(tmp_path / "soft")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "plant.q[1..6] were not recorded" in err[0]
-    assert main(["view", str(tmp_path)]) == 2
+    assert main(["replay", str(tmp_path)]) == 2
     assert "its variants: soft" in capsys.readouterr().err

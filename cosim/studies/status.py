@@ -1,4 +1,4 @@
-"""``cosim watch FOLDER``: a running (or finished) study seen from another terminal: how many
+"""``cosim status FOLDER`` (``--follow``): a running (or finished) study seen from another
 runs (or trials) are done of the planned ones, by status, at what rate, and whether a process
 is still working on it. Reads the study's files only (the store in read-only mode)."""
 

@@ -2,9 +2,9 @@
 a still sheet of the moments that matter (approach, first touch, peak force, end) above the
 contact force, or an animated GIF of the whole run.
 
-    cosim view results/point_inspection-.../proposed_flow0.0            # view.png beside it
-    cosim view RUN_DIR --gif --speed 2 --fps 15                          # view.gif
-    cosim view RUN_DIR --at 2.4,2.6,3.0 --out touch.png
+    cosim replay results/point_inspection-.../proposed_flow0.0            # replay.png beside it
+    cosim replay RUN_DIR --gif --speed 2 --fps 15                          # view.gif
+    cosim replay RUN_DIR --at 2.4,2.6,3.0 --out touch.png
 
 The arm is posed from the recorded joint angles ``plant.q[1..6]`` (rad, the output-side
 encoders the controllers read: the link angles within one count) and the pipe from the

@@ -29,7 +29,7 @@ def test_watch_follows_a_running_sweep_to_its_end(built_fmus, tmp_path, capsys):
     while time.monotonic() < deadline and sweep.poll() is None:
         if (out / "runs.sqlite").exists() and (out / "plan.json").exists():
             capsys.readouterr()
-            assert main(["watch", str(out), "--once"]) == 0
+            assert main(["status", str(out)]) == 0
             seen.append(capsys.readouterr().out.strip())
         time.sleep(0.2)
     err = sweep.communicate(timeout=120)[1]
@@ -37,7 +37,7 @@ def test_watch_follows_a_running_sweep_to_its_end(built_fmus, tmp_path, capsys):
     running = [line for line in seen if f"running (pid {sweep.pid})" in line]
     assert running and all(" of 12 " in line for line in running), seen
     capsys.readouterr()
-    assert main(["watch", str(out), "--once"]) == 0
+    assert main(["status", str(out)]) == 0
     last = capsys.readouterr().out
     assert "runs stored 12 of 12 (ok 12)" in last and "no process on it" in last
     # what the sweep said on stderr: the cluster and its dashboard, the statuses on the bar
@@ -47,5 +47,5 @@ def test_watch_follows_a_running_sweep_to_its_end(built_fmus, tmp_path, capsys):
 
 
 def test_watch_names_a_folder_without_a_study(tmp_path, capsys):
-    assert main(["watch", str(tmp_path), "--once"]) == 2
+    assert main(["status", str(tmp_path)]) == 2
     assert "no runs.sqlite" in capsys.readouterr().err

@@ -1,0 +1,1 @@
+"""`cosim replay`: pictures of the arm from a recorded run (MuJoCo's offscreen renderer)."""

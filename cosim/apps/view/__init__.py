@@ -1,1 +1,0 @@
-"""`cosim view`: pictures of the arm from a recorded run (MuJoCo's offscreen renderer)."""
