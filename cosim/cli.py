@@ -22,6 +22,7 @@ import argparse
 import logging
 import os
 import re
+import signal
 import sys
 from pathlib import Path
 
@@ -98,15 +99,17 @@ def _print_summary(outcomes) -> None:
 
 def _cmd_run(args) -> int:
     """Exit 0: every run finished; 1: some run failed (the others still ran); 2: a scenario
-    or --out problem, before anything ran; 130: Ctrl-C (the interrupted run is written)."""
+    or --out problem, before anything ran; 130: Ctrl-C, 143: SIGTERM (the interrupted run is
+    written)."""
     from .runner import RunInterrupted, run_file
 
+    signum = None
     try:
         outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
                             out_dir=Path(args.out) if args.out else None,
                             progress=not args.no_progress, force=args.force)
     except RunInterrupted as e:
-        outcomes = e.outcomes
+        outcomes, signum = e.outcomes, e.signum
     _print_summary(outcomes)
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
@@ -120,7 +123,7 @@ def _cmd_run(args) -> int:
         o = outcomes[-1]
         print(f"interrupted at t = {o.stats.sim_time_s:g} s; what was recorded is written to "
               f"{o.out_dir}", file=sys.stderr)
-        return 130
+        return 128 + int(signum or signal.SIGINT)
     return 1 if failed else 0
 
 
@@ -640,9 +643,9 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:  # SIGINT, or SIGTERM deferred as one (cosim/runner.py)
         print("interrupted", file=sys.stderr)
-        return 130
+        return 128 + int(getattr(e, "signum", None) or signal.SIGINT)
     except BrokenPipeError:  # output piped into e.g. head, which has closed it
         sys.stderr.close()
         return 0

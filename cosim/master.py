@@ -40,7 +40,11 @@ loop from event step to event step and fills RunStats. The other layers of a run
 * cosim/fmu_instance.py and cosim/lifecycle.py: each FMU instance and its place in the FMI 2.0
   state machine, which decides what is called on it after a failure; cosim/pool.py: instances
   kept for the next run (fmi2Reset instead of a new instantiation);
-* cosim/stop.py: conditions that end a run early.
+* cosim/stop.py: conditions that end a run early;
+* a chunk observer (``Master(observer=...)``, cosim/runner.py's streaming): told the recording
+  when the run starts and called between chunks of at most ``observer.chunk_s`` of simulated
+  time (it streams the new rows to disk, and may end the run with KeyboardInterrupt when a
+  signal was deferred).
 
 How a run ends (``RunStats.ended_by``, ``error``):
 
@@ -72,6 +76,7 @@ import logging
 import time
 from dataclasses import dataclass, field, replace
 from functools import partial
+from typing import Callable, Protocol
 
 import numpy as np
 
@@ -87,8 +92,21 @@ from .schedule import Schedule, build_schedule, feedthrough_order, visiting_orde
 from .stepping import PythonLoop, StepFailed, Stepper
 from .stop import CHECK_STEPS, StopCondition, StopMonitor, as_condition
 
-__all__ = ["Master", "RunStats", "feedthrough_order"]
+__all__ = ["ChunkObserver", "Master", "RunStats", "feedthrough_order"]
 log = logging.getLogger("cosim.master")
+
+#: reads a signal of the running co-simulation by "component.variable" (None: not a signal)
+SignalReader = Callable[[str], "float | None"]
+
+
+class ChunkObserver(Protocol):
+    chunk_s: float  # most simulated time between two calls of after_chunk
+
+    def started(self, recording: Recording, read: SignalReader) -> None:
+        """The stepping loop is about to start (the FMUs are initialised)."""
+
+    def after_chunk(self, k_done: int, t: float) -> None:
+        """Base steps < k_done are done (t = k_done * base); may raise KeyboardInterrupt."""
 
 
 @dataclass
@@ -167,8 +185,9 @@ class Master:
     def __init__(self, resolved: ResolvedScenario, progress: bool = False,
                  use_kernel: bool = True, execution: execution_mod.Execution | None = None,
                  stop_when: StopCondition | str | None = None,
-                 pool: InstancePool | None = None):
+                 pool: InstancePool | None = None, observer: ChunkObserver | None = None):
         self.resolved = resolved
+        self.observer = observer
         self.use_kernel = use_kernel  # the C loop (cosim/kernel.c); False: the Python loop
         self.order = visiting_order(resolved)  # refuses an algebraic loop here
         sc = resolved.scenario
@@ -256,6 +275,15 @@ class Master:
         return kernel.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
                            recorder.recording, acc)
 
+    @staticmethod
+    def _signal_reader(run: _Run) -> SignalReader:
+        slots, signals = run.schedule.signal_slots, run.signals
+
+        def read(name: str) -> float | None:
+            slot = slots.get(tuple(name.split(".", 1)))
+            return None if slot is None else float(signals[slot])
+        return read
+
     def _initialize(self, run: _Run) -> None:
         """Values set, initialization mode, outputs at t = 0 passed to the connected inputs."""
         stop = run.resolved.scenario.stop_time
@@ -275,14 +303,20 @@ class Master:
         """Base steps k0 .. k1-1: the loop runs from event step to event step (and, with a
         stop condition, at most CHECK_STEPS steps between checks)."""
         k = k0
+        obs = self.observer
+        chunk = max(1, int(round(obs.chunk_s / run.schedule.base))) if obs else None
         while k < k1:
             run.events.apply_due(k)
             stop = run.events.next_stop(k, k1)
             if run.monitor is not None:
                 stop = min(stop, k + CHECK_STEPS)
+            if chunk is not None:
+                stop = min(stop, k + chunk)
             run.loop.run(k, stop)
             run.k_done = k = stop
             self._check_stop(run)
+            if obs is not None:
+                obs.after_chunk(k, k * run.schedule.base)
 
     def _check_stop(self, run: _Run) -> None:
         """Raise _Ended at the first new recorded row where the stop condition holds."""
@@ -355,6 +389,8 @@ class Master:
                 self.used_kernel = run.loop is not run.python_loop
                 stats.loop = "C" if self.used_kernel else "python"
                 stepped = True
+                if self.observer is not None:
+                    self.observer.started(run.recorder.recording, self._signal_reader(run))
                 try:
                     self.execution.run(partial(self._advance, run), run.schedule.n_steps,
                                        run.schedule.base)

@@ -8,28 +8,45 @@ Output folder (``--out``, default ``results/<name>-<date>-<time>/``)::
     metrics.json                               # metrics; {variant: {...}} when variants exist
 
 Nothing is lost: the output folder is checked before anything runs; every variant is checked
-against its FMUs before the first one runs; a run that fails, or is interrupted (Ctrl-C),
-writes what it recorded until then, and run.json says why it ended; a failed variant does not
-stop the others. Metrics of a run that did not finish are null.
+against its FMUs before the first one runs; a run that fails, or is interrupted (Ctrl-C,
+SIGTERM), writes what it recorded until then, and run.json says why it ended; a failed variant
+does not stop the others. Metrics of a run that did not finish are null.
+
+Nor by a crash: when its stepping loop starts, a run writes run.json with ``"complete": false``
+and where its rows go (``recording_stream``: ``recording.stream.f64``, float64 rows of the
+listed columns), and appends the new rows there at least every :data:`STREAM_INTERVAL_S` of
+simulated time; a kill -9 leaves them (``cosim.recording.read_stream``). A run that ends in
+any other way writes recording.csv/.npz and run.json (``"complete": true``) and removes the
+stream.
+
+Signals: SIGINT and SIGTERM during a run are deferred (:class:`StopSignals`): noted by a
+handler that raises nothing (so that no FMU callback or C loop is cut in the middle), acted on
+between chunks; the run then ends as if Ctrl-C came between two steps, its FMUs terminated in
+order. A second signal of either kind raises KeyboardInterrupt at once. Exit code 128 + the
+signal (130, 143).
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import json
+import os
 import platform
+import signal
+import threading
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from . import metrics as metrics_mod
 from .errors import ScenarioError
-from .master import Master, RunStats
+from .master import Master, RunStats, SignalReader
 from .outputs import check_not_another_scenarios, check_out_dir
 from .provenance import provenance
-from .recording import Recording
+from .recording import STREAM_DTYPE, Recording, RecordingStream
 from .scenario import BASE, ResolvedScenario, load_scenario, resolve
 
 
@@ -44,13 +61,111 @@ class RunOutcome:
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a run, after its partial results were written (``outcome``). A
-    KeyboardInterrupt, so that every caller that stops on Ctrl-C still stops."""
+    """Ctrl-C (or SIGTERM: ``signum``) during a run, after its partial results were written
+    (``outcome``). A KeyboardInterrupt, so that every caller that stops on Ctrl-C still stops."""
 
-    def __init__(self, outcome: RunOutcome):
+    def __init__(self, outcome: RunOutcome, signum: int = signal.SIGINT):
         super().__init__()
         self.outcome = outcome
         self.outcomes = [outcome]  # run_file: every run so far, this one last
+        self.signum = signum
+
+
+#: the most simulated time between two appends of the recording's new rows to disk
+STREAM_INTERVAL_S = 0.1
+STREAM_FILE = "recording.stream.f64"
+
+
+class Interrupted(KeyboardInterrupt):
+    """A deferred SIGINT or SIGTERM, raised between two chunks of a run."""
+
+    def __init__(self, signum: int):
+        super().__init__()
+        self.signum = signum
+
+
+class StopSignals:
+    """SIGINT and SIGTERM deferred while a ``with`` block runs (in the main thread; elsewhere
+    it does nothing): the first is noted (``signum``) and ``check()`` raises it as
+    :class:`Interrupted`; a second one raises KeyboardInterrupt at once. Nested blocks share
+    the outer one's handlers; the previous handlers come back when the outermost ends."""
+
+    _active: "StopSignals | None" = None
+
+    def __init__(self):
+        self.signum: int | None = None
+        self._old: dict[int, object] = {}
+        self._outer: StopSignals | None = None
+
+    def _note(self, signum, _frame) -> None:
+        if self.signum is not None:
+            raise Interrupted(self.signum)
+        self.signum = signum
+
+    def __enter__(self) -> "StopSignals":
+        outer = StopSignals._active
+        if outer is not None:  # one handler: the outermost block's
+            self._outer = outer
+            return outer
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._note)
+                signal.siginterrupt(sig, False)  # a read or write in progress is not cut short
+            StopSignals._active = self
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._outer is not None or StopSignals._active is not self:
+            return
+        for sig, handler in self._old.items():
+            signal.signal(sig, handler)
+        StopSignals._active = None
+
+    def check(self) -> None:
+        if self.signum is not None:
+            raise Interrupted(self.signum)
+
+
+def interrupt_signal(e: BaseException) -> int:
+    """The signal a KeyboardInterrupt stands for (SIGINT unless it says otherwise)."""
+    return getattr(e, "signum", None) or signal.SIGINT
+
+
+ChunkHook = Callable[[SignalReader, float], None]
+
+
+class _StreamingObserver:
+    """Between chunks: the recording's new rows to disk, the bench's hook, the deferred
+    signals; at the start: run.json with ``"complete": false``."""
+
+    chunk_s = STREAM_INTERVAL_S
+
+    def __init__(self, out_dir: Path, status: dict, signals: StopSignals,
+                 on_chunk: ChunkHook | None):
+        self.out_dir, self.status, self.signals = out_dir, status, signals
+        self.on_chunk = on_chunk
+        self.stream: RecordingStream | None = None
+        self.read: SignalReader | None = None
+
+    def started(self, recording: Recording, read: SignalReader) -> None:
+        self.stream = RecordingStream(self.out_dir / STREAM_FILE, recording)
+        self.read = read
+        _write_json(self.out_dir / "run.json", {
+            **self.status, "complete": False,
+            "recording_stream": {"file": STREAM_FILE, "dtype": STREAM_DTYPE,
+                                 "columns": self.stream.columns,
+                                 "interval_s": STREAM_INTERVAL_S}})
+        self.signals.check()
+
+    def after_chunk(self, k_done: int, t: float) -> None:
+        self.stream.flush()
+        if self.on_chunk is not None:
+            self.on_chunk(self.read, t)
+        self.signals.check()
+
+    def close(self) -> None:
+        if self.stream is not None:
+            self.stream.close(remove=True)  # the final files hold every row now
 
 
 def default_out_dir(name: str, root: Path | None = None) -> Path:
@@ -72,50 +187,80 @@ def compute_metrics(metric_defs: dict, rec: Recording | None, finished: bool) ->
 
 
 def run_one(path, variant: str | None = None, sets: list[str] | None = None,
-            out_dir: Path | None = None, progress: bool = False) -> RunOutcome:
+            out_dir: Path | None = None, progress: bool = False,
+            signals: StopSignals | None = None, on_chunk: ChunkHook | None = None) -> RunOutcome:
     """Load, check, run and write one scenario (one variant)."""
     resolved = resolve(load_scenario(path, variant=variant, sets=sets))
     out_dir = Path(out_dir) if out_dir else default_out_dir(resolved.scenario.name)
-    return run_resolved(resolved, out_dir, sets=sets, progress=progress)
+    return run_resolved(resolved, out_dir, sets=sets, progress=progress, signals=signals,
+                        on_chunk=on_chunk)
 
 
 def run_resolved(resolved: ResolvedScenario, out_dir: Path, sets: list[str] | None = None,
-                 progress: bool = False) -> RunOutcome:
-    """Run a checked scenario and write its results into ``out_dir``. Ctrl-C writes what was
-    recorded and raises :class:`RunInterrupted`."""
+                 progress: bool = False, signals: StopSignals | None = None,
+                 on_chunk: ChunkHook | None = None) -> RunOutcome:
+    """Run a checked scenario and write its results into ``out_dir``, streaming its rows while
+    it steps. Ctrl-C or SIGTERM writes what was recorded and raises :class:`RunInterrupted`.
+    ``on_chunk(read, t)`` is called between chunks (the HIL bench's progress report)."""
     scenario = resolved.scenario
-    master = Master(resolved, progress=progress)
-    # Ctrl-C and FMU errors end the run inside Master.run, which closes its FMUs and returns
-    # what it recorded
-    rec, stats = master.run()
-    interrupted = stats.interrupted
-    finished = not interrupted and not stats.error
-    outcome = RunOutcome(scenario.variant, Path(out_dir), rec, stats,
-                         compute_metrics(scenario.metrics, rec, finished), interrupted)
-    _write(outcome, resolved, sets)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with StopSignals() if signals is None else signals as sig:
+        observer = _StreamingObserver(out_dir, _run_info(resolved, sets), sig, on_chunk)
+        master = Master(resolved, progress=progress, observer=observer)
+        # Ctrl-C, SIGTERM and FMU errors end the run inside Master.run, which closes its FMUs
+        # and returns what it recorded
+        try:
+            rec, stats = master.run()
+            interrupted = stats.interrupted or sig.signum is not None
+            stats.interrupted = interrupted
+            finished = not interrupted and not stats.error
+            outcome = RunOutcome(scenario.variant, out_dir, rec, stats,
+                                 compute_metrics(scenario.metrics, rec, finished), interrupted)
+            _write(outcome, resolved, sets)
+        finally:
+            observer.close()
     if interrupted:
-        raise RunInterrupted(outcome)
+        raise RunInterrupted(outcome, sig.signum or signal.SIGINT)
     return outcome
 
 
-def _write(o: RunOutcome, resolved: ResolvedScenario, sets: list[str] | None) -> None:
+def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
+    """``write(tmp)``, then renamed: a kill while writing leaves the previous file or none."""
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    _write_atomic(path, lambda tmp: tmp.write_text(json.dumps(doc, indent=2) + "\n"))
+
+
+def _run_info(resolved: ResolvedScenario, sets: list[str] | None) -> dict:
+    """What run.json says of the run before it starts: the scenario, its FMUs, provenance."""
     scenario = resolved.scenario
-    o.out_dir.mkdir(parents=True, exist_ok=True)
-    if o.recording is not None:
-        o.recording.write_csv(o.out_dir / "recording.csv")
-        o.recording.write_npz(o.out_dir / "recording.npz")
-    run_info = {
+    return {
         "scenario": scenario.name, "file": str(Path(scenario.path).resolve()),
         "variant": scenario.variant, "algorithm": scenario.algorithm, "step_s": scenario.step,
         "stop_time_s": scenario.stop_time,
         "components": {n: {"fmu": str(spec.fmu_path), "step_s": resolved.steps[n]}
                        for n, spec in scenario.components.items()},
-        **o.stats.as_dict(),
-        "interrupted": o.interrupted,
         **provenance(scenario, resolved, sets),
         "host": platform.node(), "python": platform.python_version(),
     }
-    (o.out_dir / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
+
+
+def _write(o: RunOutcome, resolved: ResolvedScenario, sets: list[str] | None) -> None:
+    o.out_dir.mkdir(parents=True, exist_ok=True)
+    if o.recording is not None:  # each whole or not at all: a kill leaves the stream instead
+        _write_atomic(o.out_dir / "recording.csv", o.recording.write_csv)
+        _write_atomic(o.out_dir / "recording.npz", o.recording.write_npz)
+    info = _run_info(resolved, sets)
+    head = {k: info.pop(k) for k in ("scenario", "file", "variant", "algorithm", "step_s",
+                                     "stop_time_s", "components")}
+    _write_json(o.out_dir / "run.json", {**head, **o.stats.as_dict(),
+                                         "interrupted": o.interrupted, **info,
+                                         "complete": True})
 
 
 def variants_to_run(path, variant: str | None, sets: list[str] | None) -> list[str | None]:
