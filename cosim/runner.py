@@ -90,12 +90,12 @@ class StopSignals:
     :class:`Interrupted`; a second one raises KeyboardInterrupt at once. Nested blocks share
     the outer one's handlers; the previous handlers come back when the outermost ends."""
 
-    _active: "StopSignals | None" = None
+    _active: "StopSignals | None" = None  # the one whose handlers are installed
 
     def __init__(self):
         self.signum: int | None = None
         self._old: dict[int, object] = {}
-        self._outer: StopSignals | None = None
+        self._depth = 0
 
     def _note(self, signum, _frame) -> None:
         if self.signum is not None:
@@ -104,10 +104,11 @@ class StopSignals:
 
     def __enter__(self) -> "StopSignals":
         outer = StopSignals._active
-        if outer is not None:  # one handler: the outermost block's
-            self._outer = outer
+        if outer is not None and outer is not self:  # one set of handlers: the outermost's
+            outer._depth += 1
             return outer
-        if threading.current_thread() is threading.main_thread():
+        self._depth += 1
+        if self._depth == 1 and threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._old[sig] = signal.signal(sig, self._note)
                 signal.siginterrupt(sig, False)  # a read or write in progress is not cut short
@@ -115,10 +116,13 @@ class StopSignals:
         return self
 
     def __exit__(self, *exc) -> None:
-        if self._outer is not None or StopSignals._active is not self:
+        active = StopSignals._active if StopSignals._active is not None else self
+        active._depth -= 1
+        if active._depth > 0 or active is not self:
             return
         for sig, handler in self._old.items():
             signal.signal(sig, handler)
+        self._old.clear()
         StopSignals._active = None
 
     def check(self) -> None:

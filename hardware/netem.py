@@ -1,7 +1,7 @@
 """A UDP fault relay between a DCP master and its slave, for loopback tests and real links.
 
-    python3 -m hardware.netem --slave HOST:PORT [--listen PORT] [--slave-side-port PORT]
-        [--bind ADDR] [--master HOST[:PORT]] [--seed N]
+    python3 -m hardware.netem --slave HOST:PORT --master HOST:PORT | --master HOST --master-pid PID
+        [--listen PORT] [--slave-side-port PORT] [--bind ADDR] [--seed N]
         [--up FAULTS] [--down FAULTS] [--faults-on data|all] [--summary FILE] [--duration S]
 
 FAULTS is a comma list, per direction (up: master -> slave, down: slave -> master):
@@ -20,8 +20,19 @@ for the same traffic. By default faults other than the cut touch only data PDUs
 
 The master talks to the relay's listen port; the slave sees the relay's slave-side socket as
 its master, so a master must give that address as its reply (target network information)
-address. Datagrams from anyone but the master host and the slave are dropped and counted.
-On exit (SIGTERM, SIGINT or --duration) the relay writes what it did per direction as JSON.
+address. The master is what the configuration says, never the first sender: --master
+HOST:PORT (that endpoint only), or --master HOST --master-pid PID (a socket of process PID on
+this machine, looked up in /proc once per new source port: for a master that binds an
+ephemeral port, as the HIL FMU inside `cosim hil run` does; without either, PID is the
+process that started the relay). Datagrams from anyone else, and
+on the slave side from anyone but the slave, are dropped and counted (``foreign``, per source
+kind in ``foreign_by``).
+
+On exit (SIGTERM, SIGINT or --duration) the relay writes what it did per direction as JSON:
+the totals, and the same counters per PDU kind (``data``: DAT_input_output/DAT_parameter,
+``control``: everything else), each with its ``pending`` (still held back), so that for
+data alone sent = forwarded + lost + cut + pending - duplicated holds exactly, also after a
+cut (a cut drops control PDUs as well; they are counted under ``control``).
 """
 
 from __future__ import annotations
@@ -30,6 +41,7 @@ import argparse
 import heapq
 import ipaddress
 import json
+import os
 import random
 import re
 import selectors
@@ -41,8 +53,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 _UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
-COUNTERS = ["received", "forwarded", "data_received", "data_forwarded", "lost", "cut", "delayed", "spiked", "duplicated",
+#: what happened to the datagrams of one direction (totals; also per PDU kind)
+COUNTERS = ["received", "forwarded", "lost", "cut", "delayed", "spiked", "duplicated",
             "reordered", "control_passed"]
+KINDS = ("data", "control")
 
 
 class NetemError(ValueError):
@@ -109,20 +123,37 @@ class Faults:
         return f
 
 
+def _zeros() -> dict:
+    return dict.fromkeys(COUNTERS, 0)
+
+
 @dataclass
 class Direction:
     name: str
     faults: Faults
     rng: random.Random
-    counts: dict = field(default_factory=lambda: dict.fromkeys(COUNTERS, 0))
+    by_kind: dict = field(default_factory=lambda: {k: _zeros() for k in KINDS})
     first_data_ns: int | None = None
     cut_at_ns: int | None = None
     last_forwarded_ns: int | None = None
     last_before_cut_ns: int | None = None
     last_send_at: float = 0.0
 
-    def summary(self) -> dict:
-        return {"faults": asdict(self.faults), **self.counts, "first_data_ns": self.first_data_ns,
+    def count(self, kind: str, what: str, n: int = 1) -> None:
+        self.by_kind[kind][what] += n
+
+    def totals(self) -> dict:
+        return {c: sum(self.by_kind[k][c] for k in KINDS) for c in COUNTERS}
+
+    def summary(self, pending: dict[str, int]) -> dict:
+        """Totals at the top (with the data ones also as data_received/data_forwarded, as
+        before), the same per kind under "data" and "control", each with its pending."""
+        data = self.by_kind["data"]
+        return {"faults": asdict(self.faults), **self.totals(),
+                "pending": sum(pending.values()),
+                "data_received": data["received"], "data_forwarded": data["forwarded"],
+                **{k: {**self.by_kind[k], "pending": pending[k]} for k in KINDS},
+                "first_data_ns": self.first_data_ns,
                 "cut_at_ns": self.cut_at_ns, "last_forwarded_ns": self.last_forwarded_ns,
                 "last_forwarded_before_cut_ns": self.last_before_cut_ns}
 
@@ -131,22 +162,71 @@ def is_data(datagram: bytes) -> bool:
     return bool(datagram) and datagram[0] >= 0xF0
 
 
+def kind_of(datagram: bytes) -> str:
+    return "data" if is_data(datagram) else "control"
+
+
+def _proc_udp_inode(host: str, port: int) -> int | None:
+    """The inode of the IPv4 UDP socket bound to host:port on this machine (/proc/net/udp),
+    or of one bound to 0.0.0.0:port; None if there is none."""
+    want_port = f"{port:04X}"
+    want_ip = socket.inet_aton(host)[::-1].hex().upper()  # /proc prints it little-endian
+    try:
+        lines = Path("/proc/net/udp").read_text().splitlines()[1:]
+    except OSError:
+        return None
+    found = None
+    for line in lines:
+        f = line.split()
+        ip, _, p = f[1].partition(":")
+        if p == want_port and ip in (want_ip, "00000000"):
+            found = int(f[9])
+            if ip == want_ip:
+                break
+    return found
+
+
+def socket_owned_by(pid: int, host: str, port: int) -> bool:
+    """Whether process pid holds the UDP socket bound to host:port (its /proc/PID/fd)."""
+    inode = _proc_udp_inode(host, port)
+    if inode is None:
+        return False
+    target = f"socket:[{inode}]"
+    try:
+        fds = os.listdir(f"/proc/{pid}/fd")
+    except OSError:
+        return False
+    for fd in fds:
+        try:
+            if os.readlink(f"/proc/{pid}/fd/{fd}") == target:
+                return True
+        except OSError:
+            continue
+    return False
+
+
 class Relay:
     """The relay's state: two sockets, a schedule of pending sends, counters."""
 
     def __init__(self, slave: tuple[str, int], *, bind: str = "127.0.0.1", listen_port: int = 0,
                  slave_side_port: int = 0, master_host: str = "127.0.0.1",
-                 master_port: int = 0, up: Faults = Faults(), down: Faults = Faults(),
-                 seed: int = 0, faults_on: str = "data"):
+                 master_port: int = 0, master_pid: int | None = None, up: Faults = Faults(),
+                 down: Faults = Faults(), seed: int = 0, faults_on: str = "data"):
+        if not master_port and master_pid is None:
+            raise NetemError("the master must be configured: --master HOST:PORT, or --master "
+                             "HOST --master-pid PID for a master on this machine")
         self.slave = slave
-        self.master_host, self.master_port = master_host, master_port
-        self.master: tuple[str, int] | None = None
+        self.master_host, self.master_port, self.master_pid = master_host, master_port, master_pid
+        self.master: tuple[str, int] | None = (master_host, master_port) if master_port else None
+        self._verdicts: dict[tuple, bool] = {}  # source -> is it the master (pid lookups)
         self.faults_on = faults_on
         self.a = self._socket(bind, listen_port)   # master-facing
         self.b = self._socket(bind, slave_side_port)  # slave-facing
         self.dirs = {"up": Direction("up", up, random.Random(f"{seed}:up")),
                      "down": Direction("down", down, random.Random(f"{seed}:down"))}
         self.foreign = 0
+        self.foreign_by = {"master_side": dict.fromkeys(KINDS, 0),
+                           "slave_side": dict.fromkeys(KINDS, 0)}
         self.schedule: list[tuple[float, int, socket.socket, bytes, tuple]] = []
         self._n = 0
         self.running = True
@@ -169,22 +249,30 @@ class Relay:
     def slave_side_addr(self) -> tuple[str, int]:
         return self.b.getsockname()
 
-    def _accept_master(self, addr) -> bool:
-        if addr[0] != self.master_host or (self.master_port and addr[1] != self.master_port):
+    def _is_master(self, addr) -> bool:
+        """Only the configured master: its endpoint, or a socket of its process."""
+        if addr[0] != self.master_host:
             return False
-        if self.master is None:
-            self.master = addr
-        return addr == self.master
+        if self.master_port:
+            return addr[1] == self.master_port
+        verdict = self._verdicts.get(addr)
+        if verdict is None:
+            verdict = socket_owned_by(self.master_pid, addr[0], addr[1])
+            self._verdicts[addr] = verdict
+        if verdict and self.master is None:
+            self.master = addr  # where the slave's datagrams go back to
+        return verdict and addr == self.master
+
+    def _drop_foreign(self, side: str, data: bytes) -> None:
+        self.foreign += 1
+        self.foreign_by[side][kind_of(data)] += 1
 
     def _enqueue(self, d: Direction, data: bytes, out: socket.socket, to) -> None:
         now = time.monotonic()
-        c = d.counts
-        c["received"] += 1
-        data_pdu = is_data(data)
-        if data_pdu:
-            c["data_received"] += 1
+        kind = kind_of(data)
+        d.count(kind, "received")
         now_ns = time.monotonic_ns()
-        if data_pdu and d.first_data_ns is None:
+        if kind == "data" and d.first_data_ns is None:
             d.first_data_ns = now_ns
         f = d.faults
         age = (now_ns - d.first_data_ns) * 1e-9 if d.first_data_ns is not None else None
@@ -193,30 +281,30 @@ class Relay:
             if d.cut_at_ns is None:
                 d.cut_at_ns = now_ns
                 d.last_before_cut_ns = d.last_forwarded_ns
-            c["cut"] += 1
+            d.count(kind, "cut")
             return
-        if not data_pdu and self.faults_on == "data":
-            c["control_passed"] += 1
+        if kind == "control" and self.faults_on == "data":
+            d.count(kind, "control_passed")
             self._push(now + f.delay, out, data, to, d, keep_order=True)
             return
         if f.loss and d.rng.random() < f.loss:
-            c["lost"] += 1
+            d.count(kind, "lost")
             return
         delay = f.delay
         if f.jitter:
             delay += d.rng.uniform(0.0, f.jitter)
         if f.spike_p and d.rng.random() < f.spike_p:
             delay += f.spike
-            c["spiked"] += 1
+            d.count(kind, "spiked")
         if delay > 0:
-            c["delayed"] += 1
+            d.count(kind, "delayed")
         if f.reorder and d.rng.random() < f.reorder:
-            c["reordered"] += 1
+            d.count(kind, "reordered")
             self._push(now + delay + f.reorder_by, out, data, to, d, keep_order=False)
         else:
             self._push(now + delay, out, data, to, d, keep_order=True)
         if f.dup and d.rng.random() < f.dup:
-            c["duplicated"] += 1
+            d.count(kind, "duplicated")
             self._push(now + delay, out, data, to, d, keep_order=True)
 
     def _push(self, at: float, out, data, to, d: Direction, keep_order: bool):
@@ -235,9 +323,7 @@ class Relay:
             except OSError:
                 continue
             d = self.dirs[name]
-            d.counts["forwarded"] += 1
-            if is_data(data):
-                d.counts["data_forwarded"] += 1
+            d.count(kind_of(data), "forwarded")
             d.last_forwarded_ns = time.monotonic_ns()
 
     def run(self, duration: float | None = None) -> None:
@@ -262,32 +348,33 @@ class Relay:
                     except OSError:
                         break
                     if key.data == "a":
-                        if not self._accept_master(addr):
-                            self.foreign += 1
+                        if not self._is_master(addr):
+                            self._drop_foreign("master_side", data)
                             continue
                         self._enqueue(self.dirs["up"], data, self.b, self.slave)
                     else:
                         if addr != self.slave or self.master is None:
-                            self.foreign += 1
+                            self._drop_foreign("slave_side", data)
                             continue
                         self._enqueue(self.dirs["down"], data, self.a, self.master)
             self._send_due()
         sel.close()
 
-    def pending(self) -> dict[str, int]:
-        """Datagrams per direction still held back (delayed) and never sent."""
-        out = {"up": 0, "down": 0}
-        for *_, name in self.schedule:
-            out[name] += 1
+    def pending(self) -> dict[str, dict[str, int]]:
+        """Datagrams per direction and kind still held back (delayed) and never sent."""
+        out = {way: dict.fromkeys(KINDS, 0) for way in ("up", "down")}
+        for *_, data, _to, name in self.schedule:
+            out[name][kind_of(data)] += 1
         return out
 
     def summary(self) -> dict:
         pending = self.pending()
         return {"listen": list(self.listen_addr), "slave_side": list(self.slave_side_addr),
                 "slave": list(self.slave), "master": list(self.master) if self.master else None,
-                "faults_on": self.faults_on, "foreign": self.foreign,
-                "up": {**self.dirs["up"].summary(), "pending": pending["up"]},
-                "down": {**self.dirs["down"].summary(), "pending": pending["down"]}}
+                "master_pid": self.master_pid, "faults_on": self.faults_on,
+                "foreign": self.foreign, "foreign_by": self.foreign_by,
+                "up": self.dirs["up"].summary(pending["up"]),
+                "down": self.dirs["down"].summary(pending["down"])}
 
     def close(self):
         self.a.close()
@@ -316,7 +403,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--slave-side-port", type=int, default=0,
                    help="local port the slave sees as its master (0: any)")
     p.add_argument("--bind", default="127.0.0.1", help="listen address (default loopback)")
-    p.add_argument("--master", help="HOST[:PORT] of the master (default 127.0.0.1)")
+    p.add_argument("--master", help="HOST:PORT of the master (HOST alone with --master-pid; "
+                   "default host 127.0.0.1)")
+    p.add_argument("--master-pid", type=int, help="the master is a socket of this process on "
+                   "this machine (for a master on an ephemeral port; default without a "
+                   "--master port: the process that started the relay)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--up", help="faults master -> slave")
     p.add_argument("--down", help="faults slave -> master")
@@ -339,9 +430,15 @@ def main(argv: list[str] | None = None) -> int:
                              "--master HOST[:PORT]")
         master = _hostport(args.master, "--master", need_port=False) if args.master \
             else ("127.0.0.1", 0)
+        master_pid = args.master_pid
+        if not master[1] and master_pid is None:  # a local master: the one who started us
+            master_pid = os.getppid()
+        if master_pid is not None and not Path(f"/proc/{master_pid}").is_dir():
+            raise NetemError(f"--master-pid {master_pid}: no such process on this machine")
         relay = Relay(slave, bind=bind, listen_port=args.listen,
                       slave_side_port=args.slave_side_port, master_host=master[0],
-                      master_port=master[1], up=Faults.parse(args.up),
+                      master_port=master[1], master_pid=master_pid,
+                      up=Faults.parse(args.up),
                       down=Faults.parse(args.down), seed=args.seed, faults_on=args.faults_on)
     except NetemError as e:
         print(f"hardware.netem: {e}", file=sys.stderr)
@@ -354,8 +451,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, stop)
     la, sa = relay.listen_addr, relay.slave_side_addr
     where = "loopback only; --bind ADDR to listen elsewhere" if loopback else "ON A NETWORK"
+    who = f"{master[0]}:{master[1]}" if master[1] else f"{master[0]}, a socket of pid {master_pid}"
     print(f"netem: relaying {la[0]}:{la[1]} -> slave {slave[0]}:{slave[1]} from {sa[0]}:{sa[1]} "
-          f"({where})", flush=True)
+          f"({where}); master {who}", flush=True)
     print(f"ready listen={la[1]} slave_side={sa[1]}", flush=True)
     try:
         relay.run(args.duration)

@@ -9,6 +9,14 @@ component gets their addresses as ``--set`` values; the scenario runs through th
 (``cosim.runner``); the children are stopped (relay first, so that its counts are final) and
 ``hil.json`` and ``hil.png`` are written. Whatever fails or interrupts, the children are
 stopped (``children.py``) and what was recorded is kept.
+
+Nothing is lost on a crash either: the runner streams the recording (``recording.stream.f64``,
+run.json ``"complete": false``), and ``hil.json`` is written before the run starts and
+rewritten about every :data:`PROGRESS_INTERVAL_S` with the HIL component's link counters as its
+outputs give them (``"complete": false``, ``progress``); the end rewrites it whole. SIGINT and
+SIGTERM are deferred over the whole run (``cosim.runner.StopSignals``): the stepping loop ends
+between two chunks, the HIL FMU is terminated (it stops and deregisters the slave), then the
+relay and the emulator get SIGTERM in that order and their summaries are read.
 """
 
 from __future__ import annotations
@@ -20,6 +28,7 @@ import re
 import shutil
 import socket
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,11 +37,11 @@ from hardware import dcpx, serve
 from hardware.netem import Faults, NetemError
 
 from ...errors import CosimError
-from ...runner import RunOutcome, default_out_dir, run_one
+from ...runner import RunOutcome, StopSignals, default_out_dir, interrupt_signal, run_one
 from ...scenario import load_scenario, resolve
 from .children import Children
 from .plot import plot_timing
-from .report import BenchFiles, timing_report, write_report
+from .report import BenchFiles, HostLoad, read_json, timing_report, write_report
 from .target import MODES, HilComponent, hil_component, mismatch, served_fmu
 
 #: SCHED_FIFO priorities of the emulator and of this process in SRT runs, when permitted:
@@ -40,6 +49,10 @@ from .target import MODES, HilComponent, hil_component, mismatch, served_fmu
 #: round trip p99 from ~3 ms to ~0.1 ms under load (bench/bench_hil.py, hardware/README.md)
 DEFAULT_RT_PRIORITY = 50
 DEFAULT_MASTER_RT_PRIORITY = 40
+#: wall time between two rewrites of hil.json while the run goes
+PROGRESS_INTERVAL_S = 0.5
+#: the HIL FMU's outputs that count what happened to the link (hardware/hil/interface.py)
+LINK_OUTPUTS = ("link_lost", "link_late", "link_duplicate", "link_out_of_order", "link_missed")
 
 
 @dataclass
@@ -199,9 +212,11 @@ def _start_relay(kids: Children, slave: tuple[str, int], opts: BenchOptions,
                  files: BenchFiles) -> tuple[str, int, int]:
     """The fault relay in front of the slave: (its host, listen port, slave-side port)."""
     host = _local_address_towards(slave[0])
+    # the master is this process's socket (the HIL FMU binds an ephemeral port, known only
+    # once it sends): the relay accepts nothing else
     argv = [sys.executable, "-m", "hardware.netem", "--slave", f"{slave[0]}:{slave[1]}",
-            "--bind", host, "--master", host, "--seed", str(opts.seed),
-            "--summary", str(files.relay)]
+            "--bind", host, "--master", host, "--master-pid", str(os.getpid()),
+            "--seed", str(opts.seed), "--summary", str(files.relay)]
     for flag, spec in (("--up", opts.faults_up), ("--down", opts.faults_down)):
         if spec:
             argv += [flag, spec]
@@ -214,6 +229,74 @@ def _quoted(value) -> str:
     return json.dumps(str(value))  # a YAML string, whatever the path holds
 
 
+class _Progress:
+    """hil.json while the run goes: the context and the HIL component's link counters (its
+    outputs, read from the co-simulation's signals), rewritten every PROGRESS_INTERVAL_S."""
+
+    def __init__(self, files: BenchFiles, context: dict, component: str):
+        self.files, self.context, self.component = files, context, component
+        self.next_write = 0.0
+
+    def write(self, progress: dict | None) -> None:
+        write_report(self.files, {**self.context, "complete": False, "progress": progress})
+
+    def __call__(self, read, t: float) -> None:
+        now = time.monotonic()
+        if now < self.next_write:
+            return
+        self.next_write = now + PROGRESS_INTERVAL_S
+        counters = {n: read(f"{self.component}.{n}") for n in LINK_OUTPUTS}
+        self.write({"sim_time_s": t, "link": {k: None if v is None else int(v)
+                                              for k, v in counters.items()}})
+
+
+def _relay_cuts(relay: dict | None) -> list[str]:
+    """The directions the relay cut, e.g. ["up at 5 s"] (from its summary)."""
+    out = []
+    for way in ("up", "down"):
+        d = (relay or {}).get(way) or {}
+        if d.get("cut_at_ns") is not None and d.get("first_data_ns") is not None:
+            out.append(f"{way} at {(d['cut_at_ns'] - d['first_data_ns']) * 1e-9:.3g} s")
+    return out
+
+
+def _diagnosis(run_error: str | None, kids: Children, relay: dict | None) -> str | None:
+    """The run's error line as the bench knows it, once the children are stopped: a dead
+    emulator, a link the relay cut, else the run's own line."""
+    if run_error is None:
+        return None
+    emu = kids.get("emulator")
+    how = emu.died() if emu is not None else None
+    if how:
+        return f"the emulator (pid {emu.pid}) died: {how} (the run stopped on it: {run_error})"
+    cuts = _relay_cuts(relay)
+    if cuts and "DCP slave" in run_error:
+        return f"the fault relay cut the link ({', '.join(cuts)} of its data): {run_error}"
+    return run_error
+
+
+def _start_children(kids: Children, hil: HilComponent, opts: BenchOptions, files: BenchFiles,
+                    workdir: Path) -> list[str]:
+    """The emulator (unless --endpoint) and the relay (with faults); the HIL component's
+    --set values that point it at them."""
+    if opts.endpoint:
+        slave = _hostport(opts.endpoint, "--endpoint")
+        data_port = slave[1]
+    else:
+        port = _start_emulator(kids, hil, opts, files, workdir)
+        slave, data_port = ("127.0.0.1", port), port
+    host, port, reply_port = slave[0], slave[1], 0
+    if opts.faults_up or opts.faults_down:
+        host, port, reply_port = _start_relay(kids, slave, opts, files)
+    c = hil.name
+    sets = [f"{c}.dcp_host={_quoted(host)}", f"{c}.dcp_port={port}",
+            f"{c}.dcp_data_port={data_port}", f"{c}.dcp_mode={MODES[_mode(hil, opts)]}",
+            f"{c}.dcp_log={_quoted(files.hil_prefix)}"]
+    if reply_port:
+        sets += [f"{c}.dcp_reply_host={_quoted(host)}", f"{c}.dcp_reply_port={reply_port}"]
+    return sets
+
+
 def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOutcome:
     resolved = resolve(load_scenario(opts.scenario, variant=variant, sets=opts.sets))
     hil = hil_component(resolved)
@@ -223,63 +306,73 @@ def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOut
     for stale in (files.steps, files.link, files.emulator, files.emulator_log,
                   files.emulator_timing, files.relay):
         stale.unlink(missing_ok=True)
+    host = HostLoad.now()
     context = {"scenario": resolved.scenario.name, "variant": variant, "component": hil.name,
                "hil_fmu": str(hil.fmu_path), "slave": hil.slave.name, "mode": mode,
                "endpoint": opts.endpoint, "faults": {"up": opts.faults_up,
                                                      "down": opts.faults_down},
                "seed": opts.seed, "load_average": list(os.getloadavg()), "error": None,
                "interrupted": False}
+    progress = _Progress(files, context, hil.name)
+    progress.write(None)
     run = None
-    interrupted = False
-    try:
-        # the FMU the emulator serves is extracted into the run's folder, removed afterwards (a
-        # killed command leaves it there, where it belongs, not in /tmp)
-        workdir = out_dir / "emulator-fmu"
-        with Children() as kids:
-            try:
-                if opts.endpoint:
-                    slave = _hostport(opts.endpoint, "--endpoint")
-                    data_port = slave[1]
-                else:
-                    port = _start_emulator(kids, hil, opts, files, workdir)
-                    slave, data_port = ("127.0.0.1", port), port
-                host, port, reply_port = slave[0], slave[1], 0
-                if opts.faults_up or opts.faults_down:
-                    host, port, reply_port = _start_relay(kids, slave, opts, files)
-                c = hil.name
-                sets = [*opts.sets, f"{c}.dcp_host={_quoted(host)}", f"{c}.dcp_port={port}",
-                        f"{c}.dcp_data_port={data_port}", f"{c}.dcp_mode={MODES[mode]}",
-                        f"{c}.dcp_log={_quoted(files.hil_prefix)}"]
-                if reply_port:
-                    sets += [f"{c}.dcp_reply_host={_quoted(host)}",
-                             f"{c}.dcp_reply_port={reply_port}"]
-                with _MasterPriority(opts.master_rt_priority if mode == "SRT" else 0) as prio:
-                    context["master_realtime"] = prio.applied
-                    run = run_one(opts.scenario, variant, sets, out_dir, opts.progress)
-                if kids.interrupted.is_set():
-                    raise KeyboardInterrupt
-                context["error"] = run.stats.error
-            except KeyboardInterrupt as e:
-                interrupted = True
-                run = getattr(e, "outcome", run)  # the runner's partial outcome, when it has one
-                context["error"] = "interrupted"
-            except CosimError as e:
-                context["error"] = str(e)
-            finally:
-                kids.stop_all()  # relay first (started last): its counts are then final
-                shutil.rmtree(workdir, ignore_errors=True)
-    finally:
-        context["interrupted"] = interrupted
-        report = timing_report(files, context)
-        write_report(files, report)
+    signum = None
+    run_error = None
+    kids = Children()
+    with StopSignals() as signals:
         try:
-            plot_timing(files, report)
-        except Exception as e:  # a figure must not hide the run's results
-            report["plot_error"] = str(e)
+            # the FMU the emulator serves is extracted into the run's folder, removed afterwards
+            # (a killed command leaves it there, where it belongs, not in /tmp)
+            workdir = out_dir / "emulator-fmu"
+            with kids:
+                try:
+                    sets = [*opts.sets, *_start_children(kids, hil, opts, files, workdir)]
+                    signals.check()
+                    master_prio = opts.master_rt_priority if mode == "SRT" else 0
+                    with _MasterPriority(master_prio) as prio:
+                        context["master_realtime"] = prio.applied
+                        run = run_one(opts.scenario, variant, sets, out_dir, opts.progress,
+                                      signals=signals, on_chunk=progress)
+                    run_error = run.stats.error
+                except KeyboardInterrupt as e:
+                    signum = interrupt_signal(e)
+                    run = getattr(e, "outcome", run)  # the runner's partial outcome
+                    run_error = "interrupted"
+                except CosimError as e:
+                    run_error = str(e)
+                finally:
+                    kids.stop_all()  # relay first (started last): its counts are then final
+                    shutil.rmtree(workdir, ignore_errors=True)
+                    context["error"] = _diagnosis(run_error, kids, read_json(files.relay))
+        finally:
+            if signum is None and signals.signum is not None:  # came after the loop ended
+                signum = signals.signum
+            context["interrupted"] = signum is not None
+            if signum is not None and context["error"] is None:
+                context["error"] = "interrupted"
+            context["run_error"] = run_error
+            context["children"] = {c.name: {"pid": c.pid, "died": c.died()}
+                                   for c in kids.started}
+            report = timing_report(files, context, host, emulated=not opts.endpoint)
             write_report(files, report)
-    if interrupted:
-        raise KeyboardInterrupt
-    return BenchOutcome(variant, out_dir, run, report)
+            try:
+                plot_timing(files, report)
+            except Exception as e:  # a figure must not hide the run's results
+                report["plot_error"] = str(e)
+                write_report(files, report)
+    outcome = BenchOutcome(variant, out_dir, run, report)
+    if signum is not None:
+        raise BenchInterrupted(outcome, signum)
+    return outcome
+
+
+class BenchInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM (``signum``) during a bench run, after its results were written."""
+
+    def __init__(self, outcome: BenchOutcome, signum: int):
+        super().__init__()
+        self.outcome, self.signum = outcome, signum
+        self.outcomes = [outcome]
 
 
 def run_bench(opts: BenchOptions) -> list[BenchOutcome]:
@@ -289,11 +382,20 @@ def run_bench(opts: BenchOptions) -> list[BenchOutcome]:
     names = [opts.variant] if opts.variant else list(scenario.variants) or [None]
     out = Path(opts.out) if opts.out else default_out_dir(scenario.name)
     outcomes, metrics = [], {}
-    for v in names:
-        o = _run_one(opts, v, out / v if v else out)  # variants in sub-folders, as cosim run
+
+    def keep(o: BenchOutcome) -> None:
         outcomes.append(o)
-        metrics[v] = o.run.metrics if o.run is not None else {}
+        metrics[o.variant] = o.run.metrics if o.run is not None else {}
         out.mkdir(parents=True, exist_ok=True)
         doc = metrics if names != [None] else metrics[None]
         (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+
+    for v in names:
+        try:
+            o = _run_one(opts, v, out / v if v else out)  # variants in sub-folders, as cosim run
+        except BenchInterrupted as e:
+            keep(e.outcome)  # what was run is written before the command stops
+            e.outcomes = outcomes
+            raise
+        keep(o)
     return outcomes

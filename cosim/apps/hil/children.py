@@ -1,21 +1,18 @@
 """The bench's child processes (emulator, fault relay): started, awaited until ready, and
 stopped whatever happens.
 
-Stray processes are ruled out three ways: ``Children`` stops every child on the way out of
-its ``with`` block (an error, Ctrl-C); each child gets SIGTERM from the kernel if the bench
-itself dies (``PR_SET_PDEATHSIG``, Linux); and a watcher thread stops them as soon as SIGINT
-or SIGTERM reaches the bench, even while its main thread is inside the C stepping loop (where
-Python runs no signal handler until the loop returns: stopping the emulator makes the HIL FMU
-fail within its link watchdog, so the loop returns).
+Stray processes are ruled out two ways: ``Children`` stops every child on the way out of
+its ``with`` block (an error, Ctrl-C, SIGTERM: the bench ends its run between two chunks of
+the stepping loop, then stops them in order); each child gets SIGTERM from the kernel if the
+bench itself dies (``PR_SET_PDEATHSIG``, Linux). A child that died on its own is told by
+``Child.died()`` (its exit status while the bench still needed it).
 """
 
 from __future__ import annotations
 
 import ctypes
 import signal
-import socket
 import subprocess
-import threading
 import time
 from pathlib import Path
 
@@ -38,9 +35,12 @@ class Child:
         self.name = name
         self.stderr_path = Path(stderr_path)
         self._stderr = open(self.stderr_path, "w")
+        # its own process group: a Ctrl-C at the terminal reaches the bench alone, which then
+        # stops its children in order (the emulator must not drop the link under a running step)
         self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=self._stderr,
-                                     text=True, preexec_fn=_die_with_parent)
+                                     text=True, preexec_fn=_die_with_parent, process_group=0)
         self.banner: list[str] = []
+        self.died_with: int | None = None  # its return code, when it exited before stop()
 
     @property
     def pid(self) -> int:
@@ -67,8 +67,19 @@ class Child:
         return lines[-1].split(": ", 1)[1] if lines[-1].startswith(("dcp_slave:", "hardware.")) \
             else lines[-1]
 
+    def died(self) -> str | None:
+        """How the child ended if it ended on its own, e.g. "signal 9", "exit status 1"; None
+        while it runs (or once stop() stopped it)."""
+        if self.died_with is None and not self._stderr.closed:
+            self.died_with = self.proc.poll()
+        rc = self.died_with
+        if rc is None:
+            return None
+        return f"signal {-rc}" if rc < 0 else f"exit status {rc}"
+
     def stop(self, timeout: float = 10.0) -> int | None:
         """SIGTERM (the child writes its summary and exits), SIGKILL if it does not."""
+        self.died()  # an exit before this one is the child's own
         if self.proc.poll() is None:
             self.proc.terminate()
             try:
@@ -83,67 +94,29 @@ class Child:
 
 
 class Children:
-    """The running children; stopped in reverse order of start on exit, and at once on SIGINT
-    or SIGTERM (from a watcher thread)."""
+    """The running children; stopped in reverse order of start (the relay before the
+    emulator, so that the relay's counts are final and the emulator's summary is the last
+    word) on the way out of the ``with`` block. Signals are not handled here: the bench defers
+    SIGINT and SIGTERM until its stepping loop is between two chunks (cosim/runner.py), then
+    leaves this block in order."""
 
     def __init__(self):
         self.started: list[Child] = []
-        self.interrupted = threading.Event()
-        self._lock = threading.Lock()
-        self._wake_r = self._wake_w = None
-        self._old_fd = None
-        self._thread = None
-        self._closing = False
-        self._old_handlers = {}
 
     def start(self, name: str, argv: list[str], stderr_path: Path) -> Child:
         child = Child(name, argv, stderr_path)
-        with self._lock:
-            self.started.append(child)
+        self.started.append(child)
         return child
 
+    def get(self, name: str) -> Child | None:
+        return next((c for c in self.started if c.name == name), None)
+
     def stop_all(self) -> None:
-        with self._lock:
-            children = list(reversed(self.started))
-        for c in children:
+        for c in reversed(self.started):
             c.stop()
 
-    def _watch(self) -> None:
-        while True:
-            try:
-                data = self._wake_r.recv(16)
-            except OSError:
-                return
-            if not data or self._closing:
-                return
-            if any(b in (signal.SIGINT, signal.SIGTERM) for b in data):
-                self.interrupted.set()
-                self.stop_all()
-
     def __enter__(self) -> "Children":
-        if threading.current_thread() is threading.main_thread():
-            self._wake_r, self._wake_w = socket.socketpair()
-            self._wake_w.setblocking(False)
-            self._old_fd = signal.set_wakeup_fd(self._wake_w.fileno(), warn_on_full_buffer=False)
-            # SIGTERM as Ctrl-C: the run unwinds and writes what it has
-            self._old_handlers[signal.SIGTERM] = signal.signal(signal.SIGTERM, _raise_interrupt)
-            self._thread = threading.Thread(target=self._watch, name="hil-children", daemon=True)
-            self._thread.start()
         return self
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
-        if self._wake_w is not None:
-            signal.set_wakeup_fd(self._old_fd if self._old_fd is not None else -1)
-            for sig, handler in self._old_handlers.items():
-                signal.signal(sig, handler)
-            self._closing = True
-            self._wake_w.send(b"\0")  # wakes the watcher, which then returns
-            self._thread.join(timeout=2)
-            self._wake_w.close()
-            self._wake_r.close()
-
-
-def _raise_interrupt(_sig, _frame):
-    raise KeyboardInterrupt
-

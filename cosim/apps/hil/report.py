@@ -16,7 +16,11 @@ all of them, so that they can be compared (loopback; with a real slave only the 
   counted by the two ends (the relay's own counts are beside them);
 - stale input ticks: SRT steps of the emulator with no new input since its previous tick (the
   master's came after the tick: the slave stepped with the previous one, a step of delay);
-- longest gap: the longest time without an output PDU from the slave.
+- longest gap: the longest time without an output PDU from the slave;
+- the host: the load average and the hypervisor's steal time over the run (``/proc/stat``),
+  with a warning when either says the timing numbers are not meaningful;
+- the slave's final state: the emulator's own summary (written on SIGTERM), or, if it died
+  without one, "unknown (...)"; a real slave's as the HIL FMU last saw it.
 """
 
 from __future__ import annotations
@@ -75,6 +79,59 @@ class BenchFiles:
         return self.out_dir / "hil.png"
 
 
+#: above these the host's timing is not the bench's: a 1-min load average above the number
+#: of CPUs (every runnable task waits for a CPU), or more than 20 ms/s of steal (the
+#: hypervisor kept a vCPU away for 2 % of the time: a 1 ms tick then misses every few seconds)
+LOAD_PER_CPU_LIMIT = 1.0
+STEAL_MS_PER_S_LIMIT = 20.0
+
+
+def _steal_jiffies() -> int | None:
+    """The machine's total steal time so far (all CPUs), in clock ticks; None without it."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        return int(fields[8])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+@dataclass(frozen=True)
+class HostLoad:
+    """The host's counters at one instant: monotonic time, steal ticks, load average."""
+
+    t: float
+    steal: int | None
+    load: tuple[float, float, float]
+
+    @classmethod
+    def now(cls) -> "HostLoad":
+        import time
+
+        return cls(time.monotonic(), _steal_jiffies(), os.getloadavg())
+
+    def since(self, start: "HostLoad") -> dict:
+        """Load and steal over [start, self], and the warning line when above the limits."""
+        seconds = max(self.t - start.t, 1e-9)
+        tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+        steal_ms = None if self.steal is None or start.steal is None \
+            else (self.steal - start.steal) * 1000.0 / tick
+        per_s = None if steal_ms is None else steal_ms / seconds
+        cpus = os.cpu_count() or 1
+        load = max(start.load[0], self.load[0])
+        busy = load > LOAD_PER_CPU_LIMIT * cpus or (per_s or 0.0) > STEAL_MS_PER_S_LIMIT
+        warning = None
+        if busy:
+            steal_text = "?" if per_s is None else f"{per_s:.1f}"
+            warning = (f"host too busy: load {load:.2f}, steal {steal_text} ms/s: timing "
+                       "numbers are not meaningful")
+        return {"cpus": cpus, "load_average_start": list(start.load),
+                "load_average_end": list(self.load), "steal_ms": steal_ms,
+                "steal_ms_per_s": per_s, "seconds": seconds,
+                "limits": {"load_per_cpu": LOAD_PER_CPU_LIMIT,
+                           "steal_ms_per_s": STEAL_MS_PER_S_LIMIT},
+                "warning": warning}
+
+
 def stats(x, scale: float = 1.0) -> dict | None:
     """p50, p99, max and mean of x (times `scale`), or None without samples."""
     x = np.asarray(x, dtype=float)
@@ -85,7 +142,7 @@ def stats(x, scale: float = 1.0) -> dict | None:
             "mean": float(x.mean()) * scale, "n": int(x.size)}
 
 
-def _json(path: Path) -> dict | None:
+def read_json(path: Path) -> dict | None:
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError):
@@ -123,8 +180,25 @@ def read_events(path: Path) -> list[tuple[int, str, dict]]:
     return out
 
 
-def _losses(link: dict | None, emulator: dict | None) -> dict:
-    """Per direction: sent, received (all arrivals), duplicates, lost = sent - (received - dup)."""
+def _relay_data(relay: dict | None, way: str) -> dict | None:
+    """The relay's data-PDU counts of one direction (lost, cut, pending, ...)."""
+    d = ((relay or {}).get(way) or {}).get("data")
+    return dict(d) if d else None
+
+
+def _losses(link: dict | None, emulator: dict | None, relay: dict | None = None) -> dict:
+    """Per direction: sent, received (all arrivals), duplicates, lost = sent - (received - dup);
+    beside them the relay's data counts, whose lost + cut + pending is the same number."""
+    out = _losses_by_ends(link, emulator)
+    for way, d in out.items():
+        r = _relay_data(relay, way)
+        if r is not None and "lost" in d:
+            d["relay"] = {k: r[k] for k in ("lost", "cut", "pending")}
+            d["accounted"] = d["lost"] == r["lost"] + r["cut"] + r["pending"]
+    return out
+
+
+def _losses_by_ends(link: dict | None, emulator: dict | None) -> dict:
     out = {}
     lk = (link or {}).get("link", {})
     ec = (emulator or {}).get("counters", {})
@@ -160,13 +234,28 @@ def _safe_hold(events, relay: dict | None) -> dict | None:
     return out
 
 
-def timing_report(files: BenchFiles, context: dict) -> dict:
+def final_slave_state(emulator: dict | None, link: dict | None, emulated: bool,
+                      died: str | None) -> str | None:
+    """What the slave's state was at the end: the emulator's own summary; without one, never
+    the state the master last saw (a dead emulator is in no state)."""
+    if emulator and emulator.get("state"):
+        return emulator["state"]
+    if emulated:
+        how = f"the emulator exited with {died}" if died else "the emulator wrote none"
+        return f"unknown ({how}, no summary)"
+    seen = (link or {}).get("slave_state")
+    return f"{seen} (as the master last saw it)" if seen else None
+
+
+def timing_report(files: BenchFiles, context: dict, host: HostLoad | None = None,
+                  emulated: bool = True) -> dict:
     """hil.json's content for one run; `context` (scenario, variant, mode, faults, the run's
-    error, ...) is copied in first."""
+    error, ...) is copied in first. ``host``: the host's counters when the run started;
+    ``emulated``: the slave was our emulator (else a real one)."""
     steps = read_steps(files.steps)
-    link = _json(files.link)
-    emulator = _json(files.emulator)
-    relay = _json(files.relay)
+    link = read_json(files.link)
+    emulator = read_json(files.emulator)
+    relay = read_json(files.relay)
     events = read_events(files.emulator_log)
     n = int(steps["step"].size)
     returned = steps["returned_ns"]
@@ -193,19 +282,27 @@ def timing_report(files: BenchFiles, context: dict) -> dict:
         "late_outputs": (link or {}).get("late"),
         # SRT ticks that stepped with the previous input (this step's came after the tick)
         "stale_input_ticks": (emulator or {}).get("stale_input_ticks"),
-        "losses": _losses(link, emulator),
+        "losses": _losses(link, emulator, relay),
         "longest_gap_s": (link or {}).get("longest_gap_s"),
         "link_error": (link or {}).get("error"),
-        "slave_state": (emulator or {}).get("state") or (link or {}).get("slave_state"),
+        "slave_state": final_slave_state(
+            emulator, link, emulated,
+            ((context.get("children") or {}).get("emulator") or {}).get("died")),
         "safe_hold": _safe_hold(events, relay),
         "link": (link or {}).get("link"),
         "emulator": emulator,
         "relay": relay,
-        "machine": {"cpus": os.cpu_count(), "emulator_realtime": rt_line},
+        "machine": {"cpus": os.cpu_count(), "emulator_realtime": rt_line,
+                    **(HostLoad.now().since(host) if host else {})},
+        "complete": True,
     })
+    report["host_warning"] = report["machine"].get("warning")
     return report
 
 
 def write_report(files: BenchFiles, report: dict) -> Path:
-    files.report.write_text(json.dumps(report, indent=1) + "\n")
+    """hil.json, whole or not at all (it is rewritten while the run goes)."""
+    tmp = files.report.with_name(f".{files.report.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(report, indent=1) + "\n")
+    os.replace(tmp, files.report)
     return files.report
