@@ -138,6 +138,9 @@ class Direction:
     last_forwarded_ns: int | None = None
     last_before_cut_ns: int | None = None
     last_send_at: float = 0.0
+    # data PDUs lost or cut since the last one forwarded: the receiver sees them as no
+    # sequence gap (nothing came after them), so its gaps are lost + cut - these
+    lost_at_the_end: int = 0
 
     def count(self, kind: str, what: str, n: int = 1) -> None:
         self.by_kind[kind][what] += n
@@ -153,6 +156,7 @@ class Direction:
                 "pending": sum(pending.values()),
                 "data_received": data["received"], "data_forwarded": data["forwarded"],
                 **{k: {**self.by_kind[k], "pending": pending[k]} for k in KINDS},
+                "data_lost_after_last_forwarded": self.lost_at_the_end,
                 "first_data_ns": self.first_data_ns,
                 "cut_at_ns": self.cut_at_ns, "last_forwarded_ns": self.last_forwarded_ns,
                 "last_forwarded_before_cut_ns": self.last_before_cut_ns}
@@ -282,6 +286,7 @@ class Relay:
                 d.cut_at_ns = now_ns
                 d.last_before_cut_ns = d.last_forwarded_ns
             d.count(kind, "cut")
+            d.lost_at_the_end += kind == "data"
             return
         if kind == "control" and self.faults_on == "data":
             d.count(kind, "control_passed")
@@ -289,6 +294,7 @@ class Relay:
             return
         if f.loss and d.rng.random() < f.loss:
             d.count(kind, "lost")
+            d.lost_at_the_end += kind == "data"
             return
         delay = f.delay
         if f.jitter:
@@ -323,7 +329,10 @@ class Relay:
             except OSError:
                 continue
             d = self.dirs[name]
-            d.count(kind_of(data), "forwarded")
+            kind = kind_of(data)
+            d.count(kind, "forwarded")
+            if kind == "data":
+                d.lost_at_the_end = 0
             d.last_forwarded_ns = time.monotonic_ns()
 
     def run(self, duration: float | None = None) -> None:

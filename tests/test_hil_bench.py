@@ -127,9 +127,14 @@ def test_loss_and_spikes_complete_and_the_counts_are_the_relays(built, tmp_path)
         assert r["lost"] > 100 and r["spiked"] > 5
         assert ours["sent"] == r["data_received"]            # what one end sent reached the relay
         assert ours["received"] == r["data_forwarded"]       # what it forwarded reached the other
-        assert ours["lost"] == r["lost"] + r["cut"] + r["pending"]
+        data = r["data"]  # the relay's data PDUs alone: control PDUs are no data loss
+        assert ours["lost"] == data["lost"] + data["cut"] + data["pending"]
+        assert ours["relay"] == {k: data[k] for k in ("lost", "cut", "pending")}
+        assert ours["accounted"] is True
     assert report["deadline_misses"]["steps"] > 0 and report["late_outputs"] > 0
-    assert report["link"]["data_lost"] == relay["down"]["lost"]  # gaps seen by the HIL FMU
+    # the gaps the HIL FMU saw: every loss but those after the last datagram it got
+    down = relay["down"]
+    assert report["link"]["data_lost"] == down["lost"] - down["data_lost_after_last_forwarded"]
     rec = np.load(run_dir / "recording.npz")
     assert rec["time"][-1] == pytest.approx(3.0)
 
@@ -137,16 +142,21 @@ def test_loss_and_spikes_complete_and_the_counts_are_the_relays(built, tmp_path)
 def test_a_link_cut_stops_the_run_naming_the_component_and_time(built, tmp_path):
     proc, run_dir, report = bench(tmp_path / "cut", 8.0, "--faults", "cut=5s")
     assert proc.returncode == 1
-    error = report["error"]
-    assert error.startswith("component 'plant': fmi2DoStep returned fmi2Error at t = 5.")
-    assert "DCP slave 'plant' at 127.0.0.1:" in error and "link watchdog" in error
+    error, run_error = report["error"], report["run_error"]
+    assert run_error.startswith("component 'plant': fmi2DoStep returned fmi2Error at t = 5.")
+    assert "DCP slave 'plant' at 127.0.0.1:" in run_error and "link watchdog" in run_error
+    # the bench knows the relay cut it, and says so before the link's own line
+    assert error.startswith("the fault relay cut the link (up at 5 s, down at 5 s of its data)")
+    assert error.endswith(run_error)
     assert f"error: {error}" in proc.stderr and "Traceback" not in proc.stderr
-    t_stop = float(error.split("at t = ")[1].split(" s")[0])
+    t_stop = float(run_error.split("at t = ")[1].split(" s")[0])
     assert 5.0 <= t_stop <= 5.2
     # everything recorded until then is written
     rec = np.load(run_dir / "recording.npz")
     assert t_stop - 0.01 <= rec["time"][-1] <= t_stop
-    assert json.loads((run_dir / "run.json").read_text())["error"] == error
+    run_info = json.loads((run_dir / "run.json").read_text())
+    assert run_info["error"] == run_error and run_info["complete"] is True
+    assert not (run_dir / "recording.stream.f64").exists()  # the final files replace it
     # the emulator is in its safe hold within the watchdog time (50 ms, checked each 1 ms
     # tick; 10 ms of margin for this shared machine), by its own log
     hold = report["safe_hold"]
