@@ -413,8 +413,8 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_hil_run(args) -> int:
-    from .apps.hil.bench import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY, BenchOptions,
-                                 run_bench)
+    from .apps.hil.bench import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY,
+                                 BenchInterrupted, BenchOptions, run_bench)
 
     if args.faults and (args.faults_up or args.faults_down):
         raise CosimError("--faults is both ways; with --faults-up/--faults-down give each way")
@@ -428,7 +428,11 @@ def _cmd_hil_run(args) -> int:
         master_rt_priority=DEFAULT_MASTER_RT_PRIORITY if args.master_rt_priority is None
         else args.master_rt_priority, spin_us=args.spin_us,
         mlock=not args.no_mlock, cpu=args.cpu, progress=not args.no_progress)
-    outcomes = run_bench(opts)
+    signum = None
+    try:
+        outcomes = run_bench(opts)
+    except BenchInterrupted as e:  # its results, and those before it, are written
+        outcomes, signum = e.outcomes, e.signum
     rows = [("variant", "RTT p99", "jitter p99", "lateness p99", "misses", "lost up/down",
              "metrics")]
     us = (lambda s: "-" if not s else f"{s['p99'] * 1e6:.0f} us")
@@ -443,6 +447,15 @@ def _cmd_hil_run(args) -> int:
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out} (hil.json, hil.png)")
+    for o in outcomes:
+        if o.report.get("host_warning"):
+            print(f"warning: {o.variant + ': ' if o.variant else ''}{o.report['host_warning']}",
+                  file=sys.stderr)
+    if signum is not None:
+        o = outcomes[-1]
+        print(f"interrupted at t = {o.report.get('sim_time_s') or 0:g} s; what was recorded is "
+              f"written to {o.out_dir}", file=sys.stderr)
+        return 128 + int(signum)
     failed = [o for o in outcomes if o.error]
     for o in failed:
         print(f"error: {o.error} (results so far in {o.out_dir})", file=sys.stderr)

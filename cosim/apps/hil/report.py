@@ -269,6 +269,7 @@ def timing_report(files: BenchFiles, context: dict, host: HostLoad | None = None
     report = dict(context)
     report.update({
         "steps": n,
+        "sim_time_s": float(steps["t_s"][-1]) if n else None,  # the last step the FMU logged
         "period_s": (link or {}).get("period_s"),
         "cycle_time_s": stats(np.diff(returned), 1e-9),
         "lateness_s": stats(returned - steps["due_ns"], 1e-9) if srt else None,
