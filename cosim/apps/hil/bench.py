@@ -268,7 +268,8 @@ def _diagnosis(run_error: str | None, kids: Children, relay: dict | None) -> str
     emu = kids.get("emulator")
     how = emu.died() if emu is not None else None
     if how:
-        return f"the emulator (pid {emu.pid}) died: {how} (the run stopped on it: {run_error})"
+        ended = "died" if how.startswith("signal") else "exited"
+        return f"the emulator (pid {emu.pid}) {ended}: {how} (the run stopped on it: {run_error})"
     cuts = _relay_cuts(relay)
     if cuts and "DCP slave" in run_error:
         return f"the fault relay cut the link ({', '.join(cuts)} of its data): {run_error}"

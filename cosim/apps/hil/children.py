@@ -68,14 +68,14 @@ class Child:
             else lines[-1]
 
     def died(self) -> str | None:
-        """How the child ended if it ended on its own, e.g. "signal 9", "exit status 1"; None
+        """How the child ended if it ended on its own, e.g. "signal 9", "status 1"; None
         while it runs (or once stop() stopped it)."""
         if self.died_with is None and not self._stderr.closed:
             self.died_with = self.proc.poll()
         rc = self.died_with
         if rc is None:
             return None
-        return f"signal {-rc}" if rc < 0 else f"exit status {rc}"
+        return f"signal {-rc}" if rc < 0 else f"status {rc}"
 
     def stop(self, timeout: float = 10.0) -> int | None:
         """SIGTERM (the child writes its summary and exits), SIGKILL if it does not."""
