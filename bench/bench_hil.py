@@ -5,9 +5,11 @@ Runs ``cosim hil run scenarios/hil/point_inspection.yaml --variant proposed_flow
 medians over the repeats of: the emulator's tick jitter (wake-up after the scheduled tick),
 the link's round trip (INF_state probes), deadline misses (steps that held their outputs, and
 emulator ticks later than one period), the steps' lateness on the slave's clock, the SRT steps
-that used a stale input, and the CPU time the hypervisor took from this VM meanwhile (steal,
-from /proc/stat). Targets on the 2-core shared machine: jitter p99 <= 100 us, RTT p99 <= 300 us,
-misses <= 0.1 %.
+that used a stale input, and beside the miss rate the host's load during the run (the larger
+1-min load average of its start and end) and the CPU time the hypervisor took from this VM
+(steal, ms per second of run, from /proc/stat), both as hil.json records them, with the count
+of runs hil.json flagged "host too busy". Targets on the 2-core shared machine: jitter p99 <=
+100 us, RTT p99 <= 300 us, misses <= 0.1 %.
 
 Configurations (the fixes, one at a time; ``--configs`` picks some):
   plain     normal scheduling, no memory locking          (timer slack 1 ns is always on)
@@ -47,14 +49,8 @@ CONFIGS = {
 BUSY = "while True: pass"
 
 
-def _steal_jiffies() -> int:
-    return int(Path("/proc/stat").read_text().split("\n")[0].split()[8])
-
-
 def one_run(config: str, seconds: float, out: Path) -> dict:
     """One run's numbers; a run the link watchdog stopped keeps its numbers and its error."""
-    steal0 = _steal_jiffies()
-    load = Path("/proc/loadavg").read_text().split()[0]
     proc = subprocess.run([sys.executable, "-m", "cosim", "hil", "run", str(SCENARIO),
                            "--variant", VARIANT, "--set", f"scenario.stop_time={seconds}",
                            "--out", str(out), "--no-progress", *CONFIGS[config]],
@@ -63,6 +59,7 @@ def one_run(config: str, seconds: float, out: Path) -> dict:
     if not report.exists():
         raise SystemExit(f"{config}: cosim hil run failed: {proc.stderr.strip()}")
     r = json.loads(report.read_text())
+    m = r["machine"]
     us = lambda s, k: s[k] * 1e6 if s else float("nan")  # noqa: E731
     return {
         "jitter_p50_us": us(r["jitter_s"], "p50"), "jitter_p99_us": us(r["jitter_s"], "p99"),
@@ -71,10 +68,11 @@ def one_run(config: str, seconds: float, out: Path) -> dict:
         "rtt_max_us": us(r["rtt_s"], "max"),
         "lateness_p99_us": us(r["lateness_s"], "p99"),
         "miss_pct": 100.0 * (r["deadline_misses"]["fraction"] or 0.0),
+        "load": max(m["load_average_start"][0], m["load_average_end"][0]),
+        "steal_ms_s": m["steal_ms_per_s"] if m["steal_ms_per_s"] is not None else float("nan"),
+        "busy": 1 if m.get("warning") else 0,
         "emulator_late_ticks": r["deadline_misses"]["emulator_ticks"] or 0,
         "stale_input_pct": 100.0 * (r["stale_input_ticks"] or 0) / max(1, r["steps"]),
-        "steal_ms": (_steal_jiffies() - steal0) * 10.0,
-        "load_1min": float(load),
         "stopped": 0 if proc.returncode == 0 else 1,  # by the link watchdog: the slave starved
         "realtime": r["machine"]["emulator_realtime"], "master": r.get("master_realtime"),
         "error": r.get("error"),
@@ -116,9 +114,11 @@ def main() -> None:
     for c in configs:
         med = {k: statistics.median(r[k] for r in runs[c]) for k in keys}
         med["stopped"] = sum(r["stopped"] for r in runs[c])  # runs, not a median
+        med["busy"] = sum(r["busy"] for r in runs[c])
         print("  " + c.ljust(9) + "".join(f"{med[k]:{w}.1f}" for k, w in zip(keys, widths)))
     print(f"  (emulator: {runs[configs[-1]][0]['realtime']}; master: "
-          f"{runs[configs[-1]][0]['master']}; stopped: runs the link watchdog ended)")
+          f"{runs[configs[-1]][0]['master']}; stopped: runs the link watchdog ended; busy: runs "
+          "hil.json flagged 'host too busy')")
     for c in configs:
         for r in runs[c]:
             if r["error"]:
