@@ -41,10 +41,10 @@ loop from event step to event step and fills RunStats. The other layers of a run
   state machine, which decides what is called on it after a failure; cosim/pool.py: instances
   kept for the next run (fmi2Reset instead of a new instantiation);
 * cosim/stop.py: conditions that end a run early;
-* a chunk observer (``Master(observer=...)``, cosim/runner.py's streaming): told the recording
-  when the run starts and called between chunks of at most ``observer.chunk_s`` of simulated
-  time (it streams the new rows to disk, and may end the run with KeyboardInterrupt when a
-  signal was deferred).
+* a chunk observer (``Master(observer=...)``, cosim/runner.py): it may give the recording a
+  file to live in (``recording_file``), is told the recording when the loop starts, and is
+  called between chunks of about ``observer.chunk_wall_s`` of wall time each (it may end the
+  run with KeyboardInterrupt, when a signal was deferred).
 
 How a run ends (``RunStats.ended_by``, ``error``):
 
@@ -76,6 +76,7 @@ import logging
 import time
 from dataclasses import dataclass, field, replace
 from functools import partial
+from pathlib import Path
 from typing import Callable, Protocol
 
 import numpy as np
@@ -100,7 +101,8 @@ SignalReader = Callable[[str], "float | None"]
 
 
 class ChunkObserver(Protocol):
-    chunk_s: float  # most simulated time between two calls of after_chunk
+    chunk_wall_s: float  # about this much wall time between two calls of after_chunk
+    recording_file: "Path | None"  # where the recording's rows go as they are written
 
     def started(self, recording: Recording, read: SignalReader) -> None:
         """The stepping loop is about to start (the FMUs are initialised)."""
@@ -168,6 +170,16 @@ class _Run:
     loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
     monitor: StopMonitor | None
     k_done: int = 0  # base steps completed
+    chunk: int = 1  # base steps of the next chunk, with an observer (grows to its wall time)
+
+
+def _next_chunk(chunk: int, steps: int, seconds: float, target_s: float) -> int:
+    """The next chunk's steps so that it takes about target_s: at most 4 times the last (a
+    stall does not make the next chunk long), at least 1."""
+    if steps < chunk:  # cut short by an event: says nothing of the speed
+        return chunk
+    fit = steps * target_s / seconds if seconds > 0 else 4 * chunk
+    return max(1, min(4 * chunk, int(fit)))
 
 
 class Master:
@@ -252,7 +264,8 @@ class Master:
         discrete = np.zeros(schedule.n_discrete, dtype=np.int32)
         set_values = ValueSetter(dict(zip(self.order, instances)), schedule.mirrored, signals)
         events = EventQueue(resolved.events, schedule.base, set_values)
-        recorder = Recorder(resolved, schedule, instances, signals)
+        recorder = Recorder(resolved, schedule, instances, signals,
+                            self.observer.recording_file if self.observer else None)
         acc = [0] * len(instances)
         python_loop = PythonLoop(schedule, instances, signals, discrete, recorder.observe,
                                  recorder.every, acc)
@@ -304,15 +317,18 @@ class Master:
         stop condition, at most CHECK_STEPS steps between checks)."""
         k = k0
         obs = self.observer
-        chunk = max(1, int(round(obs.chunk_s / run.schedule.base))) if obs else None
         while k < k1:
             run.events.apply_due(k)
             stop = run.events.next_stop(k, k1)
             if run.monitor is not None:
                 stop = min(stop, k + CHECK_STEPS)
-            if chunk is not None:
-                stop = min(stop, k + chunk)
+            if obs is not None:
+                stop = min(stop, k + run.chunk)
+                t0 = time.perf_counter()
             run.loop.run(k, stop)
+            if obs is not None:
+                run.chunk = _next_chunk(run.chunk, stop - k, time.perf_counter() - t0,
+                                        obs.chunk_wall_s)
             run.k_done = k = stop
             self._check_stop(run)
             if obs is not None:

@@ -24,7 +24,7 @@ class Recorder:
     """Observer writing ``recording`` every ``every`` base steps."""
 
     def __init__(self, resolved: ResolvedScenario, schedule: Schedule,
-                 instances: list[FmuInstance], signals: np.ndarray):
+                 instances: list[FmuInstance], signals: np.ndarray, backing=None):
         self.every = resolved.record_every
         self.signals = signals
         from_signals, from_fmus = [], {}
@@ -56,7 +56,8 @@ class Recorder:
                                    np.arange(col, col + n), f"fmi2Get{type_}"))
                 names += [f"{comp}.{v}" for v in vs]
                 col += n
-        self.recording = Recording(names, schedule.n_steps // self.every + 2)
+        # backing: a file the rows go to as they are written (cosim/recording.py)
+        self.recording = Recording(names, schedule.n_steps // self.every + 2, backing)
 
     def c_fast_path(self) -> np.ndarray | None:
         """The recorded signal slots, when a row needs nothing but them; else None."""

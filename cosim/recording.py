@@ -3,16 +3,16 @@
 The ``.npz`` file holds one float64 array per column (``time`` plus ``component.variable``),
 so ``numpy.load(path)["plant.q[1]"]`` reads one signal without parsing text.
 
-While a run goes, :class:`RecordingStream` appends the new rows to a raw file
-(``recording.stream.f64``: little-endian float64, one row after the other, the columns of
-``time`` plus the recorded names, as listed in run.json's ``recording_stream``), so that a
-killed process leaves every row written until its last chunk on disk;
-:func:`read_stream` reads it back (a row cut short by the kill is dropped).
+While a run goes, the recording can live in a file instead of memory (``backing``: a shared
+memory map of ``recording.stream.f64``, little-endian float64, one row after the other, the
+columns of ``time`` plus the recorded names as run.json's ``recording_stream`` lists them,
+unwritten rows NaN). The stepping loops write the rows straight into the page cache, with no
+copy and no system call, so that a killed process leaves every row it had written on disk;
+:func:`read_stream` reads them back (the last one, which a kill may have cut short, dropped).
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -21,11 +21,27 @@ import numpy as np
 class Recording:
     """Rows are record instants; columns ``time`` then each recorded variable."""
 
-    def __init__(self, names: list[str], n_rows: int):
+    def __init__(self, names: list[str], n_rows: int, backing: Path | None = None):
         self.names = list(names)
-        self.data = np.full((max(n_rows, 1), len(names) + 1), np.nan)
+        shape = (max(n_rows, 1), len(names) + 1)
+        self.backing = Path(backing) if backing is not None else None
+        if self.backing is None:
+            self.data = np.full(shape, np.nan)
+        else:  # the rows are in the page cache as they are written: a kill -9 keeps them
+            self.data = np.memmap(self.backing, dtype=STREAM_DTYPE, mode="w+", shape=shape)
+            self.data[:] = np.nan
         self.rows = 0
         self._index = {n: i + 1 for i, n in enumerate(self.names)}
+
+    def detach(self) -> None:
+        """The rows into memory and the backing file removed (the run's final files hold
+        them now)."""
+        if self.backing is None:
+            return
+        mapped, self.data = self.data, np.array(self.data)
+        del mapped
+        self.backing.unlink(missing_ok=True)
+        self.backing = None
 
     @property
     def time(self) -> np.ndarray:
@@ -62,46 +78,17 @@ class Recording:
 STREAM_DTYPE = "<f8"
 
 
-class RecordingStream:
-    """Appends the rows a recording gained since the last ``flush`` to a raw float64 file.
-
-    Unbuffered: each flush is one write(2), so the rows are in the kernel's hands (and survive
-    a kill -9 of this process) when it returns; a flush of ~100 rows costs a few microseconds,
-    where formatting them as CSV would cost milliseconds inside the stepping loop."""
-
-    def __init__(self, path: Path, recording: Recording):
-        self.path = Path(path)
-        self.recording = recording
-        self.written = 0
-        self._file = open(self.path, "wb", buffering=0)
-
-    @property
-    def columns(self) -> list[str]:
-        return ["time", *self.recording.names]
-
-    def flush(self) -> None:
-        rows = self.recording.rows
-        if rows > self.written:  # fewer rows (a stop condition cut them): the final files say
-            self._file.write(self.recording.data[self.written:rows].astype(STREAM_DTYPE)
-                             .tobytes())
-            self.written = rows
-
-    def close(self, remove: bool = False) -> None:
-        if not self._file.closed:
-            self._file.close()
-        if remove:
-            try:
-                os.unlink(self.path)
-            except FileNotFoundError:
-                pass
-
-
 def read_stream(path: Path, columns: list[str]) -> Recording:
-    """A streamed recording's whole rows as a Recording (columns: run.json's list, time first)."""
+    """The rows a killed run left in its file-backed recording (columns: run.json's list, time
+    first): every row whose time was written, but the last one, which the kill may have cut
+    short (rows are written time first)."""
     width = len(columns)
     raw = np.fromfile(path, dtype=STREAM_DTYPE)
-    rows = raw.size // width
+    table = raw[: raw.size // width * width].reshape(-1, width)
+    written = int(np.argmax(np.isnan(table[:, 0]))) if np.isnan(table[:, 0]).any() \
+        else table.shape[0]
+    rows = max(written - 1, 0)
     rec = Recording(list(columns[1:]), rows)
-    rec.data[:rows] = raw[: rows * width].reshape(rows, width)
+    rec.data[:rows] = table[:rows]
     rec.rows = rows
     return rec

@@ -12,12 +12,12 @@ against its FMUs before the first one runs; a run that fails, or is interrupted 
 SIGTERM), writes what it recorded until then, and run.json says why it ended; a failed variant
 does not stop the others. Metrics of a run that did not finish are null.
 
-Nor by a crash: when its stepping loop starts, a run writes run.json with ``"complete": false``
-and where its rows go (``recording_stream``: ``recording.stream.f64``, float64 rows of the
-listed columns), and appends the new rows there at least every :data:`STREAM_INTERVAL_S` of
-simulated time; a kill -9 leaves them (``cosim.recording.read_stream``). A run that ends in
-any other way writes recording.csv/.npz and run.json (``"complete": true``) and removes the
-stream.
+Nor by a crash: a run's recording lives in ``recording.stream.f64`` while it steps (a shared
+memory map: the loops write each row straight into the page cache), and when its stepping
+loop starts the run writes run.json with ``"complete": false`` and the file's columns
+(``recording_stream``); a kill -9 leaves every row written until then
+(``cosim.recording.read_stream``). A run that ends in any other way writes recording.csv/.npz
+and run.json (``"complete": true``) and removes the file.
 
 Signals: SIGINT and SIGTERM during a run are deferred (:class:`StopSignals`): noted by a
 handler that raises nothing (so that no FMU callback or C loop is cut in the middle), acted on
@@ -46,7 +46,7 @@ from .errors import ScenarioError
 from .master import Master, RunStats, SignalReader
 from .outputs import check_not_another_scenarios, check_out_dir
 from .provenance import provenance
-from .recording import STREAM_DTYPE, Recording, RecordingStream
+from .recording import STREAM_DTYPE, Recording
 from .scenario import BASE, ResolvedScenario, load_scenario, resolve
 
 
@@ -71,8 +71,9 @@ class RunInterrupted(KeyboardInterrupt):
         self.signum = signum
 
 
-#: the most simulated time between two appends of the recording's new rows to disk
-STREAM_INTERVAL_S = 0.1
+#: wall time between two looks at the deferred signals (and the bench's progress): a run
+#: stops this soon after Ctrl-C, and its chunks cost nothing measurable
+CHUNK_WALL_S = 0.05
 STREAM_FILE = "recording.stream.f64"
 
 
@@ -139,37 +140,38 @@ ChunkHook = Callable[[SignalReader, float], None]
 
 
 class _StreamingObserver:
-    """Between chunks: the recording's new rows to disk, the bench's hook, the deferred
-    signals; at the start: run.json with ``"complete": false``."""
+    """The recording in a file while the run steps; at the start: run.json with
+    ``"complete": false``; between chunks: the bench's hook, the deferred signals."""
 
-    chunk_s = STREAM_INTERVAL_S
+    chunk_wall_s = CHUNK_WALL_S
 
     def __init__(self, out_dir: Path, status: dict, signals: StopSignals,
                  on_chunk: ChunkHook | None):
         self.out_dir, self.status, self.signals = out_dir, status, signals
         self.on_chunk = on_chunk
-        self.stream: RecordingStream | None = None
+        self.recording_file = out_dir / STREAM_FILE
+        self.recording: Recording | None = None
         self.read: SignalReader | None = None
 
     def started(self, recording: Recording, read: SignalReader) -> None:
-        self.stream = RecordingStream(self.out_dir / STREAM_FILE, recording)
-        self.read = read
+        self.recording, self.read = recording, read
         _write_json(self.out_dir / "run.json", {
             **self.status, "complete": False,
             "recording_stream": {"file": STREAM_FILE, "dtype": STREAM_DTYPE,
-                                 "columns": self.stream.columns,
-                                 "interval_s": STREAM_INTERVAL_S}})
+                                 "columns": ["time", *recording.names],
+                                 "rows": int(recording.data.shape[0])}})
         self.signals.check()
 
     def after_chunk(self, k_done: int, t: float) -> None:
-        self.stream.flush()
         if self.on_chunk is not None:
             self.on_chunk(self.read, t)
         self.signals.check()
 
-    def close(self) -> None:
-        if self.stream is not None:
-            self.stream.close(remove=True)  # the final files hold every row now
+    def close(self, recording: Recording | None) -> None:
+        """The file removed once the final files hold its rows."""
+        if recording is not None:
+            recording.detach()
+        self.recording_file.unlink(missing_ok=True)  # a run that never reached its loop
 
 
 def default_out_dir(name: str, root: Path | None = None) -> Path:
@@ -214,6 +216,7 @@ def run_resolved(resolved: ResolvedScenario, out_dir: Path, sets: list[str] | No
         master = Master(resolved, progress=progress, observer=observer)
         # Ctrl-C, SIGTERM and FMU errors end the run inside Master.run, which closes its FMUs
         # and returns what it recorded
+        rec = None
         try:
             rec, stats = master.run()
             interrupted = stats.interrupted or sig.signum is not None
@@ -223,7 +226,7 @@ def run_resolved(resolved: ResolvedScenario, out_dir: Path, sets: list[str] | No
                                  compute_metrics(scenario.metrics, rec, finished), interrupted)
             _write(outcome, resolved, sets)
         finally:
-            observer.close()
+            observer.close(rec)
     if interrupted:
         raise RunInterrupted(outcome, sig.signum or signal.SIGINT)
     return outcome

@@ -28,7 +28,10 @@ ROOT = Path(__file__).resolve().parents[1]
 HIL = ROOT / "scenarios" / "hil" / "point_inspection.yaml"
 PAPER = ROOT / "scenarios" / "paper" / "point_inspection.yaml"
 VARIANT = "proposed_flow0.0"
-CHUNK = 0.1  # s of simulated time between two appends of the stream (cosim/runner.py)
+# how far the last row on disk may be from the fault: rows are on disk as they are written,
+# the HIL FMU's own step log is buffered (a few tens of ms), a signal is looked at between two
+# chunks of the loop (50 ms of wall time, = simulated time in SRT), and this machine stalls
+MARGIN = 0.25
 
 
 @pytest.fixture(scope="module")
@@ -125,9 +128,9 @@ def test_kill_9_of_the_master_leaves_every_sample_exact_on_disk(built, tmp_path)
     assert not (run_dir / "recording.npz").exists()
     rec = streamed(run_dir)
     assert_whole_grid(rec.time)
-    # the last row is within one chunk (and this machine's slack) of the fault, as the last
-    # step the FMU logged tells it (its log is buffered: it may be the one behind)
-    assert abs(last_step_t(run_dir) - rec.time[-1]) <= CHUNK + 0.15
+    # the last row is at the fault, as the last step the FMU logged tells it (its log is
+    # buffered: it may be the one behind)
+    assert abs(last_step_t(run_dir) - rec.time[-1]) <= MARGIN
     # (a stop time the scenario accepts: whole 10 ms steps of the flow, 2 s of metric window)
     ref = in_process(tmp_path, max(2.0, np.ceil(rec.time[-1] * 100 + 1) / 100))
     assert sorted(ref) == sorted(["time", *rec.names]) and ref["time"].size >= rec.rows
@@ -135,7 +138,7 @@ def test_kill_9_of_the_master_leaves_every_sample_exact_on_disk(built, tmp_path)
         assert np.array_equal(rec[name], ref[name][:rec.rows]), name
     # hil.json as it went: the HIL FMU's link counters from its outputs
     progress = report["progress"]
-    assert 0 < progress["sim_time_s"] <= rec.time[-1] + CHUNK
+    assert 0 < progress["sim_time_s"] <= rec.time[-1] + MARGIN
     assert progress["link"] == {"link_lost": 0, "link_late": 0, "link_duplicate": 0,
                                 "link_out_of_order": 0, "link_missed": 0}  # NRT: nothing lost
 
@@ -161,7 +164,7 @@ def test_a_signal_to_the_master_ends_the_run_cleanly(built, tmp_path, sig, code)
     rec = Recording.read_npz(run_dir / "recording.npz")
     assert_whole_grid(rec.time)
     assert t_signal <= rec.time[-1] == pytest.approx(info["sim_time_s"], abs=0.0015)
-    assert rec.time[-1] - t_signal <= CHUNK + 0.5  # the loop ends at the next chunk
+    assert rec.time[-1] - t_signal <= MARGIN + 0.25  # the loop ends at the next chunk
     assert not (run_dir / "recording.stream.f64").exists()
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) == {VARIANT} and all(v is None for v in metrics[VARIANT].values())
@@ -192,7 +195,7 @@ def test_the_emulator_ending_is_named_and_its_state_is_what_it_said(built, tmp_p
     # everything until the link was declared lost (50 ms without data) is written
     rec = Recording.read_npz(run_dir / "recording.npz")
     assert_whole_grid(rec.time)
-    assert t_fault <= rec.time[-1] <= t_fault + CHUNK + 0.5
+    assert t_fault <= rec.time[-1] <= t_fault + MARGIN + 0.25
     assert rec.time[-1] == pytest.approx(info["sim_time_s"], abs=0.0015)
 
 

@@ -1,7 +1,7 @@
-"""The recording streamed to disk while a run steps (cosim/recording.py, cosim/runner.py): the
-rows a kill -9 leaves are the rows the run had recorded, exactly, up to its last chunk; a run
-that ends in any other way writes its final files and removes the stream; SIGTERM and SIGINT
-of ``cosim run`` end the run between two chunks with 143 / 130 and its results written."""
+"""The recording on disk while a run steps (cosim/recording.py, cosim/runner.py): the rows a
+kill -9 leaves are the rows the run had recorded, exactly, up to the kill; a run that ends in
+any other way writes its final files and removes the file; SIGTERM and SIGINT of ``cosim run``
+end the run between two chunks with 143 / 130 and its results written."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.recording import Recording, RecordingStream, read_stream
-from cosim.runner import STREAM_FILE, STREAM_INTERVAL_S
+from cosim.recording import Recording, read_stream
+from cosim.runner import STREAM_FILE
 
 ROOT = Path(__file__).resolve().parents[1]
 # paced in real time, long enough to be killed in the middle; recorded every step
@@ -34,21 +34,22 @@ metrics:
 """
 
 
-def test_the_stream_holds_every_flushed_row_and_drops_a_torn_one(tmp_path):
-    rec = Recording(["a", "b"], 10)
-    stream = RecordingStream(tmp_path / "s.f64", rec)
-    for k in range(7):
+def test_a_file_backed_recording_leaves_its_rows_on_disk_and_a_torn_one_is_dropped(tmp_path):
+    path = tmp_path / "s.f64"
+    rec = Recording(["a", "b"], 10, backing=path)
+    columns = ["time", "a", "b"]
+    for k in range(7):  # as the loops write a row: its time first
         rec.data[k] = [k * 0.001, k, -k]
         rec.rows = k + 1
-        if k in (2, 6):
-            stream.flush()
-    stream.flush()  # nothing new: nothing written twice
-    stream.close()
-    with open(tmp_path / "s.f64", "ab") as f:  # a row cut short by a kill
-        f.write(np.float64(1.0).tobytes())
-    back = read_stream(tmp_path / "s.f64", stream.columns)
-    assert back.rows == 7 and back.names == ["a", "b"]
-    assert np.array_equal(back.data[:7], rec.data[:7])
+    # what another process (or this one after a kill) finds in the file, without a flush
+    back = read_stream(path, columns)
+    assert back.rows == 6 and back.names == ["a", "b"]  # the last one may be cut short
+    assert np.array_equal(back.data[:6], rec.data[:6])
+    rec.data[7, 0] = 0.007  # a kill after the time of row 7, before its values
+    assert np.array_equal(read_stream(path, columns).data[:7], rec.data[:7])
+    expected = rec.data[:7].copy()
+    rec.detach()
+    assert not path.exists() and np.array_equal(rec.data[:7], expected)
 
 
 def _paced_run(tmp_path: Path, out: Path) -> subprocess.Popen:
@@ -58,10 +59,18 @@ def _paced_run(tmp_path: Path, out: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for_rows(path: Path, rows: int, width: int, proc) -> None:
+def _wait_for_rows(out: Path, rows: int, proc) -> Recording:
+    """Until the run's file-backed recording holds `rows` rows; what it holds then."""
     deadline = time.monotonic() + 60
-    while not path.exists() or path.stat().st_size < rows * width * 8:
+    while True:
         assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+        try:
+            meta = json.loads((out / "run.json").read_text())["recording_stream"]
+            got = read_stream(out / meta["file"], meta["columns"])
+        except (OSError, KeyError, ValueError):
+            got = None
+        if got is not None and got.rows >= rows:
+            return got
         time.sleep(0.02)
 
 
@@ -70,18 +79,18 @@ def test_kill_9_of_cosim_run_leaves_the_rows_until_its_last_chunk(built_fmus, tm
     out = tmp_path / "o"
     proc = _paced_run(tmp_path, out)
     stream = out / STREAM_FILE
-    _wait_for_rows(stream, 1500, 3, proc)
+    seen = _wait_for_rows(out, 1500, proc)
     status = json.loads((out / "run.json").read_text())
     assert status["complete"] is False and status["scenario"] == "paced"
     meta = status["recording_stream"]
-    assert meta == {"file": STREAM_FILE, "dtype": "<f8", "interval_s": STREAM_INTERVAL_S,
+    assert meta == {"file": STREAM_FILE, "dtype": "<f8", "rows": 60002,
                     "columns": ["time", "plant.pos", "plant.vel"]}
     time.sleep(0.5)
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=30)
     got = read_stream(stream, meta["columns"])
     t_last = got.time[-1]
-    assert got.rows >= 2000
+    assert got.rows >= seen.rows + 400  # rows went on being written until the kill
     # rows every 1 ms from 0 (the grid t_k = k h), none missing, none twice
     assert np.array_equal(got.time, np.arange(got.rows) * 0.001)
     # exact: the same rows as the same scenario run to that time unpaced, bit for bit
@@ -105,7 +114,7 @@ def test_a_signal_ends_cosim_run_between_chunks_with_its_results(built_fmus, tmp
     built_fmus["msd_plant"]
     out = tmp_path / "o"
     proc = _paced_run(tmp_path, out)
-    _wait_for_rows(out / STREAM_FILE, 500, 3, proc)
+    _wait_for_rows(out, 500, proc)
     os.kill(proc.pid, sig)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == code, err
