@@ -137,6 +137,9 @@ class Direction:
     cut_at_ns: int | None = None
     last_forwarded_ns: int | None = None
     last_before_cut_ns: int | None = None
+    # the same of data PDUs alone: a slave's link watchdog counts from its last input data
+    last_data_forwarded_ns: int | None = None
+    last_data_before_cut_ns: int | None = None
     last_send_at: float = 0.0
     # data PDUs lost or cut since the last one forwarded: the receiver sees them as no
     # sequence gap (nothing came after them), so its gaps are lost + cut - these
@@ -159,7 +162,9 @@ class Direction:
                 "data_lost_after_last_forwarded": self.lost_at_the_end,
                 "first_data_ns": self.first_data_ns,
                 "cut_at_ns": self.cut_at_ns, "last_forwarded_ns": self.last_forwarded_ns,
-                "last_forwarded_before_cut_ns": self.last_before_cut_ns}
+                "last_forwarded_before_cut_ns": self.last_before_cut_ns,
+                "last_data_forwarded_ns": self.last_data_forwarded_ns,
+                "last_data_forwarded_before_cut_ns": self.last_data_before_cut_ns}
 
 
 def is_data(datagram: bytes) -> bool:
@@ -285,6 +290,7 @@ class Relay:
             if d.cut_at_ns is None:
                 d.cut_at_ns = now_ns
                 d.last_before_cut_ns = d.last_forwarded_ns
+                d.last_data_before_cut_ns = d.last_data_forwarded_ns
             d.count(kind, "cut")
             d.lost_at_the_end += kind == "data"
             return
@@ -324,6 +330,9 @@ class Relay:
         now = time.monotonic()
         while self.schedule and self.schedule[0][0] <= now:
             _, _, out, data, to, name = heapq.heappop(self.schedule)
+            # stamped before the send: a receiver of higher priority may take the datagram
+            # (and read its clock) before this process runs again
+            sent_ns = time.monotonic_ns()
             try:
                 out.sendto(data, to)
             except OSError:
@@ -331,9 +340,10 @@ class Relay:
             d = self.dirs[name]
             kind = kind_of(data)
             d.count(kind, "forwarded")
+            d.last_forwarded_ns = sent_ns
             if kind == "data":
                 d.lost_at_the_end = 0
-            d.last_forwarded_ns = time.monotonic_ns()
+                d.last_data_forwarded_ns = d.last_forwarded_ns
 
     def run(self, duration: float | None = None) -> None:
         sel = selectors.DefaultSelector()

@@ -161,7 +161,7 @@ def test_a_link_cut_stops_the_run_naming_the_component_and_time(built, tmp_path)
     # tick; 10 ms of margin for this shared machine), by its own log
     hold = report["safe_hold"]
     assert report["slave_state"] == "ERRORRESOLVED"
-    assert 0.050 <= hold["hold_after_last_input_s"] <= 0.060
+    assert 0.050 <= hold["hold_after_last_input_s"] <= 0.051 + 0.009
     assert hold["watchdog_fired_ns"] <= hold["safe_hold_ns"]
     if "brake" in {v.name for v in dcpx.read(run_dir / "slave.dcpx").by_causality("input")}:
         assert hold["held_inputs"] == {"brake": 1.0}

@@ -227,7 +227,9 @@ def _safe_hold(events, relay: dict | None) -> dict | None:
            "safe_hold_ns": hold[0] if hold else None,
            "held_inputs": {e[2]["name"]: float(e[2]["value"]) for e in events
                            if e[1] == "hold_applied"}}
-    last_in = ((relay or {}).get("up") or {}).get("last_forwarded_before_cut_ns")
+    # the last input data the slave got (its watchdog counts from it; probes do not reset it)
+    up = (relay or {}).get("up") or {}
+    last_in = up.get("last_data_forwarded_before_cut_ns") or up.get("last_forwarded_before_cut_ns")
     if last_in and hold:
         out["last_input_ns"] = last_in
         out["hold_after_last_input_s"] = (hold[0] - last_in) * 1e-9
