@@ -266,7 +266,7 @@ def _diagnosis(run_error: str | None, kids: Children, relay: dict | None) -> str
     if run_error is None:
         return None
     emu = kids.get("emulator")
-    how = emu.died() if emu is not None else None
+    how = emu.died() if emu is not None and emu.ready else None  # else its own line says why
     if how:
         ended = "died" if how.startswith("signal") else "exited"
         return f"the emulator (pid {emu.pid}) {ended}: {how} (the run stopped on it: {run_error})"

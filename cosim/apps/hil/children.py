@@ -41,6 +41,7 @@ class Child:
                                      text=True, preexec_fn=_die_with_parent, process_group=0)
         self.banner: list[str] = []
         self.died_with: int | None = None  # its return code, when it exited before stop()
+        self.ready = False  # it announced that it serves
 
     @property
     def pid(self) -> int:
@@ -55,6 +56,7 @@ class Child:
                 break
             self.banner.append(line.rstrip("\n"))
             if line.startswith("ready"):
+                self.ready = True
                 return line.strip()
         self.stop()  # the child's stderr is complete once it has exited
         raise CosimError(f"{self.name}: {self.reason() or 'did not start'}")
