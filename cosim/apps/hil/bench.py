@@ -298,6 +298,18 @@ def _start_children(kids: Children, hil: HilComponent, opts: BenchOptions, files
     return sets
 
 
+def _final_report(files: BenchFiles, context: dict, host: HostLoad, emulated: bool) -> dict:
+    """hil.json (``"complete": true``) and hil.png of a run that ended, however it ended."""
+    report = timing_report(files, context, host, emulated=emulated)
+    write_report(files, report)
+    try:
+        plot_timing(files, report)
+    except Exception as e:  # a figure must not hide the run's results
+        report["plot_error"] = str(e)
+        write_report(files, report)
+    return report
+
+
 def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOutcome:
     resolved = resolve(load_scenario(opts.scenario, variant=variant, sets=opts.sets))
     hil = hil_component(resolved)
@@ -348,19 +360,12 @@ def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOut
         finally:
             if signum is None and signals.signum is not None:  # came after the loop ended
                 signum = signals.signum
-            context["interrupted"] = signum is not None
+            context.update(interrupted=signum is not None, run_error=run_error,
+                           children={c.name: {"pid": c.pid, "died": c.died()}
+                                     for c in kids.started})
             if signum is not None and context["error"] is None:
                 context["error"] = "interrupted"
-            context["run_error"] = run_error
-            context["children"] = {c.name: {"pid": c.pid, "died": c.died()}
-                                   for c in kids.started}
-            report = timing_report(files, context, host, emulated=not opts.endpoint)
-            write_report(files, report)
-            try:
-                plot_timing(files, report)
-            except Exception as e:  # a figure must not hide the run's results
-                report["plot_error"] = str(e)
-                write_report(files, report)
+            report = _final_report(files, context, host, emulated=not opts.endpoint)
     outcome = BenchOutcome(variant, out_dir, run, report)
     if signum is not None:
         raise BenchInterrupted(outcome, signum)
