@@ -22,6 +22,7 @@ import argparse
 import logging
 import os
 import re
+import signal
 import sys
 from pathlib import Path
 
@@ -98,15 +99,17 @@ def _print_summary(outcomes) -> None:
 
 def _cmd_run(args) -> int:
     """Exit 0: every run finished; 1: some run failed (the others still ran); 2: a scenario
-    or --out problem, before anything ran; 130: Ctrl-C (the interrupted run is written)."""
+    or --out problem, before anything ran; 130: Ctrl-C, 143: SIGTERM (the interrupted run is
+    written)."""
     from .runner import RunInterrupted, run_file
 
+    signum = None
     try:
         outcomes = run_file(args.scenario, variant=args.variant, sets=args.set,
                             out_dir=Path(args.out) if args.out else None,
                             progress=not args.no_progress, force=args.force)
     except RunInterrupted as e:
-        outcomes = e.outcomes
+        outcomes, signum = e.outcomes, e.signum
     _print_summary(outcomes)
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
@@ -120,7 +123,7 @@ def _cmd_run(args) -> int:
         o = outcomes[-1]
         print(f"interrupted at t = {o.stats.sim_time_s:g} s; what was recorded is written to "
               f"{o.out_dir}", file=sys.stderr)
-        return 130
+        return 128 + int(signum or signal.SIGINT)
     return 1 if failed else 0
 
 
@@ -428,8 +431,8 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_hil_run(args) -> int:
-    from .apps.hil.bench import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY, BenchOptions,
-                                 run_bench)
+    from .apps.hil.bench import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY,
+                                 BenchInterrupted, BenchOptions, run_bench)
 
     if args.faults and (args.faults_up or args.faults_down):
         raise CosimError("--faults is both ways; with --faults-up/--faults-down give each way")
@@ -443,7 +446,11 @@ def _cmd_hil_run(args) -> int:
         master_rt_priority=DEFAULT_MASTER_RT_PRIORITY if args.master_rt_priority is None
         else args.master_rt_priority, spin_us=args.spin_us,
         mlock=not args.no_mlock, cpu=args.cpu, progress=not args.no_progress)
-    outcomes = run_bench(opts)
+    signum = None
+    try:
+        outcomes = run_bench(opts)
+    except BenchInterrupted as e:  # its results, and those before it, are written
+        outcomes, signum = e.outcomes, e.signum
     rows = [("variant", "RTT p99", "jitter p99", "lateness p99", "misses", "lost up/down",
              "metrics")]
     us = (lambda s: "-" if not s else f"{s['p99'] * 1e6:.0f} us")
@@ -458,6 +465,15 @@ def _cmd_hil_run(args) -> int:
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out} (hil.json, hil.png)")
+    for o in outcomes:
+        if o.report.get("host_warning"):
+            print(f"warning: {o.variant + ': ' if o.variant else ''}{o.report['host_warning']}",
+                  file=sys.stderr)
+    if signum is not None:
+        o = outcomes[-1]
+        print(f"interrupted at t = {o.report.get('sim_time_s') or 0:g} s; what was recorded is "
+              f"written to {o.out_dir}", file=sys.stderr)
+        return 128 + int(signum)
     failed = [o for o in outcomes if o.error]
     for o in failed:
         print(f"error: {o.error} (results so far in {o.out_dir})", file=sys.stderr)
@@ -722,9 +738,9 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:  # SIGINT, or SIGTERM deferred as one (cosim/runner.py)
         print("interrupted", file=sys.stderr)
-        return 130
+        return 128 + int(getattr(e, "signum", None) or signal.SIGINT)
     except BrokenPipeError:  # output piped into e.g. head, which has closed it
         sys.stderr.close()
         return 0

@@ -40,7 +40,11 @@ loop from event step to event step and fills RunStats. The other layers of a run
 * cosim/fmu_instance.py and cosim/lifecycle.py: each FMU instance and its place in the FMI 2.0
   state machine, which decides what is called on it after a failure; cosim/pool.py: instances
   kept for the next run (fmi2Reset instead of a new instantiation);
-* cosim/stop.py: conditions that end a run early.
+* cosim/stop.py: conditions that end a run early;
+* a chunk observer (``Master(observer=...)``, cosim/runner.py): it may give the recording a
+  file to live in (``recording_file``), is told the recording when the loop starts, and is
+  called between chunks of about ``observer.chunk_wall_s`` of wall time each (it may end the
+  run with KeyboardInterrupt, when a signal was deferred).
 
 How a run ends (``RunStats.ended_by``, ``error``):
 
@@ -72,6 +76,8 @@ import logging
 import time
 from dataclasses import dataclass, field, replace
 from functools import partial
+from pathlib import Path
+from typing import Callable, Protocol
 
 import numpy as np
 
@@ -87,8 +93,22 @@ from .schedule import Schedule, build_schedule, feedthrough_order, visiting_orde
 from .stepping import PythonLoop, StepFailed, Stepper
 from .stop import CHECK_STEPS, StopCondition, StopMonitor, as_condition
 
-__all__ = ["Master", "RunStats", "feedthrough_order"]
+__all__ = ["ChunkObserver", "Master", "RunStats", "feedthrough_order"]
 log = logging.getLogger("cosim.master")
+
+#: reads a signal of the running co-simulation by "component.variable" (None: not a signal)
+SignalReader = Callable[[str], "float | None"]
+
+
+class ChunkObserver(Protocol):
+    chunk_wall_s: float  # about this much wall time between two calls of after_chunk
+    recording_file: "Path | None"  # where the recording's rows go as they are written
+
+    def started(self, recording: Recording, read: SignalReader) -> None:
+        """The stepping loop is about to start (the FMUs are initialised)."""
+
+    def after_chunk(self, k_done: int, t: float) -> None:
+        """Base steps < k_done are done (t = k_done * base); may raise KeyboardInterrupt."""
 
 
 @dataclass
@@ -150,6 +170,16 @@ class _Run:
     loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
     monitor: StopMonitor | None
     k_done: int = 0  # base steps completed
+    chunk: int = 1  # base steps of the next chunk, with an observer (grows to its wall time)
+
+
+def _next_chunk(chunk: int, steps: int, seconds: float, target_s: float) -> int:
+    """The next chunk's steps so that it takes about target_s: at most 4 times the last (a
+    stall does not make the next chunk long), at least 1."""
+    if steps < chunk:  # cut short by an event: says nothing of the speed
+        return chunk
+    fit = steps * target_s / seconds if seconds > 0 else 4 * chunk
+    return max(1, min(4 * chunk, int(fit)))
 
 
 class Master:
@@ -167,8 +197,9 @@ class Master:
     def __init__(self, resolved: ResolvedScenario, progress: bool = False,
                  use_kernel: bool = True, execution: execution_mod.Execution | None = None,
                  stop_when: StopCondition | str | None = None,
-                 pool: InstancePool | None = None):
+                 pool: InstancePool | None = None, observer: ChunkObserver | None = None):
         self.resolved = resolved
+        self.observer = observer
         self.use_kernel = use_kernel  # the C loop (cosim/kernel.c); False: the Python loop
         self.order = visiting_order(resolved)  # refuses an algebraic loop here
         sc = resolved.scenario
@@ -233,7 +264,8 @@ class Master:
         discrete = np.zeros(schedule.n_discrete, dtype=np.int32)
         set_values = ValueSetter(dict(zip(self.order, instances)), schedule.mirrored, signals)
         events = EventQueue(resolved.events, schedule.base, set_values)
-        recorder = Recorder(resolved, schedule, instances, signals)
+        recorder = Recorder(resolved, schedule, instances, signals,
+                            self.observer.recording_file if self.observer else None)
         acc = [0] * len(instances)
         python_loop = PythonLoop(schedule, instances, signals, discrete, recorder.observe,
                                  recorder.every, acc)
@@ -256,6 +288,15 @@ class Master:
         return kernel.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
                            recorder.recording, acc)
 
+    @staticmethod
+    def _signal_reader(run: _Run) -> SignalReader:
+        slots, signals = run.schedule.signal_slots, run.signals
+
+        def read(name: str) -> float | None:
+            slot = slots.get(tuple(name.split(".", 1)))
+            return None if slot is None else float(signals[slot])
+        return read
+
     def _initialize(self, run: _Run) -> None:
         """Values set, initialization mode, outputs at t = 0 passed to the connected inputs."""
         stop = run.resolved.scenario.stop_time
@@ -275,14 +316,23 @@ class Master:
         """Base steps k0 .. k1-1: the loop runs from event step to event step (and, with a
         stop condition, at most CHECK_STEPS steps between checks)."""
         k = k0
+        obs = self.observer
         while k < k1:
             run.events.apply_due(k)
             stop = run.events.next_stop(k, k1)
             if run.monitor is not None:
                 stop = min(stop, k + CHECK_STEPS)
+            if obs is not None:
+                stop = min(stop, k + run.chunk)
+                t0 = time.perf_counter()
             run.loop.run(k, stop)
+            if obs is not None:
+                run.chunk = _next_chunk(run.chunk, stop - k, time.perf_counter() - t0,
+                                        obs.chunk_wall_s)
             run.k_done = k = stop
             self._check_stop(run)
+            if obs is not None:
+                obs.after_chunk(k, k * run.schedule.base)
 
     def _check_stop(self, run: _Run) -> None:
         """Raise _Ended at the first new recorded row where the stop condition holds."""
@@ -355,6 +405,8 @@ class Master:
                 self.used_kernel = run.loop is not run.python_loop
                 stats.loop = "C" if self.used_kernel else "python"
                 stepped = True
+                if self.observer is not None:
+                    self.observer.started(run.recorder.recording, self._signal_reader(run))
                 try:
                     self.execution.run(partial(self._advance, run), run.schedule.n_steps,
                                        run.schedule.base)
