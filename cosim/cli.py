@@ -445,7 +445,8 @@ def _cmd_hil_run(args) -> int:
         rt_priority=DEFAULT_RT_PRIORITY if args.rt_priority is None else args.rt_priority,
         master_rt_priority=DEFAULT_MASTER_RT_PRIORITY if args.master_rt_priority is None
         else args.master_rt_priority, spin_us=args.spin_us,
-        mlock=not args.no_mlock, cpu=args.cpu, progress=not args.no_progress)
+        mlock=not args.no_mlock, cpu=args.cpu, progress=not args.no_progress,
+        key_file=Path(args.key_file) if args.key_file else None)
     signum = None
     try:
         outcomes = run_bench(opts)
@@ -707,6 +708,9 @@ def make_parser() -> argparse.ArgumentParser:
                     "each tick, us")
     hr.add_argument("--cpu", type=int, help="pin the emulator to this CPU")
     hr.add_argument("--no-mlock", action="store_true", help="the emulator does not lock its memory")
+    hr.add_argument("--key-file", metavar="FILE", help="the authenticated mode (a MAC on every "
+                    "PDU, hardware/README.md): the key file, given to the emulator and the HIL "
+                    "FMU (dcp_key_file); a real slave needs the same key")
     hr.add_argument("--no-progress", action="store_true", help="no progress bar")
     hr.set_defaults(func=_cmd_hil_run)
     for name, module, text in (

@@ -87,6 +87,21 @@ def test_nrt_over_the_wire_equals_the_in_process_run_bit_for_bit(built, tmp_path
     assert (run_dir / "hil.png").stat().st_size > 0
 
 
+def test_the_authenticated_mode_runs_the_bench_bit_for_bit(built, tmp_path):
+    """--key-file: the emulator and the HIL FMU share the key, every PDU carries its MAC,
+    and the NRT run is still the in-process one."""
+    ref, _ = in_process(tmp_path, 2.5)
+    key = tmp_path / "link.key"
+    key.write_bytes(bytes(range(32)))
+    proc, run_dir, report = bench(tmp_path / "keyed", 2.5, "--mode", "NRT", "--key-file", key)
+    assert proc.returncode == 0, proc.stderr
+    rec = np.load(run_dir / "recording.npz")
+    assert all(np.array_equal(rec[k], ref[k]) for k in ref)
+    summary = json.loads((run_dir / "emulator.json").read_text())
+    assert summary["authenticated"] is True and report["emulator"]["authenticated"] is True
+    assert summary["counters"]["auth_rejected"] == 0 and summary["counters"]["auth_replayed"] == 0
+
+
 def test_srt_without_faults_is_within_tolerance_of_the_in_process_run(built, tmp_path):
     """Tolerance: the SRT run's inputs reach the slave one step late whenever the machine
     delays the master past a tick (counted as stale_input_ticks); the probe's contact is made

@@ -75,6 +75,7 @@ class BenchOptions:
     mlock: bool = True                # the emulator locks its memory
     cpu: int | None = None            # the emulator's CPU
     progress: bool = False
+    key_file: Path | None = None      # the authenticated mode's key, given to both sides
 
 
 @dataclass
@@ -188,7 +189,7 @@ def _start_emulator(kids: Children, hil: HilComponent, opts: BenchOptions, files
                             rt_priority=opts.rt_priority, mlock=opts.mlock, cpu=opts.cpu,
                             log=files.emulator_log,
                             timing=files.emulator_timing, summary=files.emulator,
-                            dcpx=files.out_dir / "slave.dcpx")
+                            dcpx=files.out_dir / "slave.dcpx", key_file=opts.key_file)
     try:
         workdir.mkdir(parents=True, exist_ok=True)
         config, desc = serve.prepare(so, workdir)   # checks the FMU and the options
@@ -295,6 +296,8 @@ def _start_children(kids: Children, hil: HilComponent, opts: BenchOptions, files
             f"{c}.dcp_log={_quoted(files.hil_prefix)}"]
     if reply_port:
         sets += [f"{c}.dcp_reply_host={_quoted(host)}", f"{c}.dcp_reply_port={reply_port}"]
+    if opts.key_file is not None:
+        sets.append(f"{c}.dcp_key_file={_quoted(str(Path(opts.key_file).resolve()))}")
     return sets
 
 
