@@ -84,7 +84,11 @@ def _print_table(rows) -> None:
               "that did not finish)")
 
 
-def _print_summary(outcomes) -> None:
+def _print_summary(outcomes, scenario=None) -> None:
+    """The metrics table; then, when the scenario says what its runs should give (expect:),
+    one verdict line per run, and what each column is (the metrics' descriptions)."""
+    from .expectations import judge, line
+
     rows = []
     for o in outcomes:
         label = o.variant or "-"
@@ -95,6 +99,23 @@ def _print_summary(outcomes) -> None:
     table = [header] + [[label, *[_fmt(m.get(k)) for k in names], _fmt(rt)]
                         for label, m, rt, _ in rows]
     _print_table(table)
+    if scenario is None:
+        return
+    if scenario.expect:
+        print("\nagainst the targets (the scenario's expect:):")
+        width = max(len(r[0]) for r in rows)
+        for o in outcomes:
+            text = line(judge(scenario, o.variant, o.metrics)) or "no target given"
+            if o.stats.error:
+                text = f"did not finish: {o.stats.error}"
+            print(f"  {(o.variant or '-'):<{width}}  {text}")
+    described = [(n, scenario.metrics[n]["description"]) for n in names
+                 if "description" in scenario.metrics.get(n, {})]
+    if described:
+        print("\ncolumns:")
+        width = max(len(n) for n, _ in described)
+        for n, d in described:
+            print(f"  {n:<{width}}  {d}")
 
 
 def _cmd_run(args) -> int:
@@ -110,7 +131,17 @@ def _cmd_run(args) -> int:
                             progress=not args.no_progress, force=args.force)
     except RunInterrupted as e:
         outcomes, signum = e.outcomes, e.signum
-    _print_summary(outcomes)
+    from .runner import base_twin
+    from .scenario import load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario, sets=args.set)
+    except CosimError:  # an SSP package read once already: the table alone
+        scenario = None
+    _print_summary(outcomes, scenario)
+    twin = None if args.variant or scenario is None else base_twin(args.scenario, args.set)
+    if twin:
+        print(f"(the scenario as written is variant {twin}: run once, not also as base)")
     out = outcomes[0].out_dir if len(outcomes) == 1 and not outcomes[0].variant \
         else outcomes[0].out_dir.parent
     print(f"results: {out}")

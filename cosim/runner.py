@@ -271,12 +271,35 @@ def _write(o: RunOutcome, resolved: ResolvedScenario, sets: list[str] | None) ->
 
 
 def variants_to_run(path, variant: str | None, sets: list[str] | None) -> list[str | None]:
-    """The variant given; else the scenario as written (``base``) and then every variant; a
-    file without variants is one run (None)."""
+    """The variant given; else the scenario as written (``base``, unless a variant is the same
+    system) and then every variant; a file without variants is one run (None)."""
     if variant:
         return [variant]
     scenario = load_scenario(path, sets=sets)
-    return [BASE, *scenario.variants] if scenario.variants else [None]
+    if not scenario.variants:
+        return [None]
+    # the scenario as written runs first, unless a variant is that very system (it would be
+    # the same run twice, a row of the table repeated)
+    base = _effective_values(scenario)
+    same = [v for v in scenario.variants
+            if _effective_values(load_scenario(path, variant=v, sets=sets)) == base]
+    return ([] if same else [BASE]) + list(scenario.variants)
+
+
+def base_twin(path, sets: list[str] | None) -> str | None:
+    """The variant that is the scenario as written, if one is (then ``base`` is not run)."""
+    scenario = load_scenario(path, sets=sets)
+    base = _effective_values(scenario)
+    return next((v for v in scenario.variants
+                 if _effective_values(load_scenario(path, variant=v, sets=sets)) == base), None)
+
+
+def _effective_values(sc) -> tuple:
+    """What decides a run of a parsed scenario: each component's values (the last wins) and
+    the time grid."""
+    comps = {n: {v.variable: repr(v.value) for v in c.values} for n, c in sc.components.items()}
+    return (sorted((n, sorted(d.items())) for n, d in comps.items()), sc.stop_time, sc.step,
+            sc.algorithm)
 
 
 def resolve_all(path, names: list[str | None], sets: list[str] | None) -> list[ResolvedScenario]:

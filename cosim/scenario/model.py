@@ -104,6 +104,8 @@ class Scenario:
     record_variables: list[tuple[str, SourcePos]] = field(default_factory=list)  # "c.v", "c.*"
     metrics: dict[str, dict] = field(default_factory=dict)  # name -> {type: ..., ...}
     metrics_pos: dict[str, SourcePos] = field(default_factory=dict)
+    # what each variant should give: [{variants: [globs], check: expr, paper, known, pos}]
+    expect: list[dict] = field(default_factory=list)
     # name -> overrides, in the loader's own form; only the loader applies them
     # (for YAML: parse.apply_variant)
     variants: dict[str, dict] = field(default_factory=dict)

@@ -46,7 +46,8 @@ from .problems import Problems, number, suggest
 from .yamlpos import PosDict, PosList
 
 TOP_KEYS = {"name", "description", "stop_time", "step", "algorithm", "realtime", "components",
-            "connections", "events", "record", "metrics", "variants"}
+            "connections", "events", "record", "metrics", "variants", "expect"}
+EXPECT_KEYS = {"variants", "check", "paper", "known"}
 COMPONENT_KEYS = {"fmu", "step", "parameters", "parameters_file", "logging"}
 RECORD_KEYS = {"interval", "variables"}
 EVENT_KEYS = {"at", "set"}
@@ -116,6 +117,7 @@ def load_scenario(path, variant: str | None = None, sets: list[str] | None = Non
     events = _parse_events(doc, p)
     rec_interval, rec_vars = _parse_record(doc, p)
     metrics, metrics_pos = _parse_metrics(doc, p)
+    expect = _parse_expect(doc, p)
     variants = doc.get("variants", PosDict())
     if not isinstance(variants, PosDict):
         p.add(doc.pos_of("variants"), "variants: expected a mapping of name -> overrides")
@@ -136,7 +138,7 @@ def load_scenario(path, variant: str | None = None, sets: list[str] | None = Non
                         description=description, algorithm=algorithm, realtime=realtime,
                         connections=connections, events=events, record_interval=rec_interval,
                         record_variables=rec_vars, metrics=metrics, metrics_pos=metrics_pos,
-                        variants=dict(variants), pos=positions, files=files)
+                        expect=expect, variants=dict(variants), pos=positions, files=files)
     if variant is not None:
         apply_variant(scenario, variant)
     if sets:
@@ -274,6 +276,34 @@ def _parse_record(doc, p: Problems):
             continue
         out.append((v, variables.pos_of(i)))
     return interval, out
+
+
+def _parse_expect(doc, p: Problems) -> list[dict]:
+    """``expect:``: per variant (glob patterns), a check over its metrics that a good run
+    passes, the paper's number it stands for and, if it is a known finding of this model, why
+    it fails (``cosim run`` prints a verdict line per variant)."""
+    items = doc.get("expect", PosList())
+    if not isinstance(items, PosList):
+        p.add(doc.pos_of("expect"), "expect: expected a list of {variants, check, paper, known}")
+        return []
+    out = []
+    for i, body in enumerate(items):
+        where = f"expect[{i + 1}]"
+        if not isinstance(body, PosDict) or not isinstance(body.get("check"), str):
+            p.add(items.pos_of(i), f"{where}: expected a mapping with 'check' (an expression "
+                                   "over the metrics, e.g. settle_time_s <= 4.0)")
+            continue
+        _check_keys(body, EXPECT_KEYS, where, p)
+        pats = body.get("variants", "*")
+        pats = [pats] if isinstance(pats, str) else pats
+        if not isinstance(pats, list) or not all(isinstance(x, str) for x in pats):
+            p.add(body.pos_of("variants"), f"{where}.variants: expected a glob or a list of them")
+            continue
+        out.append({"variants": list(pats), "check": body["check"],
+                    "paper": str(body["paper"]) if "paper" in body else None,
+                    "known": str(body["known"]) if "known" in body else None,
+                    "pos": body.pos_of("check")})
+    return out
 
 
 def _parse_metrics(doc, p: Problems):

@@ -103,28 +103,48 @@ metrics:
   # the normal force of the pipe on the probe, as it is (true) and as a 200 Hz F/T sensor
   # behind a 50 Hz anti-aliasing low-pass reports it
   peak_force_true_N: {type: max_abs, signal: plant.contact_normal_force,
-                      description: "largest contact force, N (paper: 23.9 N proposed, 34.7 N traditional)"}
+                      description: "largest true contact force, N (paper: 23.9 N proposed, 34.7 N traditional)"}
   peak_force_sensor200Hz_N: {type: max_abs, signal: plant.contact_normal_force,
                              sensor_rate_hz: 200.0,
-                             description: "the same as the 200 Hz F/T sensor reports it, N"}
+                             description: "largest contact force as the 200 Hz F/T sensor reports it, N"}
   settle_time_true_s: {type: contact_settle_time, signal: plant.contact_normal_force,
                        contact: plant.in_contact, target: 10.0, band: 1.0,
-                       description: "from the first touch until the force stays within 10 +- 1 N, s (target <= 4)"}
+                       description: "from the first touch until the true force stays within 10 +- 1 N, s (target <= 4)"}
   settle_time_sensor200Hz_s: {type: contact_settle_time, signal: plant.contact_normal_force,
                               contact: plant.in_contact, target: 10.0, band: 1.0,
-                              sensor_rate_hz: 200.0, description: "the same on the sensor, s"}
+                              sensor_rate_hz: 200.0, description: "settle time on the 200 Hz sensor, s"}
   steady_error_true_N: {type: rms_error, signal: plant.contact_normal_force, reference: 10.0,
-                        last: 2.0, description: "RMS force error over the last 2 s, N (target <= 0.5 at 0 m/s, <= 1 at 1 m/s)"}
+                        last: 2.0, description: "true RMS force error over the last 2 s, N (target <= 0.5 at 0 m/s, <= 1 at 1 m/s)"}
   steady_error_sensor200Hz_N: {type: rms_error, signal: plant.contact_normal_force,
                                reference: 10.0, last: 2.0, sensor_rate_hz: 200.0,
-                               description: "the same on the sensor, N"}
+                               description: "steady RMS error on the 200 Hz sensor, N"}
   contact_losses: {type: falls, signal: plant.in_contact,  # at 1 ms
                    description: "times the probe left the pipe after the first touch, at 1 ms (target <= 2 at 0 m/s)"}
   # the losses an operator sees: the 200 Hz sensor's normal force falling to 1 N (a tenth of
   # F_d; assumed) or below; dips of a few ms, which the 1 ms count above takes in, it smooths away
   contact_losses_sensor200Hz: {type: falls, signal: plant.contact_normal_force, threshold: 1.0,
                                sensor_rate_hz: 200.0,
-                               description: "times the sensor's force fell to 1 N or below"}
+                               description: "times the 200 Hz sensor's force fell to 1 N or below"}
+# what each variant should give (the paper's Sec. V-D; the targets and their causes where this
+# model misses one: docs/paper/contact.md, "Why"); `cosim run` prints a verdict line per variant
+expect:
+  - {variants: [proposed_flow0.0], check: settle_time_sensor200Hz_s <= 4.0,
+     paper: "the proposed law converges to 10 N within about 4 s"}
+  - {variants: [proposed_flow0.5, proposed_flow1.0], check: settle_time_sensor200Hz_s <= 4.0,
+     paper: "within about 4 s",
+     known: "the probe's vortex shedding shakes the force by about 1 N"}
+  - {variants: [proposed_flow0.0], check: steady_error_sensor200Hz_N <= 0.5}
+  - {variants: [proposed_flow0.5, proposed_flow1.0], check: steady_error_sensor200Hz_N <= 1.0}
+  - {variants: ["proposed*"], check: peak_force_sensor200Hz_N <= 23.9,
+     paper: "peak 23.9 N (proposed law; 34.7 N traditional)"}
+  - {variants: ["*flow0.0"], check: contact_losses <= 2 and contact_losses_sensor200Hz <= 2,
+     paper: "contact kept"}
+  - {variants: ["*flow0.5", "*flow1.0"], check: contact_losses <= 5 and contact_losses_sensor200Hz <= 5,
+     paper: "contact kept"}
+  - {variants: ["*explicit*"], check: settle_time_sensor200Hz_s <= 4.0,
+     known: "the printed super-twisting's sampled sign chatters (docs/controllers_inner.md)"}
+  - {variants: ["paper_gains_*"], check: peak_force_sensor200Hz_N <= 23.9,
+     known: "with the paper's gains in SI the force loop is unstable against the pipe"}
 variants:
   traditional_flow0.0: {adm.law: traditional, flow.mean_speed: 0.0}
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}

@@ -107,12 +107,24 @@ metrics:
                              sensor_rate_hz: 200.0}
   path_rmse_mm: {type: rmse_vector, signals: ["plant.p_ee_B[1]", "plant.p_ee_B[2]", "plant.p_ee_B[3]"],
                  references: ["task.p_d_B[1]", "task.p_d_B[2]", "task.p_d_B[3]"],
-                 from: 10.5, to: 28.0, scale: 1000.0}
-  contact_losses: {type: falls, signal: plant.in_contact}  # at 1 ms
+                 from: 10.5, to: 28.0, scale: 1000.0,
+                 description: "RMS distance of the tip from the planned path, mm (target <= 1)"}
+  contact_losses: {type: falls, signal: plant.in_contact,  # at 1 ms
+                   description: "times the probe left the pipe after the first touch, at 1 ms"}
   # the losses an operator sees: the 200 Hz sensor's normal force falling to 1 N (a tenth of
   # F_d; assumed) or below; dips of a few ms, which the 1 ms count above takes in, it smooths away
   contact_losses_sensor200Hz: {type: falls, signal: plant.contact_normal_force, threshold: 1.0,
-                               sensor_rate_hz: 200.0}
+                               sensor_rate_hz: 200.0,
+                               description: "times the 200 Hz sensor's force fell to 1 N or below"}
+# what each variant should give (Sec. V-D, Figs. 14-15; docs/paper/contact.md); `cosim run`
+# prints a verdict line per variant
+expect:
+  - {variants: ["proposed*"], check: contact_losses <= 10 and contact_losses_sensor200Hz <= 10,
+     paper: "contact kept along the whole path",
+     known: "the probe chatters while sliding: the arm's super-twisting on late joint readings"}
+  - {variants: ["proposed*"], check: path_rmse_mm <= 1.0, paper: "the path followed within 1 mm"}
+  - {variants: ["paper_gains_*"], check: contact_losses <= 10,
+     known: "with the paper's gains in SI the force loop is unstable against the pipe"}
 variants:
   proposed_flow0.0: {adm.law: variable, flow.mean_speed: 0.0}
   proposed_flow0.5: {adm.law: variable, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025, flow.integral_length_scale: 0.25}
