@@ -4,7 +4,6 @@ that is the scenario as written is not run twice."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
