@@ -16,6 +16,7 @@ Pacing is a strategy object, so that the HIL bench can pace from its own clock:
 
 from __future__ import annotations
 
+import sys
 import time
 from typing import Callable, Protocol
 
@@ -63,28 +64,48 @@ class WallClockPacing:
 
 
 class ProgressBar:
-    """A tqdm bar of base steps, shown after 2 s; moves about 200 times over a run."""
+    """Progress of a run in base steps: a tqdm bar on a terminal (shown after 2 s, moving about
+    200 times over a run); when stderr is a pipe or a file, a plain line every
+    ``LINE_EVERY_S`` of wall time instead (a bar's carriage returns would show nothing until the
+    run ends)."""
+
+    LINE_EVERY_S = 5.0
 
     def __init__(self, desc: str = ""):
         self.desc = desc
         self.bar = None
+        self._lines = None  # [n_steps, done, t0, next line at] without a terminal
 
     def chunk(self, n_steps: int) -> int:
         return max(1, n_steps // 200)
 
     def open(self, n_steps: int) -> None:
+        if not sys.stderr.isatty():
+            now = time.perf_counter()
+            self._lines = [n_steps, 0, now, now + self.LINE_EVERY_S]
+            return
         from tqdm import tqdm
 
         self.bar = tqdm(total=n_steps, unit="step", delay=2.0, leave=False, mininterval=0.5,
                         desc=self.desc)
 
     def update(self, n: int) -> None:
-        self.bar.update(n)
+        if self._lines is None:
+            self.bar.update(n)
+            return
+        st = self._lines
+        st[1] += n
+        now = time.perf_counter()
+        if now >= st[3]:
+            st[3] = now + self.LINE_EVERY_S
+            print(f"{self.desc}: {100.0 * st[1] / max(st[0], 1):.0f} % of the steps, "
+                  f"{now - st[2]:.0f} s", file=sys.stderr, flush=True)
 
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+        self._lines = None
 
 
 class Execution:

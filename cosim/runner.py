@@ -33,6 +33,7 @@ import json
 import os
 import platform
 import signal
+import sys
 import threading
 import warnings
 from dataclasses import dataclass
@@ -337,6 +338,11 @@ def run_file(path, variant: str | None = None, sets: list[str] | None = None,
     def keep(o: RunOutcome) -> None:
         nonlocal metrics_doc
         outcomes.append(o)
+        if progress and not single and not sys.stderr.isatty():  # a pipe: a line per run
+            rt = o.stats.as_dict()["real_time_factor"]
+            print(f"{o.variant or BASE}: {'failed' if o.stats.error else 'done'} "
+                  f"({len(outcomes)} of {len(names)}" + (f", {rt:.0f}x real time)" if rt else ")"),
+                  file=sys.stderr, flush=True)
         metrics_doc = o.metrics if single else {**metrics_doc, o.variant or BASE: o.metrics}
         _write_metrics(out_dir, metrics_doc)
 

@@ -4,6 +4,7 @@ that is the scenario as written is not run twice."""
 
 from __future__ import annotations
 
+from pathlib import Path
 
 import pytest
 
@@ -66,3 +67,18 @@ def test_a_bad_expectation_is_a_scenario_error_at_its_place(built_fmus, tmp_path
         resolve(load_scenario(path))
     assert any(message in p and p.startswith(str(path) + ":") for p in e.value.problems), \
         e.value.problems
+
+
+def test_a_piped_run_says_each_run_as_it_ends(built_fmus, tmp_path):
+    import subprocess
+    import sys
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    path = write_scenario(tmp_path, SCENARIO)
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(path), "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, timeout=120,
+                          cwd=Path(__file__).resolve().parents[1])
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if " of 2" in ln]
+    assert [ln.split(":")[0] for ln in lines] == ["same", "soft"], proc.stderr
+    assert all("real time" in ln for ln in lines)
