@@ -3,9 +3,10 @@
 
     import cosim
     res = cosim.simulate("scenarios/examples/msd_pid.yaml", variant="soft",
-                         sets={"ctrl.kp": 300.0})
+                         set={"ctrl.kp": 300.0})
     res["plant.pos"], res.time, res.metrics["settle_time_2mm_s"]
     arr = res.as_structured()            # numpy structured array: arr["time"], arr["plant.pos"]
+    df = res.to_pandas()                 # with pandas installed: one column per signal
 
     table = cosim.load_study("results/msd_pid-sweep-1a2b3c4d5e")
     table.column("ctrl.kp"), table.column("settle_time_2mm_s")   # numpy arrays
@@ -55,6 +56,15 @@ class SimulationResult:
     def names(self) -> list[str]:
         return list(self.signals)
 
+    def to_pandas(self):
+        """The recording as a pandas DataFrame indexed by time (s); needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("SimulationResult.to_pandas needs pandas (pip install pandas); "
+                              ".as_structured() gives a numpy array without it") from None
+        return pd.DataFrame(self.signals, index=pd.Index(self.time, name="time"))
+
     def as_structured(self) -> np.ndarray:
         """A numpy structured array with a ``time`` field and one field per signal (the layout
         of ``fmpy.simulate_fmu``'s result)."""
@@ -77,11 +87,14 @@ def _as_sets(sets) -> list[str]:
     return [str(s) for s in sets]
 
 
-def simulate(scenario, variant: str | None = None, sets=None,
-             stop_time: float | None = None) -> SimulationResult:
+def simulate(scenario, variant: str | None = None, set=None, stop_time: float | None = None,
+             sets=None) -> SimulationResult:
     """Run ``scenario`` (a scenario YAML or an .ssp package) once and return its recording and
-    metrics. ``sets``: values to override, ``{"comp.var": value}`` or ``["comp.var=value"]``
-    (as ``--set``); ``stop_time``: s, instead of the scenario's."""
+    metrics. ``set``: values to override, ``{"comp.var": value}`` or ``["comp.var=value"]``
+    (as ``--set``; ``sets`` is the same); ``stop_time``: s, instead of the scenario's."""
+    if set is not None and sets is not None:
+        raise TypeError("simulate: give set= or sets=, not both")
+    sets = set if set is not None else sets
     from .master import Master
     from .runner import compute_metrics
     from .scenario import load_scenario, resolve

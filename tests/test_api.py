@@ -19,7 +19,7 @@ EXAMPLE = ROOT / "scenarios/examples/msd_pid.yaml"
 
 def test_simulate_returns_what_cosim_run_writes(built_fmus, tmp_path):
     built_fmus["msd_plant"], built_fmus["pid"]
-    res = cosim.simulate(EXAMPLE, variant="soft", sets={"ctrl.kp": 300.0})
+    res = cosim.simulate(EXAMPLE, variant="soft", set={"ctrl.kp": 300.0})
     assert main(["run", str(EXAMPLE), "--variant", "soft", "--set", "ctrl.kp=300.0",
                  "--out", str(tmp_path), "--no-progress"]) == 0
     with np.load(tmp_path / "soft" / "recording.npz") as z:
