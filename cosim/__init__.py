@@ -4,6 +4,14 @@ From Python: :func:`simulate` runs a scenario and returns its recording as array
 ``fmpy.simulate_fmu``), :func:`load_study` reads a sweep's or tuning's runs as a table
 (``cosim/api.py``)."""
 
-from .api import SimulationResult, StudyTable, load_study, simulate
+import ctypes.util as _ctypes_util
+import os as _os
+
+# MuJoCo picks its OpenGL platform when it is first imported: offscreen EGL (cosim replay, the
+# report's stills) where the library exists, unless the user chose one
+if "MUJOCO_GL" not in _os.environ and _ctypes_util.find_library("EGL"):
+    _os.environ["MUJOCO_GL"] = "egl"
+
+from .api import SimulationResult, StudyTable, load_study, simulate  # noqa: E402
 
 __all__ = ["SimulationResult", "StudyTable", "load_study", "simulate"]

@@ -47,7 +47,37 @@ def test_the_still_shows_the_touch_and_the_peak_of_the_recorded_force(touch_run)
     assert np.mean(np.any(start != pressing, axis=2)) > 0.01  # the arm moved between them
 
 
-def test_cosim_view_writes_the_still_and_the_gif(touch_run):
+def test_the_probe_is_drawn_where_the_recording_says_and_the_force_as_an_arrow(touch_run):
+    """The recorded tip position (plant.p_ee_B, m in {B}), projected through the renderer's
+    camera, falls on pixels of the probe's tip geom; at the touch the pipe's force is drawn."""
+    from cosim.apps.replay.render import ARROW_RGBA, ArmRenderer, load_run
+
+    run = load_run(touch_run)
+    with np.load(touch_run / "recording.npz") as z:
+        tip = np.stack([z[f"plant.p_ee_B[{i}]"] for i in (1, 2, 3)], axis=1)
+    touch = int(np.argmax(run.force > 1.0))
+    r = ArmRenderer(run)
+    try:
+        probe = r.geom_id("probe_tip")
+        for i in (0, touch):
+            ids = r.segmentation(run.q[i])
+            u, v = r.project(tip[i])
+            rows, cols = np.nonzero(ids == probe)
+            assert rows.size > 0, "the probe's tip is not in the picture"
+            # the tip point lies on the tip sphere's pixels (r = 15 mm: a few pixels here)
+            nearest = np.min(np.hypot(cols - u, rows - v))
+            assert nearest <= 2.0, (i, u, v, nearest)
+        with_force = r.frame(run.q[touch], run.force_vector[touch])
+        without = r.frame(run.q[touch])
+    finally:
+        r.close()
+    px = with_force.astype(int)
+    reddish = (px[:, :, 0] > px[:, :, 1] + 40) & (px[:, :, 0] > px[:, :, 2] + 40)  # ARROW_RGBA, shaded
+    arrow = reddish & np.any(with_force != without, axis=2)
+    assert ARROW_RGBA[0] > 0.9 and arrow.sum() > 20  # the arrow's pixels, only with the force
+
+
+def test_cosim_replay_writes_the_still_and_the_gif(touch_run):
     from PIL import Image
 
     assert main(["replay", str(touch_run)]) == 0
