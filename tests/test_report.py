@@ -110,11 +110,13 @@ def test_missing_and_broken_scenarios_are_reported_not_run(small_report):
 @pytest.mark.slow  # the small report: 4 co-simulations
 def test_figures_are_pngs_and_missing_ones_are_noted(small_report):
     rep, out = small_report
-    for name in ("fig12_point_force.png", "fig13_velocity_adaptive.png"):
+    for name in ("fig12_point_force.png", "fig13_velocity_adaptive.png",
+                 "still_point_inspection.png"):  # the last: the arm of proposed_flow0.0
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
         assert rep.figures[name] == out / name
-    for name in ("fig8_9_force_estimation.png", "fig10_tracking.png", "fig14_path.png"):
+    for name in ("fig8_9_force_estimation.png", "fig10_tracking.png", "fig14_path.png",
+                 "still_path_inspection.png"):
         assert rep.figures[name] is None and not (out / name).exists()
     assert "fig14: path_inspection not run" in rep.paper_md.read_text()
 

@@ -27,7 +27,10 @@ import numpy as np  # noqa: E402
 from .reference import F_D_N, PAPER_POINT  # noqa: E402
 
 FIGURES = ("fig8_9_force_estimation.png", "fig10_tracking.png", "fig12_point_force.png",
-           "fig13_velocity_adaptive.png", "fig14_path.png", "fig15_path_force.png")
+           "fig13_velocity_adaptive.png", "fig14_path.png", "fig15_path_force.png",
+           "still_point_inspection.png", "still_path_inspection.png")
+#: the run each still of the arm shows (cosim replay's sheet: start, touch, peak force, end)
+STILL_VARIANT = "proposed_flow0.0"
 
 FLOW_COLOURS = {0.0: "tab:blue", 0.5: "tab:orange", 1.0: "tab:red"}
 CONTROLLER_STYLE = {"ctc": ("CTC", "tab:red"), "ctc_usde": ("CTC-USDE", "tab:orange"),
@@ -512,6 +515,18 @@ def fig_path_force(sr, path: Path, notes: list[str]):
 # ----------------------------------------------------------------- all
 
 
+def still_of_arm(sr, path: Path, notes: list[str]) -> Path | None:
+    """The arm of the contact experiment's proposed_flow0.0 run, drawn by MuJoCo (cosim
+    replay's still)."""
+    from ..replay.render import load_run, still
+
+    vr = sr.variants.get(STILL_VARIANT) if sr is not None else None
+    if vr is None or vr.error:
+        notes.append(f"{path.name}: no finished {STILL_VARIANT} run to draw")
+        return None
+    return still(load_run(vr.out_dir), path)
+
+
 def draw_all(results: dict, out_dir: Path) -> tuple[dict[str, Path | None], list[str]]:
     """Draw every figure into out_dir; a stale figure from an earlier report is removed first."""
     out_dir = Path(out_dir)
@@ -522,7 +537,8 @@ def draw_all(results: dict, out_dir: Path) -> tuple[dict[str, Path | None], list
     plan = ((FIGURES[0], fig_force_estimation, results.get("force_estimation")),
             (FIGURES[1], fig_tracking, results.get("tracking")),
             (FIGURES[2], fig_point_force, pi), (FIGURES[3], fig_velocity_adaptive, pi),
-            (FIGURES[4], fig_path, pa), (FIGURES[5], fig_path_force, pa))
+            (FIGURES[4], fig_path, pa), (FIGURES[5], fig_path_force, pa),
+            (FIGURES[6], still_of_arm, pi), (FIGURES[7], still_of_arm, pa))
     figures = {}
     for name, fn, sr in plan:
         try:
