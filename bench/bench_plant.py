@@ -2,7 +2,7 @@
 the realistic preset (every realism term on).
 
 Calls the FMU through fmpy's raw ctypes functions (fmi2SetReal / fmi2DoStep / fmi2GetReal),
-i.e. the cost a lean master pays, and prints medians over repeats.  Target (issue 3):
+i.e. the cost a lean master pays, and prints medians over repeats.  Target:
 <= 25 ms per simulated second (>= 40x real time).
 
     python bench/bench_plant.py [--seconds 2] [--repeats 5] [--preset ideal realistic]

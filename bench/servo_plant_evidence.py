@@ -1,4 +1,4 @@
-"""Every number of issue 17's acceptance on the realistic plant with its servo drives: free space
+"""Every number of the servo-drive plant's acceptance: free space
 before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1 m/s), the same
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
@@ -42,7 +42,7 @@ THICKNESS = ROOT / "scenarios/paper/thickness.yaml"
 FLOWS = ("0.0", "0.5", "1.0")
 EXTRA = ["pos.tau", "plant.tau_motor", "plant.tau_joint", "plant.p_ee_true_B", "task.p_d_B",
          "adm.retract", "plant.in_contact", "task.phase"]
-#: issue 17, "Done when"
+#: the servo-drive plant's acceptance targets
 TARGET = {"vibration_um": 20.0, "torque_std_Nm": 5.0, "losses": {"0.0": 2, "0.5": 5, "1.0": 5},
           "peak_N": 23.9, "settle_s": 4.0, "steady_N": {"0.0": 0.5, "0.5": 1.0, "1.0": 1.0},
           "peak_ratio": 1.2, "fig12_losses": 5, "path_losses": 10, "path_rms_N": 5.0,

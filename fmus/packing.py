@@ -21,8 +21,8 @@ CC = os.environ.get("CC", "cc")
 # -O2 and no host-specific flag (-march=native would make an FMU that only runs on CPUs like the
 # build machine's). -fno-math-errno: nothing reads errno, and without it the compiler may merge
 # sin(x), cos(x) into one sincos(x) and inline sqrt; the results are the same bits. Not
-# -ffast-math: it reorders floating-point sums, which changes trajectories (issue 13: the point
-# inspection's settle time went from 0.64 to 5.33 s).
+# -ffast-math: it reorders floating-point sums, which changes trajectories (docs/speed.md: the
+# point inspection's settle time went from 0.64 to 5.33 s).
 CFLAGS = ["-O2", "-fno-math-errno", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden",
           "-Wall", "-Wno-unused-function", "-Wno-unused-variable", "-Wno-unused-but-set-variable"]
 

@@ -1,4 +1,4 @@
-"""Commands that fail early and lose nothing (issue 9): each bad command line gives one line,
+"""Commands that fail early and lose nothing: each bad command line gives one line,
 its exit code, no traceback, and keeps the files there are; a failed or interrupted run keeps
 what it recorded; run.json says how the run was made. ``python3 -m cosim`` in a subprocess,
 as a user runs it."""

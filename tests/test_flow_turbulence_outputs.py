@@ -1,4 +1,4 @@
-"""The flow FMU's report of its turbulence to the plant (issue 10): the turbulent part of
+"""The flow FMU's report of its turbulence to the realistic plant: the turbulent part of
 v_current_B alone, its standard deviation now, its correlation time and length scale."""
 
 from __future__ import annotations

@@ -128,7 +128,7 @@ def test_algebraic_loop_is_reported_with_its_variables(built_fmus, tmp_path):
     connections: [a.y -> b.u, b.y -> a.u]
     """
     path = write_scenario(tmp_path, text)
-    # a scenario error since issue 9: refused by resolution, at a connection on the cycle
+    # a scenario error (a check at validation): refused by resolution, at a connection on the cycle
     with pytest.raises(ScenarioError) as e:
         resolve(load_scenario(path))
     msg = str(e.value)

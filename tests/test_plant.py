@@ -1,4 +1,4 @@
-"""plant.fmu: the MuJoCo underwater manipulator (issue 3).
+"""plant.fmu: the MuJoCo underwater manipulator.
 
 The expectations are computed independently in Python from the MJCF (fmus.plant.model + mujoco):
 eq. (5) of the paper for the static F/T reading, 1/2 rho Cd A v^2 for the drag, F / k for the

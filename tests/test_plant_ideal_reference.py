@@ -1,4 +1,4 @@
-"""The `ideal` plant is today's plant, bit for bit (issue 10).
+"""The `ideal` plant is the plant as it was before the realistic preset, bit for bit.
 
 tests/data/plant_ideal_reference.npz holds the inputs the plant received in the first 8 s of the
 paper's point inspection (proposed law, 0.5 m/s; approach, impact, 3 s of force control) and the
@@ -58,7 +58,8 @@ TORQUE_SOURCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
 
 def test_torque_source_preset_is_the_realistic_plant_before_the_servo_drives(built_fmus):
     """preset torque_source replays the realistic plant of commit b5f6368 (drives as torque
-    sources, issue 17) bit for bit: tests/data/make_plant_torque_source_reference.py."""
+    sources, before the servo drives) bit for bit:
+    tests/data/make_plant_torque_source_reference.py."""
     from data.make_plant_torque_source_reference import OUTPUTS
     from data.make_plant_ideal_reference import replay_outputs
 

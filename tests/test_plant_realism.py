@@ -1,4 +1,4 @@
-"""plant.fmu's realistic preset (issue 10): each realism term, alone, changes what it should and
+"""plant.fmu's realistic preset: each realism term, alone, changes what it should and
 nothing else; with every term off the realistic preset is the ideal plant. Expectations are
 computed independently: from the ideal plant's own trajectory (what a sensor, a delay or an
 encoder does to it), from MuJoCo (inertias, forward kinematics), from closed forms (filters,

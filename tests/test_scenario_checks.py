@@ -1,4 +1,4 @@
-"""Checks at validation (issue 9): times against the run, typed connections, start values of
+"""Checks at validation: times against the run, typed connections, start values of
 exact outputs, wildcard recording, algebraic loops and FMI versions; each problem one line at
 file:line:col, found by ``cosim validate`` before anything runs."""
 

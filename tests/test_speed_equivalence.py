@@ -1,7 +1,7 @@
-"""The speed work of issue 13 changes no result: the point inspection records what it recorded
-before, bit for bit.
+"""The stepping-loop optimisations (docs/speed.md) change no result: the point inspection records
+what it recorded before, bit for bit.
 
-tests/data/speed_equivalence/reference.json was made by the code before any of issue 13's
+tests/data/speed_equivalence/reference.json was made by the code before any of those
 optimisations (tests/data/make_speed_equivalence_reference.py says how): for each case (a variant
 of a frozen copy of the paper's point inspection, on the ideal or the realistic plant) the
 SHA-256 of every recorded column at every 1 ms step, and every metric of the scenario.

@@ -1,4 +1,4 @@
-"""SSP 1.0 (issue 9): ``cosim export`` writes a package that validates against the SSP 1.0
+"""SSP 1.0: ``cosim export`` writes a package that validates against the SSP 1.0
 schemas and that fmpy's SSP reader accepts; ``cosim run PACKAGE.ssp`` runs it, bit for bit as
 the scenario it came from; a package from another tool runs too; what cannot run here is
 refused one line each."""

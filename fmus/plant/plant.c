@@ -12,7 +12,7 @@
  * about the origin of {S}.  MuJoCo's force/torque sensor reports the opposite (the wrench the
  * parent exerts on the subtree), hence the minus sign in sensor_true().
  *
- * Realism (issue 10, README "The realistic preset"): with preset = realistic, each realism_*
+ * Realism (README "The realistic preset"): with preset = realistic, each realism_*
  * term that is true adds a part of a real electric arm (realism/: drives, harmonic-drive
  * elasticity, Stribeck friction, joint sensors, the F/T sensor chain, flow coherence and vortex
  * shedding, the shell contact); with every term off (preset = ideal) the arithmetic is that of

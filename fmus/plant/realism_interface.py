@@ -1,7 +1,7 @@
-"""The plant's variables added for issue 10: the preset, the switch of every realism term, their
-parameters (defaults from realism.py, sources there and in README.md), the brake, the flow's
-turbulence statistics, and the outputs the gauge and the tests read; then the motor-side joint
-sensing (q_motor, qd_motor, motor_encoder_counts) for a servo closed on the motor encoders.
+"""The plant's variables added for the realistic preset: the preset, the switch of every realism
+term, their parameters (defaults from realism.py, sources there and in README.md), the brake, the
+flow's turbulence statistics, and the outputs the gauge and the tests read; then the motor-side
+joint sensing (q_motor, qd_motor, motor_encoder_counts) for a servo closed on the motor encoders.
 
 Appended after the variables of ``build.plant_interface`` so that the older value references do
 not move.

@@ -47,7 +47,7 @@ groups:
            "adm.Kd=[1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]", adm.beta=40.0,
            "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05,
            pos.control_law=ctc_usde_st]
-# issue 17's targets on each run (its steady-error bound of 1 m/s, 1 N, for every flow: a run's
-# pass rule does not see its flow)
+# the servo-drive plant's targets on each run (its steady-error bound of 1 m/s, 1 N, for every
+# flow: a run's pass rule does not see its flow)
 pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0
 stop: plant.contact_normal_force > 50.0

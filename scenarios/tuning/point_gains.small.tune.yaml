@@ -8,8 +8,8 @@
 # the 2 it accepted lost contact 43 and 4 times; it rejects all on the collocated servo, where
 # some hold; docs/paper/contact.md, "Collocated servo"), so it would only discard trials.
 description: >
-  Issue 12's target: on held-out flow seeds at 0, 0.5 and 1.0 m/s the best gains settle within
-  +-1 N in <= 2 s of contact, peak <= 1.3 F_d = 13 N, no contact loss.
+  The tuning studies' first target: on held-out flow seeds at 0, 0.5 and 1.0 m/s the best gains
+  settle within +-1 N in <= 2 s of contact, peak <= 1.3 F_d = 13 N, no contact loss.
 scenario: ../paper/point_inspection.yaml
 variant: proposed_flow0.0
 parameters:

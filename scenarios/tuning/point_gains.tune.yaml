@@ -7,8 +7,8 @@
 # No loop pre-check (pm_limit): the linearised loops leave out the motor-side dry friction,
 # which sets the steady force here (docs/paper/contact.md), so they cannot rank candidates.
 description: >
-  Issue 17's targets: on held-out flow seeds at 0, 0.5 and 1.0 m/s the sensor force within
-  +-1 N of 10 N for good within 4 s of the touch, peak <= 23.9 N (the paper's proposed-law
+  The servo-drive plant's targets: on held-out flow seeds at 0, 0.5 and 1.0 m/s the sensor force
+  within +-1 N of 10 N for good within 4 s of the touch, peak <= 23.9 N (the paper's proposed-law
   peak), at most 2 contact losses, steady RMS error <= 0.5 N (1 N at 1 m/s).
 scenario: ../paper/point_inspection.yaml
 variant: proposed_flow0.0

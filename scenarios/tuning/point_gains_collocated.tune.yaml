@@ -5,8 +5,8 @@
 # links' contact mode (50-70 Hz) outside the unit circle for every candidate here, although
 # simulation holds the contact with some of them (docs/paper/contact.md, "Collocated servo").
 description: >
-  Issue 12's target: on held-out flow seeds at 0, 0.5 and 1.0 m/s the best gains settle within
-  +-1 N in <= 2 s of contact, peak <= 1.3 F_d = 13 N, no contact loss.
+  The tuning studies' first target: on held-out flow seeds at 0, 0.5 and 1.0 m/s the best gains
+  settle within +-1 N in <= 2 s of contact, peak <= 1.3 F_d = 13 N, no contact loss.
 scenario: ../paper/collocated/point_inspection.yaml
 variant: proposed_flow0.0
 parameters:

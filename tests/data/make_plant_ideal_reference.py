@@ -1,6 +1,6 @@
 """Make tests/data/plant_ideal_reference.npz: what the plant did before it had realism terms.
 
-Run once, on the plant of commit 0df8eea (before issue 10), and committed; the `ideal` preset
+Run once, on the plant of commit 0df8eea, and committed; the `ideal` preset
 must reproduce it bit for bit (tests/test_plant_ideal_reference.py). Re-running it on a later
 plant would only record that plant, so do not, unless the reference is meant to move.
 

@@ -1,5 +1,5 @@
 """Make tests/data/plant_torque_source_reference.npz: what the realistic plant did while its
-drives were torque sources (before the servo drives of issue 17).
+drives were torque sources (before the servo drives).
 
 Run once, on the plant of commit b5f6368, and committed; the `torque_source` preset must
 reproduce it bit for bit (tests/test_plant_ideal_reference.py). Re-running it on a later plant

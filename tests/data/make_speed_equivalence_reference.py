@@ -1,7 +1,7 @@
 """Make tests/data/speed_equivalence/reference.json: what the point inspection did before the
-speed work of issue 13.
+stepping-loop optimisations (docs/speed.md).
 
-Run once, on the code of commit c81a17c (before any of issue 13's optimisations), and committed;
+Run once, on the code of commit c81a17c (before any of those optimisations), and committed;
 tests/test_speed_equivalence.py runs the same cases on today's code and compares. Re-running it
 on later code would only record that code, so do not, unless the reference is meant to move.
 
@@ -30,7 +30,7 @@ OUT = HERE / "speed_equivalence" / "reference.json"
 
 #: case name -> (variant, --set overrides): both laws, explicit and implicit super-twisting,
 #: the paper's printed gains, still water and current, ideal and realistic plant (the realistic
-#: plant of then is today's preset torque_source, issue 17)
+#: plant of then is today's preset torque_source)
 CASES = {
     "ideal_proposed_flow0.5": ("proposed_flow0.5", []),
     "ideal_traditional_flow0.0": ("traditional_flow0.0", []),

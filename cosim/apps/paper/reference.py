@@ -98,7 +98,7 @@ DEPTHS_MM = (0.0, 0.1, 0.3, 0.5, 1.0)
 #: with a margin either side; 95-99 % would say the baseline is a strawman.
 USDE_IMPROVEMENT_PCT = (50.0, 85.0)
 #: Fig. 12 shape: traditional peak contact force over the proposed one, at least (the paper's
-#: 1.45 with a margin; issue 17's acceptance).
+#: 1.45 with a margin; the servo-drive plant's acceptance).
 PEAK_RATIO_MIN = 1.2
 #: Fig. 12 shape: the proposed controller settles within +-SETTLE_BAND_N of F_D_N ...
 SETTLE_BAND_N = 1.0
@@ -106,7 +106,7 @@ SETTLE_BAND_N = 1.0
 SETTLE_WITHIN_S = 4.0
 #: Fig. 12: contact losses (1 ms) allowed per flow (m/s): the paper's figure shows none; a
 #: touch that leaves the pipe for a millisecond or two at the impact is allowed a few times
-#: (issue 17's acceptance).
+#: (the servo-drive plant's acceptance).
 POINT_MAX_LOSSES = {0.0: 2, 0.5: 5, 1.0: 5}
 #: Fig. 9 shape: the flow-induced bias removed to within this (N) at 1.0 m/s.
 FORCE_EST_BIAS_MAX_N = 1.0

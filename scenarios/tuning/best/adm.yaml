@@ -1,4 +1,4 @@
-# best gains of point_gains.tune.yaml, trial 127 (cosim tune, 2026-12-23, version 0.1.0)
+# best gains of point_gains.tune.yaml, trial 127 (cosim tune, version 0.1.0)
 # use as: components.adm.parameters_file: adm.yaml
 Bd[3]: 280868.1157824002
 Kp: 60.94566334999804

@@ -1,4 +1,4 @@
-# best gains of point_gains.tune.yaml, trial 127 (cosim tune, 2026-12-23, version 0.1.0)
+# best gains of point_gains.tune.yaml, trial 127 (cosim tune, version 0.1.0)
 # use as: components.pos.parameters_file: pos.yaml
 T1[1]: 50.66321341974641
 T1[2]: 50.66321341974641

@@ -1,4 +1,4 @@
-# best gains of point_gains_collocated.tune.yaml, trial 92 (cosim tune, 2026-12-15, version 0.1.0)
+# best gains of point_gains_collocated.tune.yaml, trial 92 (cosim tune, version 0.1.0)
 # use as: components.adm.parameters_file: adm.yaml
 Bd[3]: 182430.1104238124
 Kp: 33.390618233286055

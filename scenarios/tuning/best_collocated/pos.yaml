@@ -1,4 +1,4 @@
-# best gains of point_gains_collocated.tune.yaml, trial 92 (cosim tune, 2026-12-15, version 0.1.0)
+# best gains of point_gains_collocated.tune.yaml, trial 92 (cosim tune, version 0.1.0)
 # use as: components.pos.parameters_file: pos.yaml
 T1[1]: 12.164450837947575
 T1[2]: 12.164450837947575

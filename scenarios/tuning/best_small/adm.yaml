@@ -1,4 +1,4 @@
-# best gains of point_gains.small.tune.yaml, trial 2 (cosim tune, 2026-12-15, version 0.1.0)
+# best gains of point_gains.small.tune.yaml, trial 2 (cosim tune, version 0.1.0)
 # use as: components.adm.parameters_file: adm.yaml
 Bd[3]: 595219.8736087829
 Kp: 31.67756742582621

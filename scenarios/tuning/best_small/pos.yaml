@@ -1,4 +1,4 @@
-# best gains of point_gains.small.tune.yaml, trial 2 (cosim tune, 2026-12-15, version 0.1.0)
+# best gains of point_gains.small.tune.yaml, trial 2 (cosim tune, version 0.1.0)
 # use as: components.pos.parameters_file: pos.yaml
 T1[1]: 49.76933282494873
 T1[2]: 49.76933282494873

@@ -1,5 +1,5 @@
 # A frozen copy of scenarios/paper/point_inspection.yaml (commit c81a17c) for
-# tests/test_speed_equivalence.py: the speed work (issue 13) compares its runs with the
+# tests/test_speed_equivalence.py: the speed work (docs/speed.md) compares its runs with the
 # ones the code before it made, so this file must not follow later edits of the paper
 # scenario. The record list adds the signals between the blocks (pos.tau, ik.q_c, plant.q,
 # plant.qd, plant.ft_raw_S, adm.a_c_B) so that a difference shows where it starts.
@@ -29,8 +29,8 @@ components:
                  Fd_delay: -1.0, depth: 0.0}
   adm:
     fmu: admittance
-    # (m_tool_T 0: the safety retraction on the estimate alone, as it was; issue 17 added the
-    # tool's inertial force to it)
+    # (m_tool_T 0: the safety retraction on the estimate alone, as it was; the servo-drive
+    # work added the tool's inertial force to it)
     parameters: {m_tool_T: 0.0, law: variable, Md: [10000.0, 10000.0, 10000.0, 1.0, 1.0, 1.0],
                  Bd: [400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
