@@ -85,6 +85,7 @@ def test_nrt_over_the_wire_equals_the_in_process_run_bit_for_bit(built, tmp_path
     assert report["mode"] == "NRT" and report["steps"] == 4000
     assert report["deadline_misses"]["steps"] == 0 and report["losses"]["down"]["lost"] == 0
     assert (run_dir / "hil.png").stat().st_size > 0
+    assert report["still"] == "replay.png" and (run_dir / "replay.png").stat().st_size > 0
 
 
 def test_the_authenticated_mode_runs_the_bench_bit_for_bit(built, tmp_path):

@@ -22,7 +22,6 @@ import hashlib
 import json
 import math
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -454,7 +453,7 @@ def _summarise(study, spec: TuneSpec, objective: Objective, result: TuneResult) 
     for comp, body in by_comp.items():
         f = folder / f"{comp}.yaml"
         f.write_text(f"# best gains of {spec.file.name}, trial {best.number} "
-                     f"(cosim tune, {time.strftime('%Y-%m-%d')}, version {package_version()})\n"
+                     f"(cosim tune, version {package_version()})\n"
                      f"# use as: components.{comp}.parameters_file: {f.name}\n" +
                      yaml.safe_dump(body, sort_keys=True))
         result.files.append(f)

@@ -310,7 +310,22 @@ def _final_report(files: BenchFiles, context: dict, host: HostLoad, emulated: bo
     except Exception as e:  # a figure must not hide the run's results
         report["plot_error"] = str(e)
         write_report(files, report)
+    _still_of_arm(files, report)
     return report
+
+
+def _still_of_arm(files: BenchFiles, report: dict) -> None:
+    """replay.png: the arm of what the slave did (cosim replay), when the joints were recorded."""
+    from ..replay.render import load_run, still
+
+    if not (files.out_dir / "recording.npz").exists():
+        return
+    try:
+        still(load_run(files.out_dir), files.out_dir / "replay.png")
+        report["still"] = "replay.png"
+    except Exception as e:  # no joints recorded, no EGL: said in hil.json, nothing lost
+        report["still_error"] = str(e).splitlines()[0]
+    write_report(files, report)
 
 
 def _run_one(opts: BenchOptions, variant: str | None, out_dir: Path) -> BenchOutcome:
