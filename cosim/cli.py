@@ -524,6 +524,15 @@ def _cmd_status(args) -> int:
 def _cmd_replay(args) -> int:
     from .apps.replay.render import animation, load_run, still
 
+    if args.mcap:
+        from .apps.replay.mcap_export import write_mcap
+
+        if not (Path(args.run) / "recording.npz").is_file():
+            raise UsageError(f"{args.run}: no recording.npz (expected a run's folder)")
+        counts = write_mcap(Path(args.run), Path(args.mcap))
+        print(f"written: {args.mcap} ({len(counts)} topics, "
+              f"{sum(counts.values())} messages; open it in Foxglove)")
+        return 0
     run = load_run(Path(args.run))
     at = None
     if args.at:
@@ -699,6 +708,8 @@ def make_parser() -> argparse.ArgumentParser:
     vw.add_argument("--at", help="times of the still's frames, s, comma-separated (default: "
                     "start, just before the touch, peak force, end)")
     vw.add_argument("--gif", action="store_true", help="an animated GIF of the run")
+    vw.add_argument("--mcap", metavar="FILE", help="instead: every recorded signal as an MCAP "
+                    "file for Foxglove (one topic per component)")
     vw.add_argument("--fps", type=float, default=15.0, help="GIF frames per second")
     vw.add_argument("--speed", type=float, default=1.0, help="GIF: seconds of the run per second")
     vw.add_argument("--start", type=float, help="GIF: from this time, s")

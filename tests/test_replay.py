@@ -98,3 +98,26 @@ def test_a_run_without_joint_angles_is_one_line(built_fmus, tmp_path, capsys):
     assert len(err) == 1 and "plant.q[1..6] were not recorded" in err[0]
     assert main(["replay", str(tmp_path)]) == 2
     assert "its variants: soft" in capsys.readouterr().err
+
+
+def test_the_mcap_export_holds_every_recorded_sample(touch_run, tmp_path):
+    import json
+
+    from mcap.reader import make_reader
+
+    out = tmp_path / "run.mcap"
+    assert main(["replay", str(touch_run), "--mcap", str(out)]) == 0
+    with np.load(touch_run / "recording.npz") as z:
+        rec = {k: z[k] for k in z.files}
+    seen: dict[str, list] = {}
+    with open(out, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            seen.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+    assert set(seen) == {"/" + k.split(".")[0] for k in rec if k != "time"}
+    plant = seen["/plant"]
+    assert len(plant) == rec["time"].size
+    i = int(np.argmax(rec["plant.contact_normal_force"]))
+    t, msg = plant[i]
+    assert t == round(rec["time"][i] * 1e9)
+    assert msg["contact_normal_force"] == rec["plant.contact_normal_force"][i]
+    assert msg["q[2]"] == rec["plant.q[2]"][i]
