@@ -1,7 +1,7 @@
 """Serve any FMI 2.0 Co-Simulation FMU as a DCP 1.0 slave over UDP/IPv4 (the emulator).
 
     python3 -m hardware.serve FMU [--port P] [--bind ADDR] [--master HOST[:PORT]]
-        [--mode SRT|NRT|both] [--watchdog-ms 50] [--hold NAME=VALUE ...] [--step S]
+        [--mode SRT|NRT|both] [--watchdog-ms 49] [--hold NAME=VALUE ...] [--step S]
         [--dcpx FILE] [--log FILE] [--timing FILE] [--summary FILE] [--workdir DIR]
         [--rt-priority N] [--cpu N] [--no-mlock] [--data-port P] [--data-window N]
         [--key-file FILE] [--limit NAME=MIN:MAX ...] [--limit-mode clamp|refuse]
@@ -43,7 +43,7 @@ class ServeOptions:
     bind: str = "127.0.0.1"
     master: str | None = None          # HOST or HOST:PORT; default: the loopback host
     modes: tuple[str, ...] = ("SRT", "NRT")
-    watchdog_ms: int = 50
+    watchdog_ms: int = 49  # + one 1 ms tick: the safe hold within 50 ms of the last input
     hold: dict[str, float] = field(default_factory=dict)
     step: float | None = None
     spin_us: int = 80
@@ -262,7 +262,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--bind", default="127.0.0.1", help="listen address (default loopback)")
     p.add_argument("--master", help="HOST[:PORT] allowed to register (default 127.0.0.1)")
     p.add_argument("--mode", choices=["SRT", "NRT", "both"], default="both")
-    p.add_argument("--watchdog-ms", type=int, default=50,
+    p.add_argument("--watchdog-ms", type=int, default=49,
                    help="RUNNING without input data this long -> safe hold (0: off)")
     p.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                    help="input value applied in safe hold (repeatable), e.g. brake=1")

@@ -173,11 +173,12 @@ def test_a_link_cut_stops_the_run_naming_the_component_and_time(built, tmp_path)
     run_info = json.loads((run_dir / "run.json").read_text())
     assert run_info["error"] == run_error and run_info["complete"] is True
     assert not (run_dir / "recording.stream.f64").exists()  # the final files replace it
-    # the emulator is in its safe hold within the watchdog time (50 ms, checked each 1 ms
-    # tick; 10 ms of margin for this shared machine), by its own log
+    # the emulator is in its safe hold after the watchdog time (49 ms) and at most one 1 ms
+    # tick more, i.e. within 50 ms of the last input (9 ms of margin for this shared machine),
+    # by its own log
     hold = report["safe_hold"]
     assert report["slave_state"] == "ERRORRESOLVED"
-    assert 0.050 <= hold["hold_after_last_input_s"] <= 0.051 + 0.009
+    assert 0.049 <= hold["hold_after_last_input_s"] <= 0.050 + 0.009
     assert hold["watchdog_fired_ns"] <= hold["safe_hold_ns"]
     if "brake" in {v.name for v in dcpx.read(run_dir / "slave.dcpx").by_causality("input")}:
         assert hold["held_inputs"] == {"brake": 1.0}

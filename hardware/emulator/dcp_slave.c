@@ -169,7 +169,7 @@ static void read_config(emulator *e, const char *path)
     int lineno = 0;
     strcpy(e->bind_ip, "127.0.0.1");
     strcpy(e->master_ip, "127.0.0.1");
-    e->watchdog_ms = 50;
+    e->watchdog_ms = 49; /* + one tick: the safe hold within 50 ms of the last input */
     e->spin_us = 80;
     e->cpu = -1;
     e->modes = (1 << DCP_OPMODE_SRT) | (1 << DCP_OPMODE_NRT);

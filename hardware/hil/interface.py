@@ -34,7 +34,9 @@ BOOLEAN_TYPES = {"uint8"}
 MODE_TYPE = "DcpOperatingMode"
 MODE_ITEMS = (("SRT", 1, "soft real time: the slave's clock paces the co-simulation"),
               ("NRT", 2, "non-real time: each fmi2DoStep is one STC_do_step"))
-DEFAULT_WATCHDOG_S = 0.05
+#: the link watchdog: the slave is in its safe hold at most one tick (1 ms) after it fires,
+#: so 49 ms keeps the hold within 50 ms of the last input
+DEFAULT_WATCHDOG_S = 0.049
 
 
 class HilInterfaceError(ValueError):

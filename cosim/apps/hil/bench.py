@@ -183,7 +183,7 @@ def _start_emulator(kids: Children, hil: HilComponent, opts: BenchOptions, files
                     workdir: Path) -> int:
     """The emulator serving the HIL FMU's slave; its port. CosimError if it does not match."""
     fmu = served_fmu(hil.slave, opts.serve)
-    watchdog_ms = int(round(float(hil.value("dcp_watchdog", 0.05)) * 1000))
+    watchdog_ms = int(round(float(hil.value("dcp_watchdog", 0.049)) * 1000))
     so = serve.ServeOptions(fmu=fmu, port=opts.port, modes=("SRT", "NRT"),
                             watchdog_ms=watchdog_ms, spin_us=opts.spin_us,
                             rt_priority=opts.rt_priority, mlock=opts.mlock, cpu=opts.cpu,
