@@ -139,6 +139,12 @@ def load_scenario(path, variant: str | None = None, sets: list[str] | None = Non
                         connections=connections, events=events, record_interval=rec_interval,
                         record_variables=rec_vars, metrics=metrics, metrics_pos=metrics_pos,
                         expect=expect, variants=dict(variants), pos=positions, files=files)
+    # what the file expects of its runs names the file's own metrics and variants
+    from ..expectations import problems as expectation_problems
+
+    for pos, what in expectation_problems(scenario):
+        p.add(pos, what)
+    p.raise_if_any()
     if variant is not None:
         apply_variant(scenario, variant)
     if sets:

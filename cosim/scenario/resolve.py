@@ -47,10 +47,6 @@ def resolve(scenario: Scenario, build: bool = True) -> ResolvedScenario:
     _check_recording_fits(scenario, len(record), record_every, p)
     _check_metrics(scenario, models, p)
     timegrid.check_metric_windows(scenario, p)
-    from ..expectations import problems as expectation_problems
-
-    for pos, what in expectation_problems(scenario):
-        p.add(pos, what)
     p.raise_if_any()
     return ResolvedScenario(scenario, models, steps, ratios, values, connections, events, record,
                             record_every)
