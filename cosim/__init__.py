@@ -5,7 +5,12 @@ From Python: :func:`simulate` runs a scenario and returns its recording as array
 (``cosim/api.py``)."""
 
 import ctypes.util as _ctypes_util
+import logging as _logging
 import os as _os
+
+# a library logs; the application decides what to show (without a handler of its own, Python
+# would print every warning of a worker process bare on stderr)
+_logging.getLogger("cosim").addHandler(_logging.NullHandler())
 
 # MuJoCo picks its OpenGL platform when it is first imported: offscreen EGL (cosim replay, the
 # report's stills) where the library exists, unless the user chose one

@@ -765,10 +765,20 @@ def make_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _not_a_reported_error(record: logging.LogRecord) -> bool:
+    return not (record.levelno >= logging.ERROR and record.name.startswith("cosim.fmu"))
+
+
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    if not args.verbose:
+        # an FMU's error message is part of the run's error, which the command reports as its
+        # one line; warnings still show (-v shows everything)
+        for handler in logging.getLogger().handlers:
+            if getattr(handler, "stream", None) is sys.stderr:  # the terminal's, not a capture
+                handler.addFilter(_not_a_reported_error)
     try:
         return args.func(args)
     except ScenarioError as e:

@@ -425,8 +425,8 @@ class Master:
             stats.ended_by = e.reason
             log.info("%s", e.reason)
         except CosimError as e:  # an FMU call failed, or an FMU could not be loaded
-            stats.error = str(e)
-            log.error("%s", e)
+            stats.error = str(e)  # the caller reports it (the CLI: one line)
+            log.info("%s", e)
         except KeyboardInterrupt:  # Ctrl-C: keep what was recorded; the caller decides
             stats.interrupted = True
         finally:

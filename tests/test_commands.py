@@ -117,6 +117,17 @@ def test_a_failed_variant_does_not_stop_the_others(built_fmus, tmp_path):
     assert json.loads((out / "diverge" / "run.json").read_text())["error"].startswith(
         "component 'plant'")
     assert "heavy" in proc.stdout and "null" in proc.stdout
+    # the failure is the only line on stderr: not also the FMU's log message or the master's
+    assert proc.stderr.strip().splitlines() == [line], proc.stderr
+
+
+def test_a_failed_sweep_point_is_one_line(built_fmus, tmp_path):
+    path = write_scenario(tmp_path, SHORT)
+    proc = cosim("sweep", path, "--grid", "plant.m=1e-300,4.0", "--workers", "1", "--out",
+                 tmp_path / "out", "--no-progress")
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: point0000: component 'plant'"), lines
 
 
 def test_a_scenario_error_in_one_variant_stops_everything_before_it_runs(built_fmus, tmp_path):

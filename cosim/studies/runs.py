@@ -129,8 +129,8 @@ def execute(spec: RunSpec, blobs: dict[str, bytes] | None = None, fmu_paths: dic
             ) -> dict:
     """Run ``spec`` here (on a worker). FMUs come from ``fmu_paths`` (sha -> local file, same
     machine) or from ``blobs`` (sha -> bytes, written once into this worker's cache)."""
-    from .. import metrics as metrics_mod
     from ..master import Master
+    from ..runner import compute_metrics
     from ..scenario import apply_sets, resolve
     from . import fmu_cache
 
@@ -154,7 +154,8 @@ def execute(spec: RunSpec, blobs: dict[str, bytes] | None = None, fmu_paths: dic
                    error=stats.error, ended_by=stats.ended_by,
                    status="failed" if stats.error else "stopped" if stopped else "ok")
         if rec is not None and rec.rows:
-            out["metrics"] = metrics_mod.compute(sc.metrics, rec)
+            # as cosim run computes them: null for a run that failed, no numpy warnings
+            out["metrics"] = compute_metrics(sc.metrics, rec, stats.error is None)
         if spec.keep_files:
             out["files"] = _files(spec, sc, resolved, rec, info, out)
     except CosimError as e:
