@@ -325,3 +325,35 @@ seed: 9
         labels = [lbl for (lbl,) in c.execute("SELECT label FROM runs")]
         assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}
     assert len(labels) == len(set(labels))  # no run stored twice
+
+
+def test_a_sweep_survives_a_killed_client_on_a_real_deployment(built_fmus, tmp_path):
+    """kill -9 of `cosim sweep --scheduler` mid-sweep on a `dask scheduler` + workers
+    deployment; the same command again runs only what is missing: every point stored once,
+    all ok."""
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = slow_msd(tmp_path, 200.0)
+    out = tmp_path / "out"
+    db = out / "runs.sqlite"
+    cluster = LocalDaskCluster(tmp_path / "c")
+    try:
+        cmd = [sys.executable, "-m", "cosim.cli", "sweep", str(scenario), "--grid",
+               "ctrl.kp=" + ",".join(str(100 + 20 * i) for i in range(10)), "--scheduler",
+               cluster.address, "--out", str(out), "--no-progress", "--no-recordings"]
+        client = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and rows_in(db) < 3:
+            time.sleep(0.02)
+        os.killpg(client.pid, signal.SIGKILL)
+        client.wait(timeout=30)
+        at_kill = rows_in(db)
+        assert 3 <= at_kill < 10, "the sweep ended before the kill: nothing was tested"
+        again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert again.returncode == 0, again.stderr
+        assert f"({at_kill} found in the store, not run again)" in again.stdout
+    finally:
+        cluster.close()
+    with sqlite3.connect(db) as c:
+        assert c.execute("SELECT COUNT(*), COUNT(DISTINCT label) FROM runs").fetchone() == (10, 10)
+        assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}
