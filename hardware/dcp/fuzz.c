@@ -273,6 +273,22 @@ int main(int argc, char **argv)
         int got;
         while ((got = dcp_slave_pop(ks, again, sizeof again, NULL)) > 0) take_answer(&keyed[kk], again, got);
     }
+    /* the sequence window, whatever the random datagrams left: to each slave, input data
+     * whose sequence ids lie a quarter of the id ring apart, so that at least one of them is
+     * far ahead of the newest id a slave took (a short, slow run may meet none by chance) */
+    for (int i = 0; i < 8; i++) {
+        static const uint8_t inputs[10] = {0};
+        for (int q = 0; q < 4; q++) {
+            dcp_pdu p;
+            memset(&p, 0, sizeof p);
+            p.type_id = DCP_DAT_INPUT_OUTPUT;
+            p.data_id = 1;
+            p.payload = inputs;
+            p.payload_len = sizeof inputs;
+            seq = (uint16_t)(1000 + 16384 * q);
+            feed(slaves[i], &p);
+        }
+    }
     uint64_t dropped = 0, answered = 0, out_of_window = 0, auth_rejected = 0,
              auth_replayed = 0, keyed_rx_taken = 0;
     for (int i = 0; i < 8; i++) {
