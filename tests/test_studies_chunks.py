@@ -6,6 +6,8 @@ from __future__ import annotations
 import sqlite3
 from pathlib import Path
 
+import numpy as np
+
 from cosim.studies import executor
 from cosim.studies.executor import chunk_size
 from cosim.studies.sweep import sweep
@@ -68,3 +70,27 @@ def test_a_sampled_sweep_plots_each_metric_against_each_varied_parameter(built_f
     err = [r.metrics["tracking_rms_error_m"] for _, _, r in res.rows]
     assert spearmanr(kp, err).statistic < -0.9
     assert sensitivity(tmp_path / "again.png", [], res.rows, ["x"]) is None
+
+
+def test_a_sweep_point_records_what_cosim_run_with_its_sets_records(built_fmus, tmp_path):
+    """The workers lay a point's values over a resolution they keep (Master.rerun's checks);
+    the result is the run `cosim run --set` makes, bit for bit, and a value that breaks the
+    scenario still fails the point as it would fail the run."""
+    from cosim.cli import main
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    scenario = ROOT / "scenarios/examples/msd_pid.yaml"
+    points = [{"ctrl.kp": 250.0, "plant.c": 1.5}, {"ctrl.kp": 400.0, "plant.c": 3.0},
+              {"ctrl.kp": 250.0, "plant.m": 1e-300}]
+    res = sweep(scenario, points, tmp_path / "sweep", workers=1, progress=False, plot=False)
+    assert [r.status for _, _, r in res.rows] == ["ok", "ok", "failed"]
+    for i, p in enumerate(points[:2]):
+        out = tmp_path / f"run{i}"
+        sets = [x for k, v in p.items() for x in ("--set", f"{k}={v}")]
+        assert main(["run", str(scenario), "--variant", "base", *sets, "--out", str(out),
+                     "--no-progress"]) == 0
+        with np.load(tmp_path / "sweep" / f"point{i:04d}" / "recording.npz") as a, \
+                np.load(out / "base" / "recording.npz") as b:
+            assert sorted(a.files) == sorted(b.files)
+            assert all(np.array_equal(a[k], b[k]) for k in b.files), i
+    assert "became non-finite" in res.rows[2][2].error

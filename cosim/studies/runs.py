@@ -12,6 +12,7 @@ status and timings, and the bytes of the files to keep), never raising for a fai
 from __future__ import annotations
 
 import functools
+import hashlib
 import io
 import json
 import math
@@ -20,8 +21,10 @@ import pickle
 import platform
 import socket
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+import yaml
 
 from ..errors import CosimError
 from .expressions import Expression
@@ -125,27 +128,69 @@ def _instance_pool():
     return _POOL[0]
 
 
+#: resolved scenarios of this worker by what decides them but the component values
+_RESOLVED: dict[tuple, object] = {}
+_RESOLVED_MAX = 32
+
+
+def _resolved(spec: RunSpec, blobs, fmu_paths):
+    """(scenario, resolved scenario) of ``spec``. The sets that give components values (most
+    of a sweep's) are laid over a resolution cached for everything else, as ``Master.rerun``
+    does (:func:`..scenario.resolve.override_values`: the same checks); a set of anything else
+    (``scenario.stop_time``) is part of what the cache is keyed by."""
+    from ..scenario import apply_sets, resolve
+    from ..scenario.parse import _plain_number
+    from ..scenario.resolve import override_values
+    from . import fmu_cache
+
+    blob = pickle.dumps(spec.scenario)
+    structural = [x for x in spec.sets if x.split("=", 1)[0].strip().startswith("scenario.")]
+    value_sets = [x for x in spec.sets if x not in structural]
+    fmus = tuple(sorted(spec.fmus.items()))
+    key = (hashlib.sha1(blob).hexdigest(), tuple(structural), fmus)
+    hit = _RESOLVED.get(key)
+    if hit is None:
+        sc = pickle.loads(blob)  # a private copy (faster than deepcopy)
+        apply_sets(sc, structural)
+        for name, comp in sc.components.items():
+            sha = spec.fmus[name]
+            local = (fmu_paths or {}).get(sha)
+            comp.fmu = str(local if local else fmu_cache.materialise(sha, (blobs or {})[sha]))
+        hit = (sc, resolve(sc, build=False))
+        if len(_RESOLVED) >= _RESOLVED_MAX:
+            _RESOLVED.pop(next(iter(_RESOLVED)))
+        _RESOLVED[key] = hit
+    sc, base = hit
+    if not value_sets:
+        return sc, base
+    values = {}
+    for item in value_sets:
+        if "=" not in item:  # as --set refuses it, with its own words
+            apply_sets(pickle.loads(blob), [item])
+        k, text = item.split("=", 1)
+        v = _plain_number(text)
+        values[k.strip()] = v if v is not None else yaml.safe_load(text)
+    try:
+        return sc, replace(base, values=override_values(base, values))
+    except CosimError:  # say it as --set would, at the value's place
+        probe = pickle.loads(blob)
+        apply_sets(probe, spec.sets)
+        raise
+
+
 def execute(spec: RunSpec, blobs: dict[str, bytes] | None = None, fmu_paths: dict | None = None
             ) -> dict:
     """Run ``spec`` here (on a worker). FMUs come from ``fmu_paths`` (sha -> local file, same
     machine) or from ``blobs`` (sha -> bytes, written once into this worker's cache)."""
     from ..master import Master
     from ..runner import compute_metrics
-    from ..scenario import apply_sets, resolve
-    from . import fmu_cache
 
     t0 = time.perf_counter()
     out = {"key": spec.key, "label": spec.label, "metrics": None, "status": "failed",
            "error": None, "ended_by": None, "real_time_factor": None, "loop_time_s": None,
            "worker": f"{socket.gethostname()}:{os.getpid()}", "files": {}}
     try:
-        sc = pickle.loads(pickle.dumps(spec.scenario))  # a private copy (faster than deepcopy)
-        apply_sets(sc, spec.sets)
-        for name, comp in sc.components.items():
-            sha = spec.fmus[name]
-            local = (fmu_paths or {}).get(sha)
-            comp.fmu = str(local if local else fmu_cache.materialise(sha, (blobs or {})[sha]))
-        resolved = resolve(sc, build=False)
+        sc, resolved = _resolved(spec, blobs, fmu_paths)
         stop = ExpressionStop(Expression(spec.stop, "--stop")) if spec.stop else None
         rec, stats = Master(resolved, stop_when=stop, pool=_instance_pool()).run()
         info = stats.as_dict()
