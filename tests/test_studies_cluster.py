@@ -173,6 +173,23 @@ def test_workers_reusing_loaded_fmus_give_the_fresh_run_bit_for_bit(built_fmus, 
     assert recs["point0001"] != fresh
 
 
+def tune_study(folder: Path, scenario: Path, trials: int, seed: int) -> Path:
+    """A tuning of the PID example's kp (one case, no validation seeds)."""
+    path = folder / "t.tune.yaml"
+    path.write_text(f"""\
+scenario: {scenario}
+parameters:
+  ctrl.kp: {{low: 50, high: 2000, log: true}}
+cases:
+  base: []
+objective: tracking_rms_error_m * 100 + settle_time_2mm_s
+missing: {{settle_time_2mm_s: 60.0}}
+trials: {trials}
+seed: {seed}
+""")
+    return path
+
+
 def _kill_when(db: Path, n: int, kill) -> threading.Thread:
     """Call ``kill`` once ``n`` runs are stored in ``db`` (or after 120 s)."""
     def watch():
@@ -233,18 +250,7 @@ def test_a_tuning_cut_off_by_a_lost_scheduler_resumes_without_charging_or_repeat
 
     built_fmus["msd_plant"], built_fmus["pid"]
     scenario = slow_msd(tmp_path, 60.0)
-    study_file = tmp_path / "t.tune.yaml"
-    study_file.write_text(f"""\
-scenario: {scenario}
-parameters:
-  ctrl.kp: {{low: 50, high: 2000, log: true}}
-cases:
-  base: []
-objective: tracking_rms_error_m * 100 + settle_time_2mm_s
-missing: {{settle_time_2mm_s: 60.0}}
-trials: 8
-seed: 5
-""")
+    study_file = tune_study(tmp_path, scenario, trials=8, seed=5)
     spec = study_spec.load_tune(study_file)
     out = tmp_path / "out"
     first = LocalDaskCluster(tmp_path / "c1")
@@ -282,18 +288,7 @@ def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_p
 
     built_fmus["msd_plant"], built_fmus["pid"]
     scenario = slow_msd(tmp_path, 60.0)
-    study_file = tmp_path / "t.tune.yaml"
-    study_file.write_text(f"""\
-scenario: {scenario}
-parameters:
-  ctrl.kp: {{low: 50, high: 2000, log: true}}
-cases:
-  base: []
-objective: tracking_rms_error_m * 100 + settle_time_2mm_s
-missing: {{settle_time_2mm_s: 60.0}}
-trials: 10
-seed: 9
-""")
+    study_file = tune_study(tmp_path, scenario, trials=10, seed=9)
     out = tmp_path / "out"
     db = out / "runs.sqlite"
     cluster = LocalDaskCluster(tmp_path / "c", n_workers=3)
