@@ -51,10 +51,15 @@ def forge(src: tuple[str, int], dst: tuple[str, int], payload: bytes) -> None:
 
 
 class Sniffer:
-    """UDP payloads on the loopback interface from one port to another (AF_PACKET)."""
+    """UDP payloads on the loopback interface from one port to another (AF_PACKET).
+
+    It sees every datagram on the interface from the moment it is made: made just before the
+    datagram it waits for, with a large buffer, other traffic on the host (another HIL run)
+    cannot fill the buffer first and push the one it waits for out."""
 
     def __init__(self):
         self.sock = socket.socket(socket.AF_PACKET, socket.SOCK_DGRAM, socket.htons(0x0800))
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
         self.sock.bind(("lo", 0x0800))
         self.sock.settimeout(2.0)
 
@@ -154,11 +159,12 @@ def test_forged_datagram_under_the_key_mode_is_dropped_and_counted(sample_fmu, t
 @needs_root
 def test_replayed_and_altered_pdus_under_the_key_mode_are_dropped(sample_fmu, tmp_path,
                                                                  key_file):
-    sniffer = Sniffer()
+    sniffer = None
     try:
         with emulator(sample_fmu, tmp_path, *NRT, "--key-file", str(key_file)) as emu:
             with DcpMaster(emu.desc, ("127.0.0.1", emu.port), key_file=key_file) as m:
                 started(m)
+                sniffer = Sniffer()
                 m.send_inputs({"F": 5.0, "brake": 0})
                 sealed = sniffer.next_payload(m.local[1], emu.port, 0xF0)
                 assert len(sealed) == 5 + 9 + 32           # header, F and brake, the trailer
@@ -173,7 +179,8 @@ def test_replayed_and_altered_pdus_under_the_key_mode_are_dropped(sample_fmu, tm
             emu.proc.terminate()
             emu.proc.wait(timeout=20)
     finally:
-        sniffer.close()
+        if sniffer is not None:
+            sniffer.close()
     c = emu.summary()["counters"]
     assert (c["auth_replayed"], c["auth_rejected"]) == (1, 1)
     assert (c["data_accepted"], c["data_out_of_order"], c["data_duplicate"]) == (7, 0, 0)
