@@ -45,6 +45,7 @@ class VariableInfo:
     description: str
     enumeration: str | None = None  # the declared type's name, for an Enumeration
     items: dict[str, int] = field(default_factory=dict)  # its item names -> values
+    fmi_type: str = ""  # FMI 3.0: the variable's type (Float32, UInt16, ...); "" for FMI 2.0
 
     def item_name(self, value) -> str | None:
         """The item of an Enumeration with this value, if any."""
@@ -86,10 +87,11 @@ def check_unpacked_size(path: Path, infos: list, target: Path) -> None:
                f"{MAX_UNPACKED_BYTES / 2**30:g} GiB") + "; refusing to unpack it")
 
 
-def _check_binary(path: Path, model_identifier: str) -> None:
-    """The FMU must carry a binary for this platform: found here, before any run, not as an
-    error from a temporary folder in every run."""
-    wanted = f"binaries/{fmpy.platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
+def check_binary(path: Path, model_identifier: str, platform: str = fmpy.platform) -> None:
+    """The FMU must carry a binary for this platform (FMI 2.0's folder name ``platform``, or
+    FMI 3.0's platform tuple): found here, before any run, not as an error from a temporary
+    folder in every run."""
+    wanted = f"binaries/{platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
     with zipfile.ZipFile(path) as z:
         infos = z.infolist()
     check_unpacked_size(path, infos, Path(tempfile.gettempdir()))
@@ -102,7 +104,7 @@ def _check_binary(path: Path, model_identifier: str) -> None:
     raise FmuLoadError(f"{path}: no binary for this platform ({wanted}); the FMU has "
                        + (f"binaries for {', '.join(platforms)}" if platforms else "no binaries")
                        + ("; it has C sources: compile them for this platform (e.g. fmpy's "
-                          "'fmpy compile')" if sources else "; export it for " + fmpy.platform))
+                          "'fmpy compile')" if sources else "; export it for " + platform))
 
 
 @functools.lru_cache(maxsize=4096)
@@ -119,6 +121,16 @@ class ModelInfo:
     batch resolves the same scenario many times."""
 
     _read: dict[tuple, "ModelInfo"] = {}
+    fmi_major = 2  # the FMI version: 2, or 3 for cosim/fmi3_model.py's Fmi3ModelInfo
+
+    def __new__(cls, path: Path):
+        """An FMI 3.0 FMU's description is read by Fmi3ModelInfo (cosim/fmi3_model.py)."""
+        if cls is ModelInfo and Path(path).exists() and \
+                (fmi_version(Path(path)) or "").startswith("3."):
+            from .fmi3_model import Fmi3ModelInfo
+
+            return super().__new__(Fmi3ModelInfo)
+        return super().__new__(cls)
 
     @classmethod
     def of(cls, path: Path) -> "ModelInfo":
@@ -140,8 +152,7 @@ class ModelInfo:
         version = fmi_version(self.path)
         if version is not None and not version.startswith("2."):
             raise FmuLoadError(f"{self.path}: FMI {version} FMU: this workbench runs FMI 2.0 "
-                               "Co-Simulation; export the model as an FMI 2.0 Co-Simulation FMU "
-                               f"(or run it with an FMI {version} importer)")
+                               "and 3.0 Co-Simulation; export the model as one of those")
         try:
             md = fmpy.read_model_description(str(self.path), validate=False)
         except (zipfile.BadZipFile, KeyError, OSError) as e:
@@ -151,12 +162,13 @@ class ModelInfo:
             raise FmuLoadError(f"{self.path}: cannot read modelDescription.xml: "
                                f"{str(e).splitlines()[0]}") from None
         if md.fmiVersion != "2.0":
-            raise FmuLoadError(f"{self.path}: FMI {md.fmiVersion} FMU; only FMI 2.0 is supported")
+            raise FmuLoadError(f"{self.path}: FMI {md.fmiVersion} FMU; only FMI 2.0 and 3.0 are "
+                               "supported")
         if md.coSimulation is None:
             raise FmuLoadError(f"{self.path}: not a Co-Simulation FMU (Model Exchange only)")
         self.md = md
         self.model_identifier = md.coSimulation.modelIdentifier
-        _check_binary(self.path, self.model_identifier)
+        check_binary(self.path, self.model_identifier)
         self.variables: dict[str, VariableInfo] = {}
         for v in md.modelVariables:
             enum = v.type == "Enumeration" and v.declaredType is not None
@@ -253,6 +265,8 @@ class FmuInstance:
     the state machine does not allow and moves the state on by the call's status; the loops
     call the FMU's functions directly and report a failing call with :meth:`loop_failed`."""
 
+    TERMINATION_REPORT = "fmi2GetBooleanStatus(fmi2Terminated)"  # how it says it ends the run
+
     def __init__(self, info: ModelInfo, instance_name: str, logging_on: bool = False):
         self.info = info
         self.name = instance_name
@@ -326,6 +340,16 @@ class FmuInstance:
         if status > 1:
             raise self.call_failed(name, status, t)
         return status
+
+    def setup(self, stop_time: float) -> None:
+        """fmi2SetupExperiment from t = 0 to ``stop_time``, no tolerance."""
+        self.checked("fmi2SetupExperiment", 0.0, 0, 0.0, 0.0, 1, stop_time)
+
+    def enter_initialization(self) -> None:
+        self.checked("fmi2EnterInitializationMode", 0.0)
+
+    def exit_initialization(self) -> None:
+        self.checked("fmi2ExitInitializationMode", 0.0)
 
     def loop_failed(self, call: str, status: int) -> None:
         """A stepping loop's direct call ``call`` returned ``status`` (above fmi2Warning)."""

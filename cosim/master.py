@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import logging
 import time
+from ctypes import c_double, c_int
 from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
@@ -84,6 +85,7 @@ import numpy as np
 from . import execution as execution_mod
 from .errors import CosimError, SimulationError
 from .events import EventQueue, ValueSetter
+from .fmi3_adapter import A3_EVENT
 from .fmu_instance import FmuInstance
 from .pool import InstancePool
 from .recorder import Recorder
@@ -219,8 +221,9 @@ class Master:
                 raise CosimError(f"stop condition {cond.text!r}: no variable {sig!r} "
                                  "(expected component.variable of a scalar Real, Integer or "
                                  "Boolean variable)")
-            if models[comp].variables[var].type == "String":
-                raise CosimError(f"stop condition {cond.text!r}: {sig} is a String")
+            if models[comp].variables[var].type in ("String", "Binary"):
+                raise CosimError(f"stop condition {cond.text!r}: {sig} is a "
+                                 f"{models[comp].variables[var].type}")
 
     def __enter__(self) -> "Master":
         if self.pool is None:
@@ -301,13 +304,13 @@ class Master:
         """Values set, initialization mode, outputs at t = 0 passed to the connected inputs."""
         stop = run.resolved.scenario.stop_time
         for name, inst in zip(self.order, run.instances):
-            inst.checked("fmi2SetupExperiment", 0.0, 0, 0.0, 0.0, 1, stop)
+            inst.setup(stop)
             run.set_values(name, run.resolved.values[name], 0.0)
         for inst in run.instances:
-            inst.checked("fmi2EnterInitializationMode", 0.0)
+            inst.enter_initialization()
         run.python_loop.passes(0, 0)
         for inst in run.instances:
-            inst.checked("fmi2ExitInitializationMode", 0.0)
+            inst.exit_initialization()
         run.acc[:] = [0] * len(run.acc)  # component times count the stepping loop only
 
     # ------------------------------------------------------------------ the algorithm
@@ -325,7 +328,13 @@ class Master:
             if obs is not None:
                 stop = min(stop, k + run.chunk)
                 t0 = time.perf_counter()
-            run.loop.run(k, stop)
+            try:
+                run.loop.run(k, stop)
+            except StepFailed as f:
+                if f.status != A3_EVENT:
+                    raise
+                self._step_event(run, f)  # step f.k is complete after it
+                stop = f.k + 1
             if obs is not None:
                 run.chunk = _next_chunk(run.chunk, stop - k, time.perf_counter() - t0,
                                         obs.chunk_wall_s)
@@ -355,6 +364,36 @@ class Master:
             run.recorder.observe(n, n * run.schedule.base)
         self._check_stop(run)
 
+    def _step_event(self, run: _Run, f: StepFailed) -> None:
+        """An FMI 3.0 component's fmi3DoStep at base step f.k reported an event, an early
+        return or the end of the simulation (cosim/fmi3_adapter.c stops the loop there): its
+        event is handled and its step completed to the grid, the components after it in that
+        step step (from Python, each handled alike), and the run ends at t_{k+1} if one
+        asked to terminate."""
+        k, sched = f.k, run.schedule
+        step = sched.phases[k % sched.cycle].step
+        t = k * sched.base
+        ending = []
+        for ci in step[step.index(f.comp):]:
+            inst, slot = run.instances[ci], sched.components[ci]
+            if ci == f.comp:
+                st = A3_EVENT
+            else:
+                st = inst.c_do_step(inst.component, c_double(t), c_double(slot.h), c_int(1))
+            if st == A3_EVENT:
+                if inst.handle_step_event(t, slot.h):
+                    ending.append(inst.name)
+            elif st > 1:
+                raise StepFailed(k, ci, "fmi2DoStep", st)
+        run.k_done = k + 1
+        if ending:
+            k1 = k + 1
+            run.python_loop.passes(k1 % sched.cycle, k1)
+            if k1 % run.recorder.every == 0:
+                run.recorder.observe(k1, k1 * sched.base)
+            raise _Ended(k1, f"component {ending[0]!r} requested termination at "
+                             f"t = {k1 * sched.base:.6g} s")
+
     def _step_failed(self, run: _Run, f: StepFailed) -> None:
         """A loop's FMU call failed at base step f.k: a component that ends the simulation
         (fmi2Discard and fmi2Terminated) ends the run there; anything else is an error."""
@@ -371,8 +410,8 @@ class Master:
                 raise _Ended(f.k, f"component {inst.name!r} requested termination at "
                                   f"t = {t:.6g} s")
             err = inst.call_failed(f.call, f.status, t)
-            raise SimulationError(f"{err} (and fmi2GetBooleanStatus(fmi2Terminated) is false: "
-                                  "the FMU did not ask to end the simulation)", time=t)
+            raise SimulationError(f"{err} (and {inst.TERMINATION_REPORT} is false: the FMU did "
+                                  "not ask to end the simulation)", time=t)
         raise inst.call_failed(f.call, f.status, t)
 
     def run(self) -> tuple[Recording | None, RunStats]:

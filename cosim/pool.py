@@ -42,6 +42,10 @@ class InstancePool:
                 self.reused += 1
                 return inst
             inst.close()
+        if info.fmi_major == 3:
+            from .fmi3_instance import Fmi3Instance
+
+            return Fmi3Instance(info, name, logging_on=logging_on)
         return FmuInstance(info, name, logging_on=logging_on)
 
     def give_back(self, inst: FmuInstance) -> None:

@@ -48,8 +48,8 @@ class Recorder:
                     continue
                 n = len(vs)
                 buf = ((c_double if type_ == "Real" else c_int) * n)()
-                fn = inst.slave.dll[f"fmi2Get{type_}"]
-                fn.restype = c_int
+                fn = {"Real": inst.c_get_real, "Integer": inst.c_get_integer,
+                      "Boolean": inst.c_get_boolean}[type_]
                 self.reads.append((index[comp], inst.component, fn,
                                    (c_uint * n)(*[info.variables[v].vr for v in vs]),
                                    c_size_t(n), buf, np.ctypeslib.as_array(buf),

@@ -42,6 +42,7 @@ class FmuSources:
     libraries: list[Path] = field(default_factory=list)  # shared libs to bundle and link
     link_flags: list[str] = field(default_factory=list)
     resources: dict[str, Path] = field(default_factory=dict)  # name in resources/ -> file
+    binaries: str = "linux64"  # the platform folder: FMI 2.0's name; FMI 3.0's is x86_64-linux
 
     def compile_command(self, out: Path) -> list[str]:
         cmd = [CC, *CFLAGS, "-o", str(out)]
@@ -63,7 +64,7 @@ def pack_fmu(sources: FmuSources, fmu_path: Path) -> Path:
     fmu_path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f"fmu-{ident}-") as tmp:
         tmp = Path(tmp)
-        bindir = tmp / "binaries" / "linux64"
+        bindir = tmp / "binaries" / sources.binaries
         bindir.mkdir(parents=True)
         so = bindir / f"{ident}.so"
         cmd = sources.compile_command(so)

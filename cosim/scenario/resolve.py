@@ -9,12 +9,15 @@ Nothing here depends on how the scenario was written (YAML today, SSP later).
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import CosimError, FmuLoadError, ScenarioError
 from ..fmu_instance import ModelInfo
 from ..metrics import check_metric, signals_of
-from . import timegrid
+from . import exact, timegrid
 from .graph import check_algebraic_loops
 from .model import ComponentSpec, Connection, ResolvedScenario, Scenario, Value, located
 from .problems import Problems, number, suggest
@@ -22,6 +25,8 @@ from .problems import Problems, number, suggest
 SETTABLE = {"parameter", "input", "local", "output"}  # outputs: initial="exact"/"approx" only
 #: (source type, destination type) of the connections that convert: Integer widens to Real
 WIDENING = {("Integer", "Real")}
+
+TEXT = ("String", "Binary")  # the types that are not recorded and not connected
 
 #: (component, scalar input) -> the connection that feeds it
 Sources = dict[tuple[str, str], Connection]
@@ -160,17 +165,29 @@ def _scalar_connection_ok(c: Connection, src: ModelInfo, s: str, dst: ModelInfo,
     elif di.causality != "input":
         p.add(c.pos, f"{c.dst}.{d} is an {di.causality}, not an input; a connection "
                      "goes from an output to an input")
-    elif "String" in (si.type, di.type):
-        p.add(c.pos, f"{c.src}.{s} -> {c.dst}.{d}: String variables cannot be connected "
-                     f"({si.type} -> {di.type}); connections carry Real, Integer and Boolean")
-    elif si.type != di.type and (si.type, di.type) not in WIDENING:
+    elif {"String", "Binary"} & {si.type, di.type}:
+        what = "String" if "String" in (si.type, di.type) else "Binary"
+        p.add(c.pos, f"{c.src}.{s} -> {c.dst}.{d}: {what} variables cannot be connected "
+                     f"({_shown(si)} -> {_shown(di)}); connections carry numbers and Booleans "
+                     "(Strings and Binaries are parameters)")
+    elif not (si.fmi_type or di.fmi_type) and si.type != di.type and \
+            (si.type, di.type) not in WIDENING:
         p.add(c.pos, f"{c.src}.{s} is {si.type} but {c.dst}.{d} is {di.type}: a connection "
                      "keeps its type, except Integer -> Real")
+    elif not exact.exact(exact.value_type(si), exact.value_type(di)):
+        st, dt = exact.value_type(si), exact.value_type(di)
+        p.add(c.pos, f"{c.src}.{s} is {st} but {c.dst}.{d} is {dt}: {st} -> {dt} does not "
+                     "keep every value exactly (a connection may widen an integer, or an "
+                     "integer into a float that holds it, or Float32 -> Float64)")
     elif si.unit and di.unit and si.unit != di.unit:
         p.add(c.pos, f"unit mismatch: {c.src}.{s} is in {si.unit}, {c.dst}.{d} in {di.unit}")
     else:
         return True
     return False
+
+
+def _shown(vi) -> str:
+    return vi.fmi_type or vi.type
 
 
 def _sources_of_inputs(connections: list[Connection], p: Problems) -> Sources:
@@ -214,6 +231,8 @@ def _coerce(value, info, pos, p: Problems, where: str):
     t = info.type
     if info.items:
         return _enumeration_value(value, info, pos, p, where)
+    if info.fmi_type:
+        return _coerce_fmi3(value, info, pos, p, where)
     if t == "Real":
         return number(value, pos, where, p)
     if t == "Integer":
@@ -231,6 +250,34 @@ def _coerce(value, info, pos, p: Problems, where: str):
             return None
         return bool(value)
     return str(value)
+
+
+def _coerce_fmi3(value, info, pos, p: Problems, where: str):
+    """An FMI 3.0 variable's value: integers in the type's range (64-bit ones up to 2^53 in
+    magnitude, what the loops carry exactly), a Float32 rounded to the nearest Float32, a
+    Binary written as hex digits."""
+    t = info.fmi_type
+    if t in exact.INT_RANGE:
+        lo, hi = exact.INT_RANGE[t]
+        if t in ("Int64", "UInt64"):
+            lo, hi = max(lo, -2**53), min(hi, 2**53)
+        n = _coerce(value, replace(info, type="Integer", fmi_type=""), pos, p, where)
+        if n is None:
+            return None
+        if not lo <= n <= hi:
+            p.add(pos, f"{where}: {n} is outside {t}'s range here ({lo} .. {hi})")
+            return None
+        return n
+    if t == "Float32":
+        x = number(value, pos, where, p)
+        return None if x is None else float(np.float32(x))
+    if t == "Binary":
+        try:
+            return bytes.fromhex(str(value))
+        except ValueError:
+            p.add(pos, f"{where}: expected a Binary as hex digits (e.g. 0a1bff), got {value!r}")
+            return None
+    return _coerce(value, replace(info, fmi_type=""), pos, p, where)
 
 
 def _scalar_values(model: ModelInfo, v: Value, p: Problems) -> list[tuple[str, object]]:
@@ -351,7 +398,7 @@ def _record_list(scenario: Scenario, models: dict[str, ModelInfo],
         record = _requested_record(scenario, models, p)
     else:
         record = [(c, n) for c, m in models.items() for n in m.names("output")
-                  if m.variables[n].type != "String"]
+                  if m.variables[n].type not in TEXT]
     for body in scenario.metrics.values():
         for sig in signals_of(body):
             comp, _, var = sig.partition(".")
@@ -370,15 +417,16 @@ def _requested_record(scenario: Scenario, models: dict[str, ModelInfo],
             continue
         if var == "*":  # every numeric output: Strings are not recorded, as by default
             names = [n for n in models[comp].names("output")
-                     if models[comp].variables[n].type != "String"]
+                     if models[comp].variables[n].type not in TEXT]
         else:
             names = _expand(models[comp], var)
             if names is None:
                 p.add(pos, _var_problem(models[comp], comp, var))
                 continue
         for n in names:
-            if models[comp].variables[n].type == "String":
-                p.add(pos, f"record: {comp}.{n} is a String; only numbers can be recorded")
+            if models[comp].variables[n].type in TEXT:
+                p.add(pos, f"record: {comp}.{n} is a {models[comp].variables[n].type}; only "
+                           "numbers can be recorded")
             elif (comp, n) not in record:
                 record.append((comp, n))
     return record
