@@ -220,17 +220,22 @@ def _cmd_info(args) -> int:
         print(f"  {md.description}")
     can = "yes" if info.can_get_set_state else "no"
     print(f"  GUID {md.guid}; get/set FMU state: {can}")
+    if info.fmi_major == 3:
+        arrays = ", ".join(f"{a}[{len(e)}]" for a, e in info.arrays.items()) or "none"
+        print(f"  event mode: {'yes' if info.event_mode else 'no'}; early return: "
+              f"{'yes' if info.early_return else 'no'}; arrays: {arrays}")
     rows = [("name", "causality", "type", "unit", "start", "depends on", "description")]
     for n, v in info.variables.items():
         deps = ""
         if v.causality == "output":
             d = info.dependencies.get(n, [])
             deps = ", ".join(d) if d else "-"
-        start = "" if v.start is None else str(v.start)
+        start = "" if v.start is None else v.start.hex() if isinstance(v.start, bytes) else \
+            str(v.start)
         if v.enumeration and v.start is not None:  # the item's name, as a scenario writes it
             start = v.item_name(int(v.start)) or start
-        rows.append((n, v.causality, v.enumeration or v.type, v.unit or "", start, deps,
-                     v.description))
+        rows.append((n, v.causality, v.enumeration or v.fmi_type or v.type, v.unit or "", start,
+                     deps, v.description))
     widths = [min(40, max(len(r[i]) for r in rows)) for i in range(len(rows[0]) - 1)]
     for r in rows:
         print("  " + "  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1])

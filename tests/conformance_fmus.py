@@ -14,7 +14,7 @@ from pathlib import Path
 from fmus.packing import FmuSources, pack_fmu
 
 HERE = Path(__file__).resolve().parent / "fmus"
-NAMES = ("typed", "counter", "faulty")
+NAMES = ("typed", "counter", "faulty", "msd2")
 
 
 @dataclass
@@ -37,7 +37,9 @@ class HandWritten:
 
 def build(name: str, out_dir: Path) -> Path:
     interface = HandWritten((HERE / f"{name}.xml").read_text())
-    sources = FmuSources(interface, [HERE / f"{name}.c"], include_dirs=[HERE],
+    # msd2 shares its model with an FMI 3.0 test FMU (tests/fmi3/msd_core.h)
+    sources = FmuSources(interface, [HERE / f"{name}.c"],
+                         include_dirs=[HERE, HERE.parent / "fmi3"],
                          defines={"MODEL_GUID": f'"{interface.guid}"'})
     return pack_fmu(sources, Path(out_dir) / f"{name}.fmu")
 

@@ -28,3 +28,11 @@ def test_fmus(tmp_path_factory) -> dict:
     from conformance_fmus import build_all
 
     return build_all(tmp_path_factory.mktemp("test_fmus"))
+
+
+@pytest.fixture(scope="session")
+def fmi3_fmus(tmp_path_factory) -> dict:
+    """name -> path of the tests' own FMI 3.0 FMUs (tests/fmi3/), built once."""
+    from fmi3_fmus import build_all
+
+    return build_all(tmp_path_factory.mktemp("fmi3_fmus"))

@@ -223,7 +223,7 @@ def build(m: Model, out_dir: Path) -> Path:
 
 # ----------------------------------------------------------------------------- the models
 
-MODE = {"off": 0, "slow": 1, "fast": 2}
+MODE = {"off": 1, "slow": 2, "fast": 3}  # as the FMI 2.0 test FMU "typed" has them
 #: each numeric type's counter start: large values of the wide types, negative ones of the
 #: signed types, so that an inexact conversion anywhere shows
 COUNTER_START = {"Float32": 0.5, "Float64": -1.25, "Int8": -100, "UInt8": 200, "Int16": -30000,
@@ -290,7 +290,20 @@ def discard3() -> Model:
     ])
 
 
-MODELS = {"types3": types3, "array3": array3, "events3": events3, "discard3": discard3}
+def msd3() -> Model:
+    """The mass-spring-damper of tests/fmi3/msd_core.h, as the FMI 2.0 test FMU msd2."""
+    return Model("msd3", [
+        Var("m", "Float64", "parameter", start=2.0),
+        Var("c", "Float64", "parameter", start=0.5),
+        Var("k", "Float64", "parameter", start=8.0),
+        Var("F", "Float64", "input", start=0.0),
+        Var("x", "Float64", "output", depends=(), initial="exact", start=0.1),
+        Var("v", "Float64", "output", depends=(), initial="exact", start=0.0),
+    ], step=0.01)
+
+
+MODELS = {"types3": types3, "array3": array3, "events3": events3, "discard3": discard3,
+          "msd3": msd3}
 
 
 def build_all(out_dir: Path) -> dict[str, Path]:
