@@ -269,19 +269,33 @@ FMI3_MD = """<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def test_an_fmi3_fmu_gets_an_honest_message(built_fmus, tmp_path):
+def test_an_fmi3_fmu_is_read_and_what_stays_refused_gets_an_honest_message(built_fmus,
+                                                                          tmp_path):
     fmu = tmp_path / "bouncer.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
         zf.writestr("modelDescription.xml", FMI3_MD)
-    with pytest.raises(FmuLoadError) as e:
+    with pytest.raises(FmuLoadError) as e:  # read as FMI 3.0: only its binary is missing
         ModelInfo(fmu)
-    assert str(e.value) == (f"{fmu}: FMI 3.0 FMU: this workbench runs FMI 2.0 Co-Simulation; "
-                            "export the model as an FMI 2.0 Co-Simulation FMU (or run it with "
-                            "an FMI 3.0 importer)")
+    assert str(e.value) == (f"{fmu}: no binary for this platform (binaries/x86_64-linux/"
+                            "bouncer.so); the FMU has no binaries; export it for x86_64-linux")
+    me_only = tmp_path / "me.fmu"
+    with zipfile.ZipFile(me_only, "w") as zf:
+        zf.writestr("modelDescription.xml", FMI3_MD.replace("CoSimulation", "ModelExchange"))
+    with pytest.raises(FmuLoadError) as e:
+        ModelInfo(me_only)
+    assert str(e.value) == (f"{me_only}: FMI 3.0 Model Exchange only: this workbench runs "
+                            "FMI 3.0 Co-Simulation FMUs (scheduled execution is not supported)")
+    old = tmp_path / "old.fmu"
+    with zipfile.ZipFile(old, "w") as zf:
+        zf.writestr("modelDescription.xml", FMI3_MD.replace('"3.0"', '"1.0"'))
+    with pytest.raises(FmuLoadError) as e:
+        ModelInfo(old)
+    assert str(e.value) == (f"{old}: FMI 1.0 FMU: this workbench runs FMI 2.0 and 3.0 "
+                            "Co-Simulation; export the model as one of those")
     path = write_scenario(tmp_path, "stop_time: 0.01\nstep: 0.001\ncomponents:\n"
-                                    "  b: {fmu: bouncer.fmu}\n")
+                                    "  b: {fmu: me.fmu}\n")
     proc = cli("validate", str(path))
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert proc.stderr.startswith(f"error: {path}:4:12: components.b.fmu: {fmu}: FMI 3.0 FMU: "
-                                  "this workbench runs FMI 2.0 Co-Simulation;")
+    assert proc.stderr.startswith(f"error: {path}:4:12: components.b.fmu: {me_only}: FMI 3.0 "
+                                  "Model Exchange only:")
     assert "ScalarVariable" not in proc.stderr

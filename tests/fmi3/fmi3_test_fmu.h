@@ -105,11 +105,13 @@ static void model_update(Inst *m, bool *again, bool *terminate);
 #define SETTABLE (M(S_INSTANTIATED) | M(S_INIT) | M(S_STEP) | M(S_EVENT))
 
 /* May variable d be set in the current state? Inputs always (where setting is allowed),
- * parameters before initialisation ends or in event mode (tunable ones), nothing else. */
+ * parameters before initialisation ends or in event mode (tunable ones), structural
+ * parameters and outputs' start values (initial="exact") before initialisation. */
 static bool settable(Inst *m, const VarDesc *d) {
     if (d->causality == C_INPUT) return true;
     if (d->causality == C_PARAMETER) return m->state != S_STEP;
-    if (d->causality == C_STRUCTURAL) return m->state == S_INSTANTIATED;
+    if (d->causality == C_STRUCTURAL || d->causality == C_OUTPUT)
+        return m->state == S_INSTANTIATED;
     return false;
 }
 
