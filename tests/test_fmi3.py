@@ -411,3 +411,76 @@ def test_the_feedthrough_order_comes_from_the_fmi3_model_structure(fmi3_fmus):
     assert array.dependencies["y[1]"] == ["u[1]", "u[2]", "u[3]"]  # an array as a whole
     assert array.dependencies["pos[3]"] == []
     assert math.isclose(float(array.variables["gain[3]"].start), -3.0)
+
+
+# ------------------------------------------------------------------ SSP
+
+
+def test_an_ssp_package_of_fmi2_and_fmi3_components_runs_bit_for_bit(tmp_path, fmi3_fmus,
+                                                                     test_fmus):
+    from fmpy.ssp.ssd import read_ssd
+
+    from cosim.cli import main
+
+    path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus)
+    ssp = tmp_path / "mixed.ssp"
+    assert main(["export", str(path), "--ssp", str(ssp)]) == 0
+    rec_yaml, stats_yaml, _ = run(path)
+    rec_ssp, stats_ssp, _ = run(ssp)
+    assert stats_yaml.error is None and stats_ssp.error is None, stats_ssp.error
+    assert rec_ssp.names == rec_yaml.names
+    np.testing.assert_array_equal(rec_ssp.data[:rec_ssp.rows], rec_yaml.data[:rec_yaml.rows])
+    ssd = read_ssd(str(ssp), validate=True)  # fmpy reads it, against the SSP 1.0 schemas
+    comps = {c.name: c for c in ssd.system.elements}
+    assert [k.name for k in comps["a3"].connectors if k.name.startswith("u")] == \
+        ["u[1]", "u[2]", "u[3]"]  # an FMI 3 array as scalar connectors
+    import zipfile
+
+    from lxml import etree
+
+    with zipfile.ZipFile(ssp) as zf:
+        root = etree.fromstring(zf.read("SystemStructure.ssd"))
+    ssd_ns = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
+    t3 = next(c for c in root.iter(f"{ssd_ns}Component") if c.get("name") == "t3")
+    kinds = {k.get("name"): etree.QName(k[0]).localname for k in t3.iter(f"{ssd_ns}Connector")}
+    assert (kinds["u_Float32"], kinds["u_UInt64"], kinds["y_Boolean"], kinds["mode"]) == \
+        ("Real", "Integer", "Boolean", "Enumeration")
+
+
+def test_the_package_carries_its_step_for_other_importers(tmp_path, fmi3_fmus, test_fmus):
+    """OSP libcosim reads the base step from its annotation on the DefaultExperiment; without
+    ours, our reader does too (the FMUs' own default steps are 0.001 .. 0.1 s)."""
+    import zipfile
+
+    from lxml import etree
+
+    from cosim.cli import main
+    from cosim.scenario.ssp.format import ANNOTATION_TYPE
+
+    path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus)
+    ssp = tmp_path / "mixed.ssp"
+    assert main(["export", str(path), "--ssp", str(ssp)]) == 0
+    with zipfile.ZipFile(ssp) as zf:
+        ssd = zf.read("SystemStructure.ssd")
+    root = etree.fromstring(ssd)
+    osp = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon", "osp": osp}
+    fixed = root.xpath("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation"
+                       "[@type='com.opensimulationplatform']/osp:Algorithm/"
+                       "osp:FixedStepAlgorithm", namespaces=ns)
+    assert [f.get("baseStepSize") for f in fixed] == ["0.1"]
+    assert b"<osp:FixedStepAlgorithm" in ssd  # the literal prefix libcosim matches
+    for note in root.xpath(f"ssd:Annotations[ssc:Annotation/@type='{ANNOTATION_TYPE}']",
+                           namespaces=ns):
+        root.remove(note)  # our annotation was the only one there
+    foreign = tmp_path / "foreign.ssp"
+    with zipfile.ZipFile(ssp) as zin, zipfile.ZipFile(foreign, "w") as zout:
+        for item in zin.infolist():
+            data = etree.tostring(root) if item.filename == "SystemStructure.ssd" else \
+                zin.read(item.filename)
+            zout.writestr(item, data)
+    sc = load_scenario(foreign)
+    assert sc.step == 0.1
+    rec, stats, _ = run(foreign)
+    assert stats.error is None and rec.rows == round(STOP / STEP) + 1

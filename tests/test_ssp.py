@@ -230,8 +230,6 @@ def test_a_package_of_another_tool_runs_like_the_same_scenario(built_fmus, tmp_p
     ({"transform": '<ssc:LinearTransformation factor="2"/>'},
      "LinearTransformation on the connection ctrl.u -> plant.F"),
     ({"start": "1.5"}, "DefaultExperiment startTime 1.5 (runs start at t = 0)"),
-    ({"ssv": FOREIGN_SSV.replace('<ssv:Real value="1"/>', '<ssv:Binary value="00ff"/>')
-      .replace("other.x", "ctrl.blob")}, "Binary parameter 'blob'"),
 ])
 def test_unsupported_ssp_features_are_one_line_each(built_fmus, tmp_path, capsys, change, expect):
     ssp = foreign(tmp_path / "bad.ssp", built_fmus, **change)

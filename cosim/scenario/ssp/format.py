@@ -18,6 +18,17 @@ Our annotation::
     </uc:Scenario>
 
 (a metric's definition is its JSON text).
+
+For other importers the base step also goes where OSP libcosim looks for it (SSP 1.0's
+DefaultExperiment has no step): an ``ssc:Annotation`` of type :data:`OSP_ANNOTATION_TYPE` on
+the DefaultExperiment holding ``<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=.../>``,
+and a component's own step as ``<osp:StepSizeHint value=.../>`` in an annotation of that type
+on the component. The reader takes the base step from there when our annotation is absent.
+
+FMI 3.0 components: their arrays are scalar connectors ``q[1]`` .. ``q[n]`` (SSP 1.0
+connectors are scalar), their types the nearest SSP 1.0 ones (:data:`SSP_TYPE_OF`); an integer
+value outside SSP's 32-bit ``Integer`` is written as a ``Real`` (exact up to 2^53, what the
+master carries), a Binary value in hex.
 """
 
 from __future__ import annotations
@@ -38,11 +49,19 @@ ANNOTATION_TYPE = "io.github.underwater-cosim.scenario"
 
 #: FMI 2.0 types as SSP 1.0 type elements (ssc: connector types, ssv: parameter values)
 TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
+#: FMI 3.0 types -> SSP 1.0 type elements
+SSP_TYPE_OF = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer",
+               "Int16": "Integer", "UInt16": "Integer", "Int32": "Integer", "UInt32": "Integer",
+               "Int64": "Integer", "UInt64": "Integer", "Boolean": "Boolean",
+               "String": "String", "Binary": "Binary", "Enumeration": "Enumeration"}
+NS_OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+OSP_ANNOTATION_TYPE = "com.opensimulationplatform"
 
 
 def tag(prefix: str, name: str) -> str:
     """``{namespace}name`` for lxml."""
-    return f"{{{NS_OURS if prefix == 'uc' else NS[prefix]}}}{name}"
+    ns = NS_OURS if prefix == "uc" else NS_OSP if prefix == "osp" else NS[prefix]
+    return f"{{{ns}}}{name}"
 
 
 def value_text(value, type_: str) -> str:
@@ -54,6 +73,8 @@ def value_text(value, type_: str) -> str:
         return str(int(value))
     if type_ == "Boolean":
         return "true" if value else "false"
+    if type_ == "Binary":
+        return bytes(value).hex()
     return str(value)
 
 

@@ -4,8 +4,10 @@ Read from the package's SystemStructure.ssd: the components (FMUs inside the pac
 connections between their connectors, the parameter values (``.ssv`` files or inline
 parameter sets) and the default experiment's stop time; from our annotation (.format), when
 present, everything else a scenario has. Without it (a package from another tool) the base
-step is the smallest ``DefaultExperiment stepSize`` of the FMUs, every component runs at it,
-Gauss-Seidel, recording every numeric output.
+step is OSP libcosim's ``osp:FixedStepAlgorithm baseStepSize`` when the DefaultExperiment
+carries it (and a component's ``osp:StepSizeHint`` its step), else the smallest
+``DefaultExperiment stepSize`` of the FMUs, every component running at it; Gauss-Seidel,
+recording every numeric output.
 
 What this workbench cannot run is refused, one line each naming the feature and where it is:
 sub-systems, signal dictionaries, system connectors, parameter mappings, connection
@@ -31,7 +33,8 @@ from ...fmu_instance import check_unpacked_size
 from ..model import ComponentSpec, Connection, EventSpec, Scenario, Value
 from ..parse import BASE, apply_sets
 from ..problems import Problems
-from .format import ANNOTATION_TYPE, FMU_MIME, SSD_NAME, SSV_MIME, parse_value, schema_dir, tag
+from .format import (ANNOTATION_TYPE, FMU_MIME, OSP_ANNOTATION_TYPE, SSD_NAME, SSV_MIME,
+                     parse_value, schema_dir, tag)
 
 
 class _Package:
@@ -132,7 +135,24 @@ def _scenario(pkg: _Package, root) -> Scenario:
                         files=[pkg.path])
     if ours is not None:
         _apply_annotation(pkg, ours, scenario)
+    else:
+        exp = root.find(tag("ssd", "DefaultExperiment"))
+        algorithm = _osp_element(exp, "Algorithm") if exp is not None else None
+        fixed = algorithm.find(tag("osp", "FixedStepAlgorithm")) if algorithm is not None \
+            else None
+        if fixed is not None and fixed.get("baseStepSize"):
+            scenario.step = float(fixed.get("baseStepSize"))
     return scenario
+
+
+def _osp_element(parent, name: str):
+    """``osp:NAME`` in an OSP annotation of ``parent`` (libcosim's), or None."""
+    for note in parent.findall(f"{tag('ssd', 'Annotations')}/{tag('ssc', 'Annotation')}"):
+        if note.get("type") == OSP_ANNOTATION_TYPE:
+            found = note.find(tag("osp", name))
+            if found is not None:
+                return found
+    return None
 
 
 def _our_annotation(root):
@@ -175,7 +195,7 @@ def _components(pkg: _Package, system, root) -> dict[str, ComponentSpec]:
             continue
         if el.get("implementation", "any") == "ModelExchange":
             _unsupported(pkg, el, f"component {name!r}: implementation ModelExchange (this "
-                                  "workbench runs FMI 2.0 Co-Simulation)")
+                                  "workbench runs FMI 2.0 and 3.0 Co-Simulation)")
             continue
         if name in out:
             pkg.p.add(where, f"component name {name!r} is used twice (also at {out[name].pos}); "
@@ -186,6 +206,9 @@ def _components(pkg: _Package, system, root) -> dict[str, ComponentSpec]:
             continue
         spec = ComponentSpec(name, member, where)
         spec.values = _parameter_values(pkg, el, name, root)
+        hint = _osp_element(el, "StepSizeHint")
+        if hint is not None and hint.get("value"):
+            spec.step = float(hint.get("value"))
         out[name] = spec
     if not out and not pkg.p.items:
         pkg.p.add(pkg.where(SSD_NAME, system), "the system has no FMU components")
@@ -269,10 +292,9 @@ def _parameter_set(pkg: _Package, pset, file: str, comp: str, prefix: str, root)
             continue
         t = _q(typed[0])
         text = typed[0].get("value", "")
-        if t == "Binary":
-            _unsupported(pkg, typed[0], f"Binary parameter {name!r}")
-            continue
-        if t == "Enumeration":
+        if t == "Binary":  # hex digits, checked against the variable with the others
+            value = text
+        elif t == "Enumeration":
             value = _enumeration_value(pset, root, typed[0].get("name"), text)
             if value is None:
                 pkg.p.add(where, f"{comp}.{name}: enumeration item {text!r} is not declared")

@@ -18,12 +18,16 @@ import json
 import os
 import tempfile
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from lxml import etree
 
 from ..model import ResolvedScenario
-from .format import ANNOTATION_TYPE, FMU_MIME, NS, NS_OURS, SSD_NAME, tag, value_text
+from .format import (ANNOTATION_TYPE, FMU_MIME, NS, NS_OSP, NS_OURS, OSP_ANNOTATION_TYPE,
+                     SSD_NAME, SSP_TYPE_OF, tag, value_text)
+
+INT32 = (-2**31, 2**31 - 1)  # SSP 1.0's Integer (xs:int)
 
 
 def _fmu_sources(resolved: ResolvedScenario) -> dict[str, str]:
@@ -94,8 +98,26 @@ class _Types:
                         b.set("offset", repr(float(base.offset)))
 
 
+@dataclass
+class _Port:
+    """An FMI 3.0 scalar (an array's element) as the writer sees an FMI 2.0 variable."""
+
+    name: str
+    causality: str
+    type: str  # its SSP 1.0 type
+    declaredType: object
+    unit: str | None
+
+
 def _md_variables(model) -> dict:
-    return {v.name: v for v in model.md.modelVariables}
+    """Scalar name -> its variable (FMI 2.0) or _Port (FMI 3.0)."""
+    if model.fmi_major == 2:
+        return {v.name: v for v in model.md.modelVariables}
+    out = {}
+    for (_, _, _, _, v), (name, vi) in zip(model.table, model.variables.items()):
+        out[name] = _Port(name, vi.causality, SSP_TYPE_OF.get(v.type, v.type), v.declaredType,
+                          vi.unit)
+    return out
 
 
 def _parameter_set(name: str, values: dict, model) -> bytes:
@@ -112,6 +134,9 @@ def _parameter_set(name: str, values: dict, model) -> bytes:
         if md_var.type == "Enumeration":
             item = next((i for i in md_var.declaredType.items if int(i.value) == int(value)), None)
             el.set("value", item.name if item is not None else str(value))
+        elif md_var.type == "Integer" and not INT32[0] <= int(value) <= INT32[1]:
+            el.tag = tag("ssv", "Real")  # a 64-bit or UInt32 value; exact up to 2^53
+            el.set("value", value_text(value, "Real"))
         else:
             el.set("value", value_text(value, md_var.type))
     types.write(root, "ssv")
@@ -147,6 +172,15 @@ def _annotation(parent, resolved: ResolvedScenario) -> None:
         m.text = json.dumps(body)
 
 
+def _osp_annotation(parent, prefix: str, element: str, **attrs):
+    """``<ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:ELEMENT>``;
+    libcosim matches the literal prefix ``osp``, declared on the annotation."""
+    notes = etree.SubElement(parent, tag(prefix, "Annotations"))
+    note = etree.SubElement(notes, tag("ssc", "Annotation"), type=OSP_ANNOTATION_TYPE,
+                            nsmap={"osp": NS_OSP})
+    return etree.SubElement(note, tag("osp", element), **attrs)
+
+
 def system_structure(resolved: ResolvedScenario, sources: dict[str, str]) -> tuple[bytes, dict]:
     """(SystemStructure.ssd, {package path of an .ssv: its bytes})."""
     from ...provenance import package_version
@@ -165,7 +199,8 @@ def system_structure(resolved: ResolvedScenario, sources: dict[str, str]) -> tup
         model = resolved.models[name]
         comp = etree.SubElement(elements, tag("ssd", "Component"), name=name, type=FMU_MIME,
                                 source=sources[name], implementation="CoSimulation")
-        ports = [v for v in model.md.modelVariables if v.causality in ("input", "output")]
+        step = sc.components[name].step
+        ports = [v for v in _md_variables(model).values() if v.causality in ("input", "output")]
         if ports:
             connectors = etree.SubElement(comp, tag("ssd", "Connectors"))
             for v in ports:
@@ -177,14 +212,19 @@ def system_structure(resolved: ResolvedScenario, sources: dict[str, str]) -> tup
             source = f"resources/{name}.ssv"
             etree.SubElement(bindings, tag("ssd", "ParameterBinding"), source=source)
             ssv[source] = _parameter_set(name, resolved.values[name], model)
+        if step is not None:  # OSP's per-component step
+            _osp_annotation(comp, "ssd", "StepSizeHint", value=repr(float(step)))
     if resolved.connections:
         conns = etree.SubElement(system, tag("ssd", "Connections"))
         for c in resolved.connections:
             etree.SubElement(conns, tag("ssd", "Connection"), startElement=c.src,
                              startConnector=c.src_var, endElement=c.dst, endConnector=c.dst_var)
     types.write(root, "ssd")
-    etree.SubElement(root, tag("ssd", "DefaultExperiment"), startTime="0.0",
-                     stopTime=repr(float(sc.stop_time)))
+    exp = etree.SubElement(root, tag("ssd", "DefaultExperiment"), startTime="0.0",
+                           stopTime=repr(float(sc.stop_time)))
+    algorithm = _osp_annotation(exp, "ssd", "Algorithm")
+    etree.SubElement(algorithm, tag("osp", "FixedStepAlgorithm"),
+                     baseStepSize=repr(float(sc.step)))
     _annotation(root, resolved)
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True), ssv
 
