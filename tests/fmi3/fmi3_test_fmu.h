@@ -91,7 +91,9 @@ static bool allowed(Inst *m, const char *call, unsigned states) {
 }
 
 static const VarDesc *find_var(fmi3ValueReference vr) {
-    for (size_t i = 0; i < sizeof VARS / sizeof VARS[0]; i++)
+    const size_t n = sizeof VARS / sizeof VARS[0];
+    if (vr < n && VARS[vr].vr == vr) return &VARS[vr];  /* the generator numbers them so */
+    for (size_t i = 0; i < n; i++)
         if (VARS[i].vr == vr) return &VARS[i];
     return NULL;
 }
@@ -128,7 +130,9 @@ FMI3_Export fmi3Status fmi3Get##T(fmi3Instance instance, const fmi3ValueReferenc
                                               "reference %lu", "fmi3Get" #T, vr[i]); \
         if (k + d->count > nValues) return fail_(m, "%s: nValues too small (%lu)", \
                                                  "fmi3Get" #T, nValues); \
-        memcpy(values + k, (const char *)&m->v + d->offset, d->count * sizeof(CT)); \
+        const CT *src_ = (const CT *)((const char *)&m->v + d->offset); \
+        if (d->count == 1) values[k] = *src_; \
+        else memcpy(values + k, src_, d->count * sizeof(CT)); \
         k += d->count; \
     } \
     if (k != nValues) return fail_(m, "%s: nValues is %lu, not the variables' element count", \
@@ -147,7 +151,9 @@ FMI3_Export fmi3Status fmi3Set##T(fmi3Instance instance, const fmi3ValueReferenc
                                           "fmi3Set" #T, vr[i]); \
         if (k + d->count > nValues) return fail_(m, "%s: nValues too small (%lu)", \
                                                  "fmi3Set" #T, nValues); \
-        memcpy((char *)&m->v + d->offset, values + k, d->count * sizeof(CT)); \
+        CT *dst_ = (CT *)((char *)&m->v + d->offset); \
+        if (d->count == 1) *dst_ = values[k]; \
+        else memcpy(dst_, values + k, d->count * sizeof(CT)); \
         k += d->count; \
     } \
     if (k != nValues) return fail_(m, "%s: nValues is %lu, not the variables' element count", \
