@@ -224,10 +224,25 @@ static int set_values(A3 *a, const unsigned *vvr, size_t n, const void *src, int
     return 0;
 }
 
+/* One Float64 scalar (a single connection, a single output): straight through, no scratch. */
 int a3_get_real(A3 *a, const unsigned *vr, size_t n, double *out) {
+    if (n == 1) {
+        const A3Var *v = &a->vars[vr[0]];
+        if (v->type == T_FLOAT64 && v->size == 1) {
+            int st = ((GetFn)a->get[T_FLOAT64])(a->instance, &v->vr, 1, out, 1);
+            return st > 1 ? failed(a, T_FLOAT64, 0, 0, vr[0], st) : st;
+        }
+    }
     return get_values(a, vr, n, out, 0);
 }
 int a3_set_real(A3 *a, const unsigned *vr, size_t n, const double *src) {
+    if (n == 1) {
+        const A3Var *v = &a->vars[vr[0]];
+        if (v->type == T_FLOAT64 && v->size == 1) {
+            int st = ((SetFn)a->set[T_FLOAT64])(a->instance, &v->vr, 1, src, 1);
+            return st > 1 ? failed(a, T_FLOAT64, 1, 0, vr[0], st) : st;
+        }
+    }
     return set_values(a, vr, n, src, 0);
 }
 int a3_get_integer(A3 *a, const unsigned *vr, size_t n, int *out) {

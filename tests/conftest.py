@@ -36,3 +36,19 @@ def fmi3_fmus(tmp_path_factory) -> dict:
     from fmi3_fmus import build_all
 
     return build_all(tmp_path_factory.mktemp("fmi3_fmus"))
+
+
+@pytest.fixture(scope="session")
+def fmi3_blocks(tmp_path_factory) -> dict:
+    """name -> path of FMI 3.0 builds of project FMUs (fmus/fmi3_wrap.py), built on first use."""
+    from fmus.fmi3_wrap import pack_fmi3
+
+    folder = tmp_path_factory.mktemp("fmi3_blocks")
+
+    class _Built(dict):
+        def __missing__(self, name: str):
+            sources, _ = registry.PROJECT_FMUS[name].sources(name, folder / "src" / name)
+            self[name] = pack_fmi3(sources, folder / f"{name}.fmu")
+            return self[name]
+
+    return _Built()

@@ -484,3 +484,41 @@ def test_the_package_carries_its_step_for_other_importers(tmp_path, fmi3_fmus, t
     assert sc.step == 0.1
     rec, stats, _ = run(foreign)
     assert stats.error is None and rec.rows == round(STOP / STEP) + 1
+
+
+# ------------------------------------------------------------------ our blocks in FMI 3.0
+
+
+@pytest.mark.parametrize("name", ["pid", "msd_plant", "gain3"])
+def test_our_blocks_built_as_fmi3_pass_fmpy(fmi3_blocks, name):
+    path = str(fmi3_blocks[name])
+    assert validate_fmu(path) == []
+    result = simulate_fmu(path, stop_time=0.01, output_interval=0.001)
+    assert len(result) == 11
+
+
+@ALGORITHMS
+@LOOPS
+def test_a_casadi_block_in_both_versions_gives_the_same_bits(tmp_path, fmi3_blocks, built_fmus,
+                                                             algorithm, use_kernel):
+    """The PID loop of scenarios/examples/msd_pid.yaml three times side by side: all FMI 2.0,
+    an FMI 3.0 controller on an FMI 2.0 plant, all FMI 3.0 (the same CasADi C in both)."""
+    plant = {"m": 1.0, "c": 2.0, "k": 20.0}
+    gains = {"kp": 400.0, "ki": 200.0, "kd": 40.0, "r": 0.0}
+    versions = {"a": ("msd_plant", "pid"), "b": ("msd_plant", str(fmi3_blocks["pid"])),
+                "c": (str(fmi3_blocks["msd_plant"]), str(fmi3_blocks["pid"]))}
+    comps, conns, events = {}, [], {}
+    for tag, (p, c) in versions.items():
+        comps[f"p{tag}"] = {"fmu": p, "parameters": plant}
+        comps[f"c{tag}"] = {"fmu": c, "parameters": gains}
+        conns += [f"p{tag}.pos -> c{tag}.y", f"c{tag}.u -> p{tag}.F"]
+        events[f"c{tag}.r"] = 0.1
+    doc = {"stop_time": 2.0, "step": 0.001, "algorithm": algorithm, "components": comps,
+           "connections": conns, "events": [{"at": 0.5, "set": events}]}
+    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_kernel)
+    assert stats.error is None, stats.error
+    for var in ("pos", "vel"):
+        np.testing.assert_array_equal(rec[f"pa.{var}"], rec[f"pb.{var}"])
+        np.testing.assert_array_equal(rec[f"pa.{var}"], rec[f"pc.{var}"])
+    np.testing.assert_array_equal(rec["ca.u"], rec["cc.u"])
+    assert np.ptp(rec["pa.pos"]) > 0.05  # it answered the step (Jacobi's delay: less damped)
