@@ -72,8 +72,9 @@ def test_fmpy_simulates_the_array_fmu_as_the_analytic_reference(fmi3_fmus):
 # ------------------------------------------------------------------ the mixed scenario
 
 
-def mixed_scenario(tmp_path, fmi3_fmus, test_fmus, algorithm="gauss-seidel"):
-    """FMI 2.0 and FMI 3.0 FMUs of every type, arrays and events in one scenario."""
+def mixed_scenario(tmp_path, fmi3_fmus, test_fmus, algorithm="gauss-seidel", steps=None):
+    """FMI 2.0 and FMI 3.0 FMUs of every type, arrays and events in one scenario;
+    ``steps``: component -> its own communication step."""
     f3, f2 = fmi3_fmus, test_fmus
     t3_inputs = {"u_Float32": 0.1, "u_Int8": -3, "u_UInt8": 7, "u_Int16": -300,
                  "u_UInt16": 60000, "u_UInt32": 4000000000, "u_UInt64": 9007199254740000,
@@ -108,6 +109,8 @@ def mixed_scenario(tmp_path, fmi3_fmus, test_fmus, algorithm="gauss-seidel"):
             "a3.pos[1] -> m2.F", "a3.pos[1] -> m3.F",
         ],
     }
+    for comp, step in (steps or {}).items():
+        doc["components"][comp]["step"] = step
     return write_scenario(tmp_path, yaml.safe_dump(doc, sort_keys=False))
 
 
@@ -457,7 +460,7 @@ def test_the_package_carries_its_step_for_other_importers(tmp_path, fmi3_fmus, t
     from cosim.cli import main
     from cosim.scenario.ssp.format import ANNOTATION_TYPE
 
-    path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus)
+    path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus, steps={"m3": 0.2})
     ssp = tmp_path / "mixed.ssp"
     assert main(["export", str(path), "--ssp", str(ssp)]) == 0
     with zipfile.ZipFile(ssp) as zf:
@@ -471,6 +474,10 @@ def test_the_package_carries_its_step_for_other_importers(tmp_path, fmi3_fmus, t
                        "osp:FixedStepAlgorithm", namespaces=ns)
     assert [f.get("baseStepSize") for f in fixed] == ["0.1"]
     assert b"<osp:FixedStepAlgorithm" in ssd  # the literal prefix libcosim matches
+    hints = root.xpath("ssd:System/ssd:Elements/ssd:Component/ssd:Annotations/ssc:Annotation"
+                       "/osp:StepSizeHint", namespaces=ns)
+    assert [(h.getparent().getparent().getparent().get("name"), h.get("value"))
+            for h in hints] == [("m3", "0.2")]
     for note in root.xpath(f"ssd:Annotations[ssc:Annotation/@type='{ANNOTATION_TYPE}']",
                            namespaces=ns):
         root.remove(note)  # our annotation was the only one there
@@ -481,7 +488,7 @@ def test_the_package_carries_its_step_for_other_importers(tmp_path, fmi3_fmus, t
                 zin.read(item.filename)
             zout.writestr(item, data)
     sc = load_scenario(foreign)
-    assert sc.step == 0.1
+    assert sc.step == 0.1 and sc.components["m3"].step == 0.2
     rec, stats, _ = run(foreign)
     assert stats.error is None and rec.rows == round(STOP / STEP) + 1
 
@@ -522,3 +529,15 @@ def test_a_casadi_block_in_both_versions_gives_the_same_bits(tmp_path, fmi3_bloc
         np.testing.assert_array_equal(rec[f"pa.{var}"], rec[f"pc.{var}"])
     np.testing.assert_array_equal(rec["ca.u"], rec["cc.u"])
     assert np.ptp(rec["pa.pos"]) > 0.05  # it answered the step (Jacobi's delay: less damped)
+
+
+def test_fmi3_instances_are_reset_and_reused_bit_for_bit(tmp_path, fmi3_fmus, test_fmus):
+    path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus)
+    fresh, _, _ = run(path)
+    with Master(resolve(load_scenario(path))) as m:
+        first, s1 = m.run()
+        again, s2 = m.rerun({"t3.u_Int8": -3})  # the scenario's own value: the same run
+        assert s1.error is None and s2.error is None, s2.error
+        assert m.pool.reused == 10  # every instance, FMI 2.0 and 3.0, came back by reset
+    for rec in (first, again):
+        np.testing.assert_array_equal(rec.data[:rec.rows], fresh.data[:fresh.rows])
