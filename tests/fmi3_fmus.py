@@ -253,7 +253,8 @@ def types3() -> Model:
 
 def array3() -> Model:
     """Arrays: n (a structural parameter) sizes u, y = gain * u (feedthrough) and the
-    integral pos of u (pos += h u); k = (steps, -steps) is an Int32 array of fixed size 2."""
+    integral pos of u (pos += h u); k = (steps, -steps) is an Int32 array of fixed size 2;
+    grid a 2 x 3 Int16 array holding 10 i + j (1-based row i, column j)."""
     return Model("array3", [
         Var("n", "UInt64", "structuralParameter", start=3),
         Var("u", "Float64", "input", start=0.0, dims=("n",)),
@@ -262,6 +263,7 @@ def array3() -> Model:
         Var("pos", "Float64", "output", dims=("n",), depends=(), initial="exact",
             start=[0.0, 0.0, 0.0]),
         Var("k", "Int32", "output", dims=(2,), depends=()),
+        Var("grid", "Int16", "output", dims=(2, 3), depends=()),  # 10 i + j, row-major
     ])
 
 

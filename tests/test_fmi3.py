@@ -328,6 +328,16 @@ def test_a_float32_parameter_takes_the_nearest_float32(tmp_path, fmi3_fmus, use_
     assert rec["t.label_len"][0] == 3 and rec["t.blob_sum"][0] == 256
 
 
+def test_a_two_dimensional_array_is_row_major_elements(tmp_path, fmi3_fmus):
+    doc = {"stop_time": 0.1, "step": STEP, "components": {"a": {
+        "fmu": str(fmi3_fmus["array3"]), "parameters": {"u": 0.0}}},
+        "record": {"variables": ["a.grid"]}}
+    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)))
+    assert stats.error is None, stats.error
+    assert rec.names == [f"a.grid[{i},{j}]" for i in (1, 2) for j in (1, 2, 3)]
+    assert [rec[n][-1] for n in rec.names] == [11, 12, 13, 21, 22, 23]
+
+
 def test_array_elements_and_whole_arrays_are_set_and_recorded(tmp_path, fmi3_fmus):
     doc = {"stop_time": 1.0, "step": STEP, "components": {"a": {
         "fmu": str(fmi3_fmus["array3"]), "parameters": {"u": 2.0, "gain": [1.0, 0.5, 4.0]}}},
@@ -396,7 +406,8 @@ def test_cosim_info_and_validate_on_fmi3(tmp_path, fmi3_fmus, test_fmus):
     out = subprocess.run(cli + ["info", str(fmi3_fmus["array3"])], capture_output=True,
                          text=True, check=True).stdout
     assert "(FMI 3.0 Co-Simulation" in out
-    assert "event mode: no; early return: no; arrays: u[3], gain[3], y[3], pos[3], k[2]" in out
+    assert ("event mode: no; early return: no; arrays: u[3], gain[3], y[3], pos[3], k[2], "
+            "grid[6]") in out
     assert any(line.split()[:3] == ["y[2]", "output", "Float64"] for line in out.splitlines())
     path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus)
     proc = subprocess.run(cli + ["validate", str(path)], capture_output=True, text=True)

@@ -10,6 +10,8 @@ static void model_calc(Inst *m) {
     for (size_t i = 0; i < N; i++) m->v.y[i] = m->v.gain[i] * m->v.u[i];
     m->v.k[0] = m->s.steps;
     m->v.k[1] = -m->s.steps;
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 3; j++) m->v.grid[3 * i + j] = (fmi3Int16)(10 * (i + 1) + j + 1);
 }
 
 static fmi3Status model_step(Inst *m, double t, double h, Step *r) {
