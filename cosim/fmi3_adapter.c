@@ -38,6 +38,7 @@ typedef struct {
     unsigned elem;    /* this scalar's index in its variable */
     unsigned size;    /* the variable's element count (1: a scalar) */
     unsigned shadow;  /* input arrays: the shadow slot of element 0 */
+    int round;        /* set to the nearest Float32 (a connection named "rounded") */
 } A3Var;
 
 typedef struct {
@@ -87,12 +88,14 @@ static int integral_in(double x, double lo, double hi) {
     return x == floor(x) && x >= lo && x <= hi;
 }
 
-/* x into element i of a buffer of type t; 1 if x is not a value of that type */
-static int store(int t, void *buf, size_t i, double x) {
+/* x into element i of a buffer of type t; 1 if x is not a value of that type (with
+ * ``round``, a Float32 takes the nearest one, unless x is beyond its range) */
+static int store(int t, void *buf, size_t i, double x, int round) {
     switch (t) {
     case T_FLOAT32: {
         float f = (float)x;
         ((float *)buf)[i] = f;
+        if (round) return isinf(f) && !isinf(x);
         return !((double)f == x || isnan(x));
     }
     case T_FLOAT64: ((double *)buf)[i] = x; return 0;
@@ -200,7 +203,8 @@ static int set_values(A3 *a, const unsigned *vvr, size_t n, const void *src, int
             }
             for (size_t k = i; k < j; k++) {
                 double x = kind == 0 ? ((const double *)src)[k] : (double)((const int *)src)[k];
-                if (store(t, a->scratch, k - i, x)) return failed(a, t, 1, 1, vvr[k], 3);
+                if (store(t, a->scratch, k - i, x, a->vars[vvr[k]].round))
+                    return failed(a, t, 1, 1, vvr[k], 3);
             }
             int st = ((SetFn)a->set[t])(a->instance, a->vr_scratch, j - i, a->scratch, j - i);
             if (st > 1) return failed(a, t, 1, 0, vvr[i], st);
@@ -213,9 +217,10 @@ static int set_values(A3 *a, const unsigned *vvr, size_t n, const void *src, int
                 a->shadow[e->shadow + e->elem] = x;
                 if (j == n || a->vars[vvr[j]].vr != v->vr) break;
             }
+            const A3Var *first = v - v->elem;  /* an array's elements are consecutive */
             for (unsigned k = 0; k < v->size; k++)
-                if (store(t, a->scratch, k, a->shadow[v->shadow + k]))
-                    return failed(a, t, 1, 1, vvr[i], 3);
+                if (store(t, a->scratch, k, a->shadow[v->shadow + k], first[k].round))
+                    return failed(a, t, 1, 1, vvr[i] - v->elem + k, 3);
             int st = ((SetFn)a->set[t])(a->instance, &v->vr, 1, a->scratch, v->size);
             if (st > 1) return failed(a, t, 1, 0, vvr[i], st);
         }

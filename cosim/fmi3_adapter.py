@@ -27,7 +27,7 @@ _lib = None
 
 class A3Var(Structure):
     _fields_ = [("vr", c_uint), ("type", c_int), ("elem", c_uint), ("size", c_uint),
-                ("shadow", c_uint)]
+                ("shadow", c_uint), ("round", c_int)]
 
 
 class A3(Structure):

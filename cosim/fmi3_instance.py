@@ -271,6 +271,13 @@ class Fmi3Instance:
         return self.call("fmi3SetBinary", vr, n, (c_size_t * n)(*[len(d) for d in data]),
                          ptrs, n)
 
+    def set_rounding(self, vrs) -> None:
+        """The inputs (adapter value references) that a connection named ``rounded`` feeds:
+        set to the nearest Float32; every other value stays exact."""
+        chosen = set(vrs)
+        for i, e in enumerate(self._vars):
+            e.round = int(i in chosen)
+
     def terminated_by_itself(self) -> bool:
         """Whether the last fmi3DoStep said terminateSimulation."""
         return bool(self.a3.terminate)

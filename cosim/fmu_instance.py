@@ -351,6 +351,9 @@ class FmuInstance:
     def exit_initialization(self) -> None:
         self.checked("fmi2ExitInitializationMode", 0.0)
 
+    def set_rounding(self, vrs) -> None:
+        """FMI 2.0 has no Float32: no connection into it is rounded."""
+
     def loop_failed(self, call: str, status: int) -> None:
         """A stepping loop's direct call ``call`` returned ``status`` (above fmi2Warning)."""
         self.lifecycle.after(call, status)

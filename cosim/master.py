@@ -263,6 +263,9 @@ class Master:
                              logging_on=resolved.scenario.components[name].logging)
             instances.append(inst)
             inst.used = True
+            inst.set_rounding(resolved.models[name].variables[k.dst_var].vr
+                              for k in resolved.connections
+                              if k.dst == name and k.conversion == "rounded")
         signals = np.zeros(schedule.n_signals)
         discrete = np.zeros(schedule.n_discrete, dtype=np.int32)
         set_values = ValueSetter(dict(zip(self.order, instances)), schedule.mirrored, signals)

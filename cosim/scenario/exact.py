@@ -26,6 +26,14 @@ def value_type(vi) -> str:
     return "Int32" if t == "Enumeration" else t
 
 
+def rounded(src: str, dst: str) -> bool:
+    """Whether the named conversion ``rounded`` (to the nearest value of the destination, a
+    float) applies: a float into a narrower float (Float64 -> Float32). Integers beyond a
+    float's significand are not offered: the loops carry them as doubles exactly or refuse
+    them where they are read."""
+    return src in FLOAT_INT_BITS and dst == "Float32"
+
+
 def exact(src: str, dst: str) -> bool:
     """Whether every value of type ``src`` is a value of type ``dst``."""
     if src == dst:

@@ -75,6 +75,7 @@ class Connection:
     dst: str
     dst_var: str
     pos: SourcePos = None
+    conversion: str | None = None  # a named conversion ("rounded"), written "a.y -> b.u (rounded)"
 
 
 @dataclass

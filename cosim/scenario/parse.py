@@ -15,6 +15,7 @@ A scenario file::
     connections:
       - plant.pos -> ctrl.y            # whole vectors too: plant.q -> ctrl.q
       - ctrl.u -> plant.F
+      - plant.pos -> logger.x32 (rounded)   # a named conversion: to the nearest Float32
     events:
       - {at: 2.0, set: {ctrl.r: 0.5}}
     record: {interval: 0.01, variables: [plant.pos, ctrl.u, "plant.*"]}
@@ -54,7 +55,10 @@ EVENT_KEYS = {"at", "set"}
 VARIANT_TOP_KEYS = {"stop_time", "description"}
 ALGORITHMS = ("gauss-seidel", "jacobi")
 BASE = "base"  # the variant name of the scenario as written, without overrides
-_CONN = re.compile(r"^\s*([A-Za-z_][\w]*)\.(\S+)\s*->\s*([A-Za-z_][\w]*)\.(\S+)\s*$")
+_CONN = re.compile(r"^\s*([A-Za-z_][\w]*)\.(\S+)\s*->\s*([A-Za-z_][\w]*)\.(\S+?)"
+                   r"(?:\s+\((\w+)\))?\s*$")
+#: the conversions a connection may name (cosim/scenario/exact.py says what each allows)
+CONVERSIONS = ("rounded",)
 
 
 def _check_keys(d: PosDict, allowed: set, where: str, problems: Problems) -> None:
@@ -221,13 +225,18 @@ def _parse_connections(doc, p: Problems) -> list[Connection]:
         return out
     for i, c in enumerate(conns):
         pos = conns.pos_of(i)
-        if isinstance(c, PosDict) and set(c) == {"from", "to"}:
-            c = f"{c['from']} -> {c['to']}"
+        if isinstance(c, PosDict) and set(c) in ({"from", "to"}, {"from", "to", "convert"}):
+            c = f"{c['from']} -> {c['to']}" + (f" ({c['convert']})" if "convert" in c else "")
         m = _CONN.match(c) if isinstance(c, str) else None
         if not m:
-            p.add(pos, f"connections[{i}]: {c!r} must read 'source.output -> target.input'")
+            p.add(pos, f"connections[{i}]: {c!r} must read 'source.output -> target.input' "
+                       "(optionally followed by a conversion: '(rounded)')")
             continue
-        out.append(Connection(m[1], m[2], m[3], m[4], pos))
+        if m[5] is not None and m[5] not in CONVERSIONS:
+            p.add(pos, f"connections[{i}]: unknown conversion {m[5]!r}; expected one of "
+                       f"{', '.join(CONVERSIONS)}")
+            continue
+        out.append(Connection(m[1], m[2], m[3], m[4], pos, m[5]))
     return out
 
 

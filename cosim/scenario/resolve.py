@@ -124,7 +124,7 @@ def _expand_connections(written: list[Connection], models: dict[str, ModelInfo],
     for c in written:
         for s, d in _expand_connection(c, models, p):
             if _scalar_connection_ok(c, models[c.src], s, models[c.dst], d, p):
-                out.append(Connection(c.src, s, c.dst, d, c.pos))
+                out.append(Connection(c.src, s, c.dst, d, c.pos, c.conversion))
     return out
 
 
@@ -174,11 +174,17 @@ def _scalar_connection_ok(c: Connection, src: ModelInfo, s: str, dst: ModelInfo,
             (si.type, di.type) not in WIDENING:
         p.add(c.pos, f"{c.src}.{s} is {si.type} but {c.dst}.{d} is {di.type}: a connection "
                      "keeps its type, except Integer -> Real")
-    elif not exact.exact(exact.value_type(si), exact.value_type(di)):
+    elif c.conversion == "rounded" and \
+            not exact.rounded(exact.value_type(si), exact.value_type(di)):
+        p.add(c.pos, f"{c.src}.{s} -> {c.dst}.{d} (rounded): rounding applies from a float to "
+                     f"a Float32, not {exact.value_type(si)} -> {exact.value_type(di)}")
+    elif c.conversion is None and not exact.exact(exact.value_type(si), exact.value_type(di)):
         st, dt = exact.value_type(si), exact.value_type(di)
         p.add(c.pos, f"{c.src}.{s} is {st} but {c.dst}.{d} is {dt}: {st} -> {dt} does not "
                      "keep every value exactly (a connection may widen an integer, or an "
-                     "integer into a float that holds it, or Float32 -> Float64)")
+                     "integer into a float that holds it, or Float32 -> Float64"
+                     + (", or name a conversion: '-> ... (rounded)')" if exact.rounded(st, dt)
+                        else ")"))
     elif si.unit and di.unit and si.unit != di.unit:
         p.add(c.pos, f"unit mismatch: {c.src}.{s} is in {si.unit}, {c.dst}.{d} in {di.unit}")
     else:

@@ -15,6 +15,8 @@ Our annotation::
       <uc:Record><uc:Variable name="plant.q[1]"/> ...</uc:Record>
       <uc:Event time="0.5"><uc:Set variable="ctrl.r" type="Real" value="0.1"/></uc:Event>
       <uc:Metric name="peak_N">{"type": "max_abs", "signal": "plant.contact_normal_force"}</uc:Metric>
+      <uc:Conversion startElement="a" startConnector="y" endElement="b" endConnector="u32"
+                     name="rounded"/>
     </uc:Scenario>
 
 (a metric's definition is its JSON text).

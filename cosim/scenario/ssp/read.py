@@ -372,6 +372,16 @@ def _apply_annotation(pkg: _Package, ours, scenario: Scenario) -> None:
         for m in ours.findall(tag("uc", "Metric")):
             scenario.metrics[m.get("name")] = json.loads(m.text or "{}")
             scenario.metrics_pos[m.get("name")] = pkg.where(SSD_NAME, m)
+        for cv in ours.findall(tag("uc", "Conversion")):
+            key = (cv.get("startElement"), cv.get("startConnector"), cv.get("endElement"),
+                   cv.get("endConnector"))
+            hit = [c for c in scenario.connections
+                   if (c.src, c.src_var, c.dst, c.dst_var) == key]
+            if not hit:
+                pkg.p.add(pkg.where(SSD_NAME, cv), "annotation: a conversion of no connection "
+                                                   f"({key[0]}.{key[1]} -> {key[2]}.{key[3]})")
+            for c in hit:
+                c.conversion = cv.get("name")
     except (TypeError, ValueError) as e:
         pkg.p.add(where, f"annotation {ANNOTATION_TYPE}: malformed ({e})")
 

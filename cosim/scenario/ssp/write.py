@@ -170,6 +170,11 @@ def _annotation(parent, resolved: ResolvedScenario) -> None:
     for name, body in sc.metrics.items():
         m = etree.SubElement(top, tag("uc", "Metric"), name=name)
         m.text = json.dumps(body)
+    for c in resolved.connections:  # SSP 1.0 has no rounding to a narrower float
+        if c.conversion:
+            etree.SubElement(top, tag("uc", "Conversion"), startElement=c.src,
+                             startConnector=c.src_var, endElement=c.dst,
+                             endConnector=c.dst_var, name=c.conversion)
 
 
 def _osp_annotation(parent, prefix: str, element: str, **attrs):
