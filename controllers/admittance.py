@@ -48,7 +48,7 @@ import numpy as np
 
 from fmus.model_description import EnumerationType
 
-from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
+from .block import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
 from .linalg import expm_zoh, from_row_major, rodrigues, row_major
 
 MD = [10.0, 10.0, 10.0, 1.0, 1.0, 1.0]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .casadi_fmu import Block, BlockBuilder
+from .block import Block, BlockBuilder
 from .linalg import expm_zoh
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import WRENCH_UNITS, Block, BlockBuilder
+from .block import WRENCH_UNITS, Block, BlockBuilder
 from .linalg import skew
 from .robot_model import RobotModel
 

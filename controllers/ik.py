@@ -28,7 +28,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, Block, BlockBuilder
+from .block import TWIST_RATE_UNITS, TWIST_UNITS, Block, BlockBuilder
 from .robot_model import RobotModel
 from .linalg import from_row_major
 

@@ -44,7 +44,7 @@ import numpy as np
 
 from fmus.model_description import EnumerationType
 
-from .casadi_fmu import WRENCH_UNITS, Block, BlockBuilder
+from .block import WRENCH_UNITS, Block, BlockBuilder
 from .robot_model import RobotModel
 
 PAPER_ETA = [8.0] * 6

@@ -43,7 +43,7 @@ import numpy as np
 
 from fmus.model_description import EnumerationType
 
-from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
+from .block import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
 
 N_WP = 8   # maximum number of waypoints
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kernel_layout
+import cosim.kernel_layout as kernel_layout
 from .fmu_instance import FmuInstance
 from .kernel_layout import CALLS, KComp, KOp, KPlan, KRun
 from .recording import Recording

@@ -81,7 +81,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from . import execution as execution_mod
+import cosim.execution as execution_mod
 from .errors import CosimError, SimulationError
 from .events import EventQueue, ValueSetter
 from .fmu_instance import FmuInstance

@@ -42,7 +42,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import metrics as metrics_mod
+import cosim.metrics as metrics_mod
 from .errors import ScenarioError
 from .master import Master, RunStats, SignalReader
 from .outputs import check_not_another_scenarios, check_out_dir

@@ -12,7 +12,7 @@ import ctypes
 import struct
 import uuid as uuidlib
 
-from . import protocol as P
+import hardware.protocol as P
 from .dcpx import SlaveDescription
 
 _STRUCT = {"uint8": "B", "uint16": "H", "uint32": "I", "uint64": "Q", "int8": "b",

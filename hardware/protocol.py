@@ -13,7 +13,7 @@ import ipaddress
 from ctypes import (CFUNCTYPE, POINTER, Structure, c_char_p, c_int, c_int64, c_long, c_size_t,
                     c_uint8, c_uint16, c_uint32, c_uint64, c_void_p)
 
-from . import build
+import hardware.build as build
 
 TYPES = {
     "STC_register": 0x01, "STC_deregister": 0x02, "STC_prepare": 0x03, "STC_configure": 0x04,

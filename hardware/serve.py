@@ -28,7 +28,8 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import build, dcpx
+import hardware.build as build
+import hardware.dcpx as dcpx
 from .protocol import DATA_TYPES
 
 

@@ -1,4 +1,4 @@
-"""Loop analysis (controllers/analysis.py): it reads the scenario's numbers, and it predicts
+"""Loop analysis (cosim/apps/analysis/): it reads the scenario's numbers, and it predicts
 where simulation goes unstable.
 
 The prediction test sweeps the inner loop's derivative gain (CTC-USDE, pos.control_law = ctc_usde, Kv_joint of
@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from controllers import analysis as an
+from cosim.apps import analysis as an
+from cosim.apps.analysis import blocks, loops
 from cosim.cli import main
 from cosim.scenario import load_scenario, resolve
 
@@ -219,7 +220,7 @@ def test_collocated_joint_answers_with_the_rotor_above_the_antiresonance(built_f
     assert m / jm > 5.0
 
     def response(p, w):
-        return ct.frequency_response(an._joint_plant(p, j)[0, 0], [w]).frdata[0, 0, 0]
+        return ct.frequency_response(blocks.joint_plant(p, j)[0, 0], [w]).frdata[0, 0, 0]
 
     for f_hz, rel in ((1.0, 1e-3), (100.0, 0.08)):
         w = 2 * math.pi * f_hz
@@ -251,7 +252,7 @@ def test_collocated_chatter_is_faster_in_prediction_and_in_simulation(built_fmus
     for side, path in (("motor", COLLOCATED), ("link", POINT)):
         sc = load_scenario(path, "proposed_flow0.0", sets=THEN)
         p = an.scenario_parameters(resolve(sc))
-        a_star = an._smallest_stable_amplitude(p, 1)
+        a_star = loops._smallest_stable_amplitude(p, 1)
         jl = an.joint_loop(p, 1, 0.98 * a_star)
         z = max(ct.poles(ct.feedback(jl.loop, 1.0)), key=abs)
         predicted = abs(np.angle(z)) / (2 * math.pi * p["T_s"])
@@ -285,7 +286,7 @@ def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(bui
     for name, sets in (("servo", []), ("torque_source", ["plant.preset=torque_source"])):
         sc = load_scenario(POINT, "proposed_explicit_flow0.0", sets=sets)
         p = an.scenario_parameters(resolve(sc))
-        amplitude = an._smallest_stable_amplitude(p, 1)
+        amplitude = loops._smallest_stable_amplitude(p, 1)
         sc.stop_time = 4.8
         sc.record_interval = None
         sc.record_variables = [("pos.tau", None)]
@@ -298,4 +299,4 @@ def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(bui
     assert found["servo"][1] < found["torque_source"][1] / 3.0, found
     cst = an.scenario_parameters(resolve(load_scenario(POINT, "proposed_explicit_flow0.0",
                                                        sets=["plant.drive_mode=torque"])))
-    assert an._smallest_stable_amplitude(cst, 1) is None
+    assert loops._smallest_stable_amplitude(cst, 1) is None

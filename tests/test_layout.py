@@ -1,7 +1,8 @@
-"""The package layers, read from the source: no import of a higher layer from a lower one, and no
-import cycle among modules.
+"""The package layers, read from the source: no import of a higher layer from a lower one, no
+import cycle among modules, a workbench core that knows no project module, and no module that
+reaches its own package's ``__init__``. The layout itself is described in docs/architecture.md.
 
-Layers, lowest first (docs: README layout table):
+Layers, lowest first:
   fmus         FMU toolchain, hand-written FMUs, the plant's model data
   controllers  CasADi blocks; may use the fmus toolchain and the plant model
   hardware     the HIL FMU and its support, beside controllers; may use fmus
@@ -10,6 +11,16 @@ Layers, lowest first (docs: README layout table):
 A module may import its own package and lower layers; two packages of one layer may not import
 each other. Every import counts for the layers, also one inside a function; for cycles only the
 imports that run when a module is imported (module level, outside ``if TYPE_CHECKING``).
+
+The core (``cosim`` without ``cosim.apps``) imports no project module: no controller, nothing of
+``hardware``, no project FMU (a subpackage of ``fmus``; the toolchain modules directly in
+``fmus/`` are the workbench's). What the project adds reaches the core through the applications
+registered as entry points (cosim/applications.py).
+
+A module does not import its own package, or a package above it, at module level
+(``from . import x``, ``from .. import y``, ``import cosim``): that runs the package's
+``__init__``, which imports the module again (a cycle through the ``__init__``). It names the
+submodule instead (``from .x import f``, ``import cosim.scenario.x as x``).
 """
 
 from __future__ import annotations
@@ -168,10 +179,124 @@ def test_no_module_level_import_cycle():
 
 def test_the_registry_names_only_modules_below_the_workbench():
     # registry rows are imported by name when an FMU is built, invisible to the ast check above
-    from cosim.registry import PROJECT_FMUS
+    from cosim.registry import FMUS
 
-    for name, entry in PROJECT_FMUS.items():
+    assert FMUS, "no FMU registered: the entry points of pyproject.toml are not read"
+    for name, entry in FMUS.items():
         assert LAYERS[_package_of(entry.module)] < LAYERS["cosim"], (name, entry.module)
+
+
+def test_every_registered_application_is_an_application_of_the_workbench():
+    # entry points name their module as a string, invisible to the ast check above
+    from cosim.applications import _declared
+
+    declared = _declared()
+    assert declared
+    for name, target in declared:
+        assert _package_of(target.partition(":")[0]) == "cosim.apps", (name, target)
+
+
+#: the core's names for the project: controllers, hardware, and fmus' FMU subpackages
+def _is_project_module(name: str, root: Path) -> bool:
+    top, _, rest = name.partition(".")
+    if top in ("controllers", "hardware"):
+        return True
+    return top == "fmus" and bool(rest) and (root / "fmus" / rest.split(".")[0]).is_dir()
+
+
+def _is_core(name: str) -> bool:
+    return name.startswith("cosim") and _package_of(name) != "cosim.apps"
+
+
+def core_project_imports(root: Path) -> list[str]:
+    mods = _modules(root)
+    return [f"{path.relative_to(root)}:{imp.line}: {name} (the workbench core) imports "
+            f"{imp.target}, a project module"
+            for name, path in mods.items() if _is_core(name)
+            for imp in _imports(name, path, set(mods)) if _is_project_module(imp.target, root)]
+
+
+def own_package_imports(root: Path) -> list[str]:
+    """Module-level imports of a module's own package or an ancestor of it (its ``__init__``)."""
+    mods = _modules(root)
+    problems = []
+    for name, path in mods.items():
+        if path.name == "__main__.py":  # run as a script of its package, which is imported
+            continue
+        is_package = path.name == "__init__.py"
+        parts = name.split(".")
+        # a package's __init__ may import its own submodules; its ancestors it may not
+        ancestors = {".".join(parts[:i]) for i in range(1, len(parts))}
+        for node in _module_level_imports(ast.parse(path.read_text(), str(path))):
+            named = _named_package(node, name, is_package)
+            if named in ancestors:
+                problems.append(f"{path.relative_to(root)}:{node.lineno}: {name} imports its "
+                                f"package {named} (its __init__); import the submodule itself")
+    return problems
+
+
+def _module_level_imports(tree: ast.Module):
+    for node in tree.body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node
+        elif isinstance(node, ast.Try):
+            yield from (n for n in node.body if isinstance(n, (ast.Import, ast.ImportFrom)))
+
+
+def _named_package(node, name: str, is_package: bool) -> str | None:
+    """The module an import statement runs the ``__init__`` of as its own target: the ``X`` of
+    ``from X import a`` or ``import X`` (a dotted ``import X.y`` names y, not X)."""
+    if isinstance(node, ast.Import):
+        plain = [a.name for a in node.names if "." not in a.name]
+        return plain[0] if plain else None
+    if node.level:
+        package = name if is_package else name.rpartition(".")[0]
+        base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1])
+        return f"{base}.{node.module}" if node.module else base
+    return node.module
+
+
+def test_the_workbench_core_imports_no_project_module():
+    assert core_project_imports(ROOT) == []
+
+
+def test_no_module_imports_its_own_package():
+    assert own_package_imports(ROOT) == []
+
+
+@pytest.mark.parametrize("files, expected", [
+    ({"cosim/a.py": "def f():\n    from controllers import b\n", "controllers/b.py": ""},
+     "cosim/a.py:2: cosim.a (the workbench core) imports controllers.b"),
+    ({"cosim/cli/x.py": "from fmus.plant import model\n", "cosim/cli/__init__.py": "",
+      "fmus/plant/__init__.py": "", "fmus/plant/model.py": ""},
+     "cosim/cli/x.py:1: cosim.cli.x (the workbench core) imports fmus.plant.model"),
+])
+def test_the_core_check_finds_a_project_import(tmp_path, files, expected):
+    _write(tmp_path, files)
+    problems = core_project_imports(tmp_path)
+    assert len(problems) == 1 and problems[0].startswith(expected)
+
+
+def test_the_core_check_allows_the_toolchain_and_the_applications(tmp_path):
+    _write(tmp_path, {"cosim/a.py": "from fmus.paths import build_dir\n", "fmus/paths.py": "",
+                      "fmus/plant/__init__.py": "",
+                      "cosim/apps/b.py": "from controllers import c\nimport fmus.plant\n",
+                      "controllers/c.py": ""})
+    assert core_project_imports(tmp_path) == []
+
+
+def test_the_own_package_check_finds_an_import_through_the_init(tmp_path):
+    _write(tmp_path, {"cosim/__init__.py": "", "cosim/s/__init__.py": "from .p import f\n",
+                      "cosim/s/p.py": "from . import y\nfrom .y import g\n", "cosim/s/y.py": "",
+                      "cosim/s/q.py": "from .. import e\ndef f():\n    from . import y\n",
+                      "cosim/e.py": "", "cosim/t.py": "import cosim\nimport cosim.e as e\n"})
+    assert own_package_imports(tmp_path) == [
+        "cosim/s/p.py:1: cosim.s.p imports its package cosim.s (its __init__); import the "
+        "submodule itself",
+        "cosim/s/q.py:1: cosim.s.q imports its package cosim (its __init__); import the "
+        "submodule itself",
+        "cosim/t.py:1: cosim.t imports its package cosim (its __init__); import the submodule "
+        "itself"]
 
 
 def _write(root: Path, files: dict[str, str]) -> None:

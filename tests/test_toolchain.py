@@ -14,7 +14,8 @@ import fmpy
 import casadi as ca
 import numpy as np
 
-from controllers.casadi_fmu import BlockBuilder, block_functions, dependencies
+from controllers.block import BlockBuilder
+from controllers.block_export import block_functions, dependencies
 from cosim.fmu_instance import ModelInfo
 from cosim import registry
 from fmu_driver import FmuDriver
@@ -62,7 +63,7 @@ def test_unchanged_project_sources_skip_regeneration(built_fmus):
 
 
 def test_build_key_changes_with_the_block(tmp_path):
-    from controllers.casadi_fmu import block_sources
+    from controllers.block_export import block_sources
 
     def make(k0):
         b = BlockBuilder("kb", "y = k u")
@@ -107,7 +108,7 @@ SHAPE = EnumerationType.of("Shape", [("flat", "y = u"), ("double", "y = 2 u"),
 @pytest.fixture(scope="module")
 def shaper(tmp_path_factory):
     """A block whose Enumeration parameter ``shape`` picks its law (values 1, 2, 3)."""
-    from controllers.casadi_fmu import block_sources
+    from controllers.block_export import block_sources
 
     b = BlockBuilder("shaper", "y = u, 2 u or u^2")
     u = b.input("u")
@@ -146,7 +147,7 @@ def test_a_specialised_enumeration_compiles_one_function_per_item():
 
 @pytest.fixture(scope="module")
 def specialised_shaper(tmp_path_factory):
-    from controllers.casadi_fmu import block_sources
+    from controllers.block_export import block_sources
 
     tmp = tmp_path_factory.mktemp("specialised_shaper")
     sources, extra = block_sources(_shaper(True), tmp / "src")
@@ -241,7 +242,7 @@ def test_parameter_only_subexpressions_are_split_out_with_the_same_values():
 
 @pytest.fixture(scope="module")
 def lagged_gain(tmp_path_factory):
-    from controllers.casadi_fmu import block_sources
+    from controllers.block_export import block_sources
 
     tmp = tmp_path_factory.mktemp("lagged_gain")
     sources, extra = block_sources(_lagged_gain().build(), tmp / "src")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import parse
+import cosim.scenario.parse as parse
 from .model import Scenario
 from .ssp import load_ssp
 

@@ -40,7 +40,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ScenarioError
-from . import yamlpos
+import cosim.scenario.yamlpos as yamlpos
 from .model import ComponentSpec, Connection, EventSpec, Scenario, Value
 from .problems import Problems, number, suggest
 from .yamlpos import PosDict, PosList

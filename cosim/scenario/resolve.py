@@ -14,7 +14,7 @@ from pathlib import Path
 from ..errors import CosimError, FmuLoadError, ScenarioError
 from ..fmu_instance import ModelInfo
 from ..metrics import check_metric, signals_of
-from . import timegrid
+import cosim.scenario.timegrid as timegrid
 from .graph import check_algebraic_loops
 from .model import ComponentSpec, Connection, ResolvedScenario, Scenario, Value, located
 from .problems import Problems, number, suggest

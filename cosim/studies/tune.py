@@ -1,9 +1,9 @@
 """``cosim tune STUDY.yaml``: gain tuning with Optuna, trials evaluated in parallel on Dask.
 
 Each candidate (an Optuna trial: TPE by default, CMA-ES as an option, over ranges with
-optional log scales) is first checked by the loop analysis (controllers/analysis.py): if its
-linearised force loop is unstable or its phase margin is below ``pm_limit``, it is rejected
-without simulating (and counted). Otherwise it runs every case (e.g. each flow speed) with
+optional log scales) is first checked by the loop check an application registers (the loop
+analysis, cosim/apps/analysis/): if its linearised force loop is unstable or its phase margin
+is below ``pm_limit``, it is rejected without simulating (and counted). Otherwise it runs every case (e.g. each flow speed) with
 every training seed; the objective and constraints over those runs' metrics give its score
 (:mod:`.objective`). A run that fails or meets the stop condition fails the trial.
 
@@ -27,6 +27,7 @@ from pathlib import Path
 
 import yaml
 
+from ..applications import loop_check
 from ..errors import CosimError, InfrastructureError
 from .executor import NOT_RUN, Executor
 from .identity import claim, identity, lock, unlock, write_plan
@@ -128,25 +129,26 @@ def _HAS_SET_CONSTRAINT() -> bool:
 
 
 class _PreCheck:
-    """The loop analysis of a candidate, before any simulation (None: not applicable)."""
+    """The registered loop check of a candidate (an application's, e.g. the loop analysis),
+    before any simulation; disabled with a note when none is registered or it does not apply."""
 
     def __init__(self, prep: Prepared, spec: TuneSpec, extra_sets: list[str]):
         self.prep, self.spec, self.extra = prep, spec, extra_sets
         self.enabled = spec.pm_limit is not None
         self.note = ""
-        if self.enabled:
-            from controllers.analysis import AnalysisError
-
+        self.loop_check = loop_check() if self.enabled else None
+        if self.enabled and self.loop_check is None:
+            self.enabled = False
+            self.note = "no loop pre-check: no application registers one"
+        elif self.enabled:
             try:
                 self.check({})
-            except (CosimError, AnalysisError) as e:
+            except (CosimError, *self.loop_check.errors) as e:
                 self.enabled = False
                 self.note = f"no loop pre-check: {e}"
 
     def check(self, values: dict) -> tuple[bool, str, dict]:
         import warnings
-
-        from controllers import analysis
 
         from ..scenario import apply_sets, resolve
 
@@ -156,18 +158,7 @@ class _PreCheck:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             resolved = resolve(sc, build=False)
-            p = analysis.scenario_parameters(resolved)
-            res = analysis.analyze_resolved(resolved, self.spec.st_amplitude,
-                                            joints=p["pos_mode"] != 2)
-            ok, why = res.ok(self.spec.pm_limit)
-        margins = {"force_stable": res.force_stable,
-                   "force_pm_deg": _finite(res.force_pm_deg),
-                   "force_largest_pole": _finite(res.force_poles_max)}
-        return ok, why, margins
-
-
-def _finite(x):
-    return None if x is None or not math.isfinite(float(x)) else float(x)
+            return self.loop_check.check(resolved, self.spec.st_amplitude, self.spec.pm_limit)
 
 
 def _runs_of(prep: Prepared, spec: TuneSpec, label: str, values: dict,

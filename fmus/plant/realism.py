@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from . import contact_model
+import fmus.plant.contact_model as contact_model
 
 #: motor torque limits of manipulator.xml (ctrlrange), N.m
 TORQUE_LIMIT = (100.0, 150.0, 80.0, 30.0, 30.0, 15.0)

@@ -10,7 +10,7 @@ not move.
 from __future__ import annotations
 
 from ..model_description import EnumerationType, ScalarVariable, vector
-from . import realism as r
+import fmus.plant.realism as r
 
 #: the preset, an FMI Enumeration: item name -> value
 PRESET = EnumerationType.of("PlantPreset", [

@@ -21,7 +21,7 @@ from fmus.c_slave import model_guid
 from fmus.packing import FmuSources
 from fmus.paths import C_DIR, build_dir
 
-from .. import dcpx
+import hardware.dcpx as dcpx
 from ..build import DCP_DIR
 from ..protocol import DATA_TYPES
 from .interface import (FmiDetail, HilInterfaceError, SlaveVariable, fmi_details,

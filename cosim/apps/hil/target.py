@@ -10,7 +10,7 @@ from pathlib import Path
 
 from hardware import dcpx
 
-from ... import registry
+import cosim.registry as registry
 from ...errors import CosimError
 from ...scenario import ResolvedScenario
 
