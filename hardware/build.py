@@ -82,12 +82,13 @@ def library(sanitize: bool = False) -> Path:
 
 
 def emulator() -> Path:
-    """The emulator program (hardware/emulator/dcp_slave.c)."""
+    """The emulator program (hardware/emulator/emulator.c and its parts)."""
     from fmus.paths import fmi2_headers
 
-    sources = [EMULATOR_DIR / "dcp_slave.c", *_library_sources()]
+    sources = [EMULATOR_DIR / "emulator.c", *_library_sources()]
     flags = [*BASE_FLAGS, f"-I{fmi2_headers()}", "-D_POSIX_C_SOURCE=200809L"]
-    return _compile("dcp_slave", sources, flags, libs=["-ldl", "-lm"])
+    return _compile("dcp_slave", sources, flags, extra_inputs=sorted(EMULATOR_DIR.glob("*.h")),
+                    libs=["-ldl", "-lm"])
 
 
 def fuzzer(sanitize: bool) -> Path:

@@ -8,7 +8,7 @@
         [--rate-limit NAME=UNITS_PER_S ...] [--heartbeat-ms N]
 
 Python does the checking and the preparation (extract the FMU with fmpy, write its .dcpx and
-the emulator's configuration); hardware/emulator/dcp_slave.c does the serving. The emulator
+the emulator's configuration); hardware/emulator/emulator.c does the serving. The emulator
 listens on 127.0.0.1 unless --bind names another address (then --master is required), accepts
 datagrams only from the master host, writes an event log (states, watchdog, safe hold), a tick
 timing CSV in SRT and a JSON summary of its counters on exit (SIGTERM/SIGINT/SIGHUP, after

@@ -178,9 +178,10 @@ def fmu_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     libs = sorted(libdir.glob("libmujoco.so.*"))
     if not libs:
         raise RuntimeError(f"no libmujoco.so.* in {libdir}")
-    # realism/ is listed so that the build key covers its headers (plant.c includes them)
+    # HERE and realism/ are listed so that the build key covers their headers (plant.c's parts,
+    # the realism terms: plant.c includes them)
     sources = FmuSources(interface, [HERE / "plant.c"],
-                         include_dirs=[workdir, C_DIR, HERE / "realism", include],
+                         include_dirs=[workdir, C_DIR, HERE, HERE / "realism", include],
                          libraries=[libs[-1]],
                          resources={"manipulator.xml": MJCF_PATH})
     return sources, (f"mujoco {mujoco.__version__}",)

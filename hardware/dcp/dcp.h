@@ -157,5 +157,10 @@ int dcp_convert(uint8_t from, const void *src, uint8_t to, void *dst);
  * byte swaps elsewhere). */
 void dcp_value_from_wire(uint8_t type, const uint8_t *wire, void *native);
 void dcp_value_to_wire(uint8_t type, const void *native, uint8_t *wire);
+/* A native value of numeric `type` as a double (how an FMI Real, Integer or Boolean carries it),
+ * and a double as a native value of `type`, by C's conversions (an integer beyond 2^53 rounds,
+ * a double out of an integer type's range is the C cast's). */
+double dcp_native_to_double(uint8_t type, const void *native);
+void dcp_double_to_native(uint8_t type, double x, void *native);
 
 #endif

@@ -106,3 +106,35 @@ void dcp_value_to_wire(uint8_t type, const void *native, uint8_t *wire)
 {
     copy_ordered((const uint8_t *)native, wire, dcp_type_size(type));
 }
+
+double dcp_native_to_double(uint8_t type, const void *native)
+{
+    switch (type) {
+    case DCP_UINT8: { uint8_t v; memcpy(&v, native, 1); return v; }
+    case DCP_UINT16: { uint16_t v; memcpy(&v, native, 2); return v; }
+    case DCP_UINT32: { uint32_t v; memcpy(&v, native, 4); return v; }
+    case DCP_UINT64: { uint64_t v; memcpy(&v, native, 8); return (double)v; }
+    case DCP_INT8: { int8_t v; memcpy(&v, native, 1); return v; }
+    case DCP_INT16: { int16_t v; memcpy(&v, native, 2); return v; }
+    case DCP_INT32: { int32_t v; memcpy(&v, native, 4); return v; }
+    case DCP_INT64: { int64_t v; memcpy(&v, native, 8); return (double)v; }
+    case DCP_FLOAT32: { float v; memcpy(&v, native, 4); return v; }
+    default: { double v; memcpy(&v, native, 8); return v; }
+    }
+}
+
+void dcp_double_to_native(uint8_t type, double x, void *native)
+{
+    switch (type) {
+    case DCP_UINT8: { uint8_t v = (uint8_t)x; memcpy(native, &v, 1); break; }
+    case DCP_UINT16: { uint16_t v = (uint16_t)x; memcpy(native, &v, 2); break; }
+    case DCP_UINT32: { uint32_t v = (uint32_t)x; memcpy(native, &v, 4); break; }
+    case DCP_UINT64: { uint64_t v = (uint64_t)x; memcpy(native, &v, 8); break; }
+    case DCP_INT8: { int8_t v = (int8_t)x; memcpy(native, &v, 1); break; }
+    case DCP_INT16: { int16_t v = (int16_t)x; memcpy(native, &v, 2); break; }
+    case DCP_INT32: { int32_t v = (int32_t)x; memcpy(native, &v, 4); break; }
+    case DCP_INT64: { int64_t v = (int64_t)x; memcpy(native, &v, 8); break; }
+    case DCP_FLOAT32: { float v = (float)x; memcpy(native, &v, 4); break; }
+    default: memcpy(native, &x, 8); break;
+    }
+}

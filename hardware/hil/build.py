@@ -114,7 +114,7 @@ def sources_for(desc: dcpx.SlaveDescription, name: str, workdir: Path, where: st
     write_config(iface, svars, desc, workdir / "hil_config.h")
     slave_dcpx = dcpx.write(desc, workdir / "slave.dcpx")
     sources = FmuSources(iface, [HERE / "hil.c", *[DCP_DIR / f for f in DCP_SOURCES]],
-                         include_dirs=[workdir, C_DIR, DCP_DIR],
+                         include_dirs=[workdir, C_DIR, DCP_DIR, HERE],  # HERE: hil.c's parts
                          resources={"slave.dcpx": slave_dcpx})
     return sources, ("hil",)
 

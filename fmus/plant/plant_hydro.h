@@ -1,0 +1,102 @@
+/* Part of plant.c, which includes it once after the Plant instance (one translation unit, so
+ * the compiled plant is that of one file): hydrodynamics: buoyancy at the centre of buoyancy, drag relative to the current, one-step-lagged added mass, applied through xfrc_applied. */
+
+/* ------------------------------------------------------------------ hydrodynamics */
+/* 3-vector maths written out (the same products and sums, in the same order, as MuJoCo's
+ * mju_mulMatVec3, mju_mulMatTVec3 and mju_cross: the same bits), so that the compiler can keep
+ * the per-body work in registers instead of calling into libmujoco a dozen times per body. */
+static inline void mat_vec3(double res[3], const double mat[9], const double v[3]) {
+    double r0 = mat[0] * v[0] + mat[1] * v[1] + mat[2] * v[2];
+    double r1 = mat[3] * v[0] + mat[4] * v[1] + mat[5] * v[2];
+    double r2 = mat[6] * v[0] + mat[7] * v[1] + mat[8] * v[2];
+    res[0] = r0; res[1] = r1; res[2] = r2;
+}
+
+static inline void mat_t_vec3(double res[3], const double mat[9], const double v[3]) {
+    double r0 = mat[0] * v[0] + mat[3] * v[1] + mat[6] * v[2];
+    double r1 = mat[1] * v[0] + mat[4] * v[1] + mat[7] * v[2];
+    double r2 = mat[2] * v[0] + mat[5] * v[1] + mat[8] * v[2];
+    res[0] = r0; res[1] = r1; res[2] = r2;
+}
+
+static inline void cross3(double res[3], const double a[3], const double b[3]) {
+    double r0 = a[1] * b[2] - a[2] * b[1];
+    double r1 = a[2] * b[0] - a[0] * b[2];
+    double r2 = a[0] * b[1] - a[1] * b[0];
+    res[0] = r0; res[1] = r1; res[2] = r2;
+}
+
+/* Centre of buoyancy (in {B}) of hydro body k and its velocity (angular, linear, {B}), from the
+ * position and velocity stages of mjData (xpos, xmat, cvel, subtree_com). */
+static void cob_kinematics(const Plant *p, int k, double cb[3], double vel[6]) {
+    const mjModel *m = p->m;
+    const mjData *d = p->d;
+    int b = p->hbody[k];
+    mat_vec3(cb, d->xmat + 9 * b, p->hydro[k] + 1);
+    for (int i = 0; i < 3; i++) cb[i] += d->xpos[3 * b + i];
+    const double *cv = d->cvel + 6 * b, *com = d->subtree_com + 3 * m->body_rootid[b];
+    double r[3] = {cb[0] - com[0], cb[1] - com[1], cb[2] - com[2]}, wxr[3];
+    cross3(wxr, cv, r);
+    for (int i = 0; i < 3; i++) { vel[i] = cv[i]; vel[3 + i] = cv[3 + i] + wxr[i]; }
+}
+
+/* After the position and velocity stages of a new state: every hydro body's CoB and its
+ * velocity into the state, where apply_hydro() and the flow coherence read them (computed
+ * once per physics step). With `lagged`, also the one-step-lagged acceleration
+ * (v_{k+1} - v_k) / dt of each CoB; with `reset` that acceleration is zero. */
+static void update_cob(Plant *p, int lagged, int reset) {
+    for (int k = 0; k < p->nh; k++) {
+        double vel[6];
+        cob_kinematics(p, k, p->s.cob[k], vel);
+        for (int i = 0; i < 6; i++) {
+            if (lagged) p->s.acc[k][i] = reset ? 0.0 : (vel[i] - p->s.vcob[k][i]) / p->dt;
+            p->s.vcob[k][i] = vel[i];
+        }
+    }
+}
+
+static void update_acceleration(Plant *p, int reset) { update_cob(p, 1, reset); }
+
+/* Loads of the water on every hydro body for the current state, into xfrc_applied. The current
+ * is v_current[3] for every body, or, with per_body, v_current[3 k] for hydro body k; `advance`
+ * steps the vortex-shedding phase (a physics step, not the initial state). Reads the CoBs and
+ * their velocities from the state (update_cob() of this state). */
+static void apply_hydro(Plant *p, const double *v_current, int per_body, int advance) {
+    const mjModel *m = p->m;
+    mjData *d = p->d;
+    const double g = -m->opt.gravity[2], rho = p->rho;
+    mju_zero(d->xfrc_applied, 6 * m->nbody);
+    for (int k = 0; k < p->nh; k++) {
+        int b = p->hbody[k];
+        const double *h = p->hydro[k], *Rb = d->xmat + 9 * b;
+        const double *vc = per_body ? v_current + 3 * k : v_current;
+        const double *cb = p->s.cob[k], *vel = p->s.vcob[k];
+        double vrel[3], vb[3], wb[3], fb[3], tb[3], ab[3], alb[3], f[3], t[3];
+        for (int i = 0; i < 3; i++) vrel[i] = vel[3 + i] - vc[i];
+        mat_t_vec3(vb, Rb, vrel);       /* relative velocity of the CoB, body frame */
+        mat_t_vec3(wb, Rb, vel);        /* angular velocity, body frame */
+        mat_t_vec3(ab, Rb, p->s.acc[k] + 3);
+        mat_t_vec3(alb, Rb, p->s.acc[k]);
+        for (int i = 0; i < 3; i++) {
+            fb[i] = -(0.5 * rho * h[4 + i] * h[7 + i] * fabs(vb[i]) * vb[i] + h[10 + i] * vb[i])
+                    - h[16 + i] * ab[i];
+            tb[i] = -h[13 + i] * fabs(wb[i]) * wb[i] - h[19 + i] * alb[i];
+        }
+        mat_vec3(f, Rb, fb);
+        mat_vec3(t, Rb, tb);
+        f[2] += rho * h[0] * g;              /* buoyancy, at the CoB */
+        if (p->on.shedding && k == p->hk_probe && rho > 0.0 && advance) {
+            double axis[3] = {Rb[2], Rb[5], Rb[8]}, lift[3];
+            shedding_lift(&p->shed, rho, axis, vrel, p->dt, fmu_rng_normal(&p->s.rng_flow),
+                          &p->s.shed_phase, lift);
+            for (int i = 0; i < 3; i++) f[i] += lift[i];
+        }
+        double arm[3] = {cb[0] - d->xipos[3 * b], cb[1] - d->xipos[3 * b + 1],
+                         cb[2] - d->xipos[3 * b + 2]}, axf[3];
+        cross3(axf, arm, f);                  /* xfrc_applied acts at the body's CoM */
+        for (int i = 0; i < 3; i++) {
+            d->xfrc_applied[6 * b + i] = f[i];
+            d->xfrc_applied[6 * b + 3 + i] = t[i] + axf[i];
+        }
+    }
+}
