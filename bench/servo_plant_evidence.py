@@ -107,7 +107,7 @@ def jobs(only: set[str]) -> list:
         for d in (0.001, 0.004):
             out += [(("delay", d, f), POINT, f"proposed_flow{f}", [f"plant.command_delay={d}"])
                     for f in FLOWS]
-        from fmus.plant import realism as r
+        from fmus.plant import realism_values as r
         for s in (0.5, 1.5):
             kv = "[" + ",".join(f"{s * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]"
             out += [(("kv", s, f), POINT, f"proposed_flow{f}", [f"{KV}={kv}"]) for f in FLOWS]

@@ -63,15 +63,9 @@ def min_jerk(tau):
 
 def plant_defaults() -> dict:
     """Home tool pose, contact point and path on the pipe of fmus/plant/manipulator.xml."""
-    import mujoco
-
     from fmus.plant import model as pm
 
-    m = pm.load_model()
-    d = mujoco.MjData(m)
-    d.qpos[:] = pm.home_q0(m)
-    mujoco.mj_kinematics(m, d)
-    tip = m.site(pm.TOOL_SITE).id
+    m, d, tip = pm.at_home()
     p_home = d.site_xpos[tip].copy()
     r_home = d.site_xmat[tip].reshape(3, 3).copy()
     pipe = m.body(pm.PIPE_BODY).id

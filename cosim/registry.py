@@ -16,7 +16,7 @@ import importlib.util
 from collections.abc import Mapping
 from pathlib import Path
 
-from fmus.cache import build_cached, compiler_version
+from fmus.build_cache import build_cached, compiler_version
 from fmus.packing import CC, CFLAGS
 from fmus.paths import PACKAGE_DIR, build_dir
 

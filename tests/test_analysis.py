@@ -44,7 +44,7 @@ def test_parameters_come_from_the_scenario(built_fmus):
     ideal = _params(["plant.preset=ideal", "plant.pipe_material=4"])
     from fmus.plant import contact_model as cm
     from fmus.plant import model as pm
-    from fmus.plant import realism as rl
+    from fmus.plant import realism_values as rl
 
     mats = pm.pipe_materials()
     # the realistic contact: wall (thin shell), Hertz tip and probe holder in series

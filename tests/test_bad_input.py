@@ -12,18 +12,9 @@ from cosim.cli import main
 from cosim.errors import ScenarioError
 from cosim.scenario import load_scenario, resolve
 
-from cosim_helpers import write_scenario
+from cosim_helpers import MSD_PID, write_scenario
 
-GOOD = """\
-stop_time: 0.01
-step: 0.001
-components:
-  plant: {fmu: msd_plant}
-  ctrl: {fmu: pid, parameters: {r: 0.1}}
-connections:
-  - plant.pos -> ctrl.y
-  - ctrl.u -> plant.F
-"""
+GOOD = MSD_PID
 
 
 def problems(tmp_path, text, **kw):

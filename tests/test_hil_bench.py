@@ -22,7 +22,7 @@ import pytest
 import yaml
 
 from hardware import dcpx
-from hardware.master import DcpMaster
+from libdcp_master import DcpMaster
 from hil_helpers import alive, children_of, serving
 
 pytestmark = [pytest.mark.hil, pytest.mark.slow]

@@ -7,7 +7,9 @@ import sys
 
 import pytest
 
-from hardware import dcpx, sample
+from hardware import dcpx
+
+import hil_sample as sample
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The emulator (hardware/serve.py + hardware/emulator/dcp_slave.c) over real UDP sockets,
+"""The emulator (hardware/serve.py + hardware/emulator/emulator.c) over real UDP sockets,
 driven by the C master link: NRT stepping equals the same FMU stepped in process bit for bit,
 the link watchdog (a cut made by the fault relay) puts it in safe hold until STC_reset, a
 second master is refused, foreign hosts are dropped, and the relay's counts add up."""
@@ -11,8 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from hardware import dcpx, sample
-from hardware.master import DcpMaster, DcpMasterError
+from hardware import dcpx
+
+import hil_sample as sample
+from libdcp_master import DcpMaster, DcpMasterError
 from hil_helpers import relaying, run_in_process, serving
 
 pytestmark = pytest.mark.hil

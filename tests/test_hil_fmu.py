@@ -17,10 +17,12 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from hardware import dcpx, sample
+from hardware import dcpx
+
+import hil_sample as sample
 from hardware.hil.build import build_for
 from hardware.hil.interface import HilInterfaceError
-from hardware.master import DcpMaster
+from libdcp_master import DcpMaster
 from hil_helpers import HilDriver, run_in_process, serving
 
 pytestmark = pytest.mark.hil

@@ -15,7 +15,7 @@ import pytest
 
 from data.make_plant_ideal_reference import RENAMED, digest, replay
 
-from fmus.plant.realism_interface import PRESETS
+from fmus.plant.realism_variables import PRESETS
 
 REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
                     "plant_ideal_reference.npz")

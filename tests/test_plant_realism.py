@@ -18,8 +18,8 @@ from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only, press_controller
 
 from fmus.plant import contact_model as cm
 from fmus.plant import model as pm
-from fmus.plant import realism as rl
-from fmus.plant.realism_interface import DRIVE_MODES, PRESETS
+from fmus.plant import realism_values as rl
+from fmus.plant.realism_variables import DRIVE_MODES, PRESETS
 
 REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
                     "plant_ideal_reference.npz")

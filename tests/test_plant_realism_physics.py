@@ -16,7 +16,7 @@ from fmus.packing import CC
 from fmus.paths import C_DIR
 from fmus.plant import contact_model as cm
 from fmus.plant import model as pm
-from fmus.plant import realism as rl
+from fmus.plant import realism_values as rl
 from fmus.plant.build import HERE as PLANT_DIR
 
 WRAPPERS = r"""

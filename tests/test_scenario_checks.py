@@ -14,20 +14,10 @@ from cosim.errors import FmuLoadError, ScenarioError
 from cosim.fmu_instance import ModelInfo
 from cosim.scenario import load_scenario, resolve
 
-from cosim_helpers import run_text, write_scenario
+from cosim_helpers import MSD_PID, run_text, write_scenario
 from typed_fmu import build_typed_ports
 
-MSD = """\
-name: checks
-stop_time: 0.05
-step: 0.001
-components:
-  plant: {fmu: msd_plant}
-  ctrl: {fmu: pid, parameters: {r: 0.1}}
-connections:
-  - plant.pos -> ctrl.y
-  - ctrl.u -> plant.F
-"""
+MSD = "name: checks\n" + MSD_PID.replace("stop_time: 0.01", "stop_time: 0.05")
 
 
 @pytest.fixture(scope="module")

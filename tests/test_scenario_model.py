@@ -11,18 +11,9 @@ import pytest
 from cosim.errors import ScenarioError
 from cosim.scenario import ComponentSpec, Connection, Scenario, Value, load_scenario, resolve
 
-from cosim_helpers import write_scenario
+from cosim_helpers import MSD_PID, write_scenario
 
-YAML = """\
-stop_time: 0.01
-step: 0.001
-components:
-  plant: {fmu: msd_plant}
-  ctrl: {fmu: pid, parameters: {r: 0.1}}
-connections:
-  - plant.pos -> ctrl.y
-  - ctrl.u -> plant.F
-"""
+YAML = MSD_PID
 
 
 def in_code(tmp_path: Path, r=0.1, src="plant.pos") -> Scenario:

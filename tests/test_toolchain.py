@@ -19,7 +19,7 @@ from controllers.block_export import block_functions, dependencies
 from cosim.fmu_instance import ModelInfo
 from cosim import registry
 from fmu_driver import FmuDriver
-from fmus.cache import build_cached
+from fmus.build_cache import build_cached
 from fmus.model_description import EnumerationType
 
 

@@ -11,7 +11,7 @@ from .common import add_set, fmt, print_table
 
 
 def run(args) -> int:
-    from ..apps.hil.bench import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY,
+    from ..apps.hil.session import (DEFAULT_MASTER_RT_PRIORITY, DEFAULT_RT_PRIORITY,
                                  BenchInterrupted, BenchOptions, run_bench)
 
     if args.faults and (args.faults_up or args.faults_down):

@@ -2,7 +2,7 @@
 
 - :mod:`.executor`: Dask distributed (an embedded LocalCluster or ``--scheduler``).
 - :mod:`.runs`: one run as shipped to a worker (:class:`RunSpec`) and executed there.
-- :mod:`.fmu_cache`: FMUs addressed by their SHA-256, shipped once per worker.
+- :mod:`.fmu_shipping`: FMUs addressed by their SHA-256, shipped once per worker.
 - :mod:`.prepare`: the client side: parse, hash, check every value before any run.
 - :mod:`.store`: the SQLite results store (one row per finished run; resumes).
 - :mod:`.samplers`: grid, random, Latin hypercube, Monte-Carlo distributions.

@@ -3,7 +3,7 @@ per core, nothing to start) or an external cluster (``--scheduler tcp://HOST:878
 with ``dask scheduler`` / ``dask worker``). Both go through the same code below.
 
 - Every FMU a batch needs is sent once to the cluster (scattered, keyed by its SHA-256); the
-  workers write it into their own cache (:mod:`.fmu_cache`), so no shared file system is
+  workers write it into their own cache (:mod:`.fmu_shipping`), so no shared file system is
   needed.
 - A run's own failure (an FMU error, a bad value) is a result, not an exception: it is
   recorded with its error (final). A worker that dies mid-run is handled by Dask, which reruns
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from .errors import InputError
-from .fmu_cache import sha256_of
+from .fmu_shipping import sha256_of
 from .runs import RunSpec, execute
 
 ALLOWED_FAILURES = 2  # a run whose worker died this many times is recorded as failed

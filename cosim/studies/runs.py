@@ -4,7 +4,7 @@ The client parses the scenario once (:func:`base_scenario`), hashes its FMUs onc
 each worker a :class:`RunSpec`: the parsed scenario (so the worker needs neither the scenario
 file nor its ``parameters_file``s), the run's ``--set`` values, and the SHA-256 of each
 component's FMU. The FMUs' bytes travel separately, once per worker, content-addressed by that
-hash (:mod:`.fmu_cache`): a worker on another machine needs no shared file system and never
+hash (:mod:`.fmu_shipping`): a worker on another machine needs no shared file system and never
 builds an FMU. :func:`execute` runs on the worker and returns a plain dict (the run's metrics,
 status and timings, and the bytes of the files to keep), never raising for a failed run.
 """
@@ -141,7 +141,7 @@ def _resolved(spec: RunSpec, blobs, fmu_paths):
     from ..scenario import apply_sets, resolve
     from ..scenario.parse import _plain_number
     from ..scenario.resolve import override_values
-    from . import fmu_cache
+    from .fmu_shipping import materialise
 
     blob = pickle.dumps(spec.scenario)
     structural = [x for x in spec.sets if x.split("=", 1)[0].strip().startswith("scenario.")]
@@ -155,7 +155,7 @@ def _resolved(spec: RunSpec, blobs, fmu_paths):
         for name, comp in sc.components.items():
             sha = spec.fmus[name]
             local = (fmu_paths or {}).get(sha)
-            comp.fmu = str(local if local else fmu_cache.materialise(sha, (blobs or {})[sha]))
+            comp.fmu = str(local if local else materialise(sha, (blobs or {})[sha]))
         hit = (sc, resolve(sc, build=False))
         if len(_RESOLVED) >= _RESOLVED_MAX:
             _RESOLVED.pop(next(iter(_RESOLVED)))

@@ -181,6 +181,29 @@ static fmi2Status fmu_sample_steps(const FmuLogger *lg, double t, double h, doub
     return fmi2Error;
 }
 
+/* The start of a sampled slave's fmi2DoStep: in step mode, and h a whole number *n of its
+ * sample period ts; logs the refusal. */
+static fmi2Status fmu_begin_sampled_step(const FmuLogger *lg, FmuPhase phase, double t, double h,
+                                         double ts, long *n) {
+    if (fmu_require_stepping(lg, phase) != fmi2OK) return fmi2Error;
+    return fmu_sample_steps(lg, t, h, ts, n);
+}
+
+/* fmi2DoStep of a sampled slave: an instance T (see FMU_COMMON_FUNCTIONS) whose state holds its
+ * sample period in r[TS]; after the checks, ADVANCE(inst, t, h, n) takes the n samples of the
+ * step and sets the time. */
+#define FMU_SAMPLED_DO_STEP(T, TS, ADVANCE)                                                    \
+    FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,                \
+                                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {         \
+        (void)noSetFMUStatePriorToCurrentPoint;                                                \
+        T *inst = (T *)c;                                                                      \
+        long n;                                                                                \
+        if (fmu_begin_sampled_step(&inst->log, inst->s.phase, t, h, inst->s.r[TS], &n) != fmi2OK) \
+            return fmi2Error;                                                                  \
+        ADVANCE(inst, t, h, n);                                                                \
+        return fmi2OK;                                                                         \
+    }
+
 /* fmi2FreeFMUstate's body; release(snapshot) frees what the snapshot owns (NULL: nothing). */
 static fmi2Status fmu_free_snapshot(fmi2FMUstate *state, void (*release)(void *)) {
     if (state && *state) {

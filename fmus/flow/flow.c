@@ -406,21 +406,15 @@ FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference v
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
-                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    (void)noSetFMUStatePriorToCurrentPoint;
-    Flow *f = (Flow *)c;
+static void flow_advance(Flow *f, double t, double h, long n) {
     FlowState *s = &f->s;
-    long n;
-    if (fmu_require_stepping(&f->log, s->phase) != fmi2OK ||
-        fmu_sample_steps(&f->log, t, h, s->r[R_T_s], &n) != fmi2OK)
-        return fmi2Error;
     for (long k = 0; k < n; k++)
         for (int j = 0; j < 3; j++) s->x[j] = s->a * s->x[j] + s->b * fmu_rng_normal(&s->rng);
     s->time = t + h;
     flow_output(s);
-    return fmi2OK;
 }
+
+FMU_SAMPLED_DO_STEP(Flow, R_T_s, flow_advance)
 
 FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     Flow *f = (Flow *)c;

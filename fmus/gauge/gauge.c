@@ -178,22 +178,15 @@ FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
-                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    (void)noSetFMUStatePriorToCurrentPoint;
-    Gauge *g = (Gauge *)c;
+static void gauge_advance(Gauge *g, double t, double h, long n) {
     GaugeState *s = &g->s;
-    long n;
-    if (fmu_require_stepping(&g->log, s->phase) != fmi2OK ||
-        fmu_sample_steps(&g->log, t, h, s->r[R_T_s], &n) != fmi2OK)
-        return fmi2Error;
     s->r[R_new_reading] = 0.0;
     for (long k = 0; k < n; k++) gauge_sample(s);
     s->r[R_valid] = s->valid ? 1.0 : 0.0;
     s->time = t + h;
-    return fmi2OK;
 }
 
+FMU_SAMPLED_DO_STEP(Gauge, R_T_s, gauge_advance)
 FMU_COMMON_FUNCTIONS(Gauge)
 FMU_TABLE_FUNCTIONS(Gauge, VARS, i)
 FMU_NO_STRING_FUNCTIONS

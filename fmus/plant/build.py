@@ -15,7 +15,7 @@ from ..model_description import C_TYPE, EnumerationType, ModelInterface, ScalarV
 from ..packing import FmuSources
 from ..paths import C_DIR, mujoco_dirs
 from .model import MATERIAL_ITEMS, MATERIAL_NAMES, MJCF_PATH
-from .realism_interface import realism_variables
+from .realism_variables import PRESETS, realism_variables
 
 HERE = Path(__file__).resolve().parent
 
@@ -145,6 +145,7 @@ def write_config(interface: ModelInterface, path: Path) -> None:
         firsts.setdefault((prefix[v.type], base), v.value_reference)
     for (pre, base), vr in firsts.items():
         lines.append(f"#define {pre}_{base.upper()} {vr}")
+    lines += [f"#define PRESET_{name.upper()} {value}" for name, value in PRESETS.items()]
     kind = {"parameter": "0", "input": "1", "output": "2"}
     lines += [
         _c_array("double", "REAL_START", [repr(float(v.start)) if v.start is not None else "0.0"

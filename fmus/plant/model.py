@@ -97,6 +97,19 @@ def home_q0(model=None) -> np.ndarray:
     return _numeric(model or load_model(), "q0")
 
 
+def at_home():
+    """The arm at its home pose, kinematics computed: (model, data, id of the tool-tip site
+    {T}); the tip's position in {B} is ``data.site_xpos[site]``, its rotation {T} -> {B}
+    ``data.site_xmat[site]`` (row-major)."""
+    import mujoco
+
+    m = load_model()
+    d = mujoco.MjData(m)
+    d.qpos[:] = home_q0(m)
+    mujoco.mj_kinematics(m, d)
+    return m, d, m.site(TOOL_SITE).id
+
+
 @dataclass(frozen=True)
 class ToolParams:
     """The tool below the F/T measurement plane (the probe), as eq. (5) needs it, in {S}."""

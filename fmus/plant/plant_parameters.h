@@ -93,13 +93,13 @@ static int servo_setup(Plant *p, long delay_steps) {
 static int apply_realism(Plant *p) {
     mjModel *m = p->m;
     const double dt = p->dt;
-    int preset = p->s.iv[VI_PRESET], real = preset >= 1, *b = p->s.b;
+    int preset = p->s.iv[VI_PRESET], real = preset != PRESET_IDEAL, *b = p->s.b;
     Realism on = {real && b[VB_REALISM_ENCODER], real && b[VB_REALISM_JOINT_SAMPLING],
                   real && b[VB_REALISM_COMMAND_DELAY], real && b[VB_REALISM_TORQUE_LOOP],
                   real && b[VB_REALISM_ELASTICITY], real && b[VB_REALISM_FRICTION],
                   real && b[VB_REALISM_FT_SAMPLING], real && b[VB_REALISM_FT_TEMPERATURE],
                   real && b[VB_REALISM_SHELL_CONTACT], real && b[VB_REALISM_FLOW_COHERENCE],
-                  real && b[VB_REALISM_VORTEX_SHEDDING], preset == 1, 0, 0};
+                  real && b[VB_REALISM_VORTEX_SHEDDING], preset == PRESET_REALISTIC, 0, 0};
     on.motor_friction = on.servo && b[VB_REALISM_MOTOR_FRICTION];
     on.hysteresis = on.servo && on.elastic && b[VB_REALISM_GEAR_HYSTERESIS];
     p->on = on;

@@ -142,7 +142,7 @@ def build_for(dcpx_path: Path, name: str | None = None, out_dir: Path | None = N
               force: bool = False) -> tuple[Path, bool]:
     """build/fmus/NAME.fmu (default NAME: hil_<dcpSlaveName>) for the slave of `dcpx_path`,
     cached; (path, rebuilt). DcpxError or HilInterfaceError on a bad description."""
-    from fmus.cache import build_cached
+    from fmus.build_cache import build_cached
 
     desc = dcpx.read(dcpx_path)
     name = name or "hil_" + re.sub(r"[^A-Za-z0-9_]", "_", desc.name)

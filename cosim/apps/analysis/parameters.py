@@ -63,11 +63,7 @@ def contact_pose(pipe_top_z: float | None = None):
 
     from fmus.plant import model as pm
 
-    m = pm.load_model()
-    d = mujoco.MjData(m)
-    d.qpos[:] = pm.home_q0(m)
-    mujoco.mj_kinematics(m, d)
-    site = m.site(pm.TOOL_SITE).id
+    m, d, site = pm.at_home()
     target = d.site_xpos[site].copy()
     if pipe_top_z is not None:
         target[2] = pipe_top_z
@@ -125,6 +121,7 @@ def _elastic_tip(jac, mm, armature, motor_inertia, stiffness, damping) -> dict:
 def scenario_parameters(resolved) -> dict:
     """Every number the loop models need, read from the resolved scenario."""
     from fmus.plant import model as pm
+    from fmus.plant.realism_variables import PRESETS
 
     sc = resolved.scenario
     adm = _Values(resolved, _component(resolved, "admittance"))
@@ -146,9 +143,11 @@ def scenario_parameters(resolved) -> dict:
     m_tool = tool.mass + plant.get("hydro_added_mass_scale", 1.0) * float(probe.m_added[2])
     f_d = abs(task.get("F_d", 10.0)) if task.model else 10.0
     mode_adm = int(adm.get("law", 1)) if adm.model else None
-    # presets: 1 realistic (servo drives), 2 torque_source (drives as torque sources)
-    preset = int(plant.get("preset", 0)) if plant.model is not None else 0
-    realistic = preset in (1, 2)
+    # the realism terms act in the presets realistic (servo drives) and torque_source (drives
+    # as torque sources), not in ideal
+    preset = int(plant.get("preset", PRESETS["ideal"])) if plant.model is not None \
+        else PRESETS["ideal"]
+    realistic = preset != PRESETS["ideal"]
 
     def on(term: str) -> bool:
         return realistic and bool(plant.get(term, 1.0))
@@ -186,10 +185,10 @@ def scenario_parameters(resolved) -> dict:
     }
     p["elastic"] = on("realism_elasticity")
     p["servo_sensing"] = _servo_sensing(resolved, ts_comp, _component(resolved, "plant"))
-    p["drive"] = _drive_loops(plant, preset, on) if preset == 1 else None
+    p["drive"] = _drive_loops(plant, preset, on) if preset == PRESETS["realistic"] else None
     if p["elastic"]:
         jm = np.asarray(plant.get("motor_inertia"), float)
-        if preset == 1:  # the catalogue gear's slope at the torque that holds the arm there
+        if preset == PRESETS["realistic"]:  # the catalogue gear's slope at the holding torque
             q_contact = contact_pose(plant.get("pipe_pos_B", [0.6, 0.0, -0.3])[2]
                                      + pm.PIPE_RADIUS)[2]
             ks = _gear_slopes(plant, q_contact)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import BenchFiles, read_steps
+from .timing import BenchFiles, read_steps
 
 
 def summary_line(report: dict) -> str:

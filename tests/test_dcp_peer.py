@@ -28,7 +28,7 @@ import pytest
 from dcp_peer import dcpx, model, pdu
 from dcp_peer.master import DcpRefused, PeerMaster
 from dcp_peer.slave import TRANSITIONS, PeerSlave
-from hardware import sample
+import hil_sample as sample
 from hil_helpers import HilDriver, run_in_process, serving
 
 pytestmark = pytest.mark.hil

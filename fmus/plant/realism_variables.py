@@ -1,5 +1,5 @@
 """The plant's variables added for the realistic preset: the preset, the switch of every realism
-term, their parameters (defaults from realism.py, sources there and in README.md), the brake, the
+term, their parameters (defaults from realism_values.py, sources there and in README.md), the brake, the
 flow's turbulence statistics, and the outputs the gauge and the tests read; then the motor-side
 joint sensing (q_motor, qd_motor, motor_encoder_counts) for a servo closed on the motor encoders.
 
@@ -10,7 +10,7 @@ not move.
 from __future__ import annotations
 
 from ..model_description import EnumerationType, ScalarVariable, vector
-import fmus.plant.realism as r
+import fmus.plant.realism_values as r
 
 #: the preset, an FMI Enumeration: item name -> value
 PRESET = EnumerationType.of("PlantPreset", [
@@ -192,7 +192,7 @@ DRIVE_MODES = {i.name: i.value for i in DRIVE_MODE.items}
 
 
 def servo_drive_variables() -> list[ScalarVariable]:
-    """The servo drives of the realistic preset (README "Servo drives"; values in realism.py)."""
+    """The servo drives of the realistic preset (README "Servo drives"; values in realism_values.py)."""
     P = "parameter"
     v: list[ScalarVariable] = []
     v += vector("qd_ref", 6, "input", 0.0, unit="rad/s",

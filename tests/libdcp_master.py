@@ -13,7 +13,7 @@ import struct
 import uuid as uuidlib
 
 import hardware.protocol as P
-from .dcpx import SlaveDescription
+from hardware.dcpx import SlaveDescription
 
 _STRUCT = {"uint8": "B", "uint16": "H", "uint32": "I", "uint64": "Q", "int8": "b",
            "int16": "h", "int32": "i", "int64": "q", "float32": "f", "float64": "d"}

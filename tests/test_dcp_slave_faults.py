@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from hardware import protocol as P
-from hardware import sample
-from hardware.master import AUTH_MISMATCH, PORT_CLOSED, DcpMaster, DcpMasterError
+import hil_sample as sample
+from libdcp_master import AUTH_MISMATCH, PORT_CLOSED, DcpMaster, DcpMasterError
 from hil_helpers import emulator, wait_gone
 
 pytestmark = pytest.mark.hil
@@ -439,7 +439,7 @@ def test_a_missed_heartbeat_ends_in_the_safe_hold(sample_fmu, tmp_path):
 
 
 def test_the_fmus_own_min_max_are_the_emulators_limits(sample_fmu, tmp_path):
-    from test_hil_slave_dcpx import _with_bounds
+    from test_dcpx_schema import _with_bounds
 
     bounded = _with_bounds(sample_fmu, tmp_path / "bounded.fmu", "F", "-5", "40")
     with emulator(bounded, tmp_path, *NRT) as emu:

@@ -13,7 +13,7 @@ import pytest
 from hardware import build
 from hardware import protocol as P
 
-from test_hil_codec import CAPTURED, LAYOUTS, _layout_bytes
+from test_dcp_codec import CAPTURED, LAYOUTS, _layout_bytes
 
 
 def _seed_file(tmp_path):

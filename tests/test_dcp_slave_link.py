@@ -12,7 +12,7 @@ import struct
 import pytest
 
 from hardware import protocol as P
-from test_hil_state import MASTER, UUID, Driver
+from test_dcp_slave_state import MASTER, UUID, Driver
 
 KEY = b"a shared key of the bench, 32 B."
 

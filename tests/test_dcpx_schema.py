@@ -13,7 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from hardware import dcpx, sample
+from hardware import dcpx
+
+import hil_sample as sample
 from hardware.hil.build import _own_data_port
 
 RULES = json.loads((Path(__file__).parent / "data" / "dcpx_schema_assertions.json").read_text())

@@ -9,12 +9,12 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-SOURCE = Path(__file__).with_name("hil_sample.c")
+SOURCE = Path(__file__).resolve().parent / "fmus" / "hil_sample.c"
 GUID = "{6f1c1c53-5a43-4c1e-9d61-1d1e6a2b7f01}"
 MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="hil_sample" guid="{GUID}"
     description="mass-spring-damper with a brake, for the DCP emulator's tests"
-    generationTool="underwater-cosim hardware.sample" variableNamingConvention="structured"
+    generationTool="underwater-cosim tests.hil_sample" variableNamingConvention="structured"
     numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="hil_sample" canHandleVariableCommunicationStepSize="true"/>
   <UnitDefinitions>
@@ -60,7 +60,7 @@ def build() -> Path:
     """build/hardware/hil_sample_<hash>.fmu, compiled once per source."""
     from fmus.paths import build_dir, fmi2_headers
 
-    from ..build import _cc
+    from hardware.build import _cc
 
     cmd = [_cc(), "-O2", "-std=c99", "-shared", "-fPIC", f"-I{fmi2_headers()}"]
     key = hashlib.sha256(SOURCE.read_bytes() + MODEL_DESCRIPTION.encode() + " ".join(cmd).encode())

@@ -41,7 +41,7 @@ from ...runner import RunOutcome, StopSignals, default_out_dir, interrupt_signal
 from ...scenario import load_scenario, resolve
 from .children import Children
 from .plot import plot_timing
-from .report import BenchFiles, HostLoad, read_json, timing_report, write_report
+from .timing import BenchFiles, HostLoad, read_json, timing_report, write_report
 from .target import MODES, HilComponent, hil_component, mismatch, served_fmu
 
 #: SCHED_FIFO priorities of the emulator and of this process in SRT runs, when permitted:
