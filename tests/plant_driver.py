@@ -17,6 +17,15 @@ ALL_TERMS_OFF = {**{name: False for name in (*TERMS, *SERVO_TERMS)},
                  "drive_mode": DRIVE_MODES["torque"]}
 
 
+def same_mujoco(reference_version) -> None:
+    """Bit-identical references need the MuJoCo they were made with. MuJoCo is pinned
+    (pyproject.toml), so another version is a failure, not a reason to skip: move the pin
+    together with the references (tests/data/make_*_reference.py)."""
+    assert str(reference_version) == mujoco.__version__, (
+        f"reference made with mujoco {reference_version}, this is {mujoco.__version__}: "
+        "install the pinned MuJoCo, or remake the references with the new pin")
+
+
 def only(*terms: str, preset: str = "realistic") -> dict:
     """A realistic preset with just these realism terms on (and the drives in torque mode)."""
     return {"preset": PRESETS[preset], **ALL_TERMS_OFF, **{t: True for t in terms}}

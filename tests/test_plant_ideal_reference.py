@@ -9,24 +9,16 @@ plant with the `ideal` preset must give the same bytes.
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 
 from data.make_plant_ideal_reference import RENAMED, digest, replay
+from plant_driver import same_mujoco
 
 from fmus.plant.realism_variables import PRESETS
 
 REFERENCE = np.load(__import__("pathlib").Path(__file__).parent / "data" /
                     "plant_ideal_reference.npz")
-
-
-def same_mujoco_or_skip(reference) -> None:
-    """Bit-identical results need the MuJoCo the reference was made with (pinned in
-    pyproject.toml, so this skips only where the pin was moved without the references)."""
-    if str(reference["mujoco"]) != mujoco.__version__:
-        pytest.skip(f"reference made with mujoco {reference['mujoco']}, this is "
-                    f"{mujoco.__version__}: bit-identical results need the same library")
 
 
 def assert_replayed(rows, names, reference, every: int, failure: str) -> None:
@@ -41,7 +33,7 @@ def assert_replayed(rows, names, reference, every: int, failure: str) -> None:
 
 
 def test_ideal_preset_replays_the_reference_bit_for_bit(built_fmus):
-    same_mujoco_or_skip(REFERENCE)
+    same_mujoco(REFERENCE["mujoco"])
     every = int(REFERENCE["current_every"])
     current = np.repeat(REFERENCE["v_current_B"], every, axis=0)
     rows, names = replay(built_fmus["plant"], REFERENCE["tau"], current,
@@ -63,7 +55,7 @@ def test_torque_source_preset_is_the_realistic_plant_before_the_servo_drives(bui
     from data.make_plant_torque_source_reference import OUTPUTS
     from data.make_plant_ideal_reference import replay_outputs
 
-    same_mujoco_or_skip(TORQUE_SOURCE)
+    same_mujoco(TORQUE_SOURCE["mujoco"])
     every = int(REFERENCE["current_every"])
     current = np.repeat(REFERENCE["v_current_B"], every, axis=0)
     rows, names = replay_outputs(built_fmus["plant"], REFERENCE["tau"], current, OUTPUTS,

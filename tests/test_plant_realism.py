@@ -14,7 +14,7 @@ import pytest
 from scipy import optimize, signal
 
 from data.make_plant_ideal_reference import digest, replay
-from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only, press_controller
+from plant_driver import ALL_TERMS_OFF, NOISE_OFF, Plant, only, press_controller, same_mujoco
 
 from fmus.plant import contact_model as cm
 from fmus.plant import model as pm
@@ -59,8 +59,7 @@ SWING = [np.array([4.0, 25.0 + 10 * math.sin(0.02 * k), 9.0, 0.5, -0.6, 0.3]) fo
 
 # ---- the presets ---------------------------------------------------------------------------------
 def test_realistic_with_every_term_off_is_the_ideal_plant_bit_for_bit(fmu):
-    if str(REFERENCE["mujoco"]) != mujoco.__version__:
-        pytest.skip("the reference needs the MuJoCo it was made with")
+    same_mujoco(REFERENCE["mujoco"])
     current = np.repeat(REFERENCE["v_current_B"], int(REFERENCE["current_every"]), axis=0)
     for preset in ("realistic", "torque_source"):
         rows, _ = replay(fmu, REFERENCE["tau"], current,

@@ -11,7 +11,7 @@ import pytest
 
 from cosim.apps.paper import calibration, checks, markdown, report
 from cosim.apps.paper.formatting import fmt_metric
-from cosim.apps.paper.reference import POINT_METRICS
+from cosim.apps.paper.reference import PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_II, POINT_METRICS
 from cosim.apps.paper.runs import ScenarioResult, VariantResult
 from cosim.cli import make_parser
 from cosim.recording import Recording
@@ -78,7 +78,9 @@ def test_paper_md_numbers_are_those_of_metrics_json(small_report):
         assert f"| {fmt_metric(peak, m[peak])} |" in point_row
         assert f"| {fmt_metric('contact_losses', m['contact_losses'])} |" in point_row
     # the paper's numbers, labelled as the paper's
-    assert "34.73" in text and "23.92" in text and "4.7612" in text
+    for paper_number in (abs(PAPER_POINT["traditional_peak_fz_N"]),
+                         abs(PAPER_POINT["proposed_peak_fz_N"]), PAPER_TABLE_I[0.0]["ctc"]):
+        assert f"{paper_number:g}" in text, paper_number
     # the speed section reports the benchmark run, made again alone
     bench = json.loads((out / "speed" / "proposed_flow0.5" / "run.json").read_text())
     assert bench["variant"] == "proposed_flow0.5" and bench["error"] is None
@@ -133,7 +135,8 @@ def test_table_i_checks_follow_the_numbers():
                                    for i, c in enumerate(("ctc", "ctc_usde", "ctc_usde_st"))})
     assert [c.verdict for c in checks.check_table_i(good)] == ["PASS"] * 3
     mags = checks.magnitude_comparisons({"tracking": good})
-    assert len(mags) == 9 and ("Table I RMSE, CTC at 0.0 m/s (mm)", 5.0, 4.7612) in mags
+    assert len(mags) == 9 and ("Table I RMSE, CTC at 0.0 m/s (mm)", 5.0,
+                                 PAPER_TABLE_I[0.0]["ctc"]) in mags
     good.variants["ctc_usde_st_flow1.0"].metrics["rmse_mm"] = 1.9  # worse than USDE, 1.0 m/s
     good.variants["ctc_usde_flow0.5"].metrics["rmse_mm"] = 3.0  # only 45 % better than CTC
     order, usde, flow = checks.check_table_i(good)
@@ -158,7 +161,9 @@ def test_thickness_checks_use_the_true_wall():
     assert point.verdict == "FAIL" and "pvc9.0: 9.100..9.250 vs 9.120 mm (dev 0.130" in point.detail
     assert path.verdict == "PASS"
     text = "\n".join(markdown._section_table_ii(sr))
-    assert "| pvc9.0 | point | 9.120 | 9.100 | 9.250 | 9.175 | 10 | 9.12 | 9.090 | 9.230 |" in text
+    paper = PAPER_TABLE_II["pvc9.0"]  # the paper's true wall and its point readings, Table II
+    assert (f"| pvc9.0 | point | 9.120 | 9.100 | 9.250 | 9.175 | 10 | {paper['true']:g} | "
+            f"{paper['point'][0]:.3f} | {paper['point'][1]:.3f} |") in text
     assert "| ss2.8 | point | not run |" in text
 
 

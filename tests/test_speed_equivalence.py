@@ -19,19 +19,17 @@ from __future__ import annotations
 
 import json
 
-import mujoco
 import pytest
 
 from data.make_speed_equivalence_reference import CASES, OUT, run_case
+from plant_driver import same_mujoco
 
 REFERENCE = json.loads(OUT.read_text())
 
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_point_inspection_records_what_it_did_before(name, built_fmus):
-    if REFERENCE["mujoco"] != mujoco.__version__:
-        pytest.skip(f"reference made with mujoco {REFERENCE['mujoco']}, this is "
-                    f"{mujoco.__version__}: bit-identical results need the same library")
+    same_mujoco(REFERENCE["mujoco"])
     ref = REFERENCE["cases"][name]
     got = run_case(name)
     assert got["rows"] == ref["rows"]

@@ -77,7 +77,7 @@ TORQUE_BANDWIDTH = (1000.0,) * 6  # Hz
 TORQUE_LOOP_DAMPING = 0.7
 #: command transport delay: the torque computed at t is applied from t + 2 ms (two 1 kHz
 #: samples: the ROS 2 controller to the drives through the tether bus; assumed, within the
-#: 1-4 ms the issue's loop analysis considers)
+#: 1-4 ms the loop analysis considers)
 COMMAND_DELAY = 0.002  # s
 
 # ---- F/T sensor ------------------------------------------------------------------------------
