@@ -2,46 +2,18 @@
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 from fmpy import read_model_description
 
 from fmus.plant import model as pm
 from fmu_driver import FmuDriver
+from reference_arm import ReferenceArm
 
 T_S = 1e-3
 OUT = {"q_c": 6, "qd_c": 6, "qdd_c": 6, "e_pose": 6, "manipulability": 1, "joint_locked": 6}
 P0 = dict(K_ik=np.full(6, 100.0), e_max=[0.05, 0.2], w0=0.01, mu_max=0.1, mu_min=1e-3,
           qd_max=2.0, q_margin=0.02)
-
-
-class Arm:
-    """Tool-tip kinematics from MuJoCo itself (independent of controllers/robot_model.py)."""
-
-    def __init__(self):
-        self.m = pm.load_model()
-        self.d = mujoco.MjData(self.m)
-        self.site = self.m.site(pm.TOOL_SITE).id
-        self.body = self.m.site_bodyid[self.site]
-        self.q_min, self.q_max = self.m.jnt_range[:, 0].copy(), self.m.jnt_range[:, 1].copy()
-
-    def kin(self, q, qd=None):
-        d = self.d
-        d.qpos[:] = q
-        d.qvel[:] = 0 if qd is None else qd
-        mujoco.mj_kinematics(self.m, d)
-        mujoco.mj_comPos(self.m, d)
-        jp, jr = np.zeros((3, 6)), np.zeros((3, 6))
-        mujoco.mj_jacSite(self.m, d, jp, jr, self.site)
-        p, r = d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
-        jdot = None
-        if qd is not None:
-            mujoco.mj_comVel(self.m, d)
-            dp, dr = np.zeros((3, 6)), np.zeros((3, 6))
-            mujoco.mj_jacDot(self.m, d, dp, dr, p, self.body)
-            jdot = np.vstack([dp, dr])
-        return p, r, np.vstack([jp, jr]), jdot
 
 
 def dls(j, rhs, mu2):
@@ -95,7 +67,7 @@ def fmu(built_fmus):
 
 @pytest.fixture(scope="module")
 def arm():
-    return Arm()
+    return ReferenceArm()
 
 
 def test_declares_feedthrough(fmu):

@@ -1,17 +1,16 @@
 """The position_controller FMU: eqs. (2), (14)-(20) against numpy, USDE convergence, ST vs CTC.
 
-The numpy side takes M, C, G, D, J from MuJoCo (tests/test_robot_model.py's NumpyArm), never
+The numpy side takes M, C, G, D, J from MuJoCo (tests/reference_arm.py), never
 from CasADi. The closed-loop tests simulate the rigid MJCF arm with mujoco in Python, the FMU
 driven through tests/fmu_driver.py.
 """
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from test_robot_model import NumpyArm
+from reference_arm import ReferenceArm
 
 from fmu_driver import FmuDriver
 
@@ -26,7 +25,7 @@ HOME = np.array([0.0, 0.7678, 1.4274, 0.0, 0.9463, 0.0])
 
 def numpy_law(x: dict) -> dict:
     """The block's law from its documented equations, numpy + MuJoCo terms."""
-    arm = NumpyArm({k: x[f"{k}_error_pct"] for k in ERROR_KEYS})
+    arm = ReferenceArm({k: x[f"{k}_error_pct"] for k in ERROR_KEYS})
     q, qd = x["q"], x["qd"]
     arm.set(q, qd)
     mass = arm.mass(added=True)
@@ -205,32 +204,14 @@ def test_feedthrough_declared(built_fmus):
 
 
 # ------------------------------------------------------------------------- closed loop
-class RigidArm:
-    """The MJCF arm in MuJoCo, in air, frictionless joints, plus an injected joint torque."""
-
-    def __init__(self, q0, tau_dist):
-        self.m = plant_model.load_model()
-        self.m.dof_frictionloss[:] = 0.0
-        self.d = mujoco.MjData(self.m)
-        self.d.qpos[:] = q0
-        mujoco.mj_forward(self.m, self.d)
-        self.tau_dist = np.asarray(tau_dist, float)
-        self.substeps = int(round(1e-3 / self.m.opt.timestep))
-
-    def step(self, tau):
-        self.d.ctrl[:] = tau
-        self.d.qfrc_applied[:] = self.tau_dist
-        for _ in range(self.substeps):
-            mujoco.mj_step(self.m, self.d)
-
-
 TAU_D = np.array([4.0, -6.0, 3.0, 0.8, -0.8, 0.4])  # N.m, constant joint disturbance
 
 
 def closed_loop(path, law, t_end=1.5, tau_d=TAU_D, params=None, with_tau=False):
     """Hold HOME with the controller's model = the rigid MJCF (hydro and buoyancy errors of
     -100 % remove drag, added mass and buoyancy), under a constant disturbance from t = 0."""
-    arm = RigidArm(HOME, tau_d)
+    arm = ReferenceArm(frictionless=True)
+    arm.start(HOME, tau_d)
     fmu = FmuDriver(path, name=f"law{law}", initialize=False)
     fmu.set("control_law", law)
     fmu.set("hydro_error_pct", -100.0)

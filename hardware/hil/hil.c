@@ -213,12 +213,6 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real step,
 
 /* ---- FMI: variables -------------------------------------------------------------------- */
 
-static fmi2Status unknown(Hil *h, const char *type, fmi2ValueReference vr)
-{
-    LOGE(h, "no %s with value reference %u", type, vr);
-    return fmi2Error;
-}
-
 /* Whether a variable of this kind may be set now; logs the refusal. */
 static int settable(Hil *h, int kind, const char *name)
 {
@@ -242,40 +236,39 @@ static fmi2Status outputs_ready(Hil *h)
     return fmi2OK;
 }
 
+/* An output among vr[] (up to the first unknown reference, which the getter refuses) read in
+ * initialization mode brings the slave up first. */
+static fmi2Status outputs_ready_for(Hil *h, const unsigned char *kind, size_t n,
+                                    const fmi2ValueReference vr[], size_t nvr)
+{
+    for (size_t k = 0; k < nvr && vr[k] < n; k++)
+        if (kind[vr[k]] == 2) return outputs_ready(h);
+    return fmi2OK;
+}
+
+/* The getters are fmi2_common.h's once the slave is up. */
 FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    fmi2Real value[])
 {
     Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_REAL) return unknown(h, "Real", vr[k]);
-        if (REAL_KIND[vr[k]] == 2 && outputs_ready(h) != fmi2OK) return fmi2Error;
-        value[k] = h->r[vr[k]];
-    }
-    return fmi2OK;
+    if (outputs_ready_for(h, REAL_KIND, N_REAL, vr, nvr) != fmi2OK) return fmi2Error;
+    return fmu_get_reals(&h->log, N_REAL, h->r, vr, nvr, value);
 }
 
 FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                       fmi2Integer value[])
 {
     Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_INT) return unknown(h, "Integer", vr[k]);
-        if (INT_KIND[vr[k]] == 2 && outputs_ready(h) != fmi2OK) return fmi2Error;
-        value[k] = h->iv[vr[k]];
-    }
-    return fmi2OK;
+    if (outputs_ready_for(h, INT_KIND, N_INT, vr, nvr) != fmi2OK) return fmi2Error;
+    return fmu_get_ints(&h->log, N_INT, h->iv, vr, nvr, value);
 }
 
 FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                       fmi2Boolean value[])
 {
     Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_BOOL) return unknown(h, "Boolean", vr[k]);
-        if (BOOL_KIND[vr[k]] == 2 && outputs_ready(h) != fmi2OK) return fmi2Error;
-        value[k] = h->bv[vr[k]];
-    }
-    return fmi2OK;
+    if (outputs_ready_for(h, BOOL_KIND, N_BOOL, vr, nvr) != fmi2OK) return fmi2Error;
+    return fmu_get_bools(&h->log, N_BOOL, h->bv, vr, nvr, value);
 }
 
 FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -283,19 +276,22 @@ FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference v
 {
     Hil *h = (Hil *)c;
     for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_STRING) return unknown(h, "String", vr[k]);
+        if (vr[k] >= N_STRING) return fmu_unknown_vr(&h->log, "String", vr[k]);
         value[k] = h->sv[vr[k]];
     }
     return fmi2OK;
 }
 
+/* The setters are the HIL FMU's own, not fmi2_common.h's: a parameter also locks once the slave
+ * is configured (not only after initialization), each records that it was set (only those go
+ * to the slave as CFG_parameter), and the link's timings have their ranges. */
 FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    const fmi2Real value[])
 {
     Hil *h = (Hil *)c;
     for (size_t k = 0; k < nvr; k++) {
         fmi2ValueReference i = vr[k];
-        if (i >= N_REAL) return unknown(h, "Real", i);
+        if (i >= N_REAL) return fmu_unknown_vr(&h->log, "Real", i);
         if (!isfinite(value[k])) {
             LOGE(h, "%s: non-finite value %g refused", REAL_NAMES[i], value[k]);
             return fmi2Error;
@@ -319,7 +315,7 @@ FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference 
     Hil *h = (Hil *)c;
     for (size_t k = 0; k < nvr; k++) {
         fmi2ValueReference i = vr[k];
-        if (i >= N_INT) return unknown(h, "Integer", i);
+        if (i >= N_INT) return fmu_unknown_vr(&h->log, "Integer", i);
         if (!settable(h, INT_KIND[i], INT_NAMES[i])) return fmi2Error;
         /* declared ranges, and an Enumeration's items (dcp_mode: SRT, NRT) */
         if (value[k] < INT_MIN_V[i] || value[k] > INT_MAX_V[i]) {
@@ -339,7 +335,7 @@ FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference 
     Hil *h = (Hil *)c;
     for (size_t k = 0; k < nvr; k++) {
         fmi2ValueReference i = vr[k];
-        if (i >= N_BOOL) return unknown(h, "Boolean", i);
+        if (i >= N_BOOL) return fmu_unknown_vr(&h->log, "Boolean", i);
         if (!settable(h, BOOL_KIND[i], BOOL_NAMES[i])) return fmi2Error;
         h->bv[i] = value[k] ? fmi2True : fmi2False;
         h->b_set[i] = 1;
@@ -353,7 +349,7 @@ FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference v
     Hil *h = (Hil *)c;
     for (size_t k = 0; k < nvr; k++) {
         fmi2ValueReference i = vr[k];
-        if (i >= N_STRING) return unknown(h, "String", i);
+        if (i >= N_STRING) return fmu_unknown_vr(&h->log, "String", i);
         if (!settable(h, STRING_KIND[i], STRING_NAMES[i])) return fmi2Error;
         char *copy = fmu_strdup(value[k]);
         if (!copy) return fmi2Error;
