@@ -77,7 +77,8 @@ def tool_inertia_in_tool() -> list[float]:
     mass (the MJCF's probe and hydro:probe, whose body axes are those of {T}); 0 without the
     plant's model."""
     try:
-        from fmus.plant import model as pm
+        from .plant_data import plant_model
+        pm = plant_model()
         tool, hydro = pm.tool_params(), pm.hydro_params()[pm.TOOL_BODY]
     except (ImportError, OSError):
         return [0.0, 0.0, 0.0]
@@ -87,7 +88,8 @@ def tool_inertia_in_tool() -> list[float]:
 def sensor_origin_in_tool() -> list[float]:
     """p_S_T from the plant's MJCF (the tool tip in {S} and R_T^S), else the constant above."""
     try:
-        from fmus.plant import model as pm
+        from .plant_data import plant_model
+        pm = plant_model()
         tool = pm.tool_params()
     except (ImportError, OSError):
         return P_S_T

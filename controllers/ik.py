@@ -54,7 +54,8 @@ def orientation_error(r, r_c):
 
 
 def home_pose() -> list[float]:
-    from fmus.plant import model as pm
+    from .plant_data import plant_model
+    pm = plant_model()
     return [float(v) for v in pm.home_q0()]
 
 

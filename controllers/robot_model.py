@@ -110,12 +110,14 @@ class RobotModel:
 
         hydro_params = None
         if path is None:
-            from fmus.plant import model as plant_model
+            from .plant_data import plant_model as read_plant_model
+            plant_model = read_plant_model()
             path = plant_model.MJCF_PATH
         m = mujoco.MjModel.from_xml_path(str(path))
         if hydro:
             try:
-                from fmus.plant import model as plant_model
+                from .plant_data import plant_model as read_plant_model
+                plant_model = read_plant_model()
                 hydro_params = plant_model.hydro_params(m)
             except ImportError:
                 hydro_params = None
@@ -524,7 +526,8 @@ class RobotModel:
 
 
 def _water_density() -> float:
-    from fmus.plant import model as plant_model
+    from .plant_data import plant_model as read_plant_model
+    plant_model = read_plant_model()
 
     return float(plant_model.RHO_WATER)
 

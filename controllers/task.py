@@ -63,7 +63,8 @@ def min_jerk(tau):
 
 def plant_defaults() -> dict:
     """Home tool pose, contact point and path on the pipe of fmus/plant/manipulator.xml."""
-    from fmus.plant import model as pm
+    from .plant_data import plant_model
+    pm = plant_model()
 
     m, d, tip = pm.at_home()
     p_home = d.site_xpos[tip].copy()

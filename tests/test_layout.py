@@ -260,6 +260,15 @@ def test_the_workbench_core_imports_no_project_module():
     assert core_project_imports(ROOT) == []
 
 
+def test_the_controllers_reach_the_plant_through_one_module():
+    # the controllers are designed for the plant (its MJCF, tool, hydrodynamics): one door
+    mods = _modules(ROOT)
+    found = [f"{mods[n].relative_to(ROOT)}:{i.line}: {n} imports {i.target}"
+             for n in mods if n.startswith("controllers.") and n != "controllers.plant_data"
+             for i in _imports(n, mods[n], set(mods)) if i.target.startswith("fmus.plant")]
+    assert found == []
+
+
 def test_no_module_imports_its_own_package():
     assert own_package_imports(ROOT) == []
 
