@@ -6,7 +6,7 @@ loop, and Dask's own overhead per run against a plain loop.
 Each run is the point inspection (``proposed_flow0.5``, 14 s simulated) with a different
 ``adm.Kv``, so that no two runs share a store key; nothing is written but the numbers.
 
-- plain loop: :func:`cosim.studies.runs.execute` called in this process, one run after the
+- plain loop: :func:`cosim.studies.worker_run.execute` called in this process, one run after the
   other (the same function the workers run, with the same FMU reuse); runs return metrics only
   (``--no-recordings``), except one Dask series that also returns each recording's npz;
 - Dask, 1 and 2 workers: the embedded LocalCluster of ``cosim sweep`` (its start-up is timed
@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from cosim.studies.executor import Executor  # noqa: E402
 from cosim.studies.prepare import prepare  # noqa: E402
-from cosim.studies.runs import execute  # noqa: E402
+from cosim.studies.worker_run import execute  # noqa: E402
 
 SCENARIO = ROOT / "scenarios/paper/point_inspection.yaml"
 VARIANT = "proposed_flow0.5"

@@ -81,7 +81,7 @@ def _as_sets(sets) -> list[str]:
     if sets is None:
         return []
     if isinstance(sets, dict):
-        from .studies.runs import format_value
+        from .studies.worker_run import format_value
 
         return [f"{k}={format_value(v)}" for k, v in sets.items()]
     return [str(s) for s in sets]

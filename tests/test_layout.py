@@ -273,19 +273,6 @@ def test_no_module_imports_its_own_package():
     assert own_package_imports(ROOT) == []
 
 
-@pytest.mark.parametrize("files, expected", [
-    ({"cosim/a.py": "def f():\n    from controllers import b\n", "controllers/b.py": ""},
-     "cosim/a.py:2: cosim.a (the workbench core) imports controllers.b"),
-    ({"cosim/cli/x.py": "from fmus.plant import model\n", "cosim/cli/__init__.py": "",
-      "fmus/plant/__init__.py": "", "fmus/plant/model.py": ""},
-     "cosim/cli/x.py:1: cosim.cli.x (the workbench core) imports fmus.plant.model"),
-])
-def test_the_core_check_finds_a_project_import(tmp_path, files, expected):
-    _write(tmp_path, files)
-    problems = core_project_imports(tmp_path)
-    assert len(problems) == 1 and problems[0].startswith(expected)
-
-
 def test_the_core_check_allows_the_toolchain_and_the_applications(tmp_path):
     _write(tmp_path, {"cosim/a.py": "from fmus.paths import build_dir\n", "fmus/paths.py": "",
                       "fmus/plant/__init__.py": "",
@@ -315,18 +302,26 @@ def _write(root: Path, files: dict[str, str]) -> None:
         f.write_text(text)
 
 
-@pytest.mark.parametrize("files, expected", [
-    ({"fmus/a.py": "def f():\n    from controllers import b\n", "controllers/b.py": ""},
+@pytest.mark.parametrize("check, files, expected", [
+    (layer_violations, {"fmus/a.py": "def f():\n    from controllers import b\n",
+                        "controllers/b.py": ""},
      "fmus/a.py:2: fmus.a (fmus) imports controllers.b (controllers)"),
-    ({"controllers/a.py": "from hardware.b import x\n", "hardware/b.py": "x = 1\n"},
+    (layer_violations, {"controllers/a.py": "from hardware.b import x\n", "hardware/b.py": "x = 1\n"},
      "controllers/a.py:1: controllers.a (controllers) imports hardware.b (hardware)"),
-    ({"cosim/a.py": "from .apps import paper\n", "cosim/apps/__init__.py": "",
-      "cosim/apps/paper.py": ""},
+    (layer_violations, {"cosim/a.py": "from .apps import paper\n", "cosim/apps/__init__.py": "",
+                        "cosim/apps/paper.py": ""},
      "cosim/a.py:1: cosim.a (cosim) imports cosim.apps.paper (cosim.apps)"),
+    (core_project_imports, {"cosim/a.py": "def f():\n    from controllers import b\n",
+                            "controllers/b.py": ""},
+     "cosim/a.py:2: cosim.a (the workbench core) imports controllers.b"),
+    (core_project_imports, {"cosim/cli/x.py": "from fmus.plant import model\n",
+                            "cosim/cli/__init__.py": "", "fmus/plant/__init__.py": "",
+                            "fmus/plant/model.py": ""},
+     "cosim/cli/x.py:1: cosim.cli.x (the workbench core) imports fmus.plant.model"),
 ])
-def test_the_layer_check_finds_an_upward_import(tmp_path, files, expected):
+def test_the_checks_find_a_forbidden_import(tmp_path, check, files, expected):
     _write(tmp_path, files)
-    problems = layer_violations(tmp_path)
+    problems = check(tmp_path)
     assert len(problems) == 1 and problems[0].startswith(expected)
 
 

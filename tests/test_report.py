@@ -12,7 +12,7 @@ import pytest
 from cosim.apps.paper import calibration, checks, markdown, report
 from cosim.apps.paper.formatting import fmt_metric
 from cosim.apps.paper.reference import PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_II, POINT_METRICS
-from cosim.apps.paper.runs import ScenarioResult, VariantResult
+from cosim.apps.paper.experiments import ScenarioResult, VariantResult
 from cosim.cli import make_parser
 from cosim.recording import Recording
 from cosim.scenario import load_scenario

@@ -8,7 +8,7 @@ import pytest
 from cosim.studies import samplers
 from cosim.studies.errors import InputError
 from cosim.studies.expressions import Expression
-from cosim.studies.runs import format_value
+from cosim.studies.worker_run import format_value
 
 
 def test_grid_is_the_cartesian_product_in_order():

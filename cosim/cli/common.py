@@ -19,6 +19,15 @@ def add_out(p: argparse.ArgumentParser, help: str, default: str | None = None) -
     p.add_argument("--out", default=default, help=help)
 
 
+def add_study_folder(p: argparse.ArgumentParser, default: str) -> None:
+    """``--out`` (a study's folder: the same folder resumes) and ``--force`` (a folder of another
+    study is moved aside), the same for sweep and tune; ``default`` says where it goes."""
+    p.add_argument("--out", help=f"study folder (default: {default})")
+    p.add_argument("--force", action="store_true",
+                   help="an --out holding a study of another problem: move it aside "
+                   "(superseded-<time>/) and start afresh")
+
+
 def add_cluster_arguments(p: argparse.ArgumentParser) -> None:
     """Where a study's runs execute (cosim/studies/executor.py): the same for sweep and tune."""
     p.add_argument("--workers", type=int, default=None,

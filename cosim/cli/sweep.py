@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import add_cluster_arguments, add_set, fmt, print_table
+from .common import add_cluster_arguments, add_set, add_study_folder, fmt, print_table
 
 
 def run(args) -> int:
@@ -124,11 +124,8 @@ def register(sub) -> None:
     p.add_argument("--stop", metavar="EXPR", help="stop condition over recorded signals, "
                    "e.g. 'plant.contact_normal_force > 50': such runs are reported as stopped")
     add_cluster_arguments(p)
-    p.add_argument("--out", help="study folder (default: results/<name>-sweep-<hash of the "
-                   "command>, so that the same command resumes)")
-    p.add_argument("--force", action="store_true",
-                   help="an --out holding a study of another problem: move it aside "
-                   "(superseded-<time>/) and start afresh")
+    add_study_folder(p, "results/<name>-sweep-<hash of the command>, so that the same "
+                     "command resumes")
     p.add_argument("--no-recordings", action="store_true",
                    help="keep only the store and sweep.csv, no recording per point")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import add_cluster_arguments, fmt
+from .common import add_cluster_arguments, add_study_folder, fmt
 
 
 def run(args) -> int:
@@ -57,11 +57,7 @@ def register(sub) -> None:
     p.add_argument("--trials", type=int, help="total trials of the study (default: the file's)")
     p.add_argument("--sampler", choices=["tpe", "cmaes"], help="override the file's sampler")
     add_cluster_arguments(p)
-    p.add_argument("--out", help="study folder (default: results/<file>-tune-<hash>; the "
-                   "same folder resumes)")
-    p.add_argument("--force", action="store_true",
-                   help="an --out holding a study of another problem: move it aside "
-                   "(superseded-<time>/) and start afresh")
+    add_study_folder(p, "results/<file>-tune-<hash>; the same folder resumes")
     p.add_argument("--no-validation", action="store_true",
                    help="skip the held-out validation runs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

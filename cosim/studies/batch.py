@@ -15,7 +15,7 @@ from pathlib import Path
 from ..errors import CosimError
 from .executor import Executor
 from .prepare import Prepared, prepare
-from .runs import write_files
+from .worker_run import write_files
 
 
 @dataclass

@@ -28,7 +28,7 @@ from typing import Callable, Iterable
 
 from .errors import InputError
 from .fmu_shipping import sha256_of
-from .runs import RunSpec, execute
+from .worker_run import RunSpec, execute
 
 ALLOWED_FAILURES = 2  # a run whose worker died this many times is recorded as failed
 RETRIES = 1  # reruns of a task that raised (the run function itself never raises)
@@ -254,7 +254,7 @@ def _chunks(specs: list, n: int) -> list[list]:
 
 
 def execute_many(specs: list[RunSpec], blobs: dict[str, bytes]) -> list[dict]:
-    """The worker side of a chunk: each run as :func:`.runs.execute` runs it."""
+    """The worker side of a chunk: each run as :func:`.worker_run.execute` runs it."""
     return [execute(s, blobs) for s in specs]
 
 

@@ -46,7 +46,7 @@ def _json_sha(x) -> str:
 def identity(kind: str, prep, stop: str | None = None, spec_bytes: bytes | None = None) -> dict:
     """The parts that decide a study's results, each as a digest (``prep``: a
     :class:`.prepare.Prepared`)."""
-    from .runs import package_version
+    from .worker_run import package_version
 
     parts = {
         "kind": kind,

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import ScenarioError
 from .errors import InputError
 from .fmu_shipping import sha256_of
-from .runs import RunSpec, format_value, sets_of, stop_signals
+from .worker_run import RunSpec, format_value, sets_of, stop_signals
 from .store import run_key
 
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import yaml
 
 from .errors import InputError
-from .runs import format_value
+from .worker_run import format_value
 
 TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
              "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",

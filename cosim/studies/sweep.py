@@ -23,7 +23,7 @@ from .executor import NOT_RUN, Executor
 from .identity import claim, identity, lock, unlock, write_plan
 from .prepare import check_points, prepare
 from .rates import wilson_interval
-from .runs import package_version, write_files
+from .worker_run import package_version, write_files
 from .store import RunRow, Store
 
 STUDY = "sweep"

@@ -33,7 +33,7 @@ from .executor import NOT_RUN, Executor
 from .identity import claim, identity, lock, unlock, write_plan
 from .objective import Objective
 from .prepare import Prepared, check_points, prepare
-from .runs import format_value, package_version
+from .worker_run import format_value, package_version
 from .spec import TuneSpec, check_metric_names
 from .store import RunRow, Store
 from .sweep import store_result

@@ -21,7 +21,7 @@ from .reference import (CONTROLLERS, F_D_N, FLOWS, FORCE_EST_BIAS_MAX_N, PAPER_F
                         SETTLE_BAND_N,
                         SETTLE_WITHIN_S, THICKNESS_PATH_TOL_MM, THICKNESS_POINT_TOL_MM,
                         TRACKING_FAMILIES, USDE_IMPROVEMENT_PCT, flow_key, point_variant)
-from .runs import ScenarioResult, missing
+from .experiments import ScenarioResult, missing
 
 
 @dataclass

@@ -24,7 +24,7 @@ from .reference import (CONTROLLERS, F_D_N, FLOWS, KNOWN_FAILS, MAGNITUDE_FACTOR
                         PATH_METRICS, POINT_FAMILIES, POINT_METRICS, REPORT_BUDGET_S, SCENARIOS,
                         SETTLE_BAND_N, SPEED_RUN, SPEED_TARGET_X, TRACKING_FAMILIES, flow_key,
                         point_variant)
-from .runs import ScenarioResult, missing
+from .experiments import ScenarioResult, missing
 from .speed import speed_check
 
 #: Markdown notes the scenario authors write next to their scenarios (linked from paper.md).

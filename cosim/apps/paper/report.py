@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .checks import Check, shape_checks
 from .markdown import write_paper_md
-from .runs import RunsInterrupted, ScenarioResult, run_scenarios
+from .experiments import RunsInterrupted, ScenarioResult, run_scenarios
 from .speed import run_speed_benchmark, speed_check
 from .sweeps import DepthSweep, run_depth_sweep
 

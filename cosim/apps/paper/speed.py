@@ -18,7 +18,7 @@ from pathlib import Path
 from .checks import Check, verdict
 from .formatting import fmt
 from .reference import SPEED_RUN, SPEED_TARGET_X
-from .runs import ScenarioResult
+from .experiments import ScenarioResult
 
 
 def run_speed_benchmark(results: dict[str, ScenarioResult], out_dir: Path,
