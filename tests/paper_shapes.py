@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.apps.paper import checks, runs
+from cosim.apps.paper import checks, experiments
 from cosim.apps.paper.reference import KNOWN_FAILS
 from cosim.scenario import load_scenario
 from fmus.paths import project_root
@@ -23,10 +23,10 @@ PAPER = project_root() / "scenarios" / "paper"
 FMUS = ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant", "flow", "gauge")
 
 
-def planned(name: str) -> runs.ScenarioResult:
+def planned(name: str) -> experiments.ScenarioResult:
     """The scenario as the report would plan it: its variants, nothing run."""
     path = PAPER / f"{name}.yaml"
-    return runs.ScenarioResult(name, path, "run",
+    return experiments.ScenarioResult(name, path, "run",
                                variant_names=list(load_scenario(path).variants) or [None])
 
 
@@ -42,18 +42,18 @@ def shape_params(name: str) -> list:
 
 
 def run_scenario(name: str, built_fmus, out_dir: Path,
-                 sets: list[str] | None = None) -> runs.ScenarioResult:
+                 sets: list[str] | None = None) -> experiments.ScenarioResult:
     """Every variant of a paper scenario, through the report's runner (cosim.studies.batch);
     ``sets`` overrides values of every variant (e.g. ``plant.preset=ideal``)."""
     for fmu in FMUS:
         built_fmus[fmu]
-    results, errors = runs.run_scenarios(PAPER, out_dir, workers=2, progress=False,
+    results, errors = experiments.run_scenarios(PAPER, out_dir, workers=2, progress=False,
                                          sets=sets, names=(name,))
     assert not errors, errors
     return results[name]
 
 
-def assert_shape(name: str, sr: runs.ScenarioResult, key: str, expected: str) -> None:
+def assert_shape(name: str, sr: experiments.ScenarioResult, key: str, expected: str) -> None:
     """The check ``key`` of ``name`` is judged, and judged ``expected``."""
     found = {c.key: c for c in checks.scenario_checks(name, sr)}
     assert key in found, f"no check {key} of {name}"

@@ -109,6 +109,7 @@ def fmu(built_fmus):
 
 
 @pytest.mark.parametrize("law", ["traditional", "variable"])
+@pytest.mark.slow
 def test_matches_numpy_reference(fmu, law):
     variable = int(law == "variable")
     rng = np.random.default_rng(10 + variable)

@@ -97,6 +97,7 @@ def test_pd_inner_loop_poles_are_the_sampled_double_pole(built_fmus):
     assert 60 < jl.pm_deg < 90
 
 
+@pytest.mark.slow
 def test_predicted_and_simulated_kd_limits_agree(built_fmus, tmp_path):
     """On the ideal plant (no dry friction, the loop model is then the plant's)."""
     from cosim.studies.sweep import sweep
@@ -128,6 +129,7 @@ def test_predicted_and_simulated_kd_limits_agree(built_fmus, tmp_path):
     assert abs(simulated - predicted) / predicted <= TOLERANCE, (predicted, simulated)
 
 
+@pytest.mark.slow
 def test_realistic_kd_limit_is_predicted_on_the_safe_side(built_fmus, tmp_path):
     """On the realistic plant the linear model (drive springs, delays, joint sampling, torque
     loop; no dry friction) predicts the Kv_joint limit from the slowest joint's two-mass
@@ -159,6 +161,7 @@ def test_realistic_kd_limit_is_predicted_on_the_safe_side(built_fmus, tmp_path):
     assert [r.status for _, _, r in res.rows] == ["ok", "stopped"], (kds, res.rows)
 
 
+@pytest.mark.slow
 def test_cli_analyze_prints_margins_and_writes_plots(built_fmus, tmp_path, capsys):
     assert main(["analyze", str(POINT), "--variant", "proposed_flow0.0", "--out",
                  str(tmp_path), "--set", "plant.preset=ideal"]) == 0

@@ -121,6 +121,7 @@ def test_a_failed_variant_does_not_stop_the_others(built_fmus, tmp_path):
     assert proc.stderr.strip().splitlines() == [line], proc.stderr
 
 
+@pytest.mark.slow
 def test_a_failed_sweep_point_is_one_line(built_fmus, tmp_path):
     path = write_scenario(tmp_path, SHORT)
     proc = cosim("sweep", path, "--grid", "plant.m=1e-300,4.0", "--workers", "1", "--out",
@@ -210,6 +211,7 @@ def test_an_out_with_another_scenarios_results_needs_force(built_fmus, tmp_path)
 # ------------------------------------------------------------------ Ctrl-C
 
 
+@pytest.mark.slow
 def test_ctrl_c_writes_the_interrupted_run(built_fmus, tmp_path):
     # paced in real time, so that the run is still going when the signal comes
     path = write_scenario(tmp_path, SHORT.replace("stop_time: 0.05", "stop_time: 120.0")

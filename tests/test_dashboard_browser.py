@@ -30,6 +30,7 @@ def browse(url: str) -> str:
     return out.stdout
 
 
+@pytest.mark.slow
 def test_the_dashboard_link_of_a_running_sweep_shows_its_workers(built_fmus, tmp_path):
     built_fmus["msd_plant"], built_fmus["pid"]
     text = (ROOT / "scenarios/examples/msd_pid.yaml").read_text()

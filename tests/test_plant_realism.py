@@ -439,6 +439,7 @@ def press(fmu, mj, material, extra=None, f_press=10.0):
 
 
 @pytest.mark.parametrize("material", [2, 4])
+@pytest.mark.slow
 def test_shell_contact_stiffness_measured_by_a_press(fmu, mj, material):
     mat = pm.pipe_materials()[material]
     loss = pm._numeric(pm.load_model(), f"pipe_physics:{material}")[2]

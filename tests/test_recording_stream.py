@@ -74,6 +74,7 @@ def _wait_for_rows(out: Path, rows: int, proc) -> Recording:
         time.sleep(0.02)
 
 
+@pytest.mark.slow
 def test_kill_9_of_cosim_run_leaves_the_rows_until_its_last_chunk(built_fmus, tmp_path):
     built_fmus["msd_plant"]
     out = tmp_path / "o"

@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import pytest
 from pyflakes.api import checkPath
 from pyflakes.reporter import Reporter
 
@@ -14,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("cosim", "controllers", "fmus", "hardware", "scenarios", "bench", "tests")
 
 
+@pytest.mark.slow
 def test_pyflakes_finds_nothing():
     out = io.StringIO()
     reporter = Reporter(out, out)

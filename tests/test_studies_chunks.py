@@ -7,6 +7,7 @@ import sqlite3
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from cosim.studies import executor
 from cosim.studies.executor import chunk_size
@@ -24,6 +25,7 @@ def test_chunk_size_from_the_warm_run_time_bounded_by_balance_and_the_maximum():
     assert chunk_size([2.0], 10_000, 2) == 1  # long runs: one per task
 
 
+@pytest.mark.slow
 def test_a_chunked_sweep_returns_every_run_once_as_one_per_task_does(built_fmus, tmp_path,
                                                                      monkeypatch):
     built_fmus["msd_plant"], built_fmus["pid"]
@@ -51,6 +53,7 @@ def test_a_chunked_sweep_returns_every_run_once_as_one_per_task_does(built_fmus,
         assert c.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (60, 60)
 
 
+@pytest.mark.slow
 def test_a_sampled_sweep_plots_each_metric_against_each_varied_parameter(built_fmus, tmp_path):
     from cosim.studies import samplers
     from cosim.studies.plots import sensitivity

@@ -150,6 +150,7 @@ def test_a_worker_killed_mid_sweep_loses_no_run(built_fmus, tmp_path, dask_clust
     assert sum(by_victim) <= 1 and not all(by_victim)
 
 
+@pytest.mark.slow
 def test_workers_reusing_loaded_fmus_give_the_fresh_run_bit_for_bit(built_fmus, tmp_path):
     """A worker keeps extracted, loaded FMUs between runs (a fresh instance each run): the
     same run after another one equals a one-off `cosim run` in a new process, bit for bit."""
@@ -208,6 +209,7 @@ def _statuses(db: Path) -> list[str]:
         return [s for (s,) in c.execute("SELECT status FROM runs")]
 
 
+@pytest.mark.slow
 def test_a_lost_scheduler_stores_no_result_and_the_resume_runs_the_rest(built_fmus, tmp_path):
     """Runs the cluster did not finish are not results: nothing 'failed' is stored for them,
     the sweep ends with exit-code-4's error, and the resume runs each of them once."""
@@ -240,6 +242,7 @@ def test_a_lost_scheduler_stores_no_result_and_the_resume_runs_the_rest(built_fm
         assert c.execute("SELECT COUNT(*), COUNT(DISTINCT label) FROM runs").fetchone() == (10, 10)
 
 
+@pytest.mark.slow
 def test_a_tuning_cut_off_by_a_lost_scheduler_resumes_without_charging_or_repeating(
         built_fmus, tmp_path):
     import optuna
@@ -280,6 +283,7 @@ def test_a_tuning_cut_off_by_a_lost_scheduler_resumes_without_charging_or_repeat
         assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}
 
 
+@pytest.mark.slow
 def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_path):
     """On a real `dask scheduler` + `dask worker` deployment: one worker killed mid-tune (Dask
     reruns its task), then the client killed with kill -9; the resume ends with every trial of
@@ -322,6 +326,7 @@ def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_p
     assert len(labels) == len(set(labels))  # no run stored twice
 
 
+@pytest.mark.slow
 def test_a_sweep_survives_a_killed_client_on_a_real_deployment(built_fmus, tmp_path):
     """kill -9 of `cosim sweep --scheduler` mid-sweep on a `dask scheduler` + workers
     deployment; the same command again runs only what is missing: every point stored once,

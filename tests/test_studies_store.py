@@ -40,6 +40,7 @@ def rows_in(db: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_rerunning_the_same_sweep_runs_nothing_again(built_fmus, tmp_path, capsys):
     built_fmus["msd_plant"], built_fmus["pid"]
     args = ["sweep", EXAMPLE, "--grid", "ctrl.kd=10,40", "--grid", "ctrl.kp=100,400",
@@ -60,6 +61,7 @@ def test_rerunning_the_same_sweep_runs_nothing_again(built_fmus, tmp_path, capsy
     assert not (tmp_path / "point0000").exists()  # --no-recordings
 
 
+@pytest.mark.slow
 def test_kill_9_loses_at_most_the_runs_in_flight(built_fmus, tmp_path):
     built_fmus["msd_plant"], built_fmus["pid"]
     scenario = slow_msd(tmp_path, 400.0)
@@ -112,6 +114,7 @@ def test_bad_sweep_input_is_one_line_exit_2_before_any_run(built_fmus, tmp_path,
     assert not (out / "runs.sqlite").exists()  # nothing ran
 
 
+@pytest.mark.slow
 def test_ctrl_c_cancels_the_queue_keeps_the_finished_runs_and_exits_130(built_fmus, tmp_path):
     built_fmus["msd_plant"], built_fmus["pid"]
     scenario = slow_msd(tmp_path, 400.0)

@@ -39,6 +39,7 @@ def _trials(folder: Path) -> list[tuple]:
         return c.execute("SELECT number, state FROM trials ORDER BY number").fetchall()
 
 
+@pytest.mark.slow
 def test_tune_resumes_validates_and_writes_usable_gains(built_fmus, tmp_path, capsys):
     built_fmus["msd_plant"], built_fmus["pid"]
     study = tmp_path / "msd.tune.yaml"
@@ -91,6 +92,7 @@ def test_cmaes_sampler_tunes_too(built_fmus, tmp_path, capsys):
     assert [s for _, s in _trials(out)] == ["COMPLETE"] * 4
 
 
+@pytest.mark.slow
 def test_a_killed_tuning_asks_its_running_trials_again(built_fmus, tmp_path):
     import optuna
 
@@ -113,6 +115,7 @@ def test_a_killed_tuning_asks_its_running_trials_again(built_fmus, tmp_path):
     assert trials[2].state == optuna.trial.TrialState.COMPLETE
 
 
+@pytest.mark.slow
 def test_the_loop_precheck_rejects_unstable_gains_without_simulating(built_fmus, tmp_path,
                                                                      capsys):
     for n in ("task", "admittance", "ik", "position_controller", "ft_estimator", "plant",

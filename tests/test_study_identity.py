@@ -10,6 +10,8 @@ import json
 import sqlite3
 from pathlib import Path
 
+import pytest
+
 from cosim.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,6 +48,7 @@ def tune(study: Path, out: Path, *extra: str) -> int:
                  "--no-validation", *extra])
 
 
+@pytest.mark.slow
 def test_a_tuning_of_another_problem_is_refused_and_force_starts_afresh(built_fmus, tmp_path,
                                                                          capsys):
     built_fmus["msd_plant"], built_fmus["pid"]
@@ -122,6 +125,7 @@ def test_a_folder_from_before_identities_is_not_resumed_silently(built_fmus, tmp
     assert sweep(msd_copy(tmp_path), out, "ctrl.kp=100", force=True) == 0
 
 
+@pytest.mark.slow
 def test_extending_a_grid_keeps_every_stored_label_and_recording(built_fmus, tmp_path):
     built_fmus["msd_plant"], built_fmus["pid"]
     scenario, out = msd_copy(tmp_path), tmp_path / "out"

@@ -8,11 +8,14 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from cosim.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_watch_follows_a_running_sweep_to_its_end(built_fmus, tmp_path, capsys):
     built_fmus["msd_plant"], built_fmus["pid"]
     text = (ROOT / "scenarios/examples/msd_pid.yaml").read_text()

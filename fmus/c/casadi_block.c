@@ -2,7 +2,7 @@
  *
  *     x[k+1], y[k] = f(x[k], u[k], p, t_k)
  *
- * "block_config.h" (written by controllers/casadi_fmu.py) lays out every variable in one array
+ * "block_config.h" (written by controllers/block_export.py) lays out every variable in one array
  * r[] indexed by value reference: parameters, then states (FMI locals), inputs, outputs, and one
  * hidden slot holding the sample time t_k. CasADi's arguments point straight into r[].
  *
@@ -16,7 +16,7 @@
  * with unchanged inputs reuses it, so a 1 kHz block costs one evaluation per step.
  *
  * The subexpressions of f that depend on parameters only are a function of their own
- * (controllers/casadi_fmu.py: split_parametric), evaluated into pre[] at the first evaluation
+ * (controllers/block_export.py: split_parametric), evaluated into pre[] at the first evaluation
  * after initialisation and after any parameter was set (fmi2SetReal of a parameter,
  * fmi2SetInteger); f reads them from there. A block specialised on an enumeration (a choice of
  * law) has one f and one pre per item, BLOCK_EVALS[v] and BLOCK_PRES[v]: block_variant() picks
