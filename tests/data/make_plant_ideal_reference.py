@@ -59,39 +59,23 @@ def replay(fmu_path, tau, current, ints=None, reals=None, bools=None):
 
 
 def replay_outputs(fmu_path, tau, current, outputs, ints=None, reals=None, bools=None):
-    """The plant's ``outputs`` (base names, in this order) fed tau, current: n + 1 rows."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+    """The plant's ``outputs`` (base names, in this order) fed tau, current: n + 1 rows; driven
+    by the tests' one FMU driver (tests/fmu_driver.py)."""
+    import sys
 
-    md = read_model_description(str(fmu_path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_path)),
-                    modelIdentifier="plant", instanceName="reference")
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    for name, value in {**PLANT_INTS, **(ints or {})}.items():
-        fmu.setInteger([vr[name]], [int(value)])
-    for name, value in {**PLANT_REALS, **(reals or {})}.items():
-        fmu.setReal([vr[name]], [float(value)])
-    for name, value in (bools or {}).items():
-        fmu.setBoolean([vr[name]], [bool(value)])
-    fmu.exitInitializationMode()
-    outs = [vr[n] for n in vr if n.split("[")[0] in outputs]
-    names = [n for n in vr if n.split("[")[0] in outputs]
+    sys.path.insert(0, str(HERE.parent))  # tests/, when run as a script
+    from fmu_driver import FmuDriver
+
+    fmu = FmuDriver(fmu_path, {**PLANT_INTS, **(ints or {}), **PLANT_REALS, **(reals or {}),
+                               **(bools or {})}, name="reference", step=H)
+    names = [n for n in fmu.vr if n.split("[")[0] in outputs]
     order = sorted(range(len(names)), key=lambda i: (outputs.index(names[i].split("[")[0]), i))
-    outs = [outs[i] for i in order]
-    vr_tau = [vr[f"tau[{i}]"] for i in range(1, 7)]
-    vr_cur = [vr[f"v_current_B[{i}]"] for i in range(1, 4)]
-    rows = [fmu.getReal(outs)]
-    for k in range(len(tau)):
-        fmu.setReal(vr_tau, [float(x) for x in tau[k]])
-        fmu.setReal(vr_cur, [float(x) for x in current[k]])
-        fmu.doStep(k * H, H)
-        rows.append(fmu.getReal(outs))
-    fmu.terminate()
-    fmu.freeInstance()
-    return np.array(rows, dtype=np.float64), [names[i] for i in order]
+    names = [names[i] for i in order]
+    inputs = [f"tau[{i}]" for i in range(1, 7)] + [f"v_current_B[{i}]" for i in range(1, 4)]
+    first = fmu.fmu.getReal([fmu.vr[n] for n in names])
+    rows = fmu.run(len(tau), names, inputs, np.hstack([tau, current[:len(tau)]]), h=H)
+    fmu.close()
+    return np.vstack([first, rows]).astype(np.float64), names
 
 
 def digest(rows: np.ndarray) -> str:
