@@ -1,6 +1,6 @@
 """Build recipe of ``plant.fmu``: its FMI interface, the generated C header, and the sources.
 
-``fmu_sources(workdir)`` is the registry entry (cosim/registry.py).  The C code (plant.c) links
+``fmu_sources(workdir)`` is the registry entry (cosim/apps/project_fmus.py).  The C code (plant.c) links
 MuJoCo's C library from the installed wheel; the FMU bundles ``libmujoco.so.*`` next to its own
 library (rpath ``$ORIGIN``) and ships the MJCF in ``resources/manipulator.xml``.
 """

@@ -69,7 +69,7 @@ def served_fmu(slave: dcpx.SlaveDescription, serve: str | None) -> Path:
     name = serve or slave.name
     if serve and Path(serve).is_file():
         return Path(serve)
-    if name in registry.PROJECT_FMUS:
+    if name in registry.FMUS:
         return registry.build(name)[0]
     if serve:
         raise CosimError(f"--serve {serve}: no such FMU file or project FMU")
