@@ -1,4 +1,5 @@
-"""``cosim build [NAME ...]``: build the registered FMUs into build/fmus (cached); ``cosim build hil --dcpx F``: a HIL FMU for any DCP slave."""
+"""``cosim build [NAME ...]``: build the registered FMUs into build/fmus (cached); ``cosim build
+hil --dcpx F``: a HIL FMU for any DCP slave."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""``cosim hil run|serve|netem``: the HIL bench (cosim/apps/hil/), the DCP slave emulator and the fault relay."""
+"""``cosim hil run|serve|netem``: the HIL bench (cosim/apps/hil/), the DCP slave emulator and the
+fault relay."""
 
 from __future__ import annotations
 
