@@ -247,29 +247,17 @@ static fmi2Status outputs_ready_for(Hil *h, const unsigned char *kind, size_t n,
 }
 
 /* The getters are fmi2_common.h's once the slave is up. */
-FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   fmi2Real value[])
-{
-    Hil *h = (Hil *)c;
-    if (outputs_ready_for(h, REAL_KIND, N_REAL, vr, nvr) != fmi2OK) return fmi2Error;
-    return fmu_get_reals(&h->log, N_REAL, h->r, vr, nvr, value);
-}
-
-FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Integer value[])
-{
-    Hil *h = (Hil *)c;
-    if (outputs_ready_for(h, INT_KIND, N_INT, vr, nvr) != fmi2OK) return fmi2Error;
-    return fmu_get_ints(&h->log, N_INT, h->iv, vr, nvr, value);
-}
-
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[])
-{
-    Hil *h = (Hil *)c;
-    if (outputs_ready_for(h, BOOL_KIND, N_BOOL, vr, nvr) != fmi2OK) return fmi2Error;
-    return fmu_get_bools(&h->log, N_BOOL, h->bv, vr, nvr, value);
-}
+#define HIL_GETTER(FN, T, N, KIND, GET_MANY, VALUES)                                           \
+    FMI2_Export fmi2Status FN(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,     \
+                              T value[])                                                       \
+    {                                                                                          \
+        Hil *h = (Hil *)c;                                                                     \
+        if (outputs_ready_for(h, KIND, N, vr, nvr) != fmi2OK) return fmi2Error;               \
+        return GET_MANY(&h->log, N, h->VALUES, vr, nvr, value);                                \
+    }
+HIL_GETTER(fmi2GetReal, fmi2Real, N_REAL, REAL_KIND, fmu_get_reals, r)
+HIL_GETTER(fmi2GetInteger, fmi2Integer, N_INT, INT_KIND, fmu_get_ints, iv)
+HIL_GETTER(fmi2GetBoolean, fmi2Boolean, N_BOOL, BOOL_KIND, fmu_get_bools, bv)
 
 FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                      fmi2String value[])
@@ -282,82 +270,81 @@ FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference v
     return fmi2OK;
 }
 
+/* Whether value reference i of a type with n variables may be set now; logs the refusal. */
+static int may_set(Hil *h, const char *type, fmi2ValueReference i, size_t n,
+                   const unsigned char *kind, const char *const *names)
+{
+    if (i >= n) {
+        fmu_unknown_vr(&h->log, type, i);
+        return 0;
+    }
+    return settable(h, kind[i], names[i]);
+}
+
 /* The setters are the HIL FMU's own, not fmi2_common.h's: a parameter also locks once the slave
  * is configured (not only after initialization), each records that it was set (only those go
- * to the slave as CFG_parameter), and the link's timings have their ranges. */
-FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   const fmi2Real value[])
+ * to the slave as CFG_parameter), and the link's timings have their ranges. One value each; the
+ * loop over vr[] stops at the first refused value, the earlier ones being written. */
+static fmi2Status set_real(Hil *h, fmi2ValueReference i, fmi2Real x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_REAL) return fmu_unknown_vr(&h->log, "Real", i);
-        if (!isfinite(value[k])) {
-            LOGE(h, "%s: non-finite value %g refused", REAL_NAMES[i], value[k]);
-            return fmi2Error;
-        }
-        if (!settable(h, REAL_KIND[i], REAL_NAMES[i])) return fmi2Error;
-        if ((i == R_DCP_STEP_TIMEOUT && value[k] < 0.0) ||
-            (i == R_DCP_WATCHDOG && value[k] <= 0.0)) {
-            LOGE(h, "%s = %g refused: it must be %s", REAL_NAMES[i], value[k],
-                 i == R_DCP_WATCHDOG ? "> 0 (the link is always watched)" : ">= 0");
-            return fmi2Error;
-        }
-        h->r[i] = value[k];
-        h->r_set[i] = 1;
+    if (i < N_REAL && !isfinite(x)) {  /* refused before anything else */
+        LOGE(h, "%s: non-finite value %g refused", REAL_NAMES[i], x);
+        return fmi2Error;
     }
+    if (!may_set(h, "Real", i, N_REAL, REAL_KIND, REAL_NAMES)) return fmi2Error;
+    if ((i == R_DCP_STEP_TIMEOUT && x < 0.0) || (i == R_DCP_WATCHDOG && x <= 0.0)) {
+        LOGE(h, "%s = %g refused: it must be %s", REAL_NAMES[i], x,
+             i == R_DCP_WATCHDOG ? "> 0 (the link is always watched)" : ">= 0");
+        return fmi2Error;
+    }
+    h->r[i] = x;
+    h->r_set[i] = 1;
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Integer value[])
+static fmi2Status set_integer(Hil *h, fmi2ValueReference i, fmi2Integer x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_INT) return fmu_unknown_vr(&h->log, "Integer", i);
-        if (!settable(h, INT_KIND[i], INT_NAMES[i])) return fmi2Error;
-        /* declared ranges, and an Enumeration's items (dcp_mode: SRT, NRT) */
-        if (value[k] < INT_MIN_V[i] || value[k] > INT_MAX_V[i]) {
-            LOGE(h, "%s = %d is outside [%d, %d]", INT_NAMES[i], value[k], INT_MIN_V[i],
-                 INT_MAX_V[i]);
-            return fmi2Error;
-        }
-        h->iv[i] = value[k];
-        h->i_set[i] = 1;
+    if (!may_set(h, "Integer", i, N_INT, INT_KIND, INT_NAMES)) return fmi2Error;
+    /* declared ranges, and an Enumeration's items (dcp_mode: SRT, NRT) */
+    if (x < INT_MIN_V[i] || x > INT_MAX_V[i]) {
+        LOGE(h, "%s = %d is outside [%d, %d]", INT_NAMES[i], x, INT_MIN_V[i], INT_MAX_V[i]);
+        return fmi2Error;
     }
+    h->iv[i] = x;
+    h->i_set[i] = 1;
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[])
+static fmi2Status set_boolean(Hil *h, fmi2ValueReference i, fmi2Boolean x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_BOOL) return fmu_unknown_vr(&h->log, "Boolean", i);
-        if (!settable(h, BOOL_KIND[i], BOOL_NAMES[i])) return fmi2Error;
-        h->bv[i] = value[k] ? fmi2True : fmi2False;
-        h->b_set[i] = 1;
-    }
+    if (!may_set(h, "Boolean", i, N_BOOL, BOOL_KIND, BOOL_NAMES)) return fmi2Error;
+    h->bv[i] = x ? fmi2True : fmi2False;
+    h->b_set[i] = 1;
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     const fmi2String value[])
+static fmi2Status set_string(Hil *h, fmi2ValueReference i, fmi2String x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_STRING) return fmu_unknown_vr(&h->log, "String", i);
-        if (!settable(h, STRING_KIND[i], STRING_NAMES[i])) return fmi2Error;
-        char *copy = fmu_strdup(value[k]);
-        if (!copy) return fmi2Error;
-        free(h->sv[i]);
-        h->sv[i] = copy;
-    }
+    if (!may_set(h, "String", i, N_STRING, STRING_KIND, STRING_NAMES)) return fmi2Error;
+    char *copy = fmu_strdup(x);
+    if (!copy) return fmi2Error;
+    free(h->sv[i]);
+    h->sv[i] = copy;
     return fmi2OK;
 }
+
+#define HIL_SETTER(FN, T, SET_ONE)                                                             \
+    FMI2_Export fmi2Status FN(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,     \
+                              const T value[])                                                 \
+    {                                                                                          \
+        for (size_t k = 0; k < nvr; k++)                                                       \
+            if (SET_ONE((Hil *)c, vr[k], value[k]) != fmi2OK) return fmi2Error;               \
+        return fmi2OK;                                                                         \
+    }
+HIL_SETTER(fmi2SetReal, fmi2Real, set_real)
+HIL_SETTER(fmi2SetInteger, fmi2Integer, set_integer)
+HIL_SETTER(fmi2SetBoolean, fmi2Boolean, set_boolean)
+HIL_SETTER(fmi2SetString, fmi2String, set_string)
 
 FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)
 {
