@@ -28,7 +28,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, Block, BlockBuilder
+from .block import TWIST_RATE_UNITS, TWIST_UNITS, Block, BlockBuilder
 from .robot_model import RobotModel
 from .linalg import from_row_major
 
@@ -54,7 +54,8 @@ def orientation_error(r, r_c):
 
 
 def home_pose() -> list[float]:
-    from fmus.plant import model as pm
+    from .plant_data import plant_model
+    pm = plant_model()
     return [float(v) for v in pm.home_q0()]
 
 

@@ -43,7 +43,7 @@ import numpy as np
 
 from fmus.model_description import EnumerationType
 
-from .casadi_fmu import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
+from .block import TWIST_RATE_UNITS, TWIST_UNITS, WRENCH_UNITS, Block, BlockBuilder
 
 N_WP = 8   # maximum number of waypoints
 
@@ -63,15 +63,10 @@ def min_jerk(tau):
 
 def plant_defaults() -> dict:
     """Home tool pose, contact point and path on the pipe of fmus/plant/manipulator.xml."""
-    import mujoco
+    from .plant_data import plant_model
+    pm = plant_model()
 
-    from fmus.plant import model as pm
-
-    m = pm.load_model()
-    d = mujoco.MjData(m)
-    d.qpos[:] = pm.home_q0(m)
-    mujoco.mj_kinematics(m, d)
-    tip = m.site(pm.TOOL_SITE).id
+    m, d, tip = pm.at_home()
     p_home = d.site_xpos[tip].copy()
     r_home = d.site_xmat[tip].reshape(3, 3).copy()
     pipe = m.body(pm.PIPE_BODY).id

@@ -20,7 +20,7 @@ import fmpy
 import numpy as np
 from fmpy.fmi3 import FMU3Slave
 
-from . import fmi3_adapter
+import cosim.fmi3_adapter as fmi3_adapter
 from .errors import FmuLoadError, SimulationError
 from .fmi3_adapter import A3, A3_EVENT, TYPES, A3Var
 from .fmi3_lifecycle import Lifecycle3

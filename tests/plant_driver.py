@@ -9,12 +9,21 @@ import numpy as np
 
 from fmu_driver import FmuDriver
 from fmus.plant import model as pm
-from fmus.plant.realism_interface import DRIVE_MODES, PRESETS, SERVO_TERMS, TERMS
+from fmus.plant.realism_variables import DRIVE_MODES, PRESETS, SERVO_TERMS, TERMS
 
 NOISE_OFF = {"ft_noise_std": [0.0] * 6, "ft_bias_S": [0.0] * 6, "ft_drift_rate": [0.0] * 6}
 #: every realism term off; the drives apply the command (CST: no velocity or position loop)
 ALL_TERMS_OFF = {**{name: False for name in (*TERMS, *SERVO_TERMS)},
                  "drive_mode": DRIVE_MODES["torque"]}
+
+
+def same_mujoco(reference_version) -> None:
+    """Bit-identical references need the MuJoCo they were made with. MuJoCo is pinned
+    (pyproject.toml), so another version is a failure, not a reason to skip: move the pin
+    together with the references (tests/data/make_*_reference.py)."""
+    assert str(reference_version) == mujoco.__version__, (
+        f"reference made with mujoco {reference_version}, this is {mujoco.__version__}: "
+        "install the pinned MuJoCo, or remake the references with the new pin")
 
 
 def only(*terms: str, preset: str = "realistic") -> dict:

@@ -1,6 +1,6 @@
 """Build recipe of ``plant.fmu``: its FMI interface, the generated C header, and the sources.
 
-``fmu_sources(workdir)`` is the registry entry (cosim/registry.py).  The C code (plant.c) links
+``fmu_sources(workdir)`` is the registry entry (cosim/apps/project_fmus.py).  The C code (plant.c) links
 MuJoCo's C library from the installed wheel; the FMU bundles ``libmujoco.so.*`` next to its own
 library (rpath ``$ORIGIN``) and ships the MJCF in ``resources/manipulator.xml``.
 """
@@ -15,7 +15,7 @@ from ..model_description import C_TYPE, EnumerationType, ModelInterface, ScalarV
 from ..packing import FmuSources
 from ..paths import C_DIR, mujoco_dirs
 from .model import MATERIAL_ITEMS, MATERIAL_NAMES, MJCF_PATH
-from .realism_interface import realism_variables
+from .realism_variables import PRESETS, realism_variables
 
 HERE = Path(__file__).resolve().parent
 
@@ -145,6 +145,7 @@ def write_config(interface: ModelInterface, path: Path) -> None:
         firsts.setdefault((prefix[v.type], base), v.value_reference)
     for (pre, base), vr in firsts.items():
         lines.append(f"#define {pre}_{base.upper()} {vr}")
+    lines += [f"#define PRESET_{name.upper()} {value}" for name, value in PRESETS.items()]
     kind = {"parameter": "0", "input": "1", "output": "2"}
     lines += [
         _c_array("double", "REAL_START", [repr(float(v.start)) if v.start is not None else "0.0"
@@ -178,9 +179,10 @@ def fmu_sources(workdir: Path) -> tuple[FmuSources, tuple[str, ...]]:
     libs = sorted(libdir.glob("libmujoco.so.*"))
     if not libs:
         raise RuntimeError(f"no libmujoco.so.* in {libdir}")
-    # realism/ is listed so that the build key covers its headers (plant.c includes them)
+    # HERE and realism/ are listed so that the build key covers their headers (plant.c's parts,
+    # the realism terms: plant.c includes them)
     sources = FmuSources(interface, [HERE / "plant.c"],
-                         include_dirs=[workdir, C_DIR, HERE / "realism", include],
+                         include_dirs=[workdir, C_DIR, HERE, HERE / "realism", include],
                          libraries=[libs[-1]],
                          resources={"manipulator.xml": MJCF_PATH})
     return sources, (f"mujoco {mujoco.__version__}",)

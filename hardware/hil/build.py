@@ -21,7 +21,7 @@ from fmus.c_slave import model_guid
 from fmus.packing import FmuSources
 from fmus.paths import C_DIR, build_dir
 
-from .. import dcpx
+import hardware.dcpx as dcpx
 from ..build import DCP_DIR
 from ..protocol import DATA_TYPES
 from .interface import (FmiDetail, HilInterfaceError, SlaveVariable, fmi_details,
@@ -114,7 +114,7 @@ def sources_for(desc: dcpx.SlaveDescription, name: str, workdir: Path, where: st
     write_config(iface, svars, desc, workdir / "hil_config.h")
     slave_dcpx = dcpx.write(desc, workdir / "slave.dcpx")
     sources = FmuSources(iface, [HERE / "hil.c", *[DCP_DIR / f for f in DCP_SOURCES]],
-                         include_dirs=[workdir, C_DIR, DCP_DIR],
+                         include_dirs=[workdir, C_DIR, DCP_DIR, HERE],  # HERE: hil.c's parts
                          resources={"slave.dcpx": slave_dcpx})
     return sources, ("hil",)
 
@@ -142,7 +142,7 @@ def build_for(dcpx_path: Path, name: str | None = None, out_dir: Path | None = N
               force: bool = False) -> tuple[Path, bool]:
     """build/fmus/NAME.fmu (default NAME: hil_<dcpSlaveName>) for the slave of `dcpx_path`,
     cached; (path, rebuilt). DcpxError or HilInterfaceError on a bad description."""
-    from fmus.cache import build_cached
+    from fmus.build_cache import build_cached
 
     desc = dcpx.read(dcpx_path)
     name = name or "hil_" + re.sub(r"[^A-Za-z0-9_]", "_", desc.name)

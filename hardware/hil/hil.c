@@ -85,580 +85,8 @@ typedef struct {
 
 static int64_t now_ns(void) { return dcp_now_ns(); }
 
-/* ---- values ---------------------------------------------------------------------------- */
-
-static double slave_value(const Hil *h, const HilSlaveVar *v)
-{
-    if (v->fmi == 'R') return h->r[v->vr];
-    if (v->fmi == 'I') return h->iv[v->vr];
-    return h->bv[v->vr] ? 1.0 : 0.0;
-}
-
-static void set_slave_value(Hil *h, const HilSlaveVar *v, double x)
-{
-    if (v->fmi == 'R') h->r[v->vr] = x;
-    else if (v->fmi == 'I') h->iv[v->vr] = (int)x;
-    else h->bv[v->vr] = x != 0.0;
-}
-
-/* One value as `type` (a native C value) into its little-endian wire bytes. */
-static void to_wire(uint8_t type, double x, uint8_t *wire)
-{
-    union { uint8_t u8; uint16_t u16; uint32_t u32; uint64_t u64; int8_t i8; int16_t i16;
-            int32_t i32; int64_t i64; float f32; double f64; } n;
-    switch (type) {
-    case DCP_UINT8: n.u8 = (uint8_t)x; break;
-    case DCP_UINT16: n.u16 = (uint16_t)x; break;
-    case DCP_UINT32: n.u32 = (uint32_t)x; break;
-    case DCP_UINT64: n.u64 = (uint64_t)x; break;
-    case DCP_INT8: n.i8 = (int8_t)x; break;
-    case DCP_INT16: n.i16 = (int16_t)x; break;
-    case DCP_INT32: n.i32 = (int32_t)x; break;
-    case DCP_INT64: n.i64 = (int64_t)x; break;
-    case DCP_FLOAT32: n.f32 = (float)x; break;
-    default: n.f64 = x; break;
-    }
-    dcp_value_to_wire(type, &n, wire);
-}
-
-static double from_wire(uint8_t type, const uint8_t *wire)
-{
-    union { uint8_t u8; uint16_t u16; uint32_t u32; uint64_t u64; int8_t i8; int16_t i16;
-            int32_t i32; int64_t i64; float f32; double f64; } n;
-    dcp_value_from_wire(type, wire, &n);
-    switch (type) {
-    case DCP_UINT8: return n.u8;
-    case DCP_UINT16: return n.u16;
-    case DCP_UINT32: return n.u32;
-    case DCP_UINT64: return (double)n.u64;
-    case DCP_INT8: return n.i8;
-    case DCP_INT16: return n.i16;
-    case DCP_INT32: return n.i32;
-    case DCP_INT64: return (double)n.i64;
-    case DCP_FLOAT32: return n.f32;
-    default: return n.f64;
-    }
-}
-
-static uint32_t payload_size(const HilSlaveVar *vars, int n)
-{
-    uint32_t len = 0;
-    for (int k = 0; k < n; k++) len += (uint32_t)dcp_type_size(vars[k].dcp_type);
-    return len;
-}
-
-/* ---- failures -------------------------------------------------------------------------- */
-
-/* The link is gone for this instance: say why once, in one line naming the link. */
-static fmi2Status link_failed(Hil *h, const char *fmt, ...)
-{
-    char what[400];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(what, sizeof what, fmt, ap);
-    va_end(ap);
-    snprintf(h->error, sizeof h->error, "%s: %s", h->where, what);
-    h->failed = 1;
-    LOGE(h, "%s", h->error);
-    return fmi2Error;
-}
-
-static const char *nack_hint(int code)
-{
-    switch (code) {
-    case DCP_E_PROTOCOL_ERROR_PDU_NOT_ALLOWED_IN_THIS_STATE:
-        return " (is it serving another master, or in its safe hold? reset or restart it)";
-    case DCP_E_INVALID_UUID:
-        return " (the slave is not the one this FMU was built for: rebuild it from the "
-               "slave's .dcpx, cosim build hil --dcpx FILE)";
-    case DCP_E_INVALID_VALUE_REFERENCE:
-    case DCP_E_INVALID_SOURCE_DATA_TYPE:
-        return " (its variables differ from the .dcpx this FMU was built from)";
-    case DCP_E_INVALID_OP_MODE:
-        return " (the slave does not support this dcp_mode)";
-    case DCP_E_PROTOCOL_ERROR_GENERIC:
-        return " (a slave in the authenticated mode refuses a master without its key: give "
-               "this FMU the slave's key file, dcp_key_file)";
-    default:
-        return "";
-    }
-}
-
-/* A failure of the link itself: the slave's port closed (a dead slave answers with ICMP port
- * unreachable, unlike a cut link, which is silent), the authenticated mode not agreed, or a
- * socket error. */
-static fmi2Status link_io_failed(Hil *h, int rc, const char *what)
-{
-    if (rc == DCP_LINK_PORT_CLOSED)
-        return link_failed(h, "the slave's port is closed (ICMP port unreachable): the slave "
-                           "process is not running");
-    if (rc == DCP_LINK_AUTH_MISMATCH)
-        return link_failed(h, "the authenticated mode does not match during %s: the slave "
-                           "answered without a valid MAC or refused ours (give both sides the "
-                           "same key file, dcp_key_file here, or neither)", what);
-    return link_failed(h, "socket error during %s", what);
-}
-
-/* A failed request: no answer, an error state, a socket error, or a refusal (RSP_nack). */
-static fmi2Status request_failed(Hil *h, const char *what, int rc, long timeout_us)
-{
-    if (rc == DCP_LINK_TIMEOUT)
-        return link_failed(h, "no answer to %s within %.3g s", what, timeout_us * 1e-6);
-    if (rc == DCP_LINK_IO || rc == DCP_LINK_PORT_CLOSED || rc == DCP_LINK_AUTH_MISMATCH)
-        return link_io_failed(h, rc, what);
-    if (rc == DCP_LINK_SLAVE_ERROR)
-        return link_failed(h, "the slave went to %s during %s",
-                           dcp_state_name(dcp_link_slave_state(h->link)), what);
-    if (rc < 0) return link_failed(h, "%s could not be sent (code %d)", what, rc);
-    return link_failed(h, "refused %s: RSP_nack %s%s", what, dcp_error_name((uint16_t)rc),
-                       nack_hint(rc));
-}
-
-/* ---- the link -------------------------------------------------------------------------- */
-
-/* The local address that routes to ip (connect(2) on a UDP socket sends nothing). */
-static int local_address_towards(uint32_t ip, uint16_t port, char out[16])
-{
-    int fd = socket(AF_INET, SOCK_DGRAM, 0);
-    if (fd < 0) return -1;
-    struct sockaddr_in sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sin_family = AF_INET;
-    sa.sin_port = htons(port);
-    sa.sin_addr.s_addr = htonl(ip);
-    socklen_t n = sizeof sa;
-    int ok = connect(fd, (struct sockaddr *)&sa, sizeof sa) == 0 &&
-             getsockname(fd, (struct sockaddr *)&sa, &n) == 0;
-    close(fd);
-    if (!ok) return -1;
-    dcp_format_ipv4(ntohl(sa.sin_addr.s_addr), out);
-    return 0;
-}
-
-static int send_inputs(Hil *h)
-{
-    uint8_t payload[DCP_MAX_PDU];
-    uint32_t off = 0;
-    for (int k = 0; k < N_SLAVE_IN; k++) {
-        to_wire(SLAVE_IN[k].dcp_type, slave_value(h, &SLAVE_IN[k]), payload + off);
-        off += (uint32_t)dcp_type_size(SLAVE_IN[k].dcp_type);
-    }
-    if (!N_SLAVE_IN) return DCP_LINK_OK;
-    return dcp_link_send_data(h->link, IN_DATA_ID, payload, off);
-}
-
-/* The newest output payload into the FMU's output variables. */
-static void take_outputs(Hil *h)
-{
-    uint8_t payload[DCP_MAX_PDU];
-    int n = dcp_link_data(h->link, OUT_DATA_ID, payload, sizeof payload, NULL, NULL);
-    if (n <= 0) return;
-    uint32_t off = 0;
-    for (int k = 0; k < N_SLAVE_OUT; k++) {
-        set_slave_value(h, &SLAVE_OUT[k], from_wire(SLAVE_OUT[k].dcp_type, payload + off));
-        off += (uint32_t)dcp_type_size(SLAVE_OUT[k].dcp_type);
-    }
-}
-
-static void update_health_outputs(Hil *h)
-{
-    dcp_link_stats st;
-    dcp_link_get_stats(h->link, &st);
-    h->iv[I_LINK_LOST] = (int)st.data_lost;
-    h->iv[I_LINK_DUPLICATE] = (int)st.data_duplicate;
-    h->iv[I_LINK_OUT_OF_ORDER] = (int)st.data_out_of_order;
-    h->iv[I_LINK_LATE] = (int)h->late;
-    h->iv[I_LINK_MISSED] = (int)h->missed;
-}
-
-static int open_steps_log(Hil *h)
-{
-    const char *prefix = h->sv[S_DCP_LOG];
-    if (!prefix || !prefix[0]) return 0;
-    char path[4096];
-    snprintf(path, sizeof path, "%s.steps.csv", prefix);
-    h->steps_log = fopen(path, "w");
-    if (!h->steps_log) {
-        LOGE(h, "dcp_log: cannot write %s", path);
-        return -1;
-    }
-    /* written out every ~10000 steps, not in the loop's hot path */
-    setvbuf(h->steps_log, NULL, _IOFBF, 1 << 20);
-    fprintf(h->steps_log, "step,t_s,target,position,sent_ns,returned_ns,due_ns,held,rtt_ns\n");
-    return 0;
-}
-
-static int param_set(const Hil *h, const HilSlaveVar *v)
-{
-    return v->fmi == 'R' ? h->r_set[v->vr] : v->fmi == 'I' ? h->i_set[v->vr] : h->b_set[v->vr];
-}
-
-static const char *slave_var_name(const HilSlaveVar *v)
-{
-    return v->fmi == 'R' ? REAL_NAMES[v->vr] : v->fmi == 'I' ? INT_NAMES[v->vr] : BOOL_NAMES[v->vr];
-}
-
-/* A state change of the slave during which it may do model work; a failure loses the link. */
-static fmi2Status transition(Hil *h, uint8_t type, uint8_t state, const char *what)
-{
-    int rc = dcp_link_transition(h->link, type, 0, 0, state, WORK_TIMEOUT_US);
-    return rc ? request_failed(h, what, rc, WORK_TIMEOUT_US) : fmi2OK;
-}
-
-/* Register and configure the slave and take its initial outputs (the slave ends CONFIGURED). */
-static fmi2Status slave_up(Hil *h)
-{
-    if (h->failed) return fmi2Error;
-    if (h->up) return fmi2OK;
-    const char *host = h->sv[S_DCP_HOST];
-    int port = h->iv[I_DCP_PORT];
-    snprintf(h->where, sizeof h->where, "DCP slave '%s' at %s:%d", HIL_SLAVE_NAME, host, port);
-    uint32_t ip;
-    if (dcp_parse_ipv4(host, &ip) != 0)
-        return link_failed(h, "dcp_host '%s' is not an IPv4 address (a.b.c.d)", host);
-    h->mode = h->iv[I_DCP_MODE];
-    if (open_steps_log(h) != 0) return fmi2Error;
-    char local[16], err[256];
-    if (local_address_towards(ip, (uint16_t)port, local) != 0)
-        return link_failed(h, "no route to the slave from this machine");
-    h->link = dcp_link_new(local, 0, host, (uint16_t)port, 1, err, sizeof err);
-    if (!h->link) return link_failed(h, "%s", err);
-    const char *key_file = h->sv[S_DCP_KEY_FILE];
-    if (key_file && key_file[0] && dcp_link_load_key(h->link, key_file, err, sizeof err) != 0)
-        return link_failed(h, "dcp_key_file: %s", err);
-
-    int rc = dcp_link_register(h->link, HIL_UUID, (uint8_t)h->mode, SETUP_TIMEOUT_US);
-    if (rc) return request_failed(h, "STC_register", rc, SETUP_TIMEOUT_US * 3);
-
-    uint64_t in_vr[N_SLAVE_IN + 1], out_vr[N_SLAVE_OUT + 1];
-    uint8_t in_type[N_SLAVE_IN + 1], out_type[N_SLAVE_OUT + 1];
-    for (int k = 0; k < N_SLAVE_IN; k++) {
-        in_vr[k] = SLAVE_IN[k].dcp_vr;
-        in_type[k] = SLAVE_IN[k].dcp_type;
-    }
-    for (int k = 0; k < N_SLAVE_OUT; k++) {
-        out_vr[k] = SLAVE_OUT[k].dcp_vr;
-        out_type[k] = SLAVE_OUT[k].dcp_type;
-    }
-    dcp_link_io io;
-    memset(&io, 0, sizeof io);
-    io.in_data_id = IN_DATA_ID;
-    io.n_in = N_SLAVE_IN;
-    io.in_vr = in_vr;
-    io.in_type = in_type;
-    io.out_data_id = OUT_DATA_ID;
-    io.n_out = N_SLAVE_OUT;
-    io.out_vr = out_vr;
-    io.out_type = out_type;
-    io.res_numerator = HIL_RES_NUM;
-    io.res_denominator = HIL_RES_DEN;
-    io.steps = h->mode == MODE_SRT ? 1 : 0; /* outputs every tick */
-    /* the slave's input port: dcp_data_port when given (inputs still go to dcp_host:dcp_port,
-     * e.g. a relay), else the .dcpx's own data port (inputs go there), else the control port */
-    if (h->iv[I_DCP_DATA_PORT]) {
-        io.slave_data.port = (uint16_t)h->iv[I_DCP_DATA_PORT];
-    } else if (HIL_DATA_PORT) {
-        io.slave_data.port = HIL_DATA_PORT;
-        io.data_to.port = HIL_DATA_PORT;
-    } else {
-        io.slave_data.port = (uint16_t)port;
-    }
-    const char *reply = h->sv[S_DCP_REPLY_HOST];
-    if (reply && reply[0]) {
-        if (dcp_parse_ipv4(reply, &io.reply.ip) != 0)
-            return link_failed(h, "dcp_reply_host '%s' is not an IPv4 address (a.b.c.d)", reply);
-        io.reply.port = (uint16_t)h->iv[I_DCP_REPLY_PORT];
-        if (!io.reply.port) {
-            dcp_endpoint me;
-            dcp_link_local(h->link, &me);
-            io.reply.port = me.port;
-        }
-    }
-    rc = dcp_link_configure(h->link, &io, SETUP_TIMEOUT_US);
-    if (rc) return request_failed(h, "the configuration of inputs and outputs (CFG_*)", rc,
-                                  SETUP_TIMEOUT_US * 3);
-    for (int k = 0; k < N_SLAVE_PARAM; k++) {
-        const HilSlaveVar *v = &SLAVE_PARAM[k];
-        if (!param_set(h, v)) continue; /* the slave keeps its own start value */
-        union { uint8_t u8; uint16_t u16; uint32_t u32; uint64_t u64; int8_t i8; int16_t i16;
-                int32_t i32; int64_t i64; float f32; double f64; } native;
-        uint8_t wire[8];
-        to_wire(v->dcp_type, slave_value(h, v), wire);
-        dcp_value_from_wire(v->dcp_type, wire, &native);
-        rc = dcp_link_set_parameter(h->link, v->dcp_vr, v->dcp_type, &native, SETUP_TIMEOUT_US);
-        if (rc) {
-            char what[200];
-            snprintf(what, sizeof what, "CFG_parameter %s", slave_var_name(v));
-            return request_failed(h, what, rc, SETUP_TIMEOUT_US * 3);
-        }
-    }
-    if (transition(h, DCP_STC_PREPARE, DCP_PREPARED, "STC_prepare") != fmi2OK ||
-        transition(h, DCP_STC_CONFIGURE, DCP_CONFIGURED, "STC_configure") != fmi2OK)
-        return fmi2Error;
-    for (int attempt = 1;; attempt++) {
-        if ((rc = send_inputs(h)) != DCP_LINK_OK) return link_io_failed(h, rc, "DAT_input_output");
-        if (transition(h, DCP_STC_INITIALIZE, DCP_INITIALIZED, "STC_initialize") != fmi2OK)
-            return fmi2Error;
-        dcp_link_rx_info info;
-        dcp_link_data_info(h->link, OUT_DATA_ID, &info);
-        if (transition(h, DCP_STC_SEND_OUTPUTS, DCP_CONFIGURED, "STC_send_outputs") != fmi2OK)
-            return fmi2Error;
-        rc = dcp_link_wait_data(h->link, OUT_DATA_ID, info.count, SETUP_TIMEOUT_US);
-        if (rc == DCP_LINK_OK) break;
-        /* the initial outputs were lost: initialize again (CONFIGURED -> INITIALIZING) */
-        if (rc != DCP_LINK_TIMEOUT || attempt == INIT_ATTEMPTS)
-            return request_failed(h, "the initial outputs (DAT_input_output)", rc,
-                                  SETUP_TIMEOUT_US);
-    }
-    take_outputs(h);
-    h->up = 1;
-    return fmi2OK;
-}
-
-static fmi2Status slave_run(Hil *h)
-{
-    if (slave_up(h) != fmi2OK) return fmi2Error;
-    int rc = send_inputs(h);
-    if (rc != DCP_LINK_OK) return link_io_failed(h, rc, "DAT_input_output");
-    if (transition(h, DCP_STC_RUN, DCP_SYNCHRONIZED, "STC_run (to SYNCHRONIZED)") != fmi2OK ||
-        transition(h, DCP_STC_RUN, DCP_RUNNING, "STC_run (to RUNNING)") != fmi2OK)
-        return fmi2Error;
-    dcp_link_rx_info info;
-    dcp_link_data_info(h->link, OUT_DATA_ID, &info);
-    h->run_count = h->seen_count = info.count;
-    h->period_ns = (int64_t)((double)HIL_RES_NUM / HIL_RES_DEN * 1e9 + 0.5);
-    h->have_target = 0;
-    h->last_rx_ns = now_ns();
-    h->running = 1;
-    return fmi2OK;
-}
-
-/* Stop and deregister a slave that is running normally, then take what is still in flight
- * (so that the link's counters hold every datagram that reached this machine). */
-static void slave_down(Hil *h)
-{
-    if (!h->link) return;
-    if (h->up && !h->failed) {
-        int rc = dcp_link_transition(h->link, DCP_STC_STOP, 0, 0, DCP_STOPPED, WORK_TIMEOUT_US);
-        if (rc == DCP_LINK_OK)
-            rc = dcp_link_transition(h->link, DCP_STC_DEREGISTER, 0, 0, DCP_ALIVE,
-                                     SETUP_TIMEOUT_US);
-        if (rc != DCP_LINK_OK)
-            fmu_log(&h->log, fmi2Warning, "logStatusWarning", "%s: could not stop and "
-                    "deregister the slave (code %d)", h->where, rc);
-    }
-    int64_t end = now_ns() + 300000000LL;
-    while (now_ns() < end && dcp_link_poll(h->link, 20000) > 0) {}
-    update_health_outputs(h);
-}
-
-static void write_link_summary(Hil *h)
-{
-    const char *prefix = h->sv[S_DCP_LOG];
-    if (!prefix || !prefix[0] || !h->link) return;
-    char path[4096];
-    snprintf(path, sizeof path, "%s.link.json", prefix);
-    FILE *f = fopen(path, "w");
-    if (!f) return;
-    dcp_link_stats st;
-    dcp_link_get_stats(h->link, &st);
-    fprintf(f, "{\"slave\": \"%s\", \"where\": \"%s\", \"mode\": \"%s\", \"period_s\": %.17g,\n",
-            HIL_SLAVE_NAME, h->where, h->mode == MODE_SRT ? "SRT" : "NRT", h->period_ns * 1e-9);
-    fprintf(f, " \"steps\": %llu, \"missed\": %llu, \"late\": %llu, "
-               "\"max_consecutive_missed\": %llu, \"longest_gap_s\": %.9g, "
-               "\"rtt_samples\": %llu, \"slave_state\": \"%s\",\n",
-            (unsigned long long)h->steps, (unsigned long long)h->missed,
-            (unsigned long long)h->late, (unsigned long long)h->max_consec_missed,
-            h->longest_gap_ns * 1e-9, (unsigned long long)h->rtt_samples,
-            dcp_state_name(dcp_link_slave_state(h->link)));
-    fprintf(f, " \"error\": ");
-    if (h->failed) {
-        fputc('"', f);
-        for (const char *c = h->error; *c; c++) {
-            if (*c == '"' || *c == '\\') fputc('\\', f);
-            fputc(*c, f);
-        }
-        fputc('"', f);
-    } else {
-        fprintf(f, "null");
-    }
-    const uint64_t *vals = (const uint64_t *)&st;
-    static const char *const names[] = {"rx", "rx_foreign", "rx_invalid", "requests",
-        "retransmits", "timeouts", "nacks", "stale_responses", "notifications", "data_sent",
-        "data_rx", "data_lost", "data_duplicate", "data_out_of_order", "data_bad", "probes",
-        "probes_answered", "probes_lost"};
-    fprintf(f, ",\n \"link\": {");
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
-        fprintf(f, "%s\"%s\": %llu", i ? ", " : "", names[i], (unsigned long long)vals[i]);
-    fprintf(f, "}}\n");
-    fclose(f);
-}
-
-static void link_close(Hil *h)
-{
-    if (!h->link) return;
-    slave_down(h);
-    write_link_summary(h);
-    if (h->steps_log) fclose(h->steps_log);
-    h->steps_log = NULL;
-    dcp_link_free(h->link);
-    h->link = NULL;
-    h->up = h->running = 0;
-}
-
-/* ---- stepping -------------------------------------------------------------------------- */
-
-static void log_step(Hil *h, double t, int64_t target, int64_t position, int64_t sent,
-                     int64_t returned, int64_t due, int held, int64_t rtt)
-{
-    if (!h->steps_log) return;
-    fprintf(h->steps_log, "%llu,%.9f,%lld,%lld,%lld,%lld,%lld,%d,%lld\n",
-            (unsigned long long)h->steps, t, (long long)target, (long long)position,
-            (long long)sent, (long long)returned, (long long)due, held, (long long)rtt);
-}
-
-/* A new RTT sample since the last call, or -1. */
-static int64_t new_rtt(Hil *h)
-{
-    int64_t rtt;
-    uint64_t n = dcp_link_probe_rtt(h->link, &rtt);
-    if (n == h->rtt_samples) return -1;
-    h->rtt_samples = n;
-    h->r[R_LINK_RTT] = rtt * 1e-9;
-    return rtt;
-}
-
-static fmi2Status slave_error_state(Hil *h)
-{
-    uint8_t st = dcp_link_slave_state(h->link);
-    return link_failed(h, "the slave reported %s%s", dcp_state_name(st),
-                       st == DCP_ERRORRESOLVED ? " (safe hold)" : "");
-}
-
-static int in_error_state(const Hil *h)
-{
-    uint8_t st = dcp_link_slave_state(h->link);
-    return st == DCP_ERRORHANDLING || st == DCP_ERRORRESOLVED;
-}
-
-static fmi2Status step_nrt(Hil *h, double t, long n)
-{
-    int64_t sent = now_ns();
-    int sent_rc = send_inputs(h);
-    if (sent_rc != DCP_LINK_OK) return link_io_failed(h, sent_rc, "DAT_input_output");
-    long wait_us = (long)(h->r[R_DCP_WATCHDOG] * 1e6);
-    int rc = dcp_link_transition(h->link, DCP_STC_DO_STEP, (uint32_t)n, 0, DCP_COMPUTED, wait_us);
-    if (rc) return request_failed(h, "STC_do_step", rc, wait_us);
-    h->r[R_LINK_RTT] = (now_ns() - sent) * 1e-9;
-    h->rtt_samples++;
-    dcp_link_rx_info before, after;
-    dcp_link_data_info(h->link, OUT_DATA_ID, &before);
-    rc = dcp_link_transition(h->link, DCP_STC_SEND_OUTPUTS, 0, 0, DCP_RUNNING, wait_us);
-    if (rc) return request_failed(h, "STC_send_outputs", rc, wait_us);
-    dcp_link_data_info(h->link, OUT_DATA_ID, &after);
-    int held = after.count == before.count; /* the slave's NTF came, its data PDU did not */
-    if (held) {
-        h->missed++;
-        if (++h->consec_missed > h->max_consec_missed) h->max_consec_missed = h->consec_missed;
-    } else {
-        take_outputs(h);
-        h->consec_missed = 0;
-    }
-    h->r[R_LINK_LATENESS] = 0.0;
-    log_step(h, t, (int64_t)after.count, (int64_t)after.position, sent, now_ns(), -1, held,
-             (int64_t)(h->r[R_LINK_RTT] * 1e9));
-    return fmi2OK;
-}
-
-/* Account for every new output PDU the last poll took: gaps, the grid anchor, lateness. */
-static void account_new_data(Hil *h)
-{
-    dcp_link_rx_info info;
-    dcp_link_data_info(h->link, OUT_DATA_ID, &info);
-    if (info.count == h->seen_count) return;
-    h->seen_count = info.count;
-    int64_t gap = info.rx_ns - h->last_rx_ns;
-    if (gap > h->longest_gap_ns && h->have_target) h->longest_gap_ns = gap;
-    h->last_rx_ns = info.rx_ns;
-    int64_t candidate = info.rx_ns - (int64_t)info.position * h->period_ns;
-    if (!h->have_target || candidate < h->anchor_ns) h->anchor_ns = candidate;
-    if (h->have_target && info.position < h->target) h->late++;
-}
-
-static fmi2Status step_srt(Hil *h, double t, long n)
-{
-    int64_t sent = now_ns();
-    int sent_rc = send_inputs(h);
-    if (sent_rc != DCP_LINK_OK) return link_io_failed(h, sent_rc, "DAT_input_output");
-    int64_t probe_sent;
-    int64_t watchdog_ns = (int64_t)(h->r[R_DCP_WATCHDOG] * 1e9);
-    if (!dcp_link_probe_pending(h->link, &probe_sent) || sent - probe_sent > watchdog_ns)
-        dcp_link_probe(h->link);
-    dcp_link_rx_info info;
-    if (!h->have_target) {
-        /* the first step takes the slave's first output of RUNNING as its first tick */
-        for (;;) {
-            while (dcp_link_poll(h->link, 0) > 0) {} /* what came since STC_run, first */
-            dcp_link_data_info(h->link, OUT_DATA_ID, &info);
-            if (info.count > h->run_count) break;
-            if (in_error_state(h)) return slave_error_state(h);
-            int64_t left = h->last_rx_ns + watchdog_ns - now_ns();
-            if (left <= 0)
-                return link_failed(h, "no outputs from the slave within %.0f ms after STC_run "
-                                   "(link watchdog dcp_watchdog)", watchdog_ns * 1e-6);
-            int got = dcp_link_poll(h->link, (long)(left / 1000) + 1);
-            if (got < 0) return link_io_failed(h, got, "the first outputs");
-        }
-        h->seen_count = info.count;
-        h->last_rx_ns = info.rx_ns;
-        h->anchor_ns = info.rx_ns - (int64_t)info.position * h->period_ns;
-        h->target = info.position + (uint64_t)n - 1;
-        h->have_target = 1;
-    } else {
-        h->target += (uint64_t)n;
-        h->anchor_ns += n * h->period_ns / 1000; /* the leaky minimum (see the top) */
-    }
-    int64_t timeout_ns = (int64_t)(h->r[R_DCP_STEP_TIMEOUT] * 1e9);
-    int held = 0;
-    int64_t due;
-    for (;;) {
-        /* one datagram at a time, so that each output PDU is accounted for */
-        int got;
-        while ((got = dcp_link_poll(h->link, 0)) > 0) account_new_data(h);
-        if (got < 0) return link_io_failed(h, got, "the step's outputs");
-        if (in_error_state(h)) return slave_error_state(h);
-        dcp_link_data_info(h->link, OUT_DATA_ID, &info);
-        due = h->anchor_ns + (int64_t)h->target * h->period_ns;
-        if (info.position >= h->target) break;
-        int64_t now = now_ns();
-        if (now - h->last_rx_ns > watchdog_ns)
-            return link_failed(h, "no data from the slave for %.0f ms (link watchdog "
-                               "dcp_watchdog = %.0f ms)", (now - h->last_rx_ns) * 1e-6,
-                               watchdog_ns * 1e-6);
-        int64_t until = due + timeout_ns;
-        if (now >= until) { held = 1; break; }
-        if (h->last_rx_ns + watchdog_ns < until) until = h->last_rx_ns + watchdog_ns + 1000;
-        got = dcp_link_poll(h->link, (long)((until - now) / 1000) + 1);
-        if (got < 0) return link_io_failed(h, got, "the step's outputs");
-        if (got > 0) account_new_data(h);
-    }
-    int64_t returned = now_ns();
-    if (held) {
-        h->missed++;
-        if (++h->consec_missed > h->max_consec_missed) h->max_consec_missed = h->consec_missed;
-        long limit = h->iv[I_DCP_MAX_MISSED];
-        if (limit > 0 && h->consec_missed > (uint64_t)limit)
-            return link_failed(h, "%llu steps in a row without the slave's outputs (dcp_max_missed "
-                               "= %ld)", (unsigned long long)h->consec_missed, limit);
-    } else {
-        take_outputs(h);
-        h->consec_missed = 0;
-    }
-    h->r[R_LINK_LATENESS] = (returned - due) * 1e-9;
-    log_step(h, t, (int64_t)h->target, held ? -1 : (int64_t)info.position, sent, returned, due,
-             held, new_rtt(h));
-    return fmi2OK;
-}
+#include "hil_link.h"
+#include "hil_stepping.h"
 
 /* ---- FMI: life cycle ------------------------------------------------------------------- */
 
@@ -785,12 +213,6 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real step,
 
 /* ---- FMI: variables -------------------------------------------------------------------- */
 
-static fmi2Status unknown(Hil *h, const char *type, fmi2ValueReference vr)
-{
-    LOGE(h, "no %s with value reference %u", type, vr);
-    return fmi2Error;
-}
-
 /* Whether a variable of this kind may be set now; logs the refusal. */
 static int settable(Hil *h, int kind, const char *name)
 {
@@ -814,126 +236,115 @@ static fmi2Status outputs_ready(Hil *h)
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   fmi2Real value[])
+/* An output among vr[] (up to the first unknown reference, which the getter refuses) read in
+ * initialization mode brings the slave up first. */
+static fmi2Status outputs_ready_for(Hil *h, const unsigned char *kind, size_t n,
+                                    const fmi2ValueReference vr[], size_t nvr)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_REAL) return unknown(h, "Real", vr[k]);
-        if (REAL_KIND[vr[k]] == 2 && outputs_ready(h) != fmi2OK) return fmi2Error;
-        value[k] = h->r[vr[k]];
-    }
+    for (size_t k = 0; k < nvr && vr[k] < n; k++)
+        if (kind[vr[k]] == 2) return outputs_ready(h);
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Integer value[])
-{
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_INT) return unknown(h, "Integer", vr[k]);
-        if (INT_KIND[vr[k]] == 2 && outputs_ready(h) != fmi2OK) return fmi2Error;
-        value[k] = h->iv[vr[k]];
+/* The getters are fmi2_common.h's once the slave is up. */
+#define HIL_GETTER(FN, T, N, KIND, GET_MANY, VALUES)                                           \
+    FMI2_Export fmi2Status FN(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,     \
+                              T value[])                                                       \
+    {                                                                                          \
+        Hil *h = (Hil *)c;                                                                     \
+        if (outputs_ready_for(h, KIND, N, vr, nvr) != fmi2OK) return fmi2Error;               \
+        return GET_MANY(&h->log, N, h->VALUES, vr, nvr, value);                                \
     }
-    return fmi2OK;
-}
-
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[])
-{
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_BOOL) return unknown(h, "Boolean", vr[k]);
-        if (BOOL_KIND[vr[k]] == 2 && outputs_ready(h) != fmi2OK) return fmi2Error;
-        value[k] = h->bv[vr[k]];
-    }
-    return fmi2OK;
-}
+HIL_GETTER(fmi2GetReal, fmi2Real, N_REAL, REAL_KIND, fmu_get_reals, r)
+HIL_GETTER(fmi2GetInteger, fmi2Integer, N_INT, INT_KIND, fmu_get_ints, iv)
+HIL_GETTER(fmi2GetBoolean, fmi2Boolean, N_BOOL, BOOL_KIND, fmu_get_bools, bv)
 
 FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                      fmi2String value[])
 {
     Hil *h = (Hil *)c;
     for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_STRING) return unknown(h, "String", vr[k]);
+        if (vr[k] >= N_STRING) return fmu_unknown_vr(&h->log, "String", vr[k]);
         value[k] = h->sv[vr[k]];
     }
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   const fmi2Real value[])
+/* Whether value reference i of a type with n variables may be set now; logs the refusal. */
+static int may_set(Hil *h, const char *type, fmi2ValueReference i, size_t n,
+                   const unsigned char *kind, const char *const *names)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_REAL) return unknown(h, "Real", i);
-        if (!isfinite(value[k])) {
-            LOGE(h, "%s: non-finite value %g refused", REAL_NAMES[i], value[k]);
-            return fmi2Error;
-        }
-        if (!settable(h, REAL_KIND[i], REAL_NAMES[i])) return fmi2Error;
-        if ((i == R_DCP_STEP_TIMEOUT && value[k] < 0.0) ||
-            (i == R_DCP_WATCHDOG && value[k] <= 0.0)) {
-            LOGE(h, "%s = %g refused: it must be %s", REAL_NAMES[i], value[k],
-                 i == R_DCP_WATCHDOG ? "> 0 (the link is always watched)" : ">= 0");
-            return fmi2Error;
-        }
-        h->r[i] = value[k];
-        h->r_set[i] = 1;
+    if (i >= n) {
+        fmu_unknown_vr(&h->log, type, i);
+        return 0;
     }
+    return settable(h, kind[i], names[i]);
+}
+
+/* The setters are the HIL FMU's own, not fmi2_common.h's: a parameter also locks once the slave
+ * is configured (not only after initialization), each records that it was set (only those go
+ * to the slave as CFG_parameter), and the link's timings have their ranges. One value each; the
+ * loop over vr[] stops at the first refused value, the earlier ones being written. */
+static fmi2Status set_real(Hil *h, fmi2ValueReference i, fmi2Real x)
+{
+    if (i < N_REAL && !isfinite(x)) {  /* refused before anything else */
+        LOGE(h, "%s: non-finite value %g refused", REAL_NAMES[i], x);
+        return fmi2Error;
+    }
+    if (!may_set(h, "Real", i, N_REAL, REAL_KIND, REAL_NAMES)) return fmi2Error;
+    if ((i == R_DCP_STEP_TIMEOUT && x < 0.0) || (i == R_DCP_WATCHDOG && x <= 0.0)) {
+        LOGE(h, "%s = %g refused: it must be %s", REAL_NAMES[i], x,
+             i == R_DCP_WATCHDOG ? "> 0 (the link is always watched)" : ">= 0");
+        return fmi2Error;
+    }
+    h->r[i] = x;
+    h->r_set[i] = 1;
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Integer value[])
+static fmi2Status set_integer(Hil *h, fmi2ValueReference i, fmi2Integer x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_INT) return unknown(h, "Integer", i);
-        if (!settable(h, INT_KIND[i], INT_NAMES[i])) return fmi2Error;
-        /* declared ranges, and an Enumeration's items (dcp_mode: SRT, NRT) */
-        if (value[k] < INT_MIN_V[i] || value[k] > INT_MAX_V[i]) {
-            LOGE(h, "%s = %d is outside [%d, %d]", INT_NAMES[i], value[k], INT_MIN_V[i],
-                 INT_MAX_V[i]);
-            return fmi2Error;
-        }
-        h->iv[i] = value[k];
-        h->i_set[i] = 1;
+    if (!may_set(h, "Integer", i, N_INT, INT_KIND, INT_NAMES)) return fmi2Error;
+    /* declared ranges, and an Enumeration's items (dcp_mode: SRT, NRT) */
+    if (x < INT_MIN_V[i] || x > INT_MAX_V[i]) {
+        LOGE(h, "%s = %d is outside [%d, %d]", INT_NAMES[i], x, INT_MIN_V[i], INT_MAX_V[i]);
+        return fmi2Error;
     }
+    h->iv[i] = x;
+    h->i_set[i] = 1;
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[])
+static fmi2Status set_boolean(Hil *h, fmi2ValueReference i, fmi2Boolean x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_BOOL) return unknown(h, "Boolean", i);
-        if (!settable(h, BOOL_KIND[i], BOOL_NAMES[i])) return fmi2Error;
-        h->bv[i] = value[k] ? fmi2True : fmi2False;
-        h->b_set[i] = 1;
-    }
+    if (!may_set(h, "Boolean", i, N_BOOL, BOOL_KIND, BOOL_NAMES)) return fmi2Error;
+    h->bv[i] = x ? fmi2True : fmi2False;
+    h->b_set[i] = 1;
     return fmi2OK;
 }
 
-FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     const fmi2String value[])
+static fmi2Status set_string(Hil *h, fmi2ValueReference i, fmi2String x)
 {
-    Hil *h = (Hil *)c;
-    for (size_t k = 0; k < nvr; k++) {
-        fmi2ValueReference i = vr[k];
-        if (i >= N_STRING) return unknown(h, "String", i);
-        if (!settable(h, STRING_KIND[i], STRING_NAMES[i])) return fmi2Error;
-        char *copy = fmu_strdup(value[k]);
-        if (!copy) return fmi2Error;
-        free(h->sv[i]);
-        h->sv[i] = copy;
-    }
+    if (!may_set(h, "String", i, N_STRING, STRING_KIND, STRING_NAMES)) return fmi2Error;
+    char *copy = fmu_strdup(x);
+    if (!copy) return fmi2Error;
+    free(h->sv[i]);
+    h->sv[i] = copy;
     return fmi2OK;
 }
+
+#define HIL_SETTER(FN, T, SET_ONE)                                                             \
+    FMI2_Export fmi2Status FN(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,     \
+                              const T value[])                                                 \
+    {                                                                                          \
+        for (size_t k = 0; k < nvr; k++)                                                       \
+            if (SET_ONE((Hil *)c, vr[k], value[k]) != fmi2OK) return fmi2Error;               \
+        return fmi2OK;                                                                         \
+    }
+HIL_SETTER(fmi2SetReal, fmi2Real, set_real)
+HIL_SETTER(fmi2SetInteger, fmi2Integer, set_integer)
+HIL_SETTER(fmi2SetBoolean, fmi2Boolean, set_boolean)
+HIL_SETTER(fmi2SetString, fmi2String, set_string)
 
 FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)
 {

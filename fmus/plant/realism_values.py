@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from . import contact_model
+import fmus.plant.contact_model as contact_model
 
 #: motor torque limits of manipulator.xml (ctrlrange), N.m
 TORQUE_LIMIT = (100.0, 150.0, 80.0, 30.0, 30.0, 15.0)
@@ -77,7 +77,7 @@ TORQUE_BANDWIDTH = (1000.0,) * 6  # Hz
 TORQUE_LOOP_DAMPING = 0.7
 #: command transport delay: the torque computed at t is applied from t + 2 ms (two 1 kHz
 #: samples: the ROS 2 controller to the drives through the tether bus; assumed, within the
-#: 1-4 ms the issue's loop analysis considers)
+#: 1-4 ms the loop analysis considers)
 COMMAND_DELAY = 0.002  # s
 
 # ---- F/T sensor ------------------------------------------------------------------------------
