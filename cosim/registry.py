@@ -83,6 +83,7 @@ PROJECT_FMUS: dict[str, FmuEntry] = {
     "admittance": _block("controllers.admittance", "outer loop: traditional / variable admittance"),
     "ik": _block("controllers.ik", "damped least-squares differential IK of the tool tip"),
     "task": _block("controllers.task", "point / path inspection trajectories, desired force"),
+    "excitation": _block("controllers.excitation", "identification motion: joint multi-sines"),
     # hardware in the loop: the plant's interface, served by a DCP slave over UDP
     "hil_plant": _hil("hardware.hil.build",
                       "the plant over DCP 1.0: master of one slave (a robot or the emulator)"),

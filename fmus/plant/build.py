@@ -120,6 +120,10 @@ def plant_interface() -> ModelInterface:
     v.append(ScalarVariable("seed", "parameter", type="Integer", start=1, min=0, max=2**31 - 1,
                             description="seed of the sensor-noise generator"))
     v += realism_variables()
+    # last, so that the value references before it stay those of the plant without it
+    v += vector("link_mass_scale", 6, "parameter", 1.0, unit="1", min=0.1, max=10.0,
+                description="factor on link k's mass and inertia of manipulator.xml (link1.."
+                            "link6; the probe and sensor are not scaled), at initialisation")
     return ModelInterface("plant", "6-DoF underwater manipulator (MuJoCo) with wrist F/T sensor, "
                           "ultrasonic probe, hydrodynamics and a 40 cm pipe", v,
                           default_step=0.001)

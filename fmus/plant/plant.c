@@ -40,6 +40,7 @@
 #include "realism/friction.h"
 #include "realism/ft_sensor.h"
 #include "realism/joint_sensing.h"
+#include "realism/link_mass.h"
 #include "realism/servo_drive.h"
 #include "realism/ultrasound.h"
 
@@ -131,6 +132,7 @@ typedef struct {
     double pipe_radius, pipe_half_length;
     double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
     mjData *ds;             /* scratch: kinematics of the sensed joints */
+    LinkMass links;         /* the links' nominal masses (link_mass_scale) */
 } Plant;
 
 typedef struct { PlantState s; mjData *d; } Snapshot;
@@ -648,6 +650,9 @@ static int apply_parameters(Plant *p) {
     for (int i = 0; i < 6; i++) if (!check_nonneg(p, VR_FT_NOISE_STD + i)) return 0;
     int mat = p->s.iv[VI_PIPE_MATERIAL];
     if (mat < 1 || mat > N_MATERIAL) { LOGE("pipe_material = %d must be 1..%d", mat, N_MATERIAL); return 0; }
+    for (int i = 0; i < LINK_MASS_N; i++)
+        if (!(R[VR_LINK_MASS_SCALE + i] > 0.0)) { LOGE("%s = %g must be > 0", REAL_NAMES[VR_LINK_MASS_SCALE + i], R[VR_LINK_MASS_SCALE + i]); return 0; }
+    link_mass_apply(&p->links, m, R + VR_LINK_MASS_SCALE);
     p->dt = dt;
     m->opt.timestep = dt;
     m->opt.density = 0.0;     /* no MuJoCo fluid model: the plant computes the water loads */
@@ -1031,6 +1036,7 @@ static int plant_load(Plant *p, const char *resources) {
         p->damping0[i] = m->dof_damping[i];
         p->frictionloss0[i] = m->dof_frictionloss[i];
     }
+    if (!link_mass_load(&p->links, m)) { LOGE("manipulator.xml lacks a body link1..link6"); return 0; }
     p->ds = mj_makeData(m);
     return p->ds != NULL;
 }
