@@ -717,6 +717,9 @@ def make_parser() -> argparse.ArgumentParser:
     vw.set_defaults(func=_cmd_replay)
 
     # hil: the bench (cosim/apps/hil) and the hardware-in-the-loop tools of hardware/
+    from .identify.command import add_parser as add_identify_parser
+
+    add_identify_parser(sub)
     hil = sub.add_parser("hil", help="hardware in the loop: bench run, DCP slave emulator, "
                          "fault relay")
     hil_sub = hil.add_subparsers(dest="hil_command", required=True)

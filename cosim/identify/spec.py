@@ -65,6 +65,7 @@ class IdentifySpec:
     seed: int = 0
     skip: float = 0.0
     workers: int | None = None
+    component: str | None = None   # the scenario's component (its --set prefix), if any
     where: dict[str, str] = field(default_factory=dict)
 
 
@@ -87,7 +88,9 @@ def _number(doc, key, what, positive=False):
 def _paths(doc, key: str, base: Path) -> list[Path]:
     from ..scenario.yamlpos import PosList
 
-    v = doc.get(key, [])
+    if key not in doc:
+        return []
+    v = doc[key]
     if isinstance(v, str):
         v = [v]
         positions = [doc.pos_of(key)]
@@ -224,6 +227,7 @@ def load_spec(path) -> IdentifySpec:
         spec.skip = _number(doc, "skip", "a time in s")
     if "workers" in doc:
         spec.workers = int(_number(doc, "workers", "a number of workers", positive=True))
+    spec.component = doc.get("component") if "scenario" in doc else None
     spec.where = {k: str(doc.pos_of(k)) for k in doc}
     spec.where.update({f"fit.{k}": str(fit_doc.pos_of(k)) for k in fit_doc})
     spec.where.update({f"inputs.{k}": str(inputs.pos_of(k)) for k in inputs})

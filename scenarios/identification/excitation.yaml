@@ -1,7 +1,7 @@
 name: identification_excitation
 description: >
   Identification motion in free space: the excitation block's joint multi-sines as position and
-  velocity references of the realistic plant's drives in position mode (CSP, no torque offset),
+  velocity references of the realistic plant's drives in velocity mode (CSV: the velocity reference, no torque offset; the loop's integral holds the motor angle to the reference's integral),
   the pipe out of reach (pipe_enabled 0). What reached the plant (the references, the current)
   and what it measured (joint and motor encoders, the drives' torques) are recorded for
   `cosim identify` (docs/identification.md). Variants: `fit` (still water) and `heldout`
@@ -14,7 +14,7 @@ components:
     parameters: {f_base: 0.2, phase_shift: 0.0, t_start: 0.5, T_ramp: 1.0, duration: 19.0}
   plant:
     fmu: plant
-    parameters: {preset: realistic, drive_mode: position, brake: false, pipe_enabled: 0,
+    parameters: {preset: realistic, drive_mode: velocity, brake: false, pipe_enabled: 0,
                  physics_dt: 0.001, n_substeps: 1, tau: 0.0}
   flow:
     fmu: flow

@@ -1,0 +1,284 @@
+"""The fit: an optional global start (Optuna's CMA-ES over the box of the continuous
+parameters), then a bounded least squares (SciPy's trust-region reflective) of the weighted
+residuals; discrete parameters (a grid, e.g. a delay in whole physics steps) are profiled: the continuous
+ones are fitted at every point of their grid (from the same start), and the best point is the
+optimum; a coordinate search (the grid with the continuous parameters held) falls into the
+delay-friction valley's wrong end, both lag the motion. Replays run in parallel on the studies' Dask executor (the Jacobian's
+columns, the CMA-ES trials, a profile's grid) or in this process (one worker).
+
+At the optimum, the covariance of the continuous parameters is s^2 (J^T J)^-1 (J: the
+Jacobian of the weighted residuals; s^2 the residuals' mean square per degree of freedom, at
+least 1: the given noise is a floor, a fit worse than the noise widens the intervals), the
+95 % interval theta +- 1.96 sqrt(cov_ii), and the correlation cov_ij / sqrt(cov_ii cov_jj). A
+discrete parameter's interval is the part of its grid whose profile cost lies within the
+chi-square's 95 % quantile of one degree of freedom (3.84 s^2) of the best.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .problem import Problem, residuals_of
+
+#: |correlation| above which two parameters are reported as not told apart by the data
+CORRELATION_WARNING = 0.95
+#: condition number of J^T J (scaled to unit diagonal) above which the fit is near-singular
+CONDITION_WARNING = 1e8
+#: relative step of the forward-difference Jacobian (of each parameter's range): large enough
+#: to step over an encoder's quantum and a friction's stick, small against the bounds
+FD_STEP = 1e-3
+Z95 = 1.959963984540054
+CHI2_95_1DOF = 3.841458820694124
+
+
+class Evaluator:
+    """Residual vectors of many thetas: here, or on Dask workers (one replay per task)."""
+
+    def __init__(self, problem: Problem, executor=None):
+        self.problem, self.executor, self.calls = problem, executor, 0
+
+    def map(self, thetas: list[np.ndarray]) -> list[np.ndarray]:
+        self.calls += len(thetas)
+        if self.executor is None or len(thetas) == 1:
+            return [self.problem.residuals(t) for t in thetas]
+        spec = str(self.problem.spec.file.resolve())
+        futures = [self.executor.client.submit(residuals_of, spec, [float(x) for x in t],
+                                               pure=False) for t in thetas]
+        return self.executor.client.gather(futures)
+
+
+@dataclass
+class FitResult:
+    labels: list[str]
+    theta: np.ndarray
+    low95: np.ndarray
+    high95: np.ndarray
+    std: np.ndarray                 # nan for a discrete parameter
+    correlation: np.ndarray         # continuous parameters (nan rows/cols for discrete ones)
+    cost: float                     # sum of squared weighted residuals at the optimum
+    cost_start: float
+    n_residuals: int
+    s2: float                       # mean square per degree of freedom (>= 1 in the intervals)
+    condition: float
+    warnings: list[str] = field(default_factory=list)
+    profiles: dict[str, tuple[list[float], list[float]]] = field(default_factory=dict)
+    global_start: dict | None = None
+    evaluations: int = 0
+    wall_time_s: float = 0.0
+
+
+def _cost(r: np.ndarray) -> float:
+    return float(np.dot(r, r))
+
+
+def global_start(problem: Problem, ev: Evaluator, x0: np.ndarray, trials: int,
+                 seed: int) -> tuple[np.ndarray, dict]:
+    """CMA-ES (Optuna) over the box of every parameter (a discrete one by its grid index);
+    trials in batches of the executor's size. Returns the best theta and a summary."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    params = problem.params
+    start = {}
+    for i, p in enumerate(params):
+        start[p.label] = int(round((x0[i] - p.low) / p.grid)) if p.grid else float(x0[i])
+    sampler = optuna.samplers.CmaEsSampler(x0=start, seed=seed, sigma0=0.25,
+                                           warn_independent_sampling=False)
+    study = optuna.create_study(sampler=sampler)
+    batch = max(1, ev.executor.n_workers if ev.executor is not None else 1)
+    done, best = 0, (math.inf, x0)
+    while done < trials:
+        n = min(batch, trials - done)
+        asked = [study.ask() for _ in range(n)]
+        thetas = []
+        for tr in asked:
+            x = x0.copy()
+            for i, p in enumerate(params):
+                if p.grid:
+                    k = tr.suggest_int(p.label, 0, len(problem.grid_values(i)) - 1)
+                    x[i] = problem.grid_values(i)[k]
+                else:
+                    x[i] = tr.suggest_float(p.label, p.low, p.high)
+            thetas.append(x)
+        for tr, x, r in zip(asked, thetas, ev.map(thetas)):
+            c = _cost(r)
+            study.tell(tr, c)
+            if c < best[0]:
+                best = (c, x)
+        done += n
+    return best[1], {"trials": trials, "seed": seed, "best_cost": best[0],
+                     "best": {p.label: float(best[1][i]) for i, p in enumerate(params)}}
+
+
+def _jacobian(ev: Evaluator, x: np.ndarray, r0: np.ndarray, cont: list[int],
+              problem: Problem) -> np.ndarray:
+    pts, steps = [], []
+    for i in cont:
+        p = problem.params[i]
+        h = FD_STEP * (p.high - p.low)
+        if x[i] + h > p.high:
+            h = -h
+        xi = x.copy()
+        xi[i] += h
+        pts.append(xi)
+        steps.append(h)
+    cols = ev.map(pts)
+    return np.stack([(c - r0) / h for c, h in zip(cols, steps)], axis=1)
+
+
+#: least-squares iterations at each point of a discrete parameter's grid (enough to find the
+#: valley's floor there; the best point is then polished to POLISH_NFEV)
+PROFILE_NFEV = 4
+POLISH_NFEV = 10
+
+
+def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
+                     max_nfev: int = POLISH_NFEV):
+    """The continuous parameters fitted from x (the discrete ones held): (theta, residuals)."""
+    from scipy.optimize import least_squares
+
+    cont = [i for i, p in enumerate(problem.params) if not p.grid]
+    if not cont:
+        return x, ev.map([x])[0]
+    cache: dict[bytes, np.ndarray] = {}
+
+    def full(z):
+        y = x.copy()
+        y[cont] = z
+        return y
+
+    def fun(z):
+        key = np.asarray(z, float).tobytes()
+        if key not in cache:
+            cache[key] = ev.map([full(z)])[0]
+        return cache[key]
+
+    def jac(z):
+        return _jacobian(ev, full(z), fun(z), cont, problem)
+
+    lo = np.array([problem.params[i].low for i in cont])
+    hi = np.array([problem.params[i].high for i in cont])
+    res = least_squares(fun, x[cont], jac=jac, bounds=(lo, hi), method="trf",
+                        x_scale=hi - lo, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                        max_nfev=max_nfev)
+    return full(res.x), res.fun
+
+
+def fit_at_task(spec_file: str, theta: list[float]) -> tuple[list[float], float]:
+    """Module-level, picklable: the least squares from theta on a Dask worker."""
+    from .problem import cached_problem
+
+    problem = cached_problem(spec_file)
+    x, r = least_squares_at(problem, Evaluator(problem), np.asarray(theta, float), PROFILE_NFEV)
+    return [float(v) for v in x], _cost(r)
+
+
+def _grid_points(problem: Problem, x: np.ndarray, disc: list[int]) -> list[np.ndarray]:
+    import itertools
+
+    pts = []
+    for combo in itertools.product(*[problem.grid_values(i) for i in disc]):
+        y = x.copy()
+        y[disc] = combo
+        pts.append(y)
+    return pts
+
+
+def fit(problem: Problem, executor=None, log=print) -> FitResult:
+    """The identification of problem's logs (see the module docstring for the method)."""
+    t0 = time.perf_counter()
+    ev = Evaluator(problem, executor)
+    params = problem.params
+    cont = [i for i, p in enumerate(params) if not p.grid]
+    disc = [i for i, p in enumerate(params) if p.grid]
+    x = problem.start()
+    r = ev.map([x])[0]
+    cost_start = _cost(r)
+    log(f"identify: start cost {cost_start:.6g} ({r.size} residuals)")
+    gs = None
+    if problem.spec.trials:
+        x, gs = global_start(problem, ev, x, problem.spec.trials, problem.spec.seed)
+        log(f"identify: CMA-ES global start, {gs['trials']} trials: cost {gs['best_cost']:.6g} "
+            "at " + ", ".join(f"{k} = {v:.6g}" for k, v in gs["best"].items()))
+    profiles: dict[str, tuple] = {}
+    if disc:
+        # the discrete parameters' profile: the continuous ones fitted at every grid point
+        pts = _grid_points(problem, x, disc)
+        if executor is not None and len(pts) > 1:
+            spec = str(problem.spec.file.resolve())
+            futs = [executor.client.submit(fit_at_task, spec, [float(v) for v in p], pure=False)
+                    for p in pts]
+            found = executor.client.gather(futs)
+            ev.calls += len(pts) * PROFILE_NFEV * (1 + len(cont))  # at most, on the workers
+        else:
+            found = [fit_at_task_local(problem, ev, p) for p in pts]
+        costs = np.array([c for _, c in found])
+        k = int(np.argmin(costs))
+        x = np.asarray(found[k][0])
+        for i in disc:
+            profiles[params[i].label] = (np.array([p[i] for p in pts]), costs)
+        log("identify: profile of " + ", ".join(params[i].label for i in disc) + ": " +
+            ", ".join(f"{p[disc[0]]:.6g}: {c:.6g}" for p, c in zip(pts, costs)))
+    x, _ = least_squares_at(problem, ev, x)
+    r = ev.map([x])[0]
+    jac = _jacobian(ev, x, r, cont, problem) if cont else None
+    log(f"identify: optimum cost {_cost(r):.6g} at " +
+        ", ".join(f"{p.label} = {x[i]:.6g}" for i, p in enumerate(params)))
+    result = _statistics(problem, x, r, jac, cont, disc, profiles)
+    result.cost_start, result.global_start = cost_start, gs
+    result.evaluations, result.wall_time_s = ev.calls, time.perf_counter() - t0
+    return result
+
+
+def fit_at_task_local(problem: Problem, ev: Evaluator, x: np.ndarray):
+    y, r = least_squares_at(problem, ev, x, PROFILE_NFEV)
+    return y, _cost(r)
+
+
+def _statistics(problem: Problem, x, r, jac, cont, disc, profiles) -> FitResult:
+    params = problem.params
+    n = len(params)
+    m = r.size
+    cost = _cost(r)
+    s2 = cost / max(m - len(cont), 1)
+    scale = max(s2, 1.0)
+    std = np.full(n, np.nan)
+    corr = np.full((n, n), np.nan)
+    lo, hi = x.copy(), x.copy()
+    warnings = []
+    cond = float("nan")
+    if cont:
+        jtj = jac.T @ jac
+        d = np.sqrt(np.maximum(np.diag(jtj), 1e-300))
+        normed = jtj / np.outer(d, d)
+        cond = float(np.linalg.cond(normed))
+        if not np.isfinite(cond) or cond > CONDITION_WARNING:
+            warnings.append(f"J^T J is near-singular (condition {cond:.3g}): the data cannot "
+                            "determine every parameter; the intervals are not reliable")
+        cov = np.linalg.pinv(normed) / np.outer(d, d) * scale
+        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        c = cov / np.outer(np.where(sd > 0, sd, 1), np.where(sd > 0, sd, 1))
+        for a, i in enumerate(cont):
+            std[i] = sd[a]
+            lo[i], hi[i] = x[i] - Z95 * sd[a], x[i] + Z95 * sd[a]
+            for b, j in enumerate(cont):
+                corr[i, j] = c[a, b]
+        for a, i in enumerate(cont):
+            for b, j in enumerate(cont):
+                if b > a and abs(c[a, b]) > CORRELATION_WARNING:
+                    warnings.append(f"{params[i].label} and {params[j].label} are correlated "
+                                    f"{c[a, b]:+.3f}: the data hardly tell them apart")
+            p = params[i]
+            if min(x[i] - p.low, p.high - x[i]) < 1e-6 * (p.high - p.low):
+                warnings.append(f"{p.label} = {x[i]:.6g} is at a bound [{p.low:g}, {p.high:g}]")
+    for i in disc:
+        grid, costs = profiles[params[i].label]
+        inside = grid[costs <= costs.min() + CHI2_95_1DOF * scale]
+        lo[i], hi[i] = float(inside.min()), float(inside.max())
+    return FitResult([p.label for p in params], x, lo, hi, std, corr, cost, cost, m, s2, cond,
+                     warnings, {k: (list(map(float, g)), list(map(float, c)))
+                                for k, (g, c) in profiles.items()})
