@@ -6,9 +6,12 @@ optimum; a coordinate search (the grid with the continuous parameters held) fall
 delay-friction valley's wrong end, both lag the motion. Replays run in parallel on the studies' Dask executor (the Jacobian's
 columns, the CMA-ES trials, a profile's grid) or in this process (one worker).
 
-At the optimum, the covariance of the continuous parameters is s^2 (J^T J)^-1 (J: the
+At the optimum, the covariance of the continuous parameters is tau s^2 (J^T J)^-1 (J: the
 Jacobian of the weighted residuals; s^2 the residuals' mean square per degree of freedom, at
-least 1: the given noise is a floor, a fit worse than the noise widens the intervals), the
+least 1: the given noise is a floor, a fit worse than the noise widens the intervals; tau the
+residuals' integrated autocorrelation time in samples: what the replay does not explain is
+correlated in time, not white, and counting every sample as independent would make the
+intervals too narrow by sqrt(tau)), the
 95 % interval theta +- 1.96 sqrt(cov_ii), and the correlation cov_ij / sqrt(cov_ii cov_jj). A
 discrete parameter's interval is the part of its grid whose profile cost lies within the
 chi-square's 95 % quantile of one degree of freedom (3.84 s^2) of the best.
@@ -16,7 +19,6 @@ chi-square's 95 % quantile of one degree of freedom (3.84 s^2) of the best.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -28,9 +30,12 @@ from .problem import Problem, residuals_of
 CORRELATION_WARNING = 0.95
 #: condition number of J^T J (scaled to unit diagonal) above which the fit is near-singular
 CONDITION_WARNING = 1e8
-#: relative step of the forward-difference Jacobian (of each parameter's range): large enough
-#: to step over an encoder's quantum and a friction's stick, small against the bounds
-FD_STEP = 1e-3
+#: step of the forward-difference Jacobian, of each parameter's range: a secant over a few per
+#: cent, not a tangent. The replayed residuals are not smooth at small scale (encoder quanta,
+#: the friction's stick, the gear's stiffness segments and hysteresis): with a tangent step
+#: (1e-3) the Gauss-Newton steps from 1.28 x the gear stiffness crawled by 0.02 per iteration
+#: towards 0.7; with this one they reach it in three (docs/identification.md)
+FD_STEP = 3e-2
 Z95 = 1.959963984540054
 CHI2_95_1DOF = 3.841458820694124
 
@@ -64,6 +69,7 @@ class FitResult:
     n_residuals: int
     s2: float                       # mean square per degree of freedom (>= 1 in the intervals)
     condition: float
+    tau: float                      # residuals' autocorrelation time, samples
     warnings: list[str] = field(default_factory=list)
     profiles: dict[str, tuple[list[float], list[float]]] = field(default_factory=dict)
     global_start: dict | None = None
@@ -78,19 +84,18 @@ def _cost(r: np.ndarray) -> float:
 def global_start(problem: Problem, ev: Evaluator, x0: np.ndarray, trials: int,
                  seed: int) -> tuple[np.ndarray, dict]:
     """CMA-ES (Optuna) over the box of every parameter (a discrete one by its grid index);
-    trials in batches of the executor's size. Returns the best theta and a summary."""
+    trials in batches of the executor's size. Returns the best theta (x0 if no trial beats
+    it) and a summary."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     params = problem.params
-    start = {}
-    for i, p in enumerate(params):
-        start[p.label] = int(round((x0[i] - p.low) / p.grid)) if p.grid else float(x0[i])
-    sampler = optuna.samplers.CmaEsSampler(x0=start, seed=seed, sigma0=0.25,
-                                           warn_independent_sampling=False)
+    # from the box's centre with Optuna's default step: a global start should not depend on
+    # the nominal values
+    sampler = optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
     study = optuna.create_study(sampler=sampler)
-    batch = max(1, ev.executor.n_workers if ev.executor is not None else 1)
-    done, best = 0, (math.inf, x0)
+    batch = max(1, ev.executor.n_workers() if ev.executor is not None else 1)
+    done, best = 0, (_cost(ev.map([x0])[0]), x0)
     while done < trials:
         n = min(batch, trials - done)
         asked = [study.ask() for _ in range(n)]
@@ -163,7 +168,7 @@ def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
     lo = np.array([problem.params[i].low for i in cont])
     hi = np.array([problem.params[i].high for i in cont])
     res = least_squares(fun, x[cont], jac=jac, bounds=(lo, hi), method="trf",
-                        x_scale=hi - lo, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                        x_scale=hi - lo, xtol=1e-6, ftol=1e-6, gtol=1e-10,
                         max_nfev=max_nfev)
     return full(res.x), res.fun
 
@@ -239,13 +244,38 @@ def fit_at_task_local(problem: Problem, ev: Evaluator, x: np.ndarray):
     return y, _cost(r)
 
 
+def autocorrelation_time(r: np.ndarray, n_signals: int, max_lag: int = 5000) -> float:
+    """The residuals' integrated autocorrelation time in samples, tau = 1 + 2 sum rho_k (each
+    signal's series, weighted by its share of the cost; the sum stops at the first negative
+    rho_k): n residuals that are correlated over tau samples carry the information of n / tau
+    independent ones. 1 for white residuals."""
+    series = r.reshape(-1, n_signals)
+    total, weight = 0.0, 0.0
+    for j in range(n_signals):
+        y = series[:, j] - series[:, j].mean()
+        e = float(np.dot(y, y))
+        if e == 0.0:
+            continue
+        n = y.size
+        f = np.fft.rfft(y, 2 * n)
+        acf = np.fft.irfft(f * np.conj(f))[:min(n, max_lag)] / e
+        neg = np.nonzero(acf < 0)[0]
+        k = int(neg[0]) if neg.size else acf.size
+        total += e * (1.0 + 2.0 * float(np.sum(acf[1:k])))
+        weight += e
+    return max(total / weight, 1.0) if weight else 1.0
+
+
 def _statistics(problem: Problem, x, r, jac, cont, disc, profiles) -> FitResult:
     params = problem.params
     n = len(params)
     m = r.size
     cost = _cost(r)
     s2 = cost / max(m - len(cont), 1)
-    scale = max(s2, 1.0)
+    # logs are fitted one after the other, each samples x signals: the time series of a signal
+    # is every n_signals-th residual of its log (their concatenation: a few joins, no matter)
+    tau = autocorrelation_time(r, problem.sigma.size)
+    scale = max(s2, 1.0) * tau
     std = np.full(n, np.nan)
     corr = np.full((n, n), np.nan)
     lo, hi = x.copy(), x.copy()
@@ -280,5 +310,5 @@ def _statistics(problem: Problem, x, r, jac, cont, disc, profiles) -> FitResult:
         inside = grid[costs <= costs.min() + CHI2_95_1DOF * scale]
         lo[i], hi[i] = float(inside.min()), float(inside.max())
     return FitResult([p.label for p in params], x, lo, hi, std, corr, cost, cost, m, s2, cond,
-                     warnings, {k: (list(map(float, g)), list(map(float, c)))
+                     tau, warnings, {k: (list(map(float, g)), list(map(float, c)))
                                 for k, (g, c) in profiles.items()})

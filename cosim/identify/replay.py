@@ -76,10 +76,6 @@ class FmuModel:
         return float(start) if start is not None else 0.0
 
 
-def _ptr(a: np.ndarray, ctype):
-    return a.ctypes.data_as(ctypes.POINTER(ctype))
-
-
 class Replay:
     """One log replayed: ``run(values)`` -> the measured outputs' predictions (samples x n)."""
 
@@ -132,22 +128,29 @@ class Replay:
             fmu.enterInitializationMode()
             for name, value in self.constants:
                 _set(fmu, var[name], value)
-            su, nu = fmu.fmi2SetReal, self.u_vr.size
-            vr_u, vr_y = _ptr(self.u_vr, ctypes.c_uint), _ptr(self.y_vr, ctypes.c_uint)
+            # the library's own functions, not fmpy's checked wrappers: this loop is the fit's
+            # whole cost, and the status is checked here
+            lib = fmu.dll
+            su, gr, ds = lib.fmi2SetReal, lib.fmi2GetReal, lib.fmi2DoStep
+            su.restype = gr.restype = ds.restype = ctypes.c_int
+            ds.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+            su.argtypes = gr.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                                         ctypes.c_void_p]
+            nu, ny = self.u_vr.size, self.y_vr.size
             c = fmu.component
-            if nu:
-                su(c, vr_u, nu, _ptr(self.u[0], ctypes.c_double))
-            fmu.exitInitializationMode()
-            gr, ds, ny = fmu.fmi2GetReal, fmu.fmi2DoStep, self.y_vr.size
-            gr(c, vr_y, ny, _ptr(y[0], ctypes.c_double))
+            vr_u, vr_y = self.u_vr.ctypes.data, self.y_vr.ctypes.data
             u_base, y_base, row_u, row_y = self.u.ctypes.data, y.ctypes.data, nu * 8, ny * 8
-            P = ctypes.POINTER(ctypes.c_double)
+            if nu and su(c, vr_u, nu, u_base) > 1:
+                raise ReplayError("the FMU refused the first inputs")
+            fmu.exitInitializationMode()
+            if gr(c, vr_y, ny, y_base) > 1:
+                raise ReplayError("the FMU refused to give its outputs")
             for k in range(n - 1):
                 if nu:
-                    su(c, vr_u, nu, ctypes.cast(u_base + k * row_u, P))
+                    su(c, vr_u, nu, u_base + k * row_u)
                 if ds(c, t0 + k * h, h, 1) > 1:
                     raise ReplayError(f"the FMU failed at t = {t0 + k * h:.6g} s")
-                gr(c, vr_y, ny, ctypes.cast(y_base + (k + 1) * row_y, P))
+                gr(c, vr_y, ny, y_base + (k + 1) * row_y)
             fmu.terminate()
         except ReplayError:
             raise

@@ -33,7 +33,7 @@ def result_dict(problem: Problem, res: FitResult, checks: list[dict], component:
             "sets": [f"{component}.{k}={v!r}" for k, v in values.items()] if component else [],
             "correlation": {"labels": res.labels, "matrix": corr},
             "warnings": res.warnings, "cost": res.cost, "cost_start": res.cost_start,
-            "residuals": res.n_residuals, "s2": res.s2, "condition": _num(res.condition),
+            "residuals": res.n_residuals, "s2": res.s2, "tau_samples": res.tau, "condition": _num(res.condition),
             "profiles": res.profiles, "global_start": res.global_start,
             "evaluations": res.evaluations, "wall_time_s": res.wall_time_s,
             "noise": {s.output: {"std": [float(v) for v in s.noise], "estimated": s.estimated}
@@ -117,7 +117,9 @@ def write_report(out: Path, problem: Problem, res: FitResult,
     lines += ["", "![parameters](parameters.png)", "",
               f"Cost (sum of squared residuals in noise units): {res.cost_start:.4g} at the "
               f"start, {res.cost:.4g} at the optimum; s^2 = {res.s2:.4g} per degree of "
-              f"freedom; condition of the scaled J^T J: {res.condition:.3g}.", ""]
+              f"freedom; the residuals' autocorrelation time {res.tau:.4g} samples (the "
+              f"intervals are widened by its square root); condition of the scaled J^T J: "
+              f"{res.condition:.3g}.", ""]
     cont = [i for i, p in enumerate(problem.params) if not p.grid]
     if len(cont) > 1:
         lines += ["Correlations:", "", "| | " + " | ".join(problem.params[i].label

@@ -29,6 +29,7 @@
 #include "fmi2_common.h"
 #include "fmu_rng.h"
 #include "fmu_uri.h"
+#include "fmu_md_starts.h"
 #include <mujoco/mujoco.h>
 #include <setjmp.h>
 #include <stdint.h>
@@ -133,6 +134,7 @@ typedef struct {
     double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
     mjData *ds;             /* scratch: kinematics of the sensed joints */
     LinkMass links;         /* the links' nominal masses (link_mass_scale) */
+    char *resdir;           /* resources/ as a path: the modelDescription's start values */
 } Plant;
 
 typedef struct { PlantState s; mjData *d; } Snapshot;
@@ -965,6 +967,8 @@ static void plant_defaults(Plant *p) {
     for (int i = 0; i < N_REAL; i++) R[i] = REAL_START[i];
     for (int i = 0; i < N_INT; i++) p->s.iv[i] = INT_START[i];
     for (int i = 0; i < N_BOOL; i++) p->s.b[i] = BOOL_START[i];
+    FmuStartTables t = {R, N_REAL, REAL_KIND, p->s.iv, N_INT, INT_MIN_V, INT_MAX_V, p->s.b, N_BOOL, BOOL_KIND};
+    fmu_apply_md_starts(p->resdir, &t);
     p->s.phase = FMU_INSTANTIATED;
 }
 
@@ -1051,6 +1055,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     Plant *p = (Plant *)calloc(1, sizeof(Plant));
     if (!p) return NULL;
     fmu_logger_init(&p->log, cb, instanceName, loggingOn);
+    p->resdir = fmu_uri_to_path(resources);
     plant_defaults(p);
     jmp_buf jb, *prev_jmp = g_jmp;
     void (*prev_handler)(const char *) = mju_user_error;
@@ -1066,6 +1071,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         if (p->d) mj_deleteData(p->d);
         if (p->m) mj_deleteModel(p->m);
         free(p->log.name);
+        free(p->resdir);
         free(p);
         return NULL;
     }
@@ -1080,6 +1086,7 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     mj_deleteData(p->d);
     mj_deleteModel(p->m);
     free(p->log.name);
+    free(p->resdir);
     free(p);
 }
 
