@@ -27,15 +27,17 @@ class Signal:
     scalars: list[str]        # its FMU scalar names
     column: str               # the log column it was measured as
     noise: np.ndarray         # std per scalar, the output's unit
-    estimated: bool           # True: noise estimated from the log (second differences)
+    estimated: bool           # True: noise estimated from the log (third differences)
 
 
 def noise_estimate(y: np.ndarray) -> np.ndarray:
-    """Per column, the std of white measurement noise from the second differences of a
-    signal that is smooth at the sampling rate: var(d2 y) = 6 sigma^2. Floor: 1e-9 of the
-    signal's size (a noiseless column would otherwise weigh without bound)."""
-    d2 = np.diff(y, n=2, axis=0)
-    sigma = np.std(d2, axis=0) / np.sqrt(6.0)
+    """Per column, the std of white measurement noise from the third differences of a signal
+    that is smooth at the sampling rate: var(d3 y) = 20 sigma^2 (the motion's own third
+    difference, its third derivative times dt^3, is 1e-6 rad for the fast excitation at 1 ms;
+    the second difference's 3e-5 rad is not small against an encoder's quantum). Floor: 1e-9
+    of the signal's size (a noiseless column would otherwise weigh without bound)."""
+    d3 = np.diff(y, n=3, axis=0)
+    sigma = np.std(d3, axis=0) / np.sqrt(20.0)
     return np.maximum(sigma, 1e-9 * np.maximum(np.max(np.abs(y), axis=0), 1e-30))
 
 

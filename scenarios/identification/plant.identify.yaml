@@ -16,7 +16,7 @@ inputs:
   turbulence_correlation_time: flow.turbulence_correlation_time
   turbulence_length_scale: flow.turbulence_length_scale
 measured:
-  # noise: estimated from each log's second differences (the encoders' quanta, the drives'
+  # noise: estimated from the logs' third differences (the encoders' quanta, the drives'
   # current ripple) when not given
   q: plant.q
   q_motor: plant.q_motor

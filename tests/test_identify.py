@@ -1,0 +1,219 @@
+"""Plant identification (cosim/identify/): the plant's link_mass_scale and its modelDescription
+start values, the copy tool, the open-loop replay (bit for bit), the fit of hidden parameters
+from a short excitation log, the report, and the identification file's errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.errors import UsageError
+from cosim.identify.logs import read_log
+from cosim.identify.problem import Problem
+from cosim.identify.replay import FmuModel, Replay
+from cosim.identify.spec import load_spec
+from cosim.identify.start_values import write_with_start_values
+from cosim.studies.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
+EXCITATION = ROOT / "scenarios" / "identification" / "excitation.yaml"
+#: the hidden plant of the short test (the full campaign: bench/bench_identify.py)
+TRUTH = {"mass": 1.2, "motor_friction": 2.0, "command_delay": 0.003}
+INPUTS = """inputs:
+  q_ref: exc.q_ref
+  qd_ref: exc.qd_ref
+  v_current_B: flow.v_current_B
+  v_turbulence_B: flow.v_turbulence_B
+  turbulence_std: flow.turbulence_std
+  turbulence_correlation_time: flow.turbulence_correlation_time
+  turbulence_length_scale: flow.turbulence_length_scale
+"""
+
+
+def _scaled(fmu: Path, factors: dict[str, float]) -> dict[str, float]:
+    from fmpy import read_model_description
+
+    out = {}
+    for v in read_model_description(str(fmu)).modelVariables:
+        f = factors.get(v.name.split("[")[0])
+        if f is not None:
+            out[v.name] = float(v.start) * f
+    return out
+
+
+def _hidden_sets(fmu: Path) -> list[str]:
+    values = _scaled(fmu, {"link_mass_scale": TRUTH["mass"],
+                           "motor_friction_coulomb": TRUTH["motor_friction"],
+                           "motor_friction_viscous": TRUTH["motor_friction"]})
+    values["command_delay"] = TRUTH["command_delay"]
+    return [f"--set=plant.{k}={v!r}" for k, v in values.items()]
+
+
+@pytest.fixture(scope="module")
+def logs(built_fmus, tmp_path_factory) -> dict[str, Path]:
+    """3 s of the excitation (its fast part: f_base 1 Hz) on the nominal and on the hidden
+    plant, as cosim run writes them."""
+    out = tmp_path_factory.mktemp("identify")
+    plant = built_fmus["plant"]
+    common = ["run", str(EXCITATION), "--variant", "fit", "--set=scenario.stop_time=3.0",
+              "--set=exc.f_base=1.0", "--set=exc.duration=2.8", "--set=exc.T_ramp=0.3",
+              "--set=exc.t_start=0.1"]
+    assert main(common + ["--out", str(out / "nominal")]) == 0
+    assert main(common + ["--out", str(out / "hidden")] + _hidden_sets(plant)) == 0
+    return {"nominal": out / "nominal" / "fit" / "recording.npz",
+            "hidden": out / "hidden" / "fit" / "recording.npz", "dir": out}
+
+
+def _spec(tmp: Path, log: Path, fit: str, extra: str = "") -> Path:
+    path = tmp / "plant.identify.yaml"
+    path.write_text(f"scenario: {EXCITATION}\ncomponent: plant\nvariant: fit\n{INPUTS}"
+                    "measured:\n  q: plant.q\n  q_motor: plant.q_motor\n"
+                    "  tau_motor: plant.tau_motor\n"
+                    f"fit:\n{fit}logs: [{log}]\nskip: 0.1\n{extra}")
+    return path
+
+
+FIT = ("  mass: {scale: [link_mass_scale], bounds: [0.5, 2.0]}\n"
+       "  motor_friction: {scale: [motor_friction_coulomb, motor_friction_viscous], "
+       "bounds: [0.2, 5.0]}\n"
+       "  command_delay: {variable: command_delay, bounds: [0.002, 0.004], grid: 0.001}\n")
+
+
+def test_link_mass_scale_changes_the_hold_torque(built_fmus, tmp_path):
+    """1.2 x every link's mass: the drives' torque that holds the home pose in air grows by
+    the links' share of the load (the probe is not scaled)."""
+    from fmpy import simulate_fmu
+
+    plant = str(built_fmus["plant"])
+    base = {"water_density": 0.0, "pipe_enabled": 0, "physics_dt": 0.001, "n_substeps": 1,
+            "preset": 1}
+    hold = {}
+    for scale in (1.0, 1.2):
+        start = dict(base, **{f"link_mass_scale[{i}]": scale for i in range(1, 7)})
+        # the realistic plant's drives start holding the arm at q0 (fmus/plant/README.md)
+        r = simulate_fmu(plant, stop_time=0.001, output_interval=0.001, start_values=start,
+                         output=["tau_motor[2]"], fmi_call_logger=None)
+        hold[scale] = r["tau_motor[2]"][0]
+    assert abs(hold[1.2]) > abs(hold[1.0]) * 1.05
+    assert abs(hold[1.2]) < abs(hold[1.0]) * 1.2
+
+
+def test_a_copy_with_other_start_values_is_valid_and_behaves_as_it_says(built_fmus, tmp_path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.validation import validate_fmu
+
+    copy = write_with_start_values(built_fmus["plant"], tmp_path / "hidden.fmu",
+                                   {"link_mass_scale[2]": 1.3, "command_delay": 0.004,
+                                    "preset": 1, "realism_friction": False})
+    assert validate_fmu(str(copy)) == []
+    md = read_model_description(str(copy))
+    assert md.guid == read_model_description(str(built_fmus["plant"])).guid
+    v = {x.name: x.valueReference for x in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(copy), unzipdir=str(tmp_path / "x")),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="copy")
+    fmu.instantiate()
+    try:
+        assert fmu.getReal([v["link_mass_scale[2]"], v["command_delay"],
+                            v["link_mass_scale[1]"]]) == [1.3, 0.004, 1.0]
+        assert fmu.getInteger([v["preset"]]) == [1]
+        assert fmu.getBoolean([v["realism_friction"]]) == [False]
+    finally:
+        fmu.freeInstance()
+    with pytest.raises(UsageError, match="outside its min"):
+        write_with_start_values(built_fmus["plant"], tmp_path / "bad.fmu",
+                                {"link_mass_scale[1]": 0.01})
+    with pytest.raises(UsageError, match="not a parameter"):
+        write_with_start_values(built_fmus["plant"], tmp_path / "bad.fmu", {"q[1]": 0.0})
+
+
+def test_replay_reproduces_a_recording_bit_for_bit(logs):
+    from cosim.scenario import load_scenario, resolve
+
+    sc = load_scenario(EXCITATION, variant="fit")
+    values = dict(resolve(sc).values["plant"])
+    model = FmuModel.open(str(sc.components["plant"].fmu_path))
+    try:
+        log = read_log(logs["nominal"])
+        outputs = model.scalars("q") + model.scalars("tau_motor")
+        rp = Replay(model, log, load_spec(_spec(logs["dir"], logs["nominal"], FIT)).inputs,
+                    outputs, 0.001, {})
+        y = rp.run(values)
+    finally:
+        model.close()
+    measured = np.hstack([log.column("plant.q", 6, ""), log.column("plant.tau_motor", 6, "")])
+    assert np.array_equal(y, measured)
+    assert np.ptp(measured[:, 1]) > 0.05  # the arm moved
+
+
+def test_identify_recovers_the_hidden_parameters(logs, tmp_path):
+    spec = _spec(tmp_path, logs["hidden"], FIT, f"validate: [{logs['nominal']}]\n")
+    out = tmp_path / "out"
+    assert main(["identify", str(spec), "--out", str(out), "--workers", "1"]) == 0
+    res = json.loads((out / "identified.json").read_text())
+    p = res["parameters"]
+    for label, truth in TRUTH.items():
+        assert p[label]["value"] == pytest.approx(truth, rel=0.05), label
+        assert p[label]["low95"] <= p[label]["value"] <= p[label]["high95"]
+    assert p["command_delay"]["value"] == pytest.approx(0.003, abs=1e-12)
+    assert res["cost"] < 1e-3 * res["cost_start"]
+    corr = np.array([row[:2] for row in res["correlation"]["matrix"][:2]], dtype=float)
+    assert np.allclose(corr, corr.T) and np.allclose(np.diag(corr), 1.0)
+    assert len(res["values"]) == 6 + 12 + 1
+    assert res["sets"][0].startswith("plant.link_mass_scale[1]=")
+    # the identified plant predicts the fitted log far better than the nominal one does
+    fit_check = res["checks"][0]
+    assert fit_check["identified"]["tau_motor"]["worst"] < \
+        0.2 * fit_check["nominal"]["tau_motor"]["worst"]
+    report = (out / "report.md").read_text()
+    assert "| mass |" in report and "held out" in report
+    assert (out / "parameters.png").stat().st_size > 1000
+
+
+def test_noise_default_and_parameter_bounds_from_the_model_description(logs, tmp_path):
+    spec = _spec(tmp_path, logs["hidden"], "  mass: {scale: [link_mass_scale]}\n"
+                 "  delay: {variable: command_delay, bounds: [0.0, 0.005], grid: 0.001}\n")
+    problem = Problem(load_spec(spec))
+    try:
+        mass = problem.params[0]
+        # link_mass_scale has min 0.1 and max 10 at a nominal of 1
+        assert (mass.low, mass.high) == (0.1, 10.0)
+        q_noise = problem.signals[0].noise
+        # the output encoders' quantum is 2 pi / 2^19 = 1.2e-5 rad: its noise std is q / sqrt 12
+        assert np.all((q_noise > 1e-6) & (q_noise < 1e-5))
+        assert list(problem.grid_values(1)) == pytest.approx([0, 0.001, 0.002, 0.003, 0.004,
+                                                               0.005])
+    finally:
+        problem.close()
+
+
+@pytest.mark.parametrize("fit, expected", [
+    ("  mass: {scale: [link_mass_scale], bounds: [2.0, 1.0]}\n",
+     r":\d+:\d+: bounds must be \[LOW, HIGH\]"),
+    ("  mass: {scale: [no_such_variable], bounds: [0.5, 2.0]}\n",
+     r":\d+:\d+: the FMU has no variable 'no_such_variable'"),
+    ("  delay: {variable: command_delay}\n",
+     r":\d+:\d+: fit delay: command_delay has no min and max in the modelDescription"),
+    ("  mass: {scale: [link_mass_scale], bounds: [0.5, 2.0], step: 1}\n",
+     r":\d+:\d+: unknown key 'step' in fit 'mass'"),
+])
+def test_a_bad_identification_file_is_one_line_that_says_where(logs, tmp_path, capsys, fit,
+                                                                expected):
+    spec = _spec(tmp_path, logs["hidden"], fit)
+    assert main(["identify", str(spec), "--workers", "1", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith(f"error: {spec}:")
+    import re
+    assert re.search(expected, err[0]), err[0]
+
+
+def test_a_missing_log_column_names_the_log(logs, tmp_path):
+    spec = _spec(tmp_path, logs["hidden"], FIT)
+    spec.write_text(spec.read_text().replace("q_motor: plant.q_motor", "q_motor: plant.q_mot"))
+    with pytest.raises(InputError, match=r"has no column 'plant.q_mot\[1\]'"):
+        Problem(load_spec(spec))
