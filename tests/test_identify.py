@@ -217,3 +217,24 @@ def test_a_missing_log_column_names_the_log(logs, tmp_path):
     spec.write_text(spec.read_text().replace("q_motor: plant.q_motor", "q_motor: plant.q_mot"))
     with pytest.raises(InputError, match=r"has no column 'plant.q_mot\[1\]'"):
         Problem(load_spec(spec))
+
+
+def test_a_tuning_takes_the_identified_plant(tmp_path):
+    """plant_parameters: identified.json puts the identified plant's sets before the file's."""
+    from cosim.studies.spec import load_tune
+
+    tune = (ROOT / "scenarios" / "identification" / "point_gains_identified.tune.yaml")
+    text = tune.read_text().replace("../paper/point_inspection.yaml",
+                                    str(ROOT / "scenarios" / "paper" / "point_inspection.yaml"))
+    (tmp_path / "identified.json").write_text(json.dumps(
+        {"sets": ["plant.link_mass_scale[1]=1.2", "plant.command_delay=0.003"]}))
+    body = text.replace("../../results/identification/identified/identified.json",
+                        "identified.json")
+    (tmp_path / "t.tune.yaml").write_text(body + "sets: [plant.seed=3]\n")
+    spec = load_tune(tmp_path / "t.tune.yaml")
+    assert spec.sets == ["plant.link_mass_scale[1]=1.2", "plant.command_delay=0.003",
+                         "plant.seed=3"]
+    (tmp_path / "identified.json").write_text("{}")
+    with pytest.raises(InputError, match=r"t\.tune\.yaml:\d+:\d+: plant_parameters: "
+                                         r"identified\.json has no 'sets'"):
+        load_tune(tmp_path / "t.tune.yaml")

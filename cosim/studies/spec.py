@@ -13,7 +13,9 @@ element i of every list; the validation seeds are never seen by the tuner), ``ob
 ``aggregate`` (mean | worst), ``constraints``, ``sampler`` (tpe | cmaes), ``trials``,
 ``seed``, ``pm_limit`` (deg; the loop pre-check), ``st_amplitude``, ``missing`` (metric ->
 value when null), ``baseline`` (sets of the reference gains, validated beside the best),
-``keep_best`` (a folder, relative to the file, that also receives the best gains' files).
+``keep_best`` (a folder, relative to the file, that also receives the best gains' files),
+``plant_parameters`` (an ``identified.json`` of ``cosim identify``: its sets, the identified
+plant, go before ``sets``, so that the gains are tuned on the identified plant).
 
 Campaign (``cosim sweep --study``): ``grid`` (variable -> values), ``vary`` (variable ->
 ``uniform(a,b)`` ...), ``samples``, ``sampler`` (random | lhs), ``seed``, ``groups`` (name ->
@@ -34,7 +36,7 @@ from .runs import format_value
 TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
              "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",
              "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best",
-             "pareto"}
+             "pareto", "plant_parameters"}
 PARAM_KEYS = {"low", "high", "log", "type", "targets", "choices"}
 GROUP_KEYS = {"sets", "parameters_files"}
 CAMPAIGN_KEYS = {"scenario", "variant", "sets", "grid", "vary", "samples", "sampler", "seed",
@@ -207,6 +209,28 @@ def _number(doc, key, where, default, kind=float, positive=False):
     return v
 
 
+def _identified_sets(doc, path: Path) -> list[str]:
+    """The sets of the identified plant (``plant_parameters: identified.json``), or none."""
+    if "plant_parameters" not in doc:
+        return []
+    import json
+
+    value = doc["plant_parameters"]
+    where = _at(doc, "plant_parameters")
+    if not isinstance(value, str):
+        raise InputError(f"{where}: expected the path of an identified.json of cosim identify")
+    file = (path.parent / value).resolve()
+    try:
+        data = json.loads(file.read_text())
+    except (OSError, ValueError) as e:
+        raise InputError(f"{where}: cannot read {value} ({e})") from None
+    sets = data.get("sets") if isinstance(data, dict) else None
+    if not isinstance(sets, list) or not sets or not all(isinstance(s_, str) for s_ in sets):
+        raise InputError(f"{where}: {value} has no 'sets' (an identification of a scenario's "
+                         "component writes them)")
+    return list(sets)
+
+
 def load_tune(path) -> TuneSpec:
     path = Path(path)
     doc = _load(path, TUNE_KEYS)
@@ -261,9 +285,11 @@ def load_tune(path) -> TuneSpec:
     constraints = doc.get("constraints") or []
     if isinstance(constraints, str):
         constraints = [constraints]
+    identified = _identified_sets(doc, path)
+    origins.update({s_: _at(doc, "plant_parameters") for s_ in identified if s_ not in origins})
     return TuneSpec(
         file=path, scenario=(path.parent / doc["scenario"]).resolve(), variant=doc.get("variant"),
-        sets=_sets(doc.get("sets"), _at(doc, "sets")), params=params,
+        sets=identified + _sets(doc.get("sets"), _at(doc, "sets")), params=params,
         cases={str(k): _sets(v, f"{_key_at(cases, k)}: cases.{k}") for k, v in cases.items()},
         seeds=_replicates(doc, "seeds", _key_at(doc, "seeds")),
         validation_seeds=_replicates(doc, "validation_seeds", _key_at(doc, "validation_seeds"))

@@ -1,0 +1,215 @@
+"""The identification campaign on the HIL bench, end to end, with its targets checked.
+
+1. A copy of plant.fmu with hidden parameter changes in its modelDescription (link masses
+   +20 %, gear stiffness K1..K3 -30 %, motor-side friction x2, command delay 3 ms, another
+   noise seed): ``cosim.identify.start_values``. Only this script knows them; the identifier
+   reads the logs.
+2. ``cosim hil run scenarios/identification/hil_excitation.yaml --serve HIDDEN`` for the
+   variants ``fit`` (still water) and ``heldout`` (another motion, 0.5 m/s current with
+   turbulence): the emulator serves the hidden plant over DCP in real time.
+3. ``cosim identify`` of scenarios/identification/plant.identify.yaml with those two logs
+   (wall time measured, 2 workers).
+4. The point inspection (contact) with the scenario's gains: ``cosim hil run
+   scenarios/hil/point_inspection.yaml --serve HIDDEN`` against ``cosim run
+   scenarios/paper/point_inspection.yaml`` on the identified plant (its sets) and on the
+   nominal one: contact losses and peak force.
+5. ``--tune``: ``cosim tune scenarios/identification/point_gains_identified.tune.yaml`` (the
+   small tuning on the identified plant), then the best gains on the emulator (HIL) and in
+   simulation on the identified plant, compared as in 4.
+
+Prints each number beside its target, PASS or FAIL; writes results/identification/bench.json.
+
+Run:  python bench/bench_identify.py [--out results/identification] [--tune]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+TRUTH_FACTORS = {"link_mass_scale": 1.2, "gear_K1": 0.7, "gear_K2": 0.7, "gear_K3": 0.7,
+                 "motor_friction_coulomb": 2.0, "motor_friction_viscous": 2.0}
+TRUTH_DELAY = 0.003
+TRUTH = {"mass": 1.2, "stiffness": 0.7, "motor_friction": 2.0, "command_delay": TRUTH_DELAY}
+POINT_VARIANT = "proposed_flow0.0"
+
+
+#: a real-time HIL run on this shared machine can end in the safe hold when the host stalls
+#: the loop past the link watchdog (README, "Speed"); such a run is repeated, and counted
+HIL_ATTEMPTS = 3
+RETRIES: list[str] = []
+
+
+def cosim(*args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "cosim.cli", *args]
+    attempts = HIL_ATTEMPTS if args[0] == "hil" else 1
+    for attempt in range(attempts):
+        print("$", " ".join(cmd[2:]), flush=True)
+        done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        if done.returncode == 0:
+            return done
+        if "watchdog" in done.stderr and attempt + 1 < attempts:
+            RETRIES.append(f"{' '.join(args[:4])}: {done.stderr.strip().splitlines()[-1]}")
+            print("  the link's watchdog ended the run (host stall): again", flush=True)
+            continue
+        break
+    sys.exit(f"failed ({done.returncode}): {' '.join(args)}\n{done.stdout}\n{done.stderr}")
+
+
+def hidden_fmu(out: Path) -> Path:
+    from fmpy import read_model_description
+
+    from cosim import registry
+    from cosim.identify.start_values import write_with_start_values
+
+    plant = registry.build("plant")[0]
+    values = {}
+    for v in read_model_description(str(plant)).modelVariables:
+        f = TRUTH_FACTORS.get(v.name.split("[")[0])
+        if f is not None:
+            values[v.name] = float(v.start) * f
+    values.update(command_delay=TRUTH_DELAY, seed=7)
+    return write_with_start_values(plant, out / "hidden_plant.fmu", values)
+
+
+def metrics(folder: Path) -> dict:
+    return json.loads((folder / "metrics.json").read_text())
+
+
+def point_metrics(folder: Path, variant: str = POINT_VARIANT) -> dict:
+    m = metrics(folder)
+    m = m.get(variant, m)
+    return {k: m.get(k) for k in ("contact_losses", "peak_force_true_N",
+                                  "peak_force_sensor200Hz_N", "steady_error_sensor200Hz_N")}
+
+
+def within(a, b, rel) -> bool:
+    if a is None or b is None:
+        return False
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-12)
+
+
+def verdict(ok: bool) -> str:
+    return "PASS" if ok else "FAIL"
+
+
+def compare_point(label: str, hil: dict, sim: dict, report: list) -> None:
+    losses_ok = (hil["contact_losses"] == sim["contact_losses"] or
+                 within(hil["contact_losses"], sim["contact_losses"], 0.2))
+    peak_ok = within(hil["peak_force_true_N"], sim["peak_force_true_N"], 0.2)
+    report.append((f"{label}: contact losses HIL {hil['contact_losses']} / sim "
+                   f"{sim['contact_losses']} (within 20 %)", losses_ok))
+    report.append((f"{label}: peak force HIL {hil['peak_force_true_N']:.2f} N / sim "
+                   f"{sim['peak_force_true_N']:.2f} N (within 20 %)", peak_ok))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "identification")
+    ap.add_argument("--tune", action="store_true", help="also tune on the identified plant")
+    args = ap.parse_args()
+    out = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    cosim("build")
+    hidden = hidden_fmu(out)
+    hil = out / "hil"
+    for variant in ("fit", "heldout"):
+        cosim("hil", "run", "scenarios/identification/hil_excitation.yaml", "--variant",
+              variant, "--serve", str(hidden), "--out", str(hil))
+    spec_text = (ROOT / "scenarios/identification/plant.identify.yaml").read_text()
+    spec_text = spec_text.replace("scenario: excitation.yaml",
+                                  f"scenario: {ROOT / 'scenarios/identification/excitation.yaml'}")
+    spec_lines = []
+    for line in spec_text.splitlines():
+        if line.startswith("logs:"):
+            line = f"logs: [{hil / 'fit' / 'recording.npz'}]"
+        elif line.startswith("validate:"):
+            line = f"validate: [{hil / 'heldout' / 'recording.npz'}]"
+        spec_lines.append(line)
+    spec = out / "hil.identify.yaml"
+    spec.write_text("\n".join(spec_lines) + "\n")
+    t0 = time.perf_counter()
+    cosim("identify", str(spec), "--out", str(out / "identified"), "--workers", "2")
+    wall = time.perf_counter() - t0
+    res = json.loads((out / "identified" / "identified.json").read_text())
+    report = []
+    for label, truth in TRUTH.items():
+        p = res["parameters"][label]
+        if label == "command_delay":
+            ok = abs(p["value"] - truth) <= 0.001
+            report.append((f"{label}: {1e3 * p['value']:.3g} ms [{1e3 * p['low95']:.3g}, "
+                           f"{1e3 * p['high95']:.3g}] truth {1e3 * truth:.3g} ms (within 1 ms)",
+                           ok))
+        else:
+            ok = abs(p["value"] / truth - 1) <= 0.10
+            report.append((f"{label}: {p['value']:.5g} [{p['low95']:.5g}, {p['high95']:.5g}] "
+                           f"truth {truth:.5g} ({100 * (p['value'] / truth - 1):+.2f} %, "
+                           "within 10 %)", ok))
+        inside = p["low95"] <= truth <= p["high95"]
+        report.append((f"{label}: the 95 % interval contains the truth", inside))
+    held = next(c for c in res["checks"] if c["kind"] == "held out")
+    q_id, q_nom = held["identified"]["q"]["worst"], held["nominal"]["q"]["worst"]
+    report.append((f"held-out q NRMSE identified {100 * q_id:.3f} % (<= 5 %)", q_id <= 0.05))
+    report.append((f"held-out q NRMSE nominal {100 * q_nom:.3f} % (> 20 %)", q_nom > 0.20))
+    for sig in ("q_motor", "tau_motor"):
+        report.append((f"held-out {sig} NRMSE identified "
+                       f"{100 * held['identified'][sig]['worst']:.3f} %, nominal "
+                       f"{100 * held['nominal'][sig]['worst']:.3f} % (for the record)", True))
+    report.append((f"identification of the 20 s log: {wall:.1f} s wall, {res['wall_time_s']:.1f}"
+                   f" s fit, {res['evaluations']} replays (< 120 s on 2 cores)", wall < 120))
+    # the contact task with the scenario's gains: bench (hidden plant) vs simulations
+    cosim("hil", "run", "scenarios/hil/point_inspection.yaml", "--variant", POINT_VARIANT,
+          "--serve", str(hidden), "--out", str(out / "point_hil"))
+    sets = [f"--set={s}" for s in res["sets"]]
+    cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
+          "--out", str(out / "point_identified"), *sets)
+    cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
+          "--out", str(out / "point_nominal"))
+    p_hil = point_metrics(out / "point_hil")
+    p_id = point_metrics(out / "point_identified")
+    p_nom = point_metrics(out / "point_nominal")
+    compare_point("scenario gains, identified plant", p_hil, p_id, report)
+    compare_point("scenario gains, nominal plant", p_hil, p_nom, report)
+    summary = {"identified": res["parameters"], "truth": TRUTH, "wall_time_s": wall,
+               "held_out": held, "point": {"hil": p_hil, "identified": p_id, "nominal": p_nom}}
+    if args.tune:
+        summary["tune"] = tune_loop(out, hidden, report)
+    print()
+    for text, ok in report:
+        print(f"{verdict(ok)}  {text}")
+    summary["report"] = [{"check": t, "pass": ok} for t, ok in report]
+    summary["hil_retries"] = RETRIES
+    if RETRIES:
+        print(f"({len(RETRIES)} HIL run(s) repeated after a watchdog stop)")
+    (out / "bench.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(f"written: {out / 'bench.json'}")
+    return 0
+
+
+def tune_loop(out: Path, hidden: Path, report: list) -> dict:
+    tune_file = ROOT / "scenarios/identification/point_gains_identified.tune.yaml"
+    folder = out / "tune"
+    cosim("tune", str(tune_file), "--out", str(folder), "--workers", "2", "--no-progress")
+    from cosim.studies.runs import format_value
+
+    best = json.loads((folder / "best.json").read_text())
+    sets = [f"--set={k}={format_value(v)}" for k, v in best["values"].items()]
+    cosim("hil", "run", "scenarios/hil/point_inspection.yaml", "--variant", POINT_VARIANT,
+          "--serve", str(hidden), "--out", str(out / "tuned_hil"), *sets)
+    res = json.loads((out / "identified" / "identified.json").read_text())
+    cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
+          "--out", str(out / "tuned_identified"), *sets, *[f"--set={s}" for s in res["sets"]])
+    h, s = point_metrics(out / "tuned_hil"), point_metrics(out / "tuned_identified")
+    compare_point("gains tuned on the identified plant", h, s, report)
+    return {"best": best["values"], "hil": h, "identified": s}
+
+
+if __name__ == "__main__":
+    sys.exit(main())
