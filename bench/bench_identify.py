@@ -19,7 +19,7 @@
 
 Prints each number beside its target, PASS or FAIL; writes results/identification/bench.json.
 
-Run:  python bench/bench_identify.py [--out results/identification] [--tune]
+Run:  python bench/bench_identify.py [--out results/identification] [--tune [--tune-trials N]]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-TRUTH_FACTORS = {"link_mass_scale": 1.2, "gear_K1": 0.7, "gear_K2": 0.7, "gear_K3": 0.7,
+TRUTH_FACTORS = {"arm_mass_scale": 1.2, "gear_K1": 0.7, "gear_K2": 0.7, "gear_K3": 0.7,
                  "motor_friction_coulomb": 2.0, "motor_friction_viscous": 2.0}
 TRUTH_DELAY = 0.003
 TRUTH = {"mass": 1.2, "stiffness": 0.7, "motor_friction": 2.0, "command_delay": TRUTH_DELAY}
@@ -90,10 +90,11 @@ def point_metrics(folder: Path, variant: str = POINT_VARIANT) -> dict:
                                   "peak_force_sensor200Hz_N", "steady_error_sensor200Hz_N")}
 
 
-def within(a, b, rel) -> bool:
-    if a is None or b is None:
+def within(sim, bench, rel) -> bool:
+    """|sim - bench| <= rel |bench|: the bench (the emulator) is the reference."""
+    if sim is None or bench is None:
         return False
-    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-12)
+    return abs(sim - bench) <= rel * abs(bench)
 
 
 def verdict(ok: bool) -> str:
@@ -102,18 +103,20 @@ def verdict(ok: bool) -> str:
 
 def compare_point(label: str, hil: dict, sim: dict, report: list) -> None:
     losses_ok = (hil["contact_losses"] == sim["contact_losses"] or
-                 within(hil["contact_losses"], sim["contact_losses"], 0.2))
-    peak_ok = within(hil["peak_force_true_N"], sim["peak_force_true_N"], 0.2)
-    report.append((f"{label}: contact losses HIL {hil['contact_losses']} / sim "
-                   f"{sim['contact_losses']} (within 20 %)", losses_ok))
+                 within(sim["contact_losses"], hil["contact_losses"], 0.2))
+    peak_ok = within(sim["peak_force_true_N"], hil["peak_force_true_N"], 0.2)
+    report.append((f"{label}: contact losses HIL {hil['contact_losses']:.0f} / sim "
+                   f"{sim['contact_losses']:.0f} (within 20 % of the HIL's)", losses_ok))
     report.append((f"{label}: peak force HIL {hil['peak_force_true_N']:.2f} N / sim "
-                   f"{sim['peak_force_true_N']:.2f} N (within 20 %)", peak_ok))
+                   f"{sim['peak_force_true_N']:.2f} N (within 20 % of the HIL's)", peak_ok))
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "identification")
     ap.add_argument("--tune", action="store_true", help="also tune on the identified plant")
+    ap.add_argument("--tune-trials", type=int, default=None,
+                    help="trials of that tuning (default: the tune file's)")
     args = ap.parse_args()
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -180,7 +183,7 @@ def main() -> int:
     summary = {"identified": res["parameters"], "truth": TRUTH, "wall_time_s": wall,
                "held_out": held, "point": {"hil": p_hil, "identified": p_id, "nominal": p_nom}}
     if args.tune:
-        summary["tune"] = tune_loop(out, hidden, report)
+        summary["tune"] = tune_loop(out, hidden, report, args.tune_trials)
     print()
     for text, ok in report:
         print(f"{verdict(ok)}  {text}")
@@ -193,13 +196,18 @@ def main() -> int:
     return 0
 
 
-def tune_loop(out: Path, hidden: Path, report: list) -> dict:
+def tune_loop(out: Path, hidden: Path, report: list, trials: int | None) -> dict:
     tune_file = ROOT / "scenarios/identification/point_gains_identified.tune.yaml"
     folder = out / "tune"
-    cosim("tune", str(tune_file), "--out", str(folder), "--workers", "2", "--no-progress")
+    extra = ["--trials", str(trials)] if trials else []
+    cosim("tune", str(tune_file), "--out", str(folder), "--workers", "2", "--no-progress",
+          "--force", *extra)
     from cosim.studies.runs import format_value
 
     best = json.loads((folder / "best.json").read_text())
+    report.append((f"tuning on the identified plant: best trial {best['number']}, "
+                   f"{'feasible' if best['feasible'] else 'violates a constraint (none met all)'}",
+                   bool(best["feasible"])))
     sets = [f"--set={k}={format_value(v)}" for k, v in best["values"].items()]
     cosim("hil", "run", "scenarios/hil/point_inspection.yaml", "--variant", POINT_VARIANT,
           "--serve", str(hidden), "--out", str(out / "tuned_hil"), *sets)

@@ -78,6 +78,7 @@ EXERCISES: dict[str, Exercise] = {
                       steps=300, h=0.01),
     "admittance": Exercise(inputs=_contact_wrench),
     "task": Exercise(h=0.05),  # 10 s: approach, contact, hold and path
+    "excitation": Exercise(params={"t_start": 0.0}),  # the motion from t = 0, not at rest
 }
 #: the laws an FMU selects with an Enumeration: each runs the whole contract
 LAWS = {"admittance": [{"law": "traditional"}, {"law": "variable"}],

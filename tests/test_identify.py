@@ -1,4 +1,4 @@
-"""Plant identification (cosim/identify/): the plant's link_mass_scale and its modelDescription
+"""Plant identification (cosim/identify/): the plant's arm_mass_scale and its modelDescription
 start values, the copy tool, the open-loop replay (bit for bit), the fit of hidden parameters
 from a short excitation log, the report, and the identification file's errors."""
 
@@ -46,7 +46,7 @@ def _scaled(fmu: Path, factors: dict[str, float]) -> dict[str, float]:
 
 
 def _hidden_sets(fmu: Path) -> list[str]:
-    values = _scaled(fmu, {"link_mass_scale": TRUTH["mass"],
+    values = _scaled(fmu, {"arm_mass_scale": TRUTH["mass"],
                            "motor_friction_coulomb": TRUTH["motor_friction"],
                            "motor_friction_viscous": TRUTH["motor_friction"]})
     values["command_delay"] = TRUTH["command_delay"]
@@ -77,13 +77,13 @@ def _spec(tmp: Path, log: Path, fit: str, extra: str = "") -> Path:
     return path
 
 
-FIT = ("  mass: {scale: [link_mass_scale], bounds: [0.5, 2.0]}\n"
+FIT = ("  mass: {scale: [arm_mass_scale], bounds: [0.5, 2.0]}\n"
        "  motor_friction: {scale: [motor_friction_coulomb, motor_friction_viscous], "
        "bounds: [0.2, 5.0]}\n"
        "  command_delay: {variable: command_delay, bounds: [0.002, 0.004], grid: 0.001}\n")
 
 
-def test_link_mass_scale_changes_the_hold_torque(built_fmus, tmp_path):
+def test_arm_mass_scale_changes_the_hold_torque(built_fmus, tmp_path):
     """1.2 x every link's mass: the drives' torque that holds the home pose in air grows by
     the links' share of the load (the probe is not scaled)."""
     from fmpy import simulate_fmu
@@ -93,7 +93,7 @@ def test_link_mass_scale_changes_the_hold_torque(built_fmus, tmp_path):
             "preset": 1}
     hold = {}
     for scale in (1.0, 1.2):
-        start = dict(base, **{f"link_mass_scale[{i}]": scale for i in range(1, 7)})
+        start = dict(base, **{f"arm_mass_scale[{i}]": scale for i in range(1, 7)})
         # the realistic plant's drives start holding the arm at q0 (fmus/plant/README.md)
         r = simulate_fmu(plant, stop_time=0.001, output_interval=0.001, start_values=start,
                          output=["tau_motor[2]"], fmi_call_logger=None)
@@ -108,7 +108,7 @@ def test_a_copy_with_other_start_values_is_valid_and_behaves_as_it_says(built_fm
     from fmpy.validation import validate_fmu
 
     copy = write_with_start_values(built_fmus["plant"], tmp_path / "hidden.fmu",
-                                   {"link_mass_scale[2]": 1.3, "command_delay": 0.004,
+                                   {"arm_mass_scale[2]": 1.3, "command_delay": 0.004,
                                     "preset": 1, "realism_friction": False})
     assert validate_fmu(str(copy)) == []
     md = read_model_description(str(copy))
@@ -118,15 +118,15 @@ def test_a_copy_with_other_start_values_is_valid_and_behaves_as_it_says(built_fm
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="copy")
     fmu.instantiate()
     try:
-        assert fmu.getReal([v["link_mass_scale[2]"], v["command_delay"],
-                            v["link_mass_scale[1]"]]) == [1.3, 0.004, 1.0]
+        assert fmu.getReal([v["arm_mass_scale[2]"], v["command_delay"],
+                            v["arm_mass_scale[1]"]]) == [1.3, 0.004, 1.0]
         assert fmu.getInteger([v["preset"]]) == [1]
         assert fmu.getBoolean([v["realism_friction"]]) == [False]
     finally:
         fmu.freeInstance()
     with pytest.raises(UsageError, match="outside its min"):
         write_with_start_values(built_fmus["plant"], tmp_path / "bad.fmu",
-                                {"link_mass_scale[1]": 0.01})
+                                {"arm_mass_scale[1]": 0.01})
     with pytest.raises(UsageError, match="not a parameter"):
         write_with_start_values(built_fmus["plant"], tmp_path / "bad.fmu", {"q[1]": 0.0})
 
@@ -164,7 +164,7 @@ def test_identify_recovers_the_hidden_parameters(logs, tmp_path):
     corr = np.array([row[:2] for row in res["correlation"]["matrix"][:2]], dtype=float)
     assert np.allclose(corr, corr.T) and np.allclose(np.diag(corr), 1.0)
     assert len(res["values"]) == 6 + 12 + 1
-    assert res["sets"][0].startswith("plant.link_mass_scale[1]=")
+    assert res["sets"][0].startswith("plant.arm_mass_scale[1]=")
     # the identified plant predicts the fitted log far better than the nominal one does
     fit_check = res["checks"][0]
     assert fit_check["identified"]["tau_motor"]["worst"] < \
@@ -175,12 +175,12 @@ def test_identify_recovers_the_hidden_parameters(logs, tmp_path):
 
 
 def test_noise_default_and_parameter_bounds_from_the_model_description(logs, tmp_path):
-    spec = _spec(tmp_path, logs["hidden"], "  mass: {scale: [link_mass_scale]}\n"
+    spec = _spec(tmp_path, logs["hidden"], "  mass: {scale: [arm_mass_scale]}\n"
                  "  delay: {variable: command_delay, bounds: [0.0, 0.005], grid: 0.001}\n")
     problem = Problem(load_spec(spec))
     try:
         mass = problem.params[0]
-        # link_mass_scale has min 0.1 and max 10 at a nominal of 1
+        # arm_mass_scale has min 0.1 and max 10 at a nominal of 1
         assert (mass.low, mass.high) == (0.1, 10.0)
         q_noise = problem.signals[0].noise
         # the output encoders' quantum is 2 pi / 2^19 = 1.2e-5 rad: its noise std is q / sqrt 12
@@ -192,13 +192,13 @@ def test_noise_default_and_parameter_bounds_from_the_model_description(logs, tmp
 
 
 @pytest.mark.parametrize("fit, expected", [
-    ("  mass: {scale: [link_mass_scale], bounds: [2.0, 1.0]}\n",
+    ("  mass: {scale: [arm_mass_scale], bounds: [2.0, 1.0]}\n",
      r":\d+:\d+: bounds must be \[LOW, HIGH\]"),
     ("  mass: {scale: [no_such_variable], bounds: [0.5, 2.0]}\n",
      r":\d+:\d+: the FMU has no variable 'no_such_variable'"),
     ("  delay: {variable: command_delay}\n",
      r":\d+:\d+: fit delay: command_delay has no min and max in the modelDescription"),
-    ("  mass: {scale: [link_mass_scale], bounds: [0.5, 2.0], step: 1}\n",
+    ("  mass: {scale: [arm_mass_scale], bounds: [0.5, 2.0], step: 1}\n",
      r":\d+:\d+: unknown key 'step' in fit 'mass'"),
 ])
 def test_a_bad_identification_file_is_one_line_that_says_where(logs, tmp_path, capsys, fit,
@@ -227,12 +227,12 @@ def test_a_tuning_takes_the_identified_plant(tmp_path):
     text = tune.read_text().replace("../paper/point_inspection.yaml",
                                     str(ROOT / "scenarios" / "paper" / "point_inspection.yaml"))
     (tmp_path / "identified.json").write_text(json.dumps(
-        {"sets": ["plant.link_mass_scale[1]=1.2", "plant.command_delay=0.003"]}))
+        {"sets": ["plant.arm_mass_scale[1]=1.2", "plant.command_delay=0.003"]}))
     body = text.replace("../../results/identification/identified/identified.json",
                         "identified.json")
     (tmp_path / "t.tune.yaml").write_text(body + "sets: [plant.seed=3]\n")
     spec = load_tune(tmp_path / "t.tune.yaml")
-    assert spec.sets == ["plant.link_mass_scale[1]=1.2", "plant.command_delay=0.003",
+    assert spec.sets == ["plant.arm_mass_scale[1]=1.2", "plant.command_delay=0.003",
                          "plant.seed=3"]
     (tmp_path / "identified.json").write_text("{}")
     with pytest.raises(InputError, match=r"t\.tune\.yaml:\d+:\d+: plant_parameters: "

@@ -78,7 +78,7 @@ def run(args) -> int:
         worst = {lab: {k: v["worst"] for k, v in c[lab].items()} for lab in ("nominal",
                                                                              "identified")}
         print(f"{c['kind']} {Path(c['log']).parent.name}: NRMSE identified " +
-              ", ".join(f"{k} {100 * v:.2f} %" for k, v in worst["identified"].items()) +
-              "; nominal " + ", ".join(f"{k} {100 * v:.2f} %" for k, v in worst["nominal"].items()))
+              ", ".join(f"{k} {100 * v:.3g} %" for k, v in worst["identified"].items()) +
+              "; nominal " + ", ".join(f"{k} {100 * v:.3g} %" for k, v in worst["nominal"].items()))
     print(f"identified in {res.wall_time_s:.1f} s ({res.evaluations} replays); report: {report}")
     return 0

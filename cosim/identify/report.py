@@ -138,7 +138,7 @@ def write_report(out: Path, problem: Problem, res: FitResult,
         for p in preds:
             cells = per_signal(problem, p)
             lines.append(f"| {title} | {p.label} | " + " | ".join(
-                f"{100 * cells[s.output]['worst']:.2f} %" for s in problem.signals) + " |")
+                f"{100 * cells[s.output]['worst']:.3g} %" for s in problem.signals) + " |")
     lines.append("")
     for n, (title, preds) in enumerate(runs):
         for k, sig in enumerate(problem.signals):

@@ -11,7 +11,7 @@ relative to the file. Every bad entry is one 'file:line:col: what' line (InputEr
     measured:          # FMU output <- log column, with the noise std in the output's unit
       q: {column: plant.q, noise: 1.2e-5}
     fit:               # label -> a scale on FMU variables, or one FMU variable's value
-      mass: {scale: [link_mass_scale], bounds: [0.5, 2.0]}
+      mass: {scale: [arm_mass_scale], bounds: [0.5, 2.0]}
       command_delay: {variable: command_delay, bounds: [0.0, 0.005], grid: 0.001}
     logs: [fit/recording.npz]          # fitted on
     validate: [heldout/recording.npz]  # predicted, never fitted on

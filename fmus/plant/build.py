@@ -121,7 +121,7 @@ def plant_interface() -> ModelInterface:
                             description="seed of the sensor-noise generator"))
     v += realism_variables()
     # last, so that the value references before it stay those of the plant without it
-    v += vector("link_mass_scale", 6, "parameter", 1.0, unit="1", min=0.1, max=10.0,
+    v += vector("arm_mass_scale", 6, "parameter", 1.0, unit="1", min=0.1, max=10.0,
                 description="factor on link k's mass and inertia of manipulator.xml (link1.."
                             "link6; the probe and sensor are not scaled), at initialisation")
     return ModelInterface("plant", "6-DoF underwater manipulator (MuJoCo) with wrist F/T sensor, "

@@ -133,7 +133,7 @@ typedef struct {
     double pipe_radius, pipe_half_length;
     double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
     mjData *ds;             /* scratch: kinematics of the sensed joints */
-    LinkMass links;         /* the links' nominal masses (link_mass_scale) */
+    LinkMass links;         /* the links' nominal masses (arm_mass_scale) */
     char *resdir;           /* resources/ as a path: the modelDescription's start values */
 } Plant;
 
@@ -653,8 +653,8 @@ static int apply_parameters(Plant *p) {
     int mat = p->s.iv[VI_PIPE_MATERIAL];
     if (mat < 1 || mat > N_MATERIAL) { LOGE("pipe_material = %d must be 1..%d", mat, N_MATERIAL); return 0; }
     for (int i = 0; i < LINK_MASS_N; i++)
-        if (!(R[VR_LINK_MASS_SCALE + i] > 0.0)) { LOGE("%s = %g must be > 0", REAL_NAMES[VR_LINK_MASS_SCALE + i], R[VR_LINK_MASS_SCALE + i]); return 0; }
-    link_mass_apply(&p->links, m, R + VR_LINK_MASS_SCALE);
+        if (!(R[VR_ARM_MASS_SCALE + i] > 0.0)) { LOGE("%s = %g must be > 0", REAL_NAMES[VR_ARM_MASS_SCALE + i], R[VR_ARM_MASS_SCALE + i]); return 0; }
+    link_mass_apply(&p->links, m, R + VR_ARM_MASS_SCALE);
     p->dt = dt;
     m->opt.timestep = dt;
     m->opt.density = 0.0;     /* no MuJoCo fluid model: the plant computes the water loads */

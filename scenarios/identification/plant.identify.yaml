@@ -22,7 +22,7 @@ measured:
   q_motor: plant.q_motor
   tau_motor: plant.tau_motor
 fit:
-  mass: {scale: [link_mass_scale], bounds: [0.5, 2.0]}
+  mass: {scale: [arm_mass_scale], bounds: [0.5, 2.0]}
   stiffness: {scale: [gear_K1, gear_K2, gear_K3], bounds: [0.3, 3.0]}
   motor_friction: {scale: [motor_friction_coulomb, motor_friction_viscous], bounds: [0.2, 5.0]}
   command_delay: {variable: command_delay, bounds: [0.0, 0.005], grid: 0.001}

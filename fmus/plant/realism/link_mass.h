@@ -1,4 +1,4 @@
-/* Link masses scaled at initialisation (parameter link_mass_scale[1..6]): link k's body mass
+/* Link masses scaled at initialisation (parameter arm_mass_scale[1..6]): link k's body mass
  * and principal inertia times one factor, so its centre of mass and inertia axes stay where the
  * MJCF puts them. A factor of exactly 1 leaves the model's numbers as they are (x * 1.0 == x).
  *
