@@ -1,20 +1,26 @@
-"""The fit: an optional global start (Optuna's CMA-ES over the box of the continuous
-parameters), then a bounded least squares (SciPy's trust-region reflective) of the weighted
-residuals; discrete parameters (a grid, e.g. a delay in whole physics steps) are profiled: the continuous
-ones are fitted at every point of their grid (from the same start), and the best point is the
-optimum; a coordinate search (the grid with the continuous parameters held) falls into the
-delay-friction valley's wrong end, both lag the motion. Replays run in parallel on the studies' Dask executor (the Jacobian's
-columns, the CMA-ES trials, a profile's grid) or in this process (one worker).
+"""The fit (docs/identification.md, "The fit"):
+
+1. an optional global start: Optuna's CMA-ES over the box of every parameter (a discrete one by
+   its grid index), the best of its trials and the start;
+2. the discrete parameters (a grid, e.g. a delay in whole physics steps) profiled: the
+   continuous ones fitted at every grid point from that start, the best point kept (a
+   coordinate search, the grid at fixed continuous values, falls into the wrong end of the
+   delay-friction valley: both make the drives lag);
+3. a bounded least squares (SciPy's trust-region reflective) of the weighted residuals from
+   there, with a secant Jacobian (FD_STEP).
+
+Replays run in parallel on the studies' Dask executor (the CMA-ES trials, the Jacobian's
+columns, one least squares per grid point) or in this process (no executor).
 
 At the optimum, the covariance of the continuous parameters is tau s^2 (J^T J)^-1 (J: the
 Jacobian of the weighted residuals; s^2 the residuals' mean square per degree of freedom, at
 least 1: the given noise is a floor, a fit worse than the noise widens the intervals; tau the
 residuals' integrated autocorrelation time in samples: what the replay does not explain is
-correlated in time, not white, and counting every sample as independent would make the
-intervals too narrow by sqrt(tau)), the
-95 % interval theta +- 1.96 sqrt(cov_ii), and the correlation cov_ij / sqrt(cov_ii cov_jj). A
-discrete parameter's interval is the part of its grid whose profile cost lies within the
-chi-square's 95 % quantile of one degree of freedom (3.84 s^2) of the best.
+correlated in time, and counting every sample as independent would make the intervals too
+narrow by sqrt(tau)); the 95 % interval is theta +- 1.96 sqrt(cov_ii), the correlation
+cov_ij / sqrt(cov_ii cov_jj). A discrete parameter's interval is the part of its grid whose
+profile cost lies within 3.84 tau s^2 (the chi-square's 95 % quantile of one degree of freedom)
+of the best.
 """
 
 from __future__ import annotations
