@@ -238,3 +238,33 @@ def test_a_tuning_takes_the_identified_plant(tmp_path):
     with pytest.raises(InputError, match=r"t\.tune\.yaml:\d+:\d+: plant_parameters: "
                                          r"identified\.json has no 'sets'"):
         load_tune(tmp_path / "t.tune.yaml")
+
+
+def test_the_hil_excitation_is_the_excitation_with_the_hil_plant():
+    """scenarios/identification/hil_excitation.yaml differs from excitation.yaml in its header
+    and in the plant's FMU only, so that the bench's logs have the simulation's columns."""
+    sim = EXCITATION.read_text()
+    hil = (EXCITATION.parent / "hil_excitation.yaml").read_text()
+    body = sim[sim.index("\nstop_time"):]
+    assert hil[hil.index("\nstop_time"):] == body.replace("    fmu: plant\n",
+                                                          "    fmu: hil_plant\n", 1)
+    assert "fmu: hil_plant" in hil
+
+
+def test_a_parameter_the_data_cannot_see_is_warned_about(logs, tmp_path):
+    """The probe holder's stiffness does nothing in free space (pipe_enabled 0): J^T J is
+    singular, and the report says so instead of giving it an interval that means something."""
+    from cosim.identify.fit import fit
+
+    spec = _spec(tmp_path, logs["hidden"],
+                 "  mass: {scale: [arm_mass_scale], bounds: [0.5, 2.0]}\n"
+                 "  holder: {scale: [probe_holder_stiffness], bounds: [0.5, 2.0]}\n")
+    problem = Problem(load_spec(spec))
+    try:
+        res = fit(problem, log=lambda _: None)
+    finally:
+        problem.close()
+    assert any("near-singular" in w for w in res.warnings), res.warnings
+    assert any(w.startswith("holder: the residuals do not depend on it") for w in res.warnings)
+    assert (res.low95[1], res.high95[1]) == (0.5, 2.0) and res.std[1] == np.inf
+    assert np.isfinite(res.std[0]) and res.low95[0] < res.theta[0] < res.high95[0]

@@ -299,6 +299,11 @@ def _statistics(problem: Problem, x, r, jac, cont, disc, profiles) -> FitResult:
         sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
         c = cov / np.outer(np.where(sd > 0, sd, 1), np.where(sd > 0, sd, 1))
         for a, i in enumerate(cont):
+            if not np.diag(jtj)[a] > 0.0:  # the residuals do not depend on it at all
+                std[i], lo[i], hi[i] = np.inf, params[i].low, params[i].high
+                warnings.append(f"{params[i].label}: the residuals do not depend on it; its "
+                                "interval is its bounds")
+                continue
             std[i] = sd[a]
             lo[i], hi[i] = x[i] - Z95 * sd[a], x[i] + Z95 * sd[a]
             for b, j in enumerate(cont):
