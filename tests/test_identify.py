@@ -268,3 +268,39 @@ def test_a_parameter_the_data_cannot_see_is_warned_about(logs, tmp_path):
     assert any(w.startswith("holder: the residuals do not depend on it") for w in res.warnings)
     assert (res.low95[1], res.high95[1]) == (0.5, 2.0) and res.std[1] == np.inf
     assert np.isfinite(res.std[0]) and res.low95[0] < res.theta[0] < res.high95[0]
+
+
+def test_a_robot_csv_with_its_own_column_names_replays_through_a_column_map(logs, tmp_path):
+    """A logger's CSV (a time column, its own names, one joint per column): the identification
+    file maps elements to columns; the nominal log replayed at the nominal values leaves no
+    residual."""
+    from cosim.identify.validation import nominal_theta
+
+    log = read_log(logs["nominal"])
+    names = {"exc.q_ref": "ref_pos_j", "exc.qd_ref": "ref_vel_j", "plant.q": "pos_j",
+             "plant.tau_motor": "current_torque_j"}
+    cols = {"time": log.time}
+    for src, dst in names.items():
+        for i in range(6):
+            cols[f"{dst}{i + 1}"] = log.columns[f"{src}[{i + 1}]"]
+    csv_path = tmp_path / "robot.csv"
+    np.savetxt(csv_path, np.column_stack(list(cols.values())), delimiter=",",
+               header=",".join(cols), comments="", fmt="%.17g")
+    inputs = "".join(f"  q_ref[{i}]: ref_pos_j{i}\n  qd_ref[{i}]: ref_vel_j{i}\n"
+                     for i in range(1, 7))
+    measured = "".join(f"  q[{i}]: {{column: pos_j{i}, noise: 3.5e-6}}\n"
+                       f"  tau_motor[{i}]: {{column: current_torque_j{i}, noise: 0.05}}\n"
+                       for i in range(1, 7))
+    spec = tmp_path / "robot.identify.yaml"
+    spec.write_text(f"scenario: {EXCITATION}\ncomponent: plant\nvariant: fit\n"
+                    f"inputs:\n{inputs}  v_current_B: 0.0\n  v_turbulence_B: 0.0\n"
+                    "  turbulence_std: 0.0\n  turbulence_correlation_time: 1.0\n"
+                    f"  turbulence_length_scale: 0.0\nmeasured:\n{measured}"
+                    "fit:\n  mass: {scale: [arm_mass_scale], bounds: [0.5, 2.0]}\n"
+                    f"logs: [{csv_path}]\n")
+    problem = Problem(load_spec(spec))
+    try:
+        r = problem.residuals(nominal_theta(problem))
+    finally:
+        problem.close()
+    assert r.size == (log.time.size) * 12 and not np.any(r)
