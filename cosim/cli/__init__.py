@@ -29,11 +29,11 @@ import signal
 import sys
 
 from ..errors import CosimError, InfrastructureError, ScenarioError, UsageError
-from . import (analyze, build, calibrate, export, hil, info, replay, report, run, status, sweep,
-               tune, validate)
+from . import (analyze, build, calibrate, export, hil, identify, info, replay, report, run, status,
+               sweep, tune, validate)
 
-COMMANDS = [build, run, validate, export, sweep, tune, analyze, calibrate, report, info, status,
-            replay, hil]
+COMMANDS = [build, run, validate, export, sweep, tune, analyze, calibrate, identify, report, info,
+            status, replay, hil]
 
 
 def make_parser() -> argparse.ArgumentParser:

@@ -29,6 +29,7 @@
 #include "fmi2_common.h"
 #include "fmu_rng.h"
 #include "fmu_uri.h"
+#include "fmu_md_starts.h"
 #include <mujoco/mujoco.h>
 #include <setjmp.h>
 #include <stdint.h>
@@ -40,6 +41,7 @@
 #include "realism/friction.h"
 #include "realism/ft_sensor.h"
 #include "realism/joint_sensing.h"
+#include "realism/link_mass.h"
 #include "realism/servo_drive.h"
 #include "realism/ultrasound.h"
 
@@ -131,6 +133,8 @@ typedef struct {
     double pipe_radius, pipe_half_length;
     double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
     mjData *ds;             /* scratch: kinematics of the sensed joints */
+    LinkMass links;         /* the links' nominal masses (arm_mass_scale) */
+    char *resdir;           /* resources/ as a path: the modelDescription's start values */
 } Plant;
 
 typedef struct { PlantState s; mjData *d; } Snapshot;
@@ -155,6 +159,8 @@ static void plant_defaults(Plant *p) {
     for (int i = 0; i < N_REAL; i++) R[i] = REAL_START[i];
     for (int i = 0; i < N_INT; i++) p->s.iv[i] = INT_START[i];
     for (int i = 0; i < N_BOOL; i++) p->s.b[i] = BOOL_START[i];
+    FmuStartTables t = {R, N_REAL, REAL_KIND, p->s.iv, N_INT, INT_MIN_V, INT_MAX_V, p->s.b, N_BOOL, BOOL_KIND};
+    fmu_apply_md_starts(p->resdir, &t);
     p->s.phase = FMU_INSTANTIATED;
 }
 
@@ -226,6 +232,7 @@ static int plant_load(Plant *p, const char *resources) {
         p->damping0[i] = m->dof_damping[i];
         p->frictionloss0[i] = m->dof_frictionloss[i];
     }
+    if (!link_mass_load(&p->links, m)) { LOGE("manipulator.xml lacks a body link1..link6"); return 0; }
     p->ds = mj_makeData(m);
     return p->ds != NULL;
 }
@@ -240,6 +247,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     Plant *p = (Plant *)calloc(1, sizeof(Plant));
     if (!p) return NULL;
     fmu_logger_init(&p->log, cb, instanceName, loggingOn);
+    p->resdir = fmu_uri_to_path(resources);
     plant_defaults(p);
     jmp_buf jb, *prev_jmp = g_jmp;
     void (*prev_handler)(const char *) = mju_user_error;
@@ -255,6 +263,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         if (p->d) mj_deleteData(p->d);
         if (p->m) mj_deleteModel(p->m);
         free(p->log.name);
+        free(p->resdir);
         free(p);
         return NULL;
     }
@@ -269,6 +278,7 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     mj_deleteData(p->d);
     mj_deleteModel(p->m);
     free(p->log.name);
+    free(p->resdir);
     free(p);
 }
 

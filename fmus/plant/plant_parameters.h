@@ -215,6 +215,9 @@ static int apply_parameters(Plant *p) {
     for (int i = 0; i < 6; i++) if (!check_nonneg(p, VR_FT_NOISE_STD + i)) return 0;
     int mat = p->s.iv[VI_PIPE_MATERIAL];
     if (mat < 1 || mat > N_MATERIAL) { LOGE("pipe_material = %d must be 1..%d", mat, N_MATERIAL); return 0; }
+    for (int i = 0; i < LINK_MASS_N; i++)
+        if (!(R[VR_ARM_MASS_SCALE + i] > 0.0)) { LOGE("%s = %g must be > 0", REAL_NAMES[VR_ARM_MASS_SCALE + i], R[VR_ARM_MASS_SCALE + i]); return 0; }
+    link_mass_apply(&p->links, m, R + VR_ARM_MASS_SCALE);
     p->dt = dt;
     m->opt.timestep = dt;
     m->opt.density = 0.0;     /* no MuJoCo fluid model: the plant computes the water loads */
