@@ -34,13 +34,15 @@ loop from event step to event step and fills RunStats. The other layers of a run
   (Enumerations included) and Boolean values, and widen Integer outputs to Real inputs;
 * cosim/recorder.py: the recording, an observer told each record instant (the C loop writes
   the rows of Real signals itself);
+* cosim/stop.py: conditions that end a run early, an observer told after each stretch of base
+  steps (``StepObserver``: at most ``max_steps`` at a time) that ends the run by raising
+  ``RunEnded``;
 * cosim/events.py: the manipulators: scenario values and events set on the FMUs;
 * cosim/execution.py: chunks, progress bar, real-time pacing (between chunks: a paced run
   steps one base step per chunk), the Ctrl-C hook;
 * cosim/fmu_instance.py and cosim/lifecycle.py: each FMU instance and its place in the FMI 2.0
   state machine, which decides what is called on it after a failure; cosim/pool.py: instances
   kept for the next run (fmi2Reset instead of a new instantiation);
-* cosim/stop.py: conditions that end a run early;
 * a chunk observer (``Master(observer=...)``, cosim/runner.py): it may give the recording a
   file to live in (``recording_file``), is told the recording when the loop starts, and is
   called between chunks of about ``observer.chunk_wall_s`` of wall time each (it may end the
@@ -93,9 +95,10 @@ from .recording import Recording
 from .scenario import ResolvedScenario
 from .schedule import Schedule, build_schedule, feedthrough_order, visiting_order
 from .stepping import PythonLoop, StepFailed, Stepper
-from .stop import CHECK_STEPS, StopCondition, StopMonitor, as_condition
+from .stop import RunEnded, StopCondition, StopObserver, as_condition, check_signals, \
+    recorded_with
 
-__all__ = ["ChunkObserver", "Master", "RunStats", "feedthrough_order"]
+__all__ = ["ChunkObserver", "Master", "RunStats", "StepObserver", "feedthrough_order"]
 log = logging.getLogger("cosim.master")
 
 #: reads a signal of the running co-simulation by "component.variable" (None: not a signal)
@@ -111,6 +114,16 @@ class ChunkObserver(Protocol):
 
     def after_chunk(self, k_done: int, t: float) -> None:
         """Base steps < k_done are done (t = k_done * base); may raise KeyboardInterrupt."""
+
+
+class StepObserver(Protocol):
+    """An observer of the stepping loop (a stop condition's): the master steps at most
+    ``max_steps`` base steps before it tells the observer how far the loop got."""
+
+    max_steps: int
+
+    def after_steps(self, k_done: int) -> None:
+        """Base steps < k_done are done (and their rows recorded); may raise RunEnded."""
 
 
 @dataclass
@@ -147,14 +160,6 @@ class RunStats:
                 "interrupted": self.interrupted}
 
 
-class _Ended(Exception):
-    """The run ends early at base step ``k`` (its row is the last one), without an error."""
-
-    def __init__(self, k: int, reason: str):
-        self.k, self.reason = k, reason
-        super().__init__(reason)
-
-
 @dataclass
 class _Run:
     """What ``Master._setup`` builds for one run."""
@@ -170,7 +175,7 @@ class _Run:
     acc: list[int]  # ns charged to each component
     python_loop: PythonLoop  # also does the passes at initialization and at the end
     loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
-    monitor: StopMonitor | None
+    observers: list[StepObserver]  # told after each stretch of steps (a stop condition)
     k_done: int = 0  # base steps completed
     chunk: int = 1  # base steps of the next chunk, with an observer (grows to its wall time)
 
@@ -208,22 +213,10 @@ class Master:
         self.execution = execution or execution_mod.for_scenario(sc.realtime, progress, sc.name)
         self.stop_when = as_condition(stop_when)
         if self.stop_when is not None:
-            self._check_stop_signals(self.stop_when)
+            check_signals(self.stop_when, resolved.models)
         self.pool = pool
         self._own_pool = False
         self.used_kernel = False  # whether the last run() stepped in C
-
-    def _check_stop_signals(self, cond: StopCondition) -> None:
-        models = self.resolved.models
-        for sig in cond.signals:
-            comp, _, var = sig.partition(".")
-            if comp not in models or var not in models[comp].variables:
-                raise CosimError(f"stop condition {cond.text!r}: no variable {sig!r} "
-                                 "(expected component.variable of a scalar Real, Integer or "
-                                 "Boolean variable)")
-            if models[comp].variables[var].type in ("String", "Binary"):
-                raise CosimError(f"stop condition {cond.text!r}: {sig} is a "
-                                 f"{models[comp].variables[var].type}")
 
     def __enter__(self) -> "Master":
         if self.pool is None:
@@ -241,22 +234,13 @@ class Master:
 
     # ------------------------------------------------------------------ set-up
 
-    def _record_list(self, resolved: ResolvedScenario) -> list[tuple[str, str]]:
-        """The scenario's recording, plus what the stop condition reads."""
-        record = list(resolved.record)
-        if self.stop_when is not None:
-            for sig in self.stop_when.signals:
-                key = tuple(sig.split(".", 1))
-                if key not in record:
-                    record.append(key)
-        return record
-
     def _setup(self, resolved: ResolvedScenario, instances: list[FmuInstance],
                pool: InstancePool) -> _Run:
         """Everything a run needs. FMUs are appended to ``instances`` as they are taken from
         the pool, so that the caller gives them back whatever fails."""
         if self.stop_when is not None:
-            resolved = replace(resolved, record=self._record_list(resolved))
+            resolved = replace(resolved, record=recorded_with(resolved.record,
+                                                              self.stop_when))
         schedule = build_schedule(resolved, self.order)
         for name in self.order:
             inst = pool.take(resolved.models[name], name,
@@ -276,11 +260,12 @@ class Master:
         python_loop = PythonLoop(schedule, instances, signals, discrete, recorder.observe,
                                  recorder.every, acc)
         plan = self._kernel_plan(schedule, instances, signals, discrete, recorder, acc)
-        monitor = StopMonitor(self.stop_when, recorder.recording) \
-            if self.stop_when is not None else None
+        observers: list[StepObserver] = []
+        if self.stop_when is not None:
+            observers.append(StopObserver(self.stop_when, recorder.recording, schedule.base))
         return _Run(resolved, schedule, instances, signals, discrete, set_values, events,
                     recorder, acc, python_loop, plan if plan is not None else python_loop,
-                    monitor)
+                    observers)
 
     def _kernel_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
         """The C loop's plan when it can step this run, else None (the Python loop)."""
@@ -319,15 +304,15 @@ class Master:
     # ------------------------------------------------------------------ the algorithm
 
     def _advance(self, run: _Run, k0: int, k1: int) -> None:
-        """Base steps k0 .. k1-1: the loop runs from event step to event step (and, with a
-        stop condition, at most CHECK_STEPS steps between checks)."""
+        """Base steps k0 .. k1-1: the loop runs from event step to event step (and at most
+        each step observer's ``max_steps`` between two calls of it)."""
         k = k0
         obs = self.observer
         while k < k1:
             run.events.apply_due(k)
             stop = run.events.next_stop(k, k1)
-            if run.monitor is not None:
-                stop = min(stop, k + CHECK_STEPS)
+            for o in run.observers:
+                stop = min(stop, k + o.max_steps)
             if obs is not None:
                 stop = min(stop, k + run.chunk)
                 t0 = time.perf_counter()
@@ -342,22 +327,10 @@ class Master:
                 run.chunk = _next_chunk(run.chunk, stop - k, time.perf_counter() - t0,
                                         obs.chunk_wall_s)
             run.k_done = k = stop
-            self._check_stop(run)
+            for o in run.observers:
+                o.after_steps(k)
             if obs is not None:
                 obs.after_chunk(k, k * run.schedule.base)
-
-    def _check_stop(self, run: _Run) -> None:
-        """Raise _Ended at the first new recorded row where the stop condition holds."""
-        if run.monitor is None:
-            return
-        row = run.monitor.check()
-        if row is None:
-            return
-        rec = run.recorder.recording
-        rec.rows = row + 1  # nothing after the row that ended the run is kept
-        t = float(rec.data[row, 0])
-        raise _Ended(int(round(t / run.schedule.base)),
-                     f"stop condition {self.stop_when.text} at t = {t:.6g} s")
 
     def _finish(self, run: _Run) -> None:
         """Outputs at the stop time, for the last recorded row."""
@@ -365,7 +338,8 @@ class Master:
         run.python_loop.passes(0, n)
         if n % run.recorder.every == 0:
             run.recorder.observe(n, n * run.schedule.base)
-        self._check_stop(run)
+        for o in run.observers:
+            o.after_steps(n)
 
     def _step_event(self, run: _Run, f: StepFailed) -> None:
         """An FMI 3.0 component's fmi3DoStep at base step f.k reported an event, an early
@@ -394,7 +368,7 @@ class Master:
             run.python_loop.passes(k1 % sched.cycle, k1)
             if k1 % run.recorder.every == 0:
                 run.recorder.observe(k1, k1 * sched.base)
-            raise _Ended(k1, f"component {ending[0]!r} requested termination at "
+            raise RunEnded(k1, f"component {ending[0]!r} requested termination at "
                              f"t = {k1 * sched.base:.6g} s")
 
     def _step_failed(self, run: _Run, f: StepFailed) -> None:
@@ -410,7 +384,7 @@ class Master:
                     step = run.schedule.phases[f.k % run.schedule.cycle].step
                     stepped = frozenset(step[:step.index(f.comp)])
                     run.recorder.observe(f.k, t, stale=stepped)
-                raise _Ended(f.k, f"component {inst.name!r} requested termination at "
+                raise RunEnded(f.k, f"component {inst.name!r} requested termination at "
                                   f"t = {t:.6g} s")
             err = inst.call_failed(f.call, f.status, t)
             raise SimulationError(f"{err} (and {inst.TERMINATION_REPORT} is false: the FMU did "
@@ -462,7 +436,7 @@ class Master:
                     stats.wall_time_s += time.perf_counter() - t_end
             except StepFailed as f:
                 self._step_failed(run, f)
-        except _Ended as e:
+        except RunEnded as e:
             run.k_done = e.k
             stats.ended_by = e.reason
             log.info("%s", e.reason)

@@ -13,10 +13,13 @@ T s"``. Two kinds:
       Predicate(("plant.pos",), lambda t, x: not math.isfinite(x) or abs(x) > 1.0,
                 "plant.pos diverged")
 
-Use them with ``Master(resolved, stop_when=...)`` (a condition or its text). The master
-checks the rows written since the last check between runs of its stepping loop, at least every
-:data:`CHECK_STEPS` base steps; the FMUs may have stepped a little past the row that ended the
-run, but nothing after that row is kept, so the result does not depend on how often it checks.
+Use them with ``Master(resolved, stop_when=...)`` (a condition or its text). The master makes
+a :class:`StopObserver` of it, an observer of the run like the recording: the master runs its
+stepping loop at most :attr:`StopObserver.max_steps` (:data:`CHECK_STEPS`) base steps at a time
+and tells the observer after each stretch; the observer checks the rows written since it last
+looked and ends the run (:class:`RunEnded`) at the first that holds. The FMUs may have stepped
+a little past that row, but nothing after it is kept, so the result does not depend on how
+often it checks.
 """
 
 from __future__ import annotations
@@ -101,15 +104,53 @@ def as_condition(stop_when: StopCondition | str | None) -> StopCondition | None:
     return parse_stop_condition(stop_when) if isinstance(stop_when, str) else stop_when
 
 
-class StopMonitor:
-    """Checks a condition on the rows of ``recording`` written since the last check."""
+class RunEnded(Exception):
+    """The run ends early at base step ``k`` (its row is the last one), without an error: a
+    stop condition held, or a component asked to end the simulation."""
 
-    def __init__(self, condition: StopCondition, recording: Recording):
-        self.condition, self.recording = condition, recording
+    def __init__(self, k: int, reason: str):
+        self.k, self.reason = k, reason
+        super().__init__(reason)
+
+
+def check_signals(cond: StopCondition, models: dict) -> None:
+    """A CosimError unless every signal ``cond`` reads is a scalar Real, Integer or Boolean
+    variable of a component in ``models`` (name -> ModelInfo)."""
+    for sig in cond.signals:
+        comp, _, var = sig.partition(".")
+        if comp not in models or var not in models[comp].variables:
+            raise CosimError(f"stop condition {cond.text!r}: no variable {sig!r} "
+                             "(expected component.variable of a scalar Real, Integer or "
+                             "Boolean variable)")
+        if models[comp].variables[var].type in ("String", "Binary"):
+            raise CosimError(f"stop condition {cond.text!r}: {sig} is a "
+                             f"{models[comp].variables[var].type}")
+
+
+def recorded_with(record: list[tuple[str, str]], cond: StopCondition
+                  ) -> list[tuple[str, str]]:
+    """A run's recording list with what ``cond`` reads added (the observer reads the rows)."""
+    out = list(record)
+    for sig in cond.signals:
+        key = tuple(sig.split(".", 1))
+        if key not in out:
+            out.append(key)
+    return out
+
+
+class StopObserver:
+    """An observer of a run: told how far the stepping loop got, it checks the condition on the
+    rows of ``recording`` written since the last time and ends the run at the first that holds
+    (``recording`` is cut after that row)."""
+
+    max_steps = CHECK_STEPS  # most base steps the master steps between two calls
+
+    def __init__(self, condition: StopCondition, recording: Recording, base: float):
+        self.condition, self.recording, self.base = condition, recording, base
         self.next_row = 0
 
-    def check(self) -> int | None:
-        """The first new row where the condition holds, else None."""
+    def first_new_row(self) -> int | None:
+        """The first row written since the last check where the condition holds, else None."""
         rec = self.recording
         r0, r1 = self.next_row, rec.rows
         if r1 <= r0:
@@ -118,3 +159,14 @@ class StopMonitor:
         values = np.column_stack([rec[s][r0:r1] for s in self.condition.signals])
         hit = self.condition.first(rec.time[r0:r1], values)
         return None if hit is None else r0 + hit
+
+    def after_steps(self, k_done: int) -> None:
+        """Base steps < k_done are done: raise RunEnded at the first new row that holds."""
+        row = self.first_new_row()
+        if row is None:
+            return
+        rec = self.recording
+        rec.rows = row + 1  # nothing after the row that ended the run is kept
+        t = float(rec.data[row, 0])
+        raise RunEnded(int(round(t / self.base)),
+                       f"stop condition {self.condition.text} at t = {t:.6g} s")
