@@ -399,10 +399,10 @@ class Master:
         """Run again with other values: ``{"comp.var": value}`` (vector names take a list or
         one number) over the scenario's own, checked as ``--set`` is. With a pool (or inside
         ``with Master(...)``) the FMUs are reset, not instantiated again."""
-        from .scenario.resolve import override_values
+        from .scenario.overrides import override_values, values_of
 
         return self._run(replace(self.resolved,
-                                 values=override_values(self.resolved, values)))
+                                 values=override_values(self.resolved, values_of(values))))
 
     def _run(self, resolved: ResolvedScenario) -> tuple[Recording | None, RunStats]:
         stats = RunStats()

@@ -38,11 +38,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import yaml
-
 from ..errors import ScenarioError
 import cosim.scenario.yamlpos as yamlpos
 from .model import ComponentSpec, Connection, EventSpec, Scenario, Value
+from .overrides import add_value, apply_sets
 from .problems import Problems, number, suggest
 from .yamlpos import PosDict, PosList
 
@@ -372,63 +371,6 @@ def apply_variant(scenario: Scenario, variant: str) -> None:
             continue
         cv = _dotted(key, body.key_pos(key), p, f"variants.{variant}")
         if cv:
-            _override(scenario, Value(cv[0], cv[1], value, pos), p)
+            add_value(scenario, Value(cv[0], cv[1], value, pos), p)
     p.raise_if_any()
     scenario.variant = variant
-
-
-#: the numbers YAML 1.1 reads the same way: an int without a leading zero (YAML reads 010 as
-#: octal), a float with a point and a signed exponent if any (YAML reads 1.5e3 as a string)
-_INT = re.compile(r"^[+-]?(0|[1-9]\d*)$")
-_FLOAT = re.compile(r"^([+-]?\d+\.\d*|\.\d+)([eE][+-]\d+)?$")
-
-
-def _plain_number(text: str):
-    """A --set value that is a plain decimal number, as YAML would read it, without the YAML
-    parser (a sweep reads thousands); None for anything else."""
-    t = text.strip()
-    if _INT.match(t):
-        return int(t)
-    if _FLOAT.match(t):
-        return float(t)
-    return None
-
-
-def apply_sets(scenario: Scenario, sets: list[str], origins: dict[str, str] | None = None
-               ) -> None:
-    """``--set comp.var=value`` overrides (value parsed as YAML: numbers, lists, booleans).
-    ``origins`` names where a set was written when not on the command line (a study file's
-    ``file:line:col: cases.x``); errors then point there."""
-    p = Problems()
-    for s in sets:
-        where = (origins or {}).get(s) or f"--set {s}"
-        if "=" not in s:
-            p.add(where, "expected component.variable=value")
-            continue
-        key, text = s.split("=", 1)
-        cv = _dotted(key.strip(), where, p, "--set")
-        if not cv:
-            continue
-        try:
-            value = _plain_number(text)
-            if value is None:
-                value = yaml.safe_load(text)
-        except yaml.YAMLError:
-            p.add(where, f"cannot read the value {text!r}")
-            continue
-        if cv[1] == "stop_time" and cv[0] == "scenario":
-            scenario.stop_time = number(value, where, "stop_time", p, positive=True,
-                                        allow_zero=False) or scenario.stop_time
-            scenario.pos["stop_time"] = where
-            continue
-        _override(scenario, Value(cv[0], cv[1], value, where), p)
-    p.raise_if_any()
-
-
-def _override(scenario: Scenario, v: Value, p: Problems) -> None:
-    comp = scenario.components.get(v.component)
-    if comp is None:
-        p.add(v.pos, f"unknown component {v.component!r}"
-                     f"{suggest(v.component, scenario.components)}")
-        return
-    comp.values.append(v)  # later values win

@@ -329,16 +329,29 @@ def _start_values(scenario: Scenario, models: dict[str, ModelInfo], sources: Sou
                   p: Problems) -> dict[str, dict[str, object]]:
     """component -> scalar variable -> value set before the run; later values win."""
     values: dict[str, dict[str, object]] = {n: {} for n in models}
-    for name, spec in scenario.components.items():
+    for spec in scenario.components.values():
         for v in spec.values:
-            for n, x in _scalar_values(models[name], v, p):
-                if (name, n) in sources:
-                    src = sources[(name, n)]
-                    p.add(v.pos, f"{name}.{n} is connected from {src.src}.{src.src_var}; it "
-                                 "cannot also be given a value")
-                    continue
-                values[name][n] = x
+            assign_value(values, models, sources, v, p)
     return values
+
+
+def assign_value(values: dict[str, dict[str, object]], models: dict[str, ModelInfo],
+                 sources: Sources, v: Value, p: Problems) -> None:
+    """Lay ``v`` over ``values`` (component -> scalar variable -> value) after the checks that
+    every value goes through, a scenario's own or one given from outside (cosim/scenario/
+    overrides.py): a known component, variables that may be set and are not connected,
+    values of their types; what is wrong goes to ``p``."""
+    name = v.component
+    if name not in models:
+        p.add(v.pos, f"unknown component {name!r}{suggest(name, models)}")
+        return
+    for n, x in _scalar_values(models[name], v, p):
+        if (name, n) in sources:
+            src = sources[(name, n)]
+            p.add(v.pos, f"{name}.{n} is connected from {src.src}.{src.src_var}; it "
+                         "cannot also be given a value")
+            continue
+        values[name][n] = x
 
 
 def _check_every_input_is_fed(scenario: Scenario, models: dict[str, ModelInfo],
@@ -467,29 +480,3 @@ def _check_metrics(scenario: Scenario, models: dict[str, ModelInfo], p: Problems
     for mname, body in scenario.metrics.items():
         for problem in check_metric(body, models):
             p.add(scenario.metrics_pos.get(mname), f"metrics.{mname}: {problem}")
-
-
-# ----------------------------------------------------------------------------- reruns
-
-
-def override_values(resolved: ResolvedScenario,
-                    overrides: dict[str, object]) -> dict[str, dict[str, object]]:
-    """``resolved.values`` with ``{"comp.var": value}`` over them (a vector name takes a list
-    or one number), checked as a scenario's parameters are (for ``Master.rerun``)."""
-    p = Problems()
-    values = {c: dict(v) for c, v in resolved.values.items()}
-    sources = {(c.dst, c.dst_var): c for c in resolved.connections}
-    for key, value in overrides.items():
-        comp, _, var = str(key).partition(".")
-        where = f"rerun value {key}"
-        if comp not in resolved.models or not var:
-            p.add(where, f"expected component.variable with a component of "
-                         f"{', '.join(resolved.models)}")
-            continue
-        for n, x in _scalar_values(resolved.models[comp], Value(comp, var, value, where), p):
-            if (comp, n) in sources:
-                p.add(where, f"{comp}.{n} is connected; it cannot be given a value")
-            else:
-                values[comp][n] = x
-    p.raise_if_any()
-    return values

@@ -24,8 +24,6 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import yaml
-
 from ..errors import CosimError
 from .expressions import Expression
 
@@ -136,11 +134,11 @@ _RESOLVED_MAX = 32
 def _resolved(spec: RunSpec, blobs, fmu_paths):
     """(scenario, resolved scenario) of ``spec``. The sets that give components values (most
     of a sweep's) are laid over a resolution cached for everything else, as ``Master.rerun``
-    does (:func:`..scenario.resolve.override_values`: the same checks); a set of anything else
-    (``scenario.stop_time``) is part of what the cache is keyed by."""
+    does (:func:`..scenario.overrides.override_values`: the same checks and the same words as
+    ``--set``); a set of anything else (``scenario.stop_time``) is part of what the cache is
+    keyed by."""
     from ..scenario import apply_sets, resolve
-    from ..scenario.parse import _plain_number
-    from ..scenario.resolve import override_values
+    from ..scenario.overrides import override_values, read_sets
     from .fmu_shipping import materialise
 
     blob = pickle.dumps(spec.scenario)
@@ -163,19 +161,7 @@ def _resolved(spec: RunSpec, blobs, fmu_paths):
     sc, base = hit
     if not value_sets:
         return sc, base
-    values = {}
-    for item in value_sets:
-        if "=" not in item:  # as --set refuses it, with its own words
-            apply_sets(pickle.loads(blob), [item])
-        k, text = item.split("=", 1)
-        v = _plain_number(text)
-        values[k.strip()] = v if v is not None else yaml.safe_load(text)
-    try:
-        return sc, replace(base, values=override_values(base, values))
-    except CosimError:  # say it as --set would, at the value's place
-        probe = pickle.loads(blob)
-        apply_sets(probe, spec.sets)
-        raise
+    return sc, replace(base, values=override_values(base, read_sets(value_sets)))
 
 
 def execute(spec: RunSpec, blobs: dict[str, bytes] | None = None, fmu_paths: dict | None = None

@@ -31,7 +31,8 @@ from lxml import etree
 from ...errors import CosimError, ScenarioError
 from ...fmu_instance import check_unpacked_size
 from ..model import ComponentSpec, Connection, EventSpec, Scenario, Value
-from ..parse import BASE, apply_sets
+from ..overrides import apply_sets
+from ..parse import BASE
 from ..problems import Problems
 from .format import (ANNOTATION_TYPE, FMU_MIME, OSP_ANNOTATION_TYPE, SSD_NAME, SSV_MIME,
                      parse_value, schema_dir, tag)
