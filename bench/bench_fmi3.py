@@ -108,7 +108,7 @@ def main() -> int:
         for title, paths in pairs.items():
             per = {k: [] for k in paths}
             recs = {}
-            run(paths["FMI 2.0"])  # warm-up: the kernel and the adapter are built
+            run(paths["FMI 2.0"])  # warm-up: the C loop and the adapter are built
             for _ in range(args.repeats):
                 for name, path in paths.items():  # interleaved: drift hits both alike
                     wall, recs[name] = run(path)

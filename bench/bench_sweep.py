@@ -44,7 +44,7 @@ def specs(prep, n: int, offset: int, keep_files: bool = True):
 def plain(prep, n: int, offset: int) -> dict:
     ss = specs(prep, n, offset, keep_files=False)
     files = {sha: str(p) for sha, p in prep.fmu_files.items()}
-    execute(ss[0], fmu_paths=files)  # warm: imports, the FMU pool, the C kernel
+    execute(ss[0], fmu_paths=files)  # warm: imports, the FMU pool, the C loop
     t0 = time.perf_counter()
     res = [execute(s, fmu_paths=files) for s in ss]
     wall = time.perf_counter() - t0

@@ -60,7 +60,7 @@ SMOOTH = ["plant.realism_motor_friction=false", "plant.friction_coulomb=0.0",
 def run(job):
     """(key, scenario, variant, sets) -> (key, metrics, free-space numbers, error)"""
     from cosim.master import Master
-    from cosim.runner import compute_metrics
+    from cosim.run_files import compute_metrics
     from cosim.scenario import load_scenario, resolve
 
     key, path, variant, sets = job

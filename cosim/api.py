@@ -96,7 +96,7 @@ def simulate(scenario, variant: str | None = None, set=None, stop_time: float | 
         raise TypeError("simulate: give set= or sets=, not both")
     sets = set if set is not None else sets
     from .master import Master
-    from .runner import compute_metrics
+    from .run_files import compute_metrics
     from .scenario import load_scenario, resolve
 
     values = _as_sets(sets)

@@ -1,6 +1,6 @@
 /* FMI 3.0 behind the stepping loops' FMI 2.0-shaped calls.
  *
- * Both stepping loops (cosim/stepping.py and cosim/kernel.c) call, per component, functions
+ * Both stepping loops (cosim/stepping/python_loop.py and c_loop.c) call, per component, functions
  * with the signatures of fmi2Get/SetReal, fmi2Get/SetInteger, fmi2Get/SetBoolean and
  * fmi2DoStep. For an FMI 3.0 FMU these are the functions here, called with an A3 (the
  * adapter of one instance) as the component and the adapter's own value references: one per

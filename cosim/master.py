@@ -26,24 +26,24 @@ loop from event step to event step and fills RunStats. The other layers of a run
 
 * cosim/schedule.py: the schedule with named fields (component slots, input runs, the passes
   and steps of every phase of the multirate cycle), built once from the resolved scenario;
-* cosim/stepping.py and cosim/kernel.c (through cosim/kernel.py, layout in
-  cosim/kernel_layout.py): the two stepping loops over that schedule. The C loop runs unless
+* cosim/stepping/: the two stepping loops over that schedule, python_loop.py and c_loop.c
+  (built and laid out by c_loop.py, its structs in c_loop_layout.py). The C loop runs unless
   ``use_kernel=False``, a recorded variable must be read from an FMU (a state or another
   local), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
   exactly the same calls in the same order (tested bit-identical). Both move Real, Integer
   (Enumerations included) and Boolean values, and widen Integer outputs to Real inputs;
-* cosim/recorder.py: the recording, an observer told each record instant (the C loop writes
+* cosim/recording_observer.py: the recording, an observer told each record instant (the C loop writes
   the rows of Real signals itself);
 * cosim/stop.py: conditions that end a run early, an observer told after each stretch of base
   steps (``StepObserver``: at most ``max_steps`` at a time) that ends the run by raising
   ``RunEnded``;
 * cosim/events.py: the manipulators: scenario values and events set on the FMUs;
-* cosim/execution.py: chunks, progress bar, real-time pacing (between chunks: a paced run
+* cosim/pacing.py: chunks, progress bar, real-time pacing (between chunks: a paced run
   steps one base step per chunk), the Ctrl-C hook;
 * cosim/fmu_instance.py and cosim/lifecycle.py: each FMU instance and its place in the FMI 2.0
   state machine, which decides what is called on it after a failure; cosim/pool.py: instances
   kept for the next run (fmi2Reset instead of a new instantiation);
-* a chunk observer (``Master(observer=...)``, cosim/runner.py): it may give the recording a
+* a chunk observer (``Master(observer=...)``, cosim/run_files.py): it may give the recording a
   file to live in (``recording_file``), is told the recording when the loop starts, and is
   called between chunks of about ``observer.chunk_wall_s`` of wall time each (it may end the
   run with KeyboardInterrupt, when a signal was deferred).
@@ -84,17 +84,18 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-import cosim.execution as execution_mod
+import cosim.pacing as pacing
 from .errors import CosimError, SimulationError
 from .events import EventQueue, ValueSetter
 from .fmi3_adapter import A3_EVENT
 from .fmu_instance import FmuInstance
 from .pool import InstancePool
-from .recorder import Recorder
+from .recording_observer import Recorder
 from .recording import Recording
 from .scenario import ResolvedScenario
 from .schedule import Schedule, build_schedule, feedthrough_order, visiting_order
-from .stepping import PythonLoop, StepFailed, Stepper
+from .stepping.python_loop import PythonLoop
+from .stepping.stepper import StepFailed, Stepper
 from .stop import RunEnded, StopCondition, StopObserver, as_condition, check_signals, \
     recorded_with
 
@@ -144,7 +145,7 @@ class RunStats:
     # why the run ended before its stop time without an error: "component X requested
     # termination at t = ... s" or "stop condition ... at t = ... s"; None otherwise
     ended_by: str | None = None
-    loop: str = "python"  # "C" when cosim/kernel.c stepped the run
+    loop: str = "python"  # "C" when the C loop (cosim/stepping/c_loop.c) stepped the run
     interrupted: bool = False  # stopped by Ctrl-C; the recording holds the rows until then
 
     def as_dict(self) -> dict:
@@ -174,7 +175,7 @@ class _Run:
     recorder: Recorder
     acc: list[int]  # ns charged to each component
     python_loop: PythonLoop  # also does the passes at initialization and at the end
-    loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
+    loop: Stepper  # what steps the run: python_loop, or a c_loop.Plan (the C loop)
     observers: list[StepObserver]  # told after each stretch of steps (a stop condition)
     k_done: int = 0  # base steps completed
     chunk: int = 1  # base steps of the next chunk, with an observer (grows to its wall time)
@@ -193,7 +194,7 @@ class Master:
     """Runs one resolved scenario. ``run()`` returns (Recording, RunStats); on an FMU error the
     recording holds every row up to the failure and ``stats.error`` says what happened.
 
-    ``execution`` (cosim/execution.py) says how the loop is driven: by default it paces to the
+    ``execution`` (cosim/pacing.py) says how the loop is driven: by default it paces to the
     wall clock when the scenario says ``realtime: true`` and shows a bar when ``progress``.
     ``stop_when`` (cosim/stop.py: a condition or its text, e.g. "plant.f > 50") ends the run at
     the first record instant where it holds. ``pool`` (cosim/pool.py) keeps the FMU instances
@@ -202,15 +203,15 @@ class Master:
     its own pool until the block ends."""
 
     def __init__(self, resolved: ResolvedScenario, progress: bool = False,
-                 use_kernel: bool = True, execution: execution_mod.Execution | None = None,
+                 use_kernel: bool = True, execution: pacing.Execution | None = None,
                  stop_when: StopCondition | str | None = None,
                  pool: InstancePool | None = None, observer: ChunkObserver | None = None):
         self.resolved = resolved
         self.observer = observer
-        self.use_kernel = use_kernel  # the C loop (cosim/kernel.c); False: the Python loop
+        self.use_kernel = use_kernel  # the C loop (cosim/stepping/); False: the Python loop
         self.order = visiting_order(resolved)  # refuses an algebraic loop here
         sc = resolved.scenario
-        self.execution = execution or execution_mod.for_scenario(sc.realtime, progress, sc.name)
+        self.execution = execution or pacing.for_scenario(sc.realtime, progress, sc.name)
         self.stop_when = as_condition(stop_when)
         if self.stop_when is not None:
             check_signals(self.stop_when, resolved.models)
@@ -259,7 +260,7 @@ class Master:
         acc = [0] * len(instances)
         python_loop = PythonLoop(schedule, instances, signals, discrete, recorder.observe,
                                  recorder.every, acc)
-        plan = self._kernel_plan(schedule, instances, signals, discrete, recorder, acc)
+        plan = self._c_loop_plan(schedule, instances, signals, discrete, recorder, acc)
         observers: list[StepObserver] = []
         if self.stop_when is not None:
             observers.append(StopObserver(self.stop_when, recorder.recording, schedule.base))
@@ -267,16 +268,16 @@ class Master:
                     recorder, acc, python_loop, plan if plan is not None else python_loop,
                     observers)
 
-    def _kernel_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
+    def _c_loop_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
         """The C loop's plan when it can step this run, else None (the Python loop)."""
         rec_slots = recorder.c_fast_path()
         if not self.use_kernel or rec_slots is None:
             return None
-        from . import kernel
+        from .stepping import c_loop
 
-        if kernel.library() is None:
+        if c_loop.library() is None:
             return None
-        return kernel.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
+        return c_loop.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
                            recorder.recording, acc)
 
     @staticmethod

@@ -1,7 +1,7 @@
 """The stepping schedule: which component sets which inputs from which outputs, in which order,
 in every phase of the multirate cycle. Built once per run from the resolved scenario (no FMU
-is loaded for it); the Python loop (cosim/stepping.py) and the C loop (cosim/kernel.c, through
-cosim/kernel.py) both step from it.
+is loaded for it); the Python loop and the C loop (cosim/stepping/: python_loop.py, and c_loop.c
+through c_loop.py) both step from it.
 
 The signal vector (float64) holds every component's Real outputs (component after component,
 in visiting order), then a Real copy of every Integer and Boolean output (Booleans as 0.0 and

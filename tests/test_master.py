@@ -15,7 +15,7 @@ from cosim.errors import ScenarioError
 from cosim.fmu_instance import ModelInfo
 from cosim.master import Master, feedthrough_order
 from cosim.recording import Recording
-from cosim.runner import run_file
+from cosim.run_files import run_file
 from cosim.scenario import load_scenario, resolve
 from cosim import registry
 
@@ -279,9 +279,9 @@ KERNEL_CASES = {
 
 @pytest.mark.parametrize("case", list(KERNEL_CASES))
 def test_c_loop_and_python_loop_are_bit_identical(built_fmus, tmp_path, case):
-    from cosim import kernel
+    from cosim.stepping import c_loop
 
-    assert kernel.library() is not None  # the same C compiler builds the FMUs
+    assert c_loop.library() is not None  # the same C compiler builds the FMUs
     path = write_scenario(tmp_path, KERNEL_CASES[case])
     runs = [Master(resolve(load_scenario(path)), use_kernel=flag) for flag in (True, False)]
     (rec_c, st_c), (rec_py, st_py) = [m.run() for m in runs]

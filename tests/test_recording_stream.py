@@ -1,4 +1,4 @@
-"""The recording on disk while a run steps (cosim/recording.py, cosim/runner.py): the rows a
+"""The recording on disk while a run steps (cosim/recording.py, cosim/run_files.py): the rows a
 kill -9 leaves are the rows the run had recorded, exactly, up to the kill; a run that ends in
 any other way writes its final files and removes the file; SIGTERM and SIGINT of ``cosim run``
 end the run between two chunks with 143 / 130 and its results written."""
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from cosim.recording import Recording, read_stream
-from cosim.runner import STREAM_FILE
+from cosim.run_files import STREAM_FILE
 
 ROOT = Path(__file__).resolve().parents[1]
 # paced in real time, long enough to be killed in the middle; recorded every step

@@ -17,7 +17,7 @@ from lxml import etree
 from cosim.cli import main
 from cosim.errors import ScenarioError
 from cosim.recording import Recording
-from cosim.runner import run_one
+from cosim.run_files import run_one
 from cosim.scenario import load_scenario, resolve
 from cosim.scenario.ssp.format import schema_dir
 

@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt as e:  # SIGINT, or SIGTERM deferred as one (cosim/runner.py)
+    except KeyboardInterrupt as e:  # SIGINT, or SIGTERM deferred as one (cosim/run_files.py)
         print("interrupted", file=sys.stderr)
         return 128 + int(getattr(e, "signum", None) or signal.SIGINT)
     except BrokenPipeError:  # output piped into e.g. head, which has closed it

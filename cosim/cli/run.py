@@ -14,7 +14,7 @@ def run(args) -> int:
     """Exit 0: every run finished; 1: some run failed (the others still ran); 2: a scenario
     or --out problem, before anything ran; 130: Ctrl-C, 143: SIGTERM (the interrupted run is
     written)."""
-    from ..runner import RunInterrupted, run_file
+    from ..run_files import RunInterrupted, run_file
 
     signum = None
     try:
@@ -23,7 +23,7 @@ def run(args) -> int:
                             progress=not args.no_progress, force=args.force)
     except RunInterrupted as e:
         outcomes, signum = e.outcomes, e.signum
-    from ..runner import base_twin
+    from ..run_files import base_twin
     from ..scenario import load_scenario
 
     try:

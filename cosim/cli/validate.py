@@ -6,7 +6,7 @@ from .common import add_set
 
 
 def run(args) -> int:
-    from ..runner import resolve_all, variants_to_run
+    from ..run_files import resolve_all, variants_to_run
     from ..scenario.graph import feedthrough_order
 
     variants = variants_to_run(args.scenario, args.variant, args.set)

@@ -137,7 +137,7 @@ class Executor:
         return f
 
     def warm(self, spec: RunSpec, fmu_files: dict[str, Path]) -> None:
-        """Run ``spec`` once on every worker (imports, the C kernel, extracted FMUs), so that
+        """Run ``spec`` once on every worker (imports, the C loop, extracted FMUs), so that
         a measurement that follows sees warm workers only."""
         self.ship({sha: fmu_files[sha] for sha in set(spec.fmus.values())})
         blobs = {sha: self._blobs[sha] for sha in set(spec.fmus.values())}

@@ -169,7 +169,7 @@ def execute(spec: RunSpec, blobs: dict[str, bytes] | None = None, fmu_paths: dic
     """Run ``spec`` here (on a worker). FMUs come from ``fmu_paths`` (sha -> local file, same
     machine) or from ``blobs`` (sha -> bytes, written once into this worker's cache)."""
     from ..master import Master
-    from ..runner import compute_metrics
+    from ..run_files import compute_metrics
 
     t0 = time.perf_counter()
     out = {"key": spec.key, "label": spec.label, "metrics": None, "status": "failed",

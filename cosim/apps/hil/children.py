@@ -99,7 +99,7 @@ class Children:
     """The running children; stopped in reverse order of start (the relay before the
     emulator, so that the relay's counts are final and the emulator's summary is the last
     word) on the way out of the ``with`` block. Signals are not handled here: the bench defers
-    SIGINT and SIGTERM until its stepping loop is between two chunks (cosim/runner.py), then
+    SIGINT and SIGTERM until its stepping loop is between two chunks (cosim/run_files.py), then
     leaves this block in order."""
 
     def __init__(self):

@@ -6,15 +6,15 @@ Per run (each variant, or the scenario as written): the emulator serves the FMU 
 built for (hil_plant: plant.fmu) on a free loopback port, after checking that its ``.dcpx`` is
 the one inside the HIL FMU; the relay, when there are faults, sits between them; the HIL
 component gets their addresses as ``--set`` values; the scenario runs through the master
-(``cosim.runner``); the children are stopped (relay first, so that its counts are final) and
+(``cosim.run_files``); the children are stopped (relay first, so that its counts are final) and
 ``hil.json`` and ``hil.png`` are written. Whatever fails or interrupts, the children are
 stopped (``children.py``) and what was recorded is kept.
 
-Nothing is lost on a crash either: the runner streams the recording (``recording.stream.f64``,
+Nothing is lost on a crash either: cosim/run_files.py streams the recording (``recording.stream.f64``,
 run.json ``"complete": false``), and ``hil.json`` is written before the run starts and
 rewritten about every :data:`PROGRESS_INTERVAL_S` with the HIL component's link counters as its
 outputs give them (``"complete": false``, ``progress``); the end rewrites it whole. SIGINT and
-SIGTERM are deferred over the whole run (``cosim.runner.StopSignals``): the stepping loop ends
+SIGTERM are deferred over the whole run (``cosim.run_files.StopSignals``): the stepping loop ends
 between two chunks, the HIL FMU is terminated (it stops and deregisters the slave), then the
 relay and the emulator get SIGTERM in that order and their summaries are read.
 """
@@ -37,7 +37,7 @@ from hardware import dcpx, serve
 from hardware.netem import Faults, NetemError
 
 from ...errors import CosimError
-from ...runner import RunOutcome, StopSignals, default_out_dir, interrupt_signal, run_one
+from ...run_files import RunOutcome, StopSignals, default_out_dir, interrupt_signal, run_one
 from ...scenario import load_scenario, resolve
 from .children import Children
 from .plot import plot_timing

@@ -1,7 +1,7 @@
-/* The master's stepping loop in C: the same schedule as the Python loop (cosim/stepping.py).
+/* The master's stepping loop in C: the same schedule as the Python loop (python_loop.py).
  *
  * The Python master builds the schedule (cosim/schedule.py: which component sets which inputs
- * from which outputs, in which order, in every phase of the multirate cycle); cosim/kernel.py
+ * from which outputs, in which order, in every phase of the multirate cycle); c_loop.py
  * lays it out as a KPlan and hands this loop the FMUs' own fmi2Set/GetReal, fmi2Set/GetInteger,
  * fmi2Set/GetBoolean and fmi2DoStep entry points. Per base step k, phase ph = k mod L:
  *   pass 1: for each active component in order: set its early input runs, get its Real
@@ -13,14 +13,14 @@
  * Events, progress and real-time pacing stay in Python, between calls.
  * Time is charged to components from one clock reading to the next, as in Python.
  *
- * The structs are declared once, in cosim/kernel_layout.py, which generates kernel_plan.h.
+ * The structs are declared once, in c_loop_layout.py, which generates c_loop_plan.h.
  */
 #include <time.h>
 
-#include "kernel_plan.h"
+#include "c_loop_plan.h"
 
 /* Entry i of the layout table (sizeof / offsetof as compiled); 0 past its end. */
-int cosim_kernel_layout(int i, const char **name, size_t *value) {
+int cosim_c_loop_layout(int i, const char **name, size_t *value) {
     if (i < 0 || i >= COSIM_PLAN_LAYOUT_N) return 0;
     *name = cosim_plan_layout_names[i];
     *value = cosim_plan_layout_values[i];
@@ -83,7 +83,7 @@ __attribute__((noinline)) static int get_discrete(KPlan *p, int ci, long k) {
 }
 
 /* Steps k0 .. k1-1; returns 0, or 1 with fail_* set (steps before fail_k are complete). */
-int cosim_kernel_run(KPlan *p, long k0, long k1) {
+int cosim_c_loop_run(KPlan *p, long k0, long k1) {
     for (long k = k0; k < k1; k++) {
         int ph = (int)(k % p->L);
         double t = (double)k * p->base;

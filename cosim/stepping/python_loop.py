@@ -1,5 +1,6 @@
-"""The stepping loop in Python: the reference for cosim/kernel.c, which makes the same calls in
-the same order (tested bit-identical), and the loop used where the C one cannot run.
+"""The stepping loop in Python: the reference for the C loop (cosim/stepping/c_loop.c), which
+makes the same calls in the same order (tested bit-identical), and the loop used where the C
+one cannot run.
 
 It binds ctypes buffers from the schedule once per run (argument arrays of value references,
 views into the signal vector) and pre-binds per phase tuples of everything a call needs, so
@@ -11,28 +12,12 @@ from __future__ import annotations
 
 import time
 from ctypes import c_double, c_int, c_size_t, c_uint
-from typing import Protocol
 
 import numpy as np
 
-from .fmu_instance import FmuInstance
-from .schedule import ComponentSlot, InputRun, Schedule
-
-
-class Stepper(Protocol):
-    """A stepping loop: PythonLoop here, kernel.Plan in C."""
-
-    def run(self, k0: int, k1: int) -> None:
-        """Base steps k0 .. k1-1, with no event step inside; raises StepFailed."""
-
-
-class StepFailed(Exception):
-    """An FMU call in a stepping loop returned fmi2Discard or worse at base step ``k``; the
-    steps before ``k`` are complete. The master turns it into a SimulationError."""
-
-    def __init__(self, k: int, comp: int, call: str, status: int):
-        self.k, self.comp, self.call, self.status = k, comp, call, status
-        super().__init__(f"{call} of component {comp} returned {status} at step {k}")
+from ..fmu_instance import FmuInstance
+from ..schedule import ComponentSlot, InputRun, Schedule
+from .stepper import StepFailed
 
 
 def _bound_runs(runs: tuple[InputRun, ...], inst: FmuInstance, signals: np.ndarray,

@@ -1,4 +1,4 @@
-"""The execution layer: a pacing strategy sees every chunk, chunking does not change a run,
+"""The execution layer (cosim/pacing.py): a pacing strategy sees every chunk, chunking does not change a run,
 Ctrl-C reaches its hook."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.execution import Execution
+from cosim.pacing import Execution
 from cosim.master import Master
 from cosim.scenario import load_scenario, resolve
 

@@ -17,7 +17,7 @@ from .fmu_instance import FmuInstance
 from .recording import Recording
 from .scenario import ResolvedScenario
 from .schedule import Schedule
-from .stepping import StepFailed
+from .stepping.stepper import StepFailed
 
 
 class Recorder:

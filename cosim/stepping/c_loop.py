@@ -1,9 +1,9 @@
-"""Build and load the C stepping loop (cosim/kernel.c) and lay a run's schedule out for it.
+"""Build and load the C stepping loop (c_loop.c) and lay a run's schedule out for it.
 
-The library is compiled once with the system C compiler into ``build/kernel/<key>/``, next to
-the ``kernel_plan.h`` generated from cosim/kernel_layout.py; the key hashes the source, that
-header and the compiler command. It is loaded with ctypes. If it cannot be built, the master
-steps with its Python loop (cosim/stepping.py), which does exactly the same.
+The library is compiled once with the system C compiler into ``build/c_loop/<key>/``, next to
+the ``c_loop_plan.h`` generated from c_loop_layout.py; the key hashes the source, that header
+and the compiler command. It is loaded with ctypes. If it cannot be built, the master steps
+with the Python loop (python_loop.py), which does exactly the same.
 """
 
 from __future__ import annotations
@@ -19,16 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-import cosim.kernel_layout as kernel_layout
-from .fmu_instance import FmuInstance
-from .kernel_layout import CALLS, KComp, KOp, KPlan, KRun
-from .recording import Recording
-from .schedule import KINDS, Schedule
-from .stepping import StepFailed
+import cosim.stepping.c_loop_layout as c_loop_layout
+from ..fmu_instance import FmuInstance
+from ..recording import Recording
+from ..schedule import KINDS, Schedule
+from .c_loop_layout import CALLS, KComp, KOp, KPlan, KRun
+from .stepper import StepFailed
 
-log = logging.getLogger("cosim.kernel")
-SOURCE = Path(__file__).with_name("kernel.c")
-HEADER_NAME = "kernel_plan.h"
+log = logging.getLogger("cosim.c_loop")
+SOURCE = Path(__file__).with_name("c_loop.c")
+HEADER_NAME = "c_loop_plan.h"
 _lib = None
 _tried = False
 
@@ -51,7 +51,7 @@ def _write_atomic(path: Path, data: bytes) -> None:
 
 
 def library():
-    """The loaded kernel, or None if it cannot be built here (then Python steps)."""
+    """The loaded C loop, or None if it cannot be built here (then Python steps)."""
     global _lib, _tried
     if _tried:
         return _lib
@@ -61,9 +61,9 @@ def library():
     from fmus.paths import build_dir
 
     cmd = compile_command()
-    header = kernel_layout.header()
-    folder = build_dir().parent / "kernel" / build_key(SOURCE.read_bytes(), header, cmd)
-    out = folder / "cosim_kernel.so"
+    header = c_loop_layout.header()
+    folder = build_dir().parent / "c_loop" / build_key(SOURCE.read_bytes(), header, cmd)
+    out = folder / "cosim_c_loop.so"
     try:
         if not out.exists():
             folder.mkdir(parents=True, exist_ok=True)
@@ -75,10 +75,10 @@ def library():
                 raise OSError(proc.stderr.strip().splitlines()[-1] if proc.stderr else "cc failed")
             os.replace(tmp, out)
         lib = ctypes.CDLL(str(out))
-        lib.cosim_kernel_run.argtypes = [POINTER(KPlan), c_long, c_long]
-        lib.cosim_kernel_run.restype = c_int
-        lib.cosim_kernel_layout.argtypes = [c_int, POINTER(c_char_p), POINTER(c_size_t)]
-        lib.cosim_kernel_layout.restype = c_int
+        lib.cosim_c_loop_run.argtypes = [POINTER(KPlan), c_long, c_long]
+        lib.cosim_c_loop_run.restype = c_int
+        lib.cosim_c_loop_layout.argtypes = [c_int, POINTER(c_char_p), POINTER(c_size_t)]
+        lib.cosim_c_loop_layout.restype = c_int
         _lib = lib
     except OSError as e:
         log.warning("C stepping loop unavailable (%s); using the Python loop", e)
@@ -90,7 +90,7 @@ def compiled_layout(lib) -> dict[str, int]:
     """sizeof / offsetof of the plan's structs as the C compiler laid them out."""
     out, i = {}, 0
     name, value = c_char_p(), c_size_t()
-    while lib.cosim_kernel_layout(i, byref(name), byref(value)):
+    while lib.cosim_c_loop_layout(i, byref(name), byref(value)):
         out[name.value.decode()] = value.value
         i += 1
     return out
@@ -205,7 +205,7 @@ class Plan:
         acc = self.component_ns
         self.plan.rec_row = self.recording.rows
         self.acc[:] = 0
-        status = self.lib.cosim_kernel_run(byref(self.plan), k0, k1)
+        status = self.lib.cosim_c_loop_run(byref(self.plan), k0, k1)
         self.recording.rows = self.plan.rec_row
         for i, ns in enumerate(self.acc):
             acc[i] += int(ns)
