@@ -33,6 +33,8 @@ C_CAUSALITY = {"parameter": "C_PARAMETER", "structuralParameter": "C_STRUCTURAL"
                "calculatedParameter": "C_CALCULATED", "independent": "C_LOCAL"}
 NUMERIC = ("Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
            "UInt64")
+#: every input of types3, set
+TYPES3_INPUTS = {**{f"u_{t}": 0 for t in NUMERIC}, "u_Boolean": False, "mode": 1}
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """FMI 3.0 Co-Simulation FMUs in the master, alone and mixed with FMI 2.0 ones: every type,
-arrays, events with early return, discard, exact-conversion checks, refusals, the CLI.
+arrays, events with early return, discard, exact-conversion checks, refusals, the CLI (a
+named conversion on a connection: test_fmi3_rounded.py).
 
 The FMI 3.0 FMUs are the tests' own (tests/fmi3_fmus.py, tests/fmi3/); each result is
 checked against an analytic reference or the same model as an FMI 2.0 FMU (msd2 / msd3).
@@ -21,15 +22,11 @@ from cosim.errors import ScenarioError
 from cosim.master import Master
 from cosim.scenario import load_scenario, resolve
 from cosim_helpers import write_scenario
-from fmi3_fmus import COUNTER_START, MODELS, NUMERIC
+from fmi3_fmus import COUNTER_START, MODELS, NUMERIC, TYPES3_INPUTS
 
 LOOPS = pytest.mark.parametrize("use_kernel", [True, False], ids=["C", "python"])
 ALGORITHMS = pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 STEP, STOP = 0.1, 3.0
-
-
-#: every input of types3, set
-TYPES3_INPUTS = {**{f"u_{t}": 0 for t in NUMERIC}, "u_Boolean": False, "mode": 1}
 
 
 def run(path, use_kernel=True, algorithm=None, sets=None):
@@ -552,64 +549,3 @@ def test_fmi3_instances_are_reset_and_reused_bit_for_bit(tmp_path, fmi3_fmus, te
         assert m.pool.reused == 10  # every instance, FMI 2.0 and 3.0, came back by reset
     for rec in (first, again):
         np.testing.assert_array_equal(rec.data[:rec.rows], fresh.data[:fresh.rows])
-
-
-# ------------------------------------------------------------------ a named conversion
-
-
-def rounded_scenario(tmp_path, fmi3_fmus, test_fmus, suffix=" (rounded)"):
-    lines = ["stop_time: 0.3", "step: 0.1", "components:",
-             f"  f: {{fmu: {test_fmus['typed']}, parameters: {{x_in: 0.1, n_in: 0, mode_in: 1, "
-             "b_in: false, tag: ''}}",
-             f"  t: {{fmu: {fmi3_fmus['types3']}, parameters: "
-             + "{" + ", ".join(f"{k}: {v}" for k, v in TYPES3_INPUTS.items()
-                               if k != "u_Float32") + "}}",
-             "connections:", f"  - f.y -> t.u_Float32{suffix}"]
-    return write_scenario(tmp_path, "\n".join(lines) + "\n")
-
-
-@LOOPS
-def test_a_connection_named_rounded_sets_the_nearest_float32(tmp_path, fmi3_fmus, test_fmus,
-                                                             use_kernel):
-    rec, stats, _ = run(rounded_scenario(tmp_path, fmi3_fmus, test_fmus), use_kernel)
-    assert stats.error is None, stats.error
-    y = rec["f.y"]  # typed: 2 x_in + ... = 10.2 (mode 1), not a Float32
-    assert y[0] == 10.2
-    np.testing.assert_array_equal(rec["t.y_Float32"], np.float32(y).astype(float))
-    assert rec["t.y_Float32"][0] != y[0]
-
-
-def test_rounded_is_named_where_it_would_help_and_refused_where_it_does_not_apply(
-        tmp_path, fmi3_fmus, test_fmus):
-    path = rounded_scenario(tmp_path, fmi3_fmus, test_fmus, suffix="")
-    with pytest.raises(ScenarioError) as e:
-        resolve(load_scenario(path))
-    assert "f.y is Float64 but t.u_Float32 is Float32: Float64 -> Float32 does not keep every " \
-           "value exactly (a connection may widen an integer, or an integer into a float that " \
-           "holds it, or Float32 -> Float64, or name a conversion: '-> ... (rounded)')" \
-           in str(e.value)
-    path = rounded_scenario(tmp_path, fmi3_fmus, test_fmus, suffix=" (truncated)")
-    with pytest.raises(ScenarioError) as e:
-        load_scenario(path)
-    assert str(e.value).endswith("connections[0]: unknown conversion 'truncated'; expected one "
-                                 "of rounded")
-    assert str(e.value).startswith(f"{path}:7:")
-    text = path.read_text().replace("f.y -> t.u_Float32 (truncated)",
-                                    "t.y_Int64 -> t.u_Float32 (rounded)")
-    path.write_text(text)
-    with pytest.raises(ScenarioError) as e:
-        resolve(load_scenario(path))
-    assert "t.y_Int64 -> t.u_Float32 (rounded): rounding applies from a float to a Float32, " \
-           "not Int64 -> Float32" in str(e.value)
-
-
-def test_a_rounded_connection_survives_an_ssp_round_trip(tmp_path, fmi3_fmus, test_fmus):
-    from cosim.cli import main
-
-    path = rounded_scenario(tmp_path, fmi3_fmus, test_fmus)
-    ssp = tmp_path / "r.ssp"
-    assert main(["export", str(path), "--ssp", str(ssp)]) == 0
-    a, _, _ = run(path)
-    b, stats, _ = run(ssp)
-    assert stats.error is None, stats.error
-    np.testing.assert_array_equal(a.data[:a.rows], b.data[:b.rows])
