@@ -32,8 +32,8 @@ loop from event step to event step and fills RunStats. The other layers of a run
   local), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
   exactly the same calls in the same order (tested bit-identical). Both move Real, Integer
   (Enumerations included) and Boolean values, and widen Integer outputs to Real inputs;
-* cosim/recording_observer.py: the recording, an observer told each record instant (the C loop writes
-  the rows of Real signals itself);
+* cosim/recording_observer.py: the recording, an observer told each record instant (the C
+  loop writes the rows of Real signals itself);
 * cosim/stop.py: conditions that end a run early, an observer told after each stretch of base
   steps (``StepObserver``: at most ``max_steps`` at a time) that ends the run by raising
   ``RunEnded``;

@@ -1,5 +1,5 @@
-"""The execution layer (cosim/pacing.py): a pacing strategy sees every chunk, chunking does not change a run,
-Ctrl-C reaches its hook."""
+"""The execution layer (cosim/pacing.py): a pacing strategy sees every chunk, chunking does
+not change a run, Ctrl-C reaches its hook."""
 
 from __future__ import annotations
 

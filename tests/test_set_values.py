@@ -59,5 +59,6 @@ def test_a_value_laid_over_a_resolution_is_the_value_resolved_with_it(built_fmus
     laid = override_values(resolve(load_scenario(EXAMPLE), build=False), read_sets([item]))
     assert laid == fresh.values and laid["ctrl"]["kp"] == 123.5
     with Master(resolve(load_scenario(EXAMPLE), build=False)) as m:
-        with pytest.raises(ScenarioError, match="^rerun value kp: 'kp' must be 'component.variable'$"):
+        with pytest.raises(ScenarioError,
+                           match="^rerun value kp: 'kp' must be 'component.variable'$"):
             m.rerun({"kp": 1.0})

@@ -3,9 +3,10 @@
 - :mod:`.model`: the data classes (:class:`Scenario` and its parts, :class:`ResolvedScenario`);
   plain data that any loader can produce, with optional source positions.
 - :mod:`.parse`: scenario YAML -> :class:`Scenario` (variants), with :mod:`.yamlpos` for
-  file:line:col positions; :mod:`.overrides`: values given from outside the file (``--set``,
-  a study's points, ``Master.rerun``), one way before or after resolution; :mod:`.ssp`: SSP 1.0 packages to and from it;
-  :mod:`.files`: ``load_scenario`` of either, by suffix.
+  file:line:col positions; :mod:`.ssp`: SSP 1.0 packages to and from it; :mod:`.files`:
+  ``load_scenario`` of either, by suffix.
+- :mod:`.overrides`: values given from outside the file (``--set``, a study's points,
+  ``Master.rerun``), one way before or after resolution.
 - :mod:`.resolve`: :class:`Scenario` -> :class:`ResolvedScenario`, in named steps, with
   :mod:`.timegrid` (times against the step grid) and :mod:`.graph` (feedthrough order,
   algebraic loops).

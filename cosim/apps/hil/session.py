@@ -10,8 +10,8 @@ component gets their addresses as ``--set`` values; the scenario runs through th
 ``hil.json`` and ``hil.png`` are written. Whatever fails or interrupts, the children are
 stopped (``children.py``) and what was recorded is kept.
 
-Nothing is lost on a crash either: cosim/run_files.py streams the recording (``recording.stream.f64``,
-run.json ``"complete": false``), and ``hil.json`` is written before the run starts and
+Nothing is lost on a crash either: cosim/run_files.py streams the recording
+(``recording.stream.f64``, run.json ``"complete": false``), and ``hil.json`` is written before the run starts and
 rewritten about every :data:`PROGRESS_INTERVAL_S` with the HIL component's link counters as its
 outputs give them (``"complete": false``, ``progress``); the end rewrites it whole. SIGINT and
 SIGTERM are deferred over the whole run (``cosim.run_files.StopSignals``): the stepping loop ends
