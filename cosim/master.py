@@ -26,22 +26,24 @@ loop from event step to event step and fills RunStats. The other layers of a run
 
 * cosim/schedule.py: the schedule with named fields (component slots, input runs, the passes
   and steps of every phase of the multirate cycle), built once from the resolved scenario;
-* cosim/stepping.py and cosim/kernel.c (through cosim/kernel.py, layout in
-  cosim/kernel_layout.py): the two stepping loops over that schedule. The C loop runs unless
+* cosim/stepping/: the two stepping loops over that schedule, python_loop.py and c_loop.c
+  (built and laid out by c_loop.py, its structs in c_loop_layout.py). The C loop runs unless
   ``use_kernel=False``, a recorded variable must be read from an FMU (a state or another
   local), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
   exactly the same calls in the same order (tested bit-identical). Both move Real, Integer
   (Enumerations included) and Boolean values, and widen Integer outputs to Real inputs;
-* cosim/recorder.py: the recording, an observer told each record instant (the C loop writes
-  the rows of Real signals itself);
+* cosim/recording_observer.py: the recording, an observer told each record instant (the C
+  loop writes the rows of Real signals itself);
+* cosim/stop.py: conditions that end a run early, an observer told after each stretch of base
+  steps (``StepObserver``: at most ``max_steps`` at a time) that ends the run by raising
+  ``RunEnded``;
 * cosim/events.py: the manipulators: scenario values and events set on the FMUs;
-* cosim/execution.py: chunks, progress bar, real-time pacing (between chunks: a paced run
+* cosim/pacing.py: chunks, progress bar, real-time pacing (between chunks: a paced run
   steps one base step per chunk), the Ctrl-C hook;
 * cosim/fmu_instance.py and cosim/lifecycle.py: each FMU instance and its place in the FMI 2.0
   state machine, which decides what is called on it after a failure; cosim/pool.py: instances
   kept for the next run (fmi2Reset instead of a new instantiation);
-* cosim/stop.py: conditions that end a run early;
-* a chunk observer (``Master(observer=...)``, cosim/runner.py): it may give the recording a
+* a chunk observer (``Master(observer=...)``, cosim/run_files.py): it may give the recording a
   file to live in (``recording_file``), is told the recording when the loop starts, and is
   called between chunks of about ``observer.chunk_wall_s`` of wall time each (it may end the
   run with KeyboardInterrupt, when a signal was deferred).
@@ -82,20 +84,22 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-import cosim.execution as execution_mod
+import cosim.pacing as pacing
 from .errors import CosimError, SimulationError
 from .events import EventQueue, ValueSetter
 from .fmi3_adapter import A3_EVENT
 from .fmu_instance import FmuInstance
 from .pool import InstancePool
-from .recorder import Recorder
+from .recording_observer import Recorder
 from .recording import Recording
 from .scenario import ResolvedScenario
 from .schedule import Schedule, build_schedule, feedthrough_order, visiting_order
-from .stepping import PythonLoop, StepFailed, Stepper
-from .stop import CHECK_STEPS, StopCondition, StopMonitor, as_condition
+from .stepping.python_loop import PythonLoop
+from .stepping.stepper import StepFailed, Stepper
+from .stop import RunEnded, StopCondition, StopObserver, as_condition, check_signals, \
+    recorded_with
 
-__all__ = ["ChunkObserver", "Master", "RunStats", "feedthrough_order"]
+__all__ = ["ChunkObserver", "Master", "RunStats", "StepObserver", "feedthrough_order"]
 log = logging.getLogger("cosim.master")
 
 #: reads a signal of the running co-simulation by "component.variable" (None: not a signal)
@@ -111,6 +115,16 @@ class ChunkObserver(Protocol):
 
     def after_chunk(self, k_done: int, t: float) -> None:
         """Base steps < k_done are done (t = k_done * base); may raise KeyboardInterrupt."""
+
+
+class StepObserver(Protocol):
+    """An observer of the stepping loop (a stop condition's): the master steps at most
+    ``max_steps`` base steps before it tells the observer how far the loop got."""
+
+    max_steps: int
+
+    def after_steps(self, k_done: int) -> None:
+        """Base steps < k_done are done (and their rows recorded); may raise RunEnded."""
 
 
 @dataclass
@@ -131,7 +145,7 @@ class RunStats:
     # why the run ended before its stop time without an error: "component X requested
     # termination at t = ... s" or "stop condition ... at t = ... s"; None otherwise
     ended_by: str | None = None
-    loop: str = "python"  # "C" when cosim/kernel.c stepped the run
+    loop: str = "python"  # "C" when the C loop (cosim/stepping/c_loop.c) stepped the run
     interrupted: bool = False  # stopped by Ctrl-C; the recording holds the rows until then
 
     def as_dict(self) -> dict:
@@ -145,14 +159,6 @@ class RunStats:
                 "master_overhead_s": self.wall_time_s - comp_total,
                 "loop": self.loop, "ended_by": self.ended_by, "error": self.error,
                 "interrupted": self.interrupted}
-
-
-class _Ended(Exception):
-    """The run ends early at base step ``k`` (its row is the last one), without an error."""
-
-    def __init__(self, k: int, reason: str):
-        self.k, self.reason = k, reason
-        super().__init__(reason)
 
 
 @dataclass
@@ -169,8 +175,8 @@ class _Run:
     recorder: Recorder
     acc: list[int]  # ns charged to each component
     python_loop: PythonLoop  # also does the passes at initialization and at the end
-    loop: Stepper  # what steps the run: python_loop, or a kernel.Plan (the C loop)
-    monitor: StopMonitor | None
+    loop: Stepper  # what steps the run: python_loop, or a c_loop.Plan (the C loop)
+    observers: list[StepObserver]  # told after each stretch of steps (a stop condition)
     k_done: int = 0  # base steps completed
     chunk: int = 1  # base steps of the next chunk, with an observer (grows to its wall time)
 
@@ -188,7 +194,7 @@ class Master:
     """Runs one resolved scenario. ``run()`` returns (Recording, RunStats); on an FMU error the
     recording holds every row up to the failure and ``stats.error`` says what happened.
 
-    ``execution`` (cosim/execution.py) says how the loop is driven: by default it paces to the
+    ``execution`` (cosim/pacing.py) says how the loop is driven: by default it paces to the
     wall clock when the scenario says ``realtime: true`` and shows a bar when ``progress``.
     ``stop_when`` (cosim/stop.py: a condition or its text, e.g. "plant.f > 50") ends the run at
     the first record instant where it holds. ``pool`` (cosim/pool.py) keeps the FMU instances
@@ -197,33 +203,21 @@ class Master:
     its own pool until the block ends."""
 
     def __init__(self, resolved: ResolvedScenario, progress: bool = False,
-                 use_kernel: bool = True, execution: execution_mod.Execution | None = None,
+                 use_kernel: bool = True, execution: pacing.Execution | None = None,
                  stop_when: StopCondition | str | None = None,
                  pool: InstancePool | None = None, observer: ChunkObserver | None = None):
         self.resolved = resolved
         self.observer = observer
-        self.use_kernel = use_kernel  # the C loop (cosim/kernel.c); False: the Python loop
+        self.use_kernel = use_kernel  # the C loop (cosim/stepping/); False: the Python loop
         self.order = visiting_order(resolved)  # refuses an algebraic loop here
         sc = resolved.scenario
-        self.execution = execution or execution_mod.for_scenario(sc.realtime, progress, sc.name)
+        self.execution = execution or pacing.for_scenario(sc.realtime, progress, sc.name)
         self.stop_when = as_condition(stop_when)
         if self.stop_when is not None:
-            self._check_stop_signals(self.stop_when)
+            check_signals(self.stop_when, resolved.models)
         self.pool = pool
         self._own_pool = False
         self.used_kernel = False  # whether the last run() stepped in C
-
-    def _check_stop_signals(self, cond: StopCondition) -> None:
-        models = self.resolved.models
-        for sig in cond.signals:
-            comp, _, var = sig.partition(".")
-            if comp not in models or var not in models[comp].variables:
-                raise CosimError(f"stop condition {cond.text!r}: no variable {sig!r} "
-                                 "(expected component.variable of a scalar Real, Integer or "
-                                 "Boolean variable)")
-            if models[comp].variables[var].type in ("String", "Binary"):
-                raise CosimError(f"stop condition {cond.text!r}: {sig} is a "
-                                 f"{models[comp].variables[var].type}")
 
     def __enter__(self) -> "Master":
         if self.pool is None:
@@ -241,22 +235,13 @@ class Master:
 
     # ------------------------------------------------------------------ set-up
 
-    def _record_list(self, resolved: ResolvedScenario) -> list[tuple[str, str]]:
-        """The scenario's recording, plus what the stop condition reads."""
-        record = list(resolved.record)
-        if self.stop_when is not None:
-            for sig in self.stop_when.signals:
-                key = tuple(sig.split(".", 1))
-                if key not in record:
-                    record.append(key)
-        return record
-
     def _setup(self, resolved: ResolvedScenario, instances: list[FmuInstance],
                pool: InstancePool) -> _Run:
         """Everything a run needs. FMUs are appended to ``instances`` as they are taken from
         the pool, so that the caller gives them back whatever fails."""
         if self.stop_when is not None:
-            resolved = replace(resolved, record=self._record_list(resolved))
+            resolved = replace(resolved, record=recorded_with(resolved.record,
+                                                              self.stop_when))
         schedule = build_schedule(resolved, self.order)
         for name in self.order:
             inst = pool.take(resolved.models[name], name,
@@ -275,23 +260,24 @@ class Master:
         acc = [0] * len(instances)
         python_loop = PythonLoop(schedule, instances, signals, discrete, recorder.observe,
                                  recorder.every, acc)
-        plan = self._kernel_plan(schedule, instances, signals, discrete, recorder, acc)
-        monitor = StopMonitor(self.stop_when, recorder.recording) \
-            if self.stop_when is not None else None
+        plan = self._c_loop_plan(schedule, instances, signals, discrete, recorder, acc)
+        observers: list[StepObserver] = []
+        if self.stop_when is not None:
+            observers.append(StopObserver(self.stop_when, recorder.recording, schedule.base))
         return _Run(resolved, schedule, instances, signals, discrete, set_values, events,
                     recorder, acc, python_loop, plan if plan is not None else python_loop,
-                    monitor)
+                    observers)
 
-    def _kernel_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
+    def _c_loop_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
         """The C loop's plan when it can step this run, else None (the Python loop)."""
         rec_slots = recorder.c_fast_path()
         if not self.use_kernel or rec_slots is None:
             return None
-        from . import kernel
+        from .stepping import c_loop
 
-        if kernel.library() is None:
+        if c_loop.library() is None:
             return None
-        return kernel.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
+        return c_loop.Plan(schedule, instances, signals, discrete, rec_slots, recorder.every,
                            recorder.recording, acc)
 
     @staticmethod
@@ -319,15 +305,15 @@ class Master:
     # ------------------------------------------------------------------ the algorithm
 
     def _advance(self, run: _Run, k0: int, k1: int) -> None:
-        """Base steps k0 .. k1-1: the loop runs from event step to event step (and, with a
-        stop condition, at most CHECK_STEPS steps between checks)."""
+        """Base steps k0 .. k1-1: the loop runs from event step to event step (and at most
+        each step observer's ``max_steps`` between two calls of it)."""
         k = k0
         obs = self.observer
         while k < k1:
             run.events.apply_due(k)
             stop = run.events.next_stop(k, k1)
-            if run.monitor is not None:
-                stop = min(stop, k + CHECK_STEPS)
+            for o in run.observers:
+                stop = min(stop, k + o.max_steps)
             if obs is not None:
                 stop = min(stop, k + run.chunk)
                 t0 = time.perf_counter()
@@ -342,22 +328,10 @@ class Master:
                 run.chunk = _next_chunk(run.chunk, stop - k, time.perf_counter() - t0,
                                         obs.chunk_wall_s)
             run.k_done = k = stop
-            self._check_stop(run)
+            for o in run.observers:
+                o.after_steps(k)
             if obs is not None:
                 obs.after_chunk(k, k * run.schedule.base)
-
-    def _check_stop(self, run: _Run) -> None:
-        """Raise _Ended at the first new recorded row where the stop condition holds."""
-        if run.monitor is None:
-            return
-        row = run.monitor.check()
-        if row is None:
-            return
-        rec = run.recorder.recording
-        rec.rows = row + 1  # nothing after the row that ended the run is kept
-        t = float(rec.data[row, 0])
-        raise _Ended(int(round(t / run.schedule.base)),
-                     f"stop condition {self.stop_when.text} at t = {t:.6g} s")
 
     def _finish(self, run: _Run) -> None:
         """Outputs at the stop time, for the last recorded row."""
@@ -365,7 +339,8 @@ class Master:
         run.python_loop.passes(0, n)
         if n % run.recorder.every == 0:
             run.recorder.observe(n, n * run.schedule.base)
-        self._check_stop(run)
+        for o in run.observers:
+            o.after_steps(n)
 
     def _step_event(self, run: _Run, f: StepFailed) -> None:
         """An FMI 3.0 component's fmi3DoStep at base step f.k reported an event, an early
@@ -394,7 +369,7 @@ class Master:
             run.python_loop.passes(k1 % sched.cycle, k1)
             if k1 % run.recorder.every == 0:
                 run.recorder.observe(k1, k1 * sched.base)
-            raise _Ended(k1, f"component {ending[0]!r} requested termination at "
+            raise RunEnded(k1, f"component {ending[0]!r} requested termination at "
                              f"t = {k1 * sched.base:.6g} s")
 
     def _step_failed(self, run: _Run, f: StepFailed) -> None:
@@ -410,7 +385,7 @@ class Master:
                     step = run.schedule.phases[f.k % run.schedule.cycle].step
                     stepped = frozenset(step[:step.index(f.comp)])
                     run.recorder.observe(f.k, t, stale=stepped)
-                raise _Ended(f.k, f"component {inst.name!r} requested termination at "
+                raise RunEnded(f.k, f"component {inst.name!r} requested termination at "
                                   f"t = {t:.6g} s")
             err = inst.call_failed(f.call, f.status, t)
             raise SimulationError(f"{err} (and {inst.TERMINATION_REPORT} is false: the FMU did "
@@ -425,10 +400,10 @@ class Master:
         """Run again with other values: ``{"comp.var": value}`` (vector names take a list or
         one number) over the scenario's own, checked as ``--set`` is. With a pool (or inside
         ``with Master(...)``) the FMUs are reset, not instantiated again."""
-        from .scenario.resolve import override_values
+        from .scenario.overrides import override_values, values_of
 
         return self._run(replace(self.resolved,
-                                 values=override_values(self.resolved, values)))
+                                 values=override_values(self.resolved, values_of(values))))
 
     def _run(self, resolved: ResolvedScenario) -> tuple[Recording | None, RunStats]:
         stats = RunStats()
@@ -462,7 +437,7 @@ class Master:
                     stats.wall_time_s += time.perf_counter() - t_end
             except StepFailed as f:
                 self._step_failed(run, f)
-        except _Ended as e:
+        except RunEnded as e:
             run.k_done = e.k
             stats.ended_by = e.reason
             log.info("%s", e.reason)
