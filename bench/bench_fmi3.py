@@ -83,7 +83,7 @@ def run(path: Path):
     master = Master(resolve(load_scenario(path)))
     rec, stats = master.run()
     assert stats.error is None, stats.error
-    assert master.used_kernel, "the C loop did not run"
+    assert master.used_c_loop, "the C loop did not run"
     return stats.wall_time_s, rec
 
 

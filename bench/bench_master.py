@@ -2,7 +2,7 @@
 
 A chain ramp -> gain -> gain -> ... of N trivial CasADi FMUs (1 ms steps) runs
   (a) through cosim's master (Gauss-Seidel) with its C stepping loop,
-  (b) the same with its Python stepping loop (use_kernel=False), and
+  (b) the same with its Python stepping loop (use_c_loop=False), and
   (c) through a naive loop on fmpy's FMU2Slave API: per step and component, look each
       connected variable up by name, getReal/setReal one variable per call, doStep.
 Reported (medians over repeats): wall time of the stepping loop per component per step, for
@@ -45,8 +45,8 @@ def chain_scenario(folder: Path, n: int, steps: int) -> Path:
     return path
 
 
-def run_master(path: Path, use_kernel: bool = True) -> float:
-    master = Master(resolve(load_scenario(path)), use_kernel=use_kernel)
+def run_master(path: Path, use_c_loop: bool = True) -> float:
+    master = Master(resolve(load_scenario(path)), use_c_loop=use_c_loop)
     _, stats = master.run()
     assert stats.error is None, stats.error
     return stats.wall_time_s
@@ -93,7 +93,7 @@ def main() -> None:
         ours, ours_py, naive = [], [], []
         for _ in range(args.repeats):
             ours.append(run_master(path) * per)
-            ours_py.append(run_master(path, use_kernel=False) * per)
+            ours_py.append(run_master(path, use_c_loop=False) * per)
             naive.append(run_naive(args.n, args.steps) * per)
     m_ours, m_py, m_naive = (statistics.median(x) for x in (ours, ours_py, naive))
     print(f"chain of {args.n} FMUs, {args.steps} steps of 1 ms, median of {args.repeats}")

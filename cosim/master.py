@@ -28,7 +28,7 @@ loop from event step to event step and fills RunStats. The other layers of a run
   and steps of every phase of the multirate cycle), built once from the resolved scenario;
 * cosim/stepping/: the two stepping loops over that schedule, python_loop.py and c_loop.c
   (built and laid out by c_loop.py, its structs in c_loop_layout.py). The C loop runs unless
-  ``use_kernel=False``, a recorded variable must be read from an FMU (a state or another
+  ``use_c_loop=False``, a recorded variable must be read from an FMU (a state or another
   local), ``COSIM_PYTHON_LOOP`` is set or it cannot be compiled here; the Python loop makes
   exactly the same calls in the same order (tested bit-identical). Both move Real, Integer
   (Enumerations included) and Boolean values, and widen Integer outputs to Real inputs;
@@ -203,12 +203,12 @@ class Master:
     its own pool until the block ends."""
 
     def __init__(self, resolved: ResolvedScenario, progress: bool = False,
-                 use_kernel: bool = True, execution: pacing.Execution | None = None,
+                 use_c_loop: bool = True, execution: pacing.Execution | None = None,
                  stop_when: StopCondition | str | None = None,
                  pool: InstancePool | None = None, observer: ChunkObserver | None = None):
         self.resolved = resolved
         self.observer = observer
-        self.use_kernel = use_kernel  # the C loop (cosim/stepping/); False: the Python loop
+        self.use_c_loop = use_c_loop  # the C loop (cosim/stepping/); False: the Python loop
         self.order = visiting_order(resolved)  # refuses an algebraic loop here
         sc = resolved.scenario
         self.execution = execution or pacing.for_scenario(sc.realtime, progress, sc.name)
@@ -217,7 +217,7 @@ class Master:
             check_signals(self.stop_when, resolved.models)
         self.pool = pool
         self._own_pool = False
-        self.used_kernel = False  # whether the last run() stepped in C
+        self.used_c_loop = False  # whether the last run() stepped in C
 
     def __enter__(self) -> "Master":
         if self.pool is None:
@@ -271,7 +271,7 @@ class Master:
     def _c_loop_plan(self, schedule, instances, signals, discrete, recorder: Recorder, acc):
         """The C loop's plan when it can step this run, else None (the Python loop)."""
         rec_slots = recorder.c_fast_path()
-        if not self.use_kernel or rec_slots is None:
+        if not self.use_c_loop or rec_slots is None:
             return None
         from .stepping import c_loop
 
@@ -419,8 +419,8 @@ class Master:
                 stats.setup_time_s = t_init - t_setup
                 self._initialize(run)
                 stats.init_time_s = time.perf_counter() - t_init
-                self.used_kernel = run.loop is not run.python_loop
-                stats.loop = "C" if self.used_kernel else "python"
+                self.used_c_loop = run.loop is not run.python_loop
+                stats.loop = "C" if self.used_c_loop else "python"
                 stepped = True
                 if self.observer is not None:
                     self.observer.started(run.recorder.recording, self._signal_reader(run))

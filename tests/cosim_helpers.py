@@ -28,8 +28,8 @@ def write_scenario(tmp_path: Path, text: str, name: str = "scenario.yaml") -> Pa
     return path
 
 
-def run_text(tmp_path: Path, text: str, variant=None, sets=None, use_kernel=True):
+def run_text(tmp_path: Path, text: str, variant=None, sets=None, use_c_loop=True):
     """Run a scenario given as YAML text; returns (Recording, RunStats)."""
     path = write_scenario(tmp_path, text)
     resolved = resolve(load_scenario(path, variant=variant, sets=sets))
-    return Master(resolved, use_kernel=use_kernel).run()
+    return Master(resolved, use_c_loop=use_c_loop).run()

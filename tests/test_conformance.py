@@ -25,7 +25,7 @@ from cosim.stop import Predicate, parse_stop_condition
 
 from cosim_helpers import write_scenario
 
-LOOPS = pytest.mark.parametrize("use_kernel", [True, False], ids=["C_loop", "Python_loop"])
+LOOPS = pytest.mark.parametrize("use_c_loop", [True, False], ids=["C_loop", "Python_loop"])
 
 
 def scenario(tmp_path, test_fmus, doc: dict, name="scenario.yaml") -> Path:
@@ -36,8 +36,8 @@ def scenario(tmp_path, test_fmus, doc: dict, name="scenario.yaml") -> Path:
                           name)
 
 
-def run(path, use_kernel=True, **kw):
-    master = Master(resolve(load_scenario(path)), use_kernel=use_kernel, **kw)
+def run(path, use_c_loop=True, **kw):
+    master = Master(resolve(load_scenario(path)), use_c_loop=use_c_loop, **kw)
     rec, stats = master.run()
     return rec, stats, master
 
@@ -55,7 +55,7 @@ def fmpy_result(path, stop, step, start_values, outputs):
 
 
 @LOOPS
-def test_string_parameters_and_inputs_reach_the_fmu(test_fmus, tmp_path, use_kernel):
+def test_string_parameters_and_inputs_reach_the_fmu(test_fmus, tmp_path, use_c_loop):
     label = "héllo wörld"  # not ASCII: encoded once, as UTF-8
     path = scenario(tmp_path, test_fmus, {
         "stop_time": 0.01, "step": 0.001,
@@ -64,13 +64,13 @@ def test_string_parameters_and_inputs_reach_the_fmu(test_fmus, tmp_path, use_ker
             "mode_in": 1}}},
         "events": [{"at": 0.005, "set": {"t.tag": "abcd"}}],
         "record": {"variables": ["t.text_len"]}})
-    rec, stats, _ = run(path, use_kernel)
+    rec, stats, _ = run(path, use_c_loop)
     assert stats.error is None, stats.error
     n = len(label.encode())
     assert list(rec["t.text_len"]) == [n + 2] * 5 + [n + 4] * 6
     # and from the command line's --set
     sc = load_scenario(path, sets=["t.label=xyz"])
-    rec, stats = Master(resolve(sc), use_kernel=use_kernel).run()
+    rec, stats = Master(resolve(sc), use_c_loop=use_c_loop).run()
     assert stats.error is None and rec["t.text_len"][0] == 5
 
 
@@ -91,11 +91,11 @@ def typed_chain(tmp_path, test_fmus, record=None) -> Path:
 
 
 @LOOPS
-def test_integer_boolean_and_enumeration_connections(test_fmus, tmp_path, use_kernel):
-    rec, stats, master = run(typed_chain(tmp_path, test_fmus), use_kernel)
+def test_integer_boolean_and_enumeration_connections(test_fmus, tmp_path, use_c_loop):
+    rec, stats, master = run(typed_chain(tmp_path, test_fmus), use_c_loop)
     assert stats.error is None, stats.error
     # Integer and Boolean outputs are recorded on the fast path: the C loop stays in use
-    assert master.used_kernel == use_kernel
+    assert master.used_c_loop == use_c_loop
     count = np.arange(51)  # the counter's steps taken at t_k
     np.testing.assert_array_equal(rec["c.count"], count)
     np.testing.assert_array_equal(rec["c.odd"], count % 2)
@@ -111,13 +111,13 @@ def test_integer_boolean_and_enumeration_connections(test_fmus, tmp_path, use_ke
 def test_typed_connections_c_and_python_loops_are_bit_identical(test_fmus, tmp_path):
     path = typed_chain(tmp_path, test_fmus)
     (rc, _, mc), (rp, _, mp) = run(path, True), run(path, False)
-    assert mc.used_kernel and not mp.used_kernel
+    assert mc.used_c_loop and not mp.used_c_loop
     assert rc.names == rp.names and rc.rows == rp.rows == 51
     np.testing.assert_array_equal(rc.data[:rc.rows], rp.data[:rp.rows])
 
 
 @LOOPS
-def test_integer_boolean_enumeration_and_string_events(test_fmus, tmp_path, use_kernel):
+def test_integer_boolean_enumeration_and_string_events(test_fmus, tmp_path, use_c_loop):
     path = scenario(tmp_path, test_fmus, {
         "stop_time": 0.01, "step": 0.001,
         "components": {"t": {"fmu": "typed", "parameters": {
@@ -126,7 +126,7 @@ def test_integer_boolean_enumeration_and_string_events(test_fmus, tmp_path, use_
                                          "t.tag": "xyz", "t.gain": 3.0, "t.x_in": 1.0}}],
         "record": {"variables": ["t.n_out", "t.b_out", "t.mode_out", "t.text_len", "t.y",
                                  "t.n_in", "t.b_in"]}})
-    rec, stats, _ = run(path, use_kernel)
+    rec, stats, _ = run(path, use_c_loop)
     assert stats.error is None, stats.error
     before, after = slice(0, 4), slice(4, None)
     assert set(rec["t.n_out"][before]) == {3} and set(rec["t.n_out"][after]) == {11}
@@ -163,8 +163,8 @@ def counter_run(tmp_path, test_fmus, interval=None, stop_time=10.0, **params):
 
 @LOOPS
 def test_fmu_that_ends_the_simulation_ends_the_run_with_its_final_row(test_fmus, tmp_path,
-                                                                      use_kernel):
-    rec, stats, _ = run(counter_run(tmp_path, test_fmus), use_kernel)
+                                                                      use_c_loop):
+    rec, stats, _ = run(counter_run(tmp_path, test_fmus), use_c_loop)
     assert stats.error is None
     assert stats.ended_by == "component 'c' requested termination at t = 9 s"
     assert stats.steps == 9000 and stats.sim_time_s == pytest.approx(9.0)
@@ -181,8 +181,8 @@ def test_fmu_that_ends_the_simulation_ends_the_run_with_its_final_row(test_fmus,
 
 @LOOPS
 def test_the_final_row_is_written_when_termination_falls_between_record_instants(
-        test_fmus, tmp_path, use_kernel):
-    rec, stats, _ = run(counter_run(tmp_path, test_fmus, interval=0.7), use_kernel)
+        test_fmus, tmp_path, use_c_loop):
+    rec, stats, _ = run(counter_run(tmp_path, test_fmus, interval=0.7), use_c_loop)
     assert stats.ended_by and stats.error is None
     assert list(np.round(rec.time, 9)[-3:]) == [7.7, 8.4, 9.0]
     assert rec["c.count"][-1] == 9000 and rec["c.height"][-1] == pytest.approx(9.0)
@@ -201,8 +201,8 @@ def test_cli_exits_0_and_run_json_says_who_ended_the_run(test_fmus, tmp_path):
 
 @LOOPS
 def test_discard_without_termination_is_an_error_naming_component_and_time(
-        test_fmus, tmp_path, use_kernel):
-    rec, stats, _ = run(counter_run(tmp_path, test_fmus, discard_only=True), use_kernel)
+        test_fmus, tmp_path, use_c_loop):
+    rec, stats, _ = run(counter_run(tmp_path, test_fmus, discard_only=True), use_c_loop)
     assert stats.ended_by is None
     assert stats.error.startswith("component 'c': fmi2DoStep returned fmi2Discard at t = 9 s")
     assert "did not ask to end the simulation" in stats.error
@@ -214,7 +214,7 @@ def test_discard_without_termination_is_an_error_naming_component_and_time(
 
 @LOOPS
 def test_initial_exact_state_outputs_take_start_values_before_initialisation(
-        test_fmus, tmp_path, use_kernel):
+        test_fmus, tmp_path, use_c_loop):
     path = counter_run(tmp_path, test_fmus, stop_time=0.5, rate=2.0)
     resolved = resolve(load_scenario(path))
     # what `parameters: {count: 100, height: 2.5}` gives once resolution accepts start values
@@ -222,7 +222,7 @@ def test_initial_exact_state_outputs_take_start_values_before_initialisation(
     # fmi2EnterInitializationMode
     values = {c: dict(v) for c, v in resolved.values.items()}
     values["c"].update(count=100, height=2.5)
-    rec, stats = Master(replace(resolved, values=values), use_kernel=use_kernel).run()
+    rec, stats = Master(replace(resolved, values=values), use_c_loop=use_c_loop).run()
     assert stats.error is None
     assert rec["c.count"][0] == 100 and rec["c.height"][0] == 2.5
     ref = fmpy_result(test_fmus["counter"], 0.5, 0.001,
@@ -234,14 +234,14 @@ def test_initial_exact_state_outputs_take_start_values_before_initialisation(
 
 
 @LOOPS
-def test_typed_fmu_alone_matches_fmpy_simulate_fmu(test_fmus, tmp_path, use_kernel):
+def test_typed_fmu_alone_matches_fmpy_simulate_fmu(test_fmus, tmp_path, use_c_loop):
     start = {"label": "ünïcode", "tag": "t", "mode": 3, "mode_in": 2, "n_in": 7, "b_in": True,
              "x_in": 0.125, "gain": -1.5}
     path = scenario(tmp_path, test_fmus, {
         "stop_time": 0.02, "step": 0.001,
         "components": {"t": {"fmu": "typed", "parameters": start}},
         "record": {"variables": ["t.*"]}})
-    rec, stats, _ = run(path, use_kernel)
+    rec, stats, _ = run(path, use_c_loop)
     assert stats.error is None, stats.error
     outputs = ["y", "n_out", "mode_out", "text_len", "b_out"]
     ref = fmpy_result(test_fmus["typed"], 0.02, 0.001, start, outputs)
@@ -274,9 +274,9 @@ def assert_legal(log: list[str]) -> None:
 
 @LOOPS
 @pytest.mark.parametrize("status", [3, 4], ids=["fmi2Error", "fmi2Fatal"])
-def test_after_a_failed_step_the_instance_is_only_freed(test_fmus, tmp_path, use_kernel,
+def test_after_a_failed_step_the_instance_is_only_freed(test_fmus, tmp_path, use_c_loop,
                                                         status):
-    rec, stats, _ = run(faulty_pair(tmp_path, test_fmus, status=status), use_kernel)
+    rec, stats, _ = run(faulty_pair(tmp_path, test_fmus, status=status), use_c_loop)
     name = {3: "fmi2Error", 4: "fmi2Fatal"}[status]
     assert stats.error.startswith(f"component 'bad': fmi2DoStep returned {name} at t = 0.5 s")
     assert "failing on purpose" in stats.error
@@ -339,9 +339,9 @@ def test_rerun_with_other_values_is_bit_identical_to_a_fresh_run(built_fmus, tmp
 
 @LOOPS
 def test_reuse_after_a_failed_run_is_bit_identical_to_a_fresh_run(test_fmus, tmp_path,
-                                                                   use_kernel):
+                                                                   use_c_loop):
     path = faulty_pair(tmp_path, test_fmus)
-    with Master(resolve(load_scenario(path)), use_kernel=use_kernel) as master:
+    with Master(resolve(load_scenario(path)), use_c_loop=use_c_loop) as master:
         _, failed = master.run()
         assert failed.error is not None
         rec, stats = master.rerun({"bad.fail_at": -1.0})
@@ -352,7 +352,7 @@ def test_reuse_after_a_failed_run_is_bit_identical_to_a_fresh_run(test_fmus, tmp
     i = bad.index("fmi2DoStep -> 3")
     assert bad[i + 1] == "fmi2Reset"  # after fmi2Error: reset, never terminate
     fresh, _ = Master(resolve(load_scenario(path, sets=["bad.fail_at=-1"])),
-                      use_kernel=use_kernel).run()
+                      use_c_loop=use_c_loop).run()
     np.testing.assert_array_equal(rec.data[:rec.rows], fresh.data[:fresh.rows])
 
 
@@ -382,15 +382,15 @@ def test_rerun_values_are_checked(test_fmus, tmp_path):
 
 @LOOPS
 def test_a_stop_condition_ends_the_run_at_the_first_row_where_it_holds(test_fmus, tmp_path,
-                                                                       use_kernel):
+                                                                       use_c_loop):
     path = counter_run(tmp_path, test_fmus, interval=0.01)
-    rec, stats, master = run(path, use_kernel, stop_when="c.height > 3.456")
-    assert master.used_kernel == use_kernel
+    rec, stats, master = run(path, use_c_loop, stop_when="c.height > 3.456")
+    assert master.used_c_loop == use_c_loop
     assert stats.error is None
     assert stats.ended_by == "stop condition c.height > 3.456 at t = 3.46 s"
     assert rec.time[-1] == pytest.approx(3.46) and rec["c.height"][-2] <= 3.456
     assert stats.sim_time_s == pytest.approx(3.46)
-    whole, _, _ = run(path, use_kernel)
+    whole, _, _ = run(path, use_c_loop)
     np.testing.assert_array_equal(rec.data[:rec.rows], whole.data[:rec.rows])
 
 
@@ -423,8 +423,8 @@ def test_stop_conditions_are_checked(test_fmus, tmp_path):
 
 
 @LOOPS
-def test_component_times_and_overhead_add_up_to_the_loop_time(test_fmus, tmp_path, use_kernel):
-    rec, stats, _ = run(typed_chain(tmp_path, test_fmus), use_kernel)
+def test_component_times_and_overhead_add_up_to_the_loop_time(test_fmus, tmp_path, use_c_loop):
+    rec, stats, _ = run(typed_chain(tmp_path, test_fmus), use_c_loop)
     d = stats.as_dict()
     total = sum(d["component_time_s"].values()) + d["master_overhead_s"]
     assert d["master_overhead_s"] >= 0 and all(v > 0 for v in d["component_time_s"].values())

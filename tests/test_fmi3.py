@@ -24,16 +24,16 @@ from cosim.scenario import load_scenario, resolve
 from cosim_helpers import write_scenario
 from fmi3_fmus import COUNTER_START, MODELS, NUMERIC, TYPES3_INPUTS
 
-LOOPS = pytest.mark.parametrize("use_kernel", [True, False], ids=["C", "python"])
+LOOPS = pytest.mark.parametrize("use_c_loop", [True, False], ids=["C", "python"])
 ALGORITHMS = pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 STEP, STOP = 0.1, 3.0
 
 
-def run(path, use_kernel=True, algorithm=None, sets=None):
+def run(path, use_c_loop=True, algorithm=None, sets=None):
     sc = load_scenario(path, sets=sets)
     if algorithm:
         sc.algorithm = algorithm
-    master = Master(resolve(sc), use_kernel=use_kernel)
+    master = Master(resolve(sc), use_c_loop=use_c_loop)
     rec, stats = master.run()
     return rec, stats, master
 
@@ -153,11 +153,11 @@ def expected(k: np.ndarray, d: int) -> dict[str, np.ndarray]:
 @ALGORITHMS
 @LOOPS
 def test_a_mixed_fmi2_fmi3_scenario_matches_its_references(tmp_path, fmi3_fmus, test_fmus,
-                                                           algorithm, use_kernel):
+                                                           algorithm, use_c_loop):
     path = mixed_scenario(tmp_path, fmi3_fmus, test_fmus, algorithm)
-    rec, stats, master = run(path, use_kernel)
+    rec, stats, master = run(path, use_c_loop)
     assert stats.error is None, stats.error
-    assert master.used_kernel == use_kernel
+    assert master.used_c_loop == use_c_loop
     assert rec.rows == round(STOP / STEP) + 1
     d = 0 if algorithm == "gauss-seidel" else 1
     first = 3 * d  # Jacobi: the rows after the delays of the longest chain
@@ -192,8 +192,8 @@ def events_scenario(tmp_path, fmi3_fmus, **params):
 
 
 @LOOPS
-def test_an_early_return_is_handled_at_the_event_instant(tmp_path, fmi3_fmus, use_kernel):
-    rec, stats, _ = run(events_scenario(tmp_path, fmi3_fmus), use_kernel)
+def test_an_early_return_is_handled_at_the_event_instant(tmp_path, fmi3_fmus, use_c_loop):
+    rec, stats, _ = run(events_scenario(tmp_path, fmi3_fmus), use_c_loop)
     assert stats.error is None, stats.error
     # the crossings at t = 4/3 s and 8/3 s, between grid points: event mode there, then the
     # rest of the step (without the early return the FMU would report t = 1.4 and 2.7)
@@ -205,8 +205,8 @@ def test_an_early_return_is_handled_at_the_event_instant(tmp_path, fmi3_fmus, us
 
 
 @LOOPS
-def test_termination_asked_for_in_event_mode_ends_the_run(tmp_path, fmi3_fmus, use_kernel):
-    rec, stats, _ = run(events_scenario(tmp_path, fmi3_fmus, stop_after=2), use_kernel)
+def test_termination_asked_for_in_event_mode_ends_the_run(tmp_path, fmi3_fmus, use_c_loop):
+    rec, stats, _ = run(events_scenario(tmp_path, fmi3_fmus, stop_after=2), use_c_loop)
     assert stats.error is None
     # the second event is at 8/3 s, inside the step from 2.6 s: the run ends at 2.7 s
     assert stats.ended_by == "component 'e' requested termination at t = 2.7 s"
@@ -221,16 +221,16 @@ def discard_scenario(tmp_path, fmi3_fmus, terminate: bool):
 
 
 @LOOPS
-def test_a_discard_with_terminate_simulation_ends_the_run(tmp_path, fmi3_fmus, use_kernel):
-    rec, stats, _ = run(discard_scenario(tmp_path, fmi3_fmus, True), use_kernel)
+def test_a_discard_with_terminate_simulation_ends_the_run(tmp_path, fmi3_fmus, use_c_loop):
+    rec, stats, _ = run(discard_scenario(tmp_path, fmi3_fmus, True), use_c_loop)
     assert stats.error is None
     assert stats.ended_by == "component 'd' requested termination at t = 0.5 s"
     np.testing.assert_allclose(rec["d.y"], np.arange(6) * STEP, atol=1e-12)
 
 
 @LOOPS
-def test_a_discard_without_it_is_an_error(tmp_path, fmi3_fmus, use_kernel):
-    _, stats, _ = run(discard_scenario(tmp_path, fmi3_fmus, False), use_kernel)
+def test_a_discard_without_it_is_an_error(tmp_path, fmi3_fmus, use_c_loop):
+    _, stats, _ = run(discard_scenario(tmp_path, fmi3_fmus, False), use_c_loop)
     assert stats.error == (
         "component 'd': fmi3DoStep returned fmi3Discard at t = 0.5 s: cannot step past "
         "t = 0.5 (and terminateSimulation is false: the FMU did not ask to end the simulation)")
@@ -238,11 +238,11 @@ def test_a_discard_without_it_is_an_error(tmp_path, fmi3_fmus, use_kernel):
 
 @LOOPS
 def test_a_64_bit_value_beyond_2_53_is_an_error_not_a_rounded_value(tmp_path, fmi3_fmus,
-                                                                    use_kernel):
+                                                                    use_c_loop):
     doc = {"stop_time": 1.0, "step": STEP, "components": {"t": {
         "fmu": str(fmi3_fmus["types3"]),
         "parameters": {**TYPES3_INPUTS, "c_UInt64": 2**53 - 2}}}}
-    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_kernel)
+    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_c_loop)
     assert stats.error == ("component 't': c_UInt64 (UInt64) read at t = 0.3 s: a value the "
                            "connection cannot carry exactly (an integer beyond 2^53 in "
                            "magnitude, or out of the type's range)")
@@ -315,11 +315,11 @@ def test_binary_and_string_cannot_be_connected_and_values_are_checked(tmp_path, 
 
 
 @LOOPS
-def test_a_float32_parameter_takes_the_nearest_float32(tmp_path, fmi3_fmus, use_kernel):
+def test_a_float32_parameter_takes_the_nearest_float32(tmp_path, fmi3_fmus, use_c_loop):
     doc = {"stop_time": 0.2, "step": STEP, "components": {"t": {
         "fmu": str(fmi3_fmus["types3"]), "parameters": {**TYPES3_INPUTS, "u_Float32": 0.1,
                                                         "label": "abc", "blob": "ff01"}}}}
-    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_kernel)
+    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_c_loop)
     assert stats.error is None
     assert rec["t.y_Float32"][0] == float(np.float32(0.1)) != 0.1
     assert rec["t.label_len"][0] == 3 and rec["t.blob_sum"][0] == 256
@@ -515,7 +515,7 @@ def test_our_blocks_built_as_fmi3_pass_fmpy(fmi3_blocks, name):
 @ALGORITHMS
 @LOOPS
 def test_a_casadi_block_in_both_versions_gives_the_same_bits(tmp_path, fmi3_blocks, built_fmus,
-                                                             algorithm, use_kernel):
+                                                             algorithm, use_c_loop):
     """The PID loop of scenarios/examples/msd_pid.yaml three times side by side: all FMI 2.0,
     an FMI 3.0 controller on an FMI 2.0 plant, all FMI 3.0 (the same CasADi C in both)."""
     plant = {"m": 1.0, "c": 2.0, "k": 20.0}
@@ -530,7 +530,7 @@ def test_a_casadi_block_in_both_versions_gives_the_same_bits(tmp_path, fmi3_bloc
         events[f"c{tag}.r"] = 0.1
     doc = {"stop_time": 2.0, "step": 0.001, "algorithm": algorithm, "components": comps,
            "connections": conns, "events": [{"at": 0.5, "set": events}]}
-    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_kernel)
+    rec, stats, _ = run(write_scenario(tmp_path, yaml.safe_dump(doc)), use_c_loop)
     assert stats.error is None, stats.error
     for var in ("pos", "vel"):
         np.testing.assert_array_equal(rec[f"pa.{var}"], rec[f"pb.{var}"])

@@ -25,11 +25,11 @@ def rounded_scenario(tmp_path, fmi3_fmus, test_fmus, suffix=" (rounded)"):
     return write_scenario(tmp_path, "\n".join(lines) + "\n")
 
 
-@pytest.mark.parametrize("use_kernel", [True, False], ids=["C", "python"])
+@pytest.mark.parametrize("use_c_loop", [True, False], ids=["C", "python"])
 def test_a_connection_named_rounded_sets_the_nearest_float32(tmp_path, fmi3_fmus, test_fmus,
-                                                             use_kernel):
+                                                             use_c_loop):
     path = rounded_scenario(tmp_path, fmi3_fmus, test_fmus)
-    rec, stats = Master(resolve(load_scenario(path)), use_kernel=use_kernel).run()
+    rec, stats = Master(resolve(load_scenario(path)), use_c_loop=use_c_loop).run()
     assert stats.error is None, stats.error
     y = rec["f.y"]  # typed: 2 x_in + ... = 10.2 (mode 1), not a Float32
     assert y[0] == 10.2

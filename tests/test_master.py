@@ -168,8 +168,8 @@ def test_vector_connections_expand_element_wise(built_fmus, tmp_path):
     assert [rec[f"b.y[{i}]"][-1] for i in (1, 2, 3)] == [20.0, 40.0, 60.0]
 
 
-@pytest.mark.parametrize("use_kernel", [True, False], ids=["C_loop", "Python_loop"])
-def test_events_and_variants_and_sets(built_fmus, tmp_path, use_kernel):
+@pytest.mark.parametrize("use_c_loop", [True, False], ids=["C_loop", "Python_loop"])
+def test_events_and_variants_and_sets(built_fmus, tmp_path, use_c_loop):
     text = """
     stop_time: 0.01
     step: 0.001
@@ -180,10 +180,10 @@ def test_events_and_variants_and_sets(built_fmus, tmp_path, use_kernel):
     variants:
       double: {g.k: 2.0}
     """
-    rec, _ = run_text(tmp_path, text, use_kernel=use_kernel)
+    rec, _ = run_text(tmp_path, text, use_c_loop=use_c_loop)
     # both events at 5 ms are applied: u = 4 and k = 2
     assert list(rec["g.y"][:5]) == [1.0] * 5 and list(rec["g.y"][5:]) == [8.0] * 6
-    rec, _ = run_text(tmp_path, text, variant="double", sets=["g.u=3"], use_kernel=use_kernel)
+    rec, _ = run_text(tmp_path, text, variant="double", sets=["g.u=3"], use_c_loop=use_c_loop)
     assert rec["g.y"][0] == 6.0 and rec["g.y"][-1] == 8.0
 
 
@@ -283,9 +283,9 @@ def test_c_loop_and_python_loop_are_bit_identical(built_fmus, tmp_path, case):
 
     assert c_loop.library() is not None  # the same C compiler builds the FMUs
     path = write_scenario(tmp_path, KERNEL_CASES[case])
-    runs = [Master(resolve(load_scenario(path)), use_kernel=flag) for flag in (True, False)]
+    runs = [Master(resolve(load_scenario(path)), use_c_loop=flag) for flag in (True, False)]
     (rec_c, st_c), (rec_py, st_py) = [m.run() for m in runs]
-    assert runs[0].used_kernel and not runs[1].used_kernel
+    assert runs[0].used_c_loop and not runs[1].used_c_loop
     assert st_c.error == st_py.error and st_c.steps == st_py.steps
     assert rec_c.rows == rec_py.rows > 0
     np.testing.assert_array_equal(rec_c.data[:rec_c.rows], rec_py.data[:rec_py.rows])

@@ -39,16 +39,16 @@ class ChunkLog:
         self.ends.append(k_next)
 
 
-@pytest.mark.parametrize("use_kernel", [True, False], ids=["C_loop", "Python_loop"])
+@pytest.mark.parametrize("use_c_loop", [True, False], ids=["C_loop", "Python_loop"])
 def test_chunked_paced_run_equals_one_chunk_and_the_pacing_sees_each_chunk(
-        built_fmus, tmp_path, use_kernel):
+        built_fmus, tmp_path, use_c_loop):
     path = write_scenario(tmp_path, MULTIRATE)
-    whole, st_whole = Master(resolve(load_scenario(path)), use_kernel=use_kernel).run()
+    whole, st_whole = Master(resolve(load_scenario(path)), use_c_loop=use_c_loop).run()
     pacing = ChunkLog(7)  # 7 does not divide the event steps 20 and 31
-    master = Master(resolve(load_scenario(path)), use_kernel=use_kernel,
+    master = Master(resolve(load_scenario(path)), use_c_loop=use_c_loop,
                     execution=Execution(pacing=pacing))
     chunked, st_chunked = master.run()
-    assert master.used_kernel == use_kernel
+    assert master.used_c_loop == use_c_loop
     assert st_whole.error is None and st_chunked.error is None
     assert pacing.base == 0.001
     assert pacing.ends == [7, 14, 21, 28, 35, 42, 49, 50]
