@@ -11,7 +11,6 @@ early return and termination reports are handled by :meth:`handle_step_event`.
 from __future__ import annotations
 
 import logging
-import shutil
 import tempfile
 from ctypes import (POINTER, addressof, byref, c_bool, c_char_p, c_double, c_int, c_size_t,
                     c_ubyte, c_uint, c_void_p, cast)
@@ -24,6 +23,7 @@ import cosim.fmi3_adapter as fmi3_adapter
 from .errors import FmuLoadError, SimulationError
 from .fmi3_adapter import A3, A3_EVENT, TYPES, A3Var
 from .fmi3_lifecycle import Lifecycle3
+from .instance_base import InstanceBase
 from .fmi3_model import TYPE_CODES, Fmi3ModelInfo
 
 STATUS = {0: "fmi3OK", 1: "fmi3Warning", 2: "fmi3Discard", 3: "fmi3Error", 4: "fmi3Fatal"}
@@ -50,11 +50,12 @@ _SIGNATURES = {
 MAX_EVENT_ITERATIONS = 1000
 
 
-class Fmi3Instance:
+class Fmi3Instance(InstanceBase):
     """An instantiated FMI 3.0 FMU: fmpy's FMU3Slave, its adapter for the loops, its log
     messages and its place in the FMI 3.0 state machine."""
 
     TERMINATION_REPORT = "terminateSimulation"  # how it says it ends the simulation
+    PREFIX, VERSION, STATUS = "fmi3", "3.0", STATUS
 
     def __init__(self, info: Fmi3ModelInfo, instance_name: str, logging_on: bool = False):
         self.info = info
@@ -146,25 +147,8 @@ class Fmi3Instance:
 
     # ------------------------------------------------------------------ calls
 
-    def call(self, name: str, *args) -> int:
-        """``name`` (an FMI 3.0 function) on this instance; its status. Raises
-        SimulationError if the state machine does not allow the call now."""
-        if not self.lifecycle.allows(name):
-            raise SimulationError(f"component {self.name!r}: {name} is not allowed in state "
-                                  f"{self.lifecycle.state} (FMI 3.0 state machine)")
-        if name == "fmi3FreeInstance":
-            self._fn[name](self.slave.component)
-            status = 0
-        else:
-            status = self._fn[name](self.slave.component, *args)
-        self.lifecycle.after(name, status)
-        return status
-
-    def checked(self, name: str, t: float, *args) -> int:
-        status = self.call(name, *args)
-        if status > 1:
-            raise self.call_failed(name, status, t)
-        return status
+    def _handle(self):
+        return self.slave.component
 
     def setup(self, stop_time: float) -> None:
         """FMI 3.0 has no fmi2SetupExperiment: the times go with fmi3EnterInitializationMode."""
@@ -284,32 +268,13 @@ class Fmi3Instance:
 
     # ------------------------------------------------------------------ end of a run
 
-    def terminate(self) -> None:
-        if self.lifecycle.initialized:
-            self.call("fmi3Terminate")
-
-    def reset(self) -> bool:
-        if self.slave is None or not self.lifecycle.reusable:
-            return False
-        self.terminate()
-        if not self.lifecycle.reusable:
-            return False
-        if not self.used:
-            return True
-        ok = self.call("fmi3Reset") <= 1
-        self.messages.clear()
-        self.used = not ok
-        if ok:  # the arrays' start values again
-            self._build_shadow_starts()
-        return ok
+    def _after_reset(self) -> None:
+        self._build_shadow_starts()  # the arrays' start values again
 
     def _build_shadow_starts(self) -> None:
         for e, vi in zip(self._vars, self.info.variables.values()):
             if e.size > 1 and isinstance(vi.start, (int, float)):
                 self._shadow[e.shadow + e.elem] = float(vi.start)
-
-    def last_message(self) -> str:
-        return self.messages[-1] if self.messages else ""
 
     def _failed_call_name(self, call: str) -> str:
         if call not in _LOOP_CALLS:
@@ -329,27 +294,4 @@ class Fmi3Instance:
                 f"component {self.name!r}: {name} ({vi.fmi_type}) {what} at t = {t:.6g} s: "
                 "a value the connection cannot carry exactly (an integer beyond 2^53 in "
                 "magnitude, or out of the type's range)", time=t)
-        msg = self.last_message()
-        return SimulationError(
-            f"component {self.name!r}: {self._failed_call_name(call)} returned "
-            f"{STATUS.get(status, status)} at t = {t:.6g} s" + (f": {msg}" if msg else ""),
-            time=t)
-
-    def close(self) -> None:
-        slave = self.slave
-        if slave is not None:
-            try:
-                self.terminate()
-            except Exception:
-                pass
-            if self.lifecycle.state != "freed":
-                try:
-                    self.call("fmi3FreeInstance")
-                except Exception:
-                    pass
-            try:
-                slave.freeLibrary()
-            except Exception:
-                pass
-            self.slave = None
-        shutil.rmtree(self._tmp, ignore_errors=True)
+        return super().call_failed(call, status, t)

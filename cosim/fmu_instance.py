@@ -23,7 +23,8 @@ import fmpy
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
 
-from .errors import FmuLoadError, SimulationError
+from .errors import FmuLoadError
+from .instance_base import InstanceBase
 from .lifecycle import Lifecycle
 
 STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal",
@@ -257,7 +258,7 @@ def make_callbacks(name: str, sink: list, min_status: int = 2) -> fmi2CallbackFu
     return cb
 
 
-class FmuInstance:
+class FmuInstance(InstanceBase):
     """An instantiated FMU: fmpy's FMU2Slave plus raw C entry points, its log messages and its
     place in the FMI 2.0 state machine (``lifecycle``, cosim/lifecycle.py).
 
@@ -266,6 +267,7 @@ class FmuInstance:
     call the FMU's functions directly and report a failing call with :meth:`loop_failed`."""
 
     TERMINATION_REPORT = "fmi2GetBooleanStatus(fmi2Terminated)"  # how it says it ends the run
+    PREFIX, VERSION, STATUS = "fmi2", "2.0", STATUS
 
     def __init__(self, info: ModelInfo, instance_name: str, logging_on: bool = False):
         self.info = info
@@ -320,26 +322,8 @@ class FmuInstance:
 
     # ------------------------------------------------------------------ calls
 
-    def call(self, name: str, *args) -> int:
-        """``name`` (an FMI function) on this instance; returns its status. Raises
-        SimulationError if the state machine does not allow the call now."""
-        if not self.lifecycle.allows(name):
-            raise SimulationError(f"component {self.name!r}: {name} is not allowed in state "
-                                  f"{self.lifecycle.state} (FMI 2.0 state machine)")
-        if name == "fmi2FreeInstance":
-            self._fn[name](self.component)
-            status = 0
-        else:
-            status = self._fn[name](self.component, *args)
-        self.lifecycle.after(name, status)
-        return status
-
-    def checked(self, name: str, t: float, *args) -> int:
-        """:meth:`call`, raising the SimulationError of ``call_failed`` above fmi2Warning."""
-        status = self.call(name, *args)
-        if status > 1:
-            raise self.call_failed(name, status, t)
-        return status
+    def _handle(self):
+        return self.component
 
     def setup(self, stop_time: float) -> None:
         """fmi2SetupExperiment from t = 0 to ``stop_time``, no tolerance."""
@@ -383,56 +367,6 @@ class FmuInstance:
 
     # ------------------------------------------------------------------ end of a run
 
-    def terminate(self) -> None:
-        """fmi2Terminate if the instance is initialised (never after fmi2Error or before
-        initialisation); a failure only changes its state."""
-        if self.lifecycle.initialized:
-            self.call("fmi2Terminate")
-
-    def reset(self) -> bool:
-        """Back to the state right after instantiation (fmi2Reset), for another run; False
-        when that is not possible (fmi2Fatal, or fmi2Reset failed)."""
-        if getattr(self, "slave", None) is None or not self.lifecycle.reusable:
-            return False
-        self.terminate()
-        if not self.lifecycle.reusable:
-            return False
-        if not self.used:
-            return True
-        ok = self.call("fmi2Reset") <= 1
-        self.messages.clear()
-        self.used = not ok
-        return ok
-
-    def last_message(self) -> str:
-        return self.messages[-1] if self.messages else ""
-
-    def call_failed(self, call: str, status: int, t: float) -> SimulationError:
-        """The error to raise when ``call`` returned ``status`` at time t (s)."""
-        msg = self.last_message()
-        return SimulationError(
-            f"component {self.name!r}: {call} returned {STATUS.get(status, status)} at "
-            f"t = {t:.6g} s" + (f": {msg}" if msg else ""), time=t)
-
-    def close(self) -> None:
-        """Terminate (when initialised) and free the instance, then unload its library."""
-        slave = getattr(self, "slave", None)
-        if slave is not None:
-            try:
-                self.terminate()
-            except Exception:
-                pass
-            if self.lifecycle.state != "freed":
-                try:
-                    self.call("fmi2FreeInstance")
-                except Exception:
-                    pass
-            try:
-                slave.freeLibrary()
-            except Exception:
-                pass
-            self.slave = None
-        shutil.rmtree(self._tmp, ignore_errors=True)
 
 
 FMI2_TERMINATED = 3  # fmi2StatusKind fmi2Terminated
