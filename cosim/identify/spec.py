@@ -176,17 +176,10 @@ def _fit_param(label, entry, pos) -> FitParam:
 
 
 def load_spec(path) -> IdentifySpec:
-    from ..scenario.yamlpos import PosDict, YamlError, load
+    from ..scenario.yamlpos import PosDict, load_mapping
 
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: identification file not found")
-    try:
-        doc = load(path)
-    except YamlError as e:
-        raise InputError(str(e)) from None
-    if not isinstance(doc, PosDict):
-        raise InputError(f"{path}:1:1: expected a mapping of identification keys")
+    doc = load_mapping(path, "identification", InputError)
     for k in doc:
         if k not in KEYS:
             raise InputError(f"{doc.key_pos(k)}: unknown key {k!r} (expected "

@@ -7,6 +7,8 @@ plain Python values. Duplicate keys are an error, as in a strict YAML reader.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import yaml
 
 from .model import Pos
@@ -84,3 +86,19 @@ def load(path) -> object:
     if node is None:
         raise YamlError(f"{path}:1:1: the file is empty")
     return _build(node, str(path))
+
+
+def load_mapping(path, what: str, error: type[Exception] = YamlError) -> PosDict:
+    """The YAML file at ``path`` (a ``what`` file: "study", "identification"), which must be a
+    mapping; a missing file, bad YAML or another top-level value raises ``error`` with one
+    line that says where."""
+    path = Path(path)
+    if not path.is_file():
+        raise error(f"{path}: {what} file not found")
+    try:
+        doc = load(path)
+    except YamlError as e:
+        raise error(str(e)) from None
+    if not isinstance(doc, PosDict):
+        raise error(f"{path}:1:1: expected a mapping of {what} keys")
+    return doc

@@ -104,17 +104,10 @@ class CampaignSpec:
 
 
 def _load(path: Path, allowed: set[str]) -> dict:
-    from ..scenario.yamlpos import PosDict, YamlError, load
+    from ..scenario.yamlpos import load_mapping
 
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: study file not found")
-    try:
-        doc = load(path)
-    except YamlError as e:
-        raise InputError(str(e)) from None
-    if not isinstance(doc, PosDict):
-        raise InputError(f"{path}:1:1: expected a mapping of study keys")
+    doc = load_mapping(path, "study", InputError)
     _known_keys(doc, allowed, "")
     if "scenario" not in doc:
         raise InputError(f"{doc.pos}: missing 'scenario' (path of the scenario file)")
