@@ -37,7 +37,7 @@ COMMANDS = [build, run, validate, export, sweep, tune, analyze, calibrate, ident
 
 
 def make_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 co-simulation of an "
+    p = argparse.ArgumentParser(prog="cosim", description="FMI 2.0 and 3.0 co-simulation of an "
                                 "underwater manipulator under robust admittance control")
     p.add_argument("-v", "--verbose", action="store_true", help="log FMU messages (INFO)")
     sub = p.add_subparsers(dest="command", required=True)
