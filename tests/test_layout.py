@@ -342,3 +342,24 @@ def test_the_cycle_check_finds_a_module_level_cycle_only(tmp_path):
                                     "    from .g import G\n",
                       "cosim/g.py": "from .f import F\n"})
     assert import_cycles(tmp_path) == [["cosim.a", "cosim.b", "cosim.c"]]
+
+
+def test_every_source_a_build_reads_ships_with_the_package():
+    """An installed (not editable) package builds its FMUs, the C loop and the emulator from
+    the files its wheel holds: every tracked C, header, XML and CSV file under a package folder
+    must match the package data of pyproject.toml (a glob relative to its package's folder)."""
+    import subprocess
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    package_data = config["tool"]["setuptools"]["package-data"]
+    shipped = set()
+    for package, patterns in package_data.items():
+        folder = ROOT / package.replace(".", "/")
+        for pattern in patterns:
+            shipped |= {p.relative_to(ROOT).as_posix() for p in folder.glob(pattern)}
+    tracked = subprocess.run(["git", "ls-files", "cosim", "controllers", "fmus", "hardware"],
+                             capture_output=True, text=True, cwd=ROOT, check=True).stdout.split()
+    sources = [t for t in tracked if t.endswith((".c", ".h", ".xml", ".csv"))]
+    assert sources, "no source files found: the check would pass on nothing"
+    assert [t for t in sources if t not in shipped] == []
