@@ -70,21 +70,10 @@ class Fmi3Instance(InstanceBase):
         self._tmp = tempfile.mkdtemp(prefix=f"cosim-{instance_name}-")
         try:
             lib = fmi3_adapter.library()
-            unzipdir = fmpy.extract(str(info.path), unzipdir=self._tmp)
         except FmuLoadError:
             self.close()
             raise
-        except Exception as e:
-            self.close()
-            raise FmuLoadError(f"{info.path}: cannot extract the FMU: {e}") from None
-        try:
-            self.slave = FMU3Slave(guid=info.md.guid, unzipDirectory=unzipdir,
-                                   modelIdentifier=info.model_identifier,
-                                   instanceName=instance_name)
-        except Exception as e:
-            self.close()
-            raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
-                               f"({fmpy.platform_tuple}): {str(e).splitlines()[0]}") from None
+        self._load_slave(FMU3Slave, fmpy.platform_tuple)
         try:
             self.slave.instantiate(loggingOn=logging_on, eventModeUsed=info.event_mode,
                                    earlyReturnAllowed=info.early_return,

@@ -277,19 +277,7 @@ class FmuInstance(InstanceBase):
         self.lifecycle = Lifecycle()
         self.used = False  # whether a run has set it up since fmi2Instantiate or fmi2Reset
         self._tmp = tempfile.mkdtemp(prefix=f"cosim-{instance_name}-")
-        try:
-            unzipdir = fmpy.extract(str(info.path), unzipdir=self._tmp)
-        except Exception as e:
-            self.close()
-            raise FmuLoadError(f"{info.path}: cannot extract the FMU: {e}") from None
-        try:
-            self.slave = FMU2Slave(guid=info.md.guid, unzipDirectory=unzipdir,
-                                   modelIdentifier=info.model_identifier,
-                                   instanceName=instance_name)
-        except Exception as e:
-            self.close()
-            raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
-                               f"({fmpy.platform}): {str(e).splitlines()[0]}") from None
+        self._load_slave(FMU2Slave, fmpy.platform)
         self.callbacks = make_callbacks(instance_name, self.messages)
         try:
             self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)

@@ -11,18 +11,40 @@ fills ``self._fn`` (the calls with their argument types), ``self.slave`` (fmpy's
 from __future__ import annotations
 
 import shutil
+from abc import ABC, abstractmethod
 
-from .errors import SimulationError
+import fmpy
+
+from .errors import FmuLoadError, SimulationError
 
 
-class InstanceBase:
+class InstanceBase(ABC):
     PREFIX = ""
     VERSION = ""
     STATUS: dict[int, str] = {}
 
+    @abstractmethod
     def _handle(self):
         """The FMU's instance pointer, as its functions take it."""
-        raise NotImplementedError
+
+    def _load_slave(self, slave_class, platform: str):
+        """Unpack the FMU into this instance's folder and load its binary with fmpy's
+        ``slave_class`` (FMU2Slave / FMU3Slave) into ``self.slave``; on failure the instance is
+        closed and the error is one line that says which step failed."""
+        info = self.info
+        try:
+            unzipdir = fmpy.extract(str(info.path), unzipdir=self._tmp)
+        except Exception as e:
+            self.close()
+            raise FmuLoadError(f"{info.path}: cannot extract the FMU: {e}") from None
+        try:
+            self.slave = slave_class(guid=info.md.guid, unzipDirectory=unzipdir,
+                                     modelIdentifier=info.model_identifier,
+                                     instanceName=self.name)
+        except Exception as e:
+            self.close()
+            raise FmuLoadError(f"{info.path}: cannot load its binary for this platform "
+                               f"({platform}): {str(e).splitlines()[0]}") from None
 
     def call(self, name: str, *args) -> int:
         """``name`` (an FMI function of this version) on this instance; its status. Raises
