@@ -167,3 +167,80 @@ def test_bad_study_files_are_one_line_exit_2(built_fmus, tmp_path, capsys, body,
     assert main(["tune", str(study), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and "Traceback" not in err[0], err
+
+
+def _second_scenario(tmp_path: Path) -> Path:
+    """The PID example as another task: the same components, a metric of its own."""
+    text = (ROOT / "scenarios/examples/msd_pid.yaml").read_text().replace(
+        "metrics:  # named", "metrics:\n  overshoot_m: {type: max, signal: plant.pos}\n"
+        "  final_error_m: {type: rms_error, signal: plant.pos, reference: 0.1, last: 0.5}\n"
+        "unused_metrics:  # named").replace("name: msd_pid", "name: msd_pid_other")
+    # keep one metrics section: the example's own are left out of this scenario
+    head, _, rest = text.partition("unused_metrics:")
+    tail = rest.split("\nvariants:", 1)[1]
+    path = tmp_path / "other.yaml"
+    path.write_text(head + "variants:" + tail)
+    return path
+
+
+def test_a_case_of_another_scenario_is_scored_by_its_own_metrics(built_fmus, tmp_path):
+    """A tuning over two tasks (point and path inspection, here two PID scenarios): the case
+    of the second scenario runs that scenario and is valued and constrained by its own
+    metrics, which the first scenario does not have."""
+    built_fmus["msd_plant"], built_fmus["pid"]
+    other = _second_scenario(tmp_path)
+    study = tmp_path / "two.tune.yaml"
+    study.write_text(MSD_STUDY.replace(
+        "  stiff: [plant.k=100.0]\n",
+        f"  other:\n    scenario: {other}\n    sets: [plant.k=20.0]\n"
+        "    objective: final_error_m * 1000\n"
+        "    constraints: [overshoot_m <= 0.2]\n"
+        "    pass: final_error_m <= 0.01\n").replace("trials: 6", "trials: 3"))
+    out = tmp_path / "out"
+    assert main(["tune", str(study), "--out", str(out), "--workers", "1",
+                 "--no-progress"]) == 0
+    with sqlite3.connect(out / "runs.sqlite") as c:
+        rows = dict(c.execute("SELECT label, metrics FROM runs"))
+    soft = json.loads(rows["trial0000/soft/r0"])
+    mine = json.loads(rows["trial0000/other/r0"])
+    assert "overshoot_m" in mine and "tracking_rms_error_m" not in mine
+    assert "tracking_rms_error_m" in soft and "overshoot_m" not in soft
+    import optuna
+
+    study_ = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}")
+    t0 = study_.trials[0]
+    value_other = json.loads(rows["trial0000/other/r0"])["final_error_m"] * 1000
+    value_soft = soft["tracking_rms_error_m"] * 100 + (soft["settle_time_2mm_s"] or 5.0)
+    assert t0.user_attrs["objective"] == pytest.approx(max(value_other, value_soft))
+    # one violation per distinct constraint: the study's (soft) and the case's (other)
+    assert len(t0.user_attrs["constraints"]) == 2
+    assert t0.user_attrs["metrics_mean_by_case"]["other"]["overshoot_m"] == mine["overshoot_m"]
+    best = json.loads((out / "best.json").read_text())
+    labels = [r["label"] for r in best["validation"]["best"]["runs"]]
+    assert "validation/best/other/r1" in labels
+    md = (out / "tune.md").read_text()
+    assert "`other`: scenario `other.yaml`" in md
+
+
+@pytest.mark.parametrize("case, message", [
+    ("  other:\n    scenario: {other}\n    objective: tracking_rms_error_m\n",
+     "two.tune.yaml:9:5: cases.other.objective: 'tracking_rms_error_m' is not a metric of "
+     "the case's scenario (did you mean 'final_error_m'?)"),
+    ("  other:\n    scenario: {other}\n    objective: final_error_m\n",
+     "two.tune.yaml:16:1: pass (case other): 'settle_time_2mm_s' is not a metric of the case's "
+     "scenario"),
+    ("  other:\n    scenario: {other}\n    objctive: final_error_m\n",
+     "unknown key 'cases.other.objctive' (did you mean 'objective'?)"),
+    ("  other:\n    scenario: nowhere.yaml\n", "nowhere.yaml not found"),
+])
+def test_a_case_of_another_scenario_is_checked_before_any_run(built_fmus, tmp_path, capsys,
+                                                              case, message):
+    built_fmus["msd_plant"], built_fmus["pid"]
+    other = _second_scenario(tmp_path)
+    study = tmp_path / "two.tune.yaml"
+    study.write_text(MSD_STUDY.replace("  stiff: [plant.k=100.0]\n",
+                                       case.format(other=other)))
+    assert main(["tune", str(study), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and "Traceback" not in err[0], err
+    assert not (tmp_path / "o" / "runs.sqlite").exists()

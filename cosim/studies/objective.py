@@ -11,6 +11,11 @@ over the several runs (cases x seeds) of one candidate.
   the run's length).
 - ``pass`` (optional): an expression that says whether one run is good enough, for pass
   rates (validation, Monte-Carlo).
+- A tuning whose cases score differently (a case of another scenario, with its own metrics)
+  has one :class:`Objective` per case in :class:`CaseObjectives`: each run is valued by its
+  case's objective, ``aggregate`` then goes over all runs as above, and each distinct
+  constraint (in order of first appearance) is violated by its worst run among the cases that
+  have it.
 """
 
 from __future__ import annotations
@@ -94,4 +99,70 @@ class Objective:
         value = max(per_run) if self.aggregate == "worst" else sum(per_run) / len(per_run)
         viol = [max(c.violation(self._env(r["metrics"])) for r in results)
                 for c in self.constraints]
+        return Score(value, viol, per_run=per_run)
+
+
+def case_of(label: str) -> str:
+    """The case of a tuning run from its label ``<trial>/<case>/r<i>``."""
+    parts = label.split("/")
+    return parts[-2] if len(parts) >= 3 else ""
+
+
+class CaseObjectives:
+    """The scoring of a tuning whose cases may each have their own :class:`Objective`; with
+    one shared by every case it scores exactly as that Objective does."""
+
+    def __init__(self, by_case: dict[str, Objective], aggregate: str = "mean"):
+        if aggregate not in AGGREGATES:
+            raise InputError(f"aggregate {aggregate!r}: expected mean or worst")
+        self.by_case = dict(by_case)
+        self.aggregate = aggregate
+        self.constraint_texts: list[str] = []
+        for o in self.by_case.values():
+            for c in o.constraints:
+                if c.text not in self.constraint_texts:
+                    self.constraint_texts.append(c.text)
+        first = next(iter(self.by_case.values()))
+        self.expr = first.expr  # the first case's objective (the report's default axes)
+        self.passes = next((o.passes for o in self.by_case.values() if o.passes), None)
+
+    @property
+    def metric_names(self) -> set[str]:
+        return set().union(*(o.metric_names for o in self.by_case.values()))
+
+    @property
+    def uniform(self) -> bool:
+        """Every case scored by the same texts (a study without per-case scoring)."""
+        keys = {(o.expr.text, tuple(c.text for c in o.constraints),
+                 o.passes.text if o.passes else None, tuple(sorted(o.missing.items())))
+                for o in self.by_case.values()}
+        return len(keys) == 1
+
+    def _of(self, result: dict) -> Objective:
+        return self.by_case.get(case_of(result.get("label", "")),
+                                next(iter(self.by_case.values())))
+
+    def run_value(self, result: dict) -> float | None:
+        return self._of(result).run_value(result)
+
+    def run_passes(self, result: dict) -> bool:
+        return self._of(result).run_passes(result)
+
+    def score(self, results: list[dict]) -> Score:
+        per_run = [self.run_value(r) for r in results]
+        bad = [r for r, v in zip(results, per_run) if v is None]
+        if bad:
+            r = bad[0]
+            why = r.get("ended_by") or r.get("error") or "a metric it needs is null"
+            return Score(None, failed=f"{r['label']}: {r['status']}: {why}", per_run=per_run)
+        value = max(per_run) if self.aggregate == "worst" else sum(per_run) / len(per_run)
+        viol = []
+        for text in self.constraint_texts:
+            worst = 0.0
+            for r in results:
+                o = self._of(r)
+                for c in o.constraints:
+                    if c.text == text:
+                        worst = max(worst, c.violation(o._env(r["metrics"])))
+            viol.append(worst)
         return Score(value, viol, per_run=per_run)

@@ -7,7 +7,10 @@ good enough), ``workers``.
 
 Tuning (``cosim tune``): ``parameters`` (name -> ``{low, high, log, type: float|int}`` or
 ``{choices: [...]}``; a name is ``comp.var`` or any label with ``targets: [comp.var, ...]``,
-which all get the value), ``cases`` (name -> list of sets: each candidate runs every case),
+which all get the value), ``cases`` (name -> list of sets: each candidate runs every case; or name -> ``{scenario,
+variant, sets, objective, constraints, pass, missing}``: a case of another scenario, e.g. the
+path inspection beside the point inspection, scored by its own objective, constraints and pass
+over its own metrics, each falling back to the study's),
 ``seeds`` / ``validation_seeds`` (variable -> list of values, zipped: replicate i sets
 element i of every list; the validation seeds are never seen by the tuner), ``objective``,
 ``aggregate`` (mean | worst), ``constraints``, ``sampler`` (tpe | cmaes), ``trials``,
@@ -38,6 +41,8 @@ TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "val
              "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best",
              "pareto", "plant_parameters"}
 PARAM_KEYS = {"low", "high", "log", "type", "targets", "choices"}
+#: a case given as a mapping of these (no dotted key): its own scenario and scoring
+CASE_KEYS = {"scenario", "variant", "sets", "objective", "constraints", "pass", "missing"}
 GROUP_KEYS = {"sets", "parameters_files"}
 CAMPAIGN_KEYS = {"scenario", "variant", "sets", "grid", "vary", "samples", "sampler", "seed",
                  "groups", "stop", "pass", "workers", "description", "keep_recordings"}
@@ -52,6 +57,19 @@ class Param:
     log: bool = False
     integer: bool = False
     choices: list | None = None
+
+
+@dataclass
+class CaseSpec:
+    """A tuning case that names its own scenario or scoring; None: the study's."""
+    scenario: Path | None = None
+    variant: str | None = None
+    objective: str | None = None
+    constraints: list[str] | None = None
+    passes: str | None = None
+    missing: dict | None = None
+    where: str = ""  # "file:line:col: cases.NAME"
+    where_of: dict[str, str] = field(default_factory=dict)  # key -> "file:line:col: cases.NAME.key"
 
 
 @dataclass
@@ -81,6 +99,7 @@ class TuneSpec:
     pareto: list[str] = field(default_factory=list)  # the two metrics of tune.md's Pareto plot
     where: dict[str, str] = field(default_factory=dict)  # key -> "file:line:col: key"
     origins: dict[str, str] = field(default_factory=dict)  # a set -> where it was written
+    case_specs: dict[str, CaseSpec] = field(default_factory=dict)  # cases given as mappings
 
 
 @dataclass
@@ -258,6 +277,9 @@ def load_tune(path) -> TuneSpec:
     cases = doc.get("cases") or {"base": []}
     if not isinstance(cases, dict):
         raise InputError(f"{_at(doc, 'cases')}: expected name -> list of sets")
+    case_specs = {str(k): _case_spec(v, f"{_key_at(cases, k)}: cases.{k}", path.parent)
+                  for k, v in cases.items() if _is_case_spec(v)}
+    case_sets = {k: (v.get("sets") if _is_case_spec(v) else v) for k, v in cases.items()}
     if "objective" not in doc:
         raise InputError(f"{doc.pos}: missing 'objective' (an expression over metrics)")
     sampler = str(doc.get("sampler", "tpe"))
@@ -268,7 +290,7 @@ def load_tune(path) -> TuneSpec:
             all(isinstance(m, str) for m in pareto)):
         raise InputError(f"{_at(doc, 'pareto')}: expected two metric names [x, y]")
     origins = _origins(doc.get("sets"), "sets")
-    for k, v in cases.items():
+    for k, v in case_sets.items():
         origins.update({s_: w for s_, w in _origins(v, f"cases.{k}").items() if s_ not in origins})
     for key in ("seeds", "validation_seeds"):
         origins.update({s_: w for s_, w in _replicate_origins(doc, key).items()
@@ -283,7 +305,8 @@ def load_tune(path) -> TuneSpec:
     return TuneSpec(
         file=path, scenario=(path.parent / doc["scenario"]).resolve(), variant=doc.get("variant"),
         sets=identified + _sets(doc.get("sets"), _at(doc, "sets")), params=params,
-        cases={str(k): _sets(v, f"{_key_at(cases, k)}: cases.{k}") for k, v in cases.items()},
+        cases={str(k): _sets(v, f"{_key_at(cases, k)}: cases.{k}") for k, v in case_sets.items()},
+        case_specs=case_specs,
         seeds=_replicates(doc, "seeds", _key_at(doc, "seeds")),
         validation_seeds=_replicates(doc, "validation_seeds", _key_at(doc, "validation_seeds"))
         if doc.get(
@@ -300,6 +323,35 @@ def load_tune(path) -> TuneSpec:
         keep_best=(path.parent / doc["keep_best"]).resolve() if doc.get("keep_best") else None,
         pareto=[str(m) for m in pareto],
         where={k: _at(doc, k) for k in doc}, origins=origins)
+
+
+def _is_case_spec(body) -> bool:
+    """A case written as {scenario, sets, objective, ...} rather than as its sets (whose keys,
+    comp.var, have a dot)."""
+    return isinstance(body, dict) and any(k in CASE_KEYS for k in body)
+
+
+def _case_spec(body, where: str, base: Path) -> CaseSpec:
+    _known_keys(body, CASE_KEYS, f"{where.split(': ')[-1]}.")
+    scenario = None
+    if body.get("scenario") is not None:
+        scenario = (base / str(body["scenario"])).resolve()
+        if not scenario.exists():
+            raise InputError(f"{_at(body, 'scenario')}: {scenario} not found")
+    constraints = body.get("constraints")
+    if isinstance(constraints, str):
+        constraints = [constraints]
+    if constraints is not None and not (isinstance(constraints, list) and
+                                        all(isinstance(c, str) for c in constraints)):
+        raise InputError(f"{_at(body, 'constraints')}: expected a list of expressions")
+    return CaseSpec(
+        scenario=scenario, variant=body.get("variant"),
+        objective=str(body["objective"]) if body.get("objective") is not None else None,
+        constraints=constraints,
+        passes=str(body["pass"]) if body.get("pass") is not None else None,
+        missing=_missing(body.get("missing"), _at(body, "missing"))
+        if body.get("missing") is not None else None, where=where,
+        where_of={str(k): f"{_key_at(body, k)}: {where.split(': ')[-1]}.{k}" for k in body})
 
 
 def _missing(value, where: str) -> dict:
@@ -391,5 +443,36 @@ def check_metric_names(spec, available: set[str]) -> None:
             if n not in available:
                 where = spec.where.get(key, f"{spec.file}: {key}")
                 raise InputError(f"{where}: {n!r} is not a metric of the scenario"
+                                 f"{suggest(n, available)} (its metrics: "
+                                 f"{', '.join(sorted(available))})")
+
+
+def check_case_metric_names(spec: TuneSpec, case: str, available: set[str]) -> None:
+    """The metrics a case's scoring names (its own objective, constraints, pass and missing, or
+    the study's objective, constraints and pass where it gives none) must be its scenario's:
+    refused at the place they are written."""
+    from ..scenario.problems import suggest
+    from .expressions import Expression
+
+    cs = spec.case_specs.get(case) or CaseSpec()
+    own = cs.where or f"{spec.file}: cases.{case}"
+    at = {k: cs.where_of.get(k, own) for k in ("objective", "pass", "constraints", "missing")}
+    texts = [("objective", cs.objective, spec.objective), ("pass", cs.passes, spec.passes)]
+    texts += [("constraints", c, None) for c in (cs.constraints or [])]
+    if cs.constraints is None:
+        texts += [("constraints", None, c) for c in spec.constraints]
+    named = []
+    for key, mine, study in texts:
+        text = mine if mine is not None else study
+        if text:
+            where = at[key] if mine is not None else \
+                f"{spec.where.get(key, f'{spec.file}: {key}')} (case {case})"
+            named.append((where, list(Expression(str(text), key).names)))
+    if cs.missing is not None:  # the study's are checked against its own scenario only:
+        named.append((at["missing"], list(cs.missing)))  # a value for a metric the case lacks is unused
+    for where, names in named:
+        for n in names:
+            if n not in available:
+                raise InputError(f"{where}: {n!r} is not a metric of the case's scenario"
                                  f"{suggest(n, available)} (its metrics: "
                                  f"{', '.join(sorted(available))})")

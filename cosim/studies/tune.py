@@ -18,6 +18,7 @@ best gains into ``best_parameters/<component>.yaml``, ready to use as ``paramete
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import math
@@ -31,10 +32,10 @@ from ..applications import loop_check
 from ..errors import CosimError, InfrastructureError
 from .executor import NOT_RUN, Executor
 from .identity import claim, identity, lock, unlock, write_plan
-from .objective import Objective
+from .objective import CaseObjectives, Objective, case_of
 from .prepare import Prepared, check_points, prepare
 from .worker_run import format_value, package_version
-from .spec import TuneSpec, check_metric_names
+from .spec import CaseSpec, TuneSpec, check_case_metric_names, check_metric_names
 from .store import RunRow, Store
 from .sweep import store_result
 
@@ -74,8 +75,8 @@ def default_folder(spec: TuneSpec) -> Path:
 
 #: the study file's keys that decide which trials are asked and how they score (not the
 #: budget, the workers, the validation or the report's choices: those may change on resume)
-PROBLEM_KEYS = ("params", "cases", "seeds", "objective", "aggregate", "constraints", "sampler",
-                "seed", "pm_limit", "st_amplitude", "missing")
+PROBLEM_KEYS = ("params", "cases", "case_specs", "seeds", "objective", "aggregate", "constraints",
+                "sampler", "seed", "pm_limit", "st_amplitude", "missing")
 
 
 def tuning_problem(spec: TuneSpec) -> bytes:
@@ -83,7 +84,58 @@ def tuning_problem(spec: TuneSpec) -> bytes:
     from dataclasses import asdict
 
     doc = {k: v for k, v in asdict(spec).items() if k in PROBLEM_KEYS}
+    for c in doc.get("case_specs", {}).values():
+        c.pop("where", None)  # where a case is written is not what it is
+    if not doc.get("case_specs"):  # a study without them: the identity of before
+        doc.pop("case_specs", None)
     return json.dumps(doc, sort_keys=True, default=str).encode()
+
+
+class CasePreps(dict):
+    """case -> the :class:`Prepared` scenario it runs: the study's, or the one it names (each
+    distinct scenario and variant prepared once)."""
+
+    def __init__(self, spec: TuneSpec, main: Prepared):
+        super().__init__()
+        self.main = main
+        made = {(main.path.resolve(), main.variant): main}
+        for case in spec.cases:
+            cs = spec.case_specs.get(case) or CaseSpec()
+            key = ((cs.scenario or spec.scenario).resolve(),
+                   cs.variant if cs.variant is not None else
+                   (spec.variant if cs.scenario is None else None))
+            if key not in made:
+                made[key] = prepare(key[0], key[1], spec.sets)
+            self[case] = made[key]
+        self.distinct = list(made.values())
+
+    @property
+    def fmu_files(self) -> dict:
+        out: dict = {}
+        for p in self.distinct:
+            out.update(p.fmu_files)
+        return out
+
+    def problem_bytes(self) -> bytes:
+        """What the other cases' scenarios are (file, values, FMUs), for the study's identity."""
+        from .identity import identity as ident
+
+        others = [ident("case", p)["digest"] for p in self.distinct if p is not self.main]
+        return ("|" + "|".join(others)).encode() if others else b""
+
+
+def case_objectives(spec: TuneSpec) -> CaseObjectives:
+    """One Objective per case: the case's own objective, constraints, pass and missing, each
+    falling back to the study's."""
+    by_case = {}
+    for case in spec.cases:
+        cs = spec.case_specs.get(case) or CaseSpec()
+        by_case[case] = Objective(
+            cs.objective or spec.objective,
+            cs.constraints if cs.constraints is not None else spec.constraints,
+            spec.aggregate, cs.passes or spec.passes,
+            cs.missing if cs.missing is not None else spec.missing)
+    return CaseObjectives(by_case, spec.aggregate)
 
 
 def _target_values(spec: TuneSpec, params: dict) -> dict:
@@ -161,24 +213,28 @@ class _PreCheck:
             return self.loop_check.check(resolved, self.spec.st_amplitude, self.spec.pm_limit)
 
 
-def _runs_of(prep: Prepared, spec: TuneSpec, label: str, values: dict,
+def _runs_of(preps: CasePreps, spec: TuneSpec, label: str, values: dict,
              replicates: list[list[str]], extra: list[str] | None = None) -> list:
     out = []
     for case, case_sets in spec.cases.items():
         for i, rep in enumerate(replicates):
-            s = prep.spec(f"{label}/{case}/r{i}", values, extra_sets=list(extra or []) +
-                          case_sets + rep, stop=spec.stop, keep_files=False)
+            s = preps[case].spec(f"{label}/{case}/r{i}", values, extra_sets=list(extra or []) +
+                                 case_sets + rep, stop=spec.stop, keep_files=False)
             out.append(s)
     return out
 
 
 def _mean_metrics(results: list[dict]) -> dict:
+    """Each metric's mean over the runs whose scenario has it (all of them, or the cases of
+    one scenario), kept only when none of those runs has it null."""
     sums: dict[str, list] = {}
+    having: dict[str, int] = {}
     for r in results:
         for k, v in (r.get("metrics") or {}).items():
+            having[k] = having.get(k, 0) + 1
             if isinstance(v, (int, float)) and v is not None and math.isfinite(v):
                 sums.setdefault(k, []).append(float(v))
-    return {k: sum(v) / len(v) for k, v in sums.items() if len(v) == len(results)}
+    return {k: sum(v) / len(v) for k, v in sums.items() if len(v) == having[k]}
 
 
 def _row_result(row: RunRow) -> dict:
@@ -193,39 +249,59 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    objective = Objective(spec.objective, spec.constraints, spec.aggregate, spec.passes,
-                          spec.missing)
+    objective = case_objectives(spec)
     prep = prepare(spec.scenario, spec.variant, spec.sets)
-    check_metric_names(spec, set(prep.scenario.metrics))
-    first_case = next(iter(spec.cases.values()))
+    preps = CasePreps(spec, prep)
+    if spec.case_specs:
+        for case in spec.cases:
+            check_case_metric_names(spec, case, set(preps[case].scenario.metrics))
+        if any(preps[c] is prep for c in spec.cases):  # the study's missing, on its scenario
+            check_metric_names(dataclasses.replace(spec, objective="0", constraints=[],
+                                                   passes=None, pareto=[]),
+                               set(prep.scenario.metrics))
+        check_metric_names(_pareto_only(spec), set().union(
+            *(p.scenario.metrics for p in preps.distinct)))
+    else:
+        check_metric_names(spec, set(prep.scenario.metrics))
     # every name and range end, every case and seed: checked before any worker starts
     for case, case_sets in spec.cases.items():
         for rep in spec.seeds + spec.validation_seeds:
-            check_points(prep, [], extra_sets=case_sets + rep, stop=spec.stop,
+            check_points(preps[case], [], extra_sets=case_sets + rep, stop=spec.stop,
                          origins=spec.origins)
     ends = []
     for p in spec.params:
         for v in (p.choices if p.choices is not None else [p.low, p.high]):
             ends.append({t: (int(v) if p.integer else v) for t in p.targets})
-    check_points(prep, ends, extra_sets=first_case + spec.seeds[0], origins=spec.origins)
+    for each in preps.distinct:  # the range ends on each scenario, with its first case's sets
+        case = next((c for c in spec.cases if preps[c] is each), None)
+        if case is not None:
+            check_points(each, ends, extra_sets=spec.cases[case] + spec.seeds[0],
+                         origins=spec.origins)
     out_dir = Path(out_dir)
     # the study file (ranges, objective, cases, seeds) and the problem it names: a folder of
     # another problem is refused, else Optuna would resume its trials as this one's
     lock(out_dir)
     try:
-        claim(out_dir, identity("tune", prep, spec.stop, tuning_problem(spec)), force)
-        return _tune(spec, out_dir, prep, objective, trials, workers, scheduler, sampler,
+        claim(out_dir, identity("tune", prep, spec.stop,
+                                tuning_problem(spec) + preps.problem_bytes()), force)
+        return _tune(spec, out_dir, preps, objective, trials, workers, scheduler, sampler,
                      progress, validate)
     finally:
         unlock(out_dir)
 
 
-def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
+def _pareto_only(spec: TuneSpec) -> TuneSpec:
+    """The study's pareto axes alone, to check against every case's metrics."""
+    return dataclasses.replace(spec, objective="0", constraints=[], passes=None, missing={})
+
+
+def _tune(spec: TuneSpec, out_dir: Path, preps: CasePreps, objective: CaseObjectives,
           trials: int | None, workers: int | None, scheduler: str | None, sampler: str | None,
           progress: bool, validate: bool) -> TuneResult:
     import optuna
 
-    first_case = next(iter(spec.cases.values()))
+    prep = preps.main
+    first_case = next((sets for c, sets in spec.cases.items() if preps[c] is prep), [])
     sampler_name = sampler or spec.sampler
     study = optuna.create_study(study_name=STUDY_NAME, direction="minimize",
                                 storage=f"sqlite:///{out_dir / 'optuna.sqlite'}",
@@ -254,7 +330,7 @@ def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
             print(f"study: {out_dir} (watch it: cosim status {out_dir} --follow, or optuna-dashboard "
                   f"sqlite:///{out_dir / 'optuna.sqlite'})", file=sys.stderr, flush=True)
         with Executor(scheduler, workers or spec.workers, announce=progress) as ex:
-            ex.ship(prep.fmu_files)
+            ex.ship(preps.fmu_files)
             n_workers = max(1, ex.n_workers())
             parallel = max(1, math.ceil(2 * n_workers / runs_per_trial))
             if progress:
@@ -288,8 +364,8 @@ def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
                                 bar.update(1)
                             continue
                     cand = Candidate(trial.number, trial, values,
-                                     _runs_of(prep, spec, f"trial{trial.number:04d}", values,
-                                              spec.seeds))
+                                     _runs_of(preps, spec, f"trial{trial.number:04d}",
+                                              values, spec.seeds))
                     open_[trial.number] = cand
                     for s in cand.specs:
                         row = store.get(s.key)
@@ -321,7 +397,7 @@ def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
                 for c in waiting:
                     c.results[r["key"]] = r
             if validate:
-                result.validation = _validate(ex, store, prep, spec, objective, study)
+                result.validation = _validate(ex, store, preps, spec, objective, study)
     finally:
         if bar is not None:
             bar.close()
@@ -333,12 +409,19 @@ def _tune(spec: TuneSpec, out_dir: Path, prep: Prepared, objective: Objective,
     return result
 
 
-def _tell(study, spec: TuneSpec, objective: Objective, cand: Candidate, sampler: str) -> None:
+def _tell(study, spec: TuneSpec, objective: CaseObjectives, cand: Candidate,
+          sampler: str) -> None:
     import optuna
 
     results = [cand.results[s.key] for s in cand.specs]
     score = objective.score(results)
     cand.trial.set_user_attr("metrics_mean", _mean_metrics(results))
+    if not objective.uniform:
+        by_case: dict[str, list] = {}
+        for r in results:
+            by_case.setdefault(case_of(r.get("label", "")), []).append(r)
+        cand.trial.set_user_attr("metrics_mean_by_case",
+                                 {c: _mean_metrics(rs) for c, rs in by_case.items()})
     cand.trial.set_user_attr("runs", [r.get("label") for r in results])
     if score.failed:
         cand.trial.set_user_attr("failed", score.failed)
@@ -346,7 +429,7 @@ def _tell(study, spec: TuneSpec, objective: Objective, cand: Candidate, sampler:
         return
     cand.trial.set_user_attr("constraints", list(score.violations))
     if _HAS_SET_CONSTRAINT() and sampler != "cmaes":  # CMA-ES gets a penalty instead
-        for text, v in zip(spec.constraints, score.violations):
+        for text, v in zip(objective.constraint_texts, score.violations):
             cand.trial.set_constraint(text, v)
     cand.trial.set_user_attr("objective", score.value)
     value = score.value
@@ -372,8 +455,8 @@ def best_trial(study):
     return best, bool(feasible)
 
 
-def _validate(ex: Executor, store: Store, prep: Prepared, spec: TuneSpec,
-              objective: Objective, study) -> dict:
+def _validate(ex: Executor, store: Store, preps: CasePreps, spec: TuneSpec,
+              objective: CaseObjectives, study) -> dict:
     """The best gains and the baseline on the held-out seeds (runs stored as 'validation')."""
     best, _ = best_trial(study)
     if best is None or not spec.validation_seeds:
@@ -382,7 +465,8 @@ def _validate(ex: Executor, store: Store, prep: Prepared, spec: TuneSpec,
               "baseline": ({}, spec.baseline)}
     out = {}
     for name, (values, extra) in groups.items():
-        specs = _runs_of(prep, spec, f"validation/{name}", values, spec.validation_seeds, extra)
+        specs = _runs_of(preps, spec, f"validation/{name}", values, spec.validation_seeds,
+                         extra)
         results = {}
         todo = []
         for s in specs:
@@ -401,7 +485,7 @@ def _validate(ex: Executor, store: Store, prep: Prepared, spec: TuneSpec,
             store_result(store, r, pos[r["key"]], None, "validation", None)
             results[r["key"]] = r
 
-        ex.run(todo, prep.fmu_files, keep)
+        ex.run(todo, preps.fmu_files, keep)
         rs = [results[s.key] for s in specs]
         score = objective.score(rs)
         out[name] = {"score": score.value, "feasible": score.feasible, "failed": score.failed,
@@ -414,7 +498,7 @@ def _validate(ex: Executor, store: Store, prep: Prepared, spec: TuneSpec,
     return out
 
 
-def _summarise(study, spec: TuneSpec, objective: Objective, result: TuneResult) -> None:
+def _summarise(study, spec: TuneSpec, objective: CaseObjectives, result: TuneResult) -> None:
     import optuna
 
     trials = study.get_trials(deepcopy=False)

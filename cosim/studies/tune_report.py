@@ -156,6 +156,20 @@ def write_report(result, study, spec, objective, note: str = "") -> Path:
               + (f"(phase margin >= {spec.pm_limit:g} deg) " if spec.pm_limit is not None
                  else "(off: pm_limit null) ") + "without simulating); sampler "
               f"{spec.sampler}.", ""]
+    if spec.case_specs:
+        lines += ["Cases with their own scenario or scoring:", ""]
+        lines += [f"- `{name}`: " + "; ".join(
+            part for part in (
+                f"scenario `{cs.scenario.name}`" if cs.scenario else "",
+                f"variant `{cs.variant}`" if cs.variant else "",
+                f"objective `{cs.objective}`" if cs.objective else "",
+                "constraints " + (", ".join(f"`{c}`" for c in cs.constraints) or "none")
+                if cs.constraints is not None else "",
+                f"pass `{cs.passes}`" if cs.passes else "") if part)
+            for name, cs in spec.case_specs.items()]
+        lines += ["", "Each run is valued by its case's objective; the aggregate goes over all "
+                  "runs; a constraint holds when it holds on every run of the cases that have "
+                  "it.", ""]
     if note:
         lines += [note, ""]
     if result.best:
