@@ -2,6 +2,7 @@
 over the several runs (cases x seeds) of one candidate.
 
 - ``objective: settle_time_sensor200Hz_s + 0.05 * peak_force_true_N`` is evaluated on each run's metrics;
+  ``name[i]`` is the i-th window (from 1) of a metric given ``windows`` (a path's segments);
   ``aggregate: mean`` averages it over the runs, ``worst`` takes the largest (minimised).
 - ``constraints: [contact_losses == 0, peak_force_true_N <= 13]`` must hold on every run; their
   violation (0 when met, see :meth:`.Expression.violation`) is the largest over the runs.
@@ -27,6 +28,16 @@ from .errors import InputError
 from .expressions import Expression
 
 AGGREGATES = ("mean", "worst")
+
+
+def metric_element(name: str) -> tuple[str, int | None]:
+    """``force_rms_error_N[2]`` -> ("force_rms_error_N", 2): the second window of a metric
+    given ``windows`` (e.g. a path's second segment); a plain name -> (name, None)."""
+    if name.endswith("]") and "[" in name:
+        base, _, idx = name[:-1].rpartition("[")
+        if idx.isdigit():
+            return base, int(idx)
+    return name, None
 
 
 @dataclass
@@ -61,7 +72,7 @@ class Objective:
         return names
 
     def check_metrics(self, available: set[str]) -> None:
-        missing = sorted(self.metric_names - available)
+        missing = sorted(n for n in self.metric_names if metric_element(n)[0] not in available)
         if missing:
             raise InputError(f"objective/constraints name {', '.join(missing)}: not a metric of "
                              f"the scenario (metrics: {', '.join(sorted(available))})")
@@ -71,7 +82,10 @@ class Objective:
             return None
         env = {}
         for n in self.metric_names:
-            v = metrics.get(n)
+            base, index = metric_element(n)
+            v = metrics.get(base)
+            if index is not None:  # one window of a per-window metric, counted from 1
+                v = v[index - 1] if isinstance(v, list) and 1 <= index <= len(v) else None
             if v is None and n in self.missing:
                 v = self.missing[n]
             if v is None or isinstance(v, list) or not math.isfinite(float(v)):

@@ -34,6 +34,7 @@ from pathlib import Path
 import yaml
 
 from .errors import InputError
+from .objective import metric_element
 from .worker_run import format_value
 
 TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
@@ -440,7 +441,7 @@ def check_metric_names(spec, available: set[str]) -> None:
     named.append(("missing", list(getattr(spec, "missing", {}))))
     for key, names in named:
         for n in names:
-            if n not in available:
+            if metric_element(n)[0] not in available:
                 where = spec.where.get(key, f"{spec.file}: {key}")
                 raise InputError(f"{where}: {n!r} is not a metric of the scenario"
                                  f"{suggest(n, available)} (its metrics: "
@@ -472,7 +473,7 @@ def check_case_metric_names(spec: TuneSpec, case: str, available: set[str]) -> N
         named.append((at["missing"], list(cs.missing)))  # a value for a metric the case lacks is unused
     for where, names in named:
         for n in names:
-            if n not in available:
+            if metric_element(n)[0] not in available:
                 raise InputError(f"{where}: {n!r} is not a metric of the case's scenario"
                                  f"{suggest(n, available)} (its metrics: "
                                  f"{', '.join(sorted(available))})")
