@@ -2,7 +2,8 @@
 
 Mappings load as :class:`PosDict` and sequences as :class:`PosList`; both remember the position
 of each of their items (``pos_of(key_or_index)``) and of themselves (``pos``). Scalars load as
-plain Python values. Duplicate keys are an error, as in a strict YAML reader.
+plain Python values. Duplicate keys are an error, as in a strict YAML reader; the merge key
+``<<`` takes in an anchored mapping's items, which the mapping's own keys override.
 """
 
 from __future__ import annotations
@@ -43,11 +44,31 @@ def _pos(node, file: str) -> Pos:
     return Pos(file, node.start_mark.line + 1, node.start_mark.column + 1)
 
 
+MERGE = "tag:yaml.org,2002:merge"
+
+
+def _merged(out: "PosDict", value_node, file: str) -> None:
+    """YAML's merge key (``<<: *anchor`` or ``<<: [*a, *b]``): the anchored mappings' items,
+    which the mapping's own keys override."""
+    nodes = value_node.value if isinstance(value_node, yaml.SequenceNode) else [value_node]
+    for n in nodes:
+        if not isinstance(n, yaml.MappingNode):
+            raise YamlError(f"{_pos(n, file)}: '<<' merges mappings only")
+        src = _build(n, file)
+        for k, v in src.items():
+            if k not in out:
+                out[k] = v
+                out.item_pos[k] = src.item_pos[k]
+                out.key_positions[k] = src.key_positions[k]
+
+
 def _build(node, file: str):
     if isinstance(node, yaml.MappingNode):
         out = PosDict()
         out.pos, out.item_pos, out.key_positions = _pos(node, file), {}, {}
         for key_node, value_node in node.value:
+            if key_node.tag == MERGE:
+                continue
             key = _build(key_node, file)
             if isinstance(key, (dict, list)):
                 raise YamlError(f"{_pos(key_node, file)}: a mapping key must be a plain value")
@@ -56,6 +77,9 @@ def _build(node, file: str):
             out[key] = _build(value_node, file)
             out.item_pos[key] = _pos(value_node, file)
             out.key_positions[key] = _pos(key_node, file)
+        for key_node, value_node in node.value:
+            if key_node.tag == MERGE:
+                _merged(out, value_node, file)
         return out
     if isinstance(node, yaml.SequenceNode):
         out = PosList(_build(n, file) for n in node.value)
