@@ -41,3 +41,11 @@ def test_cases_with_their_own_objectives_aggregate_over_every_run():
     assert same.uniform
     assert same.score(two).value == point.score(two).value == 2.0
     assert same.score(two).violations == point.score(two).violations == [3.0]
+
+
+def test_the_report_shows_a_window_element_and_a_dash_for_another_scenario_s_metric():
+    from cosim.studies.tune_report import _cell
+
+    m = {"rms_N": [1.0, 4.25, 7.0], "losses": 3}
+    assert _cell(m, "rms_N[2]") == "4.25" and _cell(m, "losses") == "3"
+    assert _cell(m, "settle_s") == "-" and _cell(m, "rms_N[4]") == "null"

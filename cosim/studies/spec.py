@@ -347,9 +347,9 @@ def _case_spec(body, where: str, base: Path) -> CaseSpec:
         raise InputError(f"{_at(body, 'constraints')}: expected a list of expressions")
     return CaseSpec(
         scenario=scenario, variant=body.get("variant"),
-        objective=str(body["objective"]) if body.get("objective") is not None else None,
+        objective=str(body["objective"]).strip() if body.get("objective") is not None else None,
         constraints=constraints,
-        passes=str(body["pass"]) if body.get("pass") is not None else None,
+        passes=str(body["pass"]).strip() if body.get("pass") is not None else None,
         missing=_missing(body.get("missing"), _at(body, "missing"))
         if body.get("missing") is not None else None, where=where,
         where_of={str(k): f"{_key_at(body, k)}: {where.split(': ')[-1]}.{k}" for k in body})

@@ -138,6 +138,20 @@ def heatmap_plot(study, spec, path: Path) -> Path | None:
     return path
 
 
+def _cell(metrics: dict, name: str) -> str:
+    """A run's metric for the table: ``name[i]`` its i-th window; "-" where the run's scenario
+    has no such metric (a case of another scenario)."""
+    from .objective import metric_element
+
+    base, index = metric_element(name)
+    if base not in metrics:
+        return "-"
+    v = metrics[base]
+    if index is not None:
+        v = v[index - 1] if isinstance(v, list) and 1 <= index <= len(v) else None
+    return _fmt(v)
+
+
 def write_report(result, study, spec, objective, note: str = "") -> Path:
     from .plots import histograms
     from .store import RunRow
@@ -205,7 +219,7 @@ def write_report(result, study, spec, objective, note: str = "") -> Path:
                 m = r["metrics"] or {}
                 lines.append(f"| {r['label']} | {name} | {r['status']} | "
                              f"{'yes' if r['passes'] else 'no'} | " +
-                             " | ".join(_fmt(m.get(k)) for k in sorted(objective.metric_names))
+                             " | ".join(_cell(m, k) for k in sorted(objective.metric_names))
                              + " |")
         lines.append("")
     figs = [("Optimisation history", history_plot(study, out / "tune_history.png"))]
