@@ -50,19 +50,26 @@ def _metric_names(*expressions):
 @pytest.mark.parametrize("study", sorted(p.name for p in TUNING.glob("*.tune.yaml")))
 def test_tuning_studies_match_their_scenario(study, built_fmus):
     spec = load_tune(TUNING / study)
-    variants = load_scenario(spec.scenario).variants
     metrics = load_scenario(spec.scenario).metrics
     assert _metric_names(spec.objective, spec.passes, *spec.constraints) <= set(metrics)
     # every tuned variable exists (resolving refuses an unknown one) and takes its range
     lows = [f"{t}={p.low}" for p in spec.params if p.choices is None for t in p.targets]
     resolve(load_scenario(spec.scenario, spec.variant, sets=lows), build=False)
-    # each case is the flow of the paper variant of its name
+    # each case is the flow of the paper variant of its name; a case of another scenario
+    # (the path beside the point) the flow of the variant it names
     for case, sets in spec.cases.items():
-        paper_variant = f"proposed_{case}"
-        assert paper_variant in variants, (study, case)
-        tuned = resolve(load_scenario(spec.scenario, spec.variant, sets=sets), build=False)
-        paper = resolve(load_scenario(spec.scenario, paper_variant), build=False)
+        own = spec.case_specs.get(case)
+        scenario = own.scenario if own is not None and own.scenario else spec.scenario
+        paper_variant = own.variant if own is not None and own.variant else f"proposed_{case}"
+        assert paper_variant in load_scenario(scenario).variants, (study, case)
+        base = spec.variant if scenario == spec.scenario else paper_variant
+        tuned = resolve(load_scenario(scenario, base, sets=sets), build=False)
+        paper = resolve(load_scenario(scenario, paper_variant), build=False)
         assert tuned.values["flow"] == paper.values["flow"], (study, case)
+        if own is not None:
+            case_metrics = load_scenario(scenario).metrics
+            names = _metric_names(own.objective, own.passes, *(own.constraints or []))
+            assert names <= set(case_metrics), (study, case)
 
 
 @pytest.mark.parametrize("study", sorted(p.name for p in TUNING.glob("montecarlo*.yaml")))

@@ -20,20 +20,21 @@ components:
                  Fd_delay: -1.0, depth: 0.0, T_dwell: 5.0}
   adm:
     fmu: admittance
-    # the force axis (z) and the inner loop's gains from the tuning on this plant
-    # (scenarios/tuning/point_gains.tune.yaml, trial 127, rounded); x, y and the rotations keep
-    # the paper's values read per millimetre (docs/paper/contact.md, "Parameter choices")
-    parameters: {law: variable, Md: [10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0],
-                 Bd: [400000.0, 400000.0, 281000.0, 40.0, 40.0, 40.0],
+    # the force axis (z) and the inner loop's gains from the tuning on this plant over the
+    # point and the path inspection together (scenarios/tuning/point_path_gains.tune.yaml,
+    # trial 96, rounded; point_inspection.yaml keeps those tuned on the point alone); x, y and
+    # the rotations keep the paper's values read per millimetre (docs/paper/contact.md)
+    parameters: {law: variable, Md: [10000.0, 10000.0, 21400.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 191000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
-                 Kp: 60.9, Kv: 12.3, beta: 37300.0}
+                 Kp: 27.6, Kv: 21.9, beta: 14700.0}
   ik:
     fmu: ik
   pos:
     fmu: position_controller
     # implicit super-twisting, as point_inspection.yaml (the printed law: *_explicit_*)
-    parameters: {control_law: ctc_usde_st_implicit, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 1.17,
-                 T1: [50.7, 50.7, 50.7, 0.773, 0.773, 0.773], T2: [44.4, 44.4, 44.4, 1.49, 1.49, 1.49]}
+    parameters: {control_law: ctc_usde_st_implicit, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 2.94,
+                 T1: [16.1, 16.1, 16.1, 0.355, 0.355, 0.355], T2: [4.52, 4.52, 4.52, 0.581, 0.581, 0.581]}
   est:
     fmu: ft_estimator
     parameters_file: calibration/gamma_flow0.0.yaml
@@ -126,7 +127,7 @@ metrics:
 expect:
   - {variants: ["proposed*"], check: contact_losses <= 10 and contact_losses_sensor200Hz <= 10,
      paper: "contact kept along the whole path",
-     known: "the probe chatters while sliding: the arm's super-twisting on late joint readings"}
+     known: "dips of 1-2 ms while sliding (8-29 at 1 ms; 1 on the sensor): the elastic gears"}
   - {variants: ["proposed*"], check: path_rmse_mm <= 1.0, paper: "the path followed within 1 mm"}
   - {variants: ["paper_gains_*"], check: contact_losses <= 10,
      known: "with the paper's gains in SI the force loop is unstable against the pipe"}

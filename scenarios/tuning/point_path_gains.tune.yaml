@@ -66,3 +66,4 @@ sampler: tpe
 trials: 120
 seed: 23
 pm_limit: null
+keep_best: best_point_path/

@@ -142,13 +142,13 @@ _HUNTING = ("at 0.5 and 1 m/s the probe's vortex shedding (lift 0.19 / 0.78 N RM
             "held-out seeds, 0.8 / 2.2 s with the shedding alone switched off (steady error "
             "0.62 / 0.91 N -> 0.34 / 0.33 N); at 0 m/s it settles (median 2.3 s) "
             "(docs/paper/contact.md, Why)")
-#: Why the path inspection bounces: the inner loop's super-twisting on late joint readings.
-_PATH = ("sliding along the pipe the sensor force swings 7-17 N at about 50 Hz (36-48 drops to "
-         "1 N on the 200 Hz sensor, 450-470 losses of 1-2 ms): the arm's super-twisting gains "
-         "acting on joint readings that arrive late (joint sampling, command delay); without "
-         "those two latencies, or with the arm's T1, T2 at 0.3x, no drop reaches the sensor, "
-         "but the lower gains settle later against the shedding at 0.5 m/s "
-         "(docs/paper/contact.md, Why)")
+#: Why the path inspection still loses contact for 1-2 ms: the dips of the elastic gears.
+_PATH = ("with the gains tuned on the point and the path together the sensor force stays on the "
+         "pipe (1 drop to 1 N on the 200 Hz sensor, RMS error 0.5-1.8 N in segments 1 and 3), but "
+         "8 / 13 / 29 dips of 1-2 ms remain at 0 / 0.5 / 1 m/s (4 without the joint sampling "
+         "and the command delay); with the gains tuned on the point alone the probe chatters "
+         "while sliding (36-48 drops on the sensor, 450-470 dips: the arm's super-twisting on "
+         "late joint readings) (docs/paper/contact.md, Why)")
 _PAPER_GAINS = ("with the paper's gains in SI the force loop is unstable against the pipe "
                 "(peaks of 70 N, 164-219 contact losses; its Kv term against a contact of "
                 "7.6e5 N/m, docs/paper/contact.md, The paper's gains)")
@@ -185,10 +185,8 @@ KNOWN_FAILS: dict[str, str] = {
     "fig12_settle_paper_gains": _PAPER_GAINS,
     "fig12_no_loss_paper_gains": _PAPER_GAINS,
     "fig15_no_loss_proposed": _PATH,
-    "fig15_peak_proposed": "the chatter along the path peaks at 19.7-22.9 N (200 Hz sensor) "
-                           "against the paper's 22 N; " + _PATH,
     "fig15_no_loss_proposed_explicit": _PATH,
-    "fig15_no_loss_paper_gains_proposed": _PAPER_GAINS + "; " + _PATH,
+    "fig15_no_loss_paper_gains_proposed": _PAPER_GAINS,
     "fig15_peak_paper_gains_proposed": _PAPER_GAINS,
     "fig9_peak":
         "the estimate's bias is gone (0.13 N, 0.02 N) but the 5 % turbulence (an assumption, "
