@@ -2,7 +2,8 @@
 before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1 m/s), the same
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
-``pathwhy``), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved).
+``pathwhy``), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
+seeds, with the probe's vortex shedding and the motor-side friction each switched off), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved).
 
 Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
 runs are the paper scenarios as shipped (scenarios/paper/), varied with --set only; metrics are
@@ -70,6 +71,8 @@ def run(job):
     rec, stats = Master(resolve(sc)).run()
     metrics = compute_metrics(sc.metrics, rec, stats.error is None)
     free = free_space(rec) if path == POINT and stats.error is None else None
+    if key[0] == "flowwhy" and stats.error is None:
+        free = force_bands(rec, SHEDDING_HZ[key[1]])
     return key, metrics, free, stats.error
 
 
@@ -97,6 +100,31 @@ def free_space(rec) -> dict:
             "pos_tau_std": std("pos.tau"), "tau_motor_std": std("plant.tau_motor"),
             "tau_joint_std": std("plant.tau_joint"),
             "retract_before_touch": bool((rec["adm.retract"][t < touch] > 0.5).any())}
+
+
+#: the probe's shedding frequency St U / D (fmus/plant/README.md, "Vortex shedding")
+SHEDDING_HZ = {"0.5": 3.33, "1.0": 6.67}
+FLOW_CAUSES = {"as shipped": [], "no vortex shedding": ["plant.realism_vortex_shedding=false"],
+               "no motor-side friction": ["plant.realism_motor_friction=false"]}
+
+
+def force_bands(rec, f_shed: float) -> dict:
+    """The true normal force from 2 s after the first touch to the end: RMS about its mean in
+    bands below, at (+-30 %) and above the shedding frequency, and the share of the time it is
+    outside 10 +- 1 N."""
+    t, fn = rec.time, rec["plant.contact_normal_force"]
+    touch = t[np.argmax(rec["plant.in_contact"] > 0.5)]
+    x = fn[t >= touch + 2.0]
+    y = x - x.mean()
+    f = np.fft.rfftfreq(y.size, t[1] - t[0])
+    power = np.abs(np.fft.rfft(y)) ** 2
+    power[1:] *= 2.0
+    power /= y.size ** 2  # sums to the mean square
+    edges = {"below 1 Hz": (0.0, 1.0), "1 Hz to the shedding": (1.0, 0.7 * f_shed),
+             "at the shedding": (0.7 * f_shed, 1.3 * f_shed), "above it": (1.3 * f_shed, np.inf)}
+    out = {k: float(np.sqrt(power[(f > a) & (f <= b)].sum())) for k, (a, b) in edges.items()}
+    out["outside_band"] = float(np.mean(np.abs(x - 10.0) > 1.0))
+    return out
 
 
 def jobs(only: set[str]) -> list:
@@ -132,6 +160,12 @@ def jobs(only: set[str]) -> list:
         for f in FLOWS:
             out += [(("pathwhy", "arm T1, T2 x 0.3", f), PATH, f"proposed_flow{f}", ST_ARM_03),
                     (("pointwhy", "arm T1, T2 x 0.3", f), POINT, f"proposed_flow{f}", ST_ARM_03)]
+    if "flowwhy" in only:
+        for f in ("0.5", "1.0"):
+            for cause, extra in FLOW_CAUSES.items():
+                out += [(("flowwhy", f, cause, i), POINT, f"proposed_flow{f}",
+                         extra + [f"flow.seed={100 + i}", f"plant.seed={10 + i}"])
+                        for i in range(1, 7)]
     if "thickness" in only:
         from cosim.scenario import load_scenario
         names = [v for v in load_scenario(THICKNESS).variants if "ideal" not in v]
@@ -277,6 +311,16 @@ def report(res: dict) -> dict:
         else:
             text, _ = point_line(m, key[2])
         say(f"{'path' if key[0] == 'pathwhy' else 'point'}, {key[1]}, {key[2]} m/s", text)
+    for f in ("0.5", "1.0"):
+        for cause in FLOW_CAUSES:
+            runs = [v["free"] for k, v in res.items()
+                    if k[:3] == ("flowwhy", f, cause) and v["free"]]
+            if runs:
+                med = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+                say(f"flow {f} m/s, {cause}",
+                    "normal force RMS (N, median of " + str(len(runs)) + " seeds): " +
+                    ", ".join(f"{k} {med[k]:.2f}" for k in runs[0] if k != "outside_band") +
+                    f"; outside 10 +- 1 N {100 * med['outside_band']:.1f} % of the time")
     th = {k[1]: v["metrics"] for k, v in res.items() if k[0] == "thickness"}
     for name, m in th.items():
         tol = TARGET["thickness_mm"]
@@ -317,8 +361,8 @@ def convergence(res, kind, label, f, say):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,thickness,"
-                                       "convergence")
+    ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,flowwhy,"
+                                       "thickness,convergence")
     ap.add_argument("--json", type=Path, help="write every metric here")
     args = ap.parse_args()
     todo = jobs(set(args.only.split(",")))

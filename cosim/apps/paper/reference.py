@@ -136,11 +136,13 @@ def flow_key(f: float) -> str:
 #: (docs/paper/contact.md, "Why": 6 held-out seeds per case, each cause switched off alone):
 #: the servo drives hold the arm still in free space (6 um RMS at the tip, no retraction
 #: before the touch) and at 0 m/s the force settles (median 2.3 s, steady error 0.36 N); the
-#: probe's vortex shedding then shakes it by about +-1 N.
+#: probe's vortex shedding then makes it wander by about +-1 N.
 _HUNTING = ("at 0.5 and 1 m/s the probe's vortex shedding (lift 0.19 / 0.78 N RMS at 3.3 / "
-            "6.7 Hz) shakes the contact force by about +-1 N: median settle 5.6 / 8.7 s over 6 "
-            "held-out seeds, 0.8 / 2.2 s with the shedding alone switched off (steady error "
-            "0.62 / 0.91 N -> 0.34 / 0.33 N); at 0 m/s it settles (median 2.3 s) "
+            "6.7 Hz, across the probe) makes the force's slow wander larger (0.47 / 0.78 N RMS "
+            "below the shedding frequency against 0.33 / 0.32 N without it; at the shedding "
+            "frequency itself 0.04 / 0.28 N), through the rotors' stick-slip on their motor-side "
+            "friction: median settle 5.6 / 8.7 s over 6 held-out seeds, 0.8 / 2.2 s with the "
+            "shedding alone switched off; at 0 m/s it settles (median 2.3 s) "
             "(docs/paper/contact.md, Why)")
 #: Why the path inspection still loses contact for 1-2 ms: the dips of the elastic gears.
 _PATH = ("with the gains tuned on the point and the path together the sensor force stays on the "
