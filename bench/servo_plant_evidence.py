@@ -3,7 +3,9 @@ before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
 ``pathwhy``), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
-seeds, with the probe's vortex shedding and the motor-side friction each switched off), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved).
+seeds, with the probe's vortex shedding and the motor-side friction each switched off), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved;
+``ensemble``: the medians over 12 seeds with bootstrap intervals, since single runs with dry
+friction are chaotic).
 
 Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
 runs are the paper scenarios as shipped (scenarios/paper/), varied with --set only; metrics are
@@ -108,6 +110,30 @@ FLOW_CAUSES = {"as shipped": [], "no vortex shedding": ["plant.realism_vortex_sh
                "no motor-side friction": ["plant.realism_motor_friction=false"]}
 
 
+#: the integration steps compared over seeds (0 m/s): the scenarios' 1 ms physics step and its
+#: 62.5 us drive period, each halved, and the physics step halved twice
+ENSEMBLE_SEEDS = 12
+HALF_DT = ["plant.physics_dt=0.0005", "plant.n_substeps=2"]
+HALF_DRIVE = ["plant.drive_period=3.125e-05"]
+ENSEMBLE = {"1 ms": [], "1 ms, drive/2": HALF_DRIVE, "0.5 ms": HALF_DT,
+            "0.5 ms, drive/2": HALF_DT + HALF_DRIVE,
+            "0.25 ms": ["plant.physics_dt=0.00025", "plant.n_substeps=4"]}
+ENSEMBLE_PAIRS = [("1 ms", "1 ms, drive/2"), ("1 ms", "0.5 ms"), ("0.5 ms", "0.5 ms, drive/2"),
+                  ("0.5 ms", "0.25 ms")]
+ENSEMBLE_METRICS = ("steady_error_sensor200Hz_N", "settle_time_sensor200Hz_s",
+                    "peak_force_sensor200Hz_N")
+
+
+def ensemble_change(a: np.ndarray, b: np.ndarray, rng) -> tuple[float, float, float]:
+    """The relative change of the median from seeds a to seeds b, with a 95 % bootstrap
+    interval (each set resampled on its own)."""
+    def med(x):
+        return np.median(x) if x.size else np.nan
+    boots = [med(rng.choice(b, b.size)) / med(rng.choice(a, a.size)) - 1.0 for _ in range(2000)]
+    lo, hi = np.nanpercentile(boots, [2.5, 97.5])
+    return med(b) / med(a) - 1.0, lo, hi
+
+
 def force_bands(rec, f_shed: float) -> dict:
     """The true normal force from 2 s after the first touch to the end: RMS about its mean in
     bands below, at (+-30 %) and above the shedding frequency, and the share of the time it is
@@ -166,6 +192,11 @@ def jobs(only: set[str]) -> list:
                 out += [(("flowwhy", f, cause, i), POINT, f"proposed_flow{f}",
                          extra + [f"flow.seed={100 + i}", f"plant.seed={10 + i}"])
                         for i in range(1, 7)]
+    if "ensemble" in only:
+        for name, extra in ENSEMBLE.items():
+            out += [(("ensemble", name, i), POINT, "proposed_flow0.0",
+                     extra + [f"flow.seed={200 + i}", f"plant.seed={30 + i}"])
+                    for i in range(ENSEMBLE_SEEDS)]
     if "thickness" in only:
         from cosim.scenario import load_scenario
         names = [v for v in load_scenario(THICKNESS).variants if "ideal" not in v]
@@ -330,6 +361,36 @@ def report(res: dict) -> dict:
         say(f"Table II {name}", f"{fmt(n, 0)} readings, {fmt(m['min_mm'], 3)}-{fmt(m['max_mm'], 3)} mm "
             f"(mean {fmt(m['mean_mm'], 3)}), true {fmt(m['true_mm'], 3)} mm (+-{tol:g}); "
             f"losses {fmt(m['contact_losses'], 0)}", good if name.endswith("point") else None)
+    ens = {}
+    for k, v in res.items():
+        if k[0] == "ensemble":
+            ens.setdefault(k[1], []).append(v["metrics"])
+    rng = np.random.default_rng(0)
+    for name in ENSEMBLE:
+        if name in ens:
+            med = {m: np.median([r[m] if r[m] is not None else 14.0 for r in ens[name]])
+                   for m in ENSEMBLE_METRICS}
+            say(f"ensemble {name}", f"medians of {len(ens[name])} seeds (0 m/s): steady "
+                f"{med[ENSEMBLE_METRICS[0]]:.3f} N, settled {med[ENSEMBLE_METRICS[1]]:.2f} s, "
+                f"peak {med[ENSEMBLE_METRICS[2]]:.2f} N")
+    for a, b in ENSEMBLE_PAIRS:
+        if a in ens and b in ens:
+            # PASS: the interval of each change within the target; FAIL: one beyond it for
+            # sure; else not resolved by these seeds (no verdict). The peak (the first touch,
+            # the most chaotic) is shown, not judged.
+            parts, within, beyond = [], True, False
+            tol = TARGET["convergence"]
+            for m in ENSEMBLE_METRICS:
+                xa = np.array([r[m] if r[m] is not None else 14.0 for r in ens[a]])
+                xb = np.array([r[m] if r[m] is not None else 14.0 for r in ens[b]])
+                c, lo, hi = ensemble_change(xa, xb, rng)
+                parts.append(f"{m.split('_')[0]} {100 * c:+.1f} % [{100 * lo:+.0f}, {100 * hi:+.0f}]")
+                if m != "peak_force_sensor200Hz_N":
+                    within &= -tol <= lo and hi <= tol
+                    beyond |= lo > tol or hi < -tol
+            flag = True if within else (False if beyond else None)
+            say(f"ensemble {a} -> {b}", "; ".join(parts) +
+                ("" if flag is not None else f" (not resolved by {ENSEMBLE_SEEDS} seeds)"), flag)
     for kind, label in (("conv", "convergence"), ("smooth", "convergence, no dry friction")):
         for f in FLOWS:
             convergence(res, kind, label, f, say)
@@ -362,7 +423,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,flowwhy,"
-                                       "thickness,convergence")
+                                       "thickness,convergence,ensemble")
     ap.add_argument("--json", type=Path, help="write every metric here")
     args = ap.parse_args()
     todo = jobs(set(args.only.split(",")))
