@@ -126,7 +126,7 @@ def test_a_worker_killed_mid_sweep_loses_no_run(built_fmus, tmp_path, dask_clust
 
     def killer():
         # kill worker 0 once it has finished a run (so it held work when it died)
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 300  # a wait, not a bound: a loaded host is slow
         while time.monotonic() < deadline:
             done = _workers_in(db)
             if any(w.endswith(f":{victim}") for w in done) or len(done) >= 8:
@@ -194,7 +194,7 @@ seed: {seed}
 def _kill_when(db: Path, n: int, kill) -> threading.Thread:
     """Call ``kill`` once ``n`` runs are stored in ``db`` (or after 120 s)."""
     def watch():
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 300  # a wait, not a bound: a loaded host is slow
         while time.monotonic() < deadline and rows_in(db) < n:
             time.sleep(0.02)
         kill()
@@ -301,7 +301,7 @@ def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_p
                "--scheduler", cluster.address, "--no-progress", "--no-validation"]
         client = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 300  # a wait, not a bound: a loaded host is slow
         while time.monotonic() < deadline and rows_in(db) < 2:
             time.sleep(0.02)
         cluster.kill_worker(0)
@@ -342,7 +342,7 @@ def test_a_sweep_survives_a_killed_client_on_a_real_deployment(built_fmus, tmp_p
                cluster.address, "--out", str(out), "--no-progress", "--no-recordings"]
         client = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 300  # a wait, not a bound: a loaded host is slow
         while time.monotonic() < deadline and rows_in(db) < 3:
             time.sleep(0.02)
         os.killpg(client.pid, signal.SIGKILL)
