@@ -7,6 +7,12 @@ Alignment: row k of a recording holds the inputs the FMU stepped from t_k with a
 it had at t_k (``cosim run``'s recording), so the replay sets row k's inputs, steps to t_k+1
 and compares its outputs with row k + 1. A replay of a log with the parameters it was recorded
 with reproduces it bit for bit (tests/test_identify.py).
+
+A ``cosim hil run`` recording with the emulator's record of what it applied (``applied.py``)
+is replayed tick by tick instead: tick j steps with the inputs of the row the emulator applied
+at j, and row k is compared with the outputs of the tick it holds; a held or shifted step on
+the bench is then one in the replay too. Without that record the rows are replayed as sent
+(``Replay.note`` says which).
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..studies.errors import InputError
+from .applied import read_schedule
 from .logs import Log
 
 
@@ -109,6 +116,13 @@ class Replay:
         self.u_vr = np.array(real_vr, dtype=np.uint32)
         self.out_names = outputs
         self.y_vr = np.array([var[s].valueReference for s in outputs], dtype=np.uint32)
+        self.schedule = None
+        if log.path.suffix == ".npz":
+            self.schedule, why = read_schedule(log.path.parent, log.time, step)
+        else:
+            why = "a CSV log"
+        self.note = self.schedule.summary() if self.schedule else \
+            f"replayed the rows as recorded, no record of the applied inputs ({why})"
 
     def run(self, values: dict[str, object]) -> np.ndarray:
         """Outputs (rows: the log's samples) of a replay with ``values`` (scalar name -> value:
@@ -145,12 +159,21 @@ class Replay:
             fmu.exitInitializationMode()
             if gr(c, vr_y, ny, y_base) > 1:
                 raise ReplayError("the FMU refused to give its outputs")
-            for k in range(n - 1):
+            sched = self.schedule
+            if sched is None:
+                rows, out, y_step = range(n - 1), y, 1
+            else:  # the ticks' outputs, then the rows' from them
+                rows, out, y_step = sched.rows.tolist(), np.empty((sched.rows.size, ny)), 0
+            o_base = out.ctypes.data
+            for j, k in enumerate(rows):
                 if nu:
                     su(c, vr_u, nu, u_base + k * row_u)
-                if ds(c, t0 + k * h, h, 1) > 1:
-                    raise ReplayError(f"the FMU failed at t = {t0 + k * h:.6g} s")
-                gr(c, vr_y, ny, y_base + (k + 1) * row_y)
+                if ds(c, t0 + j * h, h, 1) > 1:
+                    raise ReplayError(f"the FMU failed at t = {t0 + j * h:.6g} s")
+                gr(c, vr_y, ny, o_base + (j + y_step) * row_y)
+            if sched is not None:
+                y[1:] = np.where(sched.ticks[1:, None] >= 0, out[np.maximum(sched.ticks[1:], 0)],
+                                 y[0])
             fmu.terminate()
         except ReplayError:
             raise

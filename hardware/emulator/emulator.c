@@ -30,6 +30,13 @@
  * value; a non-finite value is always refused. Each is counted per input (summary "limits")
  * and logged (`limit`, the first time and every 1000th).
  *
+ * The timing CSV (SRT) has per tick: the tick, its scheduled and actual wake time (ns from the
+ * grid's start), the step's duration, whether the model stepped, and which input it stepped with:
+ * input_seq, the master's data sequence id of it (unwrapped; -1: none taken yet, or the safe
+ * hold's values), and input_new, 0 when it is the one the previous stepped tick applied (held);
+ * output_seq, the data sequence id (unwrapped) of the outputs it published, -1 none: the HIL
+ * FMU's `position` of the step that took them.
+ *
  * Faults of the slave's own end in the safe hold before it exits: SIGTERM, SIGINT, SIGHUP and
  * the death of its parent (PR_SET_PDEATHSIG: SIGHUP) in CONFIGURED..SENDING_D apply the hold
  * inputs and send NTF_state_changed(ERRORHANDLING) to the master, then the summary is written
@@ -114,6 +121,10 @@ typedef struct {
     uint8_t state_at_signal;
     pid_t parent;
     uint64_t stale_input_ticks, inputs_seen; /* SRT steps with no new input since the last */
+    /* the master's data sequence id (unwrapped) of the newest input taken, and of the input the
+     * previous stepped tick applied: the timing CSV says which input each tick stepped with */
+    int64_t input_seq, applied_seq;
+    int64_t output_seq;      /* the data sequence id (unwrapped) of the newest outputs sent */
     int64_t max_late_ns;
     /* FMI functions */
     fmi2InstantiateTYPE *instantiate;
@@ -227,6 +238,10 @@ static void flush_outbox(emulator *e)
                            (e->last_ntf == DCP_SENDING_D && in_run_superstate(st));
             if (!stepping) log_event(e, "state %s", dcp_state_name(st));
             e->last_ntf = st;
+        } else if (buf[0] == DCP_DAT_INPUT_OUTPUT && n >= 5) {
+            uint16_t seq = (uint16_t)(buf[1] | buf[2] << 8);
+            e->output_seq = e->output_seq < 0 ? seq
+                          : e->output_seq + (uint16_t)(seq - (uint16_t)e->output_seq);
         }
         dcp_udp_send(e->fds[0], buf, (size_t)n, to);
     }
@@ -250,7 +265,13 @@ static void drain(emulator *e)
             if (!allowed_host(e, from)) { e->rejected_hosts++; continue; }
             size_t len = (size_t)n;
             /* an oversized datagram keeps a length above DCP_MAX_PDU, so it is rejected */
-            dcp_slave_handle(e->slave, buf, len > sizeof buf ? sizeof buf : len, from, dcp_now_ns());
+            int rx = dcp_slave_handle(e->slave, buf, len > sizeof buf ? sizeof buf : len, from,
+                                      dcp_now_ns());
+            if (rx == DCP_RX_DATA) { /* taken: ids only move forward, by less than 2^15 */
+                uint16_t seq = (uint16_t)(buf[1] | buf[2] << 8);
+                e->input_seq = e->input_seq < 0 ? seq
+                             : e->input_seq + (uint16_t)(seq - (uint16_t)e->input_seq);
+            }
             flush_outbox(e);
         }
     }
@@ -297,6 +318,7 @@ static void srt_tick(emulator *e)
     uint8_t st = dcp_slave_state(e->slave);
     int64_t t0 = dcp_now_ns();
     int stepped = 0;
+    int64_t applied = -1, published = -1;
     if (st == DCP_RUNNING || st == DCP_SYNCHRONIZING || st == DCP_SYNCHRONIZED) {
         dcp_slave_apply_inputs(e->slave);
         if (st == DCP_RUNNING) {
@@ -305,6 +327,7 @@ static void srt_tick(emulator *e)
             dcp_slave_get_counters(e->slave, &c);
             if (c.data_accepted == e->inputs_seen) e->stale_input_ticks++;
             e->inputs_seen = c.data_accepted;
+            applied = e->input_seq;
             if (fmu_step(e, dcp_slave_output_steps(e->slave)) != 0) {
                 dcp_slave_fail(e->slave, DCP_E_PROTOCOL_ERROR_GENERIC);
                 flush_outbox(e);
@@ -312,16 +335,20 @@ static void srt_tick(emulator *e)
             }
             stepped = 1;
         }
-        dcp_slave_publish(e->slave, e->tick * dcp_slave_output_steps(e->slave));
+        int queued = dcp_slave_publish(e->slave, e->tick * dcp_slave_output_steps(e->slave));
         flush_outbox(e);
+        if (queued > 0) published = e->output_seq;
     } else if (st == DCP_ERRORRESOLVED && e->fmu && !e->in_init_mode && !e->terminated) {
         /* safe hold: the model keeps its real-time step with the hold inputs */
         if (fmu_step(e, dcp_slave_output_steps(e->slave)) == 0) stepped = 1;
     }
+    int input_new = stepped && applied != e->applied_seq;
+    if (stepped) e->applied_seq = applied;
     if (e->timing)
-        fprintf(e->timing, "%llu,%lld,%lld,%lld,%d\n", (unsigned long long)e->tick,
+        fprintf(e->timing, "%llu,%lld,%lld,%lld,%d,%lld,%d,%lld\n", (unsigned long long)e->tick,
                 (long long)(scheduled - e->grid0_ns), (long long)(now - e->grid0_ns),
-                (long long)(dcp_now_ns() - t0), stepped);
+                (long long)(dcp_now_ns() - t0), stepped, (long long)(stepped ? applied : -1),
+                input_new, (long long)published);
     e->tick++;
 }
 
@@ -403,12 +430,13 @@ int main(int argc, char **argv)
     }
     static emulator e;
     read_config(&e, argv[1]);
+    e.input_seq = e.applied_seq = e.output_seq = -1;
     if (e.log_path[0] && !(e.log = fopen(e.log_path, "w"))) die("cannot write %s", e.log_path);
     if (e.timing_path[0]) {
         if (!(e.timing = fopen(e.timing_path, "w"))) die("cannot write %s", e.timing_path);
         /* a write(2) every ~20000 ticks instead of every ~100 */
         setvbuf(e.timing, NULL, _IOFBF, 1 << 20);
-        fprintf(e.timing, "tick,scheduled_ns,wake_ns,step_ns,stepped\n");
+        fprintf(e.timing, "tick,scheduled_ns,wake_ns,step_ns,stepped,input_seq,input_new,output_seq\n");
     }
     load_fmu(&e);
     char err[256];

@@ -131,6 +131,8 @@ static int op_configure(void *ctx)
     e->terminated = 0;
     e->t = 0.0;
     e->ticks = 0;
+    /* a new session: ids as the master unwraps them, from the first one it sees */
+    e->input_seq = e->applied_seq = e->output_seq = -1;
     if (e->setup_experiment(e->fmu, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) return -1;
     if (push(e, 'p', 0) != 0) return -1;
     if (e->enter_init(e->fmu) > fmi2Warning) return -1;

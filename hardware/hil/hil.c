@@ -76,6 +76,9 @@ typedef struct {
     int64_t anchor_ns, last_rx_ns;
     /* health */
     uint64_t steps, missed, late, consec_missed, max_consec_missed, rtt_samples;
+    /* input data PDUs sent: the sequence id of the next one (unwrapped), the emulator logs
+     * the id it applied at each tick, so a log can say which step's inputs a tick used */
+    uint64_t inputs_sent;
     int64_t longest_gap_ns;
     FILE *steps_log;
     char error[600];

@@ -136,7 +136,9 @@ static int send_inputs(Hil *h)
         off += (uint32_t)dcp_type_size(SLAVE_IN[k].dcp_type);
     }
     if (!N_SLAVE_IN) return DCP_LINK_OK;
-    return dcp_link_send_data(h->link, IN_DATA_ID, payload, off);
+    int rc = dcp_link_send_data(h->link, IN_DATA_ID, payload, off);
+    if (rc == DCP_LINK_OK) h->inputs_sent++; /* the link numbers its data PDUs 0, 1, ... */
+    return rc;
 }
 
 /* The newest output payload into the FMU's output variables. */
@@ -176,7 +178,7 @@ static int open_steps_log(Hil *h)
     }
     /* written out every ~10000 steps, not in the loop's hot path */
     setvbuf(h->steps_log, NULL, _IOFBF, 1 << 20);
-    fprintf(h->steps_log, "step,t_s,target,position,sent_ns,returned_ns,due_ns,held,rtt_ns\n");
+    fprintf(h->steps_log, "step,t_s,target,position,sent_ns,returned_ns,due_ns,held,rtt_ns,input_seq\n");
     return 0;
 }
 

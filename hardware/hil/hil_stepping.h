@@ -7,9 +7,11 @@ static void log_step(Hil *h, double t, int64_t target, int64_t position, int64_t
                      int64_t returned, int64_t due, int held, int64_t rtt)
 {
     if (!h->steps_log) return;
-    fprintf(h->steps_log, "%llu,%.9f,%lld,%lld,%lld,%lld,%lld,%d,%lld\n",
+    /* input_seq: the data sequence id (unwrapped) of the inputs this step sent, -1 none */
+    fprintf(h->steps_log, "%llu,%.9f,%lld,%lld,%lld,%lld,%lld,%d,%lld,%lld\n",
             (unsigned long long)h->steps, t, (long long)target, (long long)position,
-            (long long)sent, (long long)returned, (long long)due, held, (long long)rtt);
+            (long long)sent, (long long)returned, (long long)due, held, (long long)rtt,
+            N_SLAVE_IN ? (long long)h->inputs_sent - 1 : -1LL);
 }
 
 /* A new RTT sample since the last call, or -1. */

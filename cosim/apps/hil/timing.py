@@ -150,13 +150,15 @@ def read_json(path: Path) -> dict | None:
 
 
 def read_table(path: Path, columns: int) -> np.ndarray:
-    """The numeric rows of a CSV with a header (a last row cut short by a kill is dropped)."""
+    """The first ``columns`` numbers of each row of a CSV with a header (a last row cut short
+    by a kill is dropped; columns added after them, e.g. the applied inputs' ids, are not
+    read here)."""
     try:
         lines = path.read_text().splitlines()[1:]
     except OSError:
         return np.empty((0, columns))
     rows = [ln.split(",") for ln in lines]
-    rows = [r for r in rows if len(r) == columns]
+    rows = [r[:columns] for r in rows if len(r) >= columns and r[columns - 1]]
     return np.array(rows, dtype=float) if rows else np.empty((0, columns))
 
 
