@@ -157,6 +157,10 @@ def main() -> int:
                            "within 10 %)", ok))
         inside = p["low95"] <= truth <= p["high95"]
         report.append((f"{label}: the 95 % interval contains the truth", inside))
+    report.append((f"residual at the optimum: s^2 {res['s2']:.4g} (noise units), "
+                   f"autocorrelation time {res['tau_samples']:.4g} samples (for the record)", True))
+    for c in res["checks"]:
+        report.append((f"{c['kind']} log: {c.get('replay', '')} (for the record)", True))
     held = next(c for c in res["checks"] if c["kind"] == "held out")
     q_id, q_nom = held["identified"]["q"]["worst"], held["nominal"]["q"]["worst"]
     report.append((f"held-out q NRMSE identified {100 * q_id:.3f} % (<= 5 %)", q_id <= 0.05))
@@ -181,6 +185,8 @@ def main() -> int:
     compare_point("scenario gains, identified plant", p_hil, p_id, report)
     compare_point("scenario gains, nominal plant", p_hil, p_nom, report)
     summary = {"identified": res["parameters"], "truth": TRUTH, "wall_time_s": wall,
+               "s2": res["s2"], "tau_samples": res["tau_samples"],
+               "replays": {c["log"]: c.get("replay") for c in res["checks"]},
                "held_out": held, "point": {"hil": p_hil, "identified": p_id, "nominal": p_nom}}
     if args.tune:
         summary["tune"] = tune_loop(out, hidden, report, args.tune_trials)

@@ -139,6 +139,8 @@ def write_report(out: Path, problem: Problem, res: FitResult,
             cells = per_signal(problem, p)
             lines.append(f"| {title} | {p.label} | " + " | ".join(
                 f"{100 * cells[s.output]['worst']:.3g} %" for s in problem.signals) + " |")
+    lines += ["", "Replays (what each log's inputs were taken as):", ""]
+    lines += [f"- {title}: {preds[0].replay}." for title, preds in runs]
     lines.append("")
     for n, (title, preds) in enumerate(runs):
         for k, sig in enumerate(problem.signals):

@@ -21,6 +21,7 @@ class Prediction:
     measured: np.ndarray        # samples x scalars (after skip)
     predicted: np.ndarray | None  # None: the replay failed
     error: str | None = None
+    replay: str = ""            # how the log was replayed (the applied inputs, or as sent)
 
     def nrmse(self) -> np.ndarray:
         if self.predicted is None:
@@ -45,7 +46,7 @@ def predict(problem: Problem, log: Log, theta, label: str) -> Prediction:
         err = None
     except ReplayError as e:
         pred, err = None, str(e)
-    return Prediction(log, label, log.time[mask], y, pred, err)
+    return Prediction(log, label, log.time[mask], y, pred, err, rp.note)
 
 
 def per_signal(problem: Problem, pred: Prediction) -> dict[str, dict]:

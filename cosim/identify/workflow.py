@@ -58,7 +58,7 @@ def identify(spec_path: Path, out: Path | None = None, workers: int | None = Non
                 preds = [predict(problem, log, nominal, "nominal"),
                          predict(problem, log, res.theta, "identified")]
                 runs.append((f"{kind}: {path.parent.name}/{path.name}", preds))
-                checks.append({"log": str(path), "kind": kind,
+                checks.append({"log": str(path), "kind": kind, "replay": preds[0].replay,
                                **{p.label: per_signal(problem, p) for p in preds}})
         summary = result_dict(problem, res, checks, spec.component)
         report = write_report(out, problem, res, runs, summary)
