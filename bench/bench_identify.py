@@ -55,7 +55,8 @@ def cosim(*args: str) -> subprocess.CompletedProcess:
         done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
         if done.returncode == 0:
             return done
-        if "watchdog" in done.stderr and attempt + 1 < attempts:
+        stalled = "watchdog" in done.stderr or "(safe hold)" in done.stderr
+        if stalled and attempt + 1 < attempts:
             RETRIES.append(f"{' '.join(args[:4])}: {done.stderr.strip().splitlines()[-1]}")
             print("  the link's watchdog ended the run (host stall): again", flush=True)
             continue
