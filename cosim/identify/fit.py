@@ -7,7 +7,8 @@
    coordinate search, the grid at fixed continuous values, falls into the wrong end of the
    delay-friction valley: both make the drives lag);
 3. a bounded least squares (SciPy's trust-region reflective) of the weighted residuals from
-   there, with a secant Jacobian (FD_STEP).
+   there, with a central secant Jacobian (FD_STEP; the profile's fits use the forward one,
+   half the replays, which finds the valley but stops off its floor by O(FD_STEP)).
 
 Replays run in parallel on the studies' Dask executor (the CMA-ES trials, the Jacobian's
 columns, one least squares per grid point) or in this process (no executor).
@@ -126,19 +127,32 @@ def global_start(problem: Problem, ev: Evaluator, x0: np.ndarray, trials: int,
 
 
 def _jacobian(ev: Evaluator, x: np.ndarray, r0: np.ndarray, cont: list[int],
-              problem: Problem) -> np.ndarray:
-    pts, steps = [], []
+              problem: Problem, central: bool = False) -> np.ndarray:
+    """The secant Jacobian of the residuals over FD_STEP of each parameter's range: forward
+    (one replay per column), or central (two, one-sided at a bound). A forward secant is the
+    tangent plus half the step times the residuals' curvature: Gauss-Newton with it stops
+    where J_fd^T r = 0, off the minimum by O(step) (on the HIL bench: 4e-4 in the mass scale,
+    2e-3 in the stiffness scale, while the cost at the truth was 9 % lower); the central
+    secant's error is O(step^2)."""
+    pts, spans = [], []
     for i in cont:
         p = problem.params[i]
         h = FD_STEP * (p.high - p.low)
-        if x[i] + h > p.high:
-            h = -h
-        xi = x.copy()
-        xi[i] += h
-        pts.append(xi)
-        steps.append(h)
-    cols = ev.map(pts)
-    return np.stack([(c - r0) / h for c, h in zip(cols, steps)], axis=1)
+        if central:
+            up, down = min(x[i] + h, p.high), max(x[i] - h, p.low)
+        else:
+            up, down = (x[i] + h, x[i]) if x[i] + h <= p.high else (x[i], x[i] - h)
+        for v in (up, down):
+            xi = x.copy()
+            xi[i] = v
+            pts.append(xi)
+        spans.append(up - down)
+    # x itself is r0: not replayed again
+    todo = [k for k, y in enumerate(pts) if not np.array_equal(y, x)]
+    cols = dict(zip(todo, ev.map([pts[k] for k in todo])))
+    res = [cols.get(k, r0) for k in range(len(pts))]
+    return np.stack([(res[2 * a] - res[2 * a + 1]) / spans[a] for a in range(len(cont))],
+                    axis=1)
 
 
 #: least-squares iterations at each point of a discrete parameter's grid (enough to find the
@@ -148,8 +162,9 @@ POLISH_NFEV = 10
 
 
 def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
-                     max_nfev: int = POLISH_NFEV):
-    """The continuous parameters fitted from x (the discrete ones held): (theta, residuals)."""
+                     max_nfev: int = POLISH_NFEV, central: bool = False):
+    """The continuous parameters fitted from x (the discrete ones held): (theta, residuals).
+    ``central``: the central secant (the final polish), else the forward one."""
     from scipy.optimize import least_squares
 
     cont = [i for i, p in enumerate(problem.params) if not p.grid]
@@ -169,7 +184,7 @@ def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
         return cache[key]
 
     def jac(z):
-        return _jacobian(ev, full(z), fun(z), cont, problem)
+        return _jacobian(ev, full(z), fun(z), cont, problem, central)
 
     lo = np.array([problem.params[i].low for i in cont])
     hi = np.array([problem.params[i].high for i in cont])
@@ -234,9 +249,9 @@ def fit(problem: Problem, executor=None, log=print) -> FitResult:
             profiles[params[i].label] = (np.array([p[i] for p in pts]), costs)
         log("identify: profile of " + ", ".join(params[i].label for i in disc) + ": " +
             ", ".join(f"{p[disc[0]]:.6g}: {c:.6g}" for p, c in zip(pts, costs)))
-    x, _ = least_squares_at(problem, ev, x)
+    x, _ = least_squares_at(problem, ev, x, central=True)
     r = ev.map([x])[0]
-    jac = _jacobian(ev, x, r, cont, problem) if cont else None
+    jac = _jacobian(ev, x, r, cont, problem, central=True) if cont else None
     log(f"identify: optimum cost {_cost(r):.6g} at " +
         ", ".join(f"{p.label} = {x[i]:.6g}" for i, p in enumerate(params)))
     result = _statistics(problem, x, r, jac, cont, disc, profiles)
