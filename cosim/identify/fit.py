@@ -163,14 +163,16 @@ POLISH_NFEV = 10
 
 def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
                      max_nfev: int = POLISH_NFEV, central: bool = False):
-    """The continuous parameters fitted from x (the discrete ones held): (theta, residuals).
-    ``central``: the central secant (the final polish), else the forward one."""
+    """The continuous parameters fitted from x (the discrete ones held): (theta, residuals,
+    the Jacobian at theta if the iterations computed it there, else None). ``central``: the
+    central secant (the final polish), else the forward one."""
     from scipy.optimize import least_squares
 
     cont = [i for i, p in enumerate(problem.params) if not p.grid]
     if not cont:
-        return x, ev.map([x])[0]
+        return x, ev.map([x])[0], None
     cache: dict[bytes, np.ndarray] = {}
+    jacs: dict[bytes, np.ndarray] = {}
 
     def full(z):
         y = x.copy()
@@ -184,14 +186,17 @@ def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
         return cache[key]
 
     def jac(z):
-        return _jacobian(ev, full(z), fun(z), cont, problem, central)
+        key = np.asarray(z, float).tobytes()
+        if key not in jacs:
+            jacs[key] = _jacobian(ev, full(z), fun(z), cont, problem, central)
+        return jacs[key]
 
     lo = np.array([problem.params[i].low for i in cont])
     hi = np.array([problem.params[i].high for i in cont])
     res = least_squares(fun, x[cont], jac=jac, bounds=(lo, hi), method="trf",
                         x_scale=hi - lo, xtol=1e-6, ftol=1e-6, gtol=1e-10,
                         max_nfev=max_nfev)
-    return full(res.x), res.fun
+    return full(res.x), res.fun, jacs.get(np.asarray(res.x, float).tobytes())
 
 
 def fit_at_task(spec_file: str, theta: list[float]) -> tuple[list[float], float]:
@@ -199,7 +204,8 @@ def fit_at_task(spec_file: str, theta: list[float]) -> tuple[list[float], float]
     from .problem import cached_problem
 
     problem = cached_problem(spec_file)
-    x, r = least_squares_at(problem, Evaluator(problem), np.asarray(theta, float), PROFILE_NFEV)
+    x, r, _ = least_squares_at(problem, Evaluator(problem), np.asarray(theta, float),
+                               PROFILE_NFEV)
     return [float(v) for v in x], _cost(r)
 
 
@@ -249,9 +255,10 @@ def fit(problem: Problem, executor=None, log=print) -> FitResult:
             profiles[params[i].label] = (np.array([p[i] for p in pts]), costs)
         log("identify: profile of " + ", ".join(params[i].label for i in disc) + ": " +
             ", ".join(f"{p[disc[0]]:.6g}: {c:.6g}" for p, c in zip(pts, costs)))
-    x, _ = least_squares_at(problem, ev, x, central=True)
-    r = ev.map([x])[0]
-    jac = _jacobian(ev, x, r, cont, problem, central=True) if cont else None
+    # the residuals and the Jacobian at the optimum, as the least squares left them
+    x, r, jac = least_squares_at(problem, ev, x, central=True)
+    if cont and jac is None:
+        jac = _jacobian(ev, x, r, cont, problem, central=True)
     log(f"identify: optimum cost {_cost(r):.6g} at " +
         ", ".join(f"{p.label} = {x[i]:.6g}" for i, p in enumerate(params)))
     result = _statistics(problem, x, r, jac, cont, disc, profiles)
@@ -261,7 +268,7 @@ def fit(problem: Problem, executor=None, log=print) -> FitResult:
 
 
 def fit_at_task_local(problem: Problem, ev: Evaluator, x: np.ndarray):
-    y, r = least_squares_at(problem, ev, x, PROFILE_NFEV)
+    y, r, _ = least_squares_at(problem, ev, x, PROFILE_NFEV)
     return y, _cost(r)
 
 
