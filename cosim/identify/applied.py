@@ -40,6 +40,26 @@ class Schedule:
     skipped_inputs: int   # rows whose inputs no tick applied
     shifted_rows: int     # rows not holding the tick after the previous row's
 
+    def clean_windows(self, width: int = 4) -> np.ndarray:
+        """Per run of ``width`` consecutive rows (the k-th: rows k..k+width-1), whether the
+        link left it alone: each row holds the tick after the previous row's, and each of
+        those ticks applied the input after the previous tick's. The noise estimate's third
+        differences use only these (a held or shifted row is the link's, not the sensor's)."""
+        ticks = self.ticks
+        ok_tick = np.zeros(self.rows.size, dtype=bool)
+        ok_tick[1:] = np.diff(self.rows) == 1
+        ok_row = np.zeros(ticks.size, dtype=bool)
+        ok_row[1:] = (ticks[1:] == ticks[:-1] + 1) & (ticks[1:] >= 1)
+        ok_row[1:] &= ok_tick[np.clip(ticks[1:], 0, self.rows.size - 1)]
+        n = ticks.size - width + 1
+        if n <= 0:
+            return np.zeros(0, dtype=bool)
+        # every row after the window's first must be clean
+        good = np.ones(n, dtype=bool)
+        for k in range(1, width):
+            good &= ok_row[k:k + n]
+        return good
+
     def summary(self) -> str:
         return (f"replayed the inputs the emulator applied, tick by tick ({self.rows.size} "
                 f"ticks: {self.held_inputs} held an input, {self.skipped_inputs} rows' inputs "

@@ -30,13 +30,17 @@ class Signal:
     estimated: bool           # True: noise estimated from the log (third differences)
 
 
-def noise_estimate(y: np.ndarray) -> np.ndarray:
+def noise_estimate(y: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
     """Per column, the std of white measurement noise from the third differences of a signal
     that is smooth at the sampling rate: var(d3 y) = 20 sigma^2 (the motion's own third
     difference, its third derivative times dt^3, is 1e-6 rad for the fast excitation at 1 ms;
     the second difference's 3e-5 rad is not small against an encoder's quantum). Floor: 1e-9
-    of the signal's size (a noiseless column would otherwise weigh without bound)."""
+    of the signal's size (a noiseless column would otherwise weigh without bound). ``valid``:
+    which third differences to use (rows i..i+3 for the i-th), e.g. not those of a HIL log's
+    held or shifted rows."""
     d3 = np.diff(y, n=3, axis=0)
+    if valid is not None and np.any(valid[:d3.shape[0]]):
+        d3 = d3[valid[:d3.shape[0]]]
     sigma = np.std(d3, axis=0) / np.sqrt(20.0)
     return np.maximum(sigma, 1e-9 * np.maximum(np.max(np.abs(y), axis=0), 1e-30))
 
@@ -80,8 +84,20 @@ class Problem:
             if m.noise is not None:
                 sig.noise = np.full(len(sig.scalars), m.noise)
             else:
-                sig.noise = noise_estimate(np.vstack([y[:, cols] for y in self.measured]))
+                sig.noise = self._noise(cols)
         self.sigma = np.concatenate([s.noise for s in self.signals])
+
+    def _noise(self, cols: slice) -> np.ndarray:
+        """The noise std of measured columns from every fitted log's third differences (on the
+        HIL bench only where the link held and shifted nothing: ``Schedule.clean_windows``;
+        none across two logs)."""
+        valid = []
+        for y, rp in zip(self.measured, self.replays):
+            n = max(y.shape[0] - 3, 0)
+            ok = rp.schedule.clean_windows() if rp.schedule is not None else np.ones(n, bool)
+            valid += [ok[:n], np.zeros(min(3, y.shape[0]), dtype=bool)]
+        y = np.vstack([y[:, cols] for y in self.measured])
+        return noise_estimate(y, np.concatenate(valid)[:max(y.shape[0] - 3, 0)])
 
     def _span(self, k: int) -> tuple[int, int]:
         start = sum(len(s.scalars) for s in self.signals[:k])
