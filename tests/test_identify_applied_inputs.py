@@ -104,3 +104,34 @@ def test_steps_that_do_not_match_the_recording_are_one_line(hil_log, tmp_path):
     log = read_log(folder / "recording.npz")
     with pytest.raises(InputError, match="do not match the recording's rows"):
         read_schedule(folder, log.time, 0.002)
+
+
+def test_the_noise_of_a_lossy_log_comes_from_the_rows_the_link_left_alone(hil_log, tmp_path):
+    """The held and shifted rows' third differences are the link's: from the others the joint
+    encoders' noise is their quantisation's, quantum / sqrt(12) (2^19 counts per revolution)."""
+    from cosim.identify.problem import Problem, noise_estimate
+    from cosim.identify.spec import load_spec
+
+    spec = tmp_path / "hil.identify.yaml"
+    text = (ROOT / "scenarios" / "identification" / "plant.identify.yaml").read_text()
+    lines = []
+    for ln in text.splitlines():
+        if ln.startswith("scenario:"):
+            ln = f"scenario: {EXCITATION}"
+        elif ln.startswith("logs:"):
+            ln = f"logs: [{hil_log}]"
+        elif ln.startswith("validate:"):
+            ln = "validate: []"
+        lines.append(ln)
+    spec.write_text("\n".join(lines) + "\n")
+    problem = Problem(load_spec(spec))
+    try:
+        q = next(s for s in problem.signals if s.output == "q")
+        assert q.estimated
+        quantisation = 2 * np.pi / 2 ** 19 / np.sqrt(12.0)
+        # joints 1-5 (joint 6's fast motion has a third difference of its own above it)
+        assert np.all(np.abs(q.noise[:5] / quantisation - 1.0) < 0.2), q.noise
+        every_row = noise_estimate(problem.measured[0][:, :6])
+        assert np.all(every_row[:5] > 10 * q.noise[:5])
+    finally:
+        problem.close()

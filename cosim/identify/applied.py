@@ -115,11 +115,6 @@ def read_schedule(folder: Path, time: np.ndarray, step: float) -> tuple[Schedule
     sent = steps["input_seq"].astype(np.int64)
     if np.any(np.diff(sent) != 1):
         raise InputError(f"{where}: the steps' input_seq are not consecutive")
-    # a tick's id -> the row sent with it (ids before the first step: initialization, row 0)
-    k = in_seq.astype(np.int64) - first_seq
-    if np.any(k >= sent.size):
-        raise InputError(f"{where}: a tick applied an input id no step sent")
-    rows = np.where(k < 0, row_of_step[0], row_of_step[np.maximum(k, 0)])
     # a row's outputs: those of the tick that published the id the step took
     tick_of_out = {int(o): j for j, o in enumerate(out_seq) if o >= 0}
     row_ticks = np.full(n, -1, dtype=np.int64)
@@ -137,7 +132,12 @@ def read_schedule(folder: Path, time: np.ndarray, step: float) -> tuple[Schedule
     last = int(row_ticks.max())
     if last < 0:
         return None, f"{STEPS} took no outputs of a stepped tick"
-    rows = rows[:last + 1]
+    # the ticks up to the last one a row holds (later ones: a run cut short, not recorded);
+    # a tick's id -> the row sent with it (ids before the first step: initialization, row 0)
+    k = in_seq[:last + 1].astype(np.int64) - first_seq
+    if np.any(k >= sent.size):
+        raise InputError(f"{where}: a tick applied an input id no step sent")
+    rows = np.where(k < 0, row_of_step[0], row_of_step[np.maximum(k, 0)])
     d = np.diff(rows)
     # from the second row that took outputs on, each should hold the tick after the previous
     taken = row_ticks[1:] >= 0
