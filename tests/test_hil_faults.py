@@ -93,7 +93,7 @@ def reports(run_dir: Path) -> tuple[dict, dict]:
 def last_step_t(run_dir: Path) -> float:
     """The simulated time of the last step the HIL FMU logged (hil.steps.csv)."""
     rows = [ln.split(",") for ln in (run_dir / "hil.steps.csv").read_text().splitlines()[1:]]
-    return max(float(r[1]) for r in rows if len(r) == 9)
+    return max(float(r[1]) for r in rows if len(r) >= 9)  # later columns: the input ids
 
 
 def assert_whole_grid(t: np.ndarray) -> None:
