@@ -1,0 +1,78 @@
+"""Make tests/data/servo_equivalence/reference.json: what the point inspection did on the
+realistic plant (the servo drives) before their speed work (docs/speed.md, "The servo-drive
+plant").
+
+Run once, on the code of commit e5d4154 (before that work), and committed;
+tests/test_servo_speed_equivalence.py runs the same cases on today's code and compares. Re-running
+it on later code would only record that code, so do not, unless the reference is meant to move.
+
+Each case is a variant of the frozen scenario copy ``servo_equivalence/point_inspection.yaml``
+(the paper's point inspection on the realistic plant, drives in CSV), some with the drives in
+another mode or without the fieldbus delay, so that each branch of the drives' loops runs. Kept
+per case, as in make_speed_equivalence_reference.py: every metric, and the SHA-256 of every
+recorded column.
+
+    PYTHONPATH=. python3 tests/data/make_servo_speed_equivalence_reference.py
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script: tests/ is the import root of tests/data
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from data.make_speed_equivalence_reference import column_digest  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+SCENARIO = HERE / "servo_equivalence" / "point_inspection.yaml"
+OUT = HERE / "servo_equivalence" / "reference.json"
+
+#: case name -> (variant, --set overrides): both laws, current and still water, the three drive
+#: modes (CSV with its integral, CSP, CST), the current loop of first and second order, with and
+#: without the fieldbus delay (without: the prediction redone on each new command)
+CASES = {
+    "csv_proposed_flow0.5": ("proposed_flow0.5", []),
+    "csv_traditional_flow0.0": ("traditional_flow0.0", []),
+    "csp_no_delay_proposed_flow0.0": ("proposed_flow0.0", ["plant.drive_mode=position",
+                                                           "plant.realism_command_delay=false"]),
+    "cst_first_order_proposed_flow0.5": ("proposed_flow0.5", ["plant.drive_mode=torque",
+                                                              "plant.torque_loop_order=1"]),
+}
+
+
+def run_case(name: str) -> dict:
+    """Run one case; its metrics and the digest of every recorded column."""
+    from cosim import metrics as metrics_mod
+    from cosim.master import Master
+    from cosim.scenario import load_scenario, resolve
+
+    variant, sets = CASES[name]
+    scenario = load_scenario(SCENARIO, variant=variant, sets=sets)
+    rec, stats = Master(resolve(scenario)).run()
+    if stats.error is not None:
+        raise RuntimeError(f"{name}: {stats.error}")
+    columns = {"time": column_digest(rec.time)}
+    columns.update({n: column_digest(rec[n]) for n in rec.names})
+    return {"metrics": metrics_mod.compute(scenario.metrics, rec), "columns": columns,
+            "rows": int(rec.rows)}
+
+
+def main() -> None:
+    import mujoco
+
+    revision = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, cwd=ROOT).stdout.strip()
+    doc = {"made_by": "tests/data/make_servo_speed_equivalence_reference.py",
+           "git_revision": revision, "mujoco": mujoco.__version__,
+           "cases": {name: run_case(name) for name in CASES}}
+    OUT.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    for name, case in doc["cases"].items():
+        print(name, {k: v for k, v in case["metrics"].items()})
+
+
+if __name__ == "__main__":
+    main()
