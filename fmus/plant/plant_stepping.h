@@ -95,30 +95,26 @@ static void servo_cmd(const Plant *p, double cmd[3][NJ]) {
  * `coupling` also its derivative in the link's acceleration, which becomes the link's armature
  * (before the position stage that builds the mass matrix). */
 static void servo_predict(Plant *p, int coupling) {
-    double cmd[3][NJ];
+    double cmd[3][NJ], g[NJ];
     servo_cmd(p, cmd);
     ServoState *s = &p->s.servo;
-    for (int i = 0; i < NJ; i++) {
-        double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]}, g;
-        s->tau_bar0[i] = servo_predict_joint(&p->sc, &p->sc.j[i], &s->j[i], c3, p->d->qpos[i],
-                                             p->d->qvel[i], &g, &s->g_cache[i], &s->g_digest[i]);
-        if (coupling) {
-            s->g[i] = g < 0.0 ? g : 0.0;
-            p->m->dof_armature[i] = -s->g[i];
-        }
+    servo_predict_joints(&p->sc, s->j, cmd, p->d->qpos, p->d->qvel, s->tau_bar0, g, s->g_cache,
+                         s->g_digest);
+    for (int i = 0; i < NJ && coupling; i++) {
+        s->g[i] = g[i] < 0.0 ? g[i] : 0.0;
+        p->m->dof_armature[i] = -s->g[i];
     }
 }
 
 /* After MuJoCo's physics step from (q0, v0): each joint's drive periods with the link's actual
  * acceleration, kept; the fieldbus moves on; the next step predicted */
 static void servo_advance(Plant *p, const double q0[NJ], const double v0[NJ]) {
-    double cmd[3][NJ], now[3][NJ];
+    double cmd[3][NJ], now[3][NJ], a[NJ];
     servo_cmd(p, cmd);
     ServoState *s = &p->s.servo;
+    for (int i = 0; i < NJ; i++) a[i] = (p->d->qvel[i] - v0[i]) / p->dt;
+    servo_substeps_joints(&p->sc, s->j, cmd, q0, v0, a, s->tau_gear);
     for (int i = 0; i < NJ; i++) {
-        double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
-        double a = (p->d->qvel[i] - v0[i]) / p->dt;
-        s->tau_gear[i] = servo_substeps(&p->sc, &p->sc.j[i], &s->j[i], c3, q0[i], v0[i], a);
         p->s.tau_motor[i] = s->j[i].tau_m;
         p->s.tau_joint[i] = s->tau_gear[i];
     }

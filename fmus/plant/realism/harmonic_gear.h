@@ -23,6 +23,7 @@ typedef struct {
     double t1, t2;           /* N.m, limit torques of the segments */
     double phi1, phi2;       /* rad, deflections at t1, t2 */
     double kf, th;           /* hysteresis element: N.m/rad, N.m */
+    double slip_z;           /* th / kf, rad: how far phi leads z while the element slips */
 } HarmonicGear;
 
 static void gear_setup(HarmonicGear *g, double k1, double k2, double k3, double t1, double t2,
@@ -30,6 +31,7 @@ static void gear_setup(HarmonicGear *g, double k1, double k2, double k3, double 
     g->k1 = k1; g->k2 = k2; g->k3 = k3; g->t1 = t1; g->t2 = t2; g->kf = kf; g->th = th;
     g->phi1 = t1 / k1;
     g->phi2 = g->phi1 + (t2 - t1) / k2;
+    g->slip_z = kf > 0.0 ? th / kf : 0.0;  /* the same quotient as dividing at each slip */
 }
 
 /* elastic torque at deflection phi, its slope (N.m/rad) in *slope, the segment 0..2 in *seg */
@@ -55,8 +57,8 @@ static inline double gear_deflection(const HarmonicGear *g, double t) {
 static inline double gear_hysteresis(const HarmonicGear *g, double phi, double *z, int *sticking) {
     if (g->th <= 0.0 || g->kf <= 0.0) { *sticking = 0; *z = phi; return 0.0; }
     double t = g->kf * (phi - *z);
-    if (t > g->th) { *z = phi - g->th / g->kf; *sticking = 0; return g->th; }
-    if (t < -g->th) { *z = phi + g->th / g->kf; *sticking = 0; return -g->th; }
+    if (t > g->th) { *z = phi - g->slip_z; *sticking = 0; return g->th; }
+    if (t < -g->th) { *z = phi + g->slip_z; *sticking = 0; return -g->th; }
     *sticking = 1;
     return t;
 }

@@ -248,6 +248,93 @@ static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
     return tau;
 }
 
+/* The same drive periods for all joints at once, as servo_pass without the tangent: each
+ * joint's arithmetic is servo_pass's, in its order, but the joints advance side by side, stage by
+ * stage, within each period. One joint's period is one long chain of dependent operations (the
+ * encoder, the loops, the rotor), so run alone it waits on each result; six independent chains
+ * next to each other keep the processor busy. a == NULL: the links unaccelerated; sig != NULL:
+ * each joint's digest of its branches. The average gear torques into tau. */
+static inline __attribute__((always_inline)) void
+servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
+                  const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                  const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
+                  unsigned long *sig) {
+    const int n = c->n;
+    const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
+    ServoJointState st[SERVO_NJ];
+    double v1[SERVO_NJ], ql[SERVO_NJ], sum[SERVO_NJ], tg[SERVO_NJ], tm[SERVO_NJ], c3[SERVO_NJ][3];
+    unsigned long digest[SERVO_NJ];
+    unsigned bits[SERVO_NJ];
+    for (int i = 0; i < SERVO_NJ; i++) {
+        st[i] = state[i];
+        v1[i] = v[i] + h * (a ? a[i] : 0.0);
+        ql[i] = q[i];
+        sum[i] = 0.0;
+        digest[i] = 1469598103934665603ul;
+        c3[i][0] = cmd[0][i]; c3[i][1] = cmd[1][i]; c3[i][2] = cmd[2][i];
+    }
+    for (int k = 0; k < n; k++) {
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start */
+            const ServoJoint *p = &c->j[i];
+            double phi = st[i].theta - ql[i], slope;
+            int sticking, seg;
+            tg[i] = gear_elastic(&p->gear, phi, &slope, &seg)
+                    + gear_hysteresis(&p->gear, phi, &st[i].z, &sticking) + p->d * (st[i].omega - v1[i]);
+            sum[i] += tg[i];
+            bits[i] = (unsigned)seg << 4 | (unsigned)sticking << 6;
+        }
+        for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops */
+            tm[i] = servo_loops(c, &c->j[i], &st[i], NULL, c3[i], st[i].theta, inv_dt, NULL, &bits[i]);
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
+            const ServoJoint *p = &c->j[i];
+            double w = st[i].omega + p->dt_jm * (tm[i] - tg[i] - p->bm * st[i].omega);
+            double slip = p->slip;
+            if (fabs(w) <= slip) { w = 0.0; bits[i] |= 8u; }
+            else w -= w > 0.0 ? slip : -slip;
+            st[i].omega = w;
+            st[i].theta += dt * w;
+            ql[i] += dt * v1[i];
+            if (sig) digest[i] = (digest[i] ^ bits[i]) * 1099511628211ul;  /* FNV-1a */
+        }
+    }
+    for (int i = 0; i < SERVO_NJ; i++) {
+        state[i] = st[i];
+        tau[i] = sum[i] * c->inv_n;
+        if (sig) sig[i] = digest[i];
+    }
+}
+
+/* One physics step of every joint kept (the links' actual accelerations a): servo_substeps of
+ * each joint, the average gear torques into tau */
+static void servo_substeps_joints(const ServoCoef *c, ServoJointState st[SERVO_NJ],
+                                  const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                                  const double v[SERVO_NJ], const double a[SERVO_NJ],
+                                  double tau[SERVO_NJ]) {
+    servo_pass_joints(c, st, cmd, q, v, a, tau, NULL);
+}
+
+/* The coming physics step of every joint predicted: servo_predict_joint of each joint (the
+ * average gear torques into tau, the derivatives into g, through each joint's cache) */
+static void servo_predict_joints(const ServoCoef *c, const ServoJointState st[SERVO_NJ],
+                                 const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                                 const double v[SERVO_NJ], double tau[SERVO_NJ],
+                                 double g[SERVO_NJ], double cache[SERVO_NJ],
+                                 unsigned long digest[SERVO_NJ]) {
+    ServoJointState tmp[SERVO_NJ];
+    unsigned long sig[SERVO_NJ];
+    memcpy(tmp, st, sizeof tmp);
+    servo_pass_joints(c, tmp, cmd, q, v, NULL, tau, sig);
+    for (int i = 0; i < SERVO_NJ; i++) {
+        if (sig[i] != digest[i]) {
+            double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
+            ServoJointState one = st[i];
+            servo_pass(c, &c->j[i], &one, c3, q[i], v[i], 0.0, 1, &cache[i], NULL);
+            digest[i] = sig[i];
+        }
+        g[i] = cache[i];
+    }
+}
+
 /* The joint held still by its drive before t = 0 with the link carrying tau: the gear wound,
  * the current loop at tau, the encoder settled */
 static void servo_hold(const ServoJoint *p, ServoJointState *st, double q, double tau) {
