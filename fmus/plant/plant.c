@@ -133,6 +133,8 @@ typedef struct {
     double pipe_radius, pipe_half_length;
     double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
     mjData *ds;             /* scratch: kinematics of the sensed joints */
+    int ds_valid;           /* ds holds the kinematics of its qpos, and jp_s, jr_s their tip Jacobian */
+    double jp_s[3 * NJ], jr_s[3 * NJ];
     LinkMass links;         /* the links' nominal masses (arm_mass_scale) */
     char *resdir;           /* resources/ as a path: the modelDescription's start values */
 } Plant;

@@ -84,14 +84,21 @@ static void contact_outputs(Plant *p) {
 static void sensed_pose(Plant *p) {
     const mjModel *m = p->m;
     mjData *ds = p->ds;
-    for (int i = 0; i < NJ; i++) ds->qpos[i] = R[VR_Q + i];
-    mj_kinematics(m, ds);
-    mj_comPos(m, ds);
+    /* the pose and the Jacobian are functions of the sensed angles alone (the model's geometry
+     * and masses are fixed after initialisation): while the readings hold to the bit (sampled
+     * and quantised encoders: most steps of a slow motion) the last call's stand */
+    if (!p->ds_valid || memcmp(ds->qpos, R + VR_Q, sizeof(double) * NJ) != 0) {
+        p->ds_valid = 0;  /* until the kinematics below are done (a MuJoCo error jumps out) */
+        for (int i = 0; i < NJ; i++) ds->qpos[i] = R[VR_Q + i];
+        mj_kinematics(m, ds);
+        mj_comPos(m, ds);
+        mj_jacSite(m, ds, p->jp_s, p->jr_s, p->site_tip);
+        p->ds_valid = 1;
+    }
     const double *tip = ds->site_xpos + 3 * p->site_tip, *Rt = ds->site_xmat + 9 * p->site_tip;
     for (int i = 0; i < 3; i++) R[VR_P_EE_B + i] = tip[i];
     for (int i = 0; i < 9; i++) R[VR_R_EE_B + i] = Rt[i];
-    double jp[3 * NJ], jr[3 * NJ];
-    mj_jacSite(m, ds, jp, jr, p->site_tip);
+    const double *jp = p->jp_s, *jr = p->jr_s;
     for (int i = 0; i < 3; i++) {
         double v = 0.0, w = 0.0;
         for (int j = 0; j < NJ; j++) { v += jp[NJ * i + j] * R[VR_QD + j]; w += jr[NJ * i + j] * R[VR_QD + j]; }

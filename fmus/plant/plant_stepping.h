@@ -243,6 +243,7 @@ static void realism_start(Plant *p) {
 static void initial_state(Plant *p) {
     mjData *d = p->d;
     mj_resetData(p->m, d);
+    p->ds_valid = 0;  /* the parameters may have changed the model's masses */
     for (int i = 0; i < NJ; i++) d->qpos[i] = R[VR_Q0 + i];
     d->time = p->s.time;
     set_ctrl(p);
