@@ -94,9 +94,8 @@ static void expm2_taylor(const double a[2][2], double h, double out[2][2]) { dri
  * hysteresis B, D, quantum, filter Hz, current-loop Hz, order, zeta, lo, hi); from rest at the
  * deflection 0, `steps` physics steps of the link at q(t) = q0 + v t (a = 0) under cmd. Per step:
  * the average gear torque, the rotor angle, the rotor speed. */
-static void w_setup(const double *p, ServoCoef *c) {
-    memset(c, 0, sizeof *c);
-    ServoJoint *j = &c->j[0];
+static void w_setup_joint(const double *p, ServoCoef *c, int i) {
+    ServoJoint *j = &c->j[i];
     c->mode = (int)p[0]; c->n = (int)p[1]; c->h = p[2]; c->dt = p[2] / p[1];
     c->inv_dt = 1.0 / c->dt; c->inv_n = 1.0 / p[1];
     j->kv = p[3]; j->ki_dt = p[4] > 0 ? p[3] / p[4] * c->dt : 0.0; j->kp = p[5];
@@ -107,6 +106,10 @@ static void w_setup(const double *p, ServoCoef *c) {
     servo_current_loop(j, p[18], (int)p[19], p[20], c->dt, expm2_taylor);
     j->lo = p[21]; j->hi = p[22];
     j->dt_jm = c->dt / j->jm; j->slip = j->tc * j->dt_jm;
+}
+static void w_setup(const double *p, ServoCoef *c) {
+    memset(c, 0, sizeof *c);
+    w_setup_joint(p, c, 0);
 }
 void w_servo(const double *p, const double cmd[3], double q0, double v, int steps, double *out) {
     ServoCoef c;
@@ -135,6 +138,51 @@ void w_servo_coupling(const double *p, const double cmd[3], int warm, double a, 
     double cache = 0.0;
     unsigned long digest = 0;
     servo_predict_joint(&c, &c.j[0], &st, cmd, 0.0, 0.0, &out[2], &cache, &digest);
+}
+/* The six joints side by side (servo_substeps_joints, servo_predict_joints) against each joint
+ * alone (servo_substeps, servo_predict_joint): joint i has the parameters p + 23 i (the mode is
+ * joint 0's), holds tau0[i] at first and then, for `steps` physics steps, follows the command
+ * cmd + k dcmd with its link at acceleration a[i] sin(k / 7). Returns how many results (torques,
+ * derivatives, every state variable) differ in any bit; into *recomputed how often a derivative
+ * was recomputed (its branches went another way than in the step before). */
+int w_servo_joints(const double *p, const double cmd[3][6], const double dcmd[3][6],
+                   const double tau0[6], const double a[6], int steps, int *recomputed) {
+    ServoCoef c;
+    memset(&c, 0, sizeof c);
+    for (int i = 0; i < 6; i++) w_setup_joint(p + 23 * i, &c, i);
+    ServoJointState one[6], all[6];
+    double q[6] = {0}, v[6] = {0}, cache1[6] = {0}, cache6[6] = {0};
+    unsigned long dig1[6] = {0}, dig6[6] = {0};
+    int bad = 0;
+    *recomputed = 0;
+    memset(one, 0, sizeof one);
+    for (int i = 0; i < 6; i++) servo_hold(&c.j[i], &one[i], 0.0, tau0[i]);
+    memcpy(all, one, sizeof all);
+    for (int k = 0; k < steps; k++) {
+        double u[3][6], acc[6], tp1[6], g1[6], tp6[6], g6[6], ts1[6], ts6[6];
+        for (int i = 0; i < 6; i++) {
+            for (int r = 0; r < 3; r++) u[r][i] = cmd[r][i] + k * dcmd[r][i];
+            acc[i] = a[i] * sin(k / 7.0);
+        }
+        for (int i = 0; i < 6; i++) {
+            double c3[3] = {u[0][i], u[1][i], u[2][i]};
+            unsigned long before = dig1[i];
+            tp1[i] = servo_predict_joint(&c, &c.j[i], &one[i], c3, q[i], v[i], &g1[i], &cache1[i], &dig1[i]);
+            *recomputed += dig1[i] != before;
+            ts1[i] = servo_substeps(&c, &c.j[i], &one[i], c3, q[i], v[i], acc[i]);
+        }
+        servo_predict_joints(&c, all, u, q, v, tp6, g6, cache6, dig6);
+        servo_substeps_joints(&c, all, u, q, v, acc, ts6);
+        bad += memcmp(tp1, tp6, sizeof tp1) != 0;
+        bad += memcmp(g1, g6, sizeof g1) != 0;
+        bad += memcmp(ts1, ts6, sizeof ts1) != 0;
+        bad += memcmp(one, all, sizeof one) != 0;
+        for (int i = 0; i < 6; i++) {  /* the links move on as MuJoCo's semi-implicit Euler */
+            v[i] += c.h * acc[i];
+            q[i] += c.h * v[i];
+        }
+    }
+    return bad;
 }
 /* the F/T anti-aliasing filter's response to x (settled on x[0]) */
 void w_ft_filter(double fc, double dt, int n, const double *x, double *y) {
@@ -447,6 +495,40 @@ def test_motor_coulomb_friction_holds_below_it_and_leaves_the_rest_to_the_gear(l
     assert np.abs(above[-100:, 2]).max() == 0.0  # stuck again, for good
     assert tau_c - tc - 1e-9 <= above[-1, 0] <= tau_c + tc + 1e-9
     assert above[-1, 1] > 0.0
+
+
+@pytest.mark.parametrize("mode", ["torque", "velocity", "position"])
+def test_the_joints_side_by_side_compute_what_each_joint_alone_does_to_the_bit(lib, mode):
+    """The plant advances and predicts its six drives side by side (servo_substeps_joints,
+    servo_predict_joints: a speed-up); each joint's torques, derivatives and state must be those
+    of the joint computed alone, bit for bit. The joints differ (friction, hysteresis,
+    quantiser, filter, current-loop order, gear segments, limits) and are driven into their
+    limits, stick and slip, so that the branches go both ways."""
+    tc = rl.MOTOR_FRICTION_COULOMB[1]
+    joints = [servo_params(mode, tc=tc, bm=0.01, hysteresis=rl.GEAR_HYSTERESIS_LOSS, d=5.0,
+                           quantum=1e-5, filter_hz=800.0, current_hz=1000.0, order=2, lim=40.0),
+              servo_params(mode, tc=0.0, current_hz=500.0, order=1, lim=150.0),
+              servo_params(mode, tc=2 * tc, hysteresis=2 * rl.GEAR_HYSTERESIS_LOSS,
+                           quantum=2e-5, order=0, lim=20.0, gear=gear_row(3)),
+              servo_params(mode, kv=60.0, tn=0.0, jm=0.05, tc=tc, current_hz=2000.0, lim=80.0),
+              servo_params(mode, kp=50.0, filter_hz=300.0, current_hz=700.0, zeta=1.0, lim=60.0,
+                           d=20.0),
+              servo_params(mode, tc=0.5 * tc, bm=0.05, quantum=5e-6, current_hz=1500.0,
+                           lim=30.0)]
+    p = np.concatenate(joints)
+    cmd = np.array([[5.0, -30.0, 12.0, -3.0, 45.0, 0.5],   # torque: beyond some limits
+                    [0.2, -0.5, 0.0, 1.0, -0.3, 0.05],      # velocity reference
+                    [0.01, -0.02, 0.0, 0.03, 0.0, -0.01]])  # position reference
+    dcmd = np.array([[-0.05, 0.1, -0.03, 0.02, -0.3, 0.0],
+                     [-0.002, 0.004, 0.001, -0.01, 0.003, 0.0],
+                     [0.0, 0.0, 1e-4, 0.0, 0.0, 0.0]])
+    tau0 = np.array([2.0, -8.0, 30.0, 0.0, -15.0, 1.0])   # joint 2 starts in the gear's K2..K3
+    acc = np.array([3.0, -20.0, 0.5, 50.0, -5.0, 0.0])
+    recomputed = ctypes.c_int()
+    bad = lib.w_servo_joints(arr(p)[1], arr(cmd)[1], arr(dcmd)[1], arr(tau0)[1], arr(acc)[1],
+                             300, ctypes.byref(recomputed))
+    assert bad == 0
+    assert recomputed.value > 20  # the branches changed often: the derivative was redone
 
 
 def test_the_coupling_is_the_derivative_of_the_step_s_gear_torque_in_the_link_acceleration(lib):
