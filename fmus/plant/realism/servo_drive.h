@@ -111,25 +111,36 @@ static void servo_push(ServoState *s, const ServoCoef *c, const double now[3][SE
 /* Tangent of a joint's state with respect to the link's acceleration a over the step */
 typedef struct { double theta, omega, z, x0, x1, integ, meas, wf; } ServoTangent;
 
-/* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
- * speed, the mode's loops, the current loop. Returns the motor torque; with t != NULL also
- * its derivative in a (t->theta the derivative of theta) into *dtm. Which way each branch
- * went is added to *sig (the derivative depends on nothing else). */
+/* One drive period of a joint's drive in three parts, which servo_loops runs in turn and
+ * servo_pass_joints stage by stage for all joints. With t != NULL each part also carries the
+ * derivative in the link's acceleration a (t->theta the derivative of theta); which way each
+ * branch went is added to *sig (the derivative depends on nothing else).
+ * First the encoder's reading of the rotor angle theta (returned) and the filtered speed, and
+ * into *dwf the filtered speed's derivative. */
 static inline __attribute__((always_inline)) double
-servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
-            const double cmd[3], double theta, double inv_dt, double *dtm, unsigned *sig) {
+servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
+              double inv_dt, double *dwf) {
     double meas = servo_count(p, theta);
     double w_raw = (meas - st->meas) * inv_dt;
     st->meas = meas;
     st->wf += p->alpha * (w_raw - st->wf);
-    double dwf = 0.0;
+    *dwf = 0.0;
     if (t) {  /* the quantiser's derivative taken as 1 */
         double dw_raw = (t->theta - t->meas) * inv_dt;
         t->meas = t->theta;
         t->wf += p->alpha * (dw_raw - t->wf);
-        dwf = t->wf;
+        *dwf = t->wf;
     }
-    double ref = cmd[0], dref = 0.0;
+    return meas;
+}
+
+/* Then the mode's loops: the torque reference (returned) within the current limit, its
+ * derivative into *dref */
+static inline __attribute__((always_inline)) double
+servo_reference(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
+                const double cmd[3], double meas, double dwf, double *dref, unsigned *sig) {
+    double ref = cmd[0];
+    *dref = 0.0;
     if (c->mode != SERVO_TORQUE) {
         double ev = cmd[1] - st->wf, dev = -dwf;
         if (c->mode == SERVO_POSITION) {
@@ -137,7 +148,7 @@ servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoT
             if (t) dev -= p->kp * t->theta;
         }
         ref = cmd[0] + p->kv * ev + st->integ;
-        if (t) dref = p->kv * dev + t->integ;
+        if (t) *dref = p->kv * dev + t->integ;
         /* conditional integration: not while the torque saturates in the direction of ev */
         if (!((ref >= p->hi && ev > 0.0) || (ref <= p->lo && ev < 0.0))) {
             st->integ += p->ki_dt * ev;
@@ -146,7 +157,14 @@ servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoT
             *sig |= 1u;
         }
     }
-    if (ref > p->hi || ref < p->lo) { ref = servo_clamp(ref, p->lo, p->hi); dref = 0.0; *sig |= 2u; }
+    if (ref > p->hi || ref < p->lo) { ref = servo_clamp(ref, p->lo, p->hi); *dref = 0.0; *sig |= 2u; }
+    return ref;
+}
+
+/* Last the current loop: the motor torque (returned), its derivative into *dtm */
+static inline __attribute__((always_inline)) double
+servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
+              double dref, double *dtm, unsigned *sig) {
     if (p->order == 1) {
         st->x[0] += p->a1 * (ref - st->x[0]);
         if (t) t->x0 += p->a1 * (dref - t->x0);
@@ -168,6 +186,18 @@ servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoT
     if (tm > p->hi || tm < p->lo) { tm = servo_clamp(tm, p->lo, p->hi); if (t) *dtm = 0.0; *sig |= 4u; }
     st->tau_m = tm;
     return tm;
+}
+
+/* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
+ * speed, the mode's loops, the current loop. Returns the motor torque; with t != NULL also
+ * its derivative in a into *dtm. */
+static inline __attribute__((always_inline)) double
+servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
+            const double cmd[3], double theta, double inv_dt, double *dtm, unsigned *sig) {
+    double dwf, dref;
+    double meas = servo_encoder(p, st, t, theta, inv_dt, &dwf);
+    double ref = servo_reference(c, p, st, t, cmd, meas, dwf, &dref, sig);
+    return servo_current(p, st, t, ref, dref, dtm, sig);
 }
 
 /* Joint i's drive periods over one physics step with the link at (q, v) at its start and
@@ -283,8 +313,13 @@ servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
             sum[i] += tg[i];
             bits[i] = (unsigned)seg << 4 | (unsigned)sticking << 6;
         }
-        for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops */
-            tm[i] = servo_loops(c, &c->j[i], &st[i], NULL, c3[i], st[i].theta, inv_dt, NULL, &bits[i]);
+        double meas[SERVO_NJ], ref[SERVO_NJ], zero;  /* zero: the derivatives, none here */
+        for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops: encoders, */
+            meas[i] = servo_encoder(&c->j[i], &st[i], NULL, st[i].theta, inv_dt, &zero);
+        for (int i = 0; i < SERVO_NJ; i++)    /* the modes' loops, */
+            ref[i] = servo_reference(c, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
+        for (int i = 0; i < SERVO_NJ; i++)    /* the current loops */
+            tm[i] = servo_current(&c->j[i], &st[i], NULL, ref[i], 0.0, NULL, &bits[i]);
         for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
             const ServoJoint *p = &c->j[i];
             double w = st[i].omega + p->dt_jm * (tm[i] - tg[i] - p->bm * st[i].omega);
