@@ -134,16 +134,16 @@ servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double 
     return meas;
 }
 
-/* Then the mode's loops: the torque reference (returned) within the current limit, its
- * derivative into *dref */
+/* Then the mode's loops (mode: SERVO_*): the torque reference (returned) within the current
+ * limit, its derivative into *dref */
 static inline __attribute__((always_inline)) double
-servo_reference(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
+servo_reference(int mode, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
                 const double cmd[3], double meas, double dwf, double *dref, unsigned *sig) {
     double ref = cmd[0];
     *dref = 0.0;
-    if (c->mode != SERVO_TORQUE) {
+    if (mode != SERVO_TORQUE) {
         double ev = cmd[1] - st->wf, dev = -dwf;
-        if (c->mode == SERVO_POSITION) {
+        if (mode == SERVO_POSITION) {
             ev += p->kp * (cmd[2] - meas);
             if (t) dev -= p->kp * t->theta;
         }
@@ -196,7 +196,7 @@ servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoT
             const double cmd[3], double theta, double inv_dt, double *dtm, unsigned *sig) {
     double dwf, dref;
     double meas = servo_encoder(p, st, t, theta, inv_dt, &dwf);
-    double ref = servo_reference(c, p, st, t, cmd, meas, dwf, &dref, sig);
+    double ref = servo_reference(c->mode, p, st, t, cmd, meas, dwf, &dref, sig);
     return servo_current(p, st, t, ref, dref, dtm, sig);
 }
 
@@ -283,12 +283,12 @@ static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
  * stage, within each period. One joint's period is one long chain of dependent operations (the
  * encoder, the loops, the rotor), so run alone it waits on each result; six independent chains
  * next to each other keep the processor busy. a == NULL: the links unaccelerated; sig != NULL:
- * each joint's digest of its branches. The average gear torques into tau. */
+ * each joint's digest of its branches. The average gear torques into tau. mode is c->mode. */
 static inline __attribute__((always_inline)) void
-servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
-                  const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
-                  const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
-                  unsigned long *sig) {
+servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state[SERVO_NJ],
+                       const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                       const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
+                       unsigned long *sig) {
     const int n = c->n;
     const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
     ServoJointState st[SERVO_NJ];
@@ -317,7 +317,7 @@ servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
         for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops: encoders, */
             meas[i] = servo_encoder(&c->j[i], &st[i], NULL, st[i].theta, inv_dt, &zero);
         for (int i = 0; i < SERVO_NJ; i++)    /* the modes' loops, */
-            ref[i] = servo_reference(c, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
+            ref[i] = servo_reference(mode, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
         for (int i = 0; i < SERVO_NJ; i++)    /* the current loops */
             tm[i] = servo_current(&c->j[i], &st[i], NULL, ref[i], 0.0, NULL, &bits[i]);
         for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
@@ -336,6 +336,21 @@ servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
         state[i] = st[i];
         tau[i] = sum[i] * c->inv_n;
         if (sig) sig[i] = digest[i];
+    }
+}
+
+/* servo_pass_joints_mode with the mode a constant in each case: the compiler drops the other
+ * modes' tests from the stages */
+static inline __attribute__((always_inline)) void
+servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
+                  const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                  const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
+                  unsigned long *sig) {
+    switch (c->mode) {
+    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, c, state, cmd, q, v, a, tau, sig); break;
+    default: servo_pass_joints_mode(c->mode, c, state, cmd, q, v, a, tau, sig); break;
     }
 }
 
