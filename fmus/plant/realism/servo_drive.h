@@ -111,33 +111,44 @@ static void servo_push(ServoState *s, const ServoCoef *c, const double now[3][SE
 /* Tangent of a joint's state with respect to the link's acceleration a over the step */
 typedef struct { double theta, omega, z, x0, x1, integ, meas, wf; } ServoTangent;
 
-/* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
- * speed, the mode's loops, the current loop. Returns the motor torque; with t != NULL also
- * its derivative in a (t->theta the derivative of theta) into *dtm. Which way each branch
- * went is added to *sig (the derivative depends on nothing else). */
+/* One drive period of a joint's drive in three parts, which servo_loops runs in turn and
+ * servo_pass_joints stage by stage for all joints. With t != NULL each part also carries the
+ * derivative in the link's acceleration a (t->theta the derivative of theta); which way each
+ * branch went is added to *sig (the derivative depends on nothing else).
+ * First the encoder's reading of the rotor angle theta (returned) and the filtered speed, and
+ * into *dwf the filtered speed's derivative. */
 static inline __attribute__((always_inline)) double
-servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
-            const double cmd[3], double theta, double inv_dt, double *dtm, unsigned *sig) {
+servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
+              double inv_dt, double *dwf) {
     double meas = servo_count(p, theta);
     double w_raw = (meas - st->meas) * inv_dt;
     st->meas = meas;
     st->wf += p->alpha * (w_raw - st->wf);
-    double dwf = 0.0;
+    *dwf = 0.0;
     if (t) {  /* the quantiser's derivative taken as 1 */
         double dw_raw = (t->theta - t->meas) * inv_dt;
         t->meas = t->theta;
         t->wf += p->alpha * (dw_raw - t->wf);
-        dwf = t->wf;
+        *dwf = t->wf;
     }
-    double ref = cmd[0], dref = 0.0;
-    if (c->mode != SERVO_TORQUE) {
+    return meas;
+}
+
+/* Then the mode's loops (mode: SERVO_*): the torque reference (returned) within the current
+ * limit, its derivative into *dref */
+static inline __attribute__((always_inline)) double
+servo_reference(int mode, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
+                const double cmd[3], double meas, double dwf, double *dref, unsigned *sig) {
+    double ref = cmd[0];
+    *dref = 0.0;
+    if (mode != SERVO_TORQUE) {
         double ev = cmd[1] - st->wf, dev = -dwf;
-        if (c->mode == SERVO_POSITION) {
+        if (mode == SERVO_POSITION) {
             ev += p->kp * (cmd[2] - meas);
             if (t) dev -= p->kp * t->theta;
         }
         ref = cmd[0] + p->kv * ev + st->integ;
-        if (t) dref = p->kv * dev + t->integ;
+        if (t) *dref = p->kv * dev + t->integ;
         /* conditional integration: not while the torque saturates in the direction of ev */
         if (!((ref >= p->hi && ev > 0.0) || (ref <= p->lo && ev < 0.0))) {
             st->integ += p->ki_dt * ev;
@@ -146,7 +157,14 @@ servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoT
             *sig |= 1u;
         }
     }
-    if (ref > p->hi || ref < p->lo) { ref = servo_clamp(ref, p->lo, p->hi); dref = 0.0; *sig |= 2u; }
+    if (ref > p->hi || ref < p->lo) { ref = servo_clamp(ref, p->lo, p->hi); *dref = 0.0; *sig |= 2u; }
+    return ref;
+}
+
+/* Last the current loop: the motor torque (returned), its derivative into *dtm */
+static inline __attribute__((always_inline)) double
+servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
+              double dref, double *dtm, unsigned *sig) {
     if (p->order == 1) {
         st->x[0] += p->a1 * (ref - st->x[0]);
         if (t) t->x0 += p->a1 * (dref - t->x0);
@@ -168,6 +186,18 @@ servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoT
     if (tm > p->hi || tm < p->lo) { tm = servo_clamp(tm, p->lo, p->hi); if (t) *dtm = 0.0; *sig |= 4u; }
     st->tau_m = tm;
     return tm;
+}
+
+/* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
+ * speed, the mode's loops, the current loop. Returns the motor torque; with t != NULL also
+ * its derivative in a into *dtm. */
+static inline __attribute__((always_inline)) double
+servo_loops(const ServoCoef *c, const ServoJoint *p, ServoJointState *st, ServoTangent *t,
+            const double cmd[3], double theta, double inv_dt, double *dtm, unsigned *sig) {
+    double dwf, dref;
+    double meas = servo_encoder(p, st, t, theta, inv_dt, &dwf);
+    double ref = servo_reference(c->mode, p, st, t, cmd, meas, dwf, &dref, sig);
+    return servo_current(p, st, t, ref, dref, dtm, sig);
 }
 
 /* Joint i's drive periods over one physics step with the link at (q, v) at its start and
@@ -246,6 +276,113 @@ static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
     }
     *g = cache[0];
     return tau;
+}
+
+/* The same drive periods for all joints at once, as servo_pass without the tangent: each
+ * joint's arithmetic is servo_pass's, in its order, but the joints advance side by side, stage by
+ * stage, within each period. One joint's period is one long chain of dependent operations (the
+ * encoder, the loops, the rotor), so run alone it waits on each result; six independent chains
+ * next to each other keep the processor busy. a == NULL: the links unaccelerated; sig != NULL:
+ * each joint's digest of its branches. The average gear torques into tau. mode is c->mode. */
+static inline __attribute__((always_inline)) void
+servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state[SERVO_NJ],
+                       const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                       const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
+                       unsigned long *sig) {
+    const int n = c->n;
+    const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
+    ServoJointState st[SERVO_NJ];
+    double v1[SERVO_NJ], ql[SERVO_NJ], sum[SERVO_NJ], tg[SERVO_NJ], tm[SERVO_NJ], c3[SERVO_NJ][3];
+    unsigned long digest[SERVO_NJ];
+    unsigned bits[SERVO_NJ];
+    for (int i = 0; i < SERVO_NJ; i++) {
+        st[i] = state[i];
+        v1[i] = v[i] + h * (a ? a[i] : 0.0);
+        ql[i] = q[i];
+        sum[i] = 0.0;
+        digest[i] = 1469598103934665603ul;
+        c3[i][0] = cmd[0][i]; c3[i][1] = cmd[1][i]; c3[i][2] = cmd[2][i];
+    }
+    for (int k = 0; k < n; k++) {
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start */
+            const ServoJoint *p = &c->j[i];
+            double phi = st[i].theta - ql[i], slope;
+            int sticking, seg;
+            tg[i] = gear_elastic(&p->gear, phi, &slope, &seg)
+                    + gear_hysteresis(&p->gear, phi, &st[i].z, &sticking) + p->d * (st[i].omega - v1[i]);
+            sum[i] += tg[i];
+            bits[i] = (unsigned)seg << 4 | (unsigned)sticking << 6;
+        }
+        double meas[SERVO_NJ], ref[SERVO_NJ], zero;  /* zero: the derivatives, none here */
+        for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops: encoders, */
+            meas[i] = servo_encoder(&c->j[i], &st[i], NULL, st[i].theta, inv_dt, &zero);
+        for (int i = 0; i < SERVO_NJ; i++)    /* the modes' loops, */
+            ref[i] = servo_reference(mode, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
+        for (int i = 0; i < SERVO_NJ; i++)    /* the current loops */
+            tm[i] = servo_current(&c->j[i], &st[i], NULL, ref[i], 0.0, NULL, &bits[i]);
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
+            const ServoJoint *p = &c->j[i];
+            double w = st[i].omega + p->dt_jm * (tm[i] - tg[i] - p->bm * st[i].omega);
+            double slip = p->slip;
+            if (fabs(w) <= slip) { w = 0.0; bits[i] |= 8u; }
+            else w -= w > 0.0 ? slip : -slip;
+            st[i].omega = w;
+            st[i].theta += dt * w;
+            ql[i] += dt * v1[i];
+            if (sig) digest[i] = (digest[i] ^ bits[i]) * 1099511628211ul;  /* FNV-1a */
+        }
+    }
+    for (int i = 0; i < SERVO_NJ; i++) {
+        state[i] = st[i];
+        tau[i] = sum[i] * c->inv_n;
+        if (sig) sig[i] = digest[i];
+    }
+}
+
+/* servo_pass_joints_mode with the mode a constant in each case: the compiler drops the other
+ * modes' tests from the stages */
+static inline __attribute__((always_inline)) void
+servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
+                  const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                  const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
+                  unsigned long *sig) {
+    switch (c->mode) {
+    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, c, state, cmd, q, v, a, tau, sig); break;
+    default: servo_pass_joints_mode(c->mode, c, state, cmd, q, v, a, tau, sig); break;
+    }
+}
+
+/* One physics step of every joint kept (the links' actual accelerations a): servo_substeps of
+ * each joint, the average gear torques into tau */
+static void servo_substeps_joints(const ServoCoef *c, ServoJointState st[SERVO_NJ],
+                                  const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                                  const double v[SERVO_NJ], const double a[SERVO_NJ],
+                                  double tau[SERVO_NJ]) {
+    servo_pass_joints(c, st, cmd, q, v, a, tau, NULL);
+}
+
+/* The coming physics step of every joint predicted: servo_predict_joint of each joint (the
+ * average gear torques into tau, the derivatives into g, through each joint's cache) */
+static void servo_predict_joints(const ServoCoef *c, const ServoJointState st[SERVO_NJ],
+                                 const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
+                                 const double v[SERVO_NJ], double tau[SERVO_NJ],
+                                 double g[SERVO_NJ], double cache[SERVO_NJ],
+                                 unsigned long digest[SERVO_NJ]) {
+    ServoJointState tmp[SERVO_NJ];
+    unsigned long sig[SERVO_NJ];
+    memcpy(tmp, st, sizeof tmp);
+    servo_pass_joints(c, tmp, cmd, q, v, NULL, tau, sig);
+    for (int i = 0; i < SERVO_NJ; i++) {
+        if (sig[i] != digest[i]) {
+            double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
+            ServoJointState one = st[i];
+            servo_pass(c, &c->j[i], &one, c3, q[i], v[i], 0.0, 1, &cache[i], NULL);
+            digest[i] = sig[i];
+        }
+        g[i] = cache[i];
+    }
 }
 
 /* The joint held still by its drive before t = 0 with the link carrying tau: the gear wound,
