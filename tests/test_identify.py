@@ -172,6 +172,25 @@ def test_identify_recovers_the_hidden_parameters(logs, tmp_path):
     report = (out / "report.md").read_text()
     assert "| mass |" in report and "held out" in report
     assert (out / "parameters.png").stat().st_size > 1000
+    # every continuous parameter's cost was sliced, and its interval holds the slice's region
+    for label in ("mass", "motor_friction"):  # the delay is a grid: profiled, not sliced
+        sl = res["slices"][label]
+        assert len(sl["rise"]) == len(sl["sd"]) == 6 and sl["threshold"] > 0
+        assert p[label]["high95"] - p[label]["low95"] >= 2 * 1.95 * p[label]["std"]
+
+
+def test_a_cost_slice_reaches_as_far_as_the_data_do_not_exclude():
+    from cosim.identify.fit import _slice_end
+
+    steps = np.array([2.0, 4.0, 8.0])
+    # rises through the threshold between 2 and 4: linearly to where it crosses
+    assert _slice_end(steps, np.array([1.0, 5.0, 9.0]), 3.0) == pytest.approx(3.0)
+    # a rough cost above the threshold at 2, back within it at 4: the region reaches past 4
+    assert _slice_end(steps, np.array([4.0, 2.0, 10.0]), 3.0) == pytest.approx(4.5)
+    # never above it: as far as the slice went
+    assert _slice_end(steps, np.array([0.5, 1.0, 2.0]), 3.0) == 8.0
+    # above it at once: between 0 and the first point
+    assert _slice_end(steps, np.array([6.0, 7.0, 8.0]), 3.0) == pytest.approx(1.0)
 
 
 def test_noise_default_and_parameter_bounds_from_the_model_description(logs, tmp_path):

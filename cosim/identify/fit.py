@@ -22,6 +22,15 @@ narrow by sqrt(tau)); the 95 % interval is theta +- 1.96 sqrt(cov_ii), the corre
 cov_ij / sqrt(cov_ii cov_jj). A discrete parameter's interval is the part of its grid whose
 profile cost lies within 3.84 tau s^2 (the chi-square's 95 % quantile of one degree of freedom)
 of the best.
+
+The linearised interval trusts the cost to be the quadratic the secant Jacobian describes;
+the replayed cost is not (encoder quanta, stick-slip): on the bench its floor is flatter than
+J^T J says. So each continuous parameter's cost is also sliced (the others held) at
+SLICE_SDS linearised standard deviations either side, and its interval widened to where that
+slice rises by the same 3.84 tau s^2 (a likelihood-ratio interval; never narrowed). A slice
+point below the optimum says the least squares stopped short on the rough floor: it runs once
+more from the lowest such point, and the slices are taken again there (a warning if one is
+still lower).
 """
 
 from __future__ import annotations
@@ -82,6 +91,7 @@ class FitResult:
     global_start: dict | None = None
     evaluations: int = 0
     wall_time_s: float = 0.0
+    slices: dict = field(default_factory=dict)  # label -> {"sd", "rise", "threshold"}
 
 
 def _cost(r: np.ndarray) -> float:
@@ -158,7 +168,9 @@ def _jacobian(ev: Evaluator, x: np.ndarray, r0: np.ndarray, cont: list[int],
 #: least-squares iterations at each point of a discrete parameter's grid (enough to find the
 #: valley's floor there; the best point is then polished to POLISH_NFEV)
 PROFILE_NFEV = 4
-POLISH_NFEV = 10
+POLISH_NFEV = 20
+#: where each continuous parameter's cost is sliced, in linearised standard deviations
+SLICE_SDS = (2.0, 4.0, 8.0)
 
 
 def least_squares_at(problem: Problem, ev: Evaluator, x: np.ndarray,
@@ -262,9 +274,85 @@ def fit(problem: Problem, executor=None, log=print) -> FitResult:
     log(f"identify: optimum cost {_cost(r):.6g} at " +
         ", ".join(f"{p.label} = {x[i]:.6g}" for i, p in enumerate(params)))
     result = _statistics(problem, x, r, jac, cont, disc, profiles)
+    lower = _widen_by_slices(problem, ev, result, cont)
+    if lower is not None:  # the cost is rough: the least squares again from the lower point
+        log(f"identify: a cost slice went below the optimum; the least squares again from "
+            f"cost {lower[1]:.6g}")
+        x, r, jac = least_squares_at(problem, ev, lower[0], central=True)
+        if _cost(r) > lower[1]:  # it may end above the point it started from: keep the point
+            x = lower[0]
+            r = ev.map([x])[0]
+            jac = None
+        if cont and jac is None:
+            jac = _jacobian(ev, x, r, cont, problem, central=True)
+        result = _statistics(problem, x, r, jac, cont, disc, profiles)
+        _widen_by_slices(problem, ev, result, cont)
+        log(f"identify: optimum cost {_cost(r):.6g} at " +
+            ", ".join(f"{p.label} = {x[i]:.6g}" for i, p in enumerate(params)))
     result.cost_start, result.global_start = cost_start, gs
     result.evaluations, result.wall_time_s = ev.calls, time.perf_counter() - t0
     return result
+
+
+def _slice_end(steps: np.ndarray, rise: np.ndarray, threshold: float) -> float:
+    """How far the slice's 95 % region reaches (in steps from 0, where the rise is 0): to the
+    last point whose rise is within the threshold, and on linearly towards the next one to
+    where the threshold is crossed (a rough cost can rise above it and come back: the data do
+    not exclude what lies between); its last step if no point exceeds it after that."""
+    a = np.concatenate([[0.0], steps])
+    c = np.concatenate([[0.0], rise])
+    inside = np.nonzero(c <= threshold)[0]
+    k = int(inside[-1])
+    if k == a.size - 1:
+        return float(a[-1])
+    return float(a[k] + (a[k + 1] - a[k]) * (threshold - c[k]) / (c[k + 1] - c[k]))
+
+
+def _widen_by_slices(problem: Problem, ev: Evaluator, res: "FitResult", cont: list[int]):
+    """Each continuous parameter's interval widened to its cost slice's 95 % region (see the
+    module docstring); (the lowest slice point, its cost) when one is below the optimum."""
+    todo = [i for i in cont if np.isfinite(res.std[i]) and res.std[i] > 0]
+    if not todo:
+        return None
+    scale = max(res.s2, 1.0) * res.tau
+    threshold = CHI2_95_1DOF * scale
+    pts, where = [], []
+    for i in todo:
+        p = problem.params[i]
+        for sign in (-1.0, 1.0):
+            for k in SLICE_SDS:
+                y = res.theta.copy()
+                y[i] = min(max(y[i] + sign * k * res.std[i], p.low), p.high)
+                pts.append(y)
+                where.append((i, sign, k))
+    costs = [_cost(r) for r in ev.map(pts)]
+    res.slices = {}
+    for i in todo:
+        label = problem.params[i].label
+        ends = {}
+        for sign in (-1.0, 1.0):
+            ks = [k for (j, sg, k) in where if j == i and sg == sign]
+            rise = [costs[n] - res.cost for n, w in enumerate(where) if w[0] == i and w[1] == sign]
+            if min(rise) < 0.0:
+                res.warnings.append(f"{label}: its cost slice goes below the optimum "
+                                    f"({min(rise):.4g} at {sign * ks[int(np.argmin(rise))]:+g} "
+                                    "sd): the least squares stopped short of the minimum")
+            ends[sign] = _slice_end(np.array(ks), np.array(rise), threshold)
+            if ends[sign] >= ks[-1]:
+                res.warnings.append(f"{label}: its cost rises by less than the 95 % threshold "
+                                    f"within {ks[-1]:g} sd on the {'high' if sign > 0 else 'low'} "
+                                    "side: the interval is at least that wide")
+        lo = res.theta[i] - ends[-1.0] * res.std[i]
+        hi = res.theta[i] + ends[1.0] * res.std[i]
+        res.low95[i], res.high95[i] = min(res.low95[i], lo), max(res.high95[i], hi)
+        res.slices[label] = {"sd": [-k for k in SLICE_SDS[::-1]] + list(SLICE_SDS),
+                             "rise": [costs[n] - res.cost for n, w in enumerate(where)
+                                      if w[0] == i and w[1] < 0][::-1] +
+                                     [costs[n] - res.cost for n, w in enumerate(where)
+                                      if w[0] == i and w[1] > 0],
+                             "threshold": threshold}
+    k = int(np.argmin(costs))
+    return (pts[k], costs[k]) if costs[k] < res.cost else None
 
 
 def fit_at_task_local(problem: Problem, ev: Evaluator, x: np.ndarray):

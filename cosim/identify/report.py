@@ -34,7 +34,7 @@ def result_dict(problem: Problem, res: FitResult, checks: list[dict], component:
             "correlation": {"labels": res.labels, "matrix": corr},
             "warnings": res.warnings, "cost": res.cost, "cost_start": res.cost_start,
             "residuals": res.n_residuals, "s2": res.s2, "tau_samples": res.tau, "condition": _num(res.condition),
-            "profiles": res.profiles, "global_start": res.global_start,
+            "profiles": res.profiles, "slices": res.slices, "global_start": res.global_start,
             "evaluations": res.evaluations, "wall_time_s": res.wall_time_s,
             "noise": {s.output: {"std": [float(v) for v in s.noise], "estimated": s.estimated}
                       for s in problem.signals},
