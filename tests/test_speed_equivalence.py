@@ -21,7 +21,7 @@ import json
 
 import pytest
 
-from data.make_speed_equivalence_reference import CASES, OUT, run_case
+from data.make_speed_equivalence_reference import CASES, OUT, assert_as_before, run_case
 from plant_driver import same_mujoco
 
 REFERENCE = json.loads(OUT.read_text())
@@ -31,10 +31,4 @@ REFERENCE = json.loads(OUT.read_text())
 def test_point_inspection_records_what_it_did_before(name, built_fmus):
     same_mujoco(REFERENCE["mujoco"])
     ref = REFERENCE["cases"][name]
-    got = run_case(name)
-    assert got["rows"] == ref["rows"]
-    assert sorted(got["columns"]) == sorted(ref["columns"])
-    differing = [c for c in ref["columns"] if got["columns"][c] != ref["columns"][c]]
-    assert not differing, (f"{name}: {len(differing)} of {len(ref['columns'])} recorded columns "
-                           f"differ from the reference, e.g. {differing[:6]}")
-    assert got["metrics"] == ref["metrics"]
+    assert_as_before(name, ref, run_case(name))

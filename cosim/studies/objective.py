@@ -104,16 +104,7 @@ class Objective:
         return env is not None and bool(self.passes.evaluate(env))
 
     def score(self, results: list[dict]) -> Score:
-        per_run = [self.run_value(r) for r in results]
-        bad = [r for r, v in zip(results, per_run) if v is None]
-        if bad:
-            r = bad[0]
-            why = r.get("ended_by") or r.get("error") or "a metric it needs is null"
-            return Score(None, failed=f"{r['label']}: {r['status']}: {why}", per_run=per_run)
-        value = max(per_run) if self.aggregate == "worst" else sum(per_run) / len(per_run)
-        viol = [max(c.violation(self._env(r["metrics"])) for r in results)
-                for c in self.constraints]
-        return Score(value, viol, per_run=per_run)
+        return CaseObjectives({"": self}, self.aggregate).score(results)
 
 
 def case_of(label: str) -> str:

@@ -17,14 +17,12 @@ recorded column.
 
 from __future__ import annotations
 
-import json
-import subprocess
 import sys
 from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: tests/ is the import root of tests/data
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from data.make_speed_equivalence_reference import column_digest  # noqa: E402
+from data.make_speed_equivalence_reference import record, write_reference  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -46,32 +44,12 @@ CASES = {
 
 def run_case(name: str) -> dict:
     """Run one case; its metrics and the digest of every recorded column."""
-    from cosim import metrics as metrics_mod
-    from cosim.master import Master
-    from cosim.scenario import load_scenario, resolve
-
     variant, sets = CASES[name]
-    scenario = load_scenario(SCENARIO, variant=variant, sets=sets)
-    rec, stats = Master(resolve(scenario)).run()
-    if stats.error is not None:
-        raise RuntimeError(f"{name}: {stats.error}")
-    columns = {"time": column_digest(rec.time)}
-    columns.update({n: column_digest(rec[n]) for n in rec.names})
-    return {"metrics": metrics_mod.compute(scenario.metrics, rec), "columns": columns,
-            "rows": int(rec.rows)}
+    return record(SCENARIO, variant, sets, name)
 
 
 def main() -> None:
-    import mujoco
-
-    revision = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, cwd=ROOT).stdout.strip()
-    doc = {"made_by": "tests/data/make_servo_speed_equivalence_reference.py",
-           "git_revision": revision, "mujoco": mujoco.__version__,
-           "cases": {name: run_case(name) for name in CASES}}
-    OUT.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
-    for name, case in doc["cases"].items():
-        print(name, {k: v for k, v in case["metrics"].items()})
+    write_reference(OUT, "tests/data/make_servo_speed_equivalence_reference.py", CASES, run_case)
 
 
 if __name__ == "__main__":

@@ -48,36 +48,58 @@ def column_digest(values: np.ndarray) -> str:
     return hashlib.sha256(v.tobytes()).hexdigest()
 
 
-def run_case(name: str, sets_extra: list[str] | None = None) -> dict:
-    """Run one case; its metrics and the digest of every recorded column."""
+def record(scenario_path: Path, variant: str, sets: list[str], label: str,
+           c_loop: bool = False) -> dict:
+    """Run a variant of a frozen scenario; its metrics and the digest of every recorded column
+    (``c_loop``: refuse a run that did not step in the C loop)."""
     from cosim import metrics as metrics_mod
     from cosim.master import Master
     from cosim.scenario import load_scenario, resolve
 
-    variant, sets = CASES[name]
-    scenario = load_scenario(SCENARIO, variant=variant, sets=sets + list(sets_extra or []))
+    scenario = load_scenario(scenario_path, variant=variant, sets=sets)
     rec, stats = Master(resolve(scenario)).run()
     if stats.error is not None:
-        raise RuntimeError(f"{name}: {stats.error}")
-    if stats.loop != "C":
-        raise RuntimeError(f"{name}: ran the {stats.loop} loop, not the C one")
+        raise RuntimeError(f"{label}: {stats.error}")
+    if c_loop and stats.loop != "C":
+        raise RuntimeError(f"{label}: ran the {stats.loop} loop, not the C one")
     columns = {"time": column_digest(rec.time)}
     columns.update({n: column_digest(rec[n]) for n in rec.names})
     return {"metrics": metrics_mod.compute(scenario.metrics, rec), "columns": columns,
             "rows": int(rec.rows)}
 
 
-def main() -> None:
+def run_case(name: str, sets_extra: list[str] | None = None) -> dict:
+    """Run one case; its metrics and the digest of every recorded column."""
+    variant, sets = CASES[name]
+    return record(SCENARIO, variant, sets + list(sets_extra or []), name, c_loop=True)
+
+
+def assert_as_before(name: str, ref: dict, got: dict) -> None:
+    """A case's run against its reference: the same rows, columns, bits and metrics."""
+    assert got["rows"] == ref["rows"]
+    assert sorted(got["columns"]) == sorted(ref["columns"])
+    differing = [c for c in ref["columns"] if got["columns"][c] != ref["columns"][c]]
+    assert not differing, (f"{name}: {len(differing)} of {len(ref['columns'])} recorded columns "
+                           f"differ from the reference, e.g. {differing[:6]}")
+    assert got["metrics"] == ref["metrics"]
+
+
+def write_reference(out: Path, made_by: str, names, run) -> None:
+    """Record every case with ``run(name)`` into ``out``, with the revision and MuJoCo's
+    version."""
     import mujoco
 
     revision = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                               text=True, cwd=ROOT).stdout.strip()
-    doc = {"made_by": "tests/data/make_speed_equivalence_reference.py",
-           "git_revision": revision, "mujoco": mujoco.__version__,
-           "cases": {name: run_case(name) for name in CASES}}
-    OUT.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    doc = {"made_by": made_by, "git_revision": revision, "mujoco": mujoco.__version__,
+           "cases": {name: run(name) for name in names}}
+    out.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
     for name, case in doc["cases"].items():
         print(name, {k: v for k, v in case["metrics"].items()})
+
+
+def main() -> None:
+    write_reference(OUT, "tests/data/make_speed_equivalence_reference.py", CASES, run_case)
 
 
 if __name__ == "__main__":
