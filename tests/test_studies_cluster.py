@@ -36,6 +36,7 @@ class LocalDaskCluster:
     def __init__(self, tmp: Path, n_workers: int = 2):
         self.procs: list[subprocess.Popen] = []
         self.workers: list[subprocess.Popen] = []
+        self.logs_: list[Path] = []
         tmp.mkdir(parents=True, exist_ok=True)
         port = free_port()
         self.address = f"tcp://127.0.0.1:{port}"
@@ -59,7 +60,12 @@ class LocalDaskCluster:
         p = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=open(log, "w"),
                              stderr=subprocess.STDOUT, start_new_session=True)
         self.procs.append(p)
+        self.logs_.append(log)
         return p
+
+    def logs(self) -> str:
+        """The tail of each process's log, for an assertion's message."""
+        return "".join(f"\n--- {log.name}:\n" + log.read_text()[-1500:] for log in self.logs_)
 
     def kill_worker(self, i: int) -> None:
         os.killpg(self.workers[i].pid, signal.SIGKILL)
@@ -299,8 +305,9 @@ def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_p
     try:
         cmd = [sys.executable, "-m", "cosim.cli", "tune", str(study_file), "--out", str(out),
                "--scheduler", cluster.address, "--no-progress", "--no-validation"]
+        client_log = tmp_path / "client.log"
         client = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                  stdout=open(client_log, "w"), stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 300  # a wait, not a bound: a loaded host is slow
         while time.monotonic() < deadline and rows_in(db) < 2:
             time.sleep(0.02)
@@ -310,7 +317,9 @@ def test_a_tuning_survives_a_killed_worker_and_a_killed_client(built_fmus, tmp_p
         os.killpg(client.pid, signal.SIGKILL)
         client.wait(timeout=30)
         stored_at_kill = rows_in(db)
-        assert 4 <= stored_at_kill < 10, "the tuning ended before the kill: nothing was tested"
+        assert 4 <= stored_at_kill < 10, (
+            f"{stored_at_kill} runs stored at the client's kill; its output:\n"
+            + client_log.read_text()[-3000:] + cluster.logs())
         resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
         assert resumed.returncode == 0, resumed.stderr
     finally:
