@@ -4,7 +4,7 @@ with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
 ``pathwhy``), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
 seeds, with the probe's vortex shedding and the motor-side friction each switched off), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved;
-``ensemble``: the medians over 12 seeds with bootstrap intervals, since single runs with dry
+``ensemble``: the medians over 24 seeds with bootstrap intervals, since single runs with dry
 friction are chaotic).
 
 Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
@@ -112,7 +112,7 @@ FLOW_CAUSES = {"as shipped": [], "no vortex shedding": ["plant.realism_vortex_sh
 
 #: the integration steps compared over seeds (0 m/s): the scenarios' 1 ms physics step and its
 #: 62.5 us drive period, each halved, and the physics step halved twice
-ENSEMBLE_SEEDS = 12
+ENSEMBLE_SEEDS = 24
 HALF_DT = ["plant.physics_dt=0.0005", "plant.n_substeps=2"]
 HALF_DRIVE = ["plant.drive_period=3.125e-05"]
 ENSEMBLE = {"1 ms": [], "1 ms, drive/2": HALF_DRIVE, "0.5 ms": HALF_DT,
@@ -370,9 +370,17 @@ def report(res: dict) -> dict:
         if name in ens:
             med = {m: np.median([r[m] if r[m] is not None else 14.0 for r in ens[name]])
                    for m in ENSEMBLE_METRICS}
+            settles = [r[ENSEMBLE_METRICS[1]] for r in ens[name]]
+            # the settle times are bimodal (about 0.7 s or 2.1 s): the share in each mode says
+            # more than the median, which jumps between them
+            fast = sum(x is not None and x <= 1.0 for x in settles)
+            within = sum(x is not None and x <= TARGET["settle_s"] for x in settles)
+            steady = sum(r[ENSEMBLE_METRICS[0]] <= TARGET["steady_N"]["0.0"] for r in ens[name])
             say(f"ensemble {name}", f"medians of {len(ens[name])} seeds (0 m/s): steady "
                 f"{med[ENSEMBLE_METRICS[0]]:.3f} N, settled {med[ENSEMBLE_METRICS[1]]:.2f} s, "
-                f"peak {med[ENSEMBLE_METRICS[2]]:.2f} N")
+                f"peak {med[ENSEMBLE_METRICS[2]]:.2f} N; settled within 1 s {fast}, within "
+                f"{TARGET['settle_s']:g} s {within}, steady <= {TARGET['steady_N']['0.0']} N "
+                f"{steady} of {len(ens[name])}")
     for a, b in ENSEMBLE_PAIRS:
         if a in ens and b in ens:
             # PASS: the interval of each change within the target; FAIL: one beyond it for

@@ -249,8 +249,10 @@ def test_drag_on_held_tool_is_felt_by_the_sensor(plant_fmu, mj, speed, axis):
     tool = pm.tool_params(m)
     # the probe body frame has the orientation of {S}; the water moves past the resting probe
     f_S = hp.drag_force(-speed * u_S)
-    np.testing.assert_allclose(delta[:3], f_S, rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(delta[3:], np.cross(tool.r_b_S, f_S), rtol=1e-6, atol=1e-9)
+    # atol: the held joints' dry friction is a soft constraint (2 ms time constant), whose
+    # regularisation leaves a few nN of the drag off its own axis
+    np.testing.assert_allclose(delta[:3], f_S, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(delta[3:], np.cross(tool.r_b_S, f_S), rtol=1e-6, atol=1e-8)
     i = 2 if axis == "-z_S" else 0
     quadratic = 0.5 * pm.RHO_WATER * hp.cd[i] * hp.area[i] * speed**2
     assert delta[i] * u_S[i] == pytest.approx(quadratic + hp.b_lin[i] * speed, rel=1e-6)

@@ -130,3 +130,16 @@ def test_wrench_torque_is_sensor_jacobian_transpose():
     arm.set(q0, np.zeros(6))
     np.testing.assert_allclose(np.array(f(q0, w0)).ravel(), arm.site_jac("ft_site").T @ w0,
                                atol=TOL, rtol=0)
+
+
+def test_every_soft_constraint_time_constant_holds_at_the_largest_physics_step():
+    """MuJoCo raises a solref time constant below two physics steps to two steps (refsafe):
+    such a constraint would be a different model at each physics_dt. The joints' dry friction
+    (and any other positive solref) is at least 2 x 1 ms, the largest step the scenarios use."""
+    m = plant_model.load_model()
+    largest_dt = 0.001
+    for name, refs in (("joint friction/limits", m.dof_solref), ("joint limits", m.jnt_solref),
+                       ("geoms", m.geom_solref), ("contact pairs", m.pair_solref),
+                       ("contact pair friction", m.pair_solreffriction)):
+        timeconsts = refs[:, 0][refs[:, 0] > 0]  # negative: direct stiffness, never raised
+        assert (timeconsts >= 2 * largest_dt - 1e-12).all(), (name, timeconsts)

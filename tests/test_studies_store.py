@@ -117,7 +117,9 @@ def test_bad_sweep_input_is_one_line_exit_2_before_any_run(built_fmus, tmp_path,
 @pytest.mark.slow
 def test_ctrl_c_cancels_the_queue_keeps_the_finished_runs_and_exits_130(built_fmus, tmp_path):
     built_fmus["msd_plant"], built_fmus["pid"]
-    scenario = slow_msd(tmp_path, 400.0)
+    # runs 5x longer than before, so that the interrupt lands mid-sweep on a loaded host:
+    # at 400 s the remaining chunks could finish between the poll and the signal (CI saw exit 0)
+    scenario = slow_msd(tmp_path, 2000.0)
     out = tmp_path / "study"
     args = ["sweep", str(scenario), "--grid",
             "ctrl.kp=" + ",".join(str(100 + 10 * i) for i in range(20)),
@@ -139,6 +141,8 @@ def test_ctrl_c_cancels_the_queue_keeps_the_finished_runs_and_exits_130(built_fm
             os.killpg(proc.pid, signal.SIGKILL)  # the whole group, should anything be left
         except ProcessLookupError:
             pass
+    if rc == 0:
+        assert rows_in(out / "runs.sqlite") < 20, "the sweep ended before the interrupt"
     assert rc == 130, err
     assert "Traceback" not in err and "interrupted" in err
     rows = list(csv.DictReader(open(out / "sweep.csv")))

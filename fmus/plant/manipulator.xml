@@ -33,9 +33,10 @@
 
   <default>
     <!-- stiff, nearly hard dry friction (solreffriction/solimpfriction) so that a load below the
-         friction torque does not creep -->
+         friction torque does not creep; 2 ms = two steps of the largest physics_dt used, below
+         which MuJoCo's refsafe would raise it and so make the friction depend on the step -->
     <joint type="hinge" limited="true" damping="2.0" frictionloss="1.5" armature="0.30"
-           solreffriction="0.001 1" solimpfriction="0.99 0.999 0.001 0.5 2"/>
+           solreffriction="0.002 1" solimpfriction="0.99 0.999 0.001 0.5 2"/>
     <!-- arm geoms collide with the pipe (conaffinity 1) but not with each other; the proximal
          geoms (link1..link3) are visual only (contype 0), to save collision time (README) -->
     <geom contype="1" conaffinity="0" condim="3" friction="0.3 0.005 0.0001" rgba="0.85 0.6 0.1 1"/>

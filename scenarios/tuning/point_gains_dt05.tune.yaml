@@ -1,8 +1,8 @@
-# point_gains.tune.yaml at the physics step the contact converges at: MuJoCo's step 0.5 ms
-# instead of the scenarios' 1 ms (over 12 seeds the shipped gains' median steady error moves
-# +78 % and their settle time +311 % from 1 to 0.5 ms, and by -5 % / -6 % from 0.5 to 0.25 ms:
-# `python bench/servo_plant_evidence.py --only ensemble`). The same parameters, ranges,
-# cases, objective, constraints and pass; 100 trials.
+# point_gains.tune.yaml at half the physics step: MuJoCo's step 0.5 ms instead of the
+# scenarios' 1 ms (over 24 seeds the shipped gains' median steady error is the same at 1, 0.5
+# and 0.25 ms; their settle times are bimodal, with more fast settles at smaller steps:
+# `python bench/servo_plant_evidence.py --only ensemble`, docs/paper/contact.md "Over seeds").
+# The same parameters, ranges, cases, objective, constraints and pass; 100 trials.
 # `cosim tune scenarios/tuning/point_gains_dt05.tune.yaml`
 description: >
   The servo-drive plant's targets: on held-out flow seeds at 0, 0.5 and 1.0 m/s the sensor force
@@ -10,7 +10,7 @@ description: >
   peak), at most 2 contact losses, steady RMS error <= 0.5 N (1 N at 1 m/s).
 scenario: ../paper/point_inspection.yaml
 variant: proposed_flow0.0
-# the converged physics step (docs/paper/contact.md, "Convergence"); the drives keep 62.5 us
+# half the scenarios' physics step (docs/paper/contact.md, "Over seeds"); the drives keep 62.5 us
 sets: [plant.physics_dt=0.0005, plant.n_substeps=2]
 parameters:
   adm.Kp: {low: 10.0, high: 600.0, log: true}
