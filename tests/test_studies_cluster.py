@@ -341,7 +341,7 @@ def test_a_sweep_survives_a_killed_client_on_a_real_deployment(built_fmus, tmp_p
     deployment; the same command again runs only what is missing: every point stored once,
     all ok."""
     built_fmus["msd_plant"], built_fmus["pid"]
-    scenario = slow_msd(tmp_path, 200.0)
+    scenario = slow_msd(tmp_path, 600.0)  # ~0.5 s a run: a margin for a slow poll
     out = tmp_path / "out"
     db = out / "runs.sqlite"
     cluster = LocalDaskCluster(tmp_path / "c")
