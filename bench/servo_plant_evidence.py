@@ -104,6 +104,10 @@ def free_space(rec) -> dict:
             "retract_before_touch": bool((rec["adm.retract"][t < touch] > 0.5).any())}
 
 
+#: the surface-planning errors of the Fig. 12a comparison (m inside the pipe; 0 = on it)
+FIG12_DEPTHS = (0.0001, 0.00015, 0.0002, 0.00025, 0.0003, 0.0005, 0.001)
+
+
 #: the probe's shedding frequency St U / D (fmus/plant/README.md, "Vortex shedding")
 SHEDDING_HZ = {"0.5": 3.33, "1.0": 6.67}
 FLOW_CAUSES = {"as shipped": [], "no vortex shedding": ["plant.realism_vortex_shedding=false"],
@@ -167,9 +171,14 @@ def jobs(only: set[str]) -> list:
             out += [(("kv", s, f), POINT, f"proposed_flow{f}", [f"{KV}={kv}"]) for f in FLOWS]
     if "fig12" in only:
         out += [(("fig12", "traditional", d), POINT, "traditional_flow0.0", [f"task.depth={d}"])
-                for d in (0.0, 0.0003, 0.0005, 0.001)]
+                for d in (0.0,) + FIG12_DEPTHS]
         out += [(("fig12", "proposed", d), POINT, "proposed_flow0.0", [f"task.depth={d}"])
-                for d in (0.0003, 0.0005, 0.001)]
+                for d in FIG12_DEPTHS]
+        # each depth again on held-out seeds: single runs with dry friction are chaotic
+        out += [(("fig12seeds", law, d, i), POINT, f"{law}_flow0.0",
+                 [f"task.depth={d}", f"flow.seed={100 + i}", f"plant.seed={10 + i}"])
+                for law in ("traditional", "proposed") for d in FIG12_DEPTHS
+                for i in range(1, 7)]
     if "explicit" in only:
         out += [(("explicit", f), POINT, f"proposed_explicit_flow{f}", []) for f in FLOWS]
     if "paper" in only:
@@ -231,6 +240,21 @@ def losses_within(m: dict, limit: float) -> bool:
                for k in ("contact_losses", "contact_losses_sensor200Hz"))
 
 
+def fig12_judged(trad: dict, prop: dict) -> tuple[float | None, bool]:
+    """Fig. 12a's comparison of one pair of runs: the traditional/proposed peak ratio (sensor),
+    and whether both keep contact, the ratio reaches its target and the proposed law's steady
+    error is the lower."""
+    tp, pp = trad["peak_force_sensor200Hz_N"], prop["peak_force_sensor200Hz_N"]
+    ratio = tp / pp if tp and pp else None
+    good = (ratio is not None and ratio >= TARGET["peak_ratio"]
+            and losses_within(trad, TARGET["fig12_losses"])
+            and losses_within(prop, TARGET["fig12_losses"])
+            and prop["steady_error_sensor200Hz_N"] is not None
+            and trad["steady_error_sensor200Hz_N"] is not None
+            and prop["steady_error_sensor200Hz_N"] < trad["steady_error_sensor200Hz_N"])
+    return ratio, good
+
+
 def losses_text(m: dict) -> str:
     return (f"losses {fmt(m['contact_losses'], 0)} at 1 ms / "
             f"{fmt(m.get('contact_losses_sensor200Hz'), 0)} on the sensor")
@@ -288,29 +312,43 @@ def report(res: dict) -> dict:
     if ("fig12", "traditional", 0.0) in res and ("point", "0.0") in res:
         t = res[("fig12", "traditional", 0.0)]["metrics"]
         p = res[("point", "0.0")]["metrics"]
-        ratio = (t["peak_force_sensor200Hz_N"] / p["peak_force_sensor200Hz_N"]
-                 if t["peak_force_sensor200Hz_N"] and p["peak_force_sensor200Hz_N"] else None)
+        ratio, good = fig12_judged(t, p)
         say("Fig. 12a, X_d on the surface",
             f"traditional: {losses_text(t)}, peak "
             f"{fmt(t['peak_force_sensor200Hz_N'])} N, steady {fmt(t['steady_error_sensor200Hz_N'])} N; "
             f"proposed: {losses_text(p)}, peak "
             f"{fmt(p['peak_force_sensor200Hz_N'])} N, steady {fmt(p['steady_error_sensor200Hz_N'])} N; "
-            f"ratio {fmt(ratio)} (>= {TARGET['peak_ratio']}, paper 1.45)",
-            ratio is not None and ratio >= TARGET["peak_ratio"]
-            and losses_within(t, TARGET["fig12_losses"]) and losses_within(p, TARGET["fig12_losses"])
-            and p["steady_error_sensor200Hz_N"] < t["steady_error_sensor200Hz_N"])
-        for d in (0.0003, 0.0005, 0.001):
-            tt = res.get(("fig12", "traditional", d))
-            pp = res.get(("fig12", "proposed", d))
-            if tt and pp:
-                tm, pm_ = tt["metrics"], pp["metrics"]
-                r = (tm["peak_force_sensor200Hz_N"] / pm_["peak_force_sensor200Hz_N"]
-                     if tm["peak_force_sensor200Hz_N"] and pm_["peak_force_sensor200Hz_N"] else None)
-                say(f"Fig. 12a, X_d {d * 1000:g} mm inside",
-                    f"traditional {fmt(tm['peak_force_sensor200Hz_N'])} N ({fmt(tm['contact_losses'], 0)} "
-                    f"losses, steady {fmt(tm['steady_error_sensor200Hz_N'])} N), proposed "
-                    f"{fmt(pm_['peak_force_sensor200Hz_N'])} N ({fmt(pm_['contact_losses'], 0)} losses, "
-                    f"steady {fmt(pm_['steady_error_sensor200Hz_N'])} N), ratio {fmt(r)}")
+            f"ratio {fmt(ratio)} (>= {TARGET['peak_ratio']}, paper 1.45)", good)
+    passing = []  # the depths whose comparison holds on the shipped seed and every held-out one
+    for d in FIG12_DEPTHS:
+        tt, pp = res.get(("fig12", "traditional", d)), res.get(("fig12", "proposed", d))
+        if not (tt and pp):
+            continue
+        tm, pm_ = tt["metrics"], pp["metrics"]
+        r, good = fig12_judged(tm, pm_)
+        seeds = [fig12_judged(res[("fig12seeds", "traditional", d, i)]["metrics"],
+                              res[("fig12seeds", "proposed", d, i)]["metrics"])
+                 for i in range(1, 7) if ("fig12seeds", "proposed", d, i) in res
+                 and ("fig12seeds", "traditional", d, i) in res]
+        ratios = [x for x, _ in seeds if x is not None]
+        if good and seeds and all(g for _, g in seeds):
+            passing.append(d)
+        say(f"Fig. 12a, X_d {d * 1000:g} mm inside",
+            f"traditional {fmt(tm['peak_force_sensor200Hz_N'])} N ({fmt(tm['contact_losses'], 0)} "
+            f"losses, steady {fmt(tm['steady_error_sensor200Hz_N'])} N), proposed "
+            f"{fmt(pm_['peak_force_sensor200Hz_N'])} N ({fmt(pm_['contact_losses'], 0)} losses, "
+            f"steady {fmt(pm_['steady_error_sensor200Hz_N'])} N), ratio {fmt(r)}; held-out "
+            f"seeds: {sum(g for _, g in seeds)} of {len(seeds)} hold"
+            + (f", ratios {min(ratios):.2f}-{max(ratios):.2f}" if ratios else ""))
+    if any(("fig12", "proposed", d) in res for d in FIG12_DEPTHS):
+        # the issue's fallback when the traditional law does not overshoot on the surface:
+        # the paper's comparison at the planning error that produces it
+        say("Fig. 12a at a planning error",
+            "holds at " + (", ".join(f"{d * 1000:g}" for d in passing) + " mm"
+                           if passing else "no depth")
+            + f" of {', '.join(f'{d * 1000:g}' for d in FIG12_DEPTHS)} mm (every seed: both laws "
+            f"<= {TARGET['fig12_losses']} losses, ratio >= {TARGET['peak_ratio']}, the proposed "
+            "steady error lower)", bool(passing))
     for f in FLOWS:
         if ("explicit", f) in res:
             text, _ = point_line(res[("explicit", f)]["metrics"], f)

@@ -174,9 +174,10 @@ KNOWN_FAILS: dict[str, str] = {
     "fig12_settle": _HUNTING,
     "fig12_peak_ratio":
         "with X_d on the surface the traditional law barely presses (10.9 N peak: its Kd = "
-        "1e6 N/m against the pipe), a ratio of 0.54; with X_d 0.3-1 mm inside the pipe it "
-        "peaks at 50-52 N (the 50 N retraction), 2.2-3.1x the proposed law, which ignores the "
-        "depth (docs/paper/contact.md, The traditional law)",
+        "1e6 N/m against the pipe), a ratio of 0.54; with X_d 0.1-0.25 mm inside the pipe it "
+        "peaks at 28-50 N, 1.3-3.8x the proposed law over 6 held-out seeds, both keeping "
+        "contact (the paper's comparison); from 0.3 mm on it hits the 50 N retraction "
+        "(docs/paper/contact.md, Fig. 12a)",
     "fig12_peak_ratio_explicit":
         "the printed law with X_d on the surface: traditional 17.5 N, proposed 17.1 N (ratio "
         "1.02); the depth sweep is run with the scenarios' law (docs/paper/contact.md)",
