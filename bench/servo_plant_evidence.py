@@ -3,7 +3,10 @@ before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
 ``pathwhy``), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
-seeds, with the probe's vortex shedding and the motor-side friction each switched off), Table II, the paper's printed gains, and the convergence of the drives' integration (drive period and physics step halved;
+seeds, with the probe's vortex shedding and the motor-side friction each switched off), the
+shipped gains on held-out seeds (``heldout``), the contact's former MuJoCo impedance
+(``impedance``), Table II, the paper's printed gains, and the convergence of the drives'
+integration (drive period and physics step halved;
 ``ensemble``: the medians over 24 seeds with bootstrap intervals, since single runs with dry
 friction are chaotic).
 
@@ -186,6 +189,19 @@ def jobs(only: set[str]) -> list:
         out += [(("paper", "traditional"), POINT, "paper_gains_traditional_flow0.0", [])]
     if "path" in only:
         out += [(("path", f), PATH, f"proposed_flow{f}", []) for f in FLOWS]
+    if "heldout" in only:
+        # the shipped gains on held-out seeds (the tunings trained on 7-8 / 1-2): the point
+        # on 6, the path on 3, at every flow
+        for f in FLOWS:
+            out += [(("heldout", "point", f, i), POINT, f"proposed_flow{f}",
+                     [f"flow.seed={100 + i}", f"plant.seed={10 + i}"]) for i in range(1, 7)]
+            out += [(("heldout", "path", f, i), PATH, f"proposed_flow{f}",
+                     [f"flow.seed={100 + i}", f"plant.seed={10 + i}"]) for i in range(1, 4)]
+    if "impedance" in only:
+        # the contact's MuJoCo impedance back at 0.9 (before: 90 % of the arm's free
+        # acceleration in the contact force), every other term as shipped
+        out += [(("impedance", kind, f), path, f"proposed_flow{f}", ["plant.contact_impedance=0.9"])
+                for kind, path in (("point", POINT), ("path", PATH)) for f in FLOWS]
     if "pathwhy" in only:
         # the path's chatter, each suspect switched alone (shown, not judged): the latencies of
         # the joint readings and of the command off; the arm's super-twisting gains at 0.3x,
@@ -253,6 +269,14 @@ def fig12_judged(trad: dict, prop: dict) -> tuple[float | None, bool]:
             and trad["steady_error_sensor200Hz_N"] is not None
             and prop["steady_error_sensor200Hz_N"] < trad["steady_error_sensor200Hz_N"])
     return ratio, good
+
+
+def path_good(m: dict) -> bool:
+    """The path inspection's targets: losses, RMS force error per segment, path RMSE."""
+    rms = m["force_rms_error_sensor200Hz_N"] or [None] * 3
+    return (losses_within(m, TARGET["path_losses"])
+            and all(x is not None and x <= TARGET["path_rms_N"] for x in rms)
+            and m["path_rmse_mm"] is not None and m["path_rmse_mm"] <= TARGET["path_rmse_mm"])
 
 
 def losses_text(m: dict) -> str:
@@ -361,12 +385,35 @@ def report(res: dict) -> dict:
                 f"settled {fmt(m['settle_time_sensor200Hz_s'])} s, steady "
                 f"{fmt(m['steady_error_sensor200Hz_N'])} N (reported as they are)")
     for f in FLOWS:
+        pts = [res[k]["metrics"] for k in sorted(res) if k[:3] == ("heldout", "point", f)]
+        if pts:
+            good = [point_line(m, f)[1] for m in pts]
+            settles = [m["settle_time_sensor200Hz_s"] for m in pts]
+            say(f"held-out seeds, point {f} m/s",
+                f"{sum(good)} of {len(pts)} meet every target; losses at 1 ms "
+                f"{min(m['contact_losses'] for m in pts):.0f}-{max(m['contact_losses'] for m in pts):.0f}, "
+                f"settled {', '.join(fmt(x, 1) for x in settles)} s, steady "
+                f"{min(m['steady_error_sensor200Hz_N'] for m in pts):.2f}-"
+                f"{max(m['steady_error_sensor200Hz_N'] for m in pts):.2f} N, peak "
+                f"{min(m['peak_force_sensor200Hz_N'] for m in pts):.1f}-"
+                f"{max(m['peak_force_sensor200Hz_N'] for m in pts):.1f} N")
+        paths = [res[k]["metrics"] for k in sorted(res) if k[:3] == ("heldout", "path", f)]
+        if paths:
+            say(f"held-out seeds, path {f} m/s",
+                f"{sum(path_good(m) for m in paths)} of {len(paths)} meet every target; losses "
+                f"{', '.join(losses_text(m).replace('losses ', '') for m in paths)}")
+    for f in FLOWS:
+        if ("impedance", "point", f) in res:
+            text, _ = point_line(res[("impedance", "point", f)]["metrics"], f)
+            say(f"impedance 0.9, point {f} m/s", text)
+        if ("impedance", "path", f) in res:
+            m = res[("impedance", "path", f)]["metrics"]
+            say(f"impedance 0.9, path {f} m/s", losses_text(m) + " (shown, not judged)")
+    for f in FLOWS:
         if ("path", f) in res:
             m = res[("path", f)]["metrics"]
             rms = m["force_rms_error_sensor200Hz_N"] or [None] * 3
-            good = (losses_within(m, TARGET["path_losses"])
-                    and all(x is not None and x <= TARGET["path_rms_N"] for x in rms)
-                    and m["path_rmse_mm"] is not None and m["path_rmse_mm"] <= TARGET["path_rmse_mm"])
+            good = path_good(m)
             say(f"path inspection {f} m/s",
                 f"{losses_text(m)} (<= {TARGET['path_losses']}), RMS force error "
                 f"per segment {' / '.join(fmt(x) for x in rms)} N (<= {TARGET['path_rms_N']:g}), "
@@ -468,7 +515,7 @@ def convergence(res, kind, label, f, say):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,flowwhy,"
+    ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,heldout,impedance,flowwhy,"
                                        "thickness,convergence,ensemble")
     ap.add_argument("--json", type=Path, help="write every metric here")
     args = ap.parse_args()

@@ -9,11 +9,11 @@ import numpy as np
 
 from fmu_driver import FmuDriver
 from fmus.plant import model as pm
-from fmus.plant.realism_variables import DRIVE_MODES, PRESETS, SERVO_TERMS, TERMS
+from fmus.plant.realism_variables import CONTACT_TERMS, DRIVE_MODES, PRESETS, SERVO_TERMS, TERMS
 
 NOISE_OFF = {"ft_noise_std": [0.0] * 6, "ft_bias_S": [0.0] * 6, "ft_drift_rate": [0.0] * 6}
 #: every realism term off; the drives apply the command (CST: no velocity or position loop)
-ALL_TERMS_OFF = {**{name: False for name in (*TERMS, *SERVO_TERMS)},
+ALL_TERMS_OFF = {**{name: False for name in (*TERMS, *SERVO_TERMS, *CONTACT_TERMS)},
                  "drive_mode": DRIVE_MODES["torque"]}
 
 

@@ -112,3 +112,24 @@ def test_depth_sweep_moves_the_traditional_law_not_the_proposed_one(built_fmus, 
     assert t0 == pytest.approx(point_ideal.variants["traditional_flow0.0"].metrics[peak],
                                rel=1e-9)
     assert (tmp_path / "runs" / "depth_sweep" / "traditional_depth0.5mm" / "run.json").is_file()
+
+
+def _path_losses(variant: str, sets: list[str]) -> float:
+    from cosim.master import Master
+    from cosim.run_files import compute_metrics
+    from cosim.scenario import load_scenario, resolve
+
+    sc = load_scenario(PAPER / "path_inspection.yaml", variant=variant, sets=sets)
+    rec, stats = Master(resolve(sc)).run()
+    assert stats.error is None, stats.error
+    return compute_metrics(sc.metrics, rec, True)["contact_losses"]
+
+
+def test_the_path_s_1ms_dips_are_the_contact_taking_in_the_arm_s_free_acceleration(path):
+    """At 1 m/s the shipped path loses contact at most 10 times at 1 ms; with the contact's
+    former MuJoCo impedance (0.9: 90 % of the arm's free acceleration in the contact force)
+    the same run dips in and out many more times (fmus/plant/README.md, "Mapping to
+    MuJoCo")."""
+    shipped = path.variants["proposed_flow1.0"].metrics["contact_losses"]
+    former = _path_losses("proposed_flow1.0", ["plant.realism_spring_damper_contact=false"])
+    assert shipped <= 10 < former, (shipped, former)

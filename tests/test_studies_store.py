@@ -125,9 +125,12 @@ def test_ctrl_c_cancels_the_queue_keeps_the_finished_runs_and_exits_130(built_fm
             "ctrl.kp=" + ",".join(str(100 + 10 * i) for i in range(20)),
             "--workers", "2", "--out", str(out), "--no-progress", "--no-recordings"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # SIGINT as a terminal's process has it: a shell starts background jobs (a CI runner's
+    # pytest among them) with SIGINT ignored, and a child would inherit that
     proc = subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=ROOT, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while rows_in(out / "runs.sqlite") < 2 and time.monotonic() < deadline:

@@ -15,7 +15,7 @@ from ..model_description import C_TYPE, EnumerationType, ModelInterface, ScalarV
 from ..packing import FmuSources
 from ..paths import C_DIR, mujoco_dirs
 from .model import MATERIAL_ITEMS, MATERIAL_NAMES, MJCF_PATH
-from .realism_variables import PRESETS, realism_variables
+from .realism_variables import CONTACT_TERMS, PRESETS, realism_variables
 
 HERE = Path(__file__).resolve().parent
 
@@ -124,6 +124,14 @@ def plant_interface() -> ModelInterface:
     v += vector("arm_mass_scale", 6, "parameter", 1.0, unit="1", min=0.1, max=10.0,
                 description="factor on link k's mass and inertia of manipulator.xml (link1.."
                             "link6; the probe and sensor are not scaled), at initialisation")
+    v.append(ScalarVariable("contact_impedance", "parameter", start=0.03, unit="1", min=0.001,
+                            max=0.99, description="with realism_spring_damper_contact: MuJoCo "
+                            "impedance d of the probe-pipe contact, whose force takes a share d "
+                            "of the arm's free acceleration (0.03: the pipe's spring-damper "
+                            "within 3 %; README 'Mapping to MuJoCo')"))
+    for name, desc in CONTACT_TERMS.items():
+        v.append(ScalarVariable(name, "parameter", type="Boolean", start=True,
+                                description=f"with preset = realistic: {desc}"))
     return ModelInterface("plant", "6-DoF underwater manipulator (MuJoCo) with wrist F/T sensor, "
                           "ultrasonic probe, hydrodynamics and a 40 cm pipe", v,
                           default_step=0.001)

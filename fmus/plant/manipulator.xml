@@ -114,7 +114,8 @@
   </worldbody>
 
   <contact>
-    <!-- probe tip on the pipe: solref/solimp/friction set by the FMU from pipe_material (README) -->
+    <!-- probe tip on the pipe: solref/solimp/friction set by the FMU from pipe_material (README);
+         the realistic preset's spring-damper contact also sets the impedance and impratio -->
     <pair name="probe_pipe" geom1="probe_tip" geom2="pipe" condim="3" friction="0.25 0.25 0.005 0.0001 0.0001"
           solref="-2273 -10" solimp="0.9 0.9 0.001 0.5 2"/>
   </contact>

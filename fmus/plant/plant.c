@@ -55,7 +55,10 @@
 #define N_MATERIAL 5
 #define N_PIPE_PHYSICS 3
 #define MAX_COMMAND_DELAY 0.005  /* s */
-#define CONTACT_IMPEDANCE 0.9
+/* The probe-pipe contact's MuJoCo impedance d: the ideal plant's (and the MJCF's) 0.9; with
+ * realism_spring_damper_contact the normal's is contact_impedance and the friction's stays 0.9
+ * through impratio (fmus/plant/README.md, "Mapping to MuJoCo") */
+#define CONTACT_IMPEDANCE_IDEAL 0.9
 
 /* ------------------------------------------------------------------ MuJoCo error guard */
 /* mju_user_error is a process-wide hook: install ours only while calling MuJoCo, restore after. */
@@ -131,6 +134,7 @@ typedef struct {
     int hk_probe;           /* index of the probe among the hydro bodies */
     int geom_probe_body;
     double pipe_radius, pipe_half_length;
+    double contact_d;       /* the probe-pipe contact's MuJoCo impedance (apply_parameters) */
     double wall, c_wall, rho_wall;  /* the specimen: thickness (m), sound velocity, density */
     mjData *ds;             /* scratch: kinematics of the sensed joints */
     int ds_valid;           /* ds holds the kinematics of its qpos, and jp_s, jr_s their tip Jacobian */

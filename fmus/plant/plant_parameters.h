@@ -194,7 +194,7 @@ static int apply_realism(Plant *p) {
     echo_media(&p->probe, p->c_wall, p->rho_wall, R[VR_WATER_TEMPERATURE], &p->echo);
     if (on.shell) {
         if (!(R[VR_PROBE_HOLDER_STIFFNESS] > 0.0)) { LOGE("probe_holder_stiffness must be > 0 with realism_shell_contact"); return 0; }
-        double k, c, invw = m->body_invweight0[2 * p->body_probe], dimp = CONTACT_IMPEDANCE;
+        double k, c, invw = m->body_invweight0[2 * p->body_probe], dimp = p->contact_d;
         realistic_contact(mt[1], mt[2], p->wall, ph[2], p->pipe_radius, 2.0 * p->pipe_half_length,
                           R[VR_PROBE_HOLDER_STIFFNESS], R[VR_PROBE_HOLDER_LOSS_FACTOR], 1.0 / invw, &k, &c);
         m->pair_solref[mjNREF * p->pair] = -k * (1.0 - dimp) * invw;
@@ -243,11 +243,20 @@ static int apply_parameters(Plant *p) {
     rpy_to_quat(R + VR_PIPE_RPY_B, m->body_quat + 4 * p->body_pipe);
     /* pipe material -> contact pair: direct solref from physical k, c (README, model.py) */
     const double *mt = p->material[mat - 1];
-    double invw = m->body_invweight0[2 * p->body_probe], dimp = CONTACT_IMPEDANCE;
+    int spring_damper = p->s.iv[VI_PRESET] == PRESET_REALISTIC
+                        && p->s.b[VB_REALISM_SPRING_DAMPER_CONTACT];
+    double dimp = spring_damper ? R[VR_CONTACT_IMPEDANCE] : CONTACT_IMPEDANCE_IDEAL;
+    if (!(dimp >= 0.001 && dimp <= 0.99)) { LOGE("contact_impedance = %g must be in [0.001, 0.99]", dimp); return 0; }
+    p->contact_d = dimp;
+    double invw = m->body_invweight0[2 * p->body_probe];
     m->pair_solref[mjNREF * p->pair] = -mt[3] * (1.0 - dimp) * invw;
     m->pair_solref[mjNREF * p->pair + 1] = -mt[4] * (1.0 - dimp) * invw;
     double imp[5] = {dimp, dimp, 0.001, 0.5, 2.0};
     for (int i = 0; i < 5; i++) m->pair_solimp[mjNIMP * p->pair + i] = imp[i];
+    /* elliptic cones: the friction's regulariser is the normal's / impratio, so this keeps the
+     * friction's impedance at the ideal plant's (impratio 1 there) */
+    m->opt.impratio = ((1.0 - dimp) / dimp)
+                      / ((1.0 - CONTACT_IMPEDANCE_IDEAL) / CONTACT_IMPEDANCE_IDEAL);
     double fr[5] = {mt[5], mt[5], 0.005, 1e-4, 1e-4};
     for (int i = 0; i < 5; i++) m->pair_friction[5 * p->pair + i] = fr[i];
     m->geom_friction[3 * p->geom_pipe] = mt[5];

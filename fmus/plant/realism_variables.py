@@ -181,6 +181,13 @@ SERVO_TERMS = {
     "realism_gear_hysteresis": "the gear's hysteresis (gear_hysteresis_loss)",
 }
 
+#: realism terms of the contact (declared last: the value references before them keep theirs)
+CONTACT_TERMS = {
+    "realism_spring_damper_contact": "the probe-pipe contact as the pipe's spring-damper: "
+                                     "MuJoCo impedance contact_impedance (its friction's kept "
+                                     "at 0.9 through impratio) instead of the ideal plant's 0.9",
+}
+
 #: the drive's command mode (CiA 402 cyclic synchronous modes; ros2_control interfaces)
 DRIVE_MODE = EnumerationType.of("DriveMode", [
     ("torque", "CST / effort: the drive closes its current loop on tau"),

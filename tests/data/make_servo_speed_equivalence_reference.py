@@ -32,13 +32,18 @@ OUT = HERE / "servo_equivalence" / "reference.json"
 #: case name -> (variant, --set overrides): both laws, current and still water, the three drive
 #: modes (CSV with its integral, CSP, CST), the current loop of first and second order, with and
 #: without the fieldbus delay (without: the prediction redone on each new command)
+#: every case keeps the contact the reference was recorded with (the realistic preset's
+#: spring-damper contact came later; it changes the contact, not the drives this checks)
+REFERENCE_CONTACT = ["plant.realism_spring_damper_contact=false"]
 CASES = {
-    "csv_proposed_flow0.5": ("proposed_flow0.5", []),
-    "csv_traditional_flow0.0": ("traditional_flow0.0", []),
+    "csv_proposed_flow0.5": ("proposed_flow0.5", REFERENCE_CONTACT),
+    "csv_traditional_flow0.0": ("traditional_flow0.0", REFERENCE_CONTACT),
     "csp_no_delay_proposed_flow0.0": ("proposed_flow0.0", ["plant.drive_mode=position",
-                                                           "plant.realism_command_delay=false"]),
+                                                           "plant.realism_command_delay=false",
+                                                           *REFERENCE_CONTACT]),
     "cst_first_order_proposed_flow0.5": ("proposed_flow0.5", ["plant.drive_mode=torque",
-                                                              "plant.torque_loop_order=1"]),
+                                                              "plant.torque_loop_order=1",
+                                                              *REFERENCE_CONTACT]),
 }
 
 

@@ -138,22 +138,17 @@ def flow_key(f: float) -> str:
 #: before the touch) and at 0 m/s the force settles (median 2.3 s, steady error 0.36 N); the
 #: probe's vortex shedding then makes it wander by about +-1 N.
 _HUNTING = ("at 0.5 and 1 m/s the probe's vortex shedding (lift 0.19 / 0.78 N RMS at 3.3 / "
-            "6.7 Hz, across the probe) makes the force's slow wander larger (0.47 / 0.78 N RMS "
-            "below the shedding frequency against 0.33 / 0.32 N without it; at the shedding "
-            "frequency itself 0.04 / 0.28 N), through the rotors' stick-slip on their motor-side "
-            "friction: median settle 5.6 / 8.7 s over 6 held-out seeds, 0.8 / 2.2 s with the "
-            "shedding alone switched off; at 0 m/s it settles (median 2.3 s) "
+            "6.7 Hz, across the probe) makes the force's slow wander larger (0.35 / 0.51 N RMS "
+            "below 1 Hz against 0.11 / 0.21 N without it; at the shedding frequency itself "
+            "0.04 / 0.20 N), through the rotors' stick-slip on their motor-side friction: 5 of 6 "
+            "held-out seeds settle within 4 s at 0.5 m/s, none at 1 m/s; at 0 m/s 6 of 6 "
             "(docs/paper/contact.md, Why)")
-#: Why the path inspection still loses contact for 1-2 ms: the dips of the elastic gears.
-_PATH = ("with the gains tuned on the point and the path together the sensor force stays on the "
-         "pipe (1 drop to 1 N on the 200 Hz sensor, RMS error 0.5-1.8 N in segments 1 and 3), but "
-         "8 / 13 / 29 dips of 1-2 ms remain at 0 / 0.5 / 1 m/s (4 without the joint sampling "
-         "and the command delay); with the gains tuned on the point alone the probe chatters "
-         "while sliding (36-48 drops on the sensor, 450-470 dips: the arm's super-twisting on "
-         "late joint readings) (docs/paper/contact.md, Why)")
+_PATH = ("with the contact's former MuJoCo impedance (0.9) the path dipped 8 / 13 / 29 times "
+         "for 1-2 ms at 0 / 0.5 / 1 m/s, the contact force taking in the arm's free "
+         "acceleration; with the spring-damper contact 1-2 (docs/paper/contact.md, Why)")
 _PAPER_GAINS = ("with the paper's gains in SI the force loop is unstable against the pipe "
-                "(peaks of 70 N, 164-219 contact losses; its Kv term against a contact of "
-                "7.6e5 N/m, docs/paper/contact.md, The paper's gains)")
+                "(peaks of 105-109 N at 0 and 1 m/s, 19-258 contact losses; its Kv term "
+                "against a contact of 7.6e5 N/m, docs/paper/contact.md, The paper's gains)")
 _USDE = ("on the servo drives the disturbance estimate (USDE) takes the drives' own "
          "velocity-loop torque for a disturbance and cancels part of it: CTC-USDE tracks worse "
          "than CTC (0.50 vs 0.37 mm at 0 m/s), CTC-USDE-ST best (0.18 mm; implicit 0.11 mm) "
@@ -173,10 +168,10 @@ KNOWN_FAILS: dict[str, str] = {
         "stick-slip (docs/paper/free_and_gauge.md)",
     "fig12_settle": _HUNTING,
     "fig12_peak_ratio":
-        "with X_d on the surface the traditional law barely presses (10.9 N peak: its Kd = "
-        "1e6 N/m against the pipe), a ratio of 0.54; with X_d 0.1-0.25 mm inside the pipe it "
-        "peaks at 28-50 N, 1.3-3.8x the proposed law over 6 held-out seeds, both keeping "
-        "contact (the paper's comparison); from 0.3 mm on it hits the 50 N retraction "
+        "with X_d on the surface the traditional law barely presses (11.9 N peak: its Kd = "
+        "1e6 N/m against the pipe), a ratio of 0.97; with X_d 0.1-0.2 mm inside the pipe it "
+        "peaks at 28-50 N, 2.2-3.9x the proposed law over 6 held-out seeds, both keeping "
+        "contact (the paper's comparison); from 0.25 mm on it hits the 50 N retraction "
         "(docs/paper/contact.md, Fig. 12a)",
     "fig12_peak_ratio_explicit":
         "the printed law with X_d on the surface: traditional 17.5 N, proposed 17.1 N (ratio "

@@ -122,7 +122,7 @@ metrics:
 expect:
   - {variants: ["proposed*"], check: contact_losses <= 10 and contact_losses_sensor200Hz <= 10,
      paper: "contact kept along the whole path",
-     known: "dips of 1-2 ms while sliding (8-29 at 1 ms; 1 on the sensor): the elastic gears"}
+     known: "with realism_spring_damper_contact=false, dips of 1-2 ms while sliding (8-29 at 1 ms): the contact took in the arm's free acceleration"}
   - {variants: ["proposed*"], check: path_rmse_mm <= 1.0, paper: "the path followed within 1 mm"}
   - {variants: ["paper_gains_*"], check: contact_losses <= 10,
      known: "with the paper's gains in SI the force loop is unstable against the pipe"}

@@ -122,7 +122,7 @@ expect:
      paper: "the proposed law converges to 10 N within about 4 s"}
   - {variants: [proposed_flow0.5, proposed_flow1.0], check: settle_time_sensor200Hz_s <= 4.0,
      paper: "within about 4 s",
-     known: "the probe's vortex shedding makes the force wander by about 1 N (the rotors' stick-slip)"}
+     known: "the probe's vortex shedding makes the force wander (0.5 N RMS below 1 Hz at 1 m/s: the rotors' stick-slip)"}
   - {variants: [proposed_flow0.0], check: steady_error_sensor200Hz_N <= 0.5}
   - {variants: [proposed_flow0.5, proposed_flow1.0], check: steady_error_sensor200Hz_N <= 1.0}
   - {variants: ["proposed*"], check: peak_force_sensor200Hz_N <= 23.9,
