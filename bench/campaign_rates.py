@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import sys
 from collections import defaultdict
+from pathlib import Path
 
-from cosim.studies.rates import wilson_interval as wilson
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout, uninstalled
+from cosim.studies.rates import wilson_interval as wilson  # noqa: E402
 
 DEFAULT_PASS = ("settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and "
                 "contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0")
