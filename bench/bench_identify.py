@@ -12,7 +12,8 @@
 4. The point inspection (contact) with the scenario's gains: ``cosim hil run
    scenarios/hil/point_inspection.yaml --serve HIDDEN`` against ``cosim run
    scenarios/paper/point_inspection.yaml`` on the identified plant (its sets) and on the
-   nominal one: contact losses and peak force.
+   nominal one, each simulated on 7 seeds: contact losses against their median, the peak force
+   against the range they span (the first touch is chaotic).
 5. ``--tune``: ``cosim tune scenarios/identification/point_gains_identified.tune.yaml`` (the
    small tuning on the identified plant), then the best gains on the emulator (HIL) and in
    simulation on the identified plant, compared as in 4.
@@ -30,6 +31,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -102,14 +105,43 @@ def verdict(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
 
-def compare_point(label: str, hil: dict, sim: dict, report: list) -> None:
-    losses_ok = (hil["contact_losses"] == sim["contact_losses"] or
-                 within(sim["contact_losses"], hil["contact_losses"], 0.2))
-    peak_ok = within(sim["peak_force_true_N"], hil["peak_force_true_N"], 0.2)
-    report.append((f"{label}: contact losses HIL {hil['contact_losses']:.0f} / sim "
-                   f"{sim['contact_losses']:.0f} (within 20 % of the HIL's)", losses_ok))
-    report.append((f"{label}: peak force HIL {hil['peak_force_true_N']:.2f} N / sim "
-                   f"{sim['peak_force_true_N']:.2f} N (within 20 % of the HIL's)", peak_ok))
+#: the simulations a HIL run is compared with: the scenario's own seeds, then these (flow.seed,
+#: plant.seed). The first touch's peak is chaotic (the dry friction's stick-slip): over these
+#: seeds the simulated peak spans 12-19 N, and two HIL runs of the same set-up gave 12.4 and
+#: 18.4 N (the link's tick timing moves it as a seed does). So a HIL run's peak is held against
+#: the range the simulations span (widened by the 20 % tolerance), with their median shown.
+SIM_SEEDS = [None, (101, 11), (102, 12), (103, 13), (104, 14), (105, 15), (106, 16)]
+
+
+def sim_points(out: Path, name: str, sets: list[str]) -> list[dict]:
+    """The point inspection simulated with ``sets`` on each of SIM_SEEDS."""
+    runs = []
+    for i, seeds in enumerate(SIM_SEEDS):
+        extra = [] if seeds is None else [f"--set=flow.seed={seeds[0]}",
+                                          f"--set=plant.seed={seeds[1]}"]
+        folder = out / (name if seeds is None else f"{name}_seed{i}")
+        cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
+              "--out", str(folder), *sets, *extra)
+        runs.append(point_metrics(folder))
+    return runs
+
+
+def _median(runs: list[dict], key: str):
+    vals = sorted(r[key] for r in runs if r[key] is not None)
+    return float(np.median(vals)) if vals else None
+
+
+def compare_point(label: str, hil: dict, sims: list[dict], report: list) -> None:
+    loss, peak = _median(sims, "contact_losses"), _median(sims, "peak_force_true_N")
+    losses_ok = hil["contact_losses"] == loss or within(loss, hil["contact_losses"], 0.2)
+    peaks = [r["peak_force_true_N"] for r in sims if r["peak_force_true_N"] is not None]
+    report.append((f"{label}: contact losses HIL {hil['contact_losses']:.0f} / sim median "
+                   f"{loss:.0f} of {len(sims)} seeds (within 20 % of the HIL's)", losses_ok))
+    h = hil["peak_force_true_N"]
+    inside = h is not None and bool(peaks) and 0.8 * min(peaks) <= h <= 1.2 * max(peaks)
+    report.append((f"{label}: peak force HIL {h:.2f} N / sim {min(peaks):.2f}-{max(peaks):.2f} "
+                   f"N over {len(sims)} seeds (median {peak:.2f}, the scenario's seed "
+                   f"{sims[0]['peak_force_true_N']:.2f}) (within that range +-20 %)", inside))
 
 
 def main() -> int:
@@ -176,13 +208,9 @@ def main() -> int:
     cosim("hil", "run", "scenarios/hil/point_inspection.yaml", "--variant", POINT_VARIANT,
           "--serve", str(hidden), "--out", str(out / "point_hil"))
     sets = [f"--set={s}" for s in res["sets"]]
-    cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
-          "--out", str(out / "point_identified"), *sets)
-    cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
-          "--out", str(out / "point_nominal"))
     p_hil = point_metrics(out / "point_hil")
-    p_id = point_metrics(out / "point_identified")
-    p_nom = point_metrics(out / "point_nominal")
+    p_id = sim_points(out, "point_identified", sets)
+    p_nom = sim_points(out, "point_nominal", [])
     compare_point("scenario gains, identified plant", p_hil, p_id, report)
     compare_point("scenario gains, nominal plant", p_hil, p_nom, report)
     summary = {"identified": res["parameters"], "truth": TRUTH, "wall_time_s": wall,
@@ -219,9 +247,8 @@ def tune_loop(out: Path, hidden: Path, report: list, trials: int | None) -> dict
     cosim("hil", "run", "scenarios/hil/point_inspection.yaml", "--variant", POINT_VARIANT,
           "--serve", str(hidden), "--out", str(out / "tuned_hil"), *sets)
     res = json.loads((out / "identified" / "identified.json").read_text())
-    cosim("run", "scenarios/paper/point_inspection.yaml", "--variant", POINT_VARIANT,
-          "--out", str(out / "tuned_identified"), *sets, *[f"--set={s}" for s in res["sets"]])
-    h, s = point_metrics(out / "tuned_hil"), point_metrics(out / "tuned_identified")
+    h = point_metrics(out / "tuned_hil")
+    s = sim_points(out, "tuned_identified", sets + [f"--set={x}" for x in res["sets"]])
     compare_point("gains tuned on the identified plant", h, s, report)
     return {"best": best["values"], "hil": h, "identified": s}
 
