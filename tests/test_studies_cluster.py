@@ -366,3 +366,41 @@ def test_a_sweep_survives_a_killed_client_on_a_real_deployment(built_fmus, tmp_p
     with sqlite3.connect(db) as c:
         assert c.execute("SELECT COUNT(*), COUNT(DISTINCT label) FROM runs").fetchone() == (10, 10)
         assert {s for (s,) in c.execute("SELECT status FROM runs")} == {"ok"}
+
+
+@pytest.mark.slow
+def test_runs_go_on_when_the_worker_holding_the_shipped_fmus_dies(built_fmus, tmp_path):
+    """The scheduler trims a broadcast FMU back to one copy (its active memory manager), so a
+    worker killed can take the only copy with it; the runs that needed it come back cancelled
+    ("already forgotten"), and the executor ships the FMUs again and runs them: every result
+    ok, none not_run."""
+    from cosim.studies.executor import Executor
+    from cosim.studies.prepare import prepare
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    prep = prepare(slow_msd(tmp_path, 60.0))
+    specs = [prep.spec(f"p{i}", {"ctrl.kp": 100.0 + 10 * i}) for i in range(6)]
+    cluster = LocalDaskCluster(tmp_path / "c", n_workers=3)
+    try:
+        with Executor(cluster.address) as ex:
+            ex.ship(prep.fmu_files)
+            blobs = list(ex._blobs.values())
+            deadline = time.monotonic() + 60  # a wait, not a bound: the trim is periodic
+            while time.monotonic() < deadline:  # each FMU down to one copy
+                holders = list(ex.client.who_has(blobs).values())
+                if all(len(ws) == 1 for ws in holders):
+                    break
+                time.sleep(0.2)
+            assert all(len(ws) == 1 for ws in holders), f"the broadcast stayed on {holders}"
+            by_address = {w: info["name"] for w, info in
+                          ex.client.scheduler_info(n_workers=-1)["workers"].items()}
+            victim = int(by_address[holders[0][0]].lstrip("w"))  # every run needs that FMU
+            cluster.kill_worker(victim)
+            for s in specs:
+                ex.submit(s)
+            results = [ex.next_result() for _ in specs]
+    finally:
+        cluster.close()
+    assert sorted(r["label"] for r in results) == [s.label for s in specs]
+    assert [r["status"] for r in results] == ["ok"] * len(specs), \
+        [r.get("error") for r in results]

@@ -115,26 +115,66 @@ class Executor:
 
     # -- incremental use (the tuner): ship FMUs, submit runs, take results as they finish
 
-    def ship(self, fmu_files: dict[str, Path]) -> None:
-        """Send every FMU not yet sent to the cluster, once, keyed by its SHA-256."""
+    def _state(self) -> None:
         if not hasattr(self, "_blobs"):
             self._blobs, self._done, self._specs = {}, None, {}
+            self._files: dict[str, Path] = {}  # sha -> local FMU file, to ship again
+            self._resent: dict = {}  # future -> how often its run was submitted again
+            self._shipped_at: dict = {}  # future -> the shipment its blobs came from
+            self._shipment = 0
+
+    def ship(self, fmu_files: dict[str, Path]) -> None:
+        """Send every FMU not yet sent to the cluster, once, keyed by its SHA-256."""
+        self._state()
+        self._files.update(fmu_files)
         new = {sha: Path(p).read_bytes() for sha, p in fmu_files.items() if sha not in self._blobs}
         if new:
             self._blobs.update(self.client.scatter(new, broadcast=True, hash=False))
 
-    def submit(self, spec: RunSpec):
+    def _ship_again(self) -> None:
+        """Scatter every FMU anew: the scheduler trims a broadcast back to one copy (its
+        active memory manager drops replicas no task waits for), so a worker killed can take
+        the only copy with it, and every run that needs it is then cancelled."""
+        self._blobs = {}
+        self._shipment += 1
+        self.ship(dict(self._files))
+
+    def _add(self, f, spec, resent: int = 0):
         from distributed import as_completed
 
-        f = self.client.submit(execute, spec, {sha: self._blobs[sha]
-                                               for sha in set(spec.fmus.values())},
-                               pure=False, retries=self.retries)
         self._specs[f] = spec
+        self._resent[f] = resent
+        self._shipped_at[f] = self._shipment
         if self._done is None:
             self._done = as_completed([f])
         else:
             self._done.add(f)
         return f
+
+    def submit(self, spec: RunSpec, resent: int = 0):
+        self._state()
+        f = self.client.submit(execute, spec, {sha: self._blobs[sha]
+                                               for sha in set(spec.fmus.values())},
+                               pure=False, retries=self.retries)
+        return self._add(f, spec, resent)
+
+    def _finished(self):
+        """The next future that finished, and what it ran; a run cancelled because the cluster
+        lost the FMUs it needed is submitted again (the FMUs shipped anew) up to
+        ALLOWED_FAILURES times, invisibly to the caller."""
+        while True:
+            f = next(self._done)
+            spec = self._specs.pop(f)
+            resent, shipped = self._resent.pop(f, 0), self._shipped_at.pop(f, 0)
+            if not _lost_data(f) or resent >= ALLOWED_FAILURES \
+                    or self.client.status != "running" or not self.n_workers():
+                return f, spec
+            if shipped == self._shipment:  # the first of its shipment to come back lost
+                self._ship_again()
+            if isinstance(spec, list):
+                self.submit_chunk(spec, resent + 1)
+            else:
+                self.submit(spec, resent + 1)
 
     def warm(self, spec: RunSpec, fmu_files: dict[str, Path]) -> None:
         """Run ``spec`` once on every worker (imports, the C loop, extracted FMUs), so that
@@ -151,8 +191,8 @@ class Executor:
 
     def next_result(self) -> dict:
         """The next finished run (blocks); a run that could not finish comes back not_run."""
-        f = next(self._done)
-        return _result_of(f, self._specs.pop(f))
+        f, spec = self._finished()
+        return _result_of(f, spec)
 
     def cancel_all(self) -> None:
         if getattr(self, "_specs", None):
@@ -207,24 +247,16 @@ class Executor:
             if bar is not None:
                 bar.close()
 
-    def submit_chunk(self, specs: list[RunSpec]):
+    def submit_chunk(self, specs: list[RunSpec], resent: int = 0):
         """One task that runs ``specs`` one after the other on one worker."""
-        from distributed import as_completed
-
         shas = {sha for s in specs for sha in s.fmus.values()}
         f = self.client.submit(execute_many, specs, {sha: self._blobs[sha] for sha in shas},
                                pure=False, retries=self.retries)
-        self._specs[f] = specs
-        if self._done is None:
-            self._done = as_completed([f])
-        else:
-            self._done.add(f)
-        return f
+        return self._add(f, specs, resent)
 
     def next_results(self) -> list[dict]:
         """The results of the next finished task: one run, or a chunk's runs."""
-        f = next(self._done)
-        spec = self._specs.pop(f)
+        f, spec = self._finished()
         if isinstance(spec, list):
             got = _result_of(f, spec[0])
             return got if isinstance(got, list) else [_not_run(s, got["error"]) for s in spec]
@@ -273,6 +305,21 @@ def _result_of(f, spec: RunSpec):
         why = (f"its worker died {ALLOWED_FAILURES} times (a lost worker, or the run itself "
                "crashing its process)") if name == "KilledWorker" else f"{name}: {e}"
         return _not_run(spec, f"not run: {why}")
+
+
+def _lost_data(f) -> bool:
+    """The task was cancelled or failed because a dependency (a shipped FMU) was lost with its
+    worker: Dask says "already forgotten" or "lost dependencies"."""
+    if f.status not in ("error", "cancelled"):
+        return False
+    try:
+        f.result()
+    except KeyboardInterrupt:
+        raise
+    except BaseException as e:  # the task's exception, or the cancellation with its reason
+        text = f"{type(e).__name__}: {e}".lower()
+        return "forgotten" in text or "lost" in text
+    return False
 
 
 def _not_run(spec: RunSpec, error: str) -> dict:
