@@ -53,14 +53,21 @@ static inline double gear_deflection(const HarmonicGear *g, double t) {
 }
 
 /* The hysteresis element at deflection phi: its torque; z moves when it slips. *sticking is 1
- * while it does not slip (then its torque changes with kf dphi). */
-static inline double gear_hysteresis(const HarmonicGear *g, double phi, double *z, int *sticking) {
-    if (g->th <= 0.0 || g->kf <= 0.0) { *sticking = 0; *z = phi; return 0.0; }
+ * while it does not slip (then its torque changes with kf dphi). gear_hysteresis_as: with
+ * `on` known where it is called, its test drops out. */
+static inline __attribute__((always_inline)) double
+gear_hysteresis_as(const HarmonicGear *g, double phi, double *z, int *sticking, int on) {
+    if (on < 0 ? g->th <= 0.0 || g->kf <= 0.0 : !on) { *sticking = 0; *z = phi; return 0.0; }
     double t = g->kf * (phi - *z);
     if (t > g->th) { *z = phi - g->slip_z; *sticking = 0; return g->th; }
     if (t < -g->th) { *z = phi + g->slip_z; *sticking = 0; return -g->th; }
     *sticking = 1;
     return t;
+}
+
+/* on: 1 the element acts (th > 0 and kf > 0), 0 it does not, -1 test it here */
+static inline double gear_hysteresis(const HarmonicGear *g, double phi, double *z, int *sticking) {
+    return gear_hysteresis_as(g, phi, z, sticking, -1);
 }
 
 #endif

@@ -88,11 +88,15 @@ static double servo_clamp(double u, double lo, double hi) { return u < lo ? lo :
 
 /* the motor encoder's reading of x (rad at the joint): whole counts, rounded half away from
  * zero (a long holds them) */
-static inline double servo_count(const ServoJoint *p, double x) {
-    if (p->inv_quantum <= 0.0) return x;
+static inline __attribute__((always_inline)) double
+servo_count_as(const ServoJoint *p, double x, int counted) {
+    if (counted < 0 ? p->inv_quantum <= 0.0 : !counted) return x;
     double r = x * p->inv_quantum;
     return (double)(long)(r + (r >= 0.0 ? 0.5 : -0.5)) * p->quantum;
 }
+
+/* counted: 1 a quantum is set, 0 none, -1 test it here */
+static inline double servo_count(const ServoJoint *p, double x) { return servo_count_as(p, x, -1); }
 
 /* The command the drives act on in the coming physics step (the fieldbus delay) */
 static void servo_command(const ServoState *s, const ServoCoef *c, const double now[3][SERVO_NJ],
@@ -118,9 +122,9 @@ typedef struct { double theta, omega, z, x0, x1, integ, meas, wf; } ServoTangent
  * First the encoder's reading of the rotor angle theta (returned) and the filtered speed, and
  * into *dwf the filtered speed's derivative. */
 static inline __attribute__((always_inline)) double
-servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
-              double inv_dt, double *dwf) {
-    double meas = servo_count(p, theta);
+servo_encoder_as(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
+                 double inv_dt, double *dwf, int counted) {
+    double meas = servo_count_as(p, theta, counted);
     double w_raw = (meas - st->meas) * inv_dt;
     st->meas = meas;
     st->wf += p->alpha * (w_raw - st->wf);
@@ -132,6 +136,12 @@ servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double 
         *dwf = t->wf;
     }
     return meas;
+}
+
+static inline __attribute__((always_inline)) double
+servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
+              double inv_dt, double *dwf) {
+    return servo_encoder_as(p, st, t, theta, inv_dt, dwf, -1);
 }
 
 /* Then the mode's loops (mode: SERVO_*): the torque reference (returned) within the current
@@ -161,14 +171,18 @@ servo_reference(int mode, const ServoJoint *p, ServoJointState *st, ServoTangent
     return ref;
 }
 
-/* Last the current loop: the motor torque (returned), its derivative into *dtm */
+/* Last the current loop: the motor torque (returned), its derivative into *dtm.
+ * The _as forms take what the joint's constants decide (whether the encoder counts, the current
+ * loop's order: -1 read from p) as an argument, so that a caller that knows it for every joint
+ * compiles without those tests. */
 static inline __attribute__((always_inline)) double
-servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
-              double dref, double *dtm, unsigned *sig) {
-    if (p->order == 1) {
+servo_current_as(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
+                 double dref, double *dtm, unsigned *sig, int order) {
+    if (order < 0) order = p->order;
+    if (order == 1) {
         st->x[0] += p->a1 * (ref - st->x[0]);
         if (t) t->x0 += p->a1 * (dref - t->x0);
-    } else if (p->order == 2) {
+    } else if (order == 2) {
         double x0 = p->phi[0][0] * st->x[0] + p->phi[0][1] * st->x[1] + p->gam[0] * ref;
         double x1 = p->phi[1][0] * st->x[0] + p->phi[1][1] * st->x[1] + p->gam[1] * ref;
         st->x[0] = x0; st->x[1] = x1;
@@ -186,6 +200,12 @@ servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double 
     if (tm > p->hi || tm < p->lo) { tm = servo_clamp(tm, p->lo, p->hi); if (t) *dtm = 0.0; *sig |= 4u; }
     st->tau_m = tm;
     return tm;
+}
+
+static inline __attribute__((always_inline)) double
+servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
+              double dref, double *dtm, unsigned *sig) {
+    return servo_current_as(p, st, t, ref, dref, dtm, sig, -1);
 }
 
 /* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
@@ -285,14 +305,14 @@ static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
  * next to each other keep the processor busy. a == NULL: the links unaccelerated; sig != NULL:
  * each joint's digest of its branches. The average gear torques into tau. mode is c->mode. */
 static inline __attribute__((always_inline)) void
-servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state[SERVO_NJ],
+servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, ServoJointState state[SERVO_NJ],
                        const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                        const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
                        unsigned long *sig) {
     const int n = c->n;
     const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
     ServoJointState st[SERVO_NJ];
-    double v1[SERVO_NJ], ql[SERVO_NJ], sum[SERVO_NJ], tg[SERVO_NJ], tm[SERVO_NJ], c3[SERVO_NJ][3];
+    double v1[SERVO_NJ], ql[SERVO_NJ], sum[SERVO_NJ], tg[SERVO_NJ], c3[SERVO_NJ][3];
     unsigned long digest[SERVO_NJ];
     unsigned bits[SERVO_NJ];
     for (int i = 0; i < SERVO_NJ; i++) {
@@ -304,22 +324,22 @@ servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state
         c3[i][0] = cmd[0][i]; c3[i][1] = cmd[1][i]; c3[i][2] = cmd[2][i];
     }
     for (int k = 0; k < n; k++) {
-        for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start */
+        double meas[SERVO_NJ], tm[SERVO_NJ], zero;  /* zero: the derivatives, none here */
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start, the encoders */
             const ServoJoint *p = &c->j[i];
             double phi = st[i].theta - ql[i], slope;
             int sticking, seg;
             tg[i] = gear_elastic(&p->gear, phi, &slope, &seg)
-                    + gear_hysteresis(&p->gear, phi, &st[i].z, &sticking) + p->d * (st[i].omega - v1[i]);
+                    + gear_hysteresis_as(&p->gear, phi, &st[i].z, &sticking, known ? 1 : -1)
+                    + p->d * (st[i].omega - v1[i]);
             sum[i] += tg[i];
             bits[i] = (unsigned)seg << 4 | (unsigned)sticking << 6;
+            meas[i] = servo_encoder_as(p, &st[i], NULL, st[i].theta, inv_dt, &zero, known ? 1 : -1);
         }
-        double meas[SERVO_NJ], ref[SERVO_NJ], zero;  /* zero: the derivatives, none here */
-        for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops: encoders, */
-            meas[i] = servo_encoder(&c->j[i], &st[i], NULL, st[i].theta, inv_dt, &zero);
-        for (int i = 0; i < SERVO_NJ; i++)    /* the modes' loops, */
-            ref[i] = servo_reference(mode, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
-        for (int i = 0; i < SERVO_NJ; i++)    /* the current loops */
-            tm[i] = servo_current(&c->j[i], &st[i], NULL, ref[i], 0.0, NULL, &bits[i]);
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the modes' loops, the current loops */
+            double ref = servo_reference(mode, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
+            tm[i] = servo_current_as(&c->j[i], &st[i], NULL, ref, 0.0, NULL, &bits[i], known ? 2 : -1);
+        }
         for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
             const ServoJoint *p = &c->j[i];
             double w = st[i].omega + p->dt_jm * (tm[i] - tg[i] - p->bm * st[i].omega);
@@ -339,18 +359,37 @@ servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state
     }
 }
 
-/* servo_pass_joints_mode with the mode a constant in each case: the compiler drops the other
- * modes' tests from the stages */
+/* Whether every joint is as the realistic preset has it: an encoder that counts, the gear's
+ * hysteresis, a second-order current loop */
+static int servo_joints_known(const ServoCoef *c) {
+    for (int i = 0; i < SERVO_NJ; i++) {
+        const ServoJoint *p = &c->j[i];
+        if (!(p->inv_quantum > 0.0) || !(p->gear.th > 0.0 && p->gear.kf > 0.0) || p->order != 2) return 0;
+    }
+    return 1;
+}
+
+/* servo_pass_joints_mode with the mode a constant in each case, and the joints' constants that
+ * decide a branch too when they are the realistic preset's: the compiler drops the other modes'
+ * and configurations' tests from the stages */
 static inline __attribute__((always_inline)) void
 servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                   const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
                   unsigned long *sig) {
+    if (servo_joints_known(c)) {
+        switch (c->mode) {
+        case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 1, c, state, cmd, q, v, a, tau, sig); return;
+        case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 1, c, state, cmd, q, v, a, tau, sig); return;
+        case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 1, c, state, cmd, q, v, a, tau, sig); return;
+        default: break;
+        }
+    }
     switch (c->mode) {
-    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, c, state, cmd, q, v, a, tau, sig); break;
-    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, c, state, cmd, q, v, a, tau, sig); break;
-    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, c, state, cmd, q, v, a, tau, sig); break;
-    default: servo_pass_joints_mode(c->mode, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 0, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 0, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 0, c, state, cmd, q, v, a, tau, sig); break;
+    default: servo_pass_joints_mode(c->mode, 0, c, state, cmd, q, v, a, tau, sig); break;
     }
 }
 
