@@ -36,12 +36,14 @@ static void gear_setup(HarmonicGear *g, double k1, double k2, double k3, double 
 
 /* elastic torque at deflection phi, its slope (N.m/rad) in *slope, the segment 0..2 in *seg */
 static inline double gear_elastic(const HarmonicGear *g, double phi, double *slope, int *seg) {
-    double a = fabs(phi), s = phi < 0.0 ? -1.0 : 1.0;
+    double a = fabs(phi);
     if (a <= g->phi1) { *slope = g->k1; *seg = 0; return g->k1 * phi; }
-    if (a <= g->phi2) { *slope = g->k2; *seg = 1; return s * (g->t1 + g->k2 * (a - g->phi1)); }
+    /* (phi < 0 ? -1 : 1) * x, x >= 0 here (K2, K3 > 0, 0 <= T1 <= T2: the plant checks them) and
+     * phi != 0: x with phi's sign, the same bits without the sign's select and product */
+    if (a <= g->phi2) { *slope = g->k2; *seg = 1; return copysign(g->t1 + g->k2 * (a - g->phi1), phi); }
     *slope = g->k3;
     *seg = 2;
-    return s * (g->t2 + g->k3 * (a - g->phi2));
+    return copysign(g->t2 + g->k3 * (a - g->phi2), phi);
 }
 
 /* deflection that carries the elastic torque T (the inverse of gear_elastic) */

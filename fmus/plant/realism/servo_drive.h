@@ -92,7 +92,8 @@ static inline __attribute__((always_inline)) double
 servo_count_as(const ServoJoint *p, double x, int counted) {
     if (counted < 0 ? p->inv_quantum <= 0.0 : !counted) return x;
     double r = x * p->inv_quantum;
-    return (double)(long)(r + (r >= 0.0 ? 0.5 : -0.5)) * p->quantum;
+    /* copysign(0.5, r) is r >= 0 ? 0.5 : -0.5 but at r = -0, where both round to 0 */
+    return (double)(long)(r + copysign(0.5, r)) * p->quantum;
 }
 
 /* counted: 1 a quantum is set, 0 none, -1 test it here */
@@ -324,7 +325,7 @@ servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, Serv
         c3[i][0] = cmd[0][i]; c3[i][1] = cmd[1][i]; c3[i][2] = cmd[2][i];
     }
     for (int k = 0; k < n; k++) {
-        double meas[SERVO_NJ], tm[SERVO_NJ], zero;  /* zero: the derivatives, none here */
+        double meas[SERVO_NJ], zero;  /* zero: the derivatives, none here */
         for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start, the encoders */
             const ServoJoint *p = &c->j[i];
             double phi = st[i].theta - ql[i], slope;
@@ -336,13 +337,11 @@ servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, Serv
             bits[i] = (unsigned)seg << 4 | (unsigned)sticking << 6;
             meas[i] = servo_encoder_as(p, &st[i], NULL, st[i].theta, inv_dt, &zero, known ? 1 : -1);
         }
-        for (int i = 0; i < SERVO_NJ; i++) {  /* the modes' loops, the current loops */
-            double ref = servo_reference(mode, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
-            tm[i] = servo_current_as(&c->j[i], &st[i], NULL, ref, 0.0, NULL, &bits[i], known ? 2 : -1);
-        }
-        for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the modes' loops, the current loops, the rotors */
             const ServoJoint *p = &c->j[i];
-            double w = st[i].omega + p->dt_jm * (tm[i] - tg[i] - p->bm * st[i].omega);
+            double ref = servo_reference(mode, p, &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
+            double tm = servo_current_as(p, &st[i], NULL, ref, 0.0, NULL, &bits[i], known ? 2 : -1);
+            double w = st[i].omega + p->dt_jm * (tm - tg[i] - p->bm * st[i].omega);
             double slip = p->slip;
             if (fabs(w) <= slip) { w = 0.0; bits[i] |= 8u; }
             else w -= w > 0.0 ? slip : -slip;
