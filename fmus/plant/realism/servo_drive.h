@@ -37,6 +37,7 @@
 
 #define SERVO_NJ 6
 #define SERVO_FIFO_MAX 512   /* physics steps: command_delay 5 ms at physics_dt 10 us */
+#define SERVO_RECORD_MAX 64  /* drive periods per physics step whose branches the prediction records */
 
 enum { SERVO_TORQUE = 1, SERVO_VELOCITY = 2, SERVO_POSITION = 3 };
 
@@ -309,7 +310,7 @@ static inline __attribute__((always_inline)) void
 servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, ServoJointState state[SERVO_NJ],
                        const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                        const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
-                       unsigned long *sig) {
+                       unsigned long *sig, unsigned char (*rec)[SERVO_NJ]) {
     const int n = c->n;
     const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
     ServoJointState st[SERVO_NJ];
@@ -348,7 +349,10 @@ servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, Serv
             st[i].omega = w;
             st[i].theta += dt * w;
             ql[i] += dt * v1[i];
-            if (sig) digest[i] = (digest[i] ^ bits[i]) * 1099511628211ul;  /* FNV-1a */
+            if (sig) {
+                digest[i] = (digest[i] ^ bits[i]) * 1099511628211ul;  /* FNV-1a */
+                if (rec) rec[k][i] = (unsigned char)bits[i];
+            }
         }
     }
     for (int i = 0; i < SERVO_NJ; i++) {
@@ -375,21 +379,73 @@ static inline __attribute__((always_inline)) void
 servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                   const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
-                  unsigned long *sig) {
+                  unsigned long *sig, unsigned char (*rec)[SERVO_NJ]) {
     if (servo_joints_known(c)) {
         switch (c->mode) {
-        case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 1, c, state, cmd, q, v, a, tau, sig); return;
-        case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 1, c, state, cmd, q, v, a, tau, sig); return;
-        case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 1, c, state, cmd, q, v, a, tau, sig); return;
+        case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 1, c, state, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 1, c, state, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 1, c, state, cmd, q, v, a, tau, sig, rec); return;
         default: break;
         }
     }
     switch (c->mode) {
-    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 0, c, state, cmd, q, v, a, tau, sig); break;
-    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 0, c, state, cmd, q, v, a, tau, sig); break;
-    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 0, c, state, cmd, q, v, a, tau, sig); break;
-    default: servo_pass_joints_mode(c->mode, 0, c, state, cmd, q, v, a, tau, sig); break;
+    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
+    default: servo_pass_joints_mode(c->mode, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
     }
+}
+
+/* The derivative in a of joint i's average gear torque over the predicted step (a = 0), from
+ * the branches its value pass took, recorded period by period in rec (bits as in servo_pass):
+ * servo_pass's tangent statements alone, in their order, so the same bits as servo_pass with
+ * the tangent, without the value arithmetic and its tests run a second time. */
+static double servo_tangent(const ServoCoef *c, const ServoJoint *p,
+                            const unsigned char rec[][SERVO_NJ], int i) {
+    const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
+    ServoTangent t = {0};
+    double dql = 0.0, dsum = 0.0;
+    for (int k = 0; k < c->n; k++) {
+        unsigned bits = rec[k][i];
+        unsigned seg = bits >> 4 & 3u;
+        int sticking = bits >> 6 & 1u;
+        double slope = seg == 0 ? p->gear.k1 : (seg == 1 ? p->gear.k2 : p->gear.k3);
+        /* the gear */
+        double dphi = t.theta - dql;
+        if (!sticking) t.z = dphi;
+        double dtg = slope * dphi + (sticking ? p->gear.kf * (dphi - t.z) : 0.0) + p->d * (t.omega - h);
+        dsum += dtg;
+        /* the encoder */
+        double dw_raw = (t.theta - t.meas) * inv_dt;
+        t.meas = t.theta;
+        t.wf += p->alpha * (dw_raw - t.wf);
+        /* the mode's loops */
+        double dref = 0.0;
+        if (c->mode != SERVO_TORQUE) {
+            double dev = -t.wf;
+            if (c->mode == SERVO_POSITION) dev -= p->kp * t.theta;
+            dref = p->kv * dev + t.integ;
+            if (!(bits & 1u)) t.integ += p->ki_dt * dev;
+        }
+        if (bits & 2u) dref = 0.0;
+        /* the current loop */
+        if (p->order == 1) {
+            t.x0 += p->a1 * (dref - t.x0);
+        } else if (p->order == 2) {
+            double d0 = p->phi[0][0] * t.x0 + p->phi[0][1] * t.x1 + p->gam[0] * dref;
+            double d1 = p->phi[1][0] * t.x0 + p->phi[1][1] * t.x1 + p->gam[1] * dref;
+            t.x0 = d0; t.x1 = d1;
+        } else {
+            t.x0 = dref; t.x1 = 0.0;
+        }
+        double dtm = bits & 4u ? 0.0 : t.x0;
+        /* the rotor */
+        double dw = bits & 8u ? 0.0 : t.omega + p->dt_jm * (dtm - dtg - p->bm * t.omega);
+        t.omega = dw;
+        t.theta += dt * dw;
+        dql += dt * h;
+    }
+    return dsum * c->inv_n;
 }
 
 /* One physics step of every joint kept (the links' actual accelerations a): servo_substeps of
@@ -398,7 +454,7 @@ static void servo_substeps_joints(const ServoCoef *c, ServoJointState st[SERVO_N
                                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                                   const double v[SERVO_NJ], const double a[SERVO_NJ],
                                   double tau[SERVO_NJ]) {
-    servo_pass_joints(c, st, cmd, q, v, a, tau, NULL);
+    servo_pass_joints(c, st, cmd, q, v, a, tau, NULL, NULL);
 }
 
 /* The coming physics step of every joint predicted: servo_predict_joint of each joint (the
@@ -410,13 +466,19 @@ static void servo_predict_joints(const ServoCoef *c, const ServoJointState st[SE
                                  unsigned long digest[SERVO_NJ]) {
     ServoJointState tmp[SERVO_NJ];
     unsigned long sig[SERVO_NJ];
+    unsigned char rec[SERVO_RECORD_MAX][SERVO_NJ];
+    const int replay = c->n <= SERVO_RECORD_MAX;
     memcpy(tmp, st, sizeof tmp);
-    servo_pass_joints(c, tmp, cmd, q, v, NULL, tau, sig);
+    servo_pass_joints(c, tmp, cmd, q, v, NULL, tau, sig, replay ? rec : NULL);
     for (int i = 0; i < SERVO_NJ; i++) {
         if (sig[i] != digest[i]) {
-            double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
-            ServoJointState one = st[i];
-            servo_pass(c, &c->j[i], &one, c3, q[i], v[i], 0.0, 1, &cache[i], NULL);
+            if (replay) {
+                cache[i] = servo_tangent(c, &c->j[i], rec, i);
+            } else {
+                double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
+                ServoJointState one = st[i];
+                servo_pass(c, &c->j[i], &one, c3, q[i], v[i], 0.0, 1, &cache[i], NULL);
+            }
             digest[i] = sig[i];
         }
         g[i] = cache[i];
