@@ -258,5 +258,10 @@ static int apply_parameters(Plant *p) {
     m->opt.disableflags |= mjDSBL_ISLAND;
     /* noise generator */
     fmu_rng_seed(&p->s.rng, p->s.iv[VI_SEED], 0);
-    return apply_realism(p);
+    if (!apply_realism(p)) return 0;
+    /* elastic joints: the links get the transmission's torque as qfrc_applied and every step
+     * sets ctrl to 0, so MuJoCo's actuator forces would be zeros; they are not computed */
+    if (p->on.elastic) m->opt.disableflags |= mjDSBL_ACTUATION;
+    else m->opt.disableflags &= ~mjDSBL_ACTUATION;
+    return 1;
 }
