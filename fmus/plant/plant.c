@@ -112,6 +112,9 @@ typedef struct {
     int hbody[MAXB];
     double hydro0[MAXB][HYDRO_N];  /* as in the MJCF */
     double hydro[MAXB][HYDRO_N];   /* scaled by the parameters */
+    double drag_q[MAXB][3];        /* 0.5 rho Cd A of each axis: the quadratic drag's factor */
+    double buoyancy[MAXB];         /* rho V g, N */
+    double turb_tc, turb_a;        /* the last correlation time seen and its exp(-dt / tc) */
     double rho, alpha_lp, dt;
     int site_ft, site_tip, body_probe, body_pipe, geom_pipe, pair;
     int adr_force, adr_torque;

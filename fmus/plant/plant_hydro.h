@@ -64,7 +64,7 @@ static void update_acceleration(Plant *p, int reset) { update_cob(p, 1, reset); 
 static void apply_hydro(Plant *p, const double *v_current, int per_body, int advance) {
     const mjModel *m = p->m;
     mjData *d = p->d;
-    const double g = -m->opt.gravity[2], rho = p->rho;
+    const double rho = p->rho;
     mju_zero(d->xfrc_applied, 6 * m->nbody);
     for (int k = 0; k < p->nh; k++) {
         int b = p->hbody[k];
@@ -78,13 +78,12 @@ static void apply_hydro(Plant *p, const double *v_current, int per_body, int adv
         mat_t_vec3(ab, Rb, p->s.acc[k] + 3);
         mat_t_vec3(alb, Rb, p->s.acc[k]);
         for (int i = 0; i < 3; i++) {
-            fb[i] = -(0.5 * rho * h[4 + i] * h[7 + i] * fabs(vb[i]) * vb[i] + h[10 + i] * vb[i])
-                    - h[16 + i] * ab[i];
+            fb[i] = -(p->drag_q[k][i] * fabs(vb[i]) * vb[i] + h[10 + i] * vb[i]) - h[16 + i] * ab[i];
             tb[i] = -h[13 + i] * fabs(wb[i]) * wb[i] - h[19 + i] * alb[i];
         }
         mat_vec3(f, Rb, fb);
         mat_vec3(t, Rb, tb);
-        f[2] += rho * h[0] * g;              /* buoyancy, at the CoB */
+        f[2] += p->buoyancy[k];              /* rho V g: buoyancy, at the CoB */
         if (p->on.shedding && k == p->hk_probe && rho > 0.0 && advance) {
             double axis[3] = {Rb[2], Rb[5], Rb[8]}, lift[3];
             shedding_lift(&p->shed, rho, axis, vrel, p->dt, fmu_rng_normal(&p->s.rng_flow),

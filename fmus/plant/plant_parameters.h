@@ -223,6 +223,8 @@ static int apply_parameters(Plant *p) {
     m->opt.density = 0.0;     /* no MuJoCo fluid model: the plant computes the water loads */
     m->opt.viscosity = 0.0;
     p->rho = R[VR_WATER_DENSITY];
+    p->turb_tc = R[VR_TURBULENCE_CORRELATION_TIME];  /* advance_turbulence's cache, for this dt */
+    p->turb_a = exp(-dt / p->turb_tc);
     double fc = R[VR_FT_CUTOFF];
     p->alpha_lp = fc > 0.0 ? 1.0 - exp(-2.0 * M_PI * fc * dt) : 1.0;
     for (int k = 0; k < p->nh; k++) {
@@ -237,6 +239,9 @@ static int apply_parameters(Plant *p) {
         }
         if (p->rho == 0.0)  /* in air: also no added mass */
             for (int i = 16; i < 22; i++) p->hydro[k][i] = 0.0;
+        /* apply_hydro's factors that hold for the run, multiplied in its order (the same bits) */
+        for (int i = 0; i < 3; i++) p->drag_q[k][i] = 0.5 * p->rho * p->hydro[k][4 + i] * p->hydro[k][7 + i];
+        p->buoyancy[k] = p->rho * p->hydro[k][0] * -m->opt.gravity[2];
     }
     /* pipe pose */
     for (int i = 0; i < 3; i++) m->body_pos[3 * p->body_pipe + i] = R[VR_PIPE_POS_B + i];

@@ -50,7 +50,13 @@ static void body_currents(Plant *p, double vb[MAXB][3]) {
 
 /* After a physics step: each body's unit turbulence moves on (exact Gauss-Markov step). */
 static void advance_turbulence(Plant *p) {
-    double a = exp(-p->dt / R[VR_TURBULENCE_CORRELATION_TIME]);
+    /* exp of the correlation time, an input that mostly holds: again only when it changes */
+    double tc = R[VR_TURBULENCE_CORRELATION_TIME];
+    if (memcmp(&tc, &p->turb_tc, sizeof tc) != 0) {
+        p->turb_a = exp(-p->dt / tc);
+        p->turb_tc = tc;
+    }
+    double a = p->turb_a;
     for (int k = 0; k < p->nh; k++)
         for (int i = 0; i < 3; i++)
             p->s.xi[k][i] = gauss_markov_step(p->s.xi[k][i], a, fmu_rng_normal(&p->s.rng_flow));

@@ -304,10 +304,14 @@ static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
  * joint's arithmetic is servo_pass's, in its order, but the joints advance side by side, stage by
  * stage, within each period. One joint's period is one long chain of dependent operations (the
  * encoder, the loops, the rotor), so run alone it waits on each result; six independent chains
- * next to each other keep the processor busy. a == NULL: the links unaccelerated; sig != NULL:
- * each joint's digest of its branches. The average gear torques into tau. mode is c->mode. */
+ * next to each other keep the processor busy. From the joints' state `state`, the state after
+ * the step into out (NULL: not kept; out may be state). a == NULL: the links unaccelerated;
+ * sig != NULL: each joint's digest of its branches, and with rec != NULL the branches of each
+ * period (rec[k][i], c->n <= SERVO_RECORD_MAX). The average gear torques into tau. mode is
+ * c->mode; known: every joint as servo_joints_known says. */
 static inline __attribute__((always_inline)) void
-servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, ServoJointState state[SERVO_NJ],
+servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c,
+                       const ServoJointState state[SERVO_NJ], ServoJointState *out,
                        const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                        const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
                        unsigned long *sig, unsigned char (*rec)[SERVO_NJ]) {
@@ -356,7 +360,7 @@ servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c, Serv
         }
     }
     for (int i = 0; i < SERVO_NJ; i++) {
-        state[i] = st[i];
+        if (out) out[i] = st[i];
         tau[i] = sum[i] * c->inv_n;
         if (sig) sig[i] = digest[i];
     }
@@ -376,23 +380,23 @@ static int servo_joints_known(const ServoCoef *c) {
  * decide a branch too when they are the realistic preset's: the compiler drops the other modes'
  * and configurations' tests from the stages */
 static inline __attribute__((always_inline)) void
-servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
+servo_pass_joints(const ServoCoef *c, const ServoJointState state[SERVO_NJ], ServoJointState *out,
                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                   const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
                   unsigned long *sig, unsigned char (*rec)[SERVO_NJ]) {
     if (servo_joints_known(c)) {
         switch (c->mode) {
-        case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 1, c, state, cmd, q, v, a, tau, sig, rec); return;
-        case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 1, c, state, cmd, q, v, a, tau, sig, rec); return;
-        case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 1, c, state, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 1, c, state, out, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 1, c, state, out, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 1, c, state, out, cmd, q, v, a, tau, sig, rec); return;
         default: break;
         }
     }
     switch (c->mode) {
-    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
-    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
-    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
-    default: servo_pass_joints_mode(c->mode, 0, c, state, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    default: servo_pass_joints_mode(c->mode, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
     }
 }
 
@@ -454,7 +458,7 @@ static void servo_substeps_joints(const ServoCoef *c, ServoJointState st[SERVO_N
                                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                                   const double v[SERVO_NJ], const double a[SERVO_NJ],
                                   double tau[SERVO_NJ]) {
-    servo_pass_joints(c, st, cmd, q, v, a, tau, NULL, NULL);
+    servo_pass_joints(c, st, st, cmd, q, v, a, tau, NULL, NULL);
 }
 
 /* The coming physics step of every joint predicted: servo_predict_joint of each joint (the
@@ -464,12 +468,10 @@ static void servo_predict_joints(const ServoCoef *c, const ServoJointState st[SE
                                  const double v[SERVO_NJ], double tau[SERVO_NJ],
                                  double g[SERVO_NJ], double cache[SERVO_NJ],
                                  unsigned long digest[SERVO_NJ]) {
-    ServoJointState tmp[SERVO_NJ];
     unsigned long sig[SERVO_NJ];
     unsigned char rec[SERVO_RECORD_MAX][SERVO_NJ];
     const int replay = c->n <= SERVO_RECORD_MAX;
-    memcpy(tmp, st, sizeof tmp);
-    servo_pass_joints(c, tmp, cmd, q, v, NULL, tau, sig, replay ? rec : NULL);
+    servo_pass_joints(c, st, NULL, cmd, q, v, NULL, tau, sig, replay ? rec : NULL);  /* the state stays */
     for (int i = 0; i < SERVO_NJ; i++) {
         if (sig[i] != digest[i]) {
             if (replay) {
