@@ -118,6 +118,7 @@ typedef struct {
     double rho, alpha_lp, dt;
     int site_ft, site_tip, body_probe, body_pipe, geom_pipe, pair;
     int adr_force, adr_torque;
+    int sensor_stage[mjSTAGE_ACC + 1];  /* the MJCF has sensors of that stage (the F/T: acc only) */
     double material[N_MATERIAL][7];
     double pipe_physics[N_MATERIAL][N_PIPE_PHYSICS];
     double armature0[NJ], damping0[NJ], frictionloss0[NJ];  /* the MJCF's joint data */
@@ -195,6 +196,7 @@ static int plant_load(Plant *p, const char *resources) {
         return 0;
     }
     p->adr_force = m->sensor_adr[sf];
+    for (int i = 0; i < m->nsensor; i++) p->sensor_stage[m->sensor_needstage[i]] = 1;
     p->adr_torque = m->sensor_adr[st];
     p->nh = 0;
     for (int b = 1; b < m->nbody && p->nh < MAXB; b++) {
@@ -315,7 +317,7 @@ FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     GUARDED(p, initial_state(p), "in the initial state");
     if (status_ != fmi2OK) return fmi2Error;
     const char *what;
-    if (!state_finite(p, &what)) { LOGE("initial state: %s is not finite", what); return fmi2Error; }
+    if (!state_finite(p, &what, 1)) { LOGE("initial state: %s is not finite", what); return fmi2Error; }
     p->s.phase = FMU_STEPPING;
     return fmi2OK;
 }
@@ -404,7 +406,7 @@ static fmi2Status plant_steps(Plant *p, long n) {
             accel_stage(p);     /* sensors and contact forces at x_k with the held inputs */
             filter_update(p);
             contact_outputs(p);
-            if (!state_finite(p, &what) || warnings_total(d) != w0) {
+            if (!state_finite(p, &what, 1) || warnings_total(d) != w0) {
                 LOGE("simulation unstable at t = %.9g s (%s)", d->time,
                      what ? what : "MuJoCo warning: bad qacc/qpos/qvel or too many contacts");
                 return fmi2Error;
@@ -426,7 +428,7 @@ static fmi2Status plant_steps(Plant *p, long n) {
             update_acceleration(p, 0);
             for (int i = 0; i < NJ && p->on.elastic && !p->on.servo; i++)
                 elastic_advance(&p->s.elastic, &p->ec, i, tau_m[i], (d->qvel[i] - v0[i]) / p->dt);
-            if (!state_finite(p, &what)) {
+            if (!state_finite(p, &what, 0)) {
                 LOGE("simulation unstable at t = %.9g s (%s not finite)", d->time, what);
                 return fmi2Error;
             }

@@ -2,12 +2,13 @@
  * the compiled plant is that of one file): one physics step's stages (controls, kinematics, water, acceleration stage) and the servo drives' integration, brake and start. */
 
 /* ------------------------------------------------------------------ stepping */
-static int state_finite(Plant *p, const char **what) {
+/* with_acc: also qacc (not again after the integration, which does not change it) */
+static int state_finite(Plant *p, const char **what, int with_acc) {
     const mjData *d = p->d;
     for (int i = 0; i < p->m->nq; i++) if (!isfinite(d->qpos[i]) || fabs(d->qpos[i]) > 1e6) { *what = "qpos"; return 0; }
     for (int i = 0; i < p->m->nv; i++) {
         if (!isfinite(d->qvel[i]) || fabs(d->qvel[i]) > 1e6) { *what = "qvel"; return 0; }
-        if (!isfinite(d->qacc[i]) || fabs(d->qacc[i]) > 1e9) { *what = "qacc"; return 0; }
+        if (with_acc && (!isfinite(d->qacc[i]) || fabs(d->qacc[i]) > 1e9)) { *what = "qacc"; return 0; }
     }
     return 1;
 }
@@ -30,9 +31,9 @@ static void set_ctrl(Plant *p) {
 
 static void kinematics(Plant *p) {
     mj_fwdPosition(p->m, p->d);
-    mj_sensorPos(p->m, p->d);
+    if (p->sensor_stage[mjSTAGE_POS]) mj_sensorPos(p->m, p->d);
     mj_fwdVelocity(p->m, p->d);
-    mj_sensorVel(p->m, p->d);
+    if (p->sensor_stage[mjSTAGE_VEL]) mj_sensorVel(p->m, p->d);
     p->s.kin_valid = 1;
 }
 
@@ -44,7 +45,8 @@ static void body_currents(Plant *p, double vb[MAXB][3]) {
     for (int k = 0; k < p->nh; k++) {
         const double *cb = p->s.cob[k];
         double dx[3] = {cb[0] - cp[0], cb[1] - cp[1], cb[2] - cp[2]};
-        body_current(vc, vt, coherence(mju_norm3(dx), L), sigma, p->s.xi[k], vb[k]);
+        double r = sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]);  /* mju_norm3's sum, inline */
+        body_current(vc, vt, coherence(r, L), sigma, p->s.xi[k], vb[k]);
     }
 }
 

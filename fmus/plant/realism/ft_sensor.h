@@ -11,6 +11,7 @@
 
 #include <math.h>
 #include "math_constants.h"
+#include "round_half_away.h"
 
 typedef struct {
     double z[6][2];        /* biquad states (direct form II transposed) */
@@ -58,7 +59,7 @@ static double ft_filter(FtSensor *s, const FtSensorCoef *c, int i, double x) {
 }
 
 static double ft_round(double x, double resolution) {
-    return resolution > 0.0 ? round(x / resolution) * resolution : x;
+    return resolution > 0.0 ? round_half_away(x / resolution) * resolution : x;
 }
 
 #endif

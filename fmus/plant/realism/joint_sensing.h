@@ -12,6 +12,7 @@
 #define PLANT_JOINT_SENSING_H
 
 #include <math.h>
+#include "round_half_away.h"
 
 #define JS_NJ 6
 
@@ -29,7 +30,7 @@ typedef struct {
 } JointSensingCoef;
 
 static double js_quantise(double q, double quantum) {
-    return quantum > 0.0 ? round(q / quantum) * quantum : q;
+    return quantum > 0.0 ? round_half_away(q / quantum) * quantum : q;
 }
 
 /* A sensor that has been reading q0 at rest. */

@@ -55,15 +55,39 @@ static double band_transmission(const UltrasonicProbe *pr, double h, double c0, 
 /* What the echo depends on besides the geometry and the press: the water's and the wall's sound
  * velocities and impedance, the transmission through no water layer, the beam's half-angle and
  * near-field length. Fixed for a run (parameters), so the plant computes them once. */
+#define ECHO_BAND_N 9  /* band_transmission's frequencies */
 typedef struct {
     double c0, zw, t_ref, a6, near;
+    /* band_transmission's factors that do not depend on the layer h, each multiplied or divided
+     * in its order (the same bits): 2 pi f / c0 of each frequency, z1 + z3, z2 + z1 z3 / z2,
+     * 4 z1 z3 (z1 the face, z2 the water, z3 the wall) */
+    double k[ECHO_BAND_N], za, zb, zn;
 } EchoMedia;
+
+/* band_transmission(pr, h, e->c0, e->zw) from echo_media's factors */
+static double echo_band(const EchoMedia *e, double h) {
+    double sum = 0.0;
+    for (int k = 0; k < ECHO_BAND_N; k++) {
+        double kh = e->k[k] * h, a = e->za * cos(kh), b = e->zb * sin(kh);
+        sum += e->zn / (a * a + b * b);
+    }
+    return sum / ECHO_BAND_N;
+}
 
 static void echo_media(const UltrasonicProbe *pr, double c_wall, double rho_wall, double kelvin,
                        EchoMedia *e) {
     e->c0 = water_sound_speed(kelvin);
     e->zw = rho_wall * c_wall;
-    e->t_ref = band_transmission(pr, 0.0, e->c0, e->zw);
+    const int n = ECHO_BAND_N;
+    double z0 = 1000.0 * e->c0, z1 = pr->z_face, z3 = e->zw;
+    for (int k = 0; k < n; k++) {
+        double f = pr->frequency * (1.0 + pr->bandwidth * ((double)k / (n - 1) - 0.5));
+        e->k[k] = 2.0 * M_PI * f / e->c0;
+    }
+    e->za = z1 + z3;
+    e->zb = z0 + z1 * z3 / z0;
+    e->zn = 4.0 * z1 * z3;
+    e->t_ref = echo_band(e, 0.0);
     e->a6 = asin(fmin(1.0, 0.514 * e->c0 / (pr->frequency * pr->diameter)));
     e->near = pr->diameter * pr->diameter * pr->frequency / (4.0 * e->c0);
 }
@@ -82,7 +106,7 @@ static void echo_in(const UltrasonicProbe *pr, const EchoMedia *e, double wall, 
     double h = gap > 0.0 ? gap : WATER_FILM_MAX * exp(-(force > 0.0 ? force : 0.0) / pr->seat_force);
     *time = 2.0 * h / (c0 * cos_i) + 2.0 * wall / (c_wall * cos_t);
     double r = tilt / e->a6;
-    *amplitude = band_transmission(pr, h, c0, e->zw) / e->t_ref *
+    *amplitude = echo_band(e, h) / e->t_ref *
                  exp(-M_LN2 * r * r) / sqrt(1.0 + (gap / e->near) * (gap / e->near));
 }
 
