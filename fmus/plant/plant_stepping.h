@@ -2,12 +2,13 @@
  * the compiled plant is that of one file): one physics step's stages (controls, kinematics, water, acceleration stage) and the servo drives' integration, brake and start. */
 
 /* ------------------------------------------------------------------ stepping */
-static int state_finite(Plant *p, const char **what) {
+/* with_acc: also qacc (not again after the integration, which does not change it) */
+static int state_finite(Plant *p, const char **what, int with_acc) {
     const mjData *d = p->d;
     for (int i = 0; i < p->m->nq; i++) if (!isfinite(d->qpos[i]) || fabs(d->qpos[i]) > 1e6) { *what = "qpos"; return 0; }
     for (int i = 0; i < p->m->nv; i++) {
         if (!isfinite(d->qvel[i]) || fabs(d->qvel[i]) > 1e6) { *what = "qvel"; return 0; }
-        if (!isfinite(d->qacc[i]) || fabs(d->qacc[i]) > 1e9) { *what = "qacc"; return 0; }
+        if (with_acc && (!isfinite(d->qacc[i]) || fabs(d->qacc[i]) > 1e9)) { *what = "qacc"; return 0; }
     }
     return 1;
 }
@@ -30,9 +31,9 @@ static void set_ctrl(Plant *p) {
 
 static void kinematics(Plant *p) {
     mj_fwdPosition(p->m, p->d);
-    mj_sensorPos(p->m, p->d);
+    if (p->sensor_stage[mjSTAGE_POS]) mj_sensorPos(p->m, p->d);
     mj_fwdVelocity(p->m, p->d);
-    mj_sensorVel(p->m, p->d);
+    if (p->sensor_stage[mjSTAGE_VEL]) mj_sensorVel(p->m, p->d);
     p->s.kin_valid = 1;
 }
 
@@ -44,13 +45,20 @@ static void body_currents(Plant *p, double vb[MAXB][3]) {
     for (int k = 0; k < p->nh; k++) {
         const double *cb = p->s.cob[k];
         double dx[3] = {cb[0] - cp[0], cb[1] - cp[1], cb[2] - cp[2]};
-        body_current(vc, vt, coherence(mju_norm3(dx), L), sigma, p->s.xi[k], vb[k]);
+        double r = sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]);  /* mju_norm3's sum, inline */
+        body_current(vc, vt, coherence(r, L), sigma, p->s.xi[k], vb[k]);
     }
 }
 
 /* After a physics step: each body's unit turbulence moves on (exact Gauss-Markov step). */
 static void advance_turbulence(Plant *p) {
-    double a = exp(-p->dt / R[VR_TURBULENCE_CORRELATION_TIME]);
+    /* exp of the correlation time, an input that mostly holds: again only when it changes */
+    double tc = R[VR_TURBULENCE_CORRELATION_TIME];
+    if (memcmp(&tc, &p->turb_tc, sizeof tc) != 0) {
+        p->turb_a = exp(-p->dt / tc);
+        p->turb_tc = tc;
+    }
+    double a = p->turb_a;
     for (int k = 0; k < p->nh; k++)
         for (int i = 0; i < 3; i++)
             p->s.xi[k][i] = gauss_markov_step(p->s.xi[k][i], a, fmu_rng_normal(&p->s.rng_flow));

@@ -36,12 +36,14 @@ static void gear_setup(HarmonicGear *g, double k1, double k2, double k3, double 
 
 /* elastic torque at deflection phi, its slope (N.m/rad) in *slope, the segment 0..2 in *seg */
 static inline double gear_elastic(const HarmonicGear *g, double phi, double *slope, int *seg) {
-    double a = fabs(phi), s = phi < 0.0 ? -1.0 : 1.0;
+    double a = fabs(phi);
     if (a <= g->phi1) { *slope = g->k1; *seg = 0; return g->k1 * phi; }
-    if (a <= g->phi2) { *slope = g->k2; *seg = 1; return s * (g->t1 + g->k2 * (a - g->phi1)); }
+    /* (phi < 0 ? -1 : 1) * x, x >= 0 here (K2, K3 > 0, 0 <= T1 <= T2: the plant checks them) and
+     * phi != 0: x with phi's sign, the same bits without the sign's select and product */
+    if (a <= g->phi2) { *slope = g->k2; *seg = 1; return copysign(g->t1 + g->k2 * (a - g->phi1), phi); }
     *slope = g->k3;
     *seg = 2;
-    return s * (g->t2 + g->k3 * (a - g->phi2));
+    return copysign(g->t2 + g->k3 * (a - g->phi2), phi);
 }
 
 /* deflection that carries the elastic torque T (the inverse of gear_elastic) */
@@ -53,14 +55,21 @@ static inline double gear_deflection(const HarmonicGear *g, double t) {
 }
 
 /* The hysteresis element at deflection phi: its torque; z moves when it slips. *sticking is 1
- * while it does not slip (then its torque changes with kf dphi). */
-static inline double gear_hysteresis(const HarmonicGear *g, double phi, double *z, int *sticking) {
-    if (g->th <= 0.0 || g->kf <= 0.0) { *sticking = 0; *z = phi; return 0.0; }
+ * while it does not slip (then its torque changes with kf dphi). gear_hysteresis_as: with
+ * `on` known where it is called, its test drops out. */
+static inline __attribute__((always_inline)) double
+gear_hysteresis_as(const HarmonicGear *g, double phi, double *z, int *sticking, int on) {
+    if (on < 0 ? g->th <= 0.0 || g->kf <= 0.0 : !on) { *sticking = 0; *z = phi; return 0.0; }
     double t = g->kf * (phi - *z);
     if (t > g->th) { *z = phi - g->slip_z; *sticking = 0; return g->th; }
     if (t < -g->th) { *z = phi + g->slip_z; *sticking = 0; return -g->th; }
     *sticking = 1;
     return t;
+}
+
+/* on: 1 the element acts (th > 0 and kf > 0), 0 it does not, -1 test it here */
+static inline double gear_hysteresis(const HarmonicGear *g, double phi, double *z, int *sticking) {
+    return gear_hysteresis_as(g, phi, z, sticking, -1);
 }
 
 #endif

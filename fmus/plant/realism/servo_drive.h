@@ -37,6 +37,7 @@
 
 #define SERVO_NJ 6
 #define SERVO_FIFO_MAX 512   /* physics steps: command_delay 5 ms at physics_dt 10 us */
+#define SERVO_RECORD_MAX 64  /* drive periods per physics step whose branches the prediction records */
 
 enum { SERVO_TORQUE = 1, SERVO_VELOCITY = 2, SERVO_POSITION = 3 };
 
@@ -88,11 +89,16 @@ static double servo_clamp(double u, double lo, double hi) { return u < lo ? lo :
 
 /* the motor encoder's reading of x (rad at the joint): whole counts, rounded half away from
  * zero (a long holds them) */
-static inline double servo_count(const ServoJoint *p, double x) {
-    if (p->inv_quantum <= 0.0) return x;
+static inline __attribute__((always_inline)) double
+servo_count_as(const ServoJoint *p, double x, int counted) {
+    if (counted < 0 ? p->inv_quantum <= 0.0 : !counted) return x;
     double r = x * p->inv_quantum;
-    return (double)(long)(r + (r >= 0.0 ? 0.5 : -0.5)) * p->quantum;
+    /* copysign(0.5, r) is r >= 0 ? 0.5 : -0.5 but at r = -0, where both round to 0 */
+    return (double)(long)(r + copysign(0.5, r)) * p->quantum;
 }
+
+/* counted: 1 a quantum is set, 0 none, -1 test it here */
+static inline double servo_count(const ServoJoint *p, double x) { return servo_count_as(p, x, -1); }
 
 /* The command the drives act on in the coming physics step (the fieldbus delay) */
 static void servo_command(const ServoState *s, const ServoCoef *c, const double now[3][SERVO_NJ],
@@ -118,9 +124,9 @@ typedef struct { double theta, omega, z, x0, x1, integ, meas, wf; } ServoTangent
  * First the encoder's reading of the rotor angle theta (returned) and the filtered speed, and
  * into *dwf the filtered speed's derivative. */
 static inline __attribute__((always_inline)) double
-servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
-              double inv_dt, double *dwf) {
-    double meas = servo_count(p, theta);
+servo_encoder_as(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
+                 double inv_dt, double *dwf, int counted) {
+    double meas = servo_count_as(p, theta, counted);
     double w_raw = (meas - st->meas) * inv_dt;
     st->meas = meas;
     st->wf += p->alpha * (w_raw - st->wf);
@@ -132,6 +138,12 @@ servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double 
         *dwf = t->wf;
     }
     return meas;
+}
+
+static inline __attribute__((always_inline)) double
+servo_encoder(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double theta,
+              double inv_dt, double *dwf) {
+    return servo_encoder_as(p, st, t, theta, inv_dt, dwf, -1);
 }
 
 /* Then the mode's loops (mode: SERVO_*): the torque reference (returned) within the current
@@ -161,14 +173,18 @@ servo_reference(int mode, const ServoJoint *p, ServoJointState *st, ServoTangent
     return ref;
 }
 
-/* Last the current loop: the motor torque (returned), its derivative into *dtm */
+/* Last the current loop: the motor torque (returned), its derivative into *dtm.
+ * The _as forms take what the joint's constants decide (whether the encoder counts, the current
+ * loop's order: -1 read from p) as an argument, so that a caller that knows it for every joint
+ * compiles without those tests. */
 static inline __attribute__((always_inline)) double
-servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
-              double dref, double *dtm, unsigned *sig) {
-    if (p->order == 1) {
+servo_current_as(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
+                 double dref, double *dtm, unsigned *sig, int order) {
+    if (order < 0) order = p->order;
+    if (order == 1) {
         st->x[0] += p->a1 * (ref - st->x[0]);
         if (t) t->x0 += p->a1 * (dref - t->x0);
-    } else if (p->order == 2) {
+    } else if (order == 2) {
         double x0 = p->phi[0][0] * st->x[0] + p->phi[0][1] * st->x[1] + p->gam[0] * ref;
         double x1 = p->phi[1][0] * st->x[0] + p->phi[1][1] * st->x[1] + p->gam[1] * ref;
         st->x[0] = x0; st->x[1] = x1;
@@ -186,6 +202,12 @@ servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double 
     if (tm > p->hi || tm < p->lo) { tm = servo_clamp(tm, p->lo, p->hi); if (t) *dtm = 0.0; *sig |= 4u; }
     st->tau_m = tm;
     return tm;
+}
+
+static inline __attribute__((always_inline)) double
+servo_current(const ServoJoint *p, ServoJointState *st, ServoTangent *t, double ref,
+              double dref, double *dtm, unsigned *sig) {
+    return servo_current_as(p, st, t, ref, dref, dtm, sig, -1);
 }
 
 /* One drive period of joint i's drive: encoder reading of the rotor angle theta, filtered
@@ -282,17 +304,21 @@ static double servo_predict_joint(const ServoCoef *c, const ServoJoint *p,
  * joint's arithmetic is servo_pass's, in its order, but the joints advance side by side, stage by
  * stage, within each period. One joint's period is one long chain of dependent operations (the
  * encoder, the loops, the rotor), so run alone it waits on each result; six independent chains
- * next to each other keep the processor busy. a == NULL: the links unaccelerated; sig != NULL:
- * each joint's digest of its branches. The average gear torques into tau. mode is c->mode. */
+ * next to each other keep the processor busy. From the joints' state `state`, the state after
+ * the step into out (NULL: not kept; out may be state). a == NULL: the links unaccelerated;
+ * sig != NULL: each joint's digest of its branches, and with rec != NULL the branches of each
+ * period (rec[k][i], c->n <= SERVO_RECORD_MAX). The average gear torques into tau. mode is
+ * c->mode; known: every joint as servo_joints_known says. */
 static inline __attribute__((always_inline)) void
-servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state[SERVO_NJ],
+servo_pass_joints_mode(const int mode, const int known, const ServoCoef *c,
+                       const ServoJointState state[SERVO_NJ], ServoJointState *out,
                        const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                        const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
-                       unsigned long *sig) {
+                       unsigned long *sig, unsigned char (*rec)[SERVO_NJ]) {
     const int n = c->n;
     const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
     ServoJointState st[SERVO_NJ];
-    double v1[SERVO_NJ], ql[SERVO_NJ], sum[SERVO_NJ], tg[SERVO_NJ], tm[SERVO_NJ], c3[SERVO_NJ][3];
+    double v1[SERVO_NJ], ql[SERVO_NJ], sum[SERVO_NJ], tg[SERVO_NJ], c3[SERVO_NJ][3];
     unsigned long digest[SERVO_NJ];
     unsigned bits[SERVO_NJ];
     for (int i = 0; i < SERVO_NJ; i++) {
@@ -304,54 +330,126 @@ servo_pass_joints_mode(const int mode, const ServoCoef *c, ServoJointState state
         c3[i][0] = cmd[0][i]; c3[i][1] = cmd[1][i]; c3[i][2] = cmd[2][i];
     }
     for (int k = 0; k < n; k++) {
-        for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start */
+        double meas[SERVO_NJ], zero;  /* zero: the derivatives, none here */
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the gears' torques at the period's start, the encoders */
             const ServoJoint *p = &c->j[i];
             double phi = st[i].theta - ql[i], slope;
             int sticking, seg;
             tg[i] = gear_elastic(&p->gear, phi, &slope, &seg)
-                    + gear_hysteresis(&p->gear, phi, &st[i].z, &sticking) + p->d * (st[i].omega - v1[i]);
+                    + gear_hysteresis_as(&p->gear, phi, &st[i].z, &sticking, known ? 1 : -1)
+                    + p->d * (st[i].omega - v1[i]);
             sum[i] += tg[i];
             bits[i] = (unsigned)seg << 4 | (unsigned)sticking << 6;
+            meas[i] = servo_encoder_as(p, &st[i], NULL, st[i].theta, inv_dt, &zero, known ? 1 : -1);
         }
-        double meas[SERVO_NJ], ref[SERVO_NJ], zero;  /* zero: the derivatives, none here */
-        for (int i = 0; i < SERVO_NJ; i++)    /* the drives' loops: encoders, */
-            meas[i] = servo_encoder(&c->j[i], &st[i], NULL, st[i].theta, inv_dt, &zero);
-        for (int i = 0; i < SERVO_NJ; i++)    /* the modes' loops, */
-            ref[i] = servo_reference(mode, &c->j[i], &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
-        for (int i = 0; i < SERVO_NJ; i++)    /* the current loops */
-            tm[i] = servo_current(&c->j[i], &st[i], NULL, ref[i], 0.0, NULL, &bits[i]);
-        for (int i = 0; i < SERVO_NJ; i++) {  /* the rotors */
+        for (int i = 0; i < SERVO_NJ; i++) {  /* the modes' loops, the current loops, the rotors */
             const ServoJoint *p = &c->j[i];
-            double w = st[i].omega + p->dt_jm * (tm[i] - tg[i] - p->bm * st[i].omega);
+            double ref = servo_reference(mode, p, &st[i], NULL, c3[i], meas[i], 0.0, &zero, &bits[i]);
+            double tm = servo_current_as(p, &st[i], NULL, ref, 0.0, NULL, &bits[i], known ? 2 : -1);
+            double w = st[i].omega + p->dt_jm * (tm - tg[i] - p->bm * st[i].omega);
             double slip = p->slip;
             if (fabs(w) <= slip) { w = 0.0; bits[i] |= 8u; }
             else w -= w > 0.0 ? slip : -slip;
             st[i].omega = w;
             st[i].theta += dt * w;
             ql[i] += dt * v1[i];
-            if (sig) digest[i] = (digest[i] ^ bits[i]) * 1099511628211ul;  /* FNV-1a */
+            if (sig) {
+                digest[i] = (digest[i] ^ bits[i]) * 1099511628211ul;  /* FNV-1a */
+                if (rec) rec[k][i] = (unsigned char)bits[i];
+            }
         }
     }
     for (int i = 0; i < SERVO_NJ; i++) {
-        state[i] = st[i];
+        if (out) out[i] = st[i];
         tau[i] = sum[i] * c->inv_n;
         if (sig) sig[i] = digest[i];
     }
 }
 
-/* servo_pass_joints_mode with the mode a constant in each case: the compiler drops the other
- * modes' tests from the stages */
+/* Whether every joint is as the realistic preset has it: an encoder that counts, the gear's
+ * hysteresis, a second-order current loop */
+static int servo_joints_known(const ServoCoef *c) {
+    for (int i = 0; i < SERVO_NJ; i++) {
+        const ServoJoint *p = &c->j[i];
+        if (!(p->inv_quantum > 0.0) || !(p->gear.th > 0.0 && p->gear.kf > 0.0) || p->order != 2) return 0;
+    }
+    return 1;
+}
+
+/* servo_pass_joints_mode with the mode a constant in each case, and the joints' constants that
+ * decide a branch too when they are the realistic preset's: the compiler drops the other modes'
+ * and configurations' tests from the stages */
 static inline __attribute__((always_inline)) void
-servo_pass_joints(const ServoCoef *c, ServoJointState state[SERVO_NJ],
+servo_pass_joints(const ServoCoef *c, const ServoJointState state[SERVO_NJ], ServoJointState *out,
                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                   const double v[SERVO_NJ], const double *a, double tau[SERVO_NJ],
-                  unsigned long *sig) {
-    switch (c->mode) {
-    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, c, state, cmd, q, v, a, tau, sig); break;
-    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, c, state, cmd, q, v, a, tau, sig); break;
-    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, c, state, cmd, q, v, a, tau, sig); break;
-    default: servo_pass_joints_mode(c->mode, c, state, cmd, q, v, a, tau, sig); break;
+                  unsigned long *sig, unsigned char (*rec)[SERVO_NJ]) {
+    if (servo_joints_known(c)) {
+        switch (c->mode) {
+        case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 1, c, state, out, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 1, c, state, out, cmd, q, v, a, tau, sig, rec); return;
+        case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 1, c, state, out, cmd, q, v, a, tau, sig, rec); return;
+        default: break;
+        }
     }
+    switch (c->mode) {
+    case SERVO_TORQUE: servo_pass_joints_mode(SERVO_TORQUE, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_VELOCITY: servo_pass_joints_mode(SERVO_VELOCITY, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    case SERVO_POSITION: servo_pass_joints_mode(SERVO_POSITION, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    default: servo_pass_joints_mode(c->mode, 0, c, state, out, cmd, q, v, a, tau, sig, rec); break;
+    }
+}
+
+/* The derivative in a of joint i's average gear torque over the predicted step (a = 0), from
+ * the branches its value pass took, recorded period by period in rec (bits as in servo_pass):
+ * servo_pass's tangent statements alone, in their order, so the same bits as servo_pass with
+ * the tangent, without the value arithmetic and its tests run a second time. */
+static double servo_tangent(const ServoCoef *c, const ServoJoint *p,
+                            const unsigned char rec[][SERVO_NJ], int i) {
+    const double dt = c->dt, h = c->h, inv_dt = c->inv_dt;
+    ServoTangent t = {0};
+    double dql = 0.0, dsum = 0.0;
+    for (int k = 0; k < c->n; k++) {
+        unsigned bits = rec[k][i];
+        unsigned seg = bits >> 4 & 3u;
+        int sticking = bits >> 6 & 1u;
+        double slope = seg == 0 ? p->gear.k1 : (seg == 1 ? p->gear.k2 : p->gear.k3);
+        /* the gear */
+        double dphi = t.theta - dql;
+        if (!sticking) t.z = dphi;
+        double dtg = slope * dphi + (sticking ? p->gear.kf * (dphi - t.z) : 0.0) + p->d * (t.omega - h);
+        dsum += dtg;
+        /* the encoder */
+        double dw_raw = (t.theta - t.meas) * inv_dt;
+        t.meas = t.theta;
+        t.wf += p->alpha * (dw_raw - t.wf);
+        /* the mode's loops */
+        double dref = 0.0;
+        if (c->mode != SERVO_TORQUE) {
+            double dev = -t.wf;
+            if (c->mode == SERVO_POSITION) dev -= p->kp * t.theta;
+            dref = p->kv * dev + t.integ;
+            if (!(bits & 1u)) t.integ += p->ki_dt * dev;
+        }
+        if (bits & 2u) dref = 0.0;
+        /* the current loop */
+        if (p->order == 1) {
+            t.x0 += p->a1 * (dref - t.x0);
+        } else if (p->order == 2) {
+            double d0 = p->phi[0][0] * t.x0 + p->phi[0][1] * t.x1 + p->gam[0] * dref;
+            double d1 = p->phi[1][0] * t.x0 + p->phi[1][1] * t.x1 + p->gam[1] * dref;
+            t.x0 = d0; t.x1 = d1;
+        } else {
+            t.x0 = dref; t.x1 = 0.0;
+        }
+        double dtm = bits & 4u ? 0.0 : t.x0;
+        /* the rotor */
+        double dw = bits & 8u ? 0.0 : t.omega + p->dt_jm * (dtm - dtg - p->bm * t.omega);
+        t.omega = dw;
+        t.theta += dt * dw;
+        dql += dt * h;
+    }
+    return dsum * c->inv_n;
 }
 
 /* One physics step of every joint kept (the links' actual accelerations a): servo_substeps of
@@ -360,7 +458,7 @@ static void servo_substeps_joints(const ServoCoef *c, ServoJointState st[SERVO_N
                                   const double cmd[3][SERVO_NJ], const double q[SERVO_NJ],
                                   const double v[SERVO_NJ], const double a[SERVO_NJ],
                                   double tau[SERVO_NJ]) {
-    servo_pass_joints(c, st, cmd, q, v, a, tau, NULL);
+    servo_pass_joints(c, st, st, cmd, q, v, a, tau, NULL, NULL);
 }
 
 /* The coming physics step of every joint predicted: servo_predict_joint of each joint (the
@@ -370,15 +468,19 @@ static void servo_predict_joints(const ServoCoef *c, const ServoJointState st[SE
                                  const double v[SERVO_NJ], double tau[SERVO_NJ],
                                  double g[SERVO_NJ], double cache[SERVO_NJ],
                                  unsigned long digest[SERVO_NJ]) {
-    ServoJointState tmp[SERVO_NJ];
     unsigned long sig[SERVO_NJ];
-    memcpy(tmp, st, sizeof tmp);
-    servo_pass_joints(c, tmp, cmd, q, v, NULL, tau, sig);
+    unsigned char rec[SERVO_RECORD_MAX][SERVO_NJ];
+    const int replay = c->n <= SERVO_RECORD_MAX;
+    servo_pass_joints(c, st, NULL, cmd, q, v, NULL, tau, sig, replay ? rec : NULL);  /* the state stays */
     for (int i = 0; i < SERVO_NJ; i++) {
         if (sig[i] != digest[i]) {
-            double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
-            ServoJointState one = st[i];
-            servo_pass(c, &c->j[i], &one, c3, q[i], v[i], 0.0, 1, &cache[i], NULL);
+            if (replay) {
+                cache[i] = servo_tangent(c, &c->j[i], rec, i);
+            } else {
+                double c3[3] = {cmd[0][i], cmd[1][i], cmd[2][i]};
+                ServoJointState one = st[i];
+                servo_pass(c, &c->j[i], &one, c3, q[i], v[i], 0.0, 1, &cache[i], NULL);
+            }
             digest[i] = sig[i];
         }
         g[i] = cache[i];
