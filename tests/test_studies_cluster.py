@@ -381,12 +381,37 @@ def test_runs_go_on_when_the_worker_holding_the_shipped_fmus_dies(built_fmus, tm
     prep = prepare(slow_msd(tmp_path, 60.0))
     specs = [prep.spec(f"p{i}", {"ctrl.kp": 100.0 + 10 * i}) for i in range(6)]
     cluster = LocalDaskCluster(tmp_path / "c", n_workers=3)
+    results: list = []  # the run results, or the exception that ended the thread
+    # in a thread: a cluster that never answers fails the test instead of hanging the suite
+    worker = threading.Thread(target=_ship_kill_and_run, daemon=True,
+                              args=(Executor, cluster, prep, specs, results))
+    try:
+        worker.start()
+        wait = 300.0  # a wait, not a bound: a loaded host is slow
+        worker.join(timeout=wait)
+        if worker.is_alive():
+            import traceback
+            stack = "".join(traceback.format_stack(sys._current_frames()[worker.ident]))
+            raise AssertionError(f"the runs did not come back within {wait:g} s; where:\n{stack}")
+    finally:
+        cluster.close()
+    if results and isinstance(results[-1], BaseException):
+        raise results[-1]
+    assert sorted(r["label"] for r in results) == [s.label for s in specs]
+    assert [r["status"] for r in results] == ["ok"] * len(specs), \
+        [r.get("error") for r in results]
+
+
+def _ship_kill_and_run(Executor, cluster, prep, specs, results: list) -> None:
+    """Ship the FMUs, wait until the scheduler has trimmed each to one copy, kill the worker
+    holding the first (every run needs it), then run ``specs``; their results (or the
+    exception) go into ``results``."""
     try:
         with Executor(cluster.address) as ex:
             ex.ship(prep.fmu_files)
             blobs = list(ex._blobs.values())
             deadline = time.monotonic() + 60  # a wait, not a bound: the trim is periodic
-            while time.monotonic() < deadline:  # each FMU down to one copy
+            while time.monotonic() < deadline:
                 holders = list(ex.client.who_has(blobs).values())
                 if all(len(ws) == 1 for ws in holders):
                     break
@@ -394,13 +419,9 @@ def test_runs_go_on_when_the_worker_holding_the_shipped_fmus_dies(built_fmus, tm
             assert all(len(ws) == 1 for ws in holders), f"the broadcast stayed on {holders}"
             by_address = {w: info["name"] for w, info in
                           ex.client.scheduler_info(n_workers=-1)["workers"].items()}
-            victim = int(by_address[holders[0][0]].lstrip("w"))  # every run needs that FMU
-            cluster.kill_worker(victim)
+            cluster.kill_worker(int(by_address[holders[0][0]].lstrip("w")))
             for s in specs:
                 ex.submit(s)
-            results = [ex.next_result() for _ in specs]
-    finally:
-        cluster.close()
-    assert sorted(r["label"] for r in results) == [s.label for s in specs]
-    assert [r["status"] for r in results] == ["ok"] * len(specs), \
-        [r.get("error") for r in results]
+            results += [ex.next_result() for _ in specs]
+    except BaseException as e:  # noqa: BLE001  (handed to the test's thread)
+        results.append(e)

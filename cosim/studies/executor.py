@@ -164,6 +164,8 @@ class Executor:
         ALLOWED_FAILURES times, invisibly to the caller."""
         while True:
             f = next(self._done)
+            if f not in self._specs:  # superseded: submitted again below
+                continue
             spec = self._specs.pop(f)
             resent, shipped = self._resent.pop(f, 0), self._shipped_at.pop(f, 0)
             if not _lost_data(f) or resent >= ALLOWED_FAILURES \
@@ -171,10 +173,19 @@ class Executor:
                 return f, spec
             if shipped == self._shipment:  # the first of its shipment to come back lost
                 self._ship_again()
-            if isinstance(spec, list):
-                self.submit_chunk(spec, resent + 1)
-            else:
-                self.submit(spec, resent + 1)
+                # every run still out needs the lost FMUs too (some would wait for them for
+                # ever): cancelled and submitted again with the new shipment
+                for g in [g for g, sh in self._shipped_at.items() if sh < self._shipment]:
+                    self._resubmit(self._specs.pop(g), self._resent.pop(g, 0) + 1)
+                    self._shipped_at.pop(g)
+                    self.client.cancel([g])
+            self._resubmit(spec, resent + 1)
+
+    def _resubmit(self, spec, resent: int) -> None:
+        if isinstance(spec, list):
+            self.submit_chunk(spec, resent)
+        else:
+            self.submit(spec, resent)
 
     def warm(self, spec: RunSpec, fmu_files: dict[str, Path]) -> None:
         """Run ``spec`` once on every worker (imports, the C loop, extracted FMUs), so that
