@@ -119,8 +119,7 @@ class Executor:
         if not hasattr(self, "_blobs"):
             self._blobs, self._done, self._specs = {}, None, {}
             self._files: dict[str, Path] = {}  # sha -> local FMU file, to ship again
-            self._resent: dict = {}  # future -> how often its run was submitted again
-            self._shipped_at: dict = {}  # future -> the shipment its blobs came from
+            self._sent: dict = {}  # future -> (times its run was submitted again, its shipment)
             self._shipment = 0
 
     def ship(self, fmu_files: dict[str, Path]) -> None:
@@ -143,8 +142,7 @@ class Executor:
         from distributed import as_completed
 
         self._specs[f] = spec
-        self._resent[f] = resent
-        self._shipped_at[f] = self._shipment
+        self._sent[f] = (resent, self._shipment)
         if self._done is None:
             self._done = as_completed([f])
         else:
@@ -167,7 +165,7 @@ class Executor:
             if f not in self._specs:  # superseded: submitted again below
                 continue
             spec = self._specs.pop(f)
-            resent, shipped = self._resent.pop(f, 0), self._shipped_at.pop(f, 0)
+            resent, shipped = self._sent.pop(f)
             if not _lost_data(f) or resent >= ALLOWED_FAILURES \
                     or self.client.status != "running" or not self.n_workers():
                 return f, spec
@@ -175,9 +173,8 @@ class Executor:
                 self._ship_again()
                 # every run still out needs the lost FMUs too (some would wait for them for
                 # ever): cancelled and submitted again with the new shipment
-                for g in [g for g, sh in self._shipped_at.items() if sh < self._shipment]:
-                    self._resubmit(self._specs.pop(g), self._resent.pop(g, 0) + 1)
-                    self._shipped_at.pop(g)
+                for g in [g for g, (_, sh) in self._sent.items() if sh < self._shipment]:
+                    self._resubmit(self._specs.pop(g), self._sent.pop(g)[0] + 1)
                     self.client.cancel([g])
             self._resubmit(spec, resent + 1)
 
@@ -209,6 +206,7 @@ class Executor:
         if getattr(self, "_specs", None):
             self.client.cancel(list(self._specs), force=True)
             self._specs.clear()
+            self._sent.clear()
 
     # -- batch use (sweeps, the paper report)
 
