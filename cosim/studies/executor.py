@@ -23,6 +23,7 @@ import os
 import signal
 import sys
 import threading
+import uuid
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -126,9 +127,16 @@ class Executor:
         """Send every FMU not yet sent to the cluster, once, keyed by its SHA-256."""
         self._state()
         self._files.update(fmu_files)
-        new = {sha: Path(p).read_bytes() for sha, p in fmu_files.items() if sha not in self._blobs}
-        if new:
-            self._blobs.update(self.client.scatter(new, broadcast=True, hash=False))
+        shas = [sha for sha in fmu_files if sha not in self._blobs]
+        if not shas:
+            return
+        # a key of its own per shipment: a worker that was fetching the lost copy still knows
+        # its key (its transfer to a dead peer pending), and a broadcast of the same key again
+        # then never completes (the scheduler's replicate loop waits on it for ever)
+        keys = {f"fmu-{sha[:12]}-{uuid.uuid4().hex[:8]}": sha for sha in shas}
+        sent = self.client.scatter({k: Path(fmu_files[sha]).read_bytes()
+                                    for k, sha in keys.items()}, broadcast=True, hash=False)
+        self._blobs.update({keys[k]: f for k, f in sent.items()})
 
     def _ship_again(self) -> None:
         """Scatter every FMU anew: the scheduler trims a broadcast back to one copy (its

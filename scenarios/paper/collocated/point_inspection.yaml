@@ -127,10 +127,18 @@ expect:
   - {variants: [proposed_flow0.5, proposed_flow1.0], check: steady_error_sensor200Hz_N <= 1.0}
   - {variants: ["proposed*"], check: peak_force_sensor200Hz_N <= 23.9,
      paper: "peak 23.9 N (proposed law; 34.7 N traditional)"}
-  - {variants: ["*flow0.0"], check: contact_losses <= 2 and contact_losses_sensor200Hz <= 2,
-     paper: "contact kept"}
-  - {variants: ["*flow0.5", "*flow1.0"], check: contact_losses <= 5 and contact_losses_sensor200Hz <= 5,
-     paper: "contact kept"}
+  - {variants: [traditional_flow0.0, proposed_flow0.0, proposed_explicit_flow0.0],
+     check: contact_losses <= 2 and contact_losses_sensor200Hz <= 2, paper: "contact kept"}
+  - {variants: [proposed_flow0.5, proposed_flow1.0, proposed_explicit_flow0.5, proposed_explicit_flow1.0],
+     check: contact_losses <= 5 and contact_losses_sensor200Hz <= 5, paper: "contact kept"}
+  - {variants: [traditional_explicit_flow0.0], check: contact_losses <= 2 and contact_losses_sensor200Hz <= 2,
+     paper: "contact kept",
+     known: "the printed super-twisting under the traditional law swings the force at about 1 Hz around 4 N and the probe lifts off at the troughs (the implicit law, the same gains: 0 losses)"}
+  - {variants: ["paper_gains_*flow0.0"], check: contact_losses <= 2 and contact_losses_sensor200Hz <= 2,
+     paper: "contact kept", known: "with the paper's gains in SI the force loop is unstable against the pipe"}
+  - {variants: ["paper_gains_*flow0.5", "paper_gains_*flow1.0"],
+     check: contact_losses <= 5 and contact_losses_sensor200Hz <= 5,
+     paper: "contact kept", known: "with the paper's gains in SI the force loop is unstable against the pipe"}
   - {variants: ["*explicit*"], check: settle_time_sensor200Hz_s <= 4.0,
      known: "the printed super-twisting's sampled sign chatters (docs/controllers_inner.md)"}
   - {variants: ["paper_gains_*"], check: peak_force_sensor200Hz_N <= 23.9,
