@@ -130,9 +130,10 @@ class Executor:
         shas = [sha for sha in fmu_files if sha not in self._blobs]
         if not shas:
             return
-        # a key of its own per shipment: a worker that was fetching the lost copy still knows
-        # its key (its transfer to a dead peer pending), and a broadcast of the same key again
-        # then never completes (the scheduler's replicate loop waits on it for ever)
+        # keys of its own per shipment: a broadcast under the keys of a shipment lost with a
+        # worker hung in scatter (2 of 18 runs of the lost-FMU test, 0 of 50 with fresh keys);
+        # our reading, not proven: the workers that were fetching the lost copy still hold
+        # those keys in their fetch state, and the scheduler's replicate loop waits on them
         keys = {f"fmu-{sha[:12]}-{uuid.uuid4().hex[:8]}": sha for sha in shas}
         sent = self.client.scatter({k: Path(fmu_files[sha]).read_bytes()
                                     for k, sha in keys.items()}, broadcast=True, hash=False)
