@@ -92,6 +92,23 @@ def test_cmaes_sampler_tunes_too(built_fmus, tmp_path, capsys):
     assert [s for _, s in _trials(out)] == ["COMPLETE"] * 4
 
 
+def test_a_study_can_start_from_the_scenario_s_own_gains(built_fmus, tmp_path, capsys):
+    """start_from_scenario: the first trial runs the gains the scenario ships (kp 400, kd 40
+    in msd_pid.yaml), the sampler's draws follow."""
+    import optuna
+
+    built_fmus["msd_plant"], built_fmus["pid"]
+    study = tmp_path / "msd.tune.yaml"
+    study.write_text(MSD_STUDY.replace("trials: 6", "trials: 2\nstart_from_scenario: true"))
+    out = tmp_path / "out"
+    assert main(["tune", str(study), "--out", str(out), "--workers", "2", "--no-progress",
+                 "--no-validation"]) == 0
+    trials = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'optuna.sqlite'}").trials
+    assert trials[0].params == {"ctrl.kp": 400.0, "ctrl.kd": 40.0}
+    assert trials[0].user_attrs["from"] == "scenario"
+    assert trials[1].params != trials[0].params and "from" not in trials[1].user_attrs
+
+
 @pytest.mark.slow
 def test_a_killed_tuning_asks_its_running_trials_again(built_fmus, tmp_path):
     import optuna
@@ -159,6 +176,11 @@ trials: 4
      "missing: {settle_tim_2mm_s: 5}", "did you mean 'settle_time_2mm_s'?"),
     ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
      "seeds: {plant.cc: [1.0]}", "s.yaml:4:20: seeds.plant.cc: plant has no variable 'cc'"),
+    ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
+     "start_from_scenario: true", "ctrl.kp = 400 in the scenario is outside parameter "
+     "ctrl.kp's range [5, 10]"),
+    ("parameters: {ctrl.kp: {low: 5, high: 10}}\nobjective: peak_position_m\n"
+     "start_from_scenario: 1", "s.yaml:4:1: start_from_scenario: expected true or false"),
 ])
 def test_bad_study_files_are_one_line_exit_2(built_fmus, tmp_path, capsys, body, message):
     built_fmus["msd_plant"], built_fmus["pid"]

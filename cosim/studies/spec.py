@@ -18,7 +18,9 @@ element i of every list; the validation seeds are never seen by the tuner), ``ob
 value when null), ``baseline`` (sets of the reference gains, validated beside the best),
 ``keep_best`` (a folder, relative to the file, that also receives the best gains' files),
 ``plant_parameters`` (an ``identified.json`` of ``cosim identify``: its sets, the identified
-plant, go before ``sets``, so that the gains are tuned on the identified plant).
+plant, go before ``sets``, so that the gains are tuned on the identified plant),
+``start_from_scenario`` (true: a fresh study's first trial is the scenario's own gains, so
+the tuner starts from gains known to work and can return nothing worse in training).
 
 Campaign (``cosim sweep --study``): ``grid`` (variable -> values), ``vary`` (variable ->
 ``uniform(a,b)`` ...), ``samples``, ``sampler`` (random | lhs), ``seed``, ``groups`` (name ->
@@ -40,7 +42,7 @@ from .worker_run import format_value
 TUNE_KEYS = {"scenario", "variant", "sets", "parameters", "cases", "seeds", "validation_seeds",
              "objective", "aggregate", "constraints", "sampler", "trials", "seed", "pm_limit",
              "st_amplitude", "stop", "pass", "workers", "description", "baseline", "missing", "keep_best",
-             "pareto", "plant_parameters"}
+             "pareto", "plant_parameters", "start_from_scenario"}
 PARAM_KEYS = {"low", "high", "log", "type", "targets", "choices"}
 #: a case given as a mapping of these (no dotted key): its own scenario and scoring
 CASE_KEYS = {"scenario", "variant", "sets", "objective", "constraints", "pass", "missing"}
@@ -101,6 +103,7 @@ class TuneSpec:
     where: dict[str, str] = field(default_factory=dict)  # key -> "file:line:col: key"
     origins: dict[str, str] = field(default_factory=dict)  # a set -> where it was written
     case_specs: dict[str, CaseSpec] = field(default_factory=dict)  # cases given as mappings
+    start_from_scenario: bool = False  # the first trial of a fresh study: the scenario's gains
 
 
 @dataclass
@@ -222,6 +225,13 @@ def _number(doc, key, where, default, kind=float, positive=False):
     return v
 
 
+def _flag(doc, key: str) -> bool:
+    v = doc.get(key, False)
+    if not isinstance(v, bool):
+        raise InputError(f"{_at(doc, key)}: expected true or false, got {v!r}")
+    return v
+
+
 def _identified_sets(doc, path: Path) -> list[str]:
     """The sets of the identified plant (``plant_parameters: identified.json``), or none."""
     if "plant_parameters" not in doc:
@@ -323,6 +333,7 @@ def load_tune(path) -> TuneSpec:
         missing=_missing(doc.get("missing"), _at(doc, "missing")),
         keep_best=(path.parent / doc["keep_best"]).resolve() if doc.get("keep_best") else None,
         pareto=[str(m) for m in pareto],
+        start_from_scenario=_flag(doc, "start_from_scenario"),
         where={k: _at(doc, k) for k in doc}, origins=origins)
 
 

@@ -30,6 +30,7 @@ import yaml
 
 from ..applications import loop_check
 from ..errors import CosimError, InfrastructureError
+from .errors import InputError
 from .executor import NOT_RUN, Executor
 from .identity import claim, identity, lock, unlock, write_plan
 from .objective import CaseObjectives, Objective, case_of
@@ -143,6 +144,37 @@ def _target_values(spec: TuneSpec, params: dict) -> dict:
     for p in spec.params:
         for t in p.targets:
             out[t] = params[p.name]
+    return out
+
+
+def scenario_gains(spec: TuneSpec, prep: Prepared) -> dict:
+    """parameter name -> the scenario's own value of its first target (what it runs with, its
+    parameters_files and the study's sets applied), for ``start_from_scenario``; a value the
+    ranges do not hold is an error, not a clipped start."""
+    from ..scenario import load_scenario, resolve
+
+    resolved = resolve(load_scenario(prep.path, variant=prep.variant, sets=prep.base_sets))
+    out = {}
+    for p in spec.params:
+        comp, var = p.targets[0].split(".", 1)
+        value = resolved.values.get(comp, {}).get(var)
+        if value is None:
+            info = resolved.models[comp].variables.get(var)
+            value = None if info is None or info.start is None else info.start
+        where = spec.where.get("start_from_scenario", str(spec.file))
+        if value is None:
+            raise InputError(f"{where}: {p.targets[0]} has no value in the scenario to start "
+                             f"parameter {p.name} from")
+        if p.choices is not None:
+            if value not in p.choices:
+                raise InputError(f"{where}: {p.targets[0]} = {value!r} in the scenario is not "
+                                 f"one of parameter {p.name}'s choices {p.choices}")
+        else:
+            value = int(value) if p.integer else float(value)
+            if not p.low <= value <= p.high:
+                raise InputError(f"{where}: {p.targets[0]} = {value:g} in the scenario is "
+                                 f"outside parameter {p.name}'s range [{p.low:g}, {p.high:g}]")
+        out[p.name] = value
     return out
 
 
@@ -277,6 +309,7 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
         if case is not None:
             check_points(each, ends, extra_sets=spec.cases[case] + spec.seeds[0],
                          origins=spec.origins)
+    start = scenario_gains(spec, prep) if spec.start_from_scenario else None
     out_dir = Path(out_dir)
     # the study file (ranges, objective, cases, seeds) and the problem it names: a folder of
     # another problem is refused, else Optuna would resume its trials as this one's
@@ -285,7 +318,7 @@ def tune(spec: TuneSpec, out_dir: Path, trials: int | None = None, workers: int 
         claim(out_dir, identity("tune", prep, spec.stop,
                                 tuning_problem(spec) + preps.problem_bytes()), force)
         return _tune(spec, out_dir, preps, objective, trials, workers, scheduler, sampler,
-                     progress, validate)
+                     progress, validate, start)
     finally:
         unlock(out_dir)
 
@@ -297,7 +330,7 @@ def _pareto_only(spec: TuneSpec) -> TuneSpec:
 
 def _tune(spec: TuneSpec, out_dir: Path, preps: CasePreps, objective: CaseObjectives,
           trials: int | None, workers: int | None, scheduler: str | None, sampler: str | None,
-          progress: bool, validate: bool) -> TuneResult:
+          progress: bool, validate: bool, start: dict | None = None) -> TuneResult:
     import optuna
 
     prep = preps.main
@@ -318,6 +351,8 @@ def _tune(spec: TuneSpec, out_dir: Path, preps: CasePreps, objective: CaseObject
         study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number})
         interrupted.append(t.number)
     study.set_user_attr("interrupted_trials", interrupted)
+    if start and not study.get_trials(deepcopy=False):
+        study.enqueue_trial(start, user_attrs={"from": "scenario"})
     store = Store(out_dir)
     precheck = _PreCheck(prep, spec, first_case + spec.seeds[0])
     target = trials or spec.trials

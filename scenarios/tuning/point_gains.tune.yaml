@@ -33,7 +33,11 @@ cases:
 seeds: {flow.seed: [7, 8], plant.seed: [1, 2]}
 validation_seeds: {flow.seed: [101, 102, 103], plant.seed: [11, 12, 13]}
 objective: settle_time_sensor200Hz_s + 2.0 * steady_error_sensor200Hz_N + 0.05 * peak_force_true_N
-aggregate: worst
+# the mean over the 6 runs: with the worst run, every trial's score was a 1 m/s run that never
+# settles (14 s + 2 x its steady error), which ranked the trials by that one run: on the
+# spring-damper contact its best passed 0 of 9 held-out runs against the shipped gains' 6
+# (results/point_gains_sd, README.md here)
+aggregate: mean
 # the probe must press: gains that never reach half of F_d lose no contact and overshoot
 # nothing, and would otherwise be the best
 constraints: [contact_losses <= 2, peak_force_sensor200Hz_N <= 23.9, peak_force_true_N >= 5.0]
