@@ -60,7 +60,10 @@ def test_tuning_studies_match_their_scenario(study, built_fmus):
     for case, sets in spec.cases.items():
         own = spec.case_specs.get(case)
         scenario = own.scenario if own is not None and own.scenario else spec.scenario
-        paper_variant = own.variant if own is not None and own.variant else f"proposed_{case}"
+        # (a case on another pipe, "pvc6_flow0.0", is the flow of "proposed_flow0.0")
+        flow_case = case.rsplit("_", 1)[-1] if "_flow" in case else case
+        paper_variant = own.variant if own is not None and own.variant else \
+            f"proposed_{flow_case}"
         assert paper_variant in load_scenario(scenario).variants, (study, case)
         base = spec.variant if scenario == spec.scenario else paper_variant
         tuned = resolve(load_scenario(scenario, base, sets=sets), build=False)
@@ -85,3 +88,24 @@ def test_campaigns_match_their_scenario(study, built_fmus):
     paper = resolve(load_scenario(spec.scenario, "paper_gains_proposed_flow0.0"), build=False)
     for comp in ("adm", "pos"):
         assert printed.values[comp] == paper.values[comp], (study, comp)
+
+
+#: the paper's printed gains (Sec. V-C: T1, T2, k; Sec. V-D: Md, Bd, Kd, Kp, Kv), in SI
+PRINTED = {("adm", "Md[3]"): 10.0, ("adm", "Bd[3]"): 400.0, ("adm", "Kd[3]"): 1000.0,
+           ("adm", "Md[4]"): 1.0, ("adm", "Bd[4]"): 40.0, ("adm", "Kd[4]"): 100.0,
+           ("adm", "Kp"): 120.0, ("adm", "Kv"): 10.0,
+           ("pos", "T1[1]"): 2.0, ("pos", "T1[4]"): 1.0, ("pos", "T2[1]"): 6.0,
+           ("pos", "T2[4]"): 2.0, ("pos", "k"): 0.05}
+
+
+@pytest.mark.parametrize("name", ["point_inspection", "path_inspection"])
+def test_the_paper_gains_variants_run_the_printed_gains(name, built_fmus):
+    """Every paper_gains_* variant sets each printed gain itself: one it leaves out runs with
+    the tuned value of the scenario (Kp and Kv once did)."""
+    scenario = load_scenario(PAPER / f"{name}.yaml")
+    variants = [v for v in scenario.variants if v.startswith("paper_gains_")]
+    assert variants
+    for v in variants:
+        values = resolve(load_scenario(PAPER / f"{name}.yaml", v), build=False).values
+        got = {k: float(values[k[0]][k[1]]) for k in PRINTED}
+        assert got == PRINTED, (name, v)

@@ -33,6 +33,7 @@ groups:
   paper_printed:
     sets: ["adm.Md=[10.0, 10.0, 10.0, 1.0, 1.0, 1.0]", "adm.Bd=[400.0, 400.0, 400.0, 40.0, 40.0, 40.0]",
            "adm.Kd=[1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0]", adm.beta=40.0,
+           adm.Kp=120.0, adm.Kv=10.0,
            "pos.T1=[2.0, 2.0, 2.0, 1.0, 1.0, 1.0]", "pos.T2=[6.0, 6.0, 6.0, 2.0, 2.0, 2.0]", pos.k=0.05,
            pos.control_law=ctc_usde_st]
   tuned: {parameters_files: {adm: best_collocated/adm.yaml, pos: best_collocated/pos.yaml}}

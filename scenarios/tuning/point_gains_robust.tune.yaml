@@ -27,7 +27,13 @@ parameters:
   pos.k: {low: 0.02, high: 2.0, log: true}
 cases:
   # the paper scenario's flows (its proposed_flowV variants) on its pipe (steel 2.8 mm, its 2.84 mm wall)
-  flow0.0: [flow.mean_speed=0.0, flow.turbulence_intensity=0.0, flow.integral_length_scale=0.0]
+  # at 0 m/s on its pipe the paper's steady target as well (0.5 N; 1 N elsewhere, as the
+  # campaign asks of every run), so that the gains can also be the point scenario's
+  flow0.0:
+    sets: [flow.mean_speed=0.0, flow.turbulence_intensity=0.0, flow.integral_length_scale=0.0]
+    constraints: [contact_losses <= 2, peak_force_sensor200Hz_N <= 23.9, peak_force_true_N >= 5.0,
+                  steady_error_sensor200Hz_N <= 0.5]
+    pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 0.5
   flow0.5: [flow.mean_speed=0.5, flow.turbulence_intensity=0.025, flow.integral_length_scale=0.25]
   flow1.0: [flow.mean_speed=1.0, flow.turbulence_intensity=0.05, flow.integral_length_scale=0.5]
   # the campaign's softest pipe, at its nominal wall as the campaign runs it
@@ -44,7 +50,8 @@ start_from_scenario: true
 # nothing, and would otherwise be the best
 constraints: [contact_losses <= 2, peak_force_sensor200Hz_N <= 23.9, peak_force_true_N >= 5.0]
 missing: {settle_time_sensor200Hz_s: 14.0}
-pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 0.5
+# the campaign's pass (montecarlo.yaml); flow0.0 has the paper's, above
+pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0
 pareto: [settle_time_sensor200Hz_s, steady_error_sensor200Hz_N]
 stop: plant.contact_normal_force > 50.0
 sampler: tpe
