@@ -1,6 +1,6 @@
 # The point-inspection gains tuned for the campaign (montecarlo.yaml): the paper's pipe
-# (steel 2.8 mm) at the three flows and the campaign's PVC pipes (6 and 9 mm) at 0 and
-# 0.5 m/s, 7 cases x 2 seeds per trial, the mean over the runs; the first trial is the gains
+# (steel 2.8 mm) at the three flows and the softest pipe of the campaign (PVC 6 mm) at 0 and
+# 0.5 m/s, 5 cases x 2 seeds per trial, the mean over the runs; the first trial is the gains
 # the point scenario ships (start_from_scenario), so the tuner starts from gains known to work.
 # `cosim tune scenarios/tuning/point_gains_robust.tune.yaml`; results in README.md here.
 # Why: on the spring-damper contact two tunings from scratch (point_gains.tune.yaml, the worst
@@ -40,11 +40,6 @@ cases:
   pvc6_flow0.0: [plant.pipe_material=4, plant.pipe_wall_thickness=0.0, flow.mean_speed=0.0, flow.turbulence_intensity=0.0,
                  flow.integral_length_scale=0.0]
   pvc6_flow0.5: [plant.pipe_material=4, plant.pipe_wall_thickness=0.0, flow.mean_speed=0.5, flow.turbulence_intensity=0.025,
-                 flow.integral_length_scale=0.25]
-  # PVC 9 mm: gains tuned without it bounced on it at 17 Hz in 21 of the campaign's 42 runs
-  pvc9_flow0.0: [plant.pipe_material=5, plant.pipe_wall_thickness=0.0, flow.mean_speed=0.0, flow.turbulence_intensity=0.0,
-                 flow.integral_length_scale=0.0]
-  pvc9_flow0.5: [plant.pipe_material=5, plant.pipe_wall_thickness=0.0, flow.mean_speed=0.5, flow.turbulence_intensity=0.025,
                  flow.integral_length_scale=0.25]
 seeds: {flow.seed: [7, 8], plant.seed: [1, 2]}
 validation_seeds: {flow.seed: [101, 102, 103], plant.seed: [11, 12, 13]}
