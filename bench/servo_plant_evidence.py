@@ -58,6 +58,8 @@ KV = "plant.drive_velocity_gain"
 #: Stribeck at the output (its viscous part stays), and not the MJCF's Coulomb either
 #: the path inspection's suspects (section "Why" of docs/paper/contact.md)
 LATENCIES_OFF = ["plant.realism_joint_sampling=false", "plant.realism_command_delay=false"]
+#: the point gains of 2026-12-23 (point_gains.tune.yaml, trial 127) with the arm's T1, T2 at 0.3x,
+#: as the path's chatter was investigated then (the point scenario ships other gains since)
 ST_ARM_03 = ["pos.T1=[15.2,15.2,15.2,0.773,0.773,0.773]", "pos.T2=[13.3,13.3,13.3,1.49,1.49,1.49]"]
 SMOOTH = ["plant.realism_motor_friction=false", "plant.friction_coulomb=0.0",
           "plant.friction_breakaway=0.0"]
@@ -204,13 +206,13 @@ def jobs(only: set[str]) -> list:
                 for kind, path in (("point", POINT), ("path", PATH)) for f in FLOWS]
     if "pathwhy" in only:
         # the path's chatter, each suspect switched alone (shown, not judged): the latencies of
-        # the joint readings and of the command off; the arm's super-twisting gains at 0.3x,
-        # on the path and on the point inspection (what they cost there)
+        # the joint readings and of the command off; the arm's super-twisting gains of trial 127
+        # at 0.3x, on the path and on the point inspection (what they cost there)
         out += [(("pathwhy", "no joint sampling, no command delay", "0.0"), PATH,
                  "proposed_flow0.0", LATENCIES_OFF)]
         for f in FLOWS:
-            out += [(("pathwhy", "arm T1, T2 x 0.3", f), PATH, f"proposed_flow{f}", ST_ARM_03),
-                    (("pointwhy", "arm T1, T2 x 0.3", f), POINT, f"proposed_flow{f}", ST_ARM_03)]
+            out += [(("pathwhy", "trial 127's arm T1, T2 x 0.3", f), PATH, f"proposed_flow{f}", ST_ARM_03),
+                    (("pointwhy", "trial 127's arm T1, T2 x 0.3", f), POINT, f"proposed_flow{f}", ST_ARM_03)]
     if "flowwhy" in only:
         for f in ("0.5", "1.0"):
             for cause, extra in FLOW_CAUSES.items():
