@@ -78,7 +78,7 @@ def test_parameters_come_from_the_scenario(built_fmus):
     assert p3["joint_sample_delay_s"] == rl.JOINT_SAMPLE_PERIOD
     assert 0.0 < p3["k_drive"] < p3["k_contact"]  # the drives' springs are the softer part
     assert p3["ft_cutoff_hz"] == 50.0 and p4["ft_cutoff_hz"] == 200.0
-    assert p3["Kv"] == 7.0 and p3["Md"] == 13400.0 and p3["pos_mode"] == 3
+    assert p3["Kv"] == 7.0 and p3["Md"] == 9540.0 and p3["pos_mode"] == 3
     assert abs(sum(p3["weights"]) - 1.0) < 1e-9  # the joints' shares of the tip's z motion
     assert 3.0 < p3["m_tip"] < 10.0
 
@@ -274,10 +274,10 @@ def test_collocated_chatter_is_faster_in_prediction_and_in_simulation(built_fmus
     assert found["motor"][1] > 1.3 * found["link"][1]
 
 
-#: the point scenario's gains when the chatter below was measured (point_gains.tune.yaml,
-#: trial 127): T1 = 50.7 N.m on the arm, four times today's, drives the torque-source plant's
-#: modes; with today's gains its arm hardly chatters in free space (2.0 N.m of pos.tau[2]
-#: against 1.9 N.m on the servo drives), so the comparison of the drives keeps these
+#: the gains the chatter below was measured with (the point scenario's: point_gains.tune.yaml,
+#: trial 127), pinned: T1 = 50.7 N.m on the arm drives the torque-source plant's modes, where
+#: gains with a lower T1 (point_gains_robust's trial 133, T1 = 12.6 N.m) hardly do (2.0 N.m of
+#: pos.tau[2] against 1.9 N.m on the servo drives), so the comparison of the drives keeps these
 FORMER_GAINS = ["adm.Md=[10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0]",
                 "adm.Bd=[400000.0, 400000.0, 281000.0, 40.0, 40.0, 40.0]",
                 "adm.Kp=60.9", "adm.Kv=12.3", "adm.beta=37300.0", "pos.k=1.17",
@@ -286,7 +286,7 @@ FORMER_GAINS = ["adm.Md=[10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0]",
 
 
 def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(built_fmus):
-    """The printed super-twisting with the gains of FORMER_GAINS, on the realistic plant's servo drives
+    """The printed super-twisting with the gains of FORMER_GAINS (the shipped ones), on the realistic plant's servo drives
     (velocity loops on the rotors) and on the torque-source drives of before: the describing-
     function analysis puts the smallest stable amplitude of S of joint 2 (the tip's z) several
     times lower with the drives (and finds none at all for the catalogue gears in torque mode,

@@ -147,7 +147,7 @@ _PATH = ("with the contact's former MuJoCo impedance (0.9) the path dipped 8 / 1
          "for 1-2 ms at 0 / 0.5 / 1 m/s, the contact force taking in the arm's free "
          "acceleration; with the spring-damper contact 1-2 (docs/paper/contact.md, Why)")
 _PAPER_GAINS = ("with the paper's gains in SI the force loop is unstable against the pipe "
-                "(peaks of 105-109 N at 0 and 1 m/s, 19-258 contact losses; its Kv term "
+                "(peaks of 110-113 N at every flow, 258-269 contact losses; its Kv term "
                 "against a contact of 7.6e5 N/m, docs/paper/contact.md, The paper's gains)")
 _USDE = ("on the servo drives the disturbance estimate (USDE) takes the drives' own "
          "velocity-loop torque for a disturbance and cancels part of it: CTC-USDE tracks worse "
