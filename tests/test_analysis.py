@@ -278,7 +278,7 @@ def test_collocated_chatter_is_faster_in_prediction_and_in_simulation(built_fmus
 #: trial 127), pinned: T1 = 50.7 N.m on the arm drives the torque-source plant's modes, where
 #: gains with a lower T1 (point_gains_robust's trial 133, T1 = 12.6 N.m) hardly do (2.0 N.m of
 #: pos.tau[2] against 1.9 N.m on the servo drives), so the comparison of the drives keeps these
-FORMER_GAINS = ["adm.Md=[10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0]",
+TRIAL_127_GAINS = ["adm.Md=[10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0]",
                 "adm.Bd=[400000.0, 400000.0, 281000.0, 40.0, 40.0, 40.0]",
                 "adm.Kp=60.9", "adm.Kv=12.3", "adm.beta=37300.0", "pos.k=1.17",
                 "pos.T1=[50.7, 50.7, 50.7, 0.773, 0.773, 0.773]",
@@ -286,7 +286,7 @@ FORMER_GAINS = ["adm.Md=[10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0]",
 
 
 def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(built_fmus):
-    """The printed super-twisting with the gains of FORMER_GAINS (the shipped ones), on the realistic plant's servo drives
+    """The printed super-twisting with TRIAL_127_GAINS (the shipped ones), on the realistic plant's servo drives
     (velocity loops on the rotors) and on the torque-source drives of before: the describing-
     function analysis puts the smallest stable amplitude of S of joint 2 (the tip's z) several
     times lower with the drives (and finds none at all for the catalogue gears in torque mode,
@@ -297,8 +297,8 @@ def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(bui
     from cosim.master import Master
 
     found = {}
-    for name, sets in (("servo", FORMER_GAINS),
-                       ("torque_source", FORMER_GAINS + ["plant.preset=torque_source"])):
+    for name, sets in (("servo", TRIAL_127_GAINS),
+                       ("torque_source", TRIAL_127_GAINS + ["plant.preset=torque_source"])):
         sc = load_scenario(POINT, "proposed_explicit_flow0.0", sets=sets)
         p = an.scenario_parameters(resolve(sc))
         amplitude = loops._smallest_stable_amplitude(p, 1)
@@ -313,5 +313,5 @@ def test_the_servo_drives_shrink_the_chatter_in_prediction_and_in_simulation(bui
     assert found["servo"][0] < found["torque_source"][0] / 3.0, found
     assert found["servo"][1] < found["torque_source"][1] / 3.0, found
     cst = an.scenario_parameters(resolve(load_scenario(
-        POINT, "proposed_explicit_flow0.0", sets=FORMER_GAINS + ["plant.drive_mode=torque"])))
+        POINT, "proposed_explicit_flow0.0", sets=TRIAL_127_GAINS + ["plant.drive_mode=torque"])))
     assert loops._smallest_stable_amplitude(cst, 1) is None

@@ -72,6 +72,13 @@ class Executor:
         self.retries = retries
         self.announce = announce  # say where the cluster and its dashboard are, on stderr
         self.cluster = None
+        # what is out on the cluster: shipped FMUs (sha -> future), runs (future -> spec)
+        self._blobs: dict = {}
+        self._files: dict[str, Path] = {}  # sha -> local FMU file, to ship again
+        self._specs: dict = {}
+        self._sent: dict = {}  # future -> (times its run was submitted again, its shipment)
+        self._shipment = 0
+        self._done = None  # as_completed over every future submitted
         self.client = None
 
     def __enter__(self) -> "Executor":
@@ -116,16 +123,8 @@ class Executor:
 
     # -- incremental use (the tuner): ship FMUs, submit runs, take results as they finish
 
-    def _state(self) -> None:
-        if not hasattr(self, "_blobs"):
-            self._blobs, self._done, self._specs = {}, None, {}
-            self._files: dict[str, Path] = {}  # sha -> local FMU file, to ship again
-            self._sent: dict = {}  # future -> (times its run was submitted again, its shipment)
-            self._shipment = 0
-
     def ship(self, fmu_files: dict[str, Path]) -> None:
         """Send every FMU not yet sent to the cluster, once, keyed by its SHA-256."""
-        self._state()
         self._files.update(fmu_files)
         shas = [sha for sha in fmu_files if sha not in self._blobs]
         if not shas:
@@ -159,7 +158,6 @@ class Executor:
         return f
 
     def submit(self, spec: RunSpec, resent: int = 0):
-        self._state()
         f = self.client.submit(execute, spec, {sha: self._blobs[sha]
                                                for sha in set(spec.fmus.values())},
                                pure=False, retries=self.retries)
@@ -204,7 +202,7 @@ class Executor:
         self.client.gather(fs)
 
     def in_flight(self) -> int:
-        return len(self._specs) if hasattr(self, "_specs") else 0
+        return len(self._specs)
 
     def next_result(self) -> dict:
         """The next finished run (blocks); a run that could not finish comes back not_run."""
@@ -212,7 +210,7 @@ class Executor:
         return _result_of(f, spec)
 
     def cancel_all(self) -> None:
-        if getattr(self, "_specs", None):
+        if self._specs:
             self.client.cancel(list(self._specs), force=True)
             self._specs.clear()
             self._sent.clear()

@@ -154,6 +154,7 @@ def scenario_gains(spec: TuneSpec, prep: Prepared) -> dict:
     from ..scenario import load_scenario, resolve
 
     resolved = resolve(load_scenario(prep.path, variant=prep.variant, sets=prep.base_sets))
+    where = spec.where.get("start_from_scenario", str(spec.file))
     out = {}
     for p in spec.params:
         comp, var = p.targets[0].split(".", 1)
@@ -161,7 +162,6 @@ def scenario_gains(spec: TuneSpec, prep: Prepared) -> dict:
         if value is None:
             info = resolved.models[comp].variables.get(var)
             value = None if info is None or info.start is None else info.start
-        where = spec.where.get("start_from_scenario", str(spec.file))
         if value is None:
             raise InputError(f"{where}: {p.targets[0]} has no value in the scenario to start "
                              f"parameter {p.name} from")
