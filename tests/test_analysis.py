@@ -78,7 +78,7 @@ def test_parameters_come_from_the_scenario(built_fmus):
     assert p3["joint_sample_delay_s"] == rl.JOINT_SAMPLE_PERIOD
     assert 0.0 < p3["k_drive"] < p3["k_contact"]  # the drives' springs are the softer part
     assert p3["ft_cutoff_hz"] == 50.0 and p4["ft_cutoff_hz"] == 200.0
-    assert p3["Kv"] == 7.0 and p3["Md"] == 9540.0 and p3["pos_mode"] == 3
+    assert p3["Kv"] == 7.0 and p3["Md"] == 13400.0 and p3["pos_mode"] == 3
     assert abs(sum(p3["weights"]) - 1.0) < 1e-9  # the joints' shares of the tip's z motion
     assert 3.0 < p3["m_tip"] < 10.0
 

@@ -1,8 +1,9 @@
 # Monte-Carlo robustness campaign of the point inspection on the realistic plant (servo drives):
-# the scenario's shipped gains (point_gains.tune.yaml's best, best/ rounded), faster ones that
-# are not shipped (point_gains_robust.tune.yaml's best, best_robust/), the per-millimetre gains
-# it had before any tuning (T1 = 40, the printed explicit law) and the paper's printed ones,
-# each over the same 70 draws x 3 flows = 210 runs per group (840 in all):
+# the scenario's shipped gains (point_gains_margin.tune.yaml's best on trial 133's inner loop,
+# rounded), those it shipped before (point_gains.tune.yaml's trial 127, best/), trial 133 itself
+# (point_gains_robust.tune.yaml, best_robust/: faster, bounces), the per-millimetre gains it had
+# before any tuning (T1 = 40, the printed explicit law) and the paper's printed ones, each over
+# the same 70 draws x 3 flows = 210 runs per group (1050 in all):
 #   cosim sweep --study scenarios/tuning/montecarlo.yaml
 # campaign.md gives each group's pass rate; the results kept for the record are in README.md
 # here. montecarlo.small.yaml is the same campaign, small; montecarlo_collocated.yaml the same
@@ -42,6 +43,9 @@ groups:
            "adm.Bd=[400000.0, 400000.0, 400000.0, 40.0, 40.0, 40.0]", adm.Kp=120.0, adm.Kv=10.0,
            adm.beta=40000.0, "pos.T1=[40.0, 40.0, 40.0, 3.0, 3.0, 3.0]",
            "pos.T2=[48.0, 48.0, 48.0, 6.0, 6.0, 6.0]", pos.k=0.1, pos.control_law=ctc_usde_st]
+  # the gains the point scenario shipped until 2026-12-24 (point_gains.tune.yaml, trial 127; best/)
+  trial127:
+    parameters_files: {adm: best/adm.yaml, pos: best/pos.yaml}
   # faster gains, not shipped (point_gains_robust.tune.yaml, trial 133; best_robust/): they
   # bounce on PVC 9 mm and with the drives' velocity gain at +50 % (scenarios/tuning/README.md)
   fast_tuned:

@@ -16,20 +16,21 @@ components:
   adm:
     fmu: admittance
     # the force axis (z) and the inner loop's gains from the tuning on this plant
-    # (scenarios/tuning/point_gains.tune.yaml, trial 127, rounded); x, y and the rotations keep
+    # (scenarios/tuning/point_gains_margin.tune.yaml, trial 56: Kp, Kv, Bd_z; Md_z, beta and the
+    # inner loop of point_gains_robust.tune.yaml's trial 133; rounded); x, y and the rotations keep
     # the paper's values read per millimetre (docs/paper/contact.md, "Parameter choices")
-    parameters: {law: variable, Md: [10000.0, 10000.0, 9540.0, 1.0, 1.0, 1.0],
-                 Bd: [400000.0, 400000.0, 281000.0, 40.0, 40.0, 40.0],
+    parameters: {law: variable, Md: [10000.0, 10000.0, 13400.0, 1.0, 1.0, 1.0],
+                 Bd: [400000.0, 400000.0, 383000.0, 40.0, 40.0, 40.0],
                  Kd: [1000000.0, 1000000.0, 1000000.0, 100.0, 100.0, 100.0],
-                 Kp: 60.9, Kv: 12.3, beta: 37300.0}
+                 Kp: 61.3, Kv: 23.2, beta: 58600.0}
   ik:
     fmu: ik
   pos:
     fmu: position_controller
     # the super-twisting discretised by implicit Euler (docs/controllers_inner.md: why it is
     # the default; the printed explicit law is the *_explicit_* variants)
-    parameters: {control_law: ctc_usde_st_implicit, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 1.17,
-                 T1: [50.7, 50.7, 50.7, 0.773, 0.773, 0.773], T2: [44.4, 44.4, 44.4, 1.49, 1.49, 1.49]}
+    parameters: {control_law: ctc_usde_st_implicit, mass_error_pct: 10.0, hydro_error_pct: 30.0, eta: 8.0, k: 1.50,
+                 T1: [12.6, 12.6, 12.6, 1.06, 1.06, 1.06], T2: [26.6, 26.6, 26.6, 2.64, 2.64, 2.64]}
   est:
     fmu: ft_estimator
     parameters_file: ../calibration/gamma_flow0.0.yaml

@@ -1,0 +1,87 @@
+"""Where the point inspection's force loop bounces: the admittance's Kp x Kv on a grid, every
+other gain as the point scenario ships it, with the drives' velocity gain at +50 % and 1 m/s of
+flow (the case where gains that settle fast first bounced), on 6 seeds; beside it the nominal
+drives at 0 and 0.5 m/s on 3 seeds (what the gains cost or buy there).
+
+A run "bounces" when it loses contact more than 5 times (1 ms) or its true force passes 40 N;
+the stop at 50 N of the campaigns is not applied here, so a bouncing run runs to its end.
+Seeds: flow.seed 7-12 with plant.seed 1-6 (the tunings' training seeds and their next ones),
+never the held-out 101-106 / 11-16 of bench/servo_plant_evidence.py.
+
+    python bench/force_loop_margin.py [--kp 30,45,60,86.5,120] [--kv 8,12,18,24,35.8] [--workers 2]
+
+About 70 s on 2 cores for the default 5 x 5 grid (300 runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+import time
+from multiprocessing import Pool
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+POINT = ROOT / "scenarios/paper/point_inspection.yaml"
+METRICS = ("contact_losses", "peak_force_true_N", "settle_time_sensor200Hz_s",
+           "steady_error_sensor200Hz_N")
+
+
+def run(job):
+    """(key, variant, sets) -> (key, the four metrics)"""
+    from cosim.master import Master
+    from cosim.run_files import compute_metrics
+    from cosim.scenario import load_scenario, resolve
+
+    key, variant, sets = job
+    sc = load_scenario(POINT, variant=variant, sets=list(sets))
+    rec, stats = Master(resolve(sc)).run()
+    m = compute_metrics(sc.metrics, rec, stats.error is None)
+    return key, {k: m.get(k) for k in METRICS}
+
+
+def bounced(m: dict) -> bool:
+    return (m["contact_losses"] or 0) > 5 or (m["peak_force_true_N"] or 0) > 40.0
+
+
+def settles(ms: list[dict]) -> str:
+    st = [m["settle_time_sensor200Hz_s"] for m in ms]
+    text = ",".join("never" if s is None else f"{s:.1f}" for s in st)
+    return f"settled {text} s, steady <= {max(m['steady_error_sensor200Hz_N'] for m in ms):.2f} N"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--kp", default="30,45,60,86.5,120")
+    ap.add_argument("--kv", default="8,12,18,24,35.8")
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    from fmus.plant import realism_values as r
+    fast_drives = ("plant.drive_velocity_gain=["
+                   + ",".join(f"{1.5 * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]")
+    kps = [float(x) for x in a.kp.split(",")]
+    kvs = [float(x) for x in a.kv.split(",")]
+    jobs = []
+    for kp, kv in itertools.product(kps, kvs):
+        gains = [f"adm.Kp={kp}", f"adm.Kv={kv}"]
+        seeds = [[f"flow.seed={7 + i}", f"plant.seed={1 + i}"] for i in range(6)]
+        jobs += [((kp, kv, "x1.5"), "proposed_flow1.0", gains + [fast_drives] + s) for s in seeds]
+        jobs += [((kp, kv, f), f"proposed_flow{f}", gains + s) for f in ("0.0", "0.5")
+                 for s in seeds[:3]]
+    t0 = time.time()
+    res: dict = {}
+    with Pool(a.workers) as pool:
+        for key, m in pool.imap_unordered(run, jobs):
+            res.setdefault(key, []).append(m)
+    print(f"{len(jobs)} runs in {time.time() - t0:.0f} s\n")
+    for kp, kv in itertools.product(kps, kvs):
+        n = sum(bounced(m) for m in res[(kp, kv, "x1.5")])
+        print(f"Kp {kp:6.1f}  Kv {kv:5.1f} s   velocity gain x1.5, 1 m/s: {n} of 6 bounce | "
+              f"0 m/s {settles(res[(kp, kv, '0.0')])} | 0.5 m/s {settles(res[(kp, kv, '0.5')])}")
+
+
+if __name__ == "__main__":
+    main()
