@@ -8,9 +8,14 @@ the stop at 50 N of the campaigns is not applied here, so a bouncing run runs to
 Seeds: flow.seed 7-12 with plant.seed 1-6 (the tunings' training seeds and their next ones),
 never the held-out 101-106 / 11-16 of bench/servo_plant_evidence.py.
 
-    python bench/force_loop_margin.py [--kp 30,45,60,86.5,120] [--kv 8,12,18,24,35.8] [--workers 2]
+``--causes``: instead of the grid, trial 133 of point_gains_robust.tune.yaml (best_robust/, the
+gains that first bounced) at the velocity gain x1.5 and 0 m/s, the shipped seed, with one
+element of its force loop changed at a time: which of them gates the bounce.
 
-About 70 s on 2 cores for the default 5 x 5 grid (300 runs).
+    python bench/force_loop_margin.py [--kp 30,45,60,86.5,120] [--kv 8,12,18,24,35.8] [--workers 2]
+    python bench/force_loop_margin.py --causes
+
+About 70-90 s on 2 cores for the default 5 x 5 grid (300 runs), 10 s for --causes.
 """
 
 from __future__ import annotations
@@ -53,15 +58,56 @@ def settles(ms: list[dict]) -> str:
     return f"settled {text} s, steady <= {max(m['steady_error_sensor200Hz_N'] for m in ms):.2f} N"
 
 
+def trial133_sets() -> list[str]:
+    """best_robust/'s gains as --set values on the point scenario (Md_z, Bd_z into its lists)."""
+    import yaml
+
+    best = ROOT / "scenarios/tuning/best_robust"
+    adm = yaml.safe_load((best / "adm.yaml").read_text())
+    pos = yaml.safe_load((best / "pos.yaml").read_text())
+    out = [f"adm.Md[3]={adm['Md[3]']}", f"adm.Bd[3]={adm['Bd[3]']}"]
+    out += [f"adm.{k}={adm[k]}" for k in ("Kp", "Kv", "beta")]
+    return out + [f"pos.{k}={v}" for k, v in pos.items()]
+
+
+def causes(fast_drives: str, workers: int) -> None:
+    import yaml
+
+    adm = yaml.safe_load((ROOT / "scenarios/tuning/best_robust/adm.yaml").read_text())
+    pos = yaml.safe_load((ROOT / "scenarios/tuning/best_robust/pos.yaml").read_text())
+    arm_x2 = [f"pos.T{n}[{i}]={2 * pos[f'T{n}[{i}]']}" for n in (1, 2) for i in (1, 2, 3)]
+    changes = {"nominal drives": None, "velocity gain x1.5": [],
+               "x1.5, Kp / 2": [f"adm.Kp={adm['Kp'] / 2}"],
+               "x1.5, Kv / 2": [f"adm.Kv={adm['Kv'] / 2}"],
+               "x1.5, beta / 4": [f"adm.beta={adm['beta'] / 4}"],
+               "x1.5, tau_f x4 (20 ms)": ["adm.tau_f=0.02"],
+               "x1.5, command delay 1 ms": ["plant.command_delay=0.001"],
+               "x1.5, arm T1, T2 x2": arm_x2, "x1.5, k = 0.3 s": ["pos.k=0.3"]}
+    jobs = [(name, "proposed_flow0.0", trial133_sets() + ([] if extra is None else
+                                                          [fast_drives] + extra))
+            for name, extra in changes.items()]
+    with Pool(workers) as pool:
+        for name, m in pool.imap(run, jobs):
+            st = m["settle_time_sensor200Hz_s"]
+            print(f"trial 133, {name:26s} losses {m['contact_losses']:.0f}, true peak "
+                  f"{m['peak_force_true_N']:.1f} N, settled {'never' if st is None else f'{st:.2f} s'}"
+                  f", steady {m['steady_error_sensor200Hz_N']:.2f} N"
+                  + ("  BOUNCES" if bounced(m) else ""))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--kp", default="30,45,60,86.5,120")
     ap.add_argument("--kv", default="8,12,18,24,35.8")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--causes", action="store_true", help="trial 133's bounce, one change at a time")
     a = ap.parse_args()
     from fmus.plant import realism_values as r
     fast_drives = ("plant.drive_velocity_gain=["
                    + ",".join(f"{1.5 * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]")
+    if a.causes:
+        causes(fast_drives, a.workers)
+        return
     kps = [float(x) for x in a.kp.split(",")]
     kvs = [float(x) for x in a.kv.split(",")]
     jobs = []

@@ -132,17 +132,17 @@ def flow_key(f: float) -> str:
 
 # ----------------------------------------------------------------- documented disagreements
 
-#: Why the contact force does not settle for good at 0.5 and 1 m/s on the realistic plant
+#: Why the contact force does not settle for good at 1 m/s on the realistic plant
 #: (docs/paper/contact.md, "Why": 6 held-out seeds per case, each cause switched off alone):
-#: the servo drives hold the arm still in free space (6 um RMS at the tip, no retraction
-#: before the touch) and at 0 m/s the force settles (median 2.3 s, steady error 0.36 N); the
-#: probe's vortex shedding then makes it wander by about +-1 N.
-_HUNTING = ("at 0.5 and 1 m/s the probe's vortex shedding (lift 0.19 / 0.78 N RMS at 3.3 / "
-            "6.7 Hz, across the probe) makes the force's slow wander larger (0.35 / 0.51 N RMS "
-            "below 1 Hz against 0.11 / 0.21 N without it; at the shedding frequency itself "
-            "0.04 / 0.20 N), through the rotors' stick-slip on their motor-side friction: 5 of 6 "
-            "held-out seeds settle within 4 s at 0.5 m/s, none at 1 m/s; at 0 m/s 6 of 6 "
-            "(docs/paper/contact.md, Why)")
+#: the servo drives hold the arm still in free space (1-3 um RMS at the tip, no retraction
+#: before the touch) and at 0 and 0.5 m/s the force settles (0.39 / 2.86 s on the shipped
+#: seed); at 1 m/s the probe's vortex shedding makes it wander by about +-1 N.
+_HUNTING = ("at 1 m/s the probe's vortex shedding (lift 0.78 N RMS at 6.7 Hz, across the "
+            "probe) makes the force's slow wander larger (0.55 N RMS below 1 Hz against 0.17 N "
+            "without it; at the shedding frequency itself 0.14 N), through the rotors' "
+            "stick-slip on their motor-side friction: the force is outside 10 +- 1 N 22 % of "
+            "the time and no held-out seed settles within 4 s at 1 m/s (0 and 0.5 m/s settle; "
+            "docs/paper/contact.md, Why)")
 _PATH = ("with the contact's former MuJoCo impedance (0.9) the path dipped 8 / 13 / 29 times "
          "for 1-2 ms at 0 / 0.5 / 1 m/s, the contact force taking in the arm's free "
          "acceleration; with the spring-damper contact 1-2 (docs/paper/contact.md, Why)")
@@ -168,17 +168,18 @@ KNOWN_FAILS: dict[str, str] = {
         "stick-slip (docs/paper/free_and_gauge.md)",
     "fig12_settle": _HUNTING,
     "fig12_peak_ratio":
-        "with X_d on the surface the traditional law barely presses (11.9 N peak: its Kd = "
-        "1e6 N/m against the pipe), a ratio of 0.97; with X_d 0.1-0.2 mm inside the pipe it "
-        "peaks at 28-50 N, 2.2-3.9x the proposed law over 6 held-out seeds, both keeping "
-        "contact (the paper's comparison); from 0.25 mm on it hits the 50 N retraction "
-        "(docs/paper/contact.md, Fig. 12a)",
+        "with X_d on the surface the traditional law barely presses (8.9 N peak: its Kd = "
+        "1e6 N/m against the pipe), a ratio of 0.78; with X_d 0.1-0.25 mm inside the pipe it "
+        "peaks at 26-50 N, 2.2-3.8x the proposed law over 6 held-out seeds, both keeping "
+        "contact (the paper's comparison); from 0.3 mm on it loses contact at the 50 N "
+        "retraction (docs/paper/contact.md, Fig. 12a)",
     "fig12_peak_ratio_explicit":
-        "the printed law with X_d on the surface: traditional 17.5 N, proposed 17.1 N (ratio "
-        "1.02); the depth sweep is run with the scenarios' law (docs/paper/contact.md)",
+        "the printed law with X_d on the surface: traditional 12.8 N, proposed 15.7 N (ratio "
+        "0.81); the depth sweep is run with the scenarios' law (docs/paper/contact.md)",
     "fig12_settle_explicit": "the printed (explicit) super-twisting chatters by its sampling and "
-                             "the force hunts with it: settled after 8.5-8.8 s, steady error "
-                             "1.2-1.7 N; " + _HUNTING,
+                             "the force hunts with it: settled after 8.6 s / never / 8.9 s at "
+                             "0 / 0.5 / 1 m/s, steady error 2.0 / 0.8 / 1.0 N (the implicit "
+                             "law, the same gains: 0.4 / 2.9 / 8.8 s, 0.5 / 0.4 / 0.5 N)",
     "fig12_peak_ratio_paper_gains": _PAPER_GAINS,
     "fig12_settle_paper_gains": _PAPER_GAINS,
     "fig12_no_loss_paper_gains": _PAPER_GAINS,
