@@ -25,7 +25,7 @@ computed here from the recording:
 
     python bench/servo_plant_evidence.py [--workers 2] [--only free,point,...] [--json out.json]
 
-About 6 minutes on 2 cores.
+About 2 minutes on 2 cores (93-123 s measured on 2026-12-24).
 """
 
 from __future__ import annotations
