@@ -116,7 +116,9 @@ FIG12_DEPTHS = (0.0001, 0.00015, 0.0002, 0.00025, 0.0003, 0.0005, 0.001)
 #: the probe's shedding frequency St U / D (fmus/plant/README.md, "Vortex shedding")
 SHEDDING_HZ = {"0.5": 3.33, "1.0": 6.67}
 FLOW_CAUSES = {"as shipped": [], "no vortex shedding": ["plant.realism_vortex_shedding=false"],
-               "no motor-side friction": ["plant.realism_motor_friction=false"]}
+               "no motor-side friction": ["plant.realism_motor_friction=false"],
+               # the motor-side Coulomb torque is our reading of the CHA manual (fmus/plant/README.md)
+               "motor-side Coulomb x0.25": None}
 
 
 #: the integration steps compared over seeds (0 m/s): the scenarios' 1 ms physics step and its
@@ -214,6 +216,9 @@ def jobs(only: set[str]) -> list:
             out += [(("pathwhy", "trial 127's arm T1, T2 x 0.3", f), PATH, f"proposed_flow{f}", ST_ARM_03),
                     (("pointwhy", "trial 127's arm T1, T2 x 0.3", f), POINT, f"proposed_flow{f}", ST_ARM_03)]
     if "flowwhy" in only:
+        from fmus.plant import realism_values as r
+        quarter = ",".join(f"{0.25 * k:.6g}" for k in r.MOTOR_FRICTION_COULOMB)
+        FLOW_CAUSES["motor-side Coulomb x0.25"] = [f"plant.motor_friction_coulomb=[{quarter}]"]
         for f in ("0.5", "1.0"):
             for cause, extra in FLOW_CAUSES.items():
                 out += [(("flowwhy", f, cause, i), POINT, f"proposed_flow{f}",
@@ -431,14 +436,17 @@ def report(res: dict) -> dict:
         say(f"{'path' if key[0] == 'pathwhy' else 'point'}, {key[1]}, {key[2]} m/s", text)
     for f in ("0.5", "1.0"):
         for cause in FLOW_CAUSES:
-            runs = [v["free"] for k, v in res.items()
-                    if k[:3] == ("flowwhy", f, cause) and v["free"]]
+            mine = [v for k, v in res.items() if k[:3] == ("flowwhy", f, cause) and v["free"]]
+            runs = [v["free"] for v in mine]
             if runs:
                 med = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+                settled = sum(1 for v in mine if (v["metrics"].get("settle_time_sensor200Hz_s")
+                                                  or np.inf) <= TARGET["settle_s"])
                 say(f"flow {f} m/s, {cause}",
                     "normal force RMS (N, median of " + str(len(runs)) + " seeds): " +
                     ", ".join(f"{k} {med[k]:.2f}" for k in runs[0] if k != "outside_band") +
-                    f"; outside 10 +- 1 N {100 * med['outside_band']:.1f} % of the time")
+                    f"; outside 10 +- 1 N {100 * med['outside_band']:.1f} % of the time; "
+                    f"settled within {TARGET['settle_s']:g} s on {settled} of {len(runs)}")
     th = {k[1]: v["metrics"] for k, v in res.items() if k[0] == "thickness"}
     for name, m in th.items():
         tol = TARGET["thickness_mm"]
