@@ -133,3 +133,29 @@ def test_the_path_s_1ms_dips_are_the_contact_taking_in_the_arm_s_free_accelerati
     shipped = path.variants["proposed_flow1.0"].metrics["contact_losses"]
     former = _path_losses("proposed_flow1.0", ["plant.realism_spring_damper_contact=false"])
     assert shipped <= 10 < former, (shipped, former)
+
+
+def _point_metrics(variant: str, sets: list[str]) -> dict:
+    from cosim.master import Master
+    from cosim.run_files import compute_metrics
+    from cosim.scenario import load_scenario, resolve
+
+    sc = load_scenario(PAPER / "point_inspection.yaml", variant=variant, sets=sets)
+    rec, stats = Master(resolve(sc)).run()
+    assert stats.error is None, stats.error
+    return compute_metrics(sc.metrics, rec, True)
+
+
+def test_the_shipped_point_gains_keep_a_gain_margin_of_2_on_the_drives(built_fmus):
+    """The point gains were tuned with the drives' velocity gain doubled at 1 m/s as a guard
+    (scenarios/tuning/point_gains_margin.tune.yaml): there they still hold the probe on the
+    pipe. The force-derivative gain Kv of the run before (35.8 s instead of 23.2 s) bounces in
+    the same run: the check tells the two apart."""
+    from fmus.plant import realism_values as rl
+
+    doubled = "plant.drive_velocity_gain=[" + ",".join(f"{2 * k:.6g}" for k in
+                                                       rl.DRIVE_VELOCITY_GAIN) + "]"
+    shipped = _point_metrics("proposed_flow1.0", [doubled])
+    assert shipped["contact_losses"] <= 5 and shipped["peak_force_true_N"] < 23.9, shipped
+    faster = _point_metrics("proposed_flow1.0", [doubled, "adm.Kv=35.8"])
+    assert faster["contact_losses"] > 50 and faster["peak_force_true_N"] > 40.0, faster
