@@ -58,23 +58,23 @@ def settles(ms: list[dict]) -> str:
     return f"settled {text} s, steady <= {max(m['steady_error_sensor200Hz_N'] for m in ms):.2f} N"
 
 
-def trial133_sets() -> list[str]:
-    """best_robust/'s gains as --set values on the point scenario (Md_z, Bd_z into its lists)."""
+def trial133() -> tuple[dict, dict]:
+    """best_robust/'s gains (point_gains_robust.tune.yaml, trial 133): admittance, inner loop."""
     import yaml
 
     best = ROOT / "scenarios/tuning/best_robust"
-    adm = yaml.safe_load((best / "adm.yaml").read_text())
-    pos = yaml.safe_load((best / "pos.yaml").read_text())
+    return tuple(yaml.safe_load((best / f"{c}.yaml").read_text()) for c in ("adm", "pos"))
+
+
+def trial133_sets(adm: dict, pos: dict) -> list[str]:
+    """Those gains as --set values on the point scenario (Md_z, Bd_z into its lists)."""
     out = [f"adm.Md[3]={adm['Md[3]']}", f"adm.Bd[3]={adm['Bd[3]']}"]
     out += [f"adm.{k}={adm[k]}" for k in ("Kp", "Kv", "beta")]
     return out + [f"pos.{k}={v}" for k, v in pos.items()]
 
 
 def causes(fast_drives: str, workers: int) -> None:
-    import yaml
-
-    adm = yaml.safe_load((ROOT / "scenarios/tuning/best_robust/adm.yaml").read_text())
-    pos = yaml.safe_load((ROOT / "scenarios/tuning/best_robust/pos.yaml").read_text())
+    adm, pos = trial133()
     arm_x2 = [f"pos.T{n}[{i}]={2 * pos[f'T{n}[{i}]']}" for n in (1, 2) for i in (1, 2, 3)]
     changes = {"nominal drives": None, "velocity gain x1.5": [],
                "x1.5, Kp / 2": [f"adm.Kp={adm['Kp'] / 2}"],
@@ -83,8 +83,8 @@ def causes(fast_drives: str, workers: int) -> None:
                "x1.5, tau_f x4 (20 ms)": ["adm.tau_f=0.02"],
                "x1.5, command delay 1 ms": ["plant.command_delay=0.001"],
                "x1.5, arm T1, T2 x2": arm_x2, "x1.5, k = 0.3 s": ["pos.k=0.3"]}
-    jobs = [(name, "proposed_flow0.0", trial133_sets() + ([] if extra is None else
-                                                          [fast_drives] + extra))
+    jobs = [(name, "proposed_flow0.0", trial133_sets(adm, pos) + ([] if extra is None else
+                                                                    [fast_drives] + extra))
             for name, extra in changes.items()]
     with Pool(workers) as pool:
         for name, m in pool.imap(run, jobs):
