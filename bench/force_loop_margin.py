@@ -12,10 +12,18 @@ never the held-out 101-106 / 11-16 of bench/servo_plant_evidence.py.
 gains that first bounced) at the velocity gain x1.5 and 0 m/s, the shipped seed, with one
 element of its force loop changed at a time: which of them gates the bounce.
 
+``--seeds``: the shipped gains, those shipped before (trial 127 of point_gains.tune.yaml, as the
+scenario had them) and the best trials of the margin tuning's first and third runs (48, 14;
+scenarios/tuning/README.md) on 12 seeds (flow.seed 7-18, plant.seed 1-12) each: at 1 m/s with
+the velocity gain x1.5, x1.75 and x2 (how many bounce), and with the nominal drives at 0 and
+0.5 m/s (how many meet the point targets, and the median settle time).
+
     python bench/force_loop_margin.py [--kp 30,45,60,86.5,120] [--kv 8,12,18,24,35.8] [--workers 2]
     python bench/force_loop_margin.py --causes
+    python bench/force_loop_margin.py --seeds
 
-About 70-90 s on 2 cores for the default 5 x 5 grid (300 runs), 10 s for --causes.
+About 70-90 s on 2 cores for the default 5 x 5 grid (300 runs), 10 s for --causes, 2-3 min for
+--seeds (240 runs).
 """
 
 from __future__ import annotations
@@ -27,16 +35,18 @@ import time
 from multiprocessing import Pool
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 POINT = ROOT / "scenarios/paper/point_inspection.yaml"
-METRICS = ("contact_losses", "peak_force_true_N", "settle_time_sensor200Hz_s",
-           "steady_error_sensor200Hz_N")
+METRICS = ("contact_losses", "peak_force_true_N", "peak_force_sensor200Hz_N",
+           "settle_time_sensor200Hz_s", "steady_error_sensor200Hz_N")
 
 
 def run(job):
-    """(key, variant, sets) -> (key, the four metrics)"""
+    """(key, variant, sets) -> (key, the metrics of METRICS)"""
     from cosim.master import Master
     from cosim.run_files import compute_metrics
     from cosim.scenario import load_scenario, resolve
@@ -89,10 +99,47 @@ def causes(fast_drives: str, workers: int) -> None:
     with Pool(workers) as pool:
         for name, m in pool.imap(run, jobs):
             st = m["settle_time_sensor200Hz_s"]
+            settled = "never" if st is None else f"{st:.2f} s"
             print(f"trial 133, {name:26s} losses {m['contact_losses']:.0f}, true peak "
-                  f"{m['peak_force_true_N']:.1f} N, settled {'never' if st is None else f'{st:.2f} s'}"
+                  f"{m['peak_force_true_N']:.1f} N, settled {settled}"
                   f", steady {m['steady_error_sensor200Hz_N']:.2f} N"
                   + ("  BOUNCES" if bounced(m) else ""))
+
+
+#: the point scenario's gains until 2026-12-24 (trial 127, as the scenario rounded them)
+TRIAL_127 = ["adm.Md[3]=9540.0", "adm.Bd[3]=281000.0", "adm.Kp=60.9", "adm.Kv=12.3",
+             "adm.beta=37300.0", "pos.k=1.17", "pos.T1=[50.7, 50.7, 50.7, 0.773, 0.773, 0.773]",
+             "pos.T2=[44.4, 44.4, 44.4, 1.49, 1.49, 1.49]"]
+#: the best trials of point_gains_margin.tune.yaml's first and third runs, on the shipped rest
+CANDIDATES = {"shipped": [], "trial 127 (before)": TRIAL_127,
+              "margin run 1, trial 48": ["adm.Kp=86.5", "adm.Kv=35.8", "adm.Bd[3]=416000.0"],
+              "margin run 3, trial 14": ["adm.Kp=216", "adm.Kv=31.3", "adm.Bd[3]=554000.0"]}
+
+
+def over_seeds(velocity_gain, workers: int) -> None:
+    seeds = [[f"flow.seed={7 + i}", f"plant.seed={1 + i}"] for i in range(12)]
+    jobs = []
+    for name, gains in CANDIDATES.items():
+        jobs += [((name, f"x{x}"), "proposed_flow1.0", gains + [velocity_gain(x)] + s)
+                 for x in (1.5, 1.75, 2.0) for s in seeds]
+        jobs += [((name, f), f"proposed_flow{f}", gains + s) for f in ("0.0", "0.5") for s in seeds]
+    res: dict = {}
+    with Pool(workers) as pool:
+        for key, m in pool.imap_unordered(run, jobs):
+            res.setdefault(key, []).append(m)
+    for name in CANDIDATES:
+        bounces = ", ".join(f"x{x} {sum(bounced(m) for m in res[(name, f'x{x}')])}"
+                            for x in (1.5, 1.75, 2.0))
+        nominal = []
+        for f, steady in (("0.0", 0.5), ("0.5", 1.0)):
+            ms = res[(name, f)]
+            st = sorted(np.inf if m["settle_time_sensor200Hz_s"] is None
+                        else m["settle_time_sensor200Hz_s"] for m in ms)
+            ok = sum(1 for m in ms if (m["settle_time_sensor200Hz_s"] or np.inf) <= 4.0
+                     and m["steady_error_sensor200Hz_N"] <= steady and m["contact_losses"] <= 2
+                     and m["peak_force_sensor200Hz_N"] <= 23.9)
+            nominal.append(f"{f} m/s {ok} of 12 pass (median settle {st[len(st) // 2]:.2f} s)")
+        print(f"{name:24s} 1 m/s, bouncing of 12: {bounces} | " + " | ".join(nominal))
 
 
 def main() -> None:
@@ -100,13 +147,22 @@ def main() -> None:
     ap.add_argument("--kp", default="30,45,60,86.5,120")
     ap.add_argument("--kv", default="8,12,18,24,35.8")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--causes", action="store_true", help="trial 133's bounce, one change at a time")
+    ap.add_argument("--causes", action="store_true",
+                    help="trial 133's bounce, one change at a time")
+    ap.add_argument("--seeds", action="store_true", help="four gain sets over 12 seeds")
     a = ap.parse_args()
     from fmus.plant import realism_values as r
-    fast_drives = ("plant.drive_velocity_gain=["
-                   + ",".join(f"{1.5 * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]")
+
+    def velocity_gain(x: float) -> str:
+        return ("plant.drive_velocity_gain=["
+                + ",".join(f"{x * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]")
+
+    fast_drives = velocity_gain(1.5)
     if a.causes:
         causes(fast_drives, a.workers)
+        return
+    if a.seeds:
+        over_seeds(velocity_gain, a.workers)
         return
     kps = [float(x) for x in a.kp.split(",")]
     kvs = [float(x) for x in a.kv.split(",")]
