@@ -167,9 +167,9 @@ def main() -> None:
     kps = [float(x) for x in a.kp.split(",")]
     kvs = [float(x) for x in a.kv.split(",")]
     jobs = []
+    seeds = [[f"flow.seed={7 + i}", f"plant.seed={1 + i}"] for i in range(6)]
     for kp, kv in itertools.product(kps, kvs):
         gains = [f"adm.Kp={kp}", f"adm.Kv={kv}"]
-        seeds = [[f"flow.seed={7 + i}", f"plant.seed={1 + i}"] for i in range(6)]
         jobs += [((kp, kv, "x1.5"), "proposed_flow1.0", gains + [fast_drives] + s) for s in seeds]
         jobs += [((kp, kv, f), f"proposed_flow{f}", gains + s) for f in ("0.0", "0.5")
                  for s in seeds[:3]]

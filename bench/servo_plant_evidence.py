@@ -41,6 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from fmus.plant import realism_values  # noqa: E402  (the checkout's, uninstalled)
 
 POINT = ROOT / "scenarios/paper/point_inspection.yaml"
 PATH = ROOT / "scenarios/paper/path_inspection.yaml"
@@ -118,7 +119,8 @@ SHEDDING_HZ = {"0.5": 3.33, "1.0": 6.67}
 FLOW_CAUSES = {"as shipped": [], "no vortex shedding": ["plant.realism_vortex_shedding=false"],
                "no motor-side friction": ["plant.realism_motor_friction=false"],
                # the motor-side Coulomb torque is our reading of the CHA manual (fmus/plant/README.md)
-               "motor-side Coulomb x0.25": None}
+               "motor-side Coulomb x0.25": ["plant.motor_friction_coulomb=[" + ",".join(
+                   f"{0.25 * k:.6g}" for k in realism_values.MOTOR_FRICTION_COULOMB) + "]"]}
 
 
 #: the integration steps compared over seeds (0 m/s): the scenarios' 1 ms physics step and its
@@ -172,9 +174,8 @@ def jobs(only: set[str]) -> list:
         for d in (0.001, 0.004):
             out += [(("delay", d, f), POINT, f"proposed_flow{f}", [f"plant.command_delay={d}"])
                     for f in FLOWS]
-        from fmus.plant import realism_values as r
         for s in (0.5, 1.5):
-            kv = "[" + ",".join(f"{s * k:.6g}" for k in r.DRIVE_VELOCITY_GAIN) + "]"
+            kv = "[" + ",".join(f"{s * k:.6g}" for k in realism_values.DRIVE_VELOCITY_GAIN) + "]"
             out += [(("kv", s, f), POINT, f"proposed_flow{f}", [f"{KV}={kv}"]) for f in FLOWS]
     if "fig12" in only:
         out += [(("fig12", "traditional", d), POINT, "traditional_flow0.0", [f"task.depth={d}"])
@@ -216,9 +217,6 @@ def jobs(only: set[str]) -> list:
             out += [(("pathwhy", "trial 127's arm T1, T2 x 0.3", f), PATH, f"proposed_flow{f}", ST_ARM_03),
                     (("pointwhy", "trial 127's arm T1, T2 x 0.3", f), POINT, f"proposed_flow{f}", ST_ARM_03)]
     if "flowwhy" in only:
-        from fmus.plant import realism_values as r
-        quarter = ",".join(f"{0.25 * k:.6g}" for k in r.MOTOR_FRICTION_COULOMB)
-        FLOW_CAUSES["motor-side Coulomb x0.25"] = [f"plant.motor_friction_coulomb=[{quarter}]"]
         for f in ("0.5", "1.0"):
             for cause, extra in FLOW_CAUSES.items():
                 out += [(("flowwhy", f, cause, i), POINT, f"proposed_flow{f}",
