@@ -14,7 +14,8 @@ element of its force loop changed at a time: which of them gates the bounce.
 
 ``--seeds``: the shipped gains, those shipped before (trial 127 of point_gains.tune.yaml, as the
 scenario had them) and the best trials of the margin tuning's first and third runs (48, 14;
-scenarios/tuning/README.md) on 12 seeds (flow.seed 7-18, plant.seed 1-12) each: at 1 m/s with
+scenarios/tuning/README.md) on 12 seeds (flow.seed 7-18, plant.seed 1-12; the margin study
+trained on the first 3, the other 9 are unseen) each: at 1 m/s with
 the velocity gain x1.5, x1.75 and x2 (how many bounce), and with the nominal drives at 0 and
 0.5 m/s (how many meet the point targets, and the median settle time).
 

@@ -150,7 +150,9 @@ def test_the_shipped_point_gains_keep_a_gain_margin_of_2_on_the_drives(built_fmu
     """The point gains were tuned with the drives' velocity gain doubled at 1 m/s as a guard
     (scenarios/tuning/point_gains_margin.tune.yaml): there they still hold the probe on the
     pipe. The force-derivative gain Kv of the run before (35.8 s instead of 23.2 s) bounces in
-    the same run: the check tells the two apart."""
+    the same run: the check tells the two apart. The scenario's seed is the guard case's first
+    training seed, so this keeps what the tuning asked for; the margin on unseen seeds is
+    bench/force_loop_margin.py --seeds."""
     from fmus.plant import realism_values as rl
 
     doubled = "plant.drive_velocity_gain=[" + ",".join(f"{2 * k:.6g}" for k in
