@@ -32,7 +32,7 @@ metrics, the true normal force's standard deviation over the last 2 s and its st
 frequency (a chatter's).
 
 About 70-90 s on 2 cores for the default 5 x 5 grid (300 runs), 10 s for --causes, 2-3 min for
---seeds (240 runs), 15 s for --friction (26 runs).
+--seeds (240 runs), 20 s for --friction (30 runs).
 """
 
 from __future__ import annotations
@@ -133,10 +133,13 @@ PVC6 = ["plant.pipe_material=4", "plant.pipe_wall_thickness=0.0"]
 
 
 def without_friction(workers: int) -> None:
+    from controllers.admittance import TAU_F  # the FMU's default, which the scenario keeps
     from cosim.scenario import load_scenario, resolve
 
     shipped = resolve(load_scenario(POINT, variant="proposed_flow0.0"), build=False).values
     kp, kv = float(shipped["adm"]["Kp"]), float(shipped["adm"]["Kv"])
+    tau_f = float(shipped["adm"].get("tau_f", TAU_F))
+    md_z = float(shipped["adm"]["Md[3]"])
 
     def scaled(name: str, x: float) -> str:
         return f"pos.{name}=[" + ",".join(f"{x * float(shipped['pos'][f'{name}[{i}]']):.6g}"
@@ -145,6 +148,8 @@ def without_friction(workers: int) -> None:
     changes = {"with the dry friction": None, "no dry friction": [],
                "Kp / 2": [f"adm.Kp={kp / 2}"], "Kv / 2": [f"adm.Kv={kv / 2}"],
                "Kv / 4": [f"adm.Kv={kv / 4}"],
+               "tau_f x4 (20 ms)": [f"adm.tau_f={4 * tau_f}"],
+               "Md_z x2": [f"adm.Md[3]={2 * md_z}"],
                "T1, T2 / 2": [scaled("T1", 0.5), scaled("T2", 0.5)],
                "T2 / 4": [scaled("T2", 0.25)], "no super-twisting (ctc_usde)":
                ["pos.control_law=ctc_usde"], "k = 0.3 s": ["pos.k=0.3"],

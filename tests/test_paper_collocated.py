@@ -111,6 +111,38 @@ def test_cause_campaigns_draw_the_campaign_s_model_errors(study, built_fmus):
         resolve(load_scenario(spec.scenario, spec.variant, sets=spec.sets + sets), build=False)
 
 
+#: friction_montecarlo.yaml's hypotheses of the joints' dry friction, as --set lists
+FRICTION_HYPOTHESES = {
+    "modelled": [], "no_motor": ["plant.realism_motor_friction=false"],
+    "no_output": ["plant.friction_coulomb=0.0", "plant.friction_breakaway=0.0"],
+    "none": ["plant.realism_motor_friction=false", "plant.friction_coulomb=0.0",
+             "plant.friction_breakaway=0.0"]}
+
+
+def test_the_friction_campaign_crosses_each_gain_set_with_each_friction(built_fmus):
+    """friction_montecarlo.yaml: montecarlo.yaml's draws, and every gain set under every
+    friction hypothesis: a group differs from its gains' "modelled" group by the friction's
+    sets only, and the tuned gain sets are their studies' kept best."""
+    import yaml
+
+    spec, base = load_campaign(TUNING / "friction_montecarlo.yaml"), \
+        load_campaign(TUNING / "montecarlo.yaml")
+    assert (spec.vary, spec.samples, spec.sampler, spec.seed, spec.grid, spec.passes,
+            spec.stop, spec.sets) == (base.vary, base.samples, base.sampler, base.seed,
+                                      base.grid, base.passes, base.stop, base.sets)
+    kept = {"shipped": {}, "friction24": "best_friction", "filter52": "best_filter"}
+    assert set(spec.groups) == {f"{g}_{h}" for g in kept for h in FRICTION_HYPOTHESES}
+    for gains, folder in kept.items():
+        adm = yaml.safe_load((TUNING / folder / "adm.yaml").read_text()) if folder else {}
+        modelled = spec.groups[f"{gains}_modelled"]
+        assert sorted(s.split("=")[0] for s in modelled) == sorted(f"adm.{k}" for k in adm)
+        for hypothesis, friction in FRICTION_HYPOTHESES.items():
+            sets = spec.groups[f"{gains}_{hypothesis}"]
+            assert sorted(sets) == sorted(modelled + friction), (gains, hypothesis)
+            resolve(load_scenario(spec.scenario, spec.variant, sets=spec.sets + sets),
+                    build=False)
+
+
 #: the paper's printed gains (Sec. V-C: T1, T2, k; Sec. V-D: Md, Bd, Kd, Kp, Kv), in SI
 PRINTED = {("adm", "Md[3]"): 10.0, ("adm", "Bd[3]"): 400.0, ("adm", "Kd[3]"): 1000.0,
            ("adm", "Md[4]"): 1.0, ("adm", "Bd[4]"): 40.0, ("adm", "Kd[4]"): 100.0,
