@@ -8,7 +8,7 @@ shipped gains on held-out seeds (``heldout``), the contact's former MuJoCo imped
 (``impedance``), Table II, the paper's printed gains, and the convergence of the drives'
 integration (drive period and physics step halved;
 ``ensemble``: the medians over 24 seeds with bootstrap intervals, since single runs with dry
-friction are chaotic; ``ringdown``: the deterministic contact transient of
+friction are chaotic, and over the same seeds with the command delay at 1 and 4 ms; ``ringdown``: the deterministic contact transient of
 bench/contact_ringdown.py at each step).
 
 Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
@@ -131,7 +131,10 @@ HALF_DT = ["plant.physics_dt=0.0005", "plant.n_substeps=2"]
 HALF_DRIVE = ["plant.drive_period=3.125e-05"]
 ENSEMBLE = {"1 ms": [], "1 ms, drive/2": HALF_DRIVE, "0.5 ms": HALF_DT,
             "0.5 ms, drive/2": HALF_DT + HALF_DRIVE,
-            "0.25 ms": ["plant.physics_dt=0.00025", "plant.n_substeps=4"]}
+            "0.25 ms": ["plant.physics_dt=0.00025", "plant.n_substeps=4"],
+            # the command delays of the robustness checks, whose single runs are samples too
+            "1 ms, command delay 1 ms": ["plant.command_delay=0.001"],
+            "1 ms, command delay 4 ms": ["plant.command_delay=0.004"]}
 ENSEMBLE_PAIRS = [("1 ms", "1 ms, drive/2"), ("1 ms", "0.5 ms"), ("0.5 ms", "0.5 ms, drive/2"),
                   ("0.5 ms", "0.25 ms")]
 ENSEMBLE_METRICS = ("steady_error_sensor200Hz_N", "settle_time_sensor200Hz_s",

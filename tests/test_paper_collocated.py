@@ -130,12 +130,14 @@ def test_the_friction_campaign_crosses_each_gain_set_with_each_friction(built_fm
     assert (spec.vary, spec.samples, spec.sampler, spec.seed, spec.grid, spec.passes,
             spec.stop, spec.sets) == (base.vary, base.samples, base.sampler, base.seed,
                                       base.grid, base.passes, base.stop, base.sets)
-    kept = {"shipped": {}, "friction24": "best_friction", "filter52": "best_filter"}
+    kept = {"shipped": None, "friction24": "best_friction", "filter52": "best_filter",
+            "inner": "best_inner"}
     assert set(spec.groups) == {f"{g}_{h}" for g in kept for h in FRICTION_HYPOTHESES}
     for gains, folder in kept.items():
-        adm = yaml.safe_load((TUNING / folder / "adm.yaml").read_text()) if folder else {}
+        files = sorted((TUNING / folder).glob("*.yaml")) if folder else []
+        tuned = [f"{f.stem}.{k}" for f in files for k in yaml.safe_load(f.read_text())]
         modelled = spec.groups[f"{gains}_modelled"]
-        assert sorted(s.split("=")[0] for s in modelled) == sorted(f"adm.{k}" for k in adm)
+        assert sorted(s.split("=")[0] for s in modelled) == sorted(tuned), gains
         for hypothesis, friction in FRICTION_HYPOTHESES.items():
             sets = spec.groups[f"{gains}_{hypothesis}"]
             assert sorted(sets) == sorted(modelled + friction), (gains, hypothesis)

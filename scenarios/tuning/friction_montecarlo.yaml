@@ -6,7 +6,9 @@
 # no dry friction at all (the viscous parts of the output stay). Gains: the shipped ones (trial
 # 56 of point_gains_margin.tune.yaml); trial 24 of point_gains_friction.tune.yaml (best_friction/:
 # Kp, Kv, Bd_z tuned with two no-friction guard cases); trial 52 of point_gains_filter.tune.yaml
-# (best_filter/: the derivative filter tau_f and Md_z searched too). Each group 210 runs.
+# (best_filter/: the derivative filter tau_f and Md_z searched too); trial 130 of
+# point_gains_inner.tune.yaml (best_inner/: the arm's super-twisting T1, T2 and the USDE filter k
+# searched too, with guard cases without the motor-side friction). Each group 210 runs.
 #   cosim sweep --study scenarios/tuning/friction_montecarlo.yaml --out results/mc_friction
 #   python bench/campaign_rates.py results/mc_friction/sweep.csv
 # The rates are in README.md here.
@@ -48,5 +50,9 @@ groups:
   filter52_no_motor: {sets: [plant.realism_motor_friction=false], parameters_files: {adm: best_filter/adm.yaml}}
   filter52_no_output: {sets: [plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_filter/adm.yaml}}
   filter52_none: {sets: [plant.realism_motor_friction=false, plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_filter/adm.yaml}}
+  inner_modelled: {parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
+  inner_no_motor: {sets: [plant.realism_motor_friction=false], parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
+  inner_no_output: {sets: [plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
+  inner_none: {sets: [plant.realism_motor_friction=false, plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
 pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0
 stop: plant.contact_normal_force > 50.0
