@@ -131,16 +131,19 @@ def test_the_friction_campaign_crosses_each_gain_set_with_each_friction(built_fm
             spec.stop, spec.sets) == (base.vary, base.samples, base.sampler, base.seed,
                                       base.grid, base.passes, base.stop, base.sets)
     kept = {"shipped": None, "friction24": "best_friction", "filter52": "best_filter",
-            "inner": "best_inner"}
+            "inner": "best_inner", "usde": "best_usde"}
+    #: what a gain set changes beside its kept files: the inner loop's law
+    law = {"usde": ["pos.control_law=ctc_usde"]}
     assert set(spec.groups) == {f"{g}_{h}" for g in kept for h in FRICTION_HYPOTHESES}
     for gains, folder in kept.items():
         files = sorted((TUNING / folder).glob("*.yaml")) if folder else []
         tuned = [f"{f.stem}.{k}" for f in files for k in yaml.safe_load(f.read_text())]
-        modelled = spec.groups[f"{gains}_modelled"]
+        modelled = [s for s in spec.groups[f"{gains}_modelled"] if s not in law.get(gains, [])]
         assert sorted(s.split("=")[0] for s in modelled) == sorted(tuned), gains
         for hypothesis, friction in FRICTION_HYPOTHESES.items():
             sets = spec.groups[f"{gains}_{hypothesis}"]
-            assert sorted(sets) == sorted(modelled + friction), (gains, hypothesis)
+            assert sorted(sets) == sorted(modelled + law.get(gains, []) + friction), \
+                (gains, hypothesis)
             resolve(load_scenario(spec.scenario, spec.variant, sets=spec.sets + sets),
                     build=False)
 

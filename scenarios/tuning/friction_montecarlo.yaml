@@ -8,14 +8,16 @@
 # Kp, Kv, Bd_z tuned with two no-friction guard cases); trial 52 of point_gains_filter.tune.yaml
 # (best_filter/: the derivative filter tau_f and Md_z searched too); trial 130 of
 # point_gains_inner.tune.yaml (best_inner/: the arm's super-twisting T1, T2 and the USDE filter k
-# searched too, with guard cases without the motor-side friction). Each group 210 runs.
+# searched too, with guard cases without the motor-side friction); trial 63 of
+# point_gains_usde.tune.yaml (best_usde/: the same cases on the plain USDE inner loop, no
+# super-twisting). Each group 210 runs.
 #   cosim sweep --study scenarios/tuning/friction_montecarlo.yaml --out results/mc_friction
 #   python bench/campaign_rates.py results/mc_friction/sweep.csv
 # The rates are in README.md here.
 description: >
   montecarlo.yaml's model errors, noise, pipes and turbulence, under four hypotheses of the
   joints' dry friction (as modelled, motor side off, output's dry part off, none), for the
-  shipped gains and the two gain sets tuned to hold without dry friction.
+  shipped gains and four gain sets tuned to hold without dry friction.
 scenario: ../paper/point_inspection.yaml
 variant: proposed_flow0.0
 sets: [plant.pipe_wall_thickness=0.0]
@@ -54,5 +56,10 @@ groups:
   inner_no_motor: {sets: [plant.realism_motor_friction=false], parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
   inner_no_output: {sets: [plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
   inner_none: {sets: [plant.realism_motor_friction=false, plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_inner/adm.yaml, pos: best_inner/pos.yaml}}
+  # the paper's CTC-USDE without its super-twisting term
+  usde_modelled: {sets: [pos.control_law=ctc_usde], parameters_files: {adm: best_usde/adm.yaml, pos: best_usde/pos.yaml}}
+  usde_no_motor: {sets: [pos.control_law=ctc_usde, plant.realism_motor_friction=false], parameters_files: {adm: best_usde/adm.yaml, pos: best_usde/pos.yaml}}
+  usde_no_output: {sets: [pos.control_law=ctc_usde, plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_usde/adm.yaml, pos: best_usde/pos.yaml}}
+  usde_none: {sets: [pos.control_law=ctc_usde, plant.realism_motor_friction=false, plant.friction_coulomb=0.0, plant.friction_breakaway=0.0], parameters_files: {adm: best_usde/adm.yaml, pos: best_usde/pos.yaml}}
 pass: settle_time_sensor200Hz_s <= 4.0 and peak_force_sensor200Hz_N <= 23.9 and contact_losses <= 2 and steady_error_sensor200Hz_N <= 1.0
 stop: plant.contact_normal_force > 50.0
