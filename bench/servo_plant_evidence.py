@@ -141,6 +141,11 @@ ENSEMBLE_METRICS = ("steady_error_sensor200Hz_N", "settle_time_sensor200Hz_s",
                     "peak_force_sensor200Hz_N")
 
 
+#: the friction hypotheses the proposed_usde variants are shown under (friction_montecarlo.yaml's)
+USDE_FRICTION = {"as modelled": [], "no motor-side friction": ["plant.realism_motor_friction=false"],
+                 "no dry friction": SMOOTH}
+
+
 def ensemble_change(a: np.ndarray, b: np.ndarray, rng) -> tuple[float, float, float]:
     """The relative change of the median from seeds a to seeds b, with a 95 % bootstrap
     interval (each set resampled on its own)."""
@@ -231,6 +236,14 @@ def jobs(only: set[str]) -> list:
             out += [(("ensemble", name, i), POINT, "proposed_flow0.0",
                      extra + [f"flow.seed={200 + i}", f"plant.seed={30 + i}"])
                     for i in range(ENSEMBLE_SEEDS)]
+    if "usde" in only:
+        # the proposed_usde variants (no super-twisting): as modelled, without the motor side's
+        # friction, without any dry friction; and on the held-out seeds as modelled
+        for f in FLOWS:
+            out += [(("usde", how, f), POINT, f"proposed_usde_flow{f}", extra)
+                    for how, extra in USDE_FRICTION.items()]
+            out += [(("usdeheld", f, i), POINT, f"proposed_usde_flow{f}",
+                     [f"flow.seed={100 + i}", f"plant.seed={10 + i}"]) for i in range(1, 7)]
     if "thickness" in only:
         from cosim.scenario import load_scenario
         names = [v for v in load_scenario(THICKNESS).variants if "ideal" not in v]
@@ -342,6 +355,22 @@ def report(res: dict) -> dict:
                     text, good = point_line(res[(kind, v, f)]["metrics"], f)
                     shown = v * 1000 if kind == "delay" else v
                     say(f"{label.format(f'{shown:g}')}, {f} m/s", text, good)
+    # shown, not judged: the paper's scheme is what the targets judge
+    for how in USDE_FRICTION:
+        for f in FLOWS:
+            if ("usde", how, f) in res:
+                text, good = point_line(res[("usde", how, f)]["metrics"], f)
+                say(f"no super-twisting {f} m/s, {how}", text + ("; meets the targets" if good
+                                                                 else "; misses a target"))
+    for f in FLOWS:
+        held = [res[k]["metrics"] for k in sorted(res) if k[0] == "usdeheld" and k[1] == f]
+        if held:
+            n_good = sum(point_line(m, f)[1] for m in held)
+            settle = ", ".join(fmt(m["settle_time_sensor200Hz_s"], 1) for m in held)
+            steady = [m["steady_error_sensor200Hz_N"] for m in held]
+            say(f"no super-twisting, held-out {f} m/s", f"{n_good} of {len(held)} meet every "
+                f"target; settled {settle} s, steady {fmt(min(steady))}-{fmt(max(steady))} N, "
+                f"losses at 1 ms {fmt(max(m['contact_losses'] for m in held), 0)} at most")
     if ("fig12", "traditional", 0.0) in res and ("point", "0.0") in res:
         t = res[("fig12", "traditional", 0.0)]["metrics"]
         p = res[("point", "0.0")]["metrics"]
@@ -558,7 +587,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="free,point,robust,fig12,explicit,paper,path,heldout,impedance,flowwhy,"
-                                       "thickness,convergence,ensemble,ringdown")
+                                       "usde,thickness,convergence,ensemble,ringdown")
     ap.add_argument("--json", type=Path, help="write every metric here")
     args = ap.parse_args()
     todo = jobs(set(args.only.split(",")))

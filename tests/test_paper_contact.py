@@ -182,3 +182,18 @@ def test_without_dry_friction_the_shipped_force_loop_chatters_and_a_quarter_of_k
     quarter = _point_metrics("proposed_flow0.0", pvc6_no_dry + [f"adm.Kv={kv / 4}"])
     assert quarter["contact_losses"] == 0 and quarter["settle_time_sensor200Hz_s"] is not None \
         and quarter["settle_time_sensor200Hz_s"] <= 4.0, quarter
+
+
+def test_without_the_super_twisting_the_force_loop_holds_without_dry_friction(built_fmus):
+    """docs/paper/contact.md, "The super-twisting needs the friction": the proposed_usde
+    variants (the paper's CTC-USDE without its super-twisting term, tuned with the friction
+    guards) keep contact and settle on the paper pipe at 1 m/s with no dry friction at all,
+    where the shipped super-twisting chatters and loses contact hundreds of times."""
+    no_dry = ["plant.realism_motor_friction=false", "plant.friction_coulomb=0.0",
+              "plant.friction_breakaway=0.0"]
+    usde = _point_metrics("proposed_usde_flow1.0", no_dry)
+    assert usde["contact_losses"] == 0 and usde["settle_time_sensor200Hz_s"] is not None \
+        and usde["settle_time_sensor200Hz_s"] <= 4.0 \
+        and usde["steady_error_sensor200Hz_N"] <= 0.5, usde
+    shipped = _point_metrics("proposed_flow1.0", no_dry)
+    assert shipped["contact_losses"] > 50, shipped
