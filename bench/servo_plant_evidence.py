@@ -5,11 +5,13 @@ Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects
 ``pathwhy``), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
 seeds, with the probe's vortex shedding and the motor-side friction each switched off), the
 shipped gains on held-out seeds (``heldout``), the contact's former MuJoCo impedance
-(``impedance``), Table II, the paper's printed gains, and the convergence of the drives'
+(``impedance``), the point scenario's ``proposed_usde`` variants (no super-twisting) under three
+friction hypotheses and on the held-out seeds, shown beside the paper's scheme and not judged
+(``usde``), Table II, the paper's printed gains, and the convergence of the drives'
 integration (drive period and physics step halved;
 ``ensemble``: the medians over 24 seeds with bootstrap intervals, since single runs with dry
-friction are chaotic, and over the same seeds with the command delay at 1 and 4 ms; ``ringdown``: the deterministic contact transient of
-bench/contact_ringdown.py at each step).
+friction are chaotic, and over the same seeds with the command delay at 1 and 4 ms;
+``ringdown``: the deterministic contact transient of bench/contact_ringdown.py at each step).
 
 Each line says the target and PASS or FAIL; docs/paper/contact.md quotes these numbers. The
 runs are the paper scenarios as shipped (scenarios/paper/), varied with --set only; metrics are
