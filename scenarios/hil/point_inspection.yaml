@@ -140,6 +140,19 @@ expect:
   - {variants: ["paper_gains_*flow0.5", "paper_gains_*flow1.0"],
      check: contact_losses <= 5 and contact_losses_sensor200Hz <= 5,
      paper: "contact kept", known: "with the paper's gains in SI the force loop is unstable against the pipe"}
+  # the CTC-USDE without its super-twisting term (not the paper's inner loop; for benches whose
+  # joint friction is not identified)
+  - {variants: [proposed_usde_flow0.0, proposed_usde_flow0.5], check: settle_time_sensor200Hz_s <= 4.0,
+     paper: "within about 4 s"}
+  - {variants: [proposed_usde_flow1.0], check: settle_time_sensor200Hz_s <= 4.0 and steady_error_sensor200Hz_N <= 1.0,
+     paper: "within about 4 s",
+     known: "the probe's vortex shedding against the joints' dry friction makes the force wander (without the shedding, or without both dry frictions, it settles)"}
+  - {variants: [proposed_usde_flow0.0], check: steady_error_sensor200Hz_N <= 0.5}
+  - {variants: [proposed_usde_flow0.5], check: steady_error_sensor200Hz_N <= 1.0}
+  - {variants: [proposed_usde_flow0.0], check: contact_losses <= 2 and contact_losses_sensor200Hz <= 2,
+     paper: "contact kept"}
+  - {variants: [proposed_usde_flow0.5, proposed_usde_flow1.0],
+     check: contact_losses <= 5 and contact_losses_sensor200Hz <= 5, paper: "contact kept"}
   - {variants: ["*explicit*"], check: settle_time_sensor200Hz_s <= 4.0,
      known: "the printed super-twisting's sampled sign chatters (docs/controllers_inner.md)"}
   - {variants: ["paper_gains_*"], check: peak_force_sensor200Hz_N <= 23.9,
@@ -160,6 +173,17 @@ variants:
   proposed_explicit_flow1.0: {adm.law: variable, flow.mean_speed: 1.0,
                               flow.turbulence_intensity: 0.05, flow.integral_length_scale: 0.5,
                               pos.control_law: ctc_usde_st}
+  # the paper's CTC-USDE inner loop without its super-twisting term (eqs. 2, 14-16), tuned on
+  # the friction guard cases (scenarios/tuning/point_gains_usde.tune.yaml, trial 63, rounded):
+  # the shipped super-twisting needs the joints' dry friction to hold contact, this one does not
+  # (scenarios/tuning/friction_montecarlo.yaml; docs/paper/contact.md)
+  proposed_usde_flow0.0: &usde {adm.law: variable, flow.mean_speed: 0.0, pos.control_law: ctc_usde,
+                                adm.Kp: 96.7, adm.Kv: 17.7, pos.k: 0.93,
+                                adm.Bd: [400000.0, 400000.0, 762000.0, 40.0, 40.0, 40.0]}
+  proposed_usde_flow0.5: {<<: *usde, flow.mean_speed: 0.5, flow.turbulence_intensity: 0.025,
+                          flow.integral_length_scale: 0.25}
+  proposed_usde_flow1.0: {<<: *usde, flow.mean_speed: 1.0, flow.turbulence_intensity: 0.05,
+                          flow.integral_length_scale: 0.5}
   # the paper's printed gains, in SI, with its printed (explicit) super-twisting: Md, Bd, Kd,
   # Kp, Kv of Sec. V-D, beta = 40 s/m (the admittance's default: lambda = Bd_z at 10 N; the
   # paper gives none), T1, T2, k of Sec. V-C
