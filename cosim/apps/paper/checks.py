@@ -18,6 +18,7 @@ from .reference import (CONTROLLERS, F_D_N, FLOWS, FORCE_EST_BIAS_MAX_N, PAPER_F
                         PAPER_PATH, PAPER_POINT, PAPER_TABLE_I, PAPER_TABLE_II,
                         PAPER_TABLE_II_COUNTS, PATH_METRICS,
                         PEAK_RATIO_MIN, POINT_FAMILIES, POINT_MAX_LOSSES, POINT_METRICS,
+                        PROPOSED_ONLY_FAMILIES,
                         SETTLE_BAND_N,
                         SETTLE_WITHIN_S, THICKNESS_PATH_TOL_MM, THICKNESS_POINT_TOL_MM,
                         TRACKING_FAMILIES, USDE_IMPROVEMENT_PCT, flow_key, point_variant)
@@ -126,43 +127,32 @@ def check_table_i_families(sr: ScenarioResult | None) -> list[Check]:
 
 def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
     """Fig. 12 for one family of variants ("": the implicit super-twisting with the documented
-    gains; "explicit": the printed law; "paper_gains"): the peak ratio at 0 m/s, settling and
-    no contact loss."""
+    gains; "explicit": the printed law; "paper_gains"; "usde": the CTC-USDE without the
+    super-twisting): the peak ratio at 0 m/s (not for a family with the proposed law only),
+    settling and no contact loss."""
     label = POINT_FAMILIES[family]
     suffix = f" ({label})" if label else ""
     tag = f"_{family}" if family else ""
     peak_m, settle_m, loss_m = (POINT_METRICS[k] for k in ("peak", "settle", "losses"))
     trad, prop0 = point_variant("traditional", family, 0.0), point_variant("proposed", family, 0.0)
     props = [point_variant("proposed", family, f) for f in FLOWS]
-    items = [(f"fig12_peak_ratio{tag}", f"Fig. 12a: traditional peak contact force >= "
-              f"{PEAK_RATIO_MIN:g}x the proposed one, X_d on the surface, 0 m/s, the proposed law "
-              f"keeping contact{suffix}",
-              [trad, prop0]),
-             (f"fig12_settle{tag}", f"Fig. 12b: proposed settles within +-{SETTLE_BAND_N:g} N "
-              f"of {F_D_N:g} N within {SETTLE_WITHIN_S:g} s of first contact at every flow "
-              f"(200 Hz sensor force){suffix}", props),
-             (f"fig12_no_loss{tag}", "Fig. 12b: contact kept in point inspection, at most "
-              + ", ".join(f"{n} losses at {flow_key(f)}" for f, n in POINT_MAX_LOSSES.items())
-              + " m/s, counted at 1 ms (proposed)" + suffix, props)]
+    ratio_item = (f"fig12_peak_ratio{tag}", f"Fig. 12a: traditional peak contact force >= "
+                  f"{PEAK_RATIO_MIN:g}x the proposed one, X_d on the surface, 0 m/s, the "
+                  f"proposed law keeping contact{suffix}", [trad, prop0])
+    settle_item = (f"fig12_settle{tag}", f"Fig. 12b: proposed settles within "
+                   f"+-{SETTLE_BAND_N:g} N of {F_D_N:g} N within {SETTLE_WITHIN_S:g} s of first "
+                   f"contact at every flow (200 Hz sensor force){suffix}", props)
+    loss_item = (f"fig12_no_loss{tag}", "Fig. 12b: contact kept in point inspection, at most "
+                 + ", ".join(f"{n} losses at {flow_key(f)}" for f, n in POINT_MAX_LOSSES.items())
+                 + " m/s, counted at 1 ms (proposed)" + suffix, props)
+    with_ratio = family not in PROPOSED_ONLY_FAMILIES
+    items = ([ratio_item] if with_ratio else []) + [settle_item, loss_item]
     if missing(sr):
         return _not_run(sr, "point_inspection", items)
-    t, p = sr.metric(trad, peak_m), sr.metric(prop0, peak_m)
-    ratio = t / p if t is not None and p else None
-    # the paper compares a law that regulates the force with one that does not: a ratio of two
-    # bouncing runs is not that comparison
-    prop0_losses = sr.metric(prop0, loss_m)
-    held = prop0_losses is not None and prop0_losses <= POINT_MAX_LOSSES[0.0]
-    p_trad, p_prop = (abs(PAPER_POINT[k]) for k in ("traditional_peak_fz_N", "proposed_peak_fz_N"))
-    checks = [Check(items[0][1], verdict(ratio is not None and ratio >= PEAK_RATIO_MIN and held),
-                    f"traditional {fmt(t)} N, proposed {fmt(p)} N, ratio {fmt(ratio)} "
-                    f"(paper: {p_trad:.2f} / {p_prop:.2f} N = {p_trad / p_prop:.2f})"
-                    + ("" if held else f"; the proposed law loses contact "
-                       f"{fmt(prop0_losses, 0)} times, so the ratio compares two "
-                       "failures"),
-                    items[0][0], tuple(items[0][2]), "point_inspection")]
+    checks = [_ratio_check(sr, ratio_item, peak_m, loss_m)] if with_ratio else []
     for (key, req, vs), metric, test in (
-            (items[1], settle_m, lambda x, f: x is not None and x <= SETTLE_WITHIN_S),
-            (items[2], loss_m, lambda x, f: x is not None and x <= POINT_MAX_LOSSES[f])):
+            (settle_item, settle_m, lambda x, f: x is not None and x <= SETTLE_WITHIN_S),
+            (loss_item, loss_m, lambda x, f: x is not None and x <= POINT_MAX_LOSSES[f])):
         parts, ok = [], True
         for f, v in zip(FLOWS, vs):
             x = sr.metric(v, metric)
@@ -172,6 +162,24 @@ def check_point(sr: ScenarioResult | None, family: str = "") -> list[Check]:
         checks.append(Check(req, verdict(ok), "; ".join(parts), key, tuple(vs),
                             "point_inspection"))
     return checks
+
+
+def _ratio_check(sr: ScenarioResult, item, peak_m: str, loss_m: str) -> Check:
+    """Fig. 12a: the traditional/proposed peak ratio at 0 m/s, the proposed law keeping
+    contact (the paper compares a law that regulates the force with one that does not: a ratio
+    of two bouncing runs is not that comparison)."""
+    key, requirement, (trad, prop0) = item
+    t, p = sr.metric(trad, peak_m), sr.metric(prop0, peak_m)
+    ratio = t / p if t is not None and p else None
+    prop0_losses = sr.metric(prop0, loss_m)
+    held = prop0_losses is not None and prop0_losses <= POINT_MAX_LOSSES[0.0]
+    p_trad, p_prop = (abs(PAPER_POINT[k]) for k in ("traditional_peak_fz_N", "proposed_peak_fz_N"))
+    return Check(requirement, verdict(ratio is not None and ratio >= PEAK_RATIO_MIN and held),
+                 f"traditional {fmt(t)} N, proposed {fmt(p)} N, ratio {fmt(ratio)} "
+                 f"(paper: {p_trad:.2f} / {p_prop:.2f} N = {p_trad / p_prop:.2f})"
+                 + ("" if held else f"; the proposed law loses contact "
+                    f"{fmt(prop0_losses, 0)} times, so the ratio compares two failures"),
+                 key, (trad, prop0), "point_inspection")
 
 
 # ----------------------------------------------------------------- Figs. 14-15

@@ -202,7 +202,8 @@ def _section_point(sr: ScenarioResult | None) -> list[str]:
             "flow increases overshoot and convergence time). Families: the implicit "
             "super-twisting with the documented gains; the same with the printed (explicit) "
             "super-twisting (`*_explicit_*`); the paper's printed gains in SI with the printed "
-            "law (`paper_gains_*`).", ""]
+            "law (`paper_gains_*`); the CTC-USDE without its super-twisting, with gains tuned "
+            "for it, the proposed law only (`proposed_usde_*`).", ""]
     paper_peak = {"traditional": f"{abs(PAPER_POINT['traditional_peak_fz_N']):.2f}",
                   "proposed": f"{abs(PAPER_POINT['proposed_peak_fz_N']):.2f}"}
     paper_of = {point_variant(law, fam, 0.0): law for fam in POINT_FAMILIES

@@ -64,9 +64,13 @@ PAPER_PATH = {"segment2_fz_N": -20.0, "segment3_start_fz_N": -22.0, "reconverge_
 
 #: Point-inspection families of variants: "" the scenarios' law (implicit super-twisting) with
 #: the documented gains, "explicit" the super-twisting as printed with the same gains,
-#: "paper_gains" the printed gains in SI with the printed law; label.
+#: "paper_gains" the printed gains in SI with the printed law, "usde" the CTC-USDE without the
+#: super-twisting with gains tuned for it; label.
 POINT_FAMILIES = {"": "", "explicit": "the printed (explicit) super-twisting",
-                  "paper_gains": "the paper's printed gains in SI"}
+                  "paper_gains": "the paper's printed gains in SI",
+                  "usde": "the CTC-USDE without its super-twisting"}
+#: families with the proposed law only (no traditional variant, so no Fig. 12a ratio)
+PROPOSED_ONLY_FAMILIES = ("usde",)
 
 
 def point_variant(law: str, family: str, flow: float) -> str:
@@ -182,6 +186,11 @@ KNOWN_FAILS: dict[str, str] = {
                              "the force hunts with it: settled after 8.6 s / never / 8.9 s at "
                              "0 / 0.5 / 1 m/s, steady error 2.0 / 0.8 / 1.0 N (the implicit "
                              "law, the same gains: 0.4 / 2.9 / 8.8 s, 0.5 / 0.4 / 0.5 N)",
+    "fig12_settle_usde":
+        "at 1 m/s the probe's vortex shedding moves the force against the joints' dry friction "
+        "(never settled, steady 1.39 N); without the shedding it settles after 0.15 s, and "
+        "without both dry frictions after 0.37 s (docs/paper/contact.md, \"What needs the "
+        "friction is the super-twisting\")",
     "fig12_peak_ratio_paper_gains": _PAPER_GAINS,
     "fig12_settle_paper_gains": _PAPER_GAINS,
     "fig12_no_loss_paper_gains": _PAPER_GAINS,
