@@ -6,7 +6,7 @@ Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects
 seeds, with the probe's vortex shedding and the motor-side friction each switched off), the
 shipped gains on held-out seeds (``heldout``), the contact's former MuJoCo impedance
 (``impedance``), the point scenario's ``proposed_usde`` variants (no super-twisting) under three
-friction hypotheses and on the held-out seeds, shown beside the paper's scheme and not judged
+friction hypotheses, the command delays and velocity gains, and on the held-out seeds, shown beside the paper's scheme and not judged
 (``usde``), Table II, the paper's printed gains, and the convergence of the drives'
 integration (drive period and physics step halved;
 ``ensemble``: the medians over 24 seeds with bootstrap intervals, since single runs with dry
@@ -143,9 +143,19 @@ ENSEMBLE_METRICS = ("steady_error_sensor200Hz_N", "settle_time_sensor200Hz_s",
                     "peak_force_sensor200Hz_N")
 
 
-#: the friction hypotheses the proposed_usde variants are shown under (friction_montecarlo.yaml's)
+def _velocity_gain(x: float) -> list[str]:
+    """The drives' velocity gain scaled by x (every joint)."""
+    return [f"{KV}=[" + ",".join(f"{x * k:.6g}" for k in realism_values.DRIVE_VELOCITY_GAIN) + "]"]
+
+
+#: what the proposed_usde variants are shown under: friction_montecarlo.yaml's friction
+#: hypotheses, and the robustness checks' command delays and drive velocity gains (x2: the
+#: gain margin the shipped gains were tuned for)
 USDE_FRICTION = {"as modelled": [], "no motor-side friction": ["plant.realism_motor_friction=false"],
-                 "no dry friction": SMOOTH}
+                 "no dry friction": SMOOTH, "command delay 1 ms": ["plant.command_delay=0.001"],
+                 "command delay 4 ms": ["plant.command_delay=0.004"],
+                 "velocity gain x0.5": _velocity_gain(0.5),
+                 "velocity gain x1.5": _velocity_gain(1.5), "velocity gain x2": _velocity_gain(2.0)}
 
 
 def ensemble_change(a: np.ndarray, b: np.ndarray, rng) -> tuple[float, float, float]:
@@ -186,8 +196,7 @@ def jobs(only: set[str]) -> list:
             out += [(("delay", d, f), POINT, f"proposed_flow{f}", [f"plant.command_delay={d}"])
                     for f in FLOWS]
         for s in (0.5, 1.5):
-            kv = "[" + ",".join(f"{s * k:.6g}" for k in realism_values.DRIVE_VELOCITY_GAIN) + "]"
-            out += [(("kv", s, f), POINT, f"proposed_flow{f}", [f"{KV}={kv}"]) for f in FLOWS]
+            out += [(("kv", s, f), POINT, f"proposed_flow{f}", _velocity_gain(s)) for f in FLOWS]
     if "fig12" in only:
         out += [(("fig12", "traditional", d), POINT, "traditional_flow0.0", [f"task.depth={d}"])
                 for d in (0.0,) + FIG12_DEPTHS]
