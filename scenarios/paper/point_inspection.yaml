@@ -14,7 +14,10 @@ description: >
   read the paper's x, y and rotational Md, Bd, Kd per millimetre (x1000) and take the force
   axis (Md_z, Bd_z, Kp, Kv, beta) and the inner loop (T1, T2, k) from the tuning on this plant
   (scenarios/tuning/point_gains_margin.tune.yaml); the plant's drives run in CSV with the IK's joint
-  rates as their velocity reference; what each does and why: docs/paper/contact.md.
+  rates as their velocity reference; what each does and why: docs/paper/contact.md. The
+  proposed_usde_* variants run the CTC-USDE without its super-twisting term, with gains tuned
+  for it (scenarios/tuning/point_gains_usde.tune.yaml): they hold contact whatever the joints'
+  dry friction, which the super-twisting needs (scenarios/tuning/friction_montecarlo.yaml).
   F_d ramps over the last second of the contact move, so the force law is active at the touch.
 stop_time: 14.0
 step: 0.001
