@@ -2,7 +2,7 @@
 before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1 m/s), the same
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
-``pathwhy``), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
+``pathwhy``; and without dry friction, shown), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
 seeds, with the probe's vortex shedding and the motor-side friction each switched off), the
 shipped gains on held-out seeds (``heldout``), the contact's former MuJoCo impedance
 (``impedance``), the point scenario's ``proposed_usde`` variants (no super-twisting) under three
@@ -214,6 +214,8 @@ def jobs(only: set[str]) -> list:
         out += [(("paper", "traditional"), POINT, "paper_gains_traditional_flow0.0", [])]
     if "path" in only:
         out += [(("path", f), PATH, f"proposed_flow{f}", []) for f in FLOWS]
+        # shown, not judged: whether the path's gains lean on the dry friction as the point's do
+        out += [(("pathsmooth", f), PATH, f"proposed_flow{f}", SMOOTH) for f in FLOWS]
     if "heldout" in only:
         # the shipped gains on held-out seeds (the tunings trained on 7-8 / 1-2): the point
         # on 6, the path on 3, at every flow
@@ -467,6 +469,13 @@ def report(res: dict) -> dict:
                 f"{losses_text(m)} (<= {TARGET['path_losses']}), RMS force error "
                 f"per segment {' / '.join(fmt(x) for x in rms)} N (<= {TARGET['path_rms_N']:g}), "
                 f"path RMSE {fmt(m['path_rmse_mm'], 3)} mm (<= {TARGET['path_rmse_mm']:g})", good)
+    for f in FLOWS:
+        if ("pathsmooth", f) in res:
+            m = res[("pathsmooth", f)]["metrics"]
+            rms = m["force_rms_error_sensor200Hz_N"] or [None] * 3
+            say(f"path, no dry friction {f} m/s", f"{losses_text(m)}, RMS force error per segment "
+                f"{' / '.join(fmt(x) for x in rms)} N, path RMSE {fmt(m['path_rmse_mm'], 3)} mm"
+                + ("; meets the targets" if path_good(m) else "; misses a target"))
     for key in sorted(k for k in res if k[0] in ("pathwhy", "pointwhy")):
         m = res[key]["metrics"]
         if key[0] == "pathwhy":
