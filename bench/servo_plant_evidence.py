@@ -2,12 +2,13 @@
 before the touch, the point inspection with the shipped gains (flows 0 / 0.5 / 1 m/s), the same
 with a command delay of 1, 2 and 4 ms and with the drives' velocity gain at -50 % and +50 %,
 Fig. 12a (both laws, and the depth sweep), the path inspection (and its suspects, each alone:
-``pathwhy``; and without dry friction, shown), what the flows do to the contact force (``flowwhy``: its spectrum over 6 held-out
-seeds, with the probe's vortex shedding and the motor-side friction each switched off), the
-shipped gains on held-out seeds (``heldout``), the contact's former MuJoCo impedance
-(``impedance``), the point scenario's ``proposed_usde`` variants (no super-twisting) under three
-friction hypotheses, the command delays and velocity gains, and on the held-out seeds, shown beside the paper's scheme and not judged
-(``usde``), Table II, the paper's printed gains, and the convergence of the drives'
+``pathwhy``; and without dry friction, shown), what the flows do to the contact force
+(``flowwhy``: its spectrum over 6 held-out seeds, with the probe's vortex shedding and the
+motor-side friction each switched off), the shipped gains on held-out seeds (``heldout``), the
+contact's former MuJoCo impedance (``impedance``), the point scenario's ``proposed_usde``
+variants (no super-twisting) under three friction hypotheses, the command delays and velocity
+gains, and on the held-out seeds, shown beside the paper's scheme and not judged (``usde``),
+Table II, the paper's printed gains, and the convergence of the drives'
 integration (drive period and physics step halved;
 ``ensemble``: the medians over 24 seeds with bootstrap intervals, since single runs with dry
 friction are chaotic, and over the same seeds with the command delay at 1 and 4 ms;
@@ -151,7 +152,7 @@ def _velocity_gain(x: float) -> list[str]:
 #: what the proposed_usde variants are shown under: friction_montecarlo.yaml's friction
 #: hypotheses, and the robustness checks' command delays and drive velocity gains (x2: the
 #: gain margin the shipped gains were tuned for)
-USDE_FRICTION = {"as modelled": [], "no motor-side friction": ["plant.realism_motor_friction=false"],
+USDE_CASES = {"as modelled": [], "no motor-side friction": ["plant.realism_motor_friction=false"],
                  "no dry friction": SMOOTH, "command delay 1 ms": ["plant.command_delay=0.001"],
                  "command delay 4 ms": ["plant.command_delay=0.004"],
                  "velocity gain x0.5": _velocity_gain(0.5),
@@ -250,11 +251,11 @@ def jobs(only: set[str]) -> list:
                      extra + [f"flow.seed={200 + i}", f"plant.seed={30 + i}"])
                     for i in range(ENSEMBLE_SEEDS)]
     if "usde" in only:
-        # the proposed_usde variants (no super-twisting): as modelled, without the motor side's
-        # friction, without any dry friction; and on the held-out seeds as modelled
+        # the proposed_usde variants (no super-twisting) in each of USDE_CASES, and on the
+        # held-out seeds as modelled
         for f in FLOWS:
             out += [(("usde", how, f), POINT, f"proposed_usde_flow{f}", extra)
-                    for how, extra in USDE_FRICTION.items()]
+                    for how, extra in USDE_CASES.items()]
             out += [(("usdeheld", f, i), POINT, f"proposed_usde_flow{f}",
                      [f"flow.seed={100 + i}", f"plant.seed={10 + i}"]) for i in range(1, 7)]
     if "thickness" in only:
@@ -369,7 +370,7 @@ def report(res: dict) -> dict:
                     shown = v * 1000 if kind == "delay" else v
                     say(f"{label.format(f'{shown:g}')}, {f} m/s", text, good)
     # shown, not judged: the paper's scheme is what the targets judge
-    for how in USDE_FRICTION:
+    for how in USDE_CASES:
         for f in FLOWS:
             if ("usde", how, f) in res:
                 text, good = point_line(res[("usde", how, f)]["metrics"], f)
