@@ -49,7 +49,9 @@ def test_the_dashboard_link_of_a_running_sweep_shows_its_workers(built_fmus, tmp
             link = m.group(1) if m else None
         assert link, "the sweep printed no dashboard link"
         status = browse(link)
-        assert "<title>Dask Diagnostic UI</title>" in status
+        # Dask's page template's title, or the one its Bokeh document sets once its websocket
+        # has connected (which happens within the browser's time budget or not)
+        assert re.search(r"<title>(Dask Diagnostic UI|Dask: Status)</title>", status), status[:500]
         for tab in ("Status", "Workers", "Tasks", "System"):  # the navigation a person uses
             assert f">{tab}</a>" in status
         base = link.rsplit("/status", 1)[0]
